@@ -1,0 +1,137 @@
+"""The bundled MJCF models: their names, files, and loading by name or path.
+
+``load_spec`` and ``load_model`` take a bundled model's name (``invpend models`` lists
+them) or a path to any MJCF file, and turn every way loading can fail into a
+:class:`~invpend_mj.errors.ModelError` that names the file. The two aircraft switches
+(``nozzle``, ``rate_limiter``) are MjSpec edits of the bundled nozzle actuator.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+
+from .errors import ModelError
+
+BUNDLED: dict[str, str] = {
+    "cartpole_katupitiya": "doc 002 cart-pendulum, M = 2 kg, m = 0.1 kg point mass, l = 0.5 m, no friction",
+    "cartpole_hamidi1973": "doc 001 rig in SI: 2 lbm cart, 0.25 lbm bob, l = 8 in, 0.013 lbf s/ft friction",
+    "vectored_nozzle_aircraft": "doc 000 aircraft on a massless carriage: +-20 deg, 60 deg/s nozzle, 400/(s^2+40s+400) servo",
+    "vectored_nozzle_aircraft_free": "doc 000 airframe, nozzle and thrust flying free in the x-z plane (Figure 1)",
+}
+"""Bundled model name -> one-line description."""
+
+NOZZLE_MODES = ("servo", "ideal")
+RATE_LIMITERS = ("native", "plugin")
+
+
+def model_path(model: str) -> Path:
+    """Return the MJCF file of a bundled model's name, or ``model`` itself as a path.
+
+    Raises
+    ------
+    ModelError
+        If ``model`` is neither a bundled name nor an existing file.
+    """
+    if model in BUNDLED:
+        return Path(str(resources.files("invpend_mj.models").joinpath(f"{model}.xml")))
+    path = Path(model)
+    if not path.is_file():
+        raise ModelError(f"{model}: no such file, and not a bundled model "
+                         f"(bundled: {', '.join(BUNDLED)})")
+    return path
+
+
+def load_spec(model: str, *, nozzle: str = "servo", rate_limiter: str = "native") -> mujoco.MjSpec:
+    """Parse a bundled model or an MJCF file into an MjSpec, with the aircraft switches applied.
+
+    Parameters
+    ----------
+    model
+        Bundled model name or path to an MJCF file.
+    nozzle
+        "servo": the nozzle servo 400/(s^2 + 40 s + 400) of doc 000 section 1 (the file as
+        written). "ideal": the paper's simulation assumption ("nozzle dynamic replaced by
+        step function"): the nozzle angle follows the rate-limited setpoint within one time
+        step. Done by making the same pid element deadbeat for the model's timestep h
+        under the implicitfast integrator: kv = 1e6 J / h, kp = kv / h, actearly; the
+        nozzle then lags its setpoint by about 1e-6 of one step's motion.
+    rate_limiter
+        "native": MuJoCo 4's pid element with slewmax (the file as written). "plugin": the
+        first-party ``mujoco.pid`` plugin with the same kp, kd and slewmax; it clamps and
+        slews the setpoint the same way once time > 0 (it does not slew while time <= 0).
+    """
+    path = model_path(model)
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:  # MuJoCo raises ValueError with its parser's message
+        raise ModelError(f"{path}: cannot parse MJCF: {_one_line(exc)}") from None
+    if nozzle not in NOZZLE_MODES:
+        raise ModelError(f"nozzle = {nozzle!r}: expected one of {', '.join(NOZZLE_MODES)}")
+    if rate_limiter not in RATE_LIMITERS:
+        raise ModelError(f"rate_limiter = {rate_limiter!r}: expected one of {', '.join(RATE_LIMITERS)}")
+    if nozzle != "servo" or rate_limiter != "native":
+        spec = _edit_nozzle(spec, path, nozzle=nozzle, rate_limiter=rate_limiter)
+    return spec
+
+
+def compile_spec(spec: mujoco.MjSpec, source: str | Path) -> mujoco.MjModel:
+    """Compile an MjSpec, turning MuJoCo's compiler errors into a ModelError naming ``source``."""
+    try:
+        return spec.compile()
+    except Exception as exc:
+        raise ModelError(f"{source}: MuJoCo cannot compile it: {_one_line(exc)}") from None
+
+
+def load_model(model: str, *, nozzle: str = "servo", rate_limiter: str = "native") -> mujoco.MjModel:
+    """Load and compile a bundled model or an MJCF file; see :func:`load_spec` for the switches."""
+    return compile_spec(load_spec(model, nozzle=nozzle, rate_limiter=rate_limiter), model_path(model))
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
+def _edit_nozzle(spec: mujoco.MjSpec, path: Path, *, nozzle: str,
+                 rate_limiter: str) -> mujoco.MjSpec:
+    actuator = next((a for a in spec.actuators if a.name == "nozzle"), None)
+    if actuator is None or actuator.gaintype != mujoco.mjtGain.mjGAIN_PID:
+        raise ModelError(f"{path}: the nozzle switches need a pid actuator named 'nozzle'")
+    kp, kv, slewmax = -actuator.biasprm[1], -actuator.biasprm[2], actuator.dynprm[0]
+    if nozzle == "ideal":
+        h = spec.option.timestep
+        kv = 1e6 * spec.joint(actuator.target).armature / h
+        kp = kv / h
+        actuator.biasprm[1], actuator.biasprm[2] = -kp, -kv
+        actuator.actearly = True
+    if rate_limiter == "native":
+        return spec
+    return mujoco.MjSpec.from_string(_plugin_xml(path, kp=kp, kv=kv, slewmax=slewmax,
+                                                 actearly=nozzle == "ideal"))
+
+
+def _plugin_xml(path: Path, *, kp: float, kv: float, slewmax: float, actearly: bool) -> str:
+    """Return the MJCF text with the native pid "nozzle" replaced by a ``mujoco.pid`` plugin.
+
+    An XML edit rather than an MjSpec one: MjSpec's plugin editing crashes in mujoco 4.0.1.
+    The plugin actuator takes the pid element's place, so ctrl keeps its layout.
+    """
+    root = ET.parse(path).getroot()
+    actuators = root.find("actuator")
+    pid = actuators.find("pid[@name='nozzle']")
+    index = list(actuators).index(pid)
+    actuators.remove(pid)
+    plugin = ET.Element("plugin", name="nozzle", joint=pid.get("joint"), plugin="mujoco.pid",
+                        instance="nozzle_pid", actdim="1", ctrllimited="true",
+                        ctrlrange=pid.get("ctrlrange"), actearly=str(actearly).lower())
+    actuators.insert(index, plugin)
+    extension = ET.Element("extension")
+    declaration = ET.SubElement(extension, "plugin", plugin="mujoco.pid")
+    instance = ET.SubElement(declaration, "instance", name="nozzle_pid")
+    for key, value in (("kp", kp), ("kd", kv), ("slewmax", slewmax)):
+        ET.SubElement(instance, "config", key=key, value=repr(float(value)))
+    root.insert(0, extension)
+    return ET.tostring(root, encoding="unicode")

@@ -1,0 +1,9 @@
+"""Errors raised for bad input: the CLI prints them as one line and exits with status 2."""
+
+
+class InputError(ValueError):
+    """Bad user input (file, field or value), with a message naming it and what was expected."""
+
+
+class ModelError(InputError):
+    """An MJCF file that cannot be used as asked; the message names the file and the fix."""

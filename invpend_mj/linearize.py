@@ -1,0 +1,178 @@
+"""Linearise a MuJoCo model at its upright equilibrium: continuous (A, B) and discrete (Ad, Bd).
+
+Continuous time: centred finite differences of MuJoCo's forward dynamics (``mj_forward``'s
+qacc). The step is 1e-6 in every position (m or rad) and velocity (m/s or rad/s): the
+dynamics are smooth trigonometric functions of O(1) size, so the centred difference's
+truncation error (h^2/6 |f'''| ~ 1e-13) and its rounding error (1e-16 |f| / h ~ 1e-10) are
+both far below the 1e-6 agreement asked of it. qacc is affine in an applied force, so the
+force column (a unit generalised force on the slide joint, 1 N) is exact up to rounding.
+
+Discrete time: ``mujoco.mjd_transitionFD`` for a given timestep under the model's integrator
+(MuJoCo refuses RK4 there), with its states mapped to the same names.
+Units, signs and state order: invpend_mj.conventions.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .analytic import LinearModel
+from .conventions import INPUT, STATES
+from .extract import CartPole
+
+STEP = 1e-6
+"""Finite-difference step for positions and velocities (SI)."""
+FORCE_STEP = 1.0
+"""Finite-difference step for the force on the cart, N (qacc is affine in it)."""
+
+
+def _equilibrium(model: mujoco.MjModel, key: str | None) -> mujoco.MjData:
+    data = mujoco.MjData(model)
+    if key is not None:
+        mujoco.mj_resetDataKeyframe(model, data, model.key(key).id)
+    return data
+
+
+def _qacc(model, data, qpos, qvel, qfrc) -> np.ndarray:
+    data.qpos[:], data.qvel[:], data.qfrc_applied[:] = qpos, qvel, qfrc
+    mujoco.mj_forward(model, data)
+    return data.qacc.copy()
+
+
+def _dofs(model: mujoco.MjModel, joints: list[str]) -> list[int]:
+    return [int(model.jnt_dofadr[model.joint(j).id]) for j in joints]
+
+
+def continuous(model: mujoco.MjModel, joints: list[str], signs: list[float], *,
+               input_joint: str, input_kind: str = "force", key: str | None = None,
+               names: tuple[str, ...] = STATES, input_name: str = INPUT) -> LinearModel:
+    """Linearise qacc about qpos0 (or keyframe ``key``) on the given joints' DOFs.
+
+    Parameters
+    ----------
+    model
+        Compiled model; every joint not listed stays at its equilibrium value.
+    joints
+        Names of single-DOF joints (slide or hinge), in state order; positions then velocities.
+    signs
+        +1 or -1 per joint: the state is ``sign * qpos`` (for theta: CartPole.theta_sign).
+    input_joint, input_kind
+        The input column: "force" is a generalised force on ``input_joint`` (N or N m);
+        "position" is the angle or position of ``input_joint``, a joint that is not a state
+        (the aircraft's nozzle angle phi, rad, taken as following its setpoint exactly).
+    key
+        Keyframe to linearise at (its qpos, qvel, act and ctrl); None for qpos0 and zero ctrl.
+    names, input_name
+        Names of the 2n states and of the input.
+
+    Returns
+    -------
+    LinearModel
+        (2n x 2n) A and (2n x 1) B in the named states.
+    """
+    data = _equilibrium(model, key)
+    dofs = _dofs(model, joints)
+    n = len(dofs)
+    qpos0, qvel0 = data.qpos.copy(), data.qvel.copy()
+    qfrc0 = np.zeros(model.nv)
+    S = np.diag(signs)
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    for col, dof in enumerate(dofs):
+        dq = np.zeros(model.nv)
+        dq[dof] = STEP
+        plus, minus = qpos0.copy(), qpos0.copy()
+        mujoco.mj_integratePos(model, plus, dq, 1.0)
+        mujoco.mj_integratePos(model, minus, dq, -1.0)
+        A[n:, col] = (_qacc(model, data, plus, qvel0, qfrc0) - _qacc(model, data, minus, qvel0, qfrc0))[dofs] / (2 * STEP)
+        dv = np.zeros(model.nv)
+        dv[dof] = STEP
+        A[n:, n + col] = (_qacc(model, data, qpos0, qvel0 + dv, qfrc0) - _qacc(model, data, qpos0, qvel0 - dv, qfrc0))[dofs] / (2 * STEP)
+    du = np.zeros(model.nv)
+    B = np.zeros((2 * n, 1))
+    if input_kind == "force":
+        du[_dofs(model, [input_joint])[0]] = FORCE_STEP
+        plus = _qacc(model, data, qpos0, qvel0, du)
+        minus = _qacc(model, data, qpos0, qvel0, -du)
+        B[n:, 0] = (plus - minus)[dofs] / (2 * FORCE_STEP)
+    else:
+        du[_dofs(model, [input_joint])[0]] = STEP
+        plus, minus = qpos0.copy(), qpos0.copy()
+        mujoco.mj_integratePos(model, plus, du, 1.0)
+        mujoco.mj_integratePos(model, minus, du, -1.0)
+        B[n:, 0] = (_qacc(model, data, plus, qvel0, qfrc0) - _qacc(model, data, minus, qvel0, qfrc0))[dofs] / (2 * STEP)
+    T = np.block([[S, np.zeros((n, n))], [np.zeros((n, n)), S]])
+    return LinearModel(T @ A @ T, T @ B, tuple(names), (input_name,))
+
+
+def cartpole(model: mujoco.MjModel, cart: CartPole, *, key: str | None = None) -> LinearModel:
+    """Return the MuJoCo linearisation of a cart-pendulum in the canonical states, input u in N."""
+    return continuous(model, [cart.slider, cart.hinge], [1.0, cart.theta_sign],
+                      input_joint=cart.slider, key=key)
+
+
+@dataclass(frozen=True)
+class DiscreteModel:
+    """Discrete-time model x[k+1] = Ad x[k] + Bd ctrl[k] from ``mjd_transitionFD``.
+
+    Attributes
+    ----------
+    Ad : numpy.ndarray
+        (n x n) transition matrix over one step ``dt``.
+    Bd : numpy.ndarray
+        (n x nu) input matrix per unit of each actuator's ctrl.
+    states : tuple of str
+        The cart-pendulum's canonical names for its slide and hinge DOFs, ``JOINT`` and
+        ``JOINT_dot`` for other DOFs, ``act:ACTUATOR`` for activations.
+    inputs : tuple of str
+        Actuator names.
+    dt : float
+        Timestep, s.
+    integrator : str
+        The integrator of the transition.
+    """
+
+    Ad: np.ndarray
+    Bd: np.ndarray
+    states: tuple[str, ...]
+    inputs: tuple[str, ...]
+    dt: float
+    integrator: str
+
+
+def discrete(model: mujoco.MjModel, cart: CartPole, dt: float, *, key: str | None = None) -> DiscreteModel:
+    """Return ``mjd_transitionFD`` at the equilibrium for timestep ``dt`` (s), states named.
+
+    MuJoCo's state is (dq for every DOF, dqvel for every DOF, act); the slide and hinge DOFs
+    are renamed x, theta, x_dot, theta_dot with theta's sign applied.
+    """
+    model = copy.deepcopy(model)
+    model.opt.timestep = dt
+    data = _equilibrium(model, key)
+    mujoco.mj_forward(model, data)
+    nx = 2 * model.nv + model.na
+    Ad = np.zeros((nx, nx))
+    Bd = np.zeros((nx, model.nu))
+    mujoco.mjd_transitionFD(model, data, STEP, True, Ad, Bd, None, None)
+    names, signs = [], np.ones(nx)
+    dof_name = {}
+    for j in range(model.njnt):
+        dof_name[int(model.jnt_dofadr[j])] = model.joint(j).name
+    rename = {cart.slider: "x", cart.hinge: "theta"}
+    for dof in range(model.nv):
+        base = dof_name.get(dof, f"dof{dof}")
+        names.append(rename.get(base, base))
+        if base == cart.hinge:
+            signs[dof] = signs[model.nv + dof] = cart.theta_sign
+    names += [f"{n}_dot" for n in names[: model.nv]]
+    names += [f"act:{model.actuator(i).name}" for i in range(model.nu) if model.actuator_actnum[i]]
+    S = np.diag(signs)
+    integrator = mujoco.mjtIntegrator(model.opt.integrator).name.removeprefix("mjINT_").lower()
+    return DiscreteModel(S @ Ad @ S, S @ Bd, tuple(names),
+                         tuple(model.actuator(i).name for i in range(model.nu)), dt, integrator)
+
+
