@@ -3,7 +3,7 @@
 ``load_spec`` and ``load_model`` take a bundled model's name (``invpend models`` lists
 them) or a path to any MJCF file, and turn every way loading can fail into a
 :class:`~invpend_mj.errors.ModelError` that names the file. The two aircraft switches
-(``nozzle``, ``rate_limiter``) are MjSpec edits of the bundled nozzle actuator.
+(``nozzle``, an MjSpec edit, and ``rate_limiter``, an MJCF edit) change the nozzle actuator.
 """
 
 from __future__ import annotations
@@ -45,8 +45,8 @@ def model_path(model: str) -> Path:
     return path
 
 
-def load_spec(model: str, *, nozzle: str = "servo", rate_limiter: str = "native") -> mujoco.MjSpec:
-    """Parse a bundled model or an MJCF file into an MjSpec, with the aircraft switches applied.
+def load_spec(model: str, *, nozzle: str = "servo") -> mujoco.MjSpec:
+    """Parse a bundled model or an MJCF file into an MjSpec, with the nozzle switch applied.
 
     Parameters
     ----------
@@ -59,10 +59,6 @@ def load_spec(model: str, *, nozzle: str = "servo", rate_limiter: str = "native"
         step. Done by making the same pid element deadbeat for the model's timestep h
         under the implicitfast integrator: kv = 1e6 J / h, kp = kv / h, actearly; the
         nozzle then lags its setpoint by about 1e-6 of one step's motion.
-    rate_limiter
-        "native": MuJoCo 4's pid element with slewmax (the file as written). "plugin": the
-        first-party ``mujoco.pid`` plugin with the same kp, kd and slewmax; it clamps and
-        slews the setpoint the same way once time > 0 (it does not slew while time <= 0).
     """
     path = model_path(model)
     try:
@@ -71,10 +67,12 @@ def load_spec(model: str, *, nozzle: str = "servo", rate_limiter: str = "native"
         raise ModelError(f"{path}: cannot parse MJCF: {_one_line(exc)}") from None
     if nozzle not in NOZZLE_MODES:
         raise ModelError(f"nozzle = {nozzle!r}: expected one of {', '.join(NOZZLE_MODES)}")
-    if rate_limiter not in RATE_LIMITERS:
-        raise ModelError(f"rate_limiter = {rate_limiter!r}: expected one of {', '.join(RATE_LIMITERS)}")
-    if nozzle != "servo" or rate_limiter != "native":
-        spec = _edit_nozzle(spec, path, nozzle=nozzle, rate_limiter=rate_limiter)
+    if nozzle == "ideal":
+        actuator = _nozzle_actuator(spec, path)
+        h = spec.option.timestep
+        kv = 1e6 * spec.joint(actuator.target).armature / h
+        actuator.biasprm[1], actuator.biasprm[2] = -kv / h, -kv
+        actuator.actearly = True
     return spec
 
 
@@ -87,36 +85,48 @@ def compile_spec(spec: mujoco.MjSpec, source: str | Path) -> mujoco.MjModel:
 
 
 def load_model(model: str, *, nozzle: str = "servo", rate_limiter: str = "native") -> mujoco.MjModel:
-    """Load and compile a bundled model or an MJCF file; see :func:`load_spec` for the switches."""
-    return compile_spec(load_spec(model, nozzle=nozzle, rate_limiter=rate_limiter), model_path(model))
+    """Load and compile a bundled model or an MJCF file.
+
+    Parameters
+    ----------
+    model, nozzle
+        As for :func:`load_spec`.
+    rate_limiter
+        "native": MuJoCo 4's pid element with slewmax (the file as written). "plugin": the
+        first-party ``mujoco.pid`` plugin with the same kp, kd (= kv) and slewmax, compiled
+        from MJCF text (a plugin added through MjSpec compiles with its config dropped in
+        mujoco 4.0.1). It clamps and slews the setpoint as the native element does once
+        time > 0; it does not slew while time <= 0.
+    """
+    if rate_limiter not in RATE_LIMITERS:
+        raise ModelError(f"rate_limiter = {rate_limiter!r}: expected one of {', '.join(RATE_LIMITERS)}")
+    if rate_limiter == "plugin" and nozzle == "ideal":
+        raise ModelError("nozzle = 'ideal' needs rate_limiter = 'native': the plugin's kd is not "
+                         "in the implicit integrators' derivatives, so a deadbeat nozzle diverges")
+    path = model_path(model)
+    native = compile_spec(load_spec(model, nozzle=nozzle), path)
+    if rate_limiter == "native":
+        return native
+    i = native.actuator("nozzle").id  # pid: dynprm = (imax, slewmax, 0)
+    xml = _plugin_xml(path, kp=-native.actuator_biasprm[i, 1], kv=-native.actuator_biasprm[i, 2],
+                      slewmax=native.actuator_dynprm[i, 1], actearly=bool(native.actuator_actearly[i]))
+    return mujoco.MjModel.from_xml_string(xml)
 
 
 def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())
 
 
-def _edit_nozzle(spec: mujoco.MjSpec, path: Path, *, nozzle: str,
-                 rate_limiter: str) -> mujoco.MjSpec:
+def _nozzle_actuator(spec: mujoco.MjSpec, path: Path) -> mujoco.MjsActuator:
     actuator = next((a for a in spec.actuators if a.name == "nozzle"), None)
     if actuator is None or actuator.gaintype != mujoco.mjtGain.mjGAIN_PID:
         raise ModelError(f"{path}: the nozzle switches need a pid actuator named 'nozzle'")
-    kp, kv, slewmax = -actuator.biasprm[1], -actuator.biasprm[2], actuator.dynprm[0]
-    if nozzle == "ideal":
-        h = spec.option.timestep
-        kv = 1e6 * spec.joint(actuator.target).armature / h
-        kp = kv / h
-        actuator.biasprm[1], actuator.biasprm[2] = -kp, -kv
-        actuator.actearly = True
-    if rate_limiter == "native":
-        return spec
-    return mujoco.MjSpec.from_string(_plugin_xml(path, kp=kp, kv=kv, slewmax=slewmax,
-                                                 actearly=nozzle == "ideal"))
+    return actuator
 
 
 def _plugin_xml(path: Path, *, kp: float, kv: float, slewmax: float, actearly: bool) -> str:
     """Return the MJCF text with the native pid "nozzle" replaced by a ``mujoco.pid`` plugin.
 
-    An XML edit rather than an MjSpec one: MjSpec's plugin editing crashes in mujoco 4.0.1.
     The plugin actuator takes the pid element's place, so ctrl keeps its layout.
     """
     root = ET.parse(path).getroot()

@@ -1,0 +1,77 @@
+"""The command line as a user meets it: output, JSON, and one-line errors with exit status 2."""
+
+import json
+
+import pytest
+
+from invpend_mj import bundled
+from invpend_mj.cli import main
+
+from conftest import run_cli
+
+
+def test_models_lists_every_bundled_model(capsys):
+    assert main(["models"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in out] == list(bundled.BUNDLED)
+
+
+def test_validate_json_has_the_contract_keys(tmp_path):
+    out = tmp_path / "v.json"
+    proc = run_cli("validate", "cartpole_katupitiya", "--json", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads(out.read_text())
+    for key in ("max_rel_diff_A", "max_rel_diff_B", "params", "A_analytic", "A_mujoco",
+                "poles_analytic", "poles_mujoco", "tf_theta_u", "tf_x_u"):
+        assert key in r
+    assert r["params"]["M_kg"] == 2.0 and r["params"]["l_m"] == 0.5
+    assert r["max_rel_diff_A"] < 1e-6
+    assert "max relative difference" in proc.stdout
+    assert [p.name for p in tmp_path.iterdir()] == ["v.json"]  # no temporary file left
+
+
+def test_validate_free_flight_shows_the_double_integrator():
+    proc = run_cli("validate", "vectored_nozzle_aircraft_free")
+    assert proc.returncode == 0, proc.stderr
+    assert "double integrator" in proc.stdout and "-1.90836" in proc.stdout
+
+
+NO_HINGE = '<mujoco><worldbody><body name="c"><joint name="s" type="slide" axis="1 0 0"/><geom size="0.1"/></body></worldbody></mujoco>'
+NO_SLIDE = '<mujoco><worldbody><body name="p"><joint name="h" type="hinge" axis="0 1 0"/><geom size="0.1" pos="0 0 1"/></body></worldbody></mujoco>'
+TWO_POLES = """<mujoco><worldbody><body name="c"><joint name="track" type="slide" axis="1 0 0"/><geom size="0.1"/>
+ <body name="p1"><joint name="left" type="hinge" axis="0 1 0"/><geom size="0.05" pos="0 0 1"/></body>
+ <body name="p2"><joint name="right" type="hinge" axis="0 1 0"/><geom size="0.05" pos="0 0 0.5"/></body>
+ </body></worldbody></mujoco>"""
+TILTED = """<mujoco><worldbody><body name="c"><joint name="s" type="slide" axis="1 0 1"/><geom size="0.1"/>
+ <body name="p"><joint name="h" type="hinge" axis="0 1 0"/><geom size="0.05" pos="0 0 1"/></body></body></worldbody></mujoco>"""
+
+
+@pytest.mark.parametrize("text, message", [
+    (None, "no such file"),
+    ("<mujoco><worldbody>", "cannot parse MJCF"),
+    (NO_HINGE, "no hinge joint found"),
+    (NO_SLIDE, "no slide joint found"),
+    (TWO_POLES, "2 candidate hinge joints (left, right); pass --hinge NAME"),
+    (TILTED, "is not horizontal"),
+])
+def test_bad_models_give_one_line_and_exit_2(text, message, write_xml, tmp_path):
+    path = write_xml(text) if text is not None else tmp_path / "missing.xml"
+    proc = run_cli("validate", str(path), "--json", str(tmp_path / "out.json"))
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(path) in lines[0] and message in lines[0], proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not (tmp_path / "out.json").exists()
+
+
+def test_naming_the_joints_resolves_two_candidates(write_xml):
+    path = write_xml(TWO_POLES)
+    assert main(["validate", str(path), "--hinge", "right"]) == 0
+    assert main(["validate", str(path), "--hinge", "nope"]) == 2
+
+
+def test_usage_errors_exit_2(capsys):
+    assert main(["validate"]) == 2
+    assert main(["bogus"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all(line.startswith("invpend: error:") for line in err)

@@ -1,0 +1,27 @@
+"""The bundled MJCF files: they compile, carry their header, name everything, and have cameras."""
+
+import re
+
+import mujoco
+import pytest
+
+from invpend_mj import bundled
+
+
+@pytest.mark.parametrize("name", list(bundled.BUNDLED))
+def test_bundled_model_compiles_with_header_names_and_cameras(name):
+    path = bundled.model_path(name)
+    text = path.read_text()
+    header = text.split("-->")[0]
+    for word in ("Units", "Signs", "Integrator", ".txt"):  # DESIGN.md: what, source, units, signs
+        assert word in header, f"{name}: header lacks {word!r}"
+    assert '<compiler angle="radian"' in text
+    model = bundled.load_model(name)
+    for obj, count in ((mujoco.mjtObj.mjOBJ_JOINT, model.njnt), (mujoco.mjtObj.mjOBJ_ACTUATOR, model.nu),
+                       (mujoco.mjtObj.mjOBJ_CAMERA, model.ncam), (mujoco.mjtObj.mjOBJ_BODY, model.nbody)):
+        for i in range(1 if obj == mujoco.mjtObj.mjOBJ_BODY else 0, count):
+            assert mujoco.mj_id2name(model, obj, i), f"{name}: unnamed {obj.name} #{i}"
+    cams = {model.camera(i).name: model.cam_mode[i] for i in range(model.ncam)}
+    assert cams.get("follow") == mujoco.mjtCamLight.mjCAMLIGHT_TRACK  # follows the cart or airframe
+    assert all(model.actuator_ctrllimited), "every actuator has a ctrlrange"
+    assert not re.search(r"<!--[^>]*<(body|geom|joint)", text.split("-->", 1)[1]), "no commented-out XML"
