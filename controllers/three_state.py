@@ -36,7 +36,7 @@ def three_state(plant: LinearModel, *, z: float = SPEC["z"], omega_n: float = SP
 
     The gains match the characteristic polynomial of A - B C H on (theta, theta_dot, x_dot)
     to eq (33) (eq (36) is this match written out for the thesis's model). C defaults to the
-    thesis's choice -m1 l, read off the model as -1 / B[theta_dot] (B[theta_dot] = -1/(m1 l)
+    thesis's choice -m1 l, read off the model as 1 / B[theta_dot] (B[theta_dot] = -1/(m1 l)
     for a point bob), which makes the closed loop's numerator exactly s.
     """
     if min(z, omega_n, xi) <= 0:
@@ -45,7 +45,7 @@ def three_state(plant: LinearModel, *, z: float = SPEC["z"], omega_n: float = SP
     A, B = sub.A, sub.B[:, [0]]
     check_controllable(A, B, STATES)
     if C is None:
-        C = -1.0 / float(B[STATES.index("theta_dot"), 0])
+        C = 1.0 / float(B[STATES.index("theta_dot"), 0])
     target = target_polynomial(z, omega_n, xi)
     # Characteristic polynomial of A - B C H is affine in H: solve for the three gains.
     base = np.poly(A)

@@ -1,0 +1,32 @@
+"""LQR state feedback (beyond the documents): a user's first alternative to pole placement."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from invpend_mj.analytic import LinearModel
+
+from .checks import DesignError, check_controllable
+from .law import StateFeedback
+
+DEFAULT_Q = {"x": 1.0, "theta": 10.0, "x_dot": 0.1, "theta_dot": 0.1}
+"""Default state weights (per SI unit squared)."""
+DEFAULT_R = 0.01
+"""Default input weight, 1/N^2."""
+
+
+def lqr(plant: LinearModel, *, q: dict[str, float] | None = None, r: float = DEFAULT_R) -> StateFeedback:
+    """Return K minimising the integral of x'Qx + r u^2 (Q = diag(q) by state name); apply u = -K x."""
+    q = dict(DEFAULT_Q if q is None else q)
+    unknown = set(q) - set(plant.states)
+    if unknown:
+        raise DesignError(f"LQR weights for unknown states {sorted(unknown)}; states: {list(plant.states)}")
+    weights = np.array([q.get(s, 0.0) for s in plant.states])
+    if np.any(weights < 0) or r <= 0:
+        raise DesignError(f"LQR weights q = {q}, r = {r}: expected q >= 0 and r > 0")
+    check_controllable(plant.A, plant.B, plant.states)
+    K, _, _ = control.lqr(plant.A, plant.B[:, [0]], np.diag(weights), np.array([[r]]))
+    law = StateFeedback("lqr", plant.states, np.asarray(K)[0], law="u = -K x (LQR)",
+                        reference_unit="m", gains={"q": q, "r": r})
+    return law.with_poles(plant)

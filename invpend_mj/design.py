@@ -1,0 +1,181 @@
+"""Designs on a model, set beside its document's printed gains: what ``invpend design`` reports.
+
+For a bundled document model the design runs on the document's analytic model by default
+(``plant="analytic"``) or on the MJCF's linearisation (``plant="mujoco"``, the only choice
+for a user's MJCF); either way the closed-loop poles are reported on both models.
+"""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+
+from . import analytic, bundled, linearize
+from .controllers import DESIGNS, StateFeedback
+from .controllers.pd_aircraft import PRINTED as PD_PRINTED
+from .controllers.pole_placement import DOC_ORDER, PRINTED_K
+from .controllers.three_state import PRINTED_US, STATES as THREE_STATES
+from .controllers.three_state import from_thesis_units, law_from_gains
+from .conventions import reorder
+from .errors import InputError
+from .extract import find_cartpole
+from .params import DOC000, DOC000_NOZZLE_LIMIT_RAD, DOC000_THRUST_N, DOC001, DOC002
+
+DOCUMENT_PLANTS = {"vectored_nozzle_aircraft": DOC000, "cartpole_hamidi1973": DOC001,
+                   "cartpole_katupitiya": DOC002}
+"""Bundled model -> the parameters of the document it reproduces."""
+
+
+def relative_difference(printed: float, computed: float) -> float:
+    """Return (printed - computed) / |computed|."""
+    return (printed - computed) / abs(computed)
+
+
+def printed_comparison(controller: str, law: StateFeedback, plant: analytic.LinearModel) -> dict:
+    """Return the document's printed gains beside the computed ones, and what the printed ones give."""
+    if controller == "pd-aircraft":
+        g = law.gains
+        return {"P": {"printed": PD_PRINTED["P"], "computed": g["P_N_per_rad"], "unit": "N/rad",
+                      "rel_diff": relative_difference(PD_PRINTED["P"], g["P_N_per_rad"])},
+                "D": {"printed": PD_PRINTED["D"], "computed": g["D_Ns_per_rad"], "unit": "N s/rad",
+                      "rel_diff": relative_difference(PD_PRINTED["D"], g["D_Ns_per_rad"])}}
+    if controller == "three-state":
+        mine = law.gains["thesis_units"]
+        out = {k: {"printed": v, "computed": mine[k], "rel_diff": relative_difference(v, mine[k]),
+                   "unit": {"H1": "1/s^2", "H2": "1/s", "H3": "1/(ft s)", "C": "lbf s^2"}[k]}
+               for k, v in PRINTED_US.items()}
+        H, C = from_thesis_units(PRINTED_US)
+        printed_law = law_from_gains(plant, H, C)
+        sub = plant.subset(THREE_STATES)
+        Kp = np.array([printed_law.K[plant.states.index(s)] for s in THREE_STATES])
+        out["printed_closed_loop_polynomial"] = np.poly(sub.A - sub.B[:, [0]] @ Kp[None, :]).tolist()
+        out["printed_closed_loop_poles"] = np.sort_complex(np.linalg.eigvals(sub.A - sub.B[:, [0]] @ Kp[None, :])).tolist()
+        out["inconsistent"] = [k for k in PRINTED_US if abs(out[k]["rel_diff"]) > 1e-3]
+        return out
+    if controller == "pole-placement":
+        mine = reorder(law.K, law.states, DOC_ORDER)
+        printed = np.array(PRINTED_K)
+        A, B = reorder(plant.A, plant.states, DOC_ORDER), reorder(plant.B, plant.states, DOC_ORDER)
+        return {"K_doc_order": {"printed": printed.tolist(), "computed": mine.tolist(),
+                                "rel_diff": ((printed - mine) / np.abs(mine)).tolist(),
+                                "order": list(DOC_ORDER), "unit": "N per SI state unit"},
+                "printed_K_poles": np.sort_complex(np.linalg.eigvals(A - B @ printed[None, :])).tolist()}
+    return {}
+
+
+def force_limit(model: str, mj) -> float | None:
+    """Return the largest force the model's actuator can put on the cart, N (None if unknown)."""
+    if model == "vectored_nozzle_aircraft":
+        return DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD)
+    cart = find_cartpole(mj, model)
+    return None if cart.force_range is None else max(abs(v) for v in cart.force_range)
+
+
+def peak_force(law: StateFeedback, plant: analytic.LinearModel, *, theta0: float, duration: float = 10.0) -> float:
+    """Return max |u| of the linear closed loop from theta(0) = theta0 (rad), r = 0, over ``duration`` s."""
+    sys = law.closed_loop(plant)
+    x0 = np.zeros(sys.nstates)
+    x0[plant.states.index("theta")] = theta0
+    t = np.linspace(0.0, duration, 2001)
+    resp = control.initial_response(sys, T=t, X0=x0)
+    return float(np.abs(resp.outputs[-1]).max())
+
+
+def design(model: str, controller: str, *, plant: str = "analytic", slider: str | None = None,
+           hinge: str | None = None, theta0: float = math.radians(2.0), **options) -> dict:
+    """Design ``controller`` on ``model`` and return the report ``invpend design`` prints.
+
+    Keys: ``law`` (the StateFeedback), ``plant`` ("analytic" or "mujoco"), ``poles_analytic``
+    (None for a user's MJCF), ``poles_mujoco``, ``printed`` (document comparison),
+    ``peak_force_N`` from theta0 (rad) on the design model, ``force_limit_N``.
+    """
+    if controller not in DESIGNS:
+        raise InputError(f"--controller {controller}: unknown (known: {', '.join(DESIGNS)})")
+    if plant not in ("analytic", "mujoco"):
+        raise InputError(f"--plant {plant}: expected analytic or mujoco")
+    mj = bundled.load_model(model)
+    cart = find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
+    key = "hover" if any(mj.key(i).name == "hover" for i in range(mj.nkey)) else None
+    mujoco_lin = linearize.cartpole(mj, cart, key=key)
+    doc = DOCUMENT_PLANTS.get(model)
+    analytic_lin = analytic.state_space(doc) if doc is not None else None
+    if plant == "analytic" and analytic_lin is None:
+        raise InputError(f"{model}: not a document model, so there is no analytic design model; "
+                         f"use --plant mujoco")
+    design_model = analytic_lin if plant == "analytic" else mujoco_lin
+    law = DESIGNS[controller](design_model, **options)
+    return {
+        "model": model, "controller": controller, "plant": plant, "law": law,
+        "poles_analytic": None if analytic_lin is None else law.closed_loop_poles(analytic_lin).tolist(),
+        "poles_mujoco": law.closed_loop_poles(mujoco_lin).tolist(),
+        "printed": printed_comparison(controller, law, design_model) if doc is not None else {},
+        "peak_force_N": peak_force(law, design_model, theta0=theta0),
+        "theta0_rad": theta0, "force_limit_N": force_limit(model, mj),
+    }
+
+
+def design_model(model: str, plant: str, slider: str | None, hinge: str | None) -> analytic.LinearModel:
+    """Return the linear model a design on ``model`` runs on (see :func:`design`)."""
+    if plant == "analytic" and model in DOCUMENT_PLANTS:
+        return analytic.state_space(DOCUMENT_PLANTS[model])
+    mj = bundled.load_model(model)
+    cart = find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
+    key = "hover" if any(mj.key(i).name == "hover" for i in range(mj.nkey)) else None
+    return linearize.cartpole(mj, cart, key=key)
+
+
+def to_json(report: dict) -> dict:
+    """Return a design report with its law flattened to JSON-ready fields."""
+    law = report["law"]
+    out = {k: v for k, v in report.items() if k != "law"}
+    out.update({"law": law.law, "states": list(law.states), "K": law.K, "k_r": law.k_r,
+                "k_i": law.k_i, "integral_of": law.integral_of, "reference_unit": law.reference_unit,
+                "gains": law.gains, "poles_design": list(law.poles)})
+    return out
+
+
+def _poles(poles) -> str:
+    return ", ".join(f"{complex(p).real:.6g}{complex(p).imag:+.6g}j" if abs(complex(p).imag) > 1e-12
+                     else f"{complex(p).real:.6g}" for p in poles)
+
+
+def format_design(report: dict) -> str:
+    """Return a design report as text for the terminal."""
+    law = report["law"]
+    lines = [f"{report['controller']} on {report['model']} (designed on the {report['plant']} model)",
+             f"law: {law.law}", "gains:"]
+    for s, k in zip(law.states, law.K):
+        lines.append(f"  K[{s}] = {k:.6g}")
+    if law.k_r:
+        lines.append(f"  k_r = {law.k_r:.6g} N per {law.reference_unit}")
+    if law.k_i:
+        lines.append(f"  k_i = {law.k_i:.6g} (integral of {law.integral_of} error)")
+    for name, value in law.gains.items():
+        if isinstance(value, (int, float, np.floating)):
+            lines.append(f"  {name} = {float(value):.7g}")
+        elif isinstance(value, dict) and name == "thesis_units":
+            lines.append("  thesis units: " + ", ".join(f"{k} = {v:.6g}" for k, v in value.items()))
+    if report["poles_analytic"] is not None:
+        lines.append(f"closed-loop poles, analytic model: {_poles(report['poles_analytic'])}")
+    lines.append(f"closed-loop poles, MuJoCo linearisation: {_poles(report['poles_mujoco'])}")
+    for name, entry in report["printed"].items():
+        if isinstance(entry, dict) and "printed" in entry:
+            pr, co = entry["printed"], entry["computed"]
+            if isinstance(pr, list):
+                lines.append(f"printed {name} ({', '.join(entry['order'])}): {pr} vs computed "
+                             f"{[round(v, 4) for v in co]}, rel diff {[f'{d:+.2e}' for d in entry['rel_diff']]}")
+            else:
+                lines.append(f"printed {name} = {pr:g} {entry['unit']} vs computed {co:.7g}: rel diff {entry['rel_diff']:+.2e}")
+    if "printed_K_poles" in report["printed"]:
+        lines.append(f"poles the printed K places: {_poles(report['printed']['printed_K_poles'])}")
+    if "printed_closed_loop_polynomial" in report["printed"]:
+        c = report["printed"]["printed_closed_loop_polynomial"]
+        lines.append(f"printed gains give s^3 + {c[1]:.6g} s^2 + {c[2]:.6g} s + {c[3]:.6g} "
+                     f"(poles {_poles(report['printed']['printed_closed_loop_poles'])}); "
+                     f"inconsistent: {', '.join(report['printed']['inconsistent']) or 'none'}")
+    lines.append(f"peak |u| of the linear loop from theta0 = {report['theta0_rad']:.4g} rad: "
+                 f"{report['peak_force_N']:.4g} N (actuator limit "
+                 f"{'unknown' if report['force_limit_N'] is None else format(report['force_limit_N'], '.5g') + ' N'})")
+    return "\n".join(lines)
