@@ -97,7 +97,7 @@ def design(model: str, controller: str, *, plant: str = "analytic", slider: str 
         raise InputError(f"--plant {plant}: expected analytic or mujoco")
     mj = bundled.load_model(model)
     cart = find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
-    key = "hover" if any(mj.key(i).name == "hover" for i in range(mj.nkey)) else None
+    key = linearize.equilibrium_key(mj)
     mujoco_lin = linearize.cartpole(mj, cart, key=key)
     doc = DOCUMENT_PLANTS.get(model)
     analytic_lin = analytic.state_space(doc) if doc is not None else None
@@ -122,7 +122,7 @@ def design_model(model: str, plant: str, slider: str | None, hinge: str | None) 
         return analytic.state_space(DOCUMENT_PLANTS[model])
     mj = bundled.load_model(model)
     cart = find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
-    key = "hover" if any(mj.key(i).name == "hover" for i in range(mj.nkey)) else None
+    key = linearize.equilibrium_key(mj)
     return linearize.cartpole(mj, cart, key=key)
 
 

@@ -30,6 +30,11 @@ FORCE_STEP = 1.0
 """Finite-difference step for the force on the cart, N (qacc is affine in it)."""
 
 
+def equilibrium_key(model: mujoco.MjModel) -> str | None:
+    """Return "hover" if the model has that keyframe (the aircraft's thrust = weight), else None."""
+    return "hover" if any(model.key(i).name == "hover" for i in range(model.nkey)) else None
+
+
 def _equilibrium(model: mujoco.MjModel, key: str | None) -> mujoco.MjData:
     data = mujoco.MjData(model)
     if key is not None:

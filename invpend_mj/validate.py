@@ -54,7 +54,7 @@ def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None 
     path = bundled.model_path(model)
     mj = bundled.load_model(model)
     cart = find_cartpole(mj, str(path), slider=slider, hinge=hinge)
-    key = "hover" if any(mj.key(i).name == "hover" for i in range(mj.nkey)) else None
+    key = linearize.equilibrium_key(mj)
     an = analytic.state_space(cart.params)
     lin = linearize.cartpole(mj, cart, key=key)
     h = float(mj.opt.timestep)

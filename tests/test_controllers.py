@@ -19,8 +19,7 @@ from invpend_mj.params import DOC000, DOC001, DOC002
 
 def mujoco_model(name):
     mj = bundled.load_model(name)
-    key = "hover" if mj.nkey else None
-    return linearize.cartpole(mj, extract.find_cartpole(mj, name), key=key)
+    return linearize.cartpole(mj, extract.find_cartpole(mj, name), key=linearize.equilibrium_key(mj))
 
 
 def sorted_poles(A):
@@ -186,3 +185,32 @@ def test_design_cli_warns_when_the_force_exceeds_the_actuator(capsys, tmp_path):
     assert main(["design", "cartpole_katupitiya", "--controller", "root-locus-pd", "--png", str(png),
                  "--json", str(tmp_path / "d.json")]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_three_state_step_matches_python_control_feedback():
+    plant = analytic.state_space(DOC001)
+    law = three_state(plant)
+    t = np.linspace(0, 3, 601)
+    mine = control.step_response(law.closed_loop(plant), T=t).outputs[plant.states.index("theta")]
+    # Independent: the thesis's loop, Figure 5: plant theta/u times C, state feedback H in ss form.
+    sub = plant.subset(("theta", "theta_dot", "x_dot"))
+    H = np.array([[law.gains["H1_per_s2"], law.gains["H2_per_s"], law.gains["H3_per_ms"]]])
+    G = control.ss(sub.A, sub.B * law.gains["C_Ns2"], np.eye(3), np.zeros((3, 1)))
+    loop = control.feedback(G, control.ss([], [], [], H), sign=-1)
+    ref = control.step_response(loop, T=t).outputs[0]
+    assert_allclose(np.squeeze(mine), np.squeeze(ref), atol=1e-12)
+    # And eq (35) itself: theta/r = s / ((s+5)(s^2+12s+100)).
+    eq35 = control.step_response(control.tf([1, 0], np.polymul([1, 5], [1, 12, 100])), T=t).outputs
+    assert_allclose(np.squeeze(mine), np.squeeze(eq35), atol=1e-9)
+
+
+def test_pole_placement_step_matches_python_control_feedback():
+    plant = analytic.state_space(DOC002)
+    law = pole_placement(plant, setpoint_state="x")
+    t = np.linspace(0, 8, 801)
+    mine = control.step_response(law.closed_loop(plant), T=t).outputs[plant.states.index("x")]
+    # Independent: plant with state outputs, static gain K in python-control's feedback, r scaled.
+    G = control.ss(plant.A, plant.B, np.eye(4), np.zeros((4, 1)))
+    loop = control.feedback(G, control.ss([], [], [], law.K[None, :])) * law.k_r
+    ref = control.step_response(loop, T=t).outputs[plant.states.index("x")]
+    assert_allclose(np.squeeze(mine), np.squeeze(ref), atol=1e-12)
