@@ -104,7 +104,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
             raise InputError("--png draws the root locus of root-locus-pd / root-locus-pid")
         from .files import write_atomic
         from .controllers import root_locus_pd, root_locus_pid
-        lin = design.design_model(args.model, args.plant, args.slider, args.hinge)
+        lin = report["design_model"]
         laws = [root_locus_pd(lin), root_locus_pid(lin)]
         write_atomic(args.png, lambda tmp: plot_root_locus(lin, laws, tmp))
         print(f"wrote {args.png}")

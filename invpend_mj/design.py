@@ -87,7 +87,8 @@ def design(model: str, controller: str, *, plant: str = "analytic", slider: str 
            hinge: str | None = None, theta0: float = math.radians(2.0), **options) -> dict:
     """Design ``controller`` on ``model`` and return the report ``invpend design`` prints.
 
-    Keys: ``law`` (the StateFeedback), ``plant`` ("analytic" or "mujoco"), ``poles_analytic``
+    Keys: ``law`` (the StateFeedback), ``plant`` ("analytic" or "mujoco"), ``design_model``
+    (the LinearModel the design ran on), ``poles_analytic``
     (None for a user's MJCF), ``poles_mujoco``, ``printed`` (document comparison),
     ``peak_force_N`` from theta0 (rad) on the design model, ``force_limit_N``.
     """
@@ -108,6 +109,7 @@ def design(model: str, controller: str, *, plant: str = "analytic", slider: str 
     law = DESIGNS[controller](design_model, **options)
     return {
         "model": model, "controller": controller, "plant": plant, "law": law,
+        "design_model": design_model,
         "poles_analytic": None if analytic_lin is None else law.closed_loop_poles(analytic_lin).tolist(),
         "poles_mujoco": law.closed_loop_poles(mujoco_lin).tolist(),
         "printed": printed_comparison(controller, law, design_model) if doc is not None else {},
@@ -116,20 +118,10 @@ def design(model: str, controller: str, *, plant: str = "analytic", slider: str 
     }
 
 
-def design_model(model: str, plant: str, slider: str | None, hinge: str | None) -> analytic.LinearModel:
-    """Return the linear model a design on ``model`` runs on (see :func:`design`)."""
-    if plant == "analytic" and model in DOCUMENT_PLANTS:
-        return analytic.state_space(DOCUMENT_PLANTS[model])
-    mj = bundled.load_model(model)
-    cart = find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
-    key = linearize.equilibrium_key(mj)
-    return linearize.cartpole(mj, cart, key=key)
-
-
 def to_json(report: dict) -> dict:
     """Return a design report with its law flattened to JSON-ready fields."""
     law = report["law"]
-    out = {k: v for k, v in report.items() if k != "law"}
+    out = {k: v for k, v in report.items() if k not in ("law", "design_model")}
     out.update({"law": law.law, "states": list(law.states), "K": law.K, "k_r": law.k_r,
                 "k_i": law.k_i, "integral_of": law.integral_of, "reference_unit": law.reference_unit,
                 "gains": law.gains, "poles_design": list(law.poles)})
