@@ -67,13 +67,20 @@ def settling_estimate(omega_z: float) -> float:
     return 7.0 / omega_z
 
 
+_ONE = np.empty(1)  # scratch for the scalar path (a per-step call in a run's loop)
+
+
 def nozzle_setpoint(Z: np.ndarray | float, thrust: float = DOC000_THRUST_N,
                     limit: float = DOC000_NOZZLE_LIMIT_RAD) -> np.ndarray | float:
     """Return the nozzle angle setpoint phi = asin(Z/T), rad, clipped to +-limit.
 
     Z: lateral force, N, along +x (any shape); T: thrust, N. The engine enforces the rate
     limit (models/vectored_nozzle_aircraft.xml); |Z| >= T sin(limit) = 50932 N saturates.
+    A float goes through a 1-element array: numpy's array arcsin can differ from its scalar
+    one in the last bit, and batched runs (arrays) must equal one-by-one runs bit for bit.
     """
-    ratio = np.clip(np.asarray(Z, dtype=float) / thrust, -1.0, 1.0)
-    phi = np.clip(np.arcsin(ratio), -limit, limit)
-    return float(phi) if np.ndim(phi) == 0 else phi
+    if isinstance(Z, (int, float)):  # min/max select exactly as np.clip does
+        _ONE[0] = min(max(float(Z) / thrust, -1.0), 1.0)
+        phi = float(np.arcsin(_ONE, out=_ONE)[0])
+        return min(max(phi, -limit), limit)
+    return np.clip(np.arcsin(np.clip(np.asarray(Z, dtype=float) / thrust, -1.0, 1.0)), -limit, limit)

@@ -8,13 +8,14 @@ them) or a path to any MJCF file, and turn every way loading can fail into a
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from importlib import resources
 from pathlib import Path
 
 import mujoco
 
-from .errors import ModelError
+from .errors import InputError, ModelError
 
 BUNDLED: dict[str, str] = {
     "cartpole_katupitiya": "doc 002 cart-pendulum, M = 2 kg, m = 0.1 kg point mass, l = 0.5 m, no friction",
@@ -25,6 +26,9 @@ BUNDLED: dict[str, str] = {
 """Bundled model name -> one-line description."""
 
 NOZZLE_MODES = ("servo", "ideal")
+IDEAL_BETA = 1e3
+"""Ideal nozzle: implicit damping per step, kv h / J (see :func:`load_spec`)."""
+NOZZLE_LIMITS = ("position_rate", "position", "none")
 RATE_LIMITERS = ("native", "plugin")
 
 
@@ -45,7 +49,8 @@ def model_path(model: str) -> Path:
     return path
 
 
-def load_spec(model: str, *, nozzle: str = "servo") -> mujoco.MjSpec:
+def load_spec(model: str, *, nozzle: str = "servo", limits: str = "position_rate",
+              timestep: float | None = None) -> mujoco.MjSpec:
     """Parse a bundled model or an MJCF file into an MjSpec, with the nozzle switch applied.
 
     Parameters
@@ -57,8 +62,19 @@ def load_spec(model: str, *, nozzle: str = "servo") -> mujoco.MjSpec:
         written). "ideal": the paper's simulation assumption ("nozzle dynamic replaced by
         step function"): the nozzle angle follows the rate-limited setpoint within one time
         step. Done by making the same pid element deadbeat for the model's timestep h
-        under the implicitfast integrator: kv = 1e6 J / h, kp = kv / h, actearly; the
-        nozzle then lags its setpoint by about 1e-6 of one step's motion.
+        under the implicitfast integrator: kv = beta J / h, kp = kv / h, actearly, beta =
+        min(IDEAL_BETA, 1e9 h^2 / s^2); the nozzle then lags its setpoint by about 1/beta of
+        one step's motion, and a jump of the whole +-90 deg range in one step keeps qacc =
+        beta/h^2 * pi below MuJoCo's 1e10 instability threshold.
+    limits
+        The nozzle's limits (the region-of-attraction cases of doc 000's conclusion):
+        "position_rate" (the file as written: +-20 deg and 60 deg/s), "position" (+-20 deg;
+        slewmax raised to the whole setpoint range per step, so the rate limit cannot bind
+        while the activation state stays), "none" (also the setpoint range and joint range
+        widened to +-90 deg; the lateral force is then bounded only by the thrust).
+    timestep
+        Physics timestep, s, in place of the file's (None: keep it); the ideal nozzle and
+        the "position"/"none" slew are set for it.
     """
     path = model_path(model)
     try:
@@ -67,10 +83,25 @@ def load_spec(model: str, *, nozzle: str = "servo") -> mujoco.MjSpec:
         raise ModelError(f"{path}: cannot parse MJCF: {_one_line(exc)}") from None
     if nozzle not in NOZZLE_MODES:
         raise ModelError(f"nozzle = {nozzle!r}: expected one of {', '.join(NOZZLE_MODES)}")
+    if timestep is not None:
+        if not (math.isfinite(timestep) and timestep > 0):
+            raise InputError(f"--dt-s {timestep}: expected a positive finite timestep in s")
+        spec.option.timestep = timestep
+    if limits not in NOZZLE_LIMITS:
+        raise ModelError(f"limits = {limits!r}: expected one of {', '.join(NOZZLE_LIMITS)}")
+    if limits != "position_rate":
+        actuator = _nozzle_actuator(spec, path)
+        if limits == "none":
+            half = math.pi / 2
+            actuator.ctrlrange = [-half, half]
+            spec.joint(actuator.target).range = [-half, half]
+        lo, hi = actuator.ctrlrange
+        actuator.dynprm[1] = (hi - lo) / spec.option.timestep
     if nozzle == "ideal":
         actuator = _nozzle_actuator(spec, path)
         h = spec.option.timestep
-        kv = 1e6 * spec.joint(actuator.target).armature / h
+        beta = min(IDEAL_BETA, 1e9 * h * h)
+        kv = beta * spec.joint(actuator.target).armature / h
         actuator.biasprm[1], actuator.biasprm[2] = -kv / h, -kv
         actuator.actearly = True
     return spec
@@ -84,12 +115,13 @@ def compile_spec(spec: mujoco.MjSpec, source: str | Path) -> mujoco.MjModel:
         raise ModelError(f"{source}: MuJoCo cannot compile it: {_one_line(exc)}") from None
 
 
-def load_model(model: str, *, nozzle: str = "servo", rate_limiter: str = "native") -> mujoco.MjModel:
+def load_model(model: str, *, nozzle: str = "servo", limits: str = "position_rate",
+               rate_limiter: str = "native") -> mujoco.MjModel:
     """Load and compile a bundled model or an MJCF file.
 
     Parameters
     ----------
-    model, nozzle
+    model, nozzle, limits
         As for :func:`load_spec`.
     rate_limiter
         "native": MuJoCo 4's pid element with slewmax (the file as written). "plugin": the
@@ -103,8 +135,11 @@ def load_model(model: str, *, nozzle: str = "servo", rate_limiter: str = "native
     if rate_limiter == "plugin" and nozzle == "ideal":
         raise ModelError("nozzle = 'ideal' needs rate_limiter = 'native': the plugin's kd is not "
                          "in the implicit integrators' derivatives, so a deadbeat nozzle diverges")
+    if rate_limiter == "plugin" and limits != "position_rate":
+        raise ModelError(f"limits = {limits!r} needs rate_limiter = 'native' (the plugin form "
+                         f"keeps the file's limits)")
     path = model_path(model)
-    native = compile_spec(load_spec(model, nozzle=nozzle), path)
+    native = compile_spec(load_spec(model, nozzle=nozzle, limits=limits), path)
     if rate_limiter == "native":
         return native
     i = native.actuator("nozzle").id  # pid: dynprm = (imax, slewmax, 0)

@@ -120,6 +120,22 @@ def cartpole(model: mujoco.MjModel, cart: CartPole, *, key: str | None = None) -
                       input_joint=cart.slider, key=key)
 
 
+def push_column(model: mujoco.MjModel, cart: CartPole, body: int, *, key: str | None = None) -> np.ndarray:
+    """Return the (4,) input column, in STATES, of a horizontal force (N, +x) at ``body``'s centre of mass.
+
+    qacc = M^-1 J^T e_x about the equilibrium, J the Jacobian of the body's centre of mass;
+    for the cart body this is the column B of u.
+    """
+    data = _equilibrium(model, key)
+    mujoco.mj_forward(model, data)
+    jacp = np.zeros((3, model.nv))
+    mujoco.mj_jac(model, data, jacp, None, data.xipos[body], body)
+    qacc = _qacc(model, data, data.qpos.copy(), data.qvel.copy(), FORCE_STEP * jacp[0]) - \
+        _qacc(model, data, data.qpos.copy(), data.qvel.copy(), -FORCE_STEP * jacp[0])
+    dofs = _dofs(model, [cart.slider, cart.hinge])
+    return np.concatenate([[0.0, 0.0], qacc[dofs] * np.array([1.0, cart.theta_sign]) / (2 * FORCE_STEP)])
+
+
 @dataclass(frozen=True)
 class DiscreteModel:
     """Discrete-time model x[k+1] = Ad x[k] + Bd ctrl[k] from ``mjd_transitionFD``.

@@ -61,8 +61,8 @@ def test_position_limit_holds_for_any_command():
 def test_ideal_nozzle_follows_its_rate_limited_setpoint():
     _, act, phi, _ = run_nozzle(lambda t: math.radians(20) * math.copysign(1, math.sin(3 * t)),
                                 steps=3000, nozzle="ideal")
-    # Deadbeat pid: lag ~1e-6 of one step's motion (60 deg/s * 1 ms = 1e-3 rad).
-    assert np.abs(act - phi).max() < 1e-8
+    # Deadbeat pid: lag ~1/IDEAL_BETA = 1e-3 of one step's motion (60 deg/s * 1 ms = 1e-3 rad).
+    assert np.abs(act - phi).max() < 2e-6
 
 
 def test_plugin_rate_limiter_gives_the_same_nozzle_trajectory():

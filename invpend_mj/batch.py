@@ -1,0 +1,136 @@
+"""Many closed-loop runs at once on ``mujoco.batch`` (MuJoCo's thread pool), the law in numpy.
+
+Each simulation starts from its own initial state (and may run its own model variant, through
+``Batch.set_models``); every control period the law is evaluated for all simulations at once
+with the same operations, in the same order, as :func:`invpend_mj.simulate.run`
+(``simulate.law_force``, ``Plant.ctrl``), so a batched run equals the one-by-one runs bit for
+bit. A simulation that falls (|theta| within 1 deg of the hinge's range) stops stepping.
+No noise or pushes here: a batch sweeps initial states, models or gains.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from mujoco import batch
+
+from .controllers import StateFeedback
+from .conventions import STATES
+from .plant import Plant
+from .signals import Reference
+from .simulate import control_steps, law_force, law_gains
+
+
+@dataclass
+class BatchResult:
+    """Outcome of each simulation of a batch.
+
+    Attributes
+    ----------
+    final : numpy.ndarray
+        (nsim x 4) state in STATES at the end (or when it fell).
+    fell : numpy.ndarray
+        (nsim,) bool: stopped because |theta| reached the fall limit.
+    fell_time : numpy.ndarray
+        (nsim,) time of the fall, s (nan if it did not fall).
+    tail_max_abs_theta : numpy.ndarray
+        (nsim,) max |theta| over the last ``tail`` s of the run, rad (inf if it fell).
+    steps : int
+        Physics steps per simulation.
+    """
+
+    final: np.ndarray
+    fell: np.ndarray
+    fell_time: np.ndarray
+    tail_max_abs_theta: np.ndarray
+    steps: int
+
+
+def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback, initial: np.ndarray, *,
+              duration: float, reference: Reference = Reference(), control_period: float | None = None,
+              tail: float = 1.0, nthread: int | None = None,
+              progress: Callable[[float], None] | None = None) -> BatchResult:
+    """Run ``law`` from each row of ``initial`` and return every simulation's outcome.
+
+    Parameters
+    ----------
+    plant
+        One Plant for all simulations, or one per simulation (model variants of the same
+        sizes and addresses, e.g. the nozzle-limit cases; run through ``Batch.set_models``).
+    initial
+        (nsim x 4) initial states in STATES order, SI units, added to the keyframe's.
+    duration, reference, control_period
+        As for :class:`invpend_mj.simulate.RunConfig`.
+    tail
+        Length of the final window over which ``tail_max_abs_theta`` is taken, s.
+    nthread
+        Threads of the batch (default: the CPUs of this machine).
+    """
+    plants = list(plant) if isinstance(plant, Sequence) else [plant]
+    p0 = plants[0]
+    initial = np.atleast_2d(np.asarray(initial, dtype=float))
+    nsim = len(initial)
+    model = p0.model
+    h = model.opt.timestep
+    nc = control_steps(control_period, h)
+    n = round(duration / h)
+    b = batch.Batch(model, nsim=nsim, nthread=nthread or os.cpu_count() or 1)
+    if len(plants) > 1:
+        b.set_models([p.model for p in plants])
+    b.reset(keyframe=p0.key) if p0.key is not None else b.reset()
+    qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+    ix, ith, vx, vth, sgn = p0.qpos_x, p0.qpos_theta, p0.dof_x, p0.dof_theta, p0.theta_sign
+    qpos[:, ix] += initial[:, 0]
+    qpos[:, ith] += sgn * initial[:, 1]
+    qvel[:, vx] += initial[:, 2]
+    qvel[:, vth] += sgn * initial[:, 3]
+    limit = (np.array([p.nozzle_limit for p in plants]) if len(plants) > 1 else p0.nozzle_limit)
+    gains, k_r, k_i = law_gains(law), float(law.k_r), float(law.k_i)
+    i_int = STATES.index(law.integral_of) if law.integral_of else 0
+    tc = nc * h
+    r_control = reference(np.arange(n // nc + 1) * tc)
+    xi = np.zeros(nsim)
+    active = np.ones(nsim, dtype=bool)
+    fell_time = np.full(nsim, math.nan)
+    tail_max = np.zeros(nsim)
+    tail_start = n - round(tail / h)
+    fall = p0.fall_limit
+    j = 0
+    for k in range(n):
+        if k % nc == 0:
+            x, th, xd, thd = qpos[:, ix], sgn * qpos[:, ith], qvel[:, vx], sgn * qvel[:, vth]
+            r = r_control[j]
+            u = law_force(gains, k_r, k_i, x, th, xd, thd, r, xi)
+            xi += tc * (r - (x, th, xd, thd)[i_int])
+            ctrl[:, p0.actuator] = (p0.ctrl(u) if p0.drive == "force"
+                                    else _nozzle(p0, u, limit))
+            j += 1
+        if active.all():
+            b.step()
+        else:
+            b.step(active)
+        th_abs = np.abs(qpos[:, ith])
+        newly = active & ~(th_abs < fall)
+        if newly.any():
+            fell_time[newly] = (k + 1) * h
+            active &= ~newly
+            if not active.any():
+                break
+        if k + 1 >= tail_start:
+            np.maximum(tail_max, th_abs, out=tail_max)
+        if progress is not None and (k + 1) % 1000 == 0:
+            progress((k + 1) / n)
+    fell = ~np.isnan(fell_time)
+    tail_max[fell] = math.inf
+    final = np.column_stack([qpos[:, ix], sgn * qpos[:, ith], qvel[:, vx], sgn * qvel[:, vth]])
+    return BatchResult(final, fell, fell_time, tail_max, n)
+
+
+def _nozzle(plant: Plant, u: np.ndarray, limit) -> np.ndarray:
+    from .controllers.pd_aircraft import nozzle_setpoint
+
+    return nozzle_setpoint(u, plant.thrust, limit)

@@ -1,0 +1,281 @@
+"""MCAP logs of runs (DESIGN.md, "MCAP logs"): a bulk writer and a reader.
+
+Encoding: each topic is a ROS 1 message definition of flat ``float64`` fields ("ros1msg"
+schema, "ros1" message encoding), which Foxglove's Plot panel reads field by field. ROS 1
+rather than ROS 2: ROS 2 field names must be lower case, and the field names carry their
+units (``u_cmd_N``). A ROS 1 message of n float64s is exactly 8 n little-endian bytes, so a
+whole block of samples is encoded at once with a numpy structured array: one message per sample
+per topic, ``log_time`` = ``publish_time`` = simulation time in ns, without a Python call
+per message (the ``mcap`` package's writer costs about 3.6 us per message, more than a
+physics step). Records follow the MCAP specification: one chunk per flush (every
+``flush_every`` s of simulated time) with its message indexes, the file flushed after each;
+``close`` writes the summary (schemas, channels, statistics, chunk, attachment and metadata
+indexes), the summary offsets and the footer.
+
+The writer writes ``FILE.part`` and renames it to ``FILE`` when closed; a run killed part-way
+leaves ``FILE.part`` holding every chunk flushed so far, which :func:`read_log` reads without
+its summary.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import struct
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .files import check_writable
+
+MAGIC = b"\x89MCAP0\r\n"
+_OP = {"header": 0x01, "footer": 0x02, "schema": 0x03, "channel": 0x04, "message": 0x05,
+       "chunk": 0x06, "message_index": 0x07, "chunk_index": 0x08, "attachment": 0x09,
+       "attachment_index": 0x0A, "statistics": 0x0B, "metadata": 0x0C, "metadata_index": 0x0D,
+       "summary_offset": 0x0E, "data_end": 0x0F}
+_MESSAGE_FIXED = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log and publish time
+
+
+def _s(text: str) -> bytes:
+    b = text.encode()
+    return struct.pack("<I", len(b)) + b
+
+
+def _map(pairs: dict, key=_s, value=_s) -> bytes:
+    body = b"".join(key(k) + value(v) for k, v in pairs.items())
+    return struct.pack("<I", len(body)) + body
+
+
+def _record(op: str, body: bytes) -> bytes:
+    return struct.pack("<BQ", _OP[op], len(body)) + body
+
+
+def message_definition(fields: tuple[str, ...]) -> str:
+    """Return the ros1msg definition of a topic of float64 fields."""
+    return "\n".join(f"float64 {f}" for f in fields)
+
+
+class McapWriter:
+    """Write record blocks of a run as MCAP messages on topics of named float64 fields.
+
+    Parameters
+    ----------
+    path
+        Output file; written as ``path.part`` and renamed by :meth:`close`.
+    columns
+        Names of the columns of the blocks given to :meth:`write`; must include "t_s".
+    topics
+        Topic -> the columns it carries (e.g. "/state" -> ("t_s", "x_m", ...)).
+    metadata
+        Name -> (key -> value) string maps, written as MCAP Metadata records ("run").
+    attachments
+        (name, media type, bytes) written as MCAP Attachments (the compiled MJCF).
+    """
+
+    def __init__(self, path: str | Path, *, columns: tuple[str, ...], topics: dict[str, tuple[str, ...]],
+                 metadata: dict[str, dict[str, str]] | None = None,
+                 attachments: list[tuple[str, str, bytes]] = (), library: str = "invpend-mj"):
+        self.path = check_writable(path)
+        self.part = self.path.with_name(self.path.name + ".part")
+        missing = {c for fields in topics.values() for c in fields} - set(columns)
+        if missing:
+            raise ValueError(f"topic fields {sorted(missing)} are not record columns")
+        self._t = columns.index("t_s")
+        self._topics = [(i + 1, topic, [columns.index(c) for c in fields], fields)
+                        for i, (topic, fields) in enumerate(topics.items())]
+        self._file = open(self.part, "wb")
+        self._pos = 0
+        self._schemas, self._channels = [], []
+        self._chunk_index, self._attachment_index, self._metadata_index = [], [], []
+        self._counts = {cid: 0 for cid, *_ in self._topics}
+        self._start_ns, self._end_ns = None, 0
+        self._write(MAGIC + _record("header", _s("") + _s(library)))
+        for cid, topic, _, fields in self._topics:
+            schema = _record("schema", struct.pack("<H", cid) + _s(f"invpend_mj/{topic.strip('/').capitalize()}")
+                             + _s("ros1msg") + _s(message_definition(fields)))
+            channel = _record("channel", struct.pack("<HH", cid, cid) + _s(topic) + _s("ros1") + _map({}))
+            self._schemas.append(schema)
+            self._channels.append(channel)
+            self._write(schema + channel)
+        for name, pairs in (metadata or {}).items():
+            rec = _record("metadata", _s(name) + _map(pairs))
+            self._metadata_index.append(_record("metadata_index", struct.pack("<QQ", self._pos, len(rec)) + _s(name)))
+            self._write(rec)
+        for name, media_type, data in attachments:
+            body = struct.pack("<QQ", 0, 0) + _s(name) + _s(media_type) + struct.pack("<Q", len(data)) + data
+            rec = _record("attachment", body + struct.pack("<I", zlib.crc32(body)))
+            self._attachment_index.append(_record(
+                "attachment_index", struct.pack("<QQQQQ", self._pos, len(rec), 0, 0, len(data))
+                + _s(name) + _s(media_type)))
+            self._write(rec)
+        self._file.flush()
+
+    def _write(self, b: bytes) -> None:
+        self._file.write(b)
+        self._pos += len(b)
+
+    def write(self, block: np.ndarray) -> None:
+        """Write a (rows x columns) block as one chunk: one message per row per topic; flush."""
+        if len(block) == 0:
+            return
+        ns = np.round(block[:, self._t] * 1e9).astype("<u8")
+        records, indexes = io.BytesIO(), []
+        offset = 0
+        for cid, _, cols, fields in self._topics:
+            n, size = len(block), 8 * len(fields)
+            msg = np.empty(n, dtype=np.dtype([("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"),
+                                              ("log", "<u8"), ("pub", "<u8"), ("f", "<f8", (len(fields),))]))
+            msg["op"], msg["len"], msg["ch"] = _OP["message"], _MESSAGE_FIXED - 9 + size, cid
+            msg["seq"] = (np.arange(n) + self._counts[cid]) & 0xFFFFFFFF
+            msg["log"] = msg["pub"] = ns
+            msg["f"] = block[:, cols]
+            index = np.empty(n, dtype=np.dtype([("t", "<u8"), ("o", "<u8")]))
+            index["t"], index["o"] = ns, offset + np.arange(n, dtype="<u8") * (_MESSAGE_FIXED + size)
+            records.write(msg.tobytes())
+            offset += n * (_MESSAGE_FIXED + size)
+            indexes.append((cid, index.tobytes()))
+            self._counts[cid] += n
+        data = records.getvalue()
+        t0, t1 = int(ns[0]), int(ns[-1])
+        self._start_ns = t0 if self._start_ns is None else self._start_ns
+        self._end_ns = t1
+        chunk = _record("chunk", struct.pack("<QQQI", t0, t1, len(data), zlib.crc32(data)) + _s("")
+                        + struct.pack("<Q", len(data)) + data)
+        chunk_start = self._pos
+        self._write(chunk)
+        index_start, index_offsets = self._pos, {}
+        for cid, index in indexes:
+            index_offsets[cid] = self._pos
+            self._write(_record("message_index", struct.pack("<H", cid) + struct.pack("<I", len(index)) + index))
+        self._chunk_index.append(_record("chunk_index", struct.pack("<QQQQ", t0, t1, chunk_start, len(chunk))
+                                         + _map(index_offsets, key=lambda k: struct.pack("<H", k),
+                                                value=lambda v: struct.pack("<Q", v))
+                                         + struct.pack("<Q", self._pos - index_start) + _s("")
+                                         + struct.pack("<QQ", len(data), len(data))))
+        self._file.flush()
+
+    def close(self) -> Path:
+        """Write the summary and footer, close, and rename ``FILE.part`` to ``FILE``."""
+        self._write(_record("data_end", struct.pack("<I", 0)))
+        summary_start = self._pos
+        groups = []
+        stats = _record("statistics", struct.pack("<QHIIII", sum(self._counts.values()), len(self._schemas),
+                                                  len(self._channels), len(self._attachment_index),
+                                                  len(self._metadata_index), len(self._chunk_index))
+                        + struct.pack("<QQ", self._start_ns or 0, self._end_ns)
+                        + _map(self._counts, key=lambda k: struct.pack("<H", k), value=lambda v: struct.pack("<Q", v)))
+        summary = io.BytesIO()
+        for op, recs in (("schema", self._schemas), ("channel", self._channels), ("statistics", [stats]),
+                         ("chunk_index", self._chunk_index), ("attachment_index", self._attachment_index),
+                         ("metadata_index", self._metadata_index)):
+            if recs:
+                groups.append((op, summary_start + summary.tell(), sum(map(len, recs))))
+                summary.write(b"".join(recs))
+        offsets_start = summary_start + summary.tell()
+        for op, start, length in groups:
+            summary.write(_record("summary_offset", struct.pack("<BQQ", _OP[op], start, length)))
+        footer_head = struct.pack("<BQ", _OP["footer"], 8 + 8 + 4) + struct.pack("<QQ", summary_start, offsets_start)
+        body = summary.getvalue() + footer_head
+        self._write(body + struct.pack("<I", zlib.crc32(body)) + MAGIC)
+        self._file.close()
+        os.replace(self.part, self.path)
+        return self.path
+
+    def abort(self) -> None:
+        """Close and delete the partial file (a run that failed with an error)."""
+        self._file.close()
+        self.part.unlink(missing_ok=True)
+
+    def __enter__(self) -> "McapWriter":
+        return self
+
+    def __exit__(self, kind, value, tb) -> None:
+        if kind is None:
+            self.close()
+        else:
+            self.abort()
+
+
+@dataclass
+class Log:
+    """What a log holds: per-topic arrays, the metadata, the attachments, and whether it was complete.
+
+    ``topics[topic][field]`` is the (messages,) float64 array of a field, in log-time order;
+    ``log_time_ns[topic]`` the messages' log times.
+    """
+
+    topics: dict[str, dict[str, np.ndarray]]
+    log_time_ns: dict[str, np.ndarray]
+    metadata: dict[str, dict[str, str]]
+    attachments: dict[str, bytes]
+    complete: bool
+
+
+def read_log(path: str | Path) -> Log:
+    """Read an invpend MCAP log (or the ``.part`` of a killed run) into arrays.
+
+    A complete file is read through its summary by the ``mcap`` package's reader; a file
+    without one (truncated) is streamed record by record up to its last whole record.
+    """
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+    from mcap.records import Attachment, Channel, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such log file")
+    schemas, channels, messages = {}, {}, {}
+    metadata, attachments, complete = {}, {}, True
+    with open(path, "rb") as f:
+        if f.read(len(MAGIC)) != MAGIC:
+            raise InputError(f"{path}: not an MCAP file (no MCAP magic at its start)")
+        f.seek(0)
+        try:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            if summary is None:
+                raise McapError("no summary")
+            schemas, channels = dict(summary.schemas), dict(summary.channels)
+            for _, channel, message in reader.iter_messages(log_time_order=True):
+                messages.setdefault(channel.id, []).append((message.log_time, message.data))
+            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+            attachments = {a.name: a.data for a in reader.iter_attachments()}
+        except (McapError, struct.error, EOFError, ValueError):
+            complete = False
+            schemas, channels, messages, metadata, attachments = {}, {}, {}, {}, {}
+            f.seek(0)
+            try:
+                for record in StreamReader(f, skip_magic=False, emit_chunks=False).records:
+                    if isinstance(record, Schema):
+                        schemas[record.id] = record
+                    elif isinstance(record, Channel):
+                        channels[record.id] = record
+                    elif isinstance(record, Message):
+                        messages.setdefault(record.channel_id, []).append((record.log_time, record.data))
+                    elif isinstance(record, Metadata):
+                        metadata[record.name] = dict(record.metadata)
+                    elif isinstance(record, Attachment):
+                        attachments[record.name] = record.data
+            except (McapError, struct.error, EOFError, ValueError):
+                pass  # the truncated tail: keep every whole record before it
+    topics, times = {}, {}
+    for cid, channel in channels.items():
+        fields = [line.split()[1] for line in schemas[channel.schema_id].data.decode().splitlines() if line.strip()]
+        rows = sorted(messages.get(cid, []), key=lambda m: m[0])
+        payload = b"".join(d for _, d in rows)
+        values = np.frombuffer(payload, dtype="<f8").reshape(len(rows), len(fields))
+        topics[channel.topic] = {name: values[:, i].copy() for i, name in enumerate(fields)}
+        times[channel.topic] = np.array([t for t, _ in rows], dtype=np.uint64)
+    return Log(topics, times, metadata, attachments, complete)
+
+
+def run_metadata(**fields) -> dict[str, str]:
+    """Return a metadata map with each value as JSON text (numbers, lists, dicts keep their structure)."""
+    from .files import to_jsonable
+
+    return {k: v if isinstance(v, str) else json.dumps(to_jsonable(v)) for k, v in fields.items()}

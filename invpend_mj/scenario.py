@@ -1,0 +1,156 @@
+"""A scenario: model + design + run configuration, executed with its log, linear twin and summary.
+
+This is what ``invpend run`` and ``invpend reproduce`` execute: design the law on the
+document's analytic model (or the MJCF's linearisation for a user's file), run it on the
+MuJoCo plant, optionally write the MCAP log as it runs, run the linear twin, summarise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import control
+import mcap
+import mujoco
+import numpy as np
+
+from . import __version__, analytic, design, linearize, mcaplog, metrics, simulate
+from .controllers import StateFeedback
+from .errors import InputError
+from .extract import find_cartpole
+from .plant import FREE_FLIGHT_JOINTS, Plant, load_plant
+from .simulate import RunConfig, RunResult
+from .twin import twin_response
+
+DESIGNED_ON = {"vectored_nozzle_aircraft_free": "vectored_nozzle_aircraft"}
+"""Models whose law is designed on another (the free airframe flies doc 000's pendulum design)."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop run to execute.
+
+    Attributes
+    ----------
+    model : str
+        Bundled model name or MJCF path.
+    controller : str
+        Design name (``controllers.DESIGNS``).
+    options : dict
+        Keyword options of the design (poles, omega_z, setpoint_state, ...).
+    nozzle, limits : str
+        Aircraft switches (``bundled.load_spec``).
+    timestep : float or None
+        Physics timestep, s (None: the model's).
+    config : RunConfig
+        Duration, initial state, reference, pushes, noise, control period.
+    law : StateFeedback or None
+        A law to run instead of designing one (e.g. a document's printed gains).
+    """
+
+    model: str
+    controller: str
+    options: dict = field(default_factory=dict)
+    nozzle: str = "servo"
+    limits: str = "position_rate"
+    timestep: float | None = None
+    config: RunConfig = field(default_factory=RunConfig)
+    law: StateFeedback | None = None
+
+
+@dataclass
+class Outcome:
+    """What executing a scenario gives: the plant, law, record, twin (or None) and summary."""
+
+    plant: Plant
+    law: StateFeedback
+    result: RunResult
+    twin: dict[str, np.ndarray] | None
+    summary: dict
+
+
+def design_law(model: str, controller: str, options: dict) -> StateFeedback:
+    """Design ``controller`` for ``model``: on its document's analytic model when it has one."""
+    target = DESIGNED_ON.get(model, model)
+    plant = "analytic" if target in design.DOCUMENT_PLANTS else "mujoco"
+    return design.design(target, controller, plant=plant, **options)["law"]
+
+
+def linear_plant(plant: Plant) -> tuple[analytic.LinearModel, dict[str, np.ndarray]] | None:
+    """Return the MuJoCo linearisation of a cart-pendulum plant and its push columns (None if free-flying)."""
+    if plant.source in FREE_FLIGHT_JOINTS:
+        return None
+    cart = find_cartpole(plant.model, plant.source, slider=plant.slider, hinge=plant.hinge)
+    key = linearize.equilibrium_key(plant.model)
+    lin = linearize.cartpole(plant.model, cart, key=key)
+    pushes = {"cart": linearize.push_column(plant.model, cart, plant.cart_body, key=key),
+              "pendulum": linearize.push_column(plant.model, cart, plant.pendulum_body, key=key)}
+    return lin, pushes
+
+
+def topics(plant: Plant, law: StateFeedback, config: RunConfig) -> dict[str, tuple[str, ...]]:
+    """Return the MCAP topics of a run and the record columns each carries."""
+    names = simulate.columns(plant, law)
+    control_fields = ("u_cmd_N", "u_applied_N", "saturated", "rate_limited")
+    if plant.drive == "nozzle":
+        control_fields += simulate.NOZZLE_COLUMNS
+    out = {"/state": ("t_s", *simulate.STATE_COLUMNS), "/control": control_fields,
+           "/reference": (names[5], "xi")}
+    if config.disturbances:
+        out["/disturbance"] = ("disturbance_cart_N", "disturbance_pendulum_N")
+    return out
+
+
+def versions() -> dict[str, str]:
+    """Return the versions of the package and of the libraries that shape its numbers."""
+    return {"invpend_mj": __version__, "mujoco": mujoco.__version__, "control": control.__version__,
+            "numpy": np.__version__, "mcap": mcap.__version__}
+
+
+def run_metadata(scenario: Scenario, plant: Plant, law: StateFeedback) -> dict[str, str]:
+    """Return the ``run`` metadata record of a scenario's log."""
+    cfg = scenario.config
+    doc = design.DOCUMENT_PLANTS.get(DESIGNED_ON.get(scenario.model, scenario.model))
+    return mcaplog.run_metadata(
+        model=str(scenario.model), controller=law.name, law=law.law,
+        gains={"states": list(law.states), "K": law.K, "K_unit": "N per SI unit of each state",
+               "k_r": law.k_r, "k_r_unit": f"N per {law.reference_unit}", "k_i": law.k_i,
+               "integral_of": law.integral_of, "document_gains": law.gains},
+        parameters=doc.as_dict() if doc is not None else {},
+        initial_state=dict(cfg.initial), reference={"kind": cfg.reference.kind, "value": cfg.reference.value,
+                                                    "t0_s": cfg.reference.t0, "unit": law.reference_unit},
+        timestep_s=plant.model.opt.timestep,
+        control_period_s=cfg.control_period, duration_s=cfg.duration,
+        disturbances=[asdict(d) for d in cfg.disturbances],
+        noise_std=dict(cfg.noise.std) if cfg.noise else {}, seed=cfg.seed,
+        nozzle=scenario.nozzle, limits=scenario.limits, versions=versions())
+
+
+def execute(scenario: Scenario, *, mcap_path: str | Path | None = None,
+            progress: Callable[[float], None] | None = None, with_twin: bool = True) -> Outcome:
+    """Design, run, log (if ``mcap_path``), run the linear twin, summarise."""
+    law = scenario.law or design_law(scenario.model, scenario.controller, scenario.options)
+    plant = load_plant(scenario.model, nozzle=scenario.nozzle, limits=scenario.limits,
+                       timestep=scenario.timestep)
+    config = scenario.config
+    if config.reference.kind == "step" and config.reference.value != 0 and law.k_r == 0 and law.k_i == 0:
+        raise InputError(f"{law.name}: this law has no reference input (k_r = 0); for a cart set "
+                         f"point use pole-placement (reference scaling) or pole-placement-integral")
+    if mcap_path is None:
+        result = simulate.run(plant, law, config, progress=progress)
+    else:
+        name = Path(plant.source).name if plant.source not in design.DOCUMENT_PLANTS else plant.source
+        with mcaplog.McapWriter(mcap_path, columns=simulate.columns(plant, law),
+                                topics=topics(plant, law, config),
+                                metadata={"run": run_metadata(scenario, plant, law)},
+                                attachments=[(f"{Path(name).stem}.xml", "application/xml",
+                                              plant.xml.encode())]) as writer:
+            result = simulate.run(plant, law, config, sink=writer.write, progress=progress)
+    twin = None
+    linear = linear_plant(plant) if with_twin else None
+    if linear is not None:
+        twin = twin_response(linear[0], law, config, result, linear[1])
+    summary = metrics.summary(result, force_limit=plant.force_limit, reference_unit=law.reference_unit, twin=twin)
+    return Outcome(plant, law, result, twin, summary)

@@ -1,0 +1,330 @@
+"""One headless closed-loop run of a law on a MuJoCo plant, recorded as named time series.
+
+The law (``controllers.law.StateFeedback``) is sampled every control period and held
+(sample-and-hold) over the physics steps between; the state it reads may carry seeded
+Gaussian noise; pushes are ``xfrc_applied`` forces along +x at the cart's or the pendulum's
+centre of mass. Units and signs: invpend_mj.conventions.
+
+Row k of the record is time t_k = k h (h the physics step), k = 0..N with N h the
+duration: the state at t_k, the command in force over [t_k, t_k+1), the force the actuator
+applied in that step (MuJoCo's ``qfrc_actuator`` on the cart's DOF), and for the nozzle its
+command, its rate-limited setpoint (the pid's ``act``) and its angle at t_k. The last row's
+command and force are those the law gives at t_N (no step follows).
+
+Stop conditions: |theta| within 1 deg of the hinge's range ("fell"), a non-finite state
+("non-finite"), a MuJoCo warning such as its reset on an unstable acceleration ("warning"),
+and, if asked, a saturated command ("saturated"); otherwise "finished".
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from .controllers import StateFeedback
+from .conventions import STATES
+from .errors import InputError
+from .controllers.pd_aircraft import nozzle_setpoint
+from .plant import Plant, check_initial_angle
+from .signals import Disturbance, Noise, Reference
+
+REFERENCE_SUFFIX = {"m": "m", "N": "N", "rad": "rad", "1/s^2": "per_s2"}
+"""A law's reference unit -> the suffix of its record column ``r_<suffix>``."""
+
+STATE_COLUMNS = ("x_m", "theta_rad", "x_dot_mps", "theta_dot_radps")
+"""Record columns of the canonical states, in STATES order."""
+
+NOZZLE_COLUMNS = ("nozzle_cmd_rad", "nozzle_setpoint_rad", "nozzle_angle_rad")
+
+
+def columns(plant: Plant, law: StateFeedback) -> tuple[str, ...]:
+    """Return the record's column names for this plant and law (units in the names)."""
+    base = ("t_s", *STATE_COLUMNS, f"r_{REFERENCE_SUFFIX.get(law.reference_unit, 'unit')}",
+            "u_cmd_N", "u_applied_N", "saturated", "rate_limited", "xi",
+            "disturbance_cart_N", "disturbance_pendulum_N")
+    return base + (NOZZLE_COLUMNS if plant.drive == "nozzle" else ())
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """What one run does besides the law and the plant.
+
+    Attributes
+    ----------
+    duration : float
+        Simulated time, s.
+    initial : Mapping[str, float]
+        Initial state by name (STATES; SI units), the rest 0.
+    reference : Reference
+        r(t), held over each control period.
+    control_period : float or None
+        Law sampling period, s, a whole multiple of the plant's timestep (None: one step).
+    disturbances : tuple of Disturbance
+        Pushes on the cart or at the pendulum's mass.
+    noise : Noise or None
+        Measurement noise on the states the law reads, seeded by ``seed``.
+    seed : int
+        Seed of the noise generator.
+    stop_on_saturation : bool
+        Stop the run the first time the command exceeds the actuator's limit.
+    """
+
+    duration: float = 10.0
+    initial: Mapping[str, float] = field(default_factory=dict)
+    reference: Reference = field(default_factory=Reference)
+    control_period: float | None = None
+    disturbances: tuple[Disturbance, ...] = ()
+    noise: Noise | None = None
+    seed: int = 0
+    stop_on_saturation: bool = False
+
+
+@dataclass
+class RunResult:
+    """The record of a run and how it ended.
+
+    Attributes
+    ----------
+    columns : tuple of str
+        Names of the record's columns (see :func:`columns`).
+    data : numpy.ndarray
+        (rows x columns) record, rows up to where the run stopped.
+    stop : str
+        "finished", "fell", "non-finite", "warning" or "saturated".
+    message : str
+        One line saying when and why the run stopped.
+    h : float
+        Physics timestep, s.
+    control_steps : int
+        Physics steps per control period.
+    noise : numpy.ndarray
+        (control instants x 4) measurement noise added to the STATES the law read.
+    """
+
+    columns: tuple[str, ...]
+    data: np.ndarray
+    stop: str
+    message: str
+    h: float
+    control_steps: int
+    noise: np.ndarray
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """Return one column of the record by name."""
+        return self.data[:, self.columns.index(name)]
+
+
+def control_steps(period: float | None, h: float) -> int:
+    """Return the number of physics steps per control period, or raise InputError."""
+    if period is None:
+        return 1
+    n = period / h
+    if not math.isfinite(n) or n < 0.5 or abs(n - round(n)) > 1e-9 * max(1.0, n):
+        raise InputError(f"--control-period-s {period:g}: expected a whole multiple of the "
+                         f"physics timestep {h:g} s")
+    return round(n)
+
+
+def initial_data(plant: Plant, model: mujoco.MjModel, initial: Mapping[str, float]) -> mujoco.MjData:
+    """Return MjData at the plant's keyframe with the named initial state set."""
+    unknown = set(initial) - set(STATES)
+    if unknown:
+        raise InputError(f"initial state {sorted(unknown)}: unknown (states: {', '.join(STATES)})")
+    for name, value in initial.items():
+        if not math.isfinite(value):
+            raise InputError(f"initial {name} = {value}: expected a finite number")
+    check_initial_angle(plant, initial.get("theta", 0.0))
+    data = mujoco.MjData(model)
+    if plant.key is not None:
+        mujoco.mj_resetDataKeyframe(model, data, plant.key)
+    data.qpos[plant.qpos_x] += initial.get("x", 0.0)
+    data.qpos[plant.qpos_theta] += plant.theta_sign * initial.get("theta", 0.0)
+    data.qvel[plant.dof_x] += initial.get("x_dot", 0.0)
+    data.qvel[plant.dof_theta] += plant.theta_sign * initial.get("theta_dot", 0.0)
+    return data
+
+
+def law_gains(law: StateFeedback) -> tuple[float, ...]:
+    """Return (k_x, k_theta, k_x_dot, k_theta_dot) of u = -K x in STATES order (0 if unread)."""
+    unknown = set(law.states) - set(STATES)
+    if unknown:
+        raise InputError(f"law {law.name} reads states {sorted(unknown)} that a run does not measure")
+    return tuple(float(law.K[law.states.index(s)]) if s in law.states else 0.0 for s in STATES)
+
+
+def law_force(gains: tuple[float, ...], k_r: float, k_i: float, x, th, xd, thd, r, xi):
+    """Return u = k_r r + k_i xi - (k_x x + k_th th + k_xd xd + k_thd thd), floats or arrays.
+
+    One expression, summed in one order, so that a batch (arrays) and a single run (floats)
+    compute the same bits.
+    """
+    kx, kth, kxd, kthd = gains
+    return k_r * r + k_i * xi - (((kx * x + kth * th) + kxd * xd) + kthd * thd)
+
+
+Sink = Callable[[np.ndarray], None]
+"""Receives each flushed block of record rows (rows x columns), in order."""
+
+
+def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
+        sink: Sink | None = None, flush_every: float = 1.0,
+        progress: Callable[[float], None] | None = None) -> RunResult:
+    """Run ``law`` on ``plant`` closed loop and return the record.
+
+    Parameters
+    ----------
+    plant, law
+        The MuJoCo plant and the control law u = -K x + k_r r + k_i xi (N).
+    config
+        Duration, initial state, reference, timestep, control period, pushes, noise.
+    sink
+        Called with every ``flush_every`` s of simulated time's rows as they are recorded
+        (an MCAP writer's ``write``), then with the rest when the run ends.
+    progress
+        Called with the fraction done after each flush block.
+    """
+    model = plant.model
+    data = initial_data(plant, model, config.initial)
+    h = model.opt.timestep
+    nc = control_steps(config.control_period, h)
+    if not (math.isfinite(config.duration) and config.duration > 0):
+        raise InputError(f"--duration-s {config.duration}: expected a positive finite time in s")
+    n = round(config.duration / h)
+    ncontrol = n // nc + 1
+    t_control = np.arange(ncontrol) * (nc * h)
+    r_control = config.reference(t_control)
+    noise = (np.zeros((ncontrol, 4)) if config.noise is None
+             else np.random.default_rng(config.seed).normal(size=(ncontrol, 4)) * config.noise.vector())
+    push = {"cart": np.zeros(n + 1), "pendulum": np.zeros(n + 1)}
+    for d in config.disturbances:
+        push[d.target] += d.force(n + 1, h)
+    pushed = bool(config.disturbances)
+    gains, k_r, k_i = law_gains(law), float(law.k_r), float(law.k_i)
+    i_int = STATES.index(law.integral_of) if law.integral_of else 0
+    tc = nc * h
+
+    names = columns(plant, law)
+    qpos, qvel, ctrl, qfrc = data.qpos, data.qvel, data.ctrl, data.qfrc_actuator
+    xfrc, act = data.xfrc_applied, data.act
+    ix, ith, vx, vth, sgn = plant.qpos_x, plant.qpos_theta, plant.dof_x, plant.dof_theta, plant.theta_sign
+    cart_body, pend_body, ia = plant.cart_body, plant.pendulum_body, plant.actuator
+    nozzle = plant.drive == "nozzle"
+    iact = int(model.actuator_actadr[ia]) if nozzle and model.actuator_actnum[ia] else -1
+    inoz = plant.nozzle_qpos if nozzle else 0
+    thrust, limit, per_ctrl = plant.thrust, plant.nozzle_limit, plant.force_per_ctrl
+    sat_limit, fall = plant.force_limit, plant.fall_limit
+    r_list, noise_list = r_control.tolist(), noise.tolist()
+    push_cart, push_pend = push["cart"].tolist(), push["pendulum"].tolist()
+    step, forward = mujoco.mj_step, mujoco.mj_forward
+    block = max(1, round(flush_every / h))
+    recorder = _Recorder(plant, names, h, nc, r_control, push, sink)
+    stop, message = "finished", f"finished at t = {n * h:g} s"
+    rows: list[tuple] = []
+    u = c = xi = 0.0
+    sat = False
+    j = 0
+    for k in range(n + 1):
+        q, v = qpos.tolist(), qvel.tolist()
+        x, th, xd, thd = q[ix], sgn * q[ith], v[vx], sgn * v[vth]
+        if k % nc == 0:
+            r = r_list[j]
+            e0, e1, e2, e3 = noise_list[j]
+            meas = (x + e0, th + e1, xd + e2, thd + e3)
+            u = law_force(gains, k_r, k_i, *meas, r, xi)
+            xi_now = xi
+            xi += tc * (r - meas[i_int])
+            c = nozzle_setpoint(u, thrust, limit) if nozzle else u / per_ctrl
+            ctrl[ia] = c
+            sat = abs(u) > sat_limit
+            j += 1
+        if pushed:
+            xfrc[cart_body, 0] = push_cart[k]
+            xfrc[pend_body, 0] = push_pend[k]
+        if nozzle:
+            setpoint = act.item(iact) if iact >= 0 else c
+            angle = q[inoz]
+        if k < n:
+            step(model, data)
+        else:
+            forward(model, data)
+        rows.append((x, th, xd, thd, u, qfrc.item(vx), xi_now, setpoint, angle) if nozzle
+                    else (x, th, xd, thd, u, qfrc.item(vx), xi_now))
+        if k < n:
+            th_next = qpos.item(ith)
+            if not abs(th_next) < fall:
+                if not math.isfinite(th_next):
+                    stop, message = "non-finite", f"non-finite state at t = {(k + 1) * h:g} s"
+                else:
+                    stop, message = "fell", (f"fell at t = {(k + 1) * h:g} s: |theta| = "
+                                             f"{math.degrees(abs(th_next)):.2f} deg past the limit "
+                                             f"{math.degrees(fall):.2f} deg")
+            elif data.time < (k + 0.5) * h:
+                stop, message = "warning", (f"MuJoCo reset the simulation at t = {(k + 1) * h:g} s: "
+                                            f"{_warnings(data) or 'unstable state'}")
+            elif sat and config.stop_on_saturation:
+                stop, message = "saturated", (f"actuator saturated at t = {k * h:g} s: command "
+                                              f"{u:.6g} N beyond the limit {sat_limit:.6g} N")
+        if stop != "finished" or (k + 1) % block == 0 or k == n:
+            if stop == "finished" and (k + 1) % block == 0:
+                warned = _warnings(data)
+                if warned:
+                    stop, message = "warning", f"MuJoCo warning by t = {(k + 1) * h:g} s: {warned}"
+            recorder.add(rows, act.item(iact) if iact >= 0 else 0.0)
+            rows = []
+            if progress is not None:
+                progress(min(1.0, (k + 1) / (n + 1)))
+            if stop != "finished":
+                break
+    return RunResult(names, recorder.result(), stop, message, h, nc, noise[:j])
+
+
+class _Recorder:
+    """Turns the loop's raw rows into record blocks (derived columns filled in numpy) for the sink."""
+
+    def __init__(self, plant: Plant, names, h, nc, r_control, push, sink):
+        self.plant, self.names, self.h, self.nc = plant, names, h, nc
+        self.r_control, self.push, self.sink = r_control, push, sink
+        self.blocks: list[np.ndarray] = []
+        self.start = 0
+
+    def add(self, rows: list[tuple], act_after: float) -> None:
+        """Record ``rows`` (the loop's raw rows from row ``self.start`` on); ``act_after`` is the
+        nozzle setpoint after the last of them."""
+        raw = np.array(rows, dtype=float)
+        k = np.arange(self.start, self.start + len(rows))
+        out = np.empty((len(rows), len(self.names)))
+        col = {name: out[:, i] for i, name in enumerate(self.names)}
+        col["t_s"][:] = k * self.h
+        for i, name in enumerate(STATE_COLUMNS):
+            col[name][:] = raw[:, i]
+        col[self.names[5]][:] = self.r_control[k // self.nc]
+        u = raw[:, 4]
+        col["u_cmd_N"][:], col["u_applied_N"][:], col["xi"][:] = u, raw[:, 5], raw[:, 6]
+        col["saturated"][:] = np.abs(u) > self.plant.force_limit
+        col["disturbance_cart_N"][:] = self.push["cart"][k]
+        col["disturbance_pendulum_N"][:] = self.push["pendulum"][k]
+        if self.plant.drive == "nozzle":
+            cmd = self.plant.ctrl(u)
+            col["nozzle_cmd_rad"][:], col["nozzle_setpoint_rad"][:] = cmd, raw[:, 7]
+            col["nozzle_angle_rad"][:] = raw[:, 8]
+            after = np.append(raw[1:, 7], act_after)  # the setpoint each step reached
+            col["rate_limited"][:] = (np.abs(after - cmd) > 1e-12) & (self.plant.slewmax > 0)
+        else:
+            col["rate_limited"][:] = 0.0
+        self.blocks.append(out)
+        self.start += len(rows)
+        if self.sink is not None:
+            self.sink(out)
+
+    def result(self) -> np.ndarray:
+        return np.concatenate(self.blocks) if self.blocks else np.empty((0, len(self.names)))
+
+
+def _warnings(data: mujoco.MjData) -> str:
+    """Return the MuJoCo warnings raised so far, as text ("" if none)."""
+    return ", ".join(f"{mujoco.mjtWarning(i).name} x{w.number}" for i, w in enumerate(data.warning)
+                     if w.number > 0)
