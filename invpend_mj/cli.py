@@ -6,9 +6,10 @@ Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 anythi
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
-import math
+import numpy as np
 
 from . import __version__, bundled, validate
 from .controllers.checks import parse_poles
@@ -111,6 +112,128 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _finite(args: argparse.Namespace, names: tuple[str, ...]) -> None:
+    for name in names:
+        value = getattr(args, name)
+        if value is not None and not math.isfinite(value):
+            raise InputError(f"--{name.replace('_', '-')} {value}: expected a finite number")
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from . import scenario
+    from .progress import Progress
+    from .signals import Reference, parse_disturbance, parse_noise
+    from .simulate import RunConfig
+
+    _finite(args, ("theta0_deg", "x0_m", "setpoint_m", "step_N", "duration_s", "dt_s", "control_period_s"))
+    outputs = [f for f in (args.mcap, args.json) if f]
+    for path in outputs:
+        check_writable(path)
+    if args.setpoint_m is not None and args.step_N is not None:
+        raise InputError("--setpoint-m and --step-N: give one reference, not both")
+    options = _design_options(args)
+    if args.setpoint_m is not None:
+        reference = Reference("step", args.setpoint_m)
+        if args.controller == "pole-placement":
+            options["setpoint_state"] = "x"
+    elif args.step_N is not None:
+        reference = Reference("step", args.step_N)
+    else:
+        reference = Reference()
+    config = RunConfig(duration=args.duration_s, initial={"theta": math.radians(args.theta0_deg), "x": args.x0_m},
+                       reference=reference, control_period=args.control_period_s,
+                       disturbances=tuple(parse_disturbance(d) for d in args.disturbance),
+                       noise=parse_noise(args.noise) if args.noise else None, seed=args.seed)
+    sc = scenario.Scenario(args.model, args.controller, options, nozzle=args.nozzle, limits=args.limits,
+                           timestep=args.dt_s, config=config)
+    bar = Progress(f"run {args.model}", quiet=args.quiet)
+    outcome = scenario.execute(sc, mcap_path=args.mcap, progress=bar)
+    bar.close()
+    law = outcome.law
+    if (args.setpoint_m is not None and law.reference_unit != "m") or (args.step_N is not None and law.reference_unit != "N"):
+        print(f"invpend: warning: {law.name} takes its reference in {law.reference_unit}", file=sys.stderr)
+    print(f"{law.name} on {args.model}: {outcome.result.message}")
+    for key, value in outcome.summary.items():
+        if key not in ("stop_message",):
+            print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
+    if args.mcap:
+        print(f"wrote {args.mcap}")
+    if args.json:
+        write_json(args.json, outcome.summary)
+        print(f"wrote {args.json}")
+    return 0 if outcome.result.stop in ("finished", "fell", "saturated") else 1
+
+
+def _cmd_sweep_roa(args: argparse.Namespace) -> int:
+    from . import roa, scenario
+    from .plant import load_plant
+    from .progress import Progress
+
+    _finite(args, ("resolution_deg", "duration_s"))
+    for path in (args.json, args.png):
+        if path:
+            check_writable(path)
+    if args.resolution_deg is not None and args.resolution_deg <= 0:
+        raise InputError(f"--resolution-deg {args.resolution_deg}: expected > 0")
+    law = scenario.design_law(args.model, args.controller, _design_options(args))
+    if load_plant(args.model).drive == "nozzle":
+        cases = args.limits.split(",") if args.limits else list(roa.CASES)
+        unknown = [c for c in cases if c not in roa.CASES]
+        if unknown:
+            raise InputError(f"--limits {args.limits}: unknown case {unknown[0]!r} (cases: {', '.join(roa.CASES)})")
+        plants = {c: load_plant(args.model, **roa.CASES[c]) for c in cases}
+    else:
+        if args.limits:
+            raise InputError("--limits applies to the nozzle aircraft; a cart model keeps its force limit")
+        plants = {"force_limit": load_plant(args.model)}
+    bar = Progress(f"roa {args.model}", quiet=args.quiet)
+    along = roa.roa_along_theta(plants, law, resolution=math.radians(args.resolution_deg or 0.01),
+                                duration=args.duration_s, progress=bar)
+    bar.close()
+    report = {"model": args.model, "controller": law.name, "criterion": "not fallen and |theta| <= 1 deg over the last 1 s",
+              "duration_s": args.duration_s, "resolution_deg": args.resolution_deg or 0.01,
+              "roa_deg": {c: math.degrees(v) for c, v in along.roa.items()},
+              "brackets_deg": {c: [[math.degrees(a), math.degrees(b)] for a, b in br] for c, br in along.brackets.items()},
+              "contiguous": along.contiguous}
+    for c, v in report["roa_deg"].items():
+        print(f"{c}: brought back from theta0 up to {v:.3f} deg (theta_dot0 = 0)")
+    grid = None
+    if args.map:
+        case = list(plants)[min(2, len(plants) - 1)] if args.map_case is None else args.map_case
+        if case not in plants:
+            raise InputError(f"--map-case {case}: not among the swept cases ({', '.join(plants)})")
+        reach = max(report["roa_deg"].values())
+        th = np.radians(np.linspace(-1.6 * reach, 1.6 * reach, args.map))
+        w = np.radians(np.linspace(-2.6 * reach, 2.6 * reach, args.map))
+        bar = Progress(f"roa map {case}", quiet=args.quiet)
+        grid = roa.roa_map(plants[case], law, th, w, duration=args.duration_s, progress=bar)
+        bar.close()
+        report["map"] = {"case": case, "theta0_deg": np.degrees(th), "theta_dot0_degps": np.degrees(w),
+                         "brought_back": grid.ok.astype(int), "fraction": float(grid.ok.mean())}
+        print(f"map of {case}: {args.map} x {args.map}, {100 * grid.ok.mean():.1f} % brought back")
+    if args.json:
+        write_json(args.json, report)
+        print(f"wrote {args.json}")
+    if args.png:
+        from .plots import plot_roa
+        from .files import write_atomic
+        write_atomic(args.png, lambda tmp: plot_roa(report, tmp))
+        print(f"wrote {args.png}")
+    return 0
+
+
+def _add_design_options(p: argparse.ArgumentParser) -> None:
+    """Add the design options shared by ``design`` and ``run``."""
+    p.add_argument("--poles", help="pole-placement poles, comma-separated (1/s), e.g. -1.25+5j,-1.25-5j,-4.5396,-2.9748")
+    p.add_argument("--reference-scaling", action="store_true", help="pole-placement: scale r by eq (2.26) for a cart set point")
+    p.add_argument("--omega-z", type=float, help="pd-aircraft: desired natural frequency, rad/s (default 2)")
+    p.add_argument("--z", type=float, help="three-state: real pole -z, 1/s (default 5)")
+    p.add_argument("--omega-n", type=float, help="three-state / root-locus: natural frequency, rad/s")
+    p.add_argument("--xi", type=float, help="three-state: damping ratio (default 0.6)")
+    p.add_argument("--q", help="lqr state weights, e.g. x=1,theta=10,x_dot=0.1,theta_dot=0.1")
+    p.add_argument("--r", type=float, help="lqr input weight, 1/N^2 (default 0.01)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of every ``invpend`` command."""
     parser = _Parser(prog="invpend", description="Inverted-pendulum documents as MuJoCo simulations.")
@@ -136,18 +259,53 @@ def build_parser() -> argparse.ArgumentParser:
                    help="design model: the document's analytic one (default) or the MJCF's linearisation")
     p.add_argument("--slider", metavar="J", help="the cart's slide joint")
     p.add_argument("--hinge", metavar="J", help="the pendulum's hinge joint")
-    p.add_argument("--poles", help="pole-placement poles, comma-separated (1/s), e.g. -1.25+5j,-1.25-5j,-4.5396,-2.9748")
-    p.add_argument("--reference-scaling", action="store_true", help="pole-placement: scale r by eq (2.26) for a cart set point")
-    p.add_argument("--omega-z", type=float, help="pd-aircraft: desired natural frequency, rad/s (default 2)")
-    p.add_argument("--z", type=float, help="three-state: real pole -z, 1/s (default 5)")
-    p.add_argument("--omega-n", type=float, help="three-state / root-locus: natural frequency, rad/s")
-    p.add_argument("--xi", type=float, help="three-state: damping ratio (default 0.6)")
-    p.add_argument("--q", help="lqr state weights, e.g. x=1,theta=10,x_dot=0.1,theta_dot=0.1")
-    p.add_argument("--r", type=float, help="lqr input weight, 1/N^2 (default 0.01)")
+    _add_design_options(p)
     p.add_argument("--theta0-deg", type=float, default=2.0, help="initial angle for the force check, deg (default 2)")
     p.add_argument("--json", metavar="FILE", help="also write the report as JSON")
     p.add_argument("--png", metavar="FILE", help="root-locus designs: write the root locus PNG")
     p.set_defaults(func=_cmd_design)
+
+    p = sub.add_parser("run", help="one headless closed-loop run on MuJoCo and its summary")
+    p.add_argument("model", help="bundled model name or path to an MJCF file")
+    p.add_argument("--controller", required=True, choices=list(DESIGNS), metavar="NAME",
+                   help="one of: " + ", ".join(DESIGNS))
+    _add_design_options(p)
+    p.add_argument("--theta0-deg", type=float, default=0.0, help="initial angle, deg (default 0)")
+    p.add_argument("--x0-m", type=float, default=0.0, help="initial cart position, m (default 0)")
+    p.add_argument("--setpoint-m", type=float, help="step of the cart set point, m, at t = 0")
+    p.add_argument("--step-N", type=float, help="step of the reference force U, N, at t = 0 (pd-aircraft)")
+    p.add_argument("--duration-s", type=float, default=10.0, help="simulated time, s (default 10)")
+    p.add_argument("--dt-s", type=float, help="physics timestep, s (default: the model's)")
+    p.add_argument("--control-period-s", type=float, help="law sampling period, s, a multiple of the timestep")
+    p.add_argument("--disturbance", action="append", default=[], metavar="KIND:TARGET:SIZE:TIME",
+                   help="a push: impulse (N s) or step (N) on cart or pendulum at TIME s; repeatable")
+    p.add_argument("--noise", metavar="STATE=STD,...", help="measurement noise std per state, SI units")
+    p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    p.add_argument("--nozzle", default="servo", choices=["servo", "ideal"], help="aircraft nozzle: servo (default) or ideal")
+    p.add_argument("--limits", default="position_rate", choices=["position_rate", "position", "none"],
+                   help="aircraft nozzle limits (default position_rate: +-20 deg, 60 deg/s)")
+    p.add_argument("--mcap", metavar="FILE", help="write the run's MCAP log")
+    p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("sweep", help="batched runs on mujoco.batch")
+    sweeps = p.add_subparsers(dest="sweep", required=True, parser_class=_Parser)
+    p = sweeps.add_parser("roa", help="region of attraction along theta0 (and a (theta0, theta_dot0) map)")
+    p.add_argument("model", help="bundled model name or path to an MJCF file")
+    p.add_argument("--controller", required=True, choices=list(DESIGNS), metavar="NAME",
+                   help="one of: " + ", ".join(DESIGNS))
+    _add_design_options(p)
+    p.add_argument("--limits", help="aircraft: comma-separated cases (default all: no_limits, position_limit, "
+                                    "position_rate_limit, nozzle_dynamics)")
+    p.add_argument("--resolution-deg", type=float, help="resolution along theta0, deg (default 0.01)")
+    p.add_argument("--duration-s", type=float, default=20.0, help="run length, s (default 20)")
+    p.add_argument("--map", type=int, metavar="N", help="also classify an N x N (theta0, theta_dot0) grid")
+    p.add_argument("--map-case", help="case of the map (default position_rate_limit)")
+    p.add_argument("--json", metavar="FILE", help="write the result as JSON")
+    p.add_argument("--png", metavar="FILE", help="plot the result as PNG")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep_roa)
     return parser
 
 

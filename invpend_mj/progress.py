@@ -1,0 +1,34 @@
+"""A progress bar on stderr for long work; silent with ``--quiet``."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+
+class Progress:
+    """Call with the fraction done (0..1); ``close()`` ends the line.
+
+    Redrawn at most every 0.1 s; nothing is written when ``quiet``.
+    """
+
+    def __init__(self, label: str, *, quiet: bool = False, width: int = 30):
+        self.label, self.quiet, self.width = label, quiet, width
+        self._last = 0.0
+        self._drawn = False
+
+    def __call__(self, fraction: float) -> None:
+        now = time.monotonic()
+        if self.quiet or (now - self._last < 0.1 and fraction < 1.0):
+            return
+        self._last = now
+        filled = int(round(self.width * min(max(fraction, 0.0), 1.0)))
+        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (self.width - filled)}] {100 * fraction:3.0f}%")
+        sys.stderr.flush()
+        self._drawn = True
+
+    def close(self) -> None:
+        if self._drawn and not self.quiet:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+            self._drawn = False

@@ -1,0 +1,118 @@
+"""MCAP logs read back by the mcap package's own reader and ROS 1 decoder; a killed run's log."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+from mcap.reader import make_reader
+from mcap_ros1.decoder import DecoderFactory
+
+from invpend_mj import mcaplog, scenario
+from invpend_mj.simulate import RunConfig
+
+from conftest import run_cli
+
+
+def test_a_run_log_reads_back_with_the_mcap_reader(tmp_path):
+    path = tmp_path / "run.mcap"
+    sc = scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft", config=RunConfig(duration=2.5, initial={"theta": 0.05}, seed=7))
+    out = scenario.execute(sc, mcap_path=path)
+    n = len(out.result.data)
+    assert n == 2501 and not (tmp_path / "run.mcap.part").exists()
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        topics = {c.topic: summary.statistics.channel_message_counts[i] for i, c in summary.channels.items()}
+        assert topics == {"/state": n, "/control": n, "/reference": n}
+        assert summary.statistics.message_start_time == 0 and summary.statistics.message_end_time == 2_500_000_000
+        assert len(summary.chunk_indexes) == 3  # one chunk per 1 s flush (1000 + 1000 + 501 rows)
+        states = [(m.log_time, d) for _, _, m, d in reader.iter_decoded_messages(topics=["/state"])]
+        assert [t for t, _ in states] == [round(k * 1e6) for k in range(n)]  # log_time = sim time, ns
+        assert states[1000][1].theta_rad == out.result["theta_rad"][1000]
+        assert states[1000][1].t_s == 1.0
+        control = next(d for _, _, _, d in reader.iter_decoded_messages(topics=["/control"]))
+        assert {"u_cmd_N", "u_applied_N", "nozzle_cmd_rad", "nozzle_setpoint_rad", "nozzle_angle_rad",
+                "saturated", "rate_limited"} <= set(control.__slots__)
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}["run"]
+        assert meta["model"] == "vectored_nozzle_aircraft" and meta["controller"] == "pd-aircraft"
+        assert json.loads(meta["seed"]) == 7 and json.loads(meta["initial_state"]) == {"theta": 0.05}
+        gains = json.loads(meta["gains"])
+        assert gains["K"][1] == out.law.K[1] and "N per" in gains["K_unit"]
+        assert set(json.loads(meta["versions"])) >= {"invpend_mj", "mujoco", "control", "numpy"}
+        (att,) = list(reader.iter_attachments())
+        assert att.name == "vectored_nozzle_aircraft.xml" and b"<mujoco" in att.data
+    log = mcaplog.read_log(path)
+    assert log.complete and np.array_equal(log.topics["/control"]["u_applied_N"], out.result["u_applied_N"])
+
+
+def test_a_killed_run_keeps_every_flushed_second(tmp_path):
+    path = tmp_path / "long.mcap"
+    part = tmp_path / "long.mcap.part"
+    env = dict(os.environ, PYTHONWARNINGS="error")
+    proc = subprocess.Popen([sys.executable, "-m", "invpend_mj", "run", "cartpole_katupitiya", "--controller",
+                             "pole-placement", "--theta0-deg", "2", "--duration-s", "3000", "--quiet",
+                             "--mcap", str(path)], cwd=tempfile.gettempdir(), env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and (not part.exists() or part.stat().st_size < 1_000_000):
+            time.sleep(0.01)
+        snapshot = tmp_path / "snapshot.mcap"
+        snapshot.write_bytes(part.read_bytes())  # what had been flushed just before the kill
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        proc.kill()
+    assert not path.exists()
+    before = mcaplog.read_log(snapshot)
+    log = mcaplog.read_log(part)
+    assert not log.complete and log.metadata["run"]["controller"] == "pole-placement"
+    n = len(log.topics["/state"]["t_s"])
+    assert n >= len(before.topics["/state"]["t_s"]) >= 3000 and n < 2_000_000
+    # whole flush blocks only (1 s = 1000 rows), contiguous from t = 0: what is lost is the block in memory
+    assert n % 1000 == 0
+    assert np.array_equal(log.topics["/state"]["t_s"], np.arange(n) * 1e-3)
+    assert len(log.topics["/control"]["u_cmd_N"]) == n
+
+
+def test_bad_input_gives_one_line_exit_2_and_no_file(tmp_path):
+    out = tmp_path / "x.mcap"
+    cases = [
+        (["--controller", "nope"], "--controller"),
+        (["--controller", "lqr", "--theta0-deg", "95"], "initial angle 95 deg"),
+        (["--controller", "lqr", "--control-period-s", "0.0015"], "whole multiple of the physics timestep 0.001 s"),
+        (["--controller", "lqr", "--duration-s", "inf"], "--duration-s inf"),
+        (["--controller", "lqr", "--noise", "theta=nan"], "--noise"),
+        (["--controller", "lqr", "--disturbance", "kick:cart:1:1"], "--disturbance"),
+    ]
+    for args, expected in cases:
+        r = run_cli("run", "cartpole_katupitiya", *args, "--mcap", str(out), "--json", str(tmp_path / "s.json"))
+        assert r.returncode == 2, (args, r.stderr)
+        assert expected in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+        assert list(tmp_path.iterdir()) == []
+    r = run_cli("run", "cartpole_katupitiya", "--controller", "lqr", "--mcap", str(tmp_path / "no" / "x.mcap"))
+    assert r.returncode == 2 and "does not exist" in r.stderr
+
+
+def test_run_and_sweep_commands_write_their_json(tmp_path):
+    r = run_cli("run", "cartpole_katupitiya", "--controller", "pole-placement-integral", "--setpoint-m", "1.0",
+                "--quiet", "--json", str(tmp_path / "s.json"))
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "s.json").read_text())
+    assert s["output"] == "x" and s["steady_state_m"] == __import__("pytest").approx(1.0, abs=1e-3)
+    assert {"peak_m", "settling_time_s", "rise_time_s", "max_force_N", "fell",
+            "linear_max_abs_diff_theta_rad", "linear_max_abs_diff_x_m"} <= set(s)
+    r = run_cli("sweep", "roa", "cartpole_katupitiya", "--controller", "pole-placement", "--resolution-deg", "1",
+                "--duration-s", "10", "--quiet", "--json", str(tmp_path / "roa.json"), "--png", str(tmp_path / "roa.png"))
+    assert r.returncode == 0, r.stderr
+    roa = json.loads((tmp_path / "roa.json").read_text())
+    assert 0 < roa["roa_deg"]["force_limit"] < 89
+    assert (tmp_path / "roa.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -1,0 +1,135 @@
+"""Closed-loop runs on MuJoCo against independent solutions of the documents' nonlinear equations,
+batched runs against one-by-one runs, and the region of attraction against static bounds."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from invpend_mj import batch, roa, scenario, simulate
+from invpend_mj.params import DOC000, DOC001, DOC002, DOC000_THRUST_N
+from invpend_mj.plant import load_plant
+from invpend_mj.signals import Disturbance, Reference
+from invpend_mj.simulate import RunConfig, law_force, law_gains
+
+
+def cart_pendulum_ode(p, law, reference, x0, *, duration, period, force_limit):
+    """Integrate (M+m) x'' + m l (th'' cos th - th'^2 sin th) = u - b x',
+    m l x'' cos th + (m l^2 + I) th'' - m g l sin th = -c th'  (doc 002 eqs (2.6)-(2.7);
+    doc 000 eqs (5)-(6) with M = 0) with scipy, the law held over each period (sample and hold)."""
+    def f(t, s, u):
+        x, th, xd, thd = s
+        mass = np.array([[p.M + p.m, p.m * p.l * math.cos(th)], [p.m * p.l * math.cos(th), p.m * p.l ** 2 + p.I]])
+        rhs = np.array([u - p.b * xd + p.m * p.l * thd ** 2 * math.sin(th), p.m * p.g * p.l * math.sin(th) - p.c * thd])
+        return [xd, thd, *np.linalg.solve(mass, rhs)]
+    gains, s, out = law_gains(law), np.array(x0, float), [np.array(x0, float)]
+    for k in range(round(duration / period)):
+        u = law_force(gains, law.k_r, law.k_i, *s, float(reference(np.array(k * period))), 0.0)
+        u = min(max(u, -force_limit), force_limit)
+        s = solve_ivp(f, (k * period, (k + 1) * period), s, args=(u,), rtol=1e-10, atol=1e-12).y[:, -1]
+        out.append(s)
+    return np.array(out)
+
+
+CASES = {
+    # doc 002 Task 2 from 2 deg; doc 001 Table 1's unit step; doc 000's U = 50932 N (ideal nozzle, +-20 deg)
+    "doc002": (scenario.Scenario("cartpole_katupitiya", "pole-placement", timestep=1e-4,
+                                 config=RunConfig(duration=10, control_period=1e-3, initial={"theta": math.radians(2)})), DOC002),
+    "doc001": (scenario.Scenario("cartpole_hamidi1973", "three-state", timestep=1e-4,
+                                 config=RunConfig(duration=10, control_period=1e-3, reference=Reference("step", 1.0))), DOC001),
+    "doc000": (scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft", nozzle="ideal", limits="position",
+                                 config=RunConfig(duration=10, reference=Reference("step", 50932.0))), DOC000),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_mujoco_run_matches_an_independent_nonlinear_solution(case):
+    sc, params = CASES[case]
+    out = scenario.execute(sc, with_twin=False)
+    assert out.result.stop == "finished"
+    x0 = [sc.config.initial.get(s, 0.0) for s in ("x", "theta", "x_dot", "theta_dot")]
+    ref = cart_pendulum_ode(params, out.law, sc.config.reference, x0, duration=10.0, period=1e-3,
+                            force_limit=out.plant.force_limit)
+    every = round(1e-3 / out.result.h)
+    theta, x = out.result["theta_rad"][::every], out.result["x_m"][::every]
+    # first-order integrator at h: 1.6e-5 (doc 002, h = 0.1 ms) ... 6e-5 rad (doc 000, h = 1 ms)
+    assert np.abs(theta - ref[:, 1]).max() < 1e-4
+    # doc 000's massless carriage drifts ~63 m, integrating every force difference twice: relative 1e-4
+    assert np.abs(x - ref[:, 0]).max() < 1e-4 * max(1.0, np.abs(ref[:, 0]).max())
+
+
+@pytest.mark.parametrize("model, controller", [("vectored_nozzle_aircraft", "pd-aircraft"),
+                                               ("cartpole_katupitiya", "pole-placement")])
+def test_batched_runs_equal_one_by_one_runs_bit_for_bit(model, controller):
+    law = scenario.design_law(model, controller, {})
+    plant = load_plant(model)
+    theta0 = np.radians(np.linspace(-12, 12, 9))
+    rates = np.radians(np.linspace(5, -5, 9))
+    X0 = np.column_stack([np.zeros(9), theta0, np.zeros(9), rates])
+    got = batch.run_batch(plant, law, X0, duration=1.5, nthread=2)
+    for i in range(9):
+        r = simulate.run(plant, law, RunConfig(duration=1.5, initial={"theta": theta0[i], "theta_dot": rates[i]}))
+        one = [r["x_m"][-1], r["theta_rad"][-1], r["x_dot_mps"][-1], r["theta_dot_radps"][-1]]
+        assert np.array_equal(got.final[i], one)
+
+
+def test_batch_of_model_variants_equals_each_variant_alone():
+    law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+    plants = roa.case_plants()
+    X0 = np.tile([0.0, math.radians(14), 0.0, 0.0], (4, 1))
+    mixed = batch.run_batch(list(plants.values()), law, X0, duration=2.0)
+    for i, p in enumerate(plants.values()):
+        alone = batch.run_batch(p, law, X0[:1], duration=2.0)
+        assert np.array_equal(mixed.final[i], alone.final[0])
+
+
+def test_region_of_attraction_converges_below_the_static_bounds():
+    law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+    res = roa.roa_along_theta(roa.case_plants(), law, resolution=math.radians(0.1))
+    mg = DOC000.m * DOC000.g
+    for case, brackets in res.brackets.items():
+        for (lo, hi), (lo2, hi2) in zip(brackets, brackets[1:]):
+            assert lo <= lo2 <= hi2 <= hi  # each refinement nests in the previous bracket
+        assert brackets[-1][1] - brackets[-1][0] <= math.radians(0.1)
+        assert res.contiguous[case]
+    # Static bound: the pendulum can be held at theta only if max |Z| >= m g tan(theta).
+    no_limit_bound = math.atan(DOC000_THRUST_N / mg)  # |Z| <= T: 45 deg
+    pos_bound = math.atan(DOC000_THRUST_N * math.sin(math.radians(20)) / mg)  # 18.88 deg
+    assert no_limit_bound - math.radians(0.5) < res.roa["no_limits"] <= no_limit_bound
+    assert pos_bound - math.radians(0.5) < res.roa["position_limit"] <= pos_bound
+    # each added limit shrinks the region
+    assert res.roa["no_limits"] > res.roa["position_limit"] > res.roa["position_rate_limit"] > res.roa["nozzle_dynamics"]
+
+
+def test_roa_map_mirrors_only_what_odd_symmetry_gives():
+    law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+    plant = load_plant("vectored_nozzle_aircraft", nozzle="ideal")
+    th, w = np.radians(np.linspace(-18, 18, 5)), np.radians(np.linspace(-20, 20, 5))
+    m = roa.roa_map(plant, law, th, w, duration=8.0)
+    T, W = np.meshgrid(th, w)
+    direct = roa.brought_back(batch.run_batch(plant, law, np.column_stack(
+        [np.zeros(T.size), T.ravel(), np.zeros(T.size), W.ravel()]), duration=8.0)).reshape(T.shape)
+    assert np.array_equal(m.ok, direct)
+    assert m.ok.any() and not m.ok.all()
+
+
+def test_an_impulse_on_the_bob_is_recovered_and_matches_the_linear_twin():
+    push = Disturbance("impulse", "pendulum", 0.02, 1.0)
+    sc = scenario.Scenario("cartpole_hamidi1973", "three-state", config=RunConfig(duration=6, disturbances=(push,)))
+    out = scenario.execute(sc)
+    delivered = out.result["disturbance_pendulum_N"].sum() * out.result.h
+    assert delivered == pytest.approx(0.02, rel=1e-12)
+    assert out.result.stop == "finished" and abs(out.result["theta_rad"][-1]) < 1e-3
+    peak = np.abs(out.twin["theta"]).max()
+    assert out.summary["linear_max_abs_diff_theta_rad"] < 0.02 * peak  # small push: near-linear
+
+
+def test_a_run_that_falls_stops_and_says_when():
+    sc = scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft", config=RunConfig(duration=20, initial={"theta": math.radians(30)}))
+    out = scenario.execute(sc, with_twin=False)
+    assert out.result.stop == "fell" and out.summary["fell"]
+    assert "fell at t = " in out.result.message and out.result["t_s"][-1] < 20
+    assert abs(out.result["theta_rad"][-1]) > math.radians(80)
