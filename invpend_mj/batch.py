@@ -4,7 +4,8 @@ Each simulation starts from its own initial state (and may run its own model var
 ``Batch.set_models``); every control period the law is evaluated for all simulations at once
 with the same operations, in the same order, as :func:`invpend_mj.simulate.run`
 (``simulate.law_force``, ``Plant.ctrl``), so a batched run equals the one-by-one runs bit for
-bit. A simulation that falls (|theta| within 1 deg of the hinge's range) stops stepping.
+bit. A simulation that falls (|theta| within 1 deg of the hinge's range, looked for every
+``FALL_CHECK`` s) stops stepping.
 No noise or pushes here: a batch sweeps initial states, models or gains.
 """
 
@@ -25,6 +26,10 @@ from .signals import Reference
 from .simulate import control_steps, law_force, law_gains
 
 
+FALL_CHECK = 0.01
+"""How often a batch looks for fallen simulations, s (a fall is timed to within this)."""
+
+
 @dataclass
 class BatchResult:
     """Outcome of each simulation of a batch.
@@ -36,7 +41,7 @@ class BatchResult:
     fell : numpy.ndarray
         (nsim,) bool: stopped because |theta| reached the fall limit.
     fell_time : numpy.ndarray
-        (nsim,) time of the fall, s (nan if it did not fall).
+        (nsim,) time the fall was seen, s, within FALL_CHECK of it (nan if it did not fall).
     tail_max_abs_theta : numpy.ndarray
         (nsim,) max |theta| over the last ``tail`` s of the run, rad (inf if it fell).
     steps : int
@@ -99,6 +104,8 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback, initial: np.nd
     tail_max = np.zeros(nsim)
     tail_start = n - round(tail / h)
     fall = p0.fall_limit
+    check_every = max(1, round(FALL_CHECK / h))
+    all_active = True
     j = 0
     for k in range(n):
         if k % nc == 0:
@@ -109,19 +116,22 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback, initial: np.nd
             ctrl[:, p0.actuator] = (p0.ctrl(u) if p0.drive == "force"
                                     else _nozzle(p0, u, limit))
             j += 1
-        if active.all():
+        if all_active:
             b.step()
         else:
             b.step(active)
-        th_abs = np.abs(qpos[:, ith])
-        newly = active & ~(th_abs < fall)
-        if newly.any():
-            fell_time[newly] = (k + 1) * h
-            active &= ~newly
-            if not active.any():
-                break
-        if k + 1 >= tail_start:
-            np.maximum(tail_max, th_abs, out=tail_max)
+        in_tail = k + 1 >= tail_start
+        if in_tail or (k + 1) % check_every == 0:
+            th_abs = np.abs(qpos[:, ith])
+            newly = active & ~(th_abs < fall)
+            if newly.any():
+                fell_time[newly] = (k + 1) * h
+                active &= ~newly
+                all_active = False
+                if not active.any():
+                    break
+            if in_tail:
+                np.maximum(tail_max, th_abs, out=tail_max)
         if progress is not None and (k + 1) % 1000 == 0:
             progress((k + 1) / n)
     fell = ~np.isnan(fell_time)

@@ -222,6 +222,14 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_model_and_controller(p: argparse.ArgumentParser) -> None:
+    from .controllers import DESIGNS
+
+    p.add_argument("model", help="bundled model name or path to an MJCF file")
+    p.add_argument("--controller", required=True, choices=list(DESIGNS), metavar="NAME",
+                   help="one of: " + ", ".join(DESIGNS))
+
+
 def _add_design_options(p: argparse.ArgumentParser) -> None:
     """Add the design options shared by ``design`` and ``run``."""
     p.add_argument("--poles", help="pole-placement poles, comma-separated (1/s), e.g. -1.25+5j,-1.25-5j,-4.5396,-2.9748")
@@ -250,11 +258,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE", help="also write the report as JSON")
     p.set_defaults(func=_cmd_validate)
 
-    from .controllers import DESIGNS
     p = sub.add_parser("design", help="gains of a document's design on a model, with its closed-loop poles")
-    p.add_argument("model", help="bundled model name or path to an MJCF file")
-    p.add_argument("--controller", required=True, choices=list(DESIGNS), metavar="NAME",
-                   help="one of: " + ", ".join(DESIGNS))
+    _add_model_and_controller(p)
     p.add_argument("--plant", default="analytic", choices=["analytic", "mujoco"],
                    help="design model: the document's analytic one (default) or the MJCF's linearisation")
     p.add_argument("--slider", metavar="J", help="the cart's slide joint")
@@ -266,9 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_design)
 
     p = sub.add_parser("run", help="one headless closed-loop run on MuJoCo and its summary")
-    p.add_argument("model", help="bundled model name or path to an MJCF file")
-    p.add_argument("--controller", required=True, choices=list(DESIGNS), metavar="NAME",
-                   help="one of: " + ", ".join(DESIGNS))
+    _add_model_and_controller(p)
     _add_design_options(p)
     p.add_argument("--theta0-deg", type=float, default=0.0, help="initial angle, deg (default 0)")
     p.add_argument("--x0-m", type=float, default=0.0, help="initial cart position, m (default 0)")
@@ -292,9 +295,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="batched runs on mujoco.batch")
     sweeps = p.add_subparsers(dest="sweep", required=True, parser_class=_Parser)
     p = sweeps.add_parser("roa", help="region of attraction along theta0 (and a (theta0, theta_dot0) map)")
-    p.add_argument("model", help="bundled model name or path to an MJCF file")
-    p.add_argument("--controller", required=True, choices=list(DESIGNS), metavar="NAME",
-                   help="one of: " + ", ".join(DESIGNS))
+    _add_model_and_controller(p)
     _add_design_options(p)
     p.add_argument("--limits", help="aircraft: comma-separated cases (default all: no_limits, position_limit, "
                                     "position_rate_limit, nozzle_dynamics)")

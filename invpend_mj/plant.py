@@ -86,34 +86,37 @@ class Plant:
     theta_limit: float
     xml: str
 
+    def _joint(self, name: str, field: str) -> int:
+        return int(getattr(self.model, field)[self.model.joint(name).id])
+
     @property
     def qpos_x(self) -> int:
-        return int(self.model.jnt_qposadr[self.model.joint(self.slider).id])
+        return self._joint(self.slider, "jnt_qposadr")
 
     @property
     def qpos_theta(self) -> int:
-        return int(self.model.jnt_qposadr[self.model.joint(self.hinge).id])
+        return self._joint(self.hinge, "jnt_qposadr")
 
     @property
     def dof_x(self) -> int:
-        return int(self.model.jnt_dofadr[self.model.joint(self.slider).id])
+        return self._joint(self.slider, "jnt_dofadr")
 
     @property
     def dof_theta(self) -> int:
-        return int(self.model.jnt_dofadr[self.model.joint(self.hinge).id])
+        return self._joint(self.hinge, "jnt_dofadr")
+
+    @property
+    def cart_body(self) -> int:
+        return self._joint(self.slider, "jnt_bodyid")
+
+    @property
+    def pendulum_body(self) -> int:
+        return self._joint(self.hinge, "jnt_bodyid")
 
     @property
     def nozzle_qpos(self) -> int:
         """qpos address of the nozzle joint (nozzle drive only)."""
         return int(self.model.jnt_qposadr[self.model.actuator_trnid[self.actuator, 0]])
-
-    @property
-    def cart_body(self) -> int:
-        return int(self.model.jnt_bodyid[self.model.joint(self.slider).id])
-
-    @property
-    def pendulum_body(self) -> int:
-        return int(self.model.jnt_bodyid[self.model.joint(self.hinge).id])
 
     @property
     def fall_limit(self) -> float:

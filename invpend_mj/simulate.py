@@ -101,8 +101,9 @@ class RunResult:
         Physics timestep, s.
     control_steps : int
         Physics steps per control period.
-    noise : numpy.ndarray
-        (control instants x 4) measurement noise added to the STATES the law read.
+    noise : numpy.ndarray or None
+        (control instants x 4) measurement noise added to the STATES the law read (None
+        when the run had none).
     """
 
     columns: tuple[str, ...]
@@ -111,7 +112,7 @@ class RunResult:
     message: str
     h: float
     control_steps: int
-    noise: np.ndarray
+    noise: np.ndarray | None
 
     def __getitem__(self, name: str) -> np.ndarray:
         """Return one column of the record by name."""
@@ -197,12 +198,12 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     ncontrol = n // nc + 1
     t_control = np.arange(ncontrol) * (nc * h)
     r_control = config.reference(t_control)
-    noise = (np.zeros((ncontrol, 4)) if config.noise is None
-             else np.random.default_rng(config.seed).normal(size=(ncontrol, 4)) * config.noise.vector())
-    push = {"cart": np.zeros(n + 1), "pendulum": np.zeros(n + 1)}
+    noisy, pushed = config.noise is not None, bool(config.disturbances)
+    noise = (np.random.default_rng(config.seed).normal(size=(ncontrol, 4)) * config.noise.vector()
+             if noisy else np.zeros((0, 4)))
+    push = {"cart": np.zeros(n + 1 if pushed else 0), "pendulum": np.zeros(n + 1 if pushed else 0)}
     for d in config.disturbances:
         push[d.target] += d.force(n + 1, h)
-    pushed = bool(config.disturbances)
     gains, k_r, k_i = law_gains(law), float(law.k_r), float(law.k_i)
     i_int = STATES.index(law.integral_of) if law.integral_of else 0
     tc = nc * h
@@ -217,11 +218,10 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     inoz = plant.nozzle_qpos if nozzle else 0
     thrust, limit, per_ctrl = plant.thrust, plant.nozzle_limit, plant.force_per_ctrl
     sat_limit, fall = plant.force_limit, plant.fall_limit
-    r_list, noise_list = r_control.tolist(), noise.tolist()
-    push_cart, push_pend = push["cart"].tolist(), push["pendulum"].tolist()
+    push_cart, push_pend = push["cart"], push["pendulum"]
     step, forward = mujoco.mj_step, mujoco.mj_forward
     block = max(1, round(flush_every / h))
-    recorder = _Recorder(plant, names, h, nc, r_control, push, sink)
+    recorder = _Recorder(plant, names, n + 1, h, nc, r_control, push, sink)
     stop, message = "finished", f"finished at t = {n * h:g} s"
     rows: list[tuple] = []
     u = c = xi = 0.0
@@ -231,9 +231,12 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
         q, v = qpos.tolist(), qvel.tolist()
         x, th, xd, thd = q[ix], sgn * q[ith], v[vx], sgn * v[vth]
         if k % nc == 0:
-            r = r_list[j]
-            e0, e1, e2, e3 = noise_list[j]
-            meas = (x + e0, th + e1, xd + e2, thd + e3)
+            r = r_control.item(j)
+            if noisy:
+                e0, e1, e2, e3 = noise[j].tolist()
+                meas = (x + e0, th + e1, xd + e2, thd + e3)
+            else:
+                meas = (x, th, xd, thd)
             u = law_force(gains, k_r, k_i, *meas, r, xi)
             xi_now = xi
             xi += tc * (r - meas[i_int])
@@ -242,8 +245,8 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
             sat = abs(u) > sat_limit
             j += 1
         if pushed:
-            xfrc[cart_body, 0] = push_cart[k]
-            xfrc[pend_body, 0] = push_pend[k]
+            xfrc[cart_body, 0] = push_cart.item(k)
+            xfrc[pend_body, 0] = push_pend.item(k)
         if nozzle:
             setpoint = act.item(iact) if iact >= 0 else c
             angle = q[inoz]
@@ -279,16 +282,16 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
                 progress(min(1.0, (k + 1) / (n + 1)))
             if stop != "finished":
                 break
-    return RunResult(names, recorder.result(), stop, message, h, nc, noise[:j])
+    return RunResult(names, recorder.result(), stop, message, h, nc, noise[:j] if noisy else None)
 
 
 class _Recorder:
     """Turns the loop's raw rows into record blocks (derived columns filled in numpy) for the sink."""
 
-    def __init__(self, plant: Plant, names, h, nc, r_control, push, sink):
+    def __init__(self, plant: Plant, names, rows: int, h, nc, r_control, push, sink):
         self.plant, self.names, self.h, self.nc = plant, names, h, nc
         self.r_control, self.push, self.sink = r_control, push, sink
-        self.blocks: list[np.ndarray] = []
+        self.data = np.empty((rows, len(names)))
         self.start = 0
 
     def add(self, rows: list[tuple], act_after: float) -> None:
@@ -296,7 +299,7 @@ class _Recorder:
         nozzle setpoint after the last of them."""
         raw = np.array(rows, dtype=float)
         k = np.arange(self.start, self.start + len(rows))
-        out = np.empty((len(rows), len(self.names)))
+        out = self.data[self.start:self.start + len(rows)]
         col = {name: out[:, i] for i, name in enumerate(self.names)}
         col["t_s"][:] = k * self.h
         for i, name in enumerate(STATE_COLUMNS):
@@ -305,8 +308,8 @@ class _Recorder:
         u = raw[:, 4]
         col["u_cmd_N"][:], col["u_applied_N"][:], col["xi"][:] = u, raw[:, 5], raw[:, 6]
         col["saturated"][:] = np.abs(u) > self.plant.force_limit
-        col["disturbance_cart_N"][:] = self.push["cart"][k]
-        col["disturbance_pendulum_N"][:] = self.push["pendulum"][k]
+        for target in ("cart", "pendulum"):
+            col[f"disturbance_{target}_N"][:] = self.push[target][k] if len(self.push[target]) else 0.0
         if self.plant.drive == "nozzle":
             cmd = self.plant.ctrl(u)
             col["nozzle_cmd_rad"][:], col["nozzle_setpoint_rad"][:] = cmd, raw[:, 7]
@@ -315,13 +318,12 @@ class _Recorder:
             col["rate_limited"][:] = (np.abs(after - cmd) > 1e-12) & (self.plant.slewmax > 0)
         else:
             col["rate_limited"][:] = 0.0
-        self.blocks.append(out)
         self.start += len(rows)
         if self.sink is not None:
             self.sink(out)
 
     def result(self) -> np.ndarray:
-        return np.concatenate(self.blocks) if self.blocks else np.empty((0, len(self.names)))
+        return self.data[:self.start]
 
 
 def _warnings(data: mujoco.MjData) -> str:

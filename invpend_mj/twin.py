@@ -17,6 +17,9 @@ from .controllers import StateFeedback
 from .conventions import STATES
 from .simulate import RunConfig, RunResult, law_gains
 
+BLOCK = 100_000
+"""Control instants per python-control call (bounds the memory of long runs)."""
+
 
 def twin_response(lin: LinearModel, law: StateFeedback, config: RunConfig, result: RunResult,
                   push_columns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -48,15 +51,26 @@ def twin_response(lin: LinearModel, law: StateFeedback, config: RunConfig, resul
     D = np.hstack([np.zeros((5, 1)), np.zeros((5, 2)), np.zeros((5, 4))])
     D[4, 0], D[4, 3:] = law.k_r, -K
     sys = control.ss(A, Bw, C, D, dt=tc)
-    w = np.zeros((7, n))
-    w[0] = config.reference(t)
-    for i, target in enumerate(("cart", "pendulum")):
-        force = result[f"disturbance_{target}_N"]
-        padded = np.concatenate([force, np.zeros(n * nc - len(force))]) if len(force) < n * nc else force[:n * nc]
-        w[1 + i] = padded.reshape(n, nc).mean(axis=1)
-    w[3:] = result.noise[:n].T
-    x0 = np.array([config.initial.get(s, 0.0) for s in STATES] + [0.0])
-    resp = control.forced_response(sys, T=t, U=w, X0=x0)
-    out = {"t": t, "u": resp.outputs[4]}
-    out.update({s: resp.outputs[i] for i, s in enumerate(STATES)})
+    force = {target: result[f"disturbance_{target}_N"] for target in ("cart", "pendulum")}
+    z = np.array([config.initial.get(s, 0.0) for s in STATES] + [0.0])
+    outputs = np.empty((5, n))
+    # blocks that share their end points, so memory stays bounded on hour-long runs
+    for i0 in range(0, max(n - 1, 1), BLOCK):
+        i1 = min(i0 + BLOCK, n - 1)
+        idx = np.arange(i0, i1 + 1)
+        w = np.zeros((7, len(idx)))
+        w[0] = config.reference(t[idx])
+        for i, target in enumerate(("cart", "pendulum")):
+            steps = idx[:, None] * nc + np.arange(nc)[None, :]
+            w[1 + i] = np.where(steps < len(force[target]), force[target][np.minimum(steps, len(force[target]) - 1)], 0.0).mean(axis=1)
+        if result.noise is not None:
+            w[3:] = result.noise[idx].T
+        resp = control.forced_response(sys, U=w, X0=z) if len(idx) > 1 else None  # T: 0, dt, 2 dt, ...
+        if resp is None:
+            outputs[:, i0] = C @ z + D @ w[:, 0]
+            break
+        outputs[:, idx] = resp.outputs
+        z = resp.states[:, -1]
+    out = {"t": t, "u": outputs[4]}
+    out.update({s: outputs[i] for i, s in enumerate(STATES)})
     return out

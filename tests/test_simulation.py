@@ -133,3 +133,16 @@ def test_a_run_that_falls_stops_and_says_when():
     assert out.result.stop == "fell" and out.summary["fell"]
     assert "fell at t = " in out.result.message and out.result["t_s"][-1] < 20
     assert abs(out.result["theta_rad"][-1]) > math.radians(80)
+
+
+def test_linear_twin_in_blocks_equals_one_python_control_call(monkeypatch):
+    from invpend_mj import twin
+
+    sc = scenario.Scenario("cartpole_katupitiya", "pole-placement-integral",
+                           config=RunConfig(duration=3, reference=Reference("step", 0.5), control_period=0.005,
+                                            disturbances=(Disturbance("impulse", "cart", 0.3, 0.7),)))
+    whole = scenario.execute(sc).twin
+    monkeypatch.setattr(twin, "BLOCK", 7)
+    blocks = scenario.execute(sc).twin
+    for key in ("x", "theta", "u"):
+        np.testing.assert_allclose(blocks[key], whole[key], rtol=0, atol=1e-12)

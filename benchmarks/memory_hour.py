@@ -1,0 +1,34 @@
+"""Peak memory of a one-hour simulated run at 1 kHz with MCAP logging (issue 4: < 1 GiB).
+
+Runs ``invpend run`` (linear twin and summary included) in a child process and reads its
+peak resident set size; as the baseline, the peak of a 10 s run in the same way. Prints both
+and their ratio. Run: python benchmarks/memory_hour.py
+"""
+
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def peak_rss(duration_s: float, folder: str) -> tuple[float, float]:
+    """Return (peak RSS in MiB, wall s) of a child ``invpend run`` of ``duration_s``."""
+    t = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, "-m", "invpend_mj", "run", "cartpole_katupitiya",
+                             "--controller", "pole-placement", "--theta0-deg", "2", "--quiet",
+                             "--duration-s", str(duration_s), "--mcap", os.path.join(folder, f"{duration_s:g}.mcap")],
+                            cwd=folder, stdout=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    if status != 0:
+        raise SystemExit(f"invpend run --duration-s {duration_s} failed with status {status}")
+    return usage.ru_maxrss / 1024, time.perf_counter() - t  # ru_maxrss is in KiB on Linux
+
+
+with tempfile.TemporaryDirectory() as tmp:
+    base, _ = peak_rss(10.0, tmp)
+    hour, wall = peak_rss(3600.0, tmp)
+    size = os.path.getsize(os.path.join(tmp, "3600.mcap")) / 2**20
+print(f"one-hour run at 1 kHz with MCAP: peak RSS {hour:.0f} MiB (need < 1024), 10 s run {base:.0f} MiB, "
+      f"ratio {hour / base:.1f}; wall {wall:.0f} s, log {size:.0f} MiB")

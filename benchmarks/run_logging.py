@@ -1,0 +1,51 @@
+"""One 10 s run at 1 kHz: with MCAP logging every step vs a bare Python loop of mj_step, and vs the same run unlogged.
+
+The run is ``simulate.run`` on a plant and law made beforehand (the design is not part of it).
+
+Prints the ratios the issue bounds (issue 4: logged run <= 4x the bare loop; logging adds
+<= 50 %), medians of 5 trials, for each bundled document model. Run: python benchmarks/run_logging.py
+"""
+
+import math
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+
+from invpend_mj import mcaplog, scenario, simulate
+from invpend_mj.signals import Reference
+from invpend_mj.simulate import RunConfig
+
+TRIALS = 5
+CASES = [("cartpole_katupitiya", "pole-placement", RunConfig(duration=10.0, initial={"theta": math.radians(2)})),
+         ("cartpole_hamidi1973", "three-state", RunConfig(duration=10.0, reference=Reference("step", 1.0))),
+         ("vectored_nozzle_aircraft", "pd-aircraft", RunConfig(duration=10.0, reference=Reference("step", 50932.0)))]
+
+with tempfile.TemporaryDirectory() as tmp:
+    for model, controller, config in CASES:
+        sc = scenario.Scenario(model, controller, config=config)
+        out = scenario.execute(sc, with_twin=False)  # warm-up, and the plant and law (design is not timed)
+        plant, law, m = out.plant, out.law, out.plant.model
+        n = round(config.duration / m.opt.timestep)
+        bare, plain, logged = [], [], []
+        for i in range(TRIALS):
+            d = mujoco.MjData(m)
+            t = time.perf_counter()
+            for _ in range(n):
+                mujoco.mj_step(m, d)
+            bare.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            simulate.run(plant, law, config)
+            plain.append(time.perf_counter() - t)
+            t = time.perf_counter()  # the writer's setup (metadata, attachment) and close count too
+            with mcaplog.McapWriter(Path(tmp) / f"{model}{i}.mcap", columns=simulate.columns(plant, law),
+                                    topics=scenario.topics(plant, law, config),
+                                    metadata={"run": scenario.run_metadata(sc, plant, law)},
+                                    attachments=[("model.xml", "application/xml", plant.xml.encode())]) as w:
+                simulate.run(plant, law, config, sink=w.write)
+            logged.append(time.perf_counter() - t)
+        b, p, lg = (statistics.median(v) for v in (bare, plain, logged))
+        print(f"{model}: bare mj_step loop {b * 1e3:.1f} ms, run {p * 1e3:.1f} ms, run + MCAP {lg * 1e3:.1f} ms; "
+              f"logged/bare {lg / b:.2f} (need <= 4), logging adds {100 * (lg / p - 1):.0f} % (need <= 50 %)")
