@@ -11,8 +11,7 @@ import sys
 
 import numpy as np
 
-from . import __version__, bundled, validate
-from .controllers.checks import parse_poles
+from . import __version__
 from .errors import InputError
 from .files import check_writable, write_json
 
@@ -25,6 +24,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _cmd_models(args: argparse.Namespace) -> int:
+    from . import bundled
+
     width = max(map(len, bundled.BUNDLED))
     for name, line in bundled.BUNDLED.items():
         print(f"{name:<{width}}  {line}")
@@ -32,6 +33,8 @@ def _cmd_models(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from . import validate
+
     if args.json:
         check_writable(args.json)
     report = validate.report(args.model, slider=args.slider, hinge=args.hinge)
@@ -51,6 +54,8 @@ def _parse_weights(text: str) -> dict[str, float]:
 
 def _design_options(args: argparse.Namespace) -> dict:
     """Map the command-line design options onto the chosen design's keyword arguments."""
+    from .controllers.checks import parse_poles
+
     c, opts = args.controller, {}
     if args.poles is not None:
         if c not in ("pole-placement", "pole-placement-integral"):
@@ -126,9 +131,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .simulate import RunConfig
 
     _finite(args, ("theta0_deg", "x0_m", "setpoint_m", "step_N", "duration_s", "dt_s", "control_period_s"))
-    outputs = [f for f in (args.mcap, args.json) if f]
+    outputs = [f for f in (args.mcap, args.json, args.mp4) if f]
     for path in outputs:
         check_writable(path)
+    if args.mp4:
+        from .render import even_size, probe
+
+        _finite(args, ("fps", "speed"))
+        even_size(args.width, args.height)
+        probe()
     if args.setpoint_m is not None and args.step_N is not None:
         raise InputError("--setpoint-m and --step-N: give one reference, not both")
     options = _design_options(args)
@@ -161,7 +172,46 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.json:
         write_json(args.json, outcome.summary)
         print(f"wrote {args.json}")
+    if args.mp4:
+        _render(outcome.plant, {c: outcome.result[c] for c in outcome.result.columns}, args)
     return 0 if outcome.result.stop in ("finished", "fell", "saturated") else 1
+
+
+def _render(plant, columns: dict, args: argparse.Namespace) -> None:
+    from .progress import Progress
+    from .render import even_size, write_mp4
+
+    _finite(args, ("fps", "speed"))
+    width, height = even_size(args.width, args.height)
+    if (width, height) != (args.width, args.height):
+        print(f"invpend: note: rendering {width} x {height}: H.264 with yuv420p needs even sizes", file=sys.stderr)
+    bar = Progress(f"render {args.mp4}", quiet=args.quiet)
+    write_mp4(plant, columns, args.mp4, width=width, height=height, fps=args.fps, speed=args.speed,
+              camera=args.camera, quality=args.quality, progress=bar)
+    bar.close()
+    print(f"wrote {args.mp4}")
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from .mcaplog import read_log
+    from .render import log_columns, plant_of_log
+
+    check_writable(args.mp4)
+    log = read_log(args.log)
+    if not log.topics.get("/state", {}).get("t_s", np.empty(0)).size:
+        raise InputError(f"{args.log}: no /state messages to render")
+    _render(plant_of_log(log), log_columns(log), args)
+    return 0
+
+
+def _add_video_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--camera", default="follow", help="model camera (default follow: tracks the cart or airframe)")
+    p.add_argument("--width", type=int, default=640, help="frame width, pixels (default 640; rounded up to even)")
+    p.add_argument("--height", type=int, default=480, help="frame height, pixels (default 480; rounded up to even)")
+    p.add_argument("--fps", type=float, default=30.0, help="video frames per second (default 30)")
+    p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per video second (default 1)")
+    p.add_argument("--quality", default="fast", choices=["fast", "high"],
+                   help="fast (default: no shadows, reflections, multisampling) or high (MuJoCo's full effects)")
 
 
 def _cmd_sweep_roa(args: argparse.Namespace) -> int:
@@ -289,8 +339,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="aircraft nozzle limits (default position_rate: +-20 deg, 60 deg/s)")
     p.add_argument("--mcap", metavar="FILE", help="write the run's MCAP log")
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
+    p.add_argument("--mp4", metavar="FILE", help="render the run to an MP4 video (from its record)")
+    _add_video_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("render", help="MP4 video of a recorded run (an MCAP log)")
+    p.add_argument("log", help="MCAP log of invpend run --mcap (or the .part of a killed run)")
+    p.add_argument("--mp4", metavar="FILE", required=True, help="output video")
+    _add_video_options(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_render)
 
     p = sub.add_parser("sweep", help="batched runs on mujoco.batch")
     sweeps = p.add_subparsers(dest="sweep", required=True, parser_class=_Parser)
@@ -312,6 +371,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the ``invpend`` command line; return its exit status."""
+    try:
+        import mujoco  # noqa: F401 - MuJoCo loads the MUJOCO_GL backend when it is imported
+    except Exception as exc:
+        from .gl_backend import failure
+
+        print(f"invpend: error: {failure('MuJoCo cannot load this GL backend', exc)}", file=sys.stderr)
+        return 2
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)

@@ -41,13 +41,13 @@
 
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.25 0.27 0.30" rgb2="0.32 0.34 0.37"
-             width="512" height="512"/>
+             width="64" height="64"/>
     <material name="grid" texture="grid" texrepeat="8 8"/>
   </asset>
 
   <worldbody>
     <light name="key" pos="0 -1.5 2" dir="0 0.6 -0.8"/>
-    <geom name="floor" type="plane" size="4 1 0.1" material="grid"/>
+    <geom name="floor" type="plane" size="4 1 0.5" material="grid"/>
     <geom name="rail" type="box" pos="0 0 0.01" size="4 0.01 0.01" rgba="0.6 0.6 0.6 1"/>
     <camera name="side" pos="0 -1.4 0.3" xyaxes="1 0 0 0 0.2 1"/>
     <body name="cart" pos="0 0 0.05">

@@ -52,20 +52,20 @@
 
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.25 0.27 0.30" rgb2="0.32 0.34 0.37"
-             width="512" height="512"/>
+             width="64" height="64"/>
     <material name="grid" texture="grid" texrepeat="40 10"/>
   </asset>
 
   <worldbody>
     <light name="key" pos="0 -30 40" dir="0 0.6 -0.8"/>
-    <geom name="floor" type="plane" size="200 50 0.1" material="grid"/>
+    <geom name="floor" type="plane" size="200 50 10" material="grid"/>
     <geom name="rail" type="box" pos="0 0 5.5" size="200 0.15 0.15" rgba="0.6 0.6 0.6 1"/>
-    <camera name="side" pos="0 -45 10" xyaxes="1 0 0 0 0.15 1"/>
+    <camera name="side" pos="0 -48 13" xyaxes="1 0 0 0 0 1"/>
     <body name="carriage" pos="0 0 6">
       <inertial pos="0 0 0" mass="1e-6" diaginertia="1e-9 1e-9 1e-9"/>
       <joint name="slider" type="slide" axis="1 0 0"/>
       <geom name="carriage" type="box" size="0.8 0.6 0.3" rgba="0.2 0.45 0.8 1"/>
-      <camera name="follow" mode="track" pos="0 -40 4" xyaxes="1 0 0 0 0.15 1"/>
+      <camera name="follow" mode="track" pos="0 -42 7" xyaxes="1 0 0 0 0 1"/>
       <body name="nozzle">
         <inertial pos="0 0 0" mass="1e-9" diaginertia="1e-12 1e-12 1e-12"/>
         <joint name="nozzle" type="hinge" axis="0 1 0" armature="1"

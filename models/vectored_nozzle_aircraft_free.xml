@@ -39,14 +39,14 @@
 
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.25 0.27 0.30" rgb2="0.32 0.34 0.37"
-             width="512" height="512"/>
+             width="64" height="64"/>
     <material name="grid" texture="grid" texrepeat="40 10"/>
   </asset>
 
   <worldbody>
     <light name="key" pos="0 -30 40" dir="0 0.6 -0.8"/>
-    <geom name="floor" type="plane" size="200 50 0.1" material="grid"/>
-    <camera name="side" pos="0 -45 12" xyaxes="1 0 0 0 0.15 1"/>
+    <geom name="floor" type="plane" size="200 50 10" material="grid"/>
+    <camera name="side" pos="0 -48 12" xyaxes="1 0 0 0 0 1"/>
     <body name="airframe" pos="0 0 11.4">
       <inertial pos="0 0 0" mass="15180" diaginertia="4.2138e5 4.2138e5 4.2138e5"/>
       <joint name="x" type="slide" axis="1 0 0"/>
@@ -55,7 +55,7 @@
       <geom name="fuselage" class="airframe" type="capsule" fromto="0 0 -4.8 0 0 9.6" size="0.9"/>
       <geom name="wing" class="airframe" type="box" pos="0 0 0.6" size="0.25 5.8 1.8"/>
       <geom name="cg" type="sphere" size="0.35" rgba="0.9 0.9 0.2 1"/>
-      <camera name="follow" mode="track" pos="0 -40 -2" xyaxes="1 0 0 0 0.15 1"/>
+      <camera name="follow" mode="track" pos="0 -42 1" xyaxes="1 0 0 0 0 1"/>
       <body name="nozzle" pos="0 0 -5.4">
         <inertial pos="0 0 0" mass="1e-9" diaginertia="1e-12 1e-12 1e-12"/>
         <joint name="nozzle" type="hinge" axis="0 1 0" armature="1"

@@ -1,0 +1,53 @@
+"""MP4 export speed (issue 5): a 10 s run at 30 frames/s, 640 x 480, default profile.
+
+Prints, measured in this process: the whole export's wall time against the clip's duration
+(need <= 0.35), encoding's share over rendering the same frames alone (need <= 25 %), and
+the default profile's frames/s against MuJoCo's default scene settings for the same model
+and size (need >= 8x); medians of 3 alternating trials. Run: python benchmarks/render.py
+"""
+
+import math
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from invpend_mj import render, scenario
+from invpend_mj.signals import Reference
+from invpend_mj.simulate import RunConfig
+
+CASES = [("vectored_nozzle_aircraft", "pd-aircraft", RunConfig(duration=10.0, reference=Reference("step", 50932.0))),
+         ("cartpole_katupitiya", "pole-placement", RunConfig(duration=10.0, initial={"theta": math.radians(2)}))]
+
+
+def render_only(plant, columns, quality: str, frames: int | None = None) -> tuple[float, int]:
+    """Draw the export's frames (same setup, overlay and pixel copy) without encoding; return (s, frames)."""
+    t = time.perf_counter()
+    track, reference = render.track_of(columns)
+    times = render.frame_times(float(track["t_s"][-1]), fps=30.0, speed=1.0)[:frames]
+    s = render.sample_track(track, times)
+    with render.FrameRenderer(plant, width=640, height=480, quality=quality) as r:
+        for i in range(len(times)):
+            r.set_state(s["x_m"][i], s["theta_rad"][i], s.get("nozzle_angle_rad", [None] * len(times))[i])
+            r.render(overlay=render.overlay_text(plant, s, i, None)).tobytes()
+        return time.perf_counter() - t, len(times)
+
+
+with tempfile.TemporaryDirectory() as tmp:
+    for model, controller, config in CASES:
+        out = scenario.execute(scenario.Scenario(model, controller, config=config), with_twin=False)
+        columns = {c: out.result[c] for c in out.result.columns}
+        render_only(out.plant, columns, "fast", 10)  # warm-up
+        exports, alones = [], []
+        for _ in range(3):  # alternating trials; medians
+            t = time.perf_counter()
+            render.write_mp4(out.plant, columns, Path(tmp) / f"{model}.mp4")
+            exports.append(time.perf_counter() - t)
+            alone, n = render_only(out.plant, columns, "fast")
+            alones.append(alone)
+        high, m = render_only(out.plant, columns, "high", 45)  # last: its 4096^2 shadow map stays out of the rest
+        export, alone = statistics.median(exports), statistics.median(alones)
+        print(f"{model}: export {export:.2f} s for a {config.duration:g} s clip, ratio {export / config.duration:.3f} "
+              f"(need <= 0.35); rendering alone {alone:.2f} s, encoding adds {100 * (export / alone - 1):.0f} % "
+              f"(need <= 25 %); fast {n / alone:.0f} frames/s vs MuJoCo defaults {m / high:.1f} frames/s, "
+              f"ratio {(n / alone) / (m / high):.1f} (need >= 8)")

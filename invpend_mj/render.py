@@ -1,0 +1,352 @@
+"""Off-screen MP4 videos of recorded runs: MuJoCo's classic renderer on an EGL context, H.264 by imageio-ffmpeg.
+
+Frames are drawn from recorded states (a run's record or its MCAP log), never during the
+simulation: each frame sets qpos from the record at its simulation time (linear
+interpolation between the 1 ms samples; flags from the sample in force) and calls
+``mj_forward``, so a video neither slows nor changes a run, and a log and the run it came
+from give the same pixels. On the frame: time, theta, the force (or nozzle angle and
+setpoint) and the reference, drawn with MuJoCo's own font (``mjr_overlay``); the aircraft's
+nozzle and plume turn orange while the nozzle is rate-limited and red while the command is
+saturated.
+
+GL backend: the package sets ``MUJOCO_GL=egl`` unless the user chose one (invpend_mj
+``__init__``); on a CPU-only machine that is Mesa's software EGL, with a GPU its EGL.
+Profiles: ``fast`` (default) turns off shadows, reflections and multisampling, about ten
+times faster on software GL; ``high`` keeps MuJoCo's full effects.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from . import gl_backend
+from .errors import InputError
+from .files import write_atomic
+from .plant import Plant
+
+QUALITIES = ("fast", "high")
+RATE_LIMITED_RGBA = (1.0, 0.55, 0.0, 1.0)
+SATURATED_RGBA = (0.9, 0.1, 0.1, 1.0)
+TRACK_COLUMNS = ("t_s", "x_m", "theta_rad", "u_applied_N", "saturated", "rate_limited",
+                 "nozzle_angle_rad", "nozzle_setpoint_rad")
+"""Record columns a video reads (the nozzle ones only for the aircraft)."""
+
+
+class RenderError(InputError):
+    """The GL backend cannot render: the message says which backend and what to install or set."""
+
+
+def even_size(width: int, height: int) -> tuple[int, int]:
+    """Return (width, height) for H.264 with yuv420p: each rounded up to an even number of pixels.
+
+    Raises InputError for sizes below 16 or above 8192.
+    """
+    for name, v in (("--width", width), ("--height", height)):
+        if not 16 <= v <= 8192:
+            raise InputError(f"{name} {v}: expected 16 to 8192 pixels")
+    return width + width % 2, height + height % 2
+
+
+class FrameRenderer:
+    """Render frames of a plant's model from states, off-screen, in the thread that made it.
+
+    Parameters
+    ----------
+    plant
+        The plant whose model is drawn (its model is copied; the off-screen buffer is raised
+        to the frame size if it is smaller).
+    width, height
+        Frame size, pixels (even).
+    camera
+        Name of a camera of the model ("follow" tracks the cart or airframe).
+    quality
+        "fast" or "high" (module docstring).
+    """
+
+    def __init__(self, plant: Plant, *, width: int, height: int, camera: str = "follow", quality: str = "fast"):
+        if quality not in QUALITIES:
+            raise InputError(f"--quality {quality}: expected one of {', '.join(QUALITIES)}")
+        model = copy.copy(plant.model)
+        names = [model.camera(i).name for i in range(model.ncam)]
+        if camera not in names:
+            raise InputError(f"--camera {camera}: the model has no such camera (cameras: {', '.join(names) or 'none'})")
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+        if quality == "fast":
+            model.vis.quality.offsamples = 0
+        self.plant, self.model, self.width, self.height = plant, model, width, height
+        self.data = mujoco.MjData(model)
+        if plant.key is not None:
+            mujoco.mj_resetDataKeyframe(model, self.data, plant.key)
+        self._gl = _gl_context(width, height)
+        try:
+            self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+        except mujoco.FatalError as exc:  # a context that was made but does not work (glfw without a display)
+            raise _backend_error(exc) from None
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
+        self._scene = mujoco.MjvScene(model, maxgeom=1000)
+        if quality == "fast":
+            self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+            self._scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        self._camera = mujoco.MjvCamera()
+        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._camera.fixedcamid = model.camera(camera).id
+        self._option = mujoco.MjvOption()
+        self._viewport = mujoco.MjrRect(0, 0, width, height)
+        self._rgb = np.empty((height, width, 3), dtype=np.uint8)
+        nozzle_body = (model.jnt_bodyid[model.actuator_trnid[plant.actuator, 0]] if plant.drive == "nozzle" else -1)
+        self._nozzle_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == nozzle_body]
+        self._nozzle_rgba = model.geom_rgba[self._nozzle_geoms].copy()
+
+    def set_state(self, x: float, theta: float, nozzle_angle: float | None = None) -> None:
+        """Pose the model: cart position x (m, the slide joint's qpos), theta (rad), nozzle angle (rad)."""
+        p, q = self.plant, self.data.qpos
+        q[p.qpos_x] = x
+        q[p.qpos_theta] = p.theta_sign * theta
+        if nozzle_angle is not None and p.drive == "nozzle":
+            q[p.nozzle_qpos] = nozzle_angle
+        mujoco.mj_forward(self.model, self.data)
+
+    def render(self, *, overlay: tuple[str, str] = ("", ""), limit: str | None = None) -> np.ndarray:
+        """Return the (height x width x 3) uint8 frame of the current pose; ``limit`` "saturated" or
+        "rate_limited" colours the nozzle."""
+        rgba = {"saturated": SATURATED_RGBA, "rate_limited": RATE_LIMITED_RGBA}.get(limit)
+        self.model.geom_rgba[self._nozzle_geoms] = self._nozzle_rgba if rgba is None else rgba
+        mujoco.mjv_updateScene(self.model, self.data, self._option, None, self._camera,
+                               mujoco.mjtCatBit.mjCAT_ALL, self._scene)
+        mujoco.mjr_render(self._viewport, self._scene, self._context)
+        if overlay[0]:
+            mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_TOPLEFT,
+                               self._viewport, overlay[0], overlay[1], self._context)
+        mujoco.mjr_readPixels(self._rgb, None, self._viewport, self._context)
+        return np.flipud(self._rgb)
+
+    def segmentation(self) -> np.ndarray:
+        """Return the (height x width) id of the geom seen at each pixel (-1: background)."""
+        flags = self._scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 1
+        try:
+            rgb = self.render().astype(np.int64)
+        finally:
+            flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 0
+        segid = rgb[..., 0] + (rgb[..., 1] << 8) + (rgb[..., 2] << 16) - 1
+        geoms = -np.ones(self._scene.ngeom + 1, dtype=np.int64)
+        for i in range(self._scene.ngeom):
+            g = self._scene.geoms[i]
+            if g.objtype == mujoco.mjtObj.mjOBJ_GEOM:
+                geoms[g.segid] = g.objid
+        return np.where(segid >= 0, geoms[np.clip(segid, 0, len(geoms) - 1)], -1)
+
+    def close(self) -> None:
+        """Free the GL context."""
+        self._context.free()
+        self._gl.free()
+
+    def __enter__(self) -> "FrameRenderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _gl_context(width: int, height: int):
+    """Return a current GL context of the MUJOCO_GL backend, chosen here rather than by import order."""
+    import importlib
+    import warnings
+
+    backend = gl_backend.backend()
+    try:
+        with warnings.catch_warnings():  # glfw warns before it fails; the error says it all
+            warnings.simplefilter("ignore")
+            module = importlib.import_module(f"mujoco.{backend}") if backend in ("egl", "osmesa", "glfw") else mujoco
+            gl = module.GLContext(width, height)
+            gl.make_current()
+        return gl
+    except Exception as exc:  # MuJoCo raises RuntimeError/FatalError/ImportError by backend
+        raise _backend_error(exc) from None
+
+
+def probe() -> None:
+    """Raise RenderError now if the GL backend cannot render (before a long run that would end in a video)."""
+    gl = _gl_context(16, 16)
+    try:
+        mujoco.MjrContext(mujoco.MjModel.from_xml_string("<mujoco/>"), mujoco.mjtFontScale.mjFONTSCALE_100).free()
+    except mujoco.FatalError as exc:
+        raise _backend_error(exc) from None
+    finally:
+        gl.free()
+
+
+def _backend_error(exc: BaseException) -> RenderError:
+    return RenderError(gl_backend.failure("cannot render off-screen", exc))
+
+
+def frame_times(duration: float, *, fps: float, speed: float) -> np.ndarray:
+    """Return the simulation time of each frame, s: frame i shows t = i speed / fps, for t in [0, duration).
+
+    A 10 s run at 30 frames/s and speed 1 is 300 frames, a video of exactly 10 s.
+    """
+    for name, v in (("--fps", fps), ("--speed", speed)):
+        if not (math.isfinite(v) and v > 0):
+            raise InputError(f"{name} {v}: expected a positive finite number")
+    n = max(1, int(math.ceil(duration * fps / speed - 1e-9)))
+    return np.arange(n) * (speed / fps)
+
+
+def sample_track(track: dict[str, np.ndarray], times: np.ndarray) -> dict[str, np.ndarray]:
+    """Return the track at ``times``: positions interpolated linearly, flags and forces from the sample in force."""
+    t = track["t_s"]
+    held = np.clip(np.searchsorted(t, times, side="right") - 1, 0, len(t) - 1)
+    out = {}
+    for name, values in track.items():
+        if name in ("x_m", "theta_rad", "nozzle_angle_rad"):
+            out[name] = np.interp(times, t, values)
+        else:
+            out[name] = values[held]
+    return out
+
+
+def overlay_text(plant: Plant, s: dict[str, np.ndarray], i: int, reference: tuple[str, np.ndarray] | None) -> tuple[str, str]:
+    """Return the (labels, values) overlay of frame ``i``."""
+    labels = ["time", "theta"]
+    values = [f"{s['t_s'][i]:6.2f} s", f"{math.degrees(s['theta_rad'][i]):+7.2f} deg"]
+    if plant.drive == "nozzle":
+        labels += ["nozzle", "lateral force"]
+        values += [f"{math.degrees(s['nozzle_angle_rad'][i]):+6.1f} deg (limit +-{math.degrees(plant.nozzle_limit):.0f})",
+                   f"{s['u_applied_N'][i]:+9.0f} N"]
+    else:
+        labels.append("force")
+        values.append(f"{s['u_applied_N'][i]:+8.2f} N (limit +-{plant.force_limit:g})")
+    if reference is not None:
+        labels.append("reference")
+        values.append(f"{reference[1][i]:+.4g} {reference[0]}")
+    state = "SATURATED" if s["saturated"][i] else ("RATE-LIMITED" if s["rate_limited"][i] else "")
+    if state:
+        labels.append("limit")
+        values.append(state)
+    return "\n".join(labels), "\n".join(values)
+
+
+def track_of(columns: dict[str, np.ndarray]) -> tuple[dict[str, np.ndarray], tuple[str, np.ndarray] | None]:
+    """Return the video's track (TRACK_COLUMNS present) and the reference column (unit, values) of a record."""
+    track = {c: np.asarray(columns[c]) for c in TRACK_COLUMNS if c in columns}
+    ref = next(((c[2:], np.asarray(columns[c])) for c in columns if c.startswith("r_")), None)
+    return track, ref
+
+
+def write_mp4(plant: Plant, columns: dict[str, np.ndarray], path: str | Path, *, width: int = 640,
+              height: int = 480, fps: float = 30.0, speed: float = 1.0, camera: str = "follow",
+              quality: str = "fast", progress: Callable[[float], None] | None = None) -> Path:
+    """Render a recorded run (named columns, see TRACK_COLUMNS) to an H.264 MP4 at ``path``, atomically.
+
+    yuv420p, ``+faststart`` (moov before mdat), ``fps`` frames per second of video, frame i
+    at simulation time i speed / fps; encoded by imageio-ffmpeg's bundled ffmpeg while
+    frames are drawn.
+    """
+    width, height = even_size(width, height)
+    track, reference = track_of(columns)
+    times = frame_times(float(track["t_s"][-1]), fps=fps, speed=speed)
+    if reference is not None:
+        reference = (reference[0], sample_track({"t_s": track["t_s"], "r": reference[1]}, times)["r"])
+    s = sample_track(track, times)
+
+    def encode(tmp: Path) -> None:
+        with FrameRenderer(plant, width=width, height=height, camera=camera, quality=quality) as r, \
+                _Encoder(tmp, width=width, height=height, fps=fps) as encoder:
+            for i in range(len(times)):
+                r.set_state(s["x_m"][i], s["theta_rad"][i], s["nozzle_angle_rad"][i] if "nozzle_angle_rad" in s else None)
+                limit = "saturated" if s["saturated"][i] else ("rate_limited" if s["rate_limited"][i] else None)
+                encoder.put(r.render(overlay=overlay_text(plant, s, i, reference), limit=limit).tobytes())
+                if progress is not None:
+                    progress((i + 1) / len(times))
+
+    return write_atomic(path, encode)
+
+
+class _Encoder:
+    """imageio-ffmpeg's bundled ffmpeg encoding raw RGB frames to H.264/yuv420p MP4 with +faststart.
+
+    Frames reach ffmpeg's stdin from a thread (the GIL is released while it writes), so
+    the next frame is drawn meanwhile; ffmpeg runs one x264 thread at a lower priority
+    (nice 10), so on a CPU-only machine it takes the cycles software GL leaves idle
+    rather than stalling it. Up to ``depth`` frames wait in the queue.
+    """
+
+    def __init__(self, path: Path, *, width: int, height: int, fps: float, depth: int = 16):
+        import queue
+        import subprocess
+        import threading
+
+        import imageio_ffmpeg
+
+        cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-loglevel", "error", "-f", "rawvideo",
+               "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", repr(float(fps)), "-i", "-",
+               "-c:v", "libx264", "-preset", "ultrafast", "-crf", "20", "-threads", "1",
+               "-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4", str(path)]
+        nice = (lambda: os.nice(10)) if hasattr(os, "nice") else None
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=nice)
+        self._queue, self._error = queue.Queue(maxsize=depth), None
+        self._thread = threading.Thread(target=self._feed, daemon=True)
+        self._thread.start()
+
+    def _feed(self) -> None:
+        try:
+            while (frame := self._queue.get()) is not None:
+                self._proc.stdin.write(frame)
+        except OSError as exc:  # ffmpeg stopped reading; its stderr says why
+            self._error = exc
+            while self._queue.get() is not None:
+                pass
+
+    def put(self, frame: bytes) -> None:
+        """Queue one (height x width x 3) RGB frame's bytes."""
+        if self._error is not None:
+            raise RuntimeError(f"ffmpeg stopped: {self._stderr()}")
+        self._queue.put(frame)
+
+    def _stderr(self) -> str:
+        self._proc.wait()
+        return " ".join(self._proc.stderr.read().decode(errors="replace").split())
+
+    def __enter__(self) -> "_Encoder":
+        return self
+
+    def __exit__(self, kind, *exc) -> None:
+        self._queue.put(None)
+        self._thread.join()
+        try:
+            self._proc.stdin.close()
+        except OSError:
+            pass
+        code = self._proc.wait()
+        if kind is None and (code != 0 or self._error is not None):
+            raise RuntimeError(f"ffmpeg exited with status {code}: {self._stderr()}")
+
+
+def plant_of_log(log) -> Plant:
+    """Return the plant a log was recorded on, from its attached MJCF and its ``run`` metadata."""
+    import json
+
+    from .plant import plant_from_model
+
+    run = log.metadata.get("run")
+    xml = next((data for name, data in log.attachments.items() if name.endswith(".xml")), None)
+    if run is None or xml is None:
+        raise InputError("log: no 'run' metadata or no attached MJCF; is it an invpend log?")
+    try:
+        model = mujoco.MjModel.from_xml_string(xml.decode())
+    except Exception as exc:
+        raise InputError(f"log: the attached MJCF does not compile: {' '.join(str(exc).split())}") from None
+    return plant_from_model(model, json.loads(run["model"]) if run["model"].startswith('"') else run["model"], xml.decode())
+
+
+def log_columns(log) -> dict[str, np.ndarray]:
+    """Return every field of every topic of a log as one column dict (field names are unique)."""
+    return {name: values for fields in log.topics.values() for name, values in fields.items()}

@@ -1,0 +1,131 @@
+"""Real frames through EGL, real MP4 files probed with the bundled ffmpeg."""
+
+from __future__ import annotations
+
+import math
+import re
+import struct
+import subprocess
+
+import imageio_ffmpeg
+import numpy as np
+import pytest
+
+from invpend_mj import mcaplog, render, scenario
+from invpend_mj.bundled import BUNDLED
+from invpend_mj.plant import load_plant
+from invpend_mj.signals import Reference
+from invpend_mj.simulate import RunConfig
+
+from conftest import run_cli
+
+
+def pendulum_pixels(plant, r, theta):
+    """Return the (rows, cols) of the pixels showing the pendulum's geoms at angle theta, x = 0."""
+    r.set_state(r.data.qpos[plant.qpos_x], theta, 0.0)
+    seg = r.segmentation()
+    pendulum = [g for g in range(plant.model.ngeom) if plant.model.geom_bodyid[g] == plant.pendulum_body]
+    return np.nonzero(np.isin(seg, pendulum))
+
+
+@pytest.mark.parametrize("model", list(BUNDLED))
+def test_frames_are_not_blank_and_the_pole_leans_where_theta_says(model):
+    plant = load_plant(model)
+    with render.FrameRenderer(plant, width=160, height=120, camera="side") as r:
+        r.set_state(r.data.qpos[plant.qpos_x], 0.0, 0.0)
+        frame = r.render(overlay=("time", "0.00 s"))
+        assert frame.shape == (120, 160, 3) and frame.std() > 10  # not one flat colour
+        cols = {}
+        for theta in (-0.3, 0.3):
+            rows, c = pendulum_pixels(plant, r, theta)
+            assert len(c) > 20
+            top = rows <= np.quantile(rows, 0.25)  # the pole's top (the free airframe turns about its CG)
+            cols[theta] = c[top].mean()
+        # +x is to the right in the side camera; theta > 0 tilts the pole's top toward +x
+        assert cols[0.3] > cols[-0.3] + 5
+
+
+def test_a_size_beyond_the_offscreen_buffer_is_raised_not_refused():
+    plant = load_plant("cartpole_katupitiya")
+    assert plant.model.vis.global_.offwidth < 1400
+    with render.FrameRenderer(plant, width=1400, height=800) as r:
+        assert r.render().shape == (800, 1400, 3)
+
+
+def probe(path):
+    """Return ffmpeg's stream description, decoded frame count and decode errors of an MP4."""
+    ffmpeg = imageio_ffmpeg.get_ffmpeg_exe()
+    info = subprocess.run([ffmpeg, "-hide_banner", "-i", str(path)], capture_output=True, text=True).stderr
+    dec = subprocess.run([ffmpeg, "-hide_banner", "-v", "error", "-stats", "-i", str(path), "-f", "null", "-"],
+                         capture_output=True, text=True).stderr
+    frames = int(re.findall(r"frame=\s*(\d+)", dec)[-1])
+    errors = [line for line in dec.splitlines() if line.strip() and not line.lstrip().startswith("frame=")
+              and "frame=" not in line]
+    return info, frames, errors
+
+
+def top_level_boxes(path):
+    data, boxes, i = path.read_bytes(), [], 0
+    while i + 8 <= len(data):
+        size, kind = struct.unpack(">I4s", data[i:i + 8])
+        size = struct.unpack(">Q", data[i + 8:i + 16])[0] if size == 1 else size
+        boxes.append(kind.decode())
+        i += size
+    return boxes
+
+
+def test_run_mp4_plays_everywhere_and_equals_the_render_of_its_log(tmp_path):
+    mp4, log, replay = tmp_path / "run.mp4", tmp_path / "run.mcap", tmp_path / "replay.mp4"
+    r = run_cli("run", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--step-N", "50932",
+                "--duration-s", "2", "--mcap", str(log), "--mp4", str(mp4), "--width", "161", "--height", "120",
+                "--fps", "25", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "162 x 120" in r.stderr  # made even, said so, not stretched
+    info, frames, errors = probe(mp4)
+    assert "h264" in info and "yuv420p" in info and "162x120" in info
+    assert frames == 50 and not errors  # 2 s at 25 frames/s
+    assert "Duration: 00:00:02.00" in info
+    boxes = top_level_boxes(mp4)
+    assert boxes.index("moov") < boxes.index("mdat")  # +faststart
+    r = run_cli("render", str(log), "--mp4", str(replay), "--width", "162", "--height", "120", "--fps", "25", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert replay.read_bytes() == mp4.read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["replay.mp4", "run.mcap", "run.mp4"]
+
+
+def test_frames_from_a_log_equal_frames_from_the_run_pixel_for_pixel(tmp_path):
+    sc = scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft",
+                           config=RunConfig(duration=1.0, reference=Reference("step", 80000.0)))
+    out = scenario.execute(sc, mcap_path=tmp_path / "a.mcap", with_twin=False)
+    log = mcaplog.read_log(tmp_path / "a.mcap")
+    run_columns = {c: out.result[c] for c in out.result.columns}
+    times = render.frame_times(1.0, fps=10, speed=1.0)
+    frames = {}
+    for name, plant, columns in (("run", out.plant, run_columns),
+                                 ("log", render.plant_of_log(log), render.log_columns(log))):
+        track, _ = render.track_of(columns)
+        s = render.sample_track(track, times)
+        with render.FrameRenderer(plant, width=96, height=64) as r:
+            frames[name] = []
+            for i in range(len(times)):
+                r.set_state(s["x_m"][i], s["theta_rad"][i], s["nozzle_angle_rad"][i])
+                limit = "saturated" if s["saturated"][i] else None
+                frames[name].append(r.render(limit=limit).copy())
+    assert any(out.result["saturated"])  # 80 kN is past the nozzle's 50.9 kN: the red nozzle shows
+    for a, b in zip(frames["run"], frames["log"]):
+        assert np.array_equal(a, b)
+
+
+def test_frame_times_sample_simulation_time_exactly():
+    t = render.frame_times(10.0, fps=30.0, speed=1.0)
+    assert len(t) == 300 and t[1] == pytest.approx(1 / 30) and t[-1] < 10.0
+    assert len(render.frame_times(10.0, fps=30.0, speed=2.0)) == 150
+
+
+def test_a_missing_gl_backend_is_one_line_and_exit_2(tmp_path):
+    import os
+    r = subprocess.run([__import__("sys").executable, "-m", "invpend_mj", "run", "cartpole_katupitiya", "--controller",
+                        "lqr", "--mp4", str(tmp_path / "x.mp4"), "--quiet"], capture_output=True, text=True,
+                       env=dict(os.environ, MUJOCO_GL="glfw", DISPLAY=""), cwd=tmp_path)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "MUJOCO_GL=glfw" in r.stderr
+    assert "MUJOCO_GL=egl" in r.stderr and not (tmp_path / "x.mp4").exists()
