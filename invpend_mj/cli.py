@@ -272,6 +272,18 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    import time
+
+    from .reproduce import reproduce
+
+    start = time.perf_counter()
+    out = reproduce(args.out, video=not args.no_video, quiet=args.quiet, only=args.only)
+    print(f"report written to {out}/ ({time.perf_counter() - start:.0f} s): {out / 'report.html'}, "
+          f"{out / 'report.md'}, {out / 'results.json'}")
+    return 0
+
+
 def _add_model_and_controller(p: argparse.ArgumentParser) -> None:
     from .controllers import DESIGNS
 
@@ -350,6 +362,13 @@ def build_parser() -> argparse.ArgumentParser:
     _add_video_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_render)
+
+    p = sub.add_parser("reproduce", help="every document's numbers, tables and figures, checked on MuJoCo")
+    p.add_argument("--out", default="invpend-report", metavar="DIR", help="report folder (default ./invpend-report)")
+    p.add_argument("--no-video", action="store_true", help="skip the MP4 videos")
+    p.add_argument("--only", choices=["000", "001", "002"], help="reproduce one document")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_reproduce)
 
     p = sub.add_parser("sweep", help="batched runs on mujoco.batch")
     sweeps = p.add_subparsers(dest="sweep", required=True, parser_class=_Parser)

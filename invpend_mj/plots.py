@@ -52,3 +52,67 @@ def plot_roa(report: dict, path: str | Path) -> None:
     fig.tight_layout()
     fig.savefig(path, format="png")
     plt.close(fig)
+
+
+STYLE = {"mujoco": dict(color="tab:blue", lw=1.8), "linear": dict(color="tab:orange", lw=1.4, ls="--"),
+         "other": dict(color="tab:green", lw=1.6), "other2": dict(color="tab:purple", lw=1.4),
+         "other3": dict(color="tab:brown", lw=1.2, ls="-.")}
+"""Line styles by role: MuJoCo (nonlinear) solid blue, analytic (linear) dashed orange, comparisons others."""
+
+
+def time_panels(path: str | Path, title: str, panels: list[dict], *, xlabel: str = "time (s)") -> None:
+    """Plot stacked panels sharing the time axis.
+
+    Each panel: ``ylabel``; ``lines``: (t, y, label, role) with role a key of STYLE;
+    optional ``hlines``: (value, label) drawn dashed grey (limits, a document's value);
+    optional ``marks``: (t, y, label) drawn as black markers (a document's printed point).
+    """
+    plt = _pyplot()
+    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.6 * len(panels) + 0.6), dpi=110, sharex=True, squeeze=False)
+    for ax, panel in zip(axes[:, 0], panels):
+        for t, y, label, role in panel["lines"]:
+            ax.plot(t, y, label=label, **STYLE[role])
+        for i, (value, label) in enumerate(panel.get("hlines", [])):
+            ax.axhline(value, color="0.35", ls=(0, (4, 3)), lw=1.0, label=label if label else None)
+        for t, y, label in panel.get("marks", []):
+            ax.plot([t], [y], "kD", ms=6, label=label)
+        ax.set_ylabel(panel["ylabel"])
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc=panel.get("legend", "best"))
+    axes[-1, 0].set_xlabel(xlabel)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, format="png")
+    plt.close(fig)
+
+
+def design_charts(path: str | Path, charts: dict, chosen: dict, title: str) -> None:
+    """Plot doc 001 Figure 6: peak and 2 % settling time vs omega_n, one curve per xi, one column per z.
+
+    ``charts[z][xi]`` = (omega_n array, peak array, settling array); ``chosen`` = dict(z, omega_n,
+    xi, peak, settling) is marked.
+    """
+    plt = _pyplot()
+    zs = list(charts)
+    fig, axes = plt.subplots(2, len(zs), figsize=(2.6 * len(zs), 5.6), dpi=110, sharex=True)
+    for j, z in enumerate(zs):
+        for xi, (w, peak, settle) in charts[z].items():
+            axes[0, j].plot(w, peak, lw=1.2, label=f"ξ = {xi:g}")
+            axes[1, j].plot(w, settle, lw=1.2, label=f"ξ = {xi:g}")
+        axes[0, j].set_title(f"z = {z:g}", fontsize=9)
+        if z == chosen["z"]:
+            axes[0, j].plot([chosen["omega_n"]], [chosen["peak"]], "kD", ms=7, label="chosen (ω_n 10, ξ 0.6)")
+            axes[1, j].plot([chosen["omega_n"]], [chosen["settling"]], "kD", ms=7, label="chosen")
+        for ax in axes[:, j]:
+            ax.grid(alpha=0.3)
+        axes[1, j].set_xlabel("ω_n (rad/s)")
+        axes[1, j].set_yscale("log")
+        axes[0, j].set_yscale("log")
+    axes[0, 0].set_ylabel("peak of θ for a unit step (rad)")
+    axes[1, 0].set_ylabel("2 % settling time (s)")
+    axes[0, 0].legend(fontsize=6)
+    axes[0, zs.index(chosen["z"])].legend(fontsize=6)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, format="png")
+    plt.close(fig)

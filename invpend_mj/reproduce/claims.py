@@ -1,0 +1,122 @@
+"""Claims: a document's printed number beside the value computed from the equations and the one measured on MuJoCo.
+
+A claim's verdict (DESIGN.md, results.json) is decided from the numbers, never typed in:
+
+* ``not-printed``: the document prints no value.
+* ``agrees``: the printed value equals the reference value (``analytic``, or ``mujoco``
+  where the claim is about the nonlinear model) to the printed value's own rounding (half a
+  unit in its last printed digit), plus ``atol`` (e.g. the sampling step of a measured time).
+* ``approximation``: it does not, and the document says it used an approximate method
+  (a formula such as t_r = 7/omega_z, or its own numerical integration); ``reason`` says how far.
+* ``misprint``: it does not, and nothing in the document excuses it: ``reason`` says by how
+  much and, where known, what the printed value really gives.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from decimal import Decimal
+
+import numpy as np
+
+
+def rounding(printed: str) -> float:
+    """Return half a unit in the last digit of a number as printed ("-461049" -> 0.5, "5.39e-3" -> 5e-6)."""
+    d = Decimal(printed.replace("−", "-"))
+    return 0.5 * float(Decimal(1).scaleb(d.as_tuple().exponent))
+
+
+@dataclass
+class Claim:
+    """One row of results.json's ``claims`` (values in ``unit``; arrays as lists)."""
+
+    id: str
+    quantity: str
+    unit: str
+    source: str
+    printed: object = None  # str (as printed), list of str, or None
+    analytic: object = None
+    mujoco: object = None
+    reference: str = "analytic"  # which computed value the printed one is judged against
+    atol: float = 0.0
+    excuse: str | None = None  # the document's approximate method, if it names one
+    note: str = ""
+    verdict: str = field(init=False, default="")
+    reason: str = field(init=False, default="")
+
+    def __post_init__(self) -> None:
+        self.verdict, self.reason = judge(self)
+
+    def as_json(self) -> dict:
+        """Return the claim as results.json writes it (printed values as numbers)."""
+        out = {"quantity": self.quantity, "unit": self.unit, "source": self.source,
+               "printed": _number(self.printed), "analytic": _plain(self.analytic),
+               "mujoco": _plain(self.mujoco), "verdict": self.verdict}
+        if self.reason:
+            out["reason"] = self.reason
+        if self.note:
+            out["note"] = self.note
+        return out
+
+
+def judge(c: Claim) -> tuple[str, str]:
+    """Return (verdict, reason) of a claim (module docstring)."""
+    if c.printed is None:
+        return "not-printed", ""
+    value = c.analytic if c.reference == "analytic" else c.mujoco
+    printed = c.printed if isinstance(c.printed, list) else [c.printed]
+    computed = np.atleast_1d(np.asarray(value, dtype=complex))
+    if len(printed) != len(computed):
+        return "misprint", f"printed {len(printed)} values, computed {len(computed)}"
+    parsed = [parse_printed(s) for s in printed]
+    p = np.array([v for v, _ in parsed])
+    tol = np.array([t for _, t in parsed]) + c.atol
+    diff = np.abs(p - computed)
+    if np.all(diff <= tol * (1 + 1e-9)):
+        return "agrees", ""
+    worst = int(np.argmax(diff - tol))
+    rel = diff[worst] / max(abs(computed[worst]), 1e-300)
+    what = f"printed {printed[worst]} vs {c.reference} {_fmt(computed[worst])} ({100 * rel:.3g} % off, more than its rounding)"
+    if c.excuse:
+        return "approximation", f"{what}; {c.excuse}"
+    return "misprint", what + (f"; {c.note}" if c.note else "")
+
+
+def parse_printed(text: str) -> tuple[complex, float]:
+    """Return a printed number (real, or complex as "-1.25+5j") and its rounding (module docstring)."""
+    text = text.replace("−", "-").replace(" ", "")
+    parts = re.findall(r"[-+]?[0-9.]+(?:e[-+]?[0-9]+)?", text)
+    return complex(text) if "j" in text else complex(float(text)), max(rounding(q) for q in parts) * (2 ** 0.5 if "j" in text else 1)
+
+
+def _fmt(v) -> str:
+    v = complex(v)
+    return f"{v.real:.8g}{v.imag:+.8g}j" if v.imag else f"{v.real:.8g}"
+
+
+def _number(printed):
+    if printed is None:
+        return None
+    if isinstance(printed, list):
+        if any("j" in p for p in printed):  # a list with complex entries: every entry as [re, im]
+            return [[v.real, v.imag] for v in (parse_printed(p)[0] for p in printed)]
+        return [_number(p) for p in printed]
+    text = printed.replace("−", "-")
+    if "j" in text:
+        z = complex(text)
+        return [z.real, z.imag]
+    return float(text) if any(ch in text for ch in ".eE") else int(text)
+
+
+def _plain(value):
+    if value is None or isinstance(value, (str, bool)):
+        return value
+    arr = np.asarray(value)
+    if np.iscomplexobj(arr):
+        return [[float(z.real), float(z.imag)] for z in np.atleast_1d(arr)] if arr.ndim else [float(arr.real), float(arr.imag)]
+    out = arr.tolist()
+    if isinstance(out, float) and not math.isfinite(out):
+        return None
+    return out

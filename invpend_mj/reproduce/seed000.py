@@ -1,0 +1,150 @@
+"""Document 000 (Lazar & Pástor): eq (22), the PD of eq (20), Figures 1 and 4-6, the region of attraction."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+
+from .. import analytic, design, roa
+from ..controllers.pd_aircraft import PRINTED
+from ..metrics import response_figures
+from ..params import DOC000, DOC000_NOZZLE_LIMIT_RAD, DOC000_NOZZLE_RATE_RADPS, DOC000_THRUST_N
+from ..plots import plot_roa, time_panels
+from ..scenario import Scenario, design_law
+from ..signals import Reference
+from ..simulate import RunConfig
+from .claims import Claim
+
+DOC, SRC = "000", "000_d482e6076fd8546b.txt"
+MODEL = "vectored_nozzle_aircraft"
+U_STEP = 50932.0  # section 4: the largest lateral force, N, applied as the step
+DURATION = 10.0
+
+
+def _theta_dot_row(lin: analytic.LinearModel) -> tuple[float, float]:
+    i, j = lin.states.index("theta_dot"), lin.states.index("theta")
+    return float(lin.B[i, 0]), float(-lin.A[i, j])
+
+
+def reproduce(ctx) -> None:
+    """Add doc 000's claims, scenarios and figures to ``ctx``."""
+    lin = analytic.state_space(DOC000)
+    K_a, w0_a = analytic.pendulum_gain_and_frequency(DOC000)
+    mj = design.design(MODEL, "pd-aircraft", plant="mujoco")
+    K_m, w0_m = _theta_dot_row(mj["design_model"])
+    law = design_law(MODEL, "pd-aircraft", {})
+    g, gm = law.gains, mj["law"].gains
+    c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SRC} " + kw.pop("where"), **kw))
+    c(id="seed000.K", quantity="gain K of theta/U = K/(s^2 + omega0^2), eq (22) (= -l/I, eq (15))",
+      unit="rad/(N s^2)", where="eq (22)", printed="-1.2815e-5", analytic=K_a, mujoco=K_m)
+    c(id="seed000.omega0_sq", quantity="omega0^2 of eq (22) (= -g m l/I, eq (15))", unit="1/s^2",
+      where="eq (22)", printed="-1.90836", analytic=w0_a, mujoco=w0_m)
+    c(id="seed000.P", quantity="proportional gain P of eq (20), omega_z = 2 rad/s", unit="N/rad",
+      where="eq (20), section 4", printed="-461049", analytic=g["P_N_per_rad"], mujoco=gm["P_N_per_rad"])
+    c(id="seed000.D", quantity="derivative gain D of eq (20), omega_z = 2 rad/s", unit="N s/rad",
+      where="eq (20), section 4", printed="-312133", analytic=g["D_Ns_per_rad"], mujoco=gm["D_Ns_per_rad"])
+    limit_plant = roa.case_plants(MODEL)["position_rate_limit"]
+    c(id="seed000.u_max_N", quantity="largest lateral force, T sin(20 deg) with T = 148916 N", unit="N",
+      where="section 4", printed="50932", analytic=DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD),
+      mujoco=limit_plant.force_limit, note="mujoco: the model's thrust times the sine of its nozzle ctrlrange")
+
+    step = RunConfig(duration=DURATION, reference=Reference("step", U_STEP))
+    ctx.progress(0.05)
+    paper = ctx.run(DOC, "000_step_paper", Scenario(MODEL, "pd-aircraft", nozzle="ideal", config=step),
+                    video="Doc 000, U = 50932 N step, the paper's setting (ideal nozzle, +-20 deg, 60 deg/s)")
+    servo = ctx.run(DOC, "000_step_nozzle_servo", Scenario(MODEL, "pd-aircraft", config=step))
+    free = ctx.run(DOC, "000_step_free_airframe", Scenario("vectored_nozzle_aircraft_free", "pd-aircraft",
+                                                            nozzle="ideal", config=step), with_twin=False)
+    ctx.progress(0.3)
+    t = paper.result["t_s"]
+    linear = control.forced_response(law.closed_loop(lin), T=t, U=np.full(len(t), U_STEP))
+    theta_lin = linear.outputs[lin.states.index("theta")]
+    lin_fig = response_figures(t, theta_lin, step=True, unit="rad")
+    theta_inf = g["theta_ss_rad_per_N"] * U_STEP
+    c(id="seed000.theta_ss_deg", quantity="theta(inf) for the step U = 50932 N, eq (21)", unit="deg",
+      where="eq (21), section 4", printed="9.35", atol=1 / 120 - 0.005, analytic=math.degrees(theta_inf),
+      mujoco=math.degrees(paper.result["theta_rad"][-1]),
+      note="printed as 9 deg 21 min without its sign: eq (21) gives -l U/(I omega_z^2) < 0 "
+           f"({math.degrees(theta_inf):.4f} deg = -9 deg {60 * (abs(math.degrees(theta_inf)) - 9):.1f} min); "
+           "the magnitude agrees. mujoco: theta at 10 s, the paper's setting (sin theta makes it larger)")
+    c(id="seed000.t_r_s", quantity="time of regulation of theta for the step (analytic and mujoco: 2 % settling time)",
+      unit="s", where="formula after eq (21), section 4", printed="3.5", analytic=lin_fig["settling_time_s"],
+      mujoco=paper.summary["settling_time_s"], atol=1e-3,
+      excuse="the document's t_r = 7/omega_z is its own approximate formula; the double pole at -2 settles "
+             "to 2 % at (1 + 2 t) exp(-2 t) = 0.02")
+    c(id="seed000.settling_2pct_s", quantity="2 % settling time of theta for the step: last time "
+      "|theta - theta_inf| > 0.02 |theta_inf|", unit="s", where="Figure 4", analytic=lin_fig["settling_time_s"],
+      mujoco=paper.summary["settling_time_s"])
+    peak_lin = float(np.abs(linear.outputs[-1]).max())
+    c(id="seed000.force_limit_respected", quantity="largest |lateral force| in the step, against the 50932 N limit "
+      "(Figure 5: 'limited value has not been exceeded')", unit="N", where="Figure 5",
+      analytic=peak_lin, mujoco=paper.summary["max_force_N"],
+      note=f"limit {limit_plant.force_limit:.6g} N; MuJoCo respects it: "
+           f"{paper.summary['max_force_N'] <= limit_plant.force_limit * (1 + 1e-3)} (within the nozzle "
+           f"joint limit's softness, 1e-3); the linear loop asks exactly U = 50932 N at t = 0")
+
+    ctx.progress(0.35)
+    along = roa.roa_along_theta(roa.case_plants(MODEL), law, resolution=math.radians(0.01))
+    mg = DOC000.m * DOC000.g
+    bounds = {"no_limits": math.atan(DOC000_THRUST_N / mg),
+              "position_limit": math.atan(DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD) / mg)}
+    names = {"no_limits": "no limits (ideal nozzle)", "position_limit": "the +-20 deg limit (ideal nozzle)",
+             "position_rate_limit": "+-20 deg and 60 deg/s (the paper's simulation)",
+             "nozzle_dynamics": "+-20 deg, 60 deg/s and the 400/(s^2+40s+400) servo"}
+    for case, value in along.roa.items():
+        c(id=f"seed000.roa_deg.{case}", quantity=f"largest theta0 (theta_dot0 = 0) brought back to |theta| <= 1 deg "
+          f"over the last second of 20 s, {names[case]}; resolution 0.01 deg", unit="deg",
+          where="section 5 ('relatively small range of regulated angles')",
+          analytic=math.degrees(bounds[case]) if case in bounds else None, mujoco=math.degrees(value),
+          note="analytic: the static bound atan(Z_max/(m g)), the largest angle at which the largest "
+               "lateral force can hold the pendulum" if case in bounds else "")
+    ctx.progress(0.8)
+    _figures(ctx, t, paper, servo, free, theta_lin, theta_inf, along, limit_plant.force_limit)
+
+
+def _figures(ctx, t, paper, servo, free, theta_lin, theta_inf, along, force_limit) -> None:
+    deg = np.degrees
+    r = paper.result
+    ctx.figure(DOC, "000_fig4_theta", "Figure 4: theta for the step U = 50932 N. MuJoCo (nonlinear) in the paper's "
+               "setting (ideal nozzle, +-20 deg, 60 deg/s) and with the nozzle servo, the analytic linear loop "
+               "(eq (19)); dashed: theta(inf) of eq (21); marker: the printed 9 deg 21 min, sign restored.",
+               lambda p: time_panels(p, "Doc 000 Figure 4: θ for U = 50932 N", [
+                   {"ylabel": "θ (deg)", "lines": [(t, deg(r["theta_rad"]), "MuJoCo (nonlinear), paper's setting", "mujoco"),
+                                                   (servo.result["t_s"], deg(servo.result["theta_rad"]), "MuJoCo, with nozzle servo", "other"),
+                                                   (t, deg(theta_lin), "analytic (linear), eq (19)", "linear")],
+                    "hlines": [(math.degrees(theta_inf), f"θ(∞) eq (21) = {math.degrees(theta_inf):.3f}°")],
+                    "marks": [(t[-1], -(9 + 21 / 60), "printed 9°21′ (sign restored)")]}]))
+    rate = np.gradient(r["nozzle_angle_rad"], t)
+    ctx.figure(DOC, "000_fig5_force_nozzle", "Figure 5: the lateral force T sin(phi) on the pendulum with its "
+               "+-50932 N limit, the nozzle angle against +-20 deg and its rate against +-60 deg/s (MuJoCo, the "
+               "paper's setting); the linear loop's force for comparison.",
+               lambda p: time_panels(p, "Doc 000 Figure 5: force and nozzle", [
+                   {"ylabel": "lateral force (N)", "lines": [(t, r["u_applied_N"], "MuJoCo: T sin φ", "mujoco"),
+                                                              (t, r["u_cmd_N"], "law's command Z", "other2")],
+                    "hlines": [(force_limit, "±50932 N limit"), (-force_limit, "")]},
+                   {"ylabel": "nozzle angle (deg)", "lines": [(t, deg(r["nozzle_angle_rad"]), "nozzle angle φ", "mujoco"),
+                                                               (t, deg(r["nozzle_cmd_rad"]), "setpoint asin(Z/T), clipped", "other2")],
+                    "hlines": [(20, "±20° limit"), (-20, "")]},
+                   {"ylabel": "nozzle rate (deg/s)", "lines": [(t, deg(rate), "dφ/dt", "mujoco")],
+                    "hlines": [(math.degrees(DOC000_NOZZLE_RATE_RADPS), "±60°/s limit"),
+                               (-math.degrees(DOC000_NOZZLE_RATE_RADPS), "")]}]))
+    ctx.figure(DOC, "000_fig6_linear_vs_nonlinear", "Figure 6: the linear model (eq (22) with the PD) against "
+               "MuJoCo's nonlinear rigid-body model (eqs (5)-(6)), and their difference.",
+               lambda p: time_panels(p, "Doc 000 Figure 6: linear vs nonlinear", [
+                   {"ylabel": "θ (deg)", "lines": [(t, deg(r["theta_rad"]), "MuJoCo (nonlinear)", "mujoco"),
+                                                   (t, deg(theta_lin), "analytic (linear)", "linear")]},
+                   {"ylabel": "difference (deg)", "lines": [(t, deg(r["theta_rad"] - theta_lin), "MuJoCo − linear", "other")]}]))
+    ctx.figure(DOC, "000_fig1_free_airframe", "Figure 1: the pendulum analog (airframe on a massless carriage) "
+               "against the free-flying airframe with the same m, I, l, nozzle and PD, for the same step: the "
+               "free airframe's pitch has no gravity term (a double integrator about hover, see README).",
+               lambda p: time_panels(p, "Doc 000 Figure 1: pendulum analog vs free-flying airframe", [
+                   {"ylabel": "θ / pitch (deg)", "lines": [
+                       (t, deg(r["theta_rad"]), "pendulum analog (MuJoCo)", "mujoco"),
+                       (free.result["t_s"], deg(free.result["theta_rad"]), "free-flying airframe pitch (MuJoCo)", "other")]}]))
+    report = {"model": MODEL, "controller": "pd-aircraft", "duration_s": 20.0, "resolution_deg": 0.01,
+              "roa_deg": {k: math.degrees(v) for k, v in along.roa.items()}}
+    ctx.figure(DOC, "000_roa", "Region of attraction along theta0 (theta_dot0 = 0) for the four limit cases: the "
+               "conclusion's 'relatively small range of regulated angles', quantified (batched MuJoCo runs).",
+               lambda p: plot_roa(report, p))

@@ -1,0 +1,117 @@
+"""invpend reproduce: results.json's schema and claims, verdicts from independent computations, determinism."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import place_poles
+
+from conftest import run_cli
+
+from invpend_mj import units
+from invpend_mj.reproduce.claims import Claim, rounding
+
+REQUIRED = """seed000.K seed000.omega0_sq seed000.P seed000.D seed000.u_max_N seed000.theta_ss_deg seed000.t_r_s
+seed000.settling_2pct_s seed000.force_limit_respected seed000.roa_deg.no_limits seed000.roa_deg.position_limit
+seed000.roa_deg.position_rate_limit seed000.roa_deg.nozzle_dynamics seed001.H1 seed001.H2 seed001.H3 seed001.C
+seed001.table1.linear.peak_rad seed001.table1.linear.settling_s seed001.table1.linear.rise_s
+seed001.table1.nonlinear.peak_rad seed001.table1.nonlinear.settling_s seed001.table1.nonlinear.rise_s
+seed001.zero_input.settling_s seed001.zero_input.max_cart_ft seed002.K seed002.printed_K_poles
+seed002.reference_scale seed002.K_integral seed002.task2.theta_settling_s seed002.task2.cart_peak_m
+seed002.task3.cart_peak_m seed002.task3.cart_settling_s""".split()
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep") / "report"
+    r = run_cli("reproduce", "--out", str(out), "--no-video", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert str(out) in r.stdout
+    return out
+
+
+def test_results_json_has_every_claim_in_the_schema(report):
+    res = json.loads((report / "results.json").read_text())
+    assert res["schema"] == "invpend-mj/results/1"
+    assert {"invpend_mj", "mujoco", "control", "numpy"} <= set(res["versions"])
+    assert set(REQUIRED) <= set(res["claims"])
+    for cid, c in res["claims"].items():
+        assert {"quantity", "unit", "source", "printed", "analytic", "mujoco", "verdict"} <= set(c), cid
+        assert c["verdict"] in ("agrees", "misprint", "approximation", "not-printed"), cid
+        assert (c["printed"] is None) == (c["verdict"] == "not-printed"), cid
+        assert c["source"].split()[0].endswith(".txt"), cid
+    for name in ("report.md", "report.html"):
+        text = (report / name).read_text()
+        assert "seed001.H2" in text and "misprint" in text
+    html = (report / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == len(list((report / "figures").glob("*.png"))) >= 12
+    assert len(list((report / "logs").glob("*.mcap"))) >= 12 and not (report / "videos").exists()
+
+
+def thesis_gains(g: float) -> dict[str, float]:
+    """Solve doc 001's three-state design independently: the closed loop of the linearised rig (point bob,
+    cart friction b, C = -m1 l) on (theta, theta_dot, x_dot) must have s^3 + 17 s^2 + 160 s + 500 (eq (35));
+    its coefficients are affine in H, so three evaluations and a linear solve give H. Thesis units out."""
+    M, m, l = 2 * units.LBM_KG, 0.25 * units.LBM_KG, 8 * units.INCH_M
+    b = 0.013 * units.LBF_N / units.FOOT_M
+    A = np.array([[0, 1, 0], [g / l + m * g / (M * l), 0, b / (M * l)], [-m * g / M, 0, -b / M]])
+    B = np.array([[0], [-1 / (M * l)], [1 / M]])
+    C = -M * l
+    coeffs = lambda H: np.poly(A - B @ (C * np.asarray(H))[None, :])[1:]
+    base = coeffs(np.zeros(3))
+    J = np.column_stack([coeffs(e) - base for e in np.eye(3)])
+    H = np.linalg.solve(J, np.array([17.0, 160.0, 500.0]) - base)
+    return {"H1": H[0], "H2": H[1], "H3": H[2] * units.FOOT_M, "C": C / units.LBF_N}
+
+
+def test_h2_verdict_follows_an_independent_solution_of_eq_36(report):
+    res = json.loads((report / "results.json").read_text())["claims"]
+    si, thesis_g = thesis_gains(units.G0), thesis_gains(32.174 * units.FOOT_M)  # g0, and the thesis's 32.174 ft/s^2
+    for name in ("H1", "H2", "H3", "C"):
+        claim = res[f"seed001.{name}"]
+        assert claim["analytic"] == pytest.approx(si[name], rel=1e-9)
+        printed, tol = claim["printed"], rounding(repr(claim["printed"]))
+        off = all(abs(printed - gains[name]) > tol for gains in (si, thesis_g))
+        assert claim["verdict"] == ("misprint" if off else "agrees"), name
+    assert res["seed001.H2"]["verdict"] == "misprint"  # 27.7789 vs 27.3603: 1.5 %
+
+
+def test_printed_k_verdict_follows_independent_pole_placement(report):
+    M, m, l, g = 2.0, 0.1, 0.5, 9.81  # doc 002 Task 2 (a), eq (2.14), order theta, theta_dot, x, x_dot
+    A = np.array([[0, 1, 0, 0], [(M + m) * g / (M * l), 0, 0, 0], [0, 0, 0, 1], [-m * g / M, 0, 0, 0]])
+    B = np.array([[0], [-1 / (M * l)], [0], [1 / M]])
+    wanted = np.array([-1.25 + 5j, -1.25 - 5j, -4.5396, -2.9748])
+    K = place_poles(A, B, wanted).gain_matrix[0]
+    res = json.loads((report / "results.json").read_text())["claims"]
+    np.testing.assert_allclose(res["seed002.K"]["analytic"], K, rtol=1e-6)
+    printed = np.array(res["seed002.K"]["printed"])
+    got = np.sort_complex(np.linalg.eigvals(A - B @ printed[None, :]))
+    assert np.max(np.abs(got - np.sort_complex(wanted))) > 1.0  # the printed K does not place them
+    assert res["seed002.K"]["verdict"] == "misprint" and res["seed002.printed_K_poles"]["verdict"] == "misprint"
+    np.testing.assert_allclose([complex(*p) for p in res["seed002.printed_K_poles"]["analytic"]], got, rtol=1e-6)
+
+
+def test_a_second_run_gives_identical_results(tmp_path):
+    texts = []
+    for name in ("a", "b"):
+        r = run_cli("reproduce", "--only", "002", "--out", str(tmp_path / name), "--no-video", "--quiet")
+        assert r.returncode == 0, r.stderr
+        texts.append((tmp_path / name / "results.json").read_bytes())
+    assert texts[0] == texts[1]
+
+
+def test_bad_output_folder_is_one_line_and_leaves_nothing(tmp_path):
+    r = run_cli("reproduce", "--out", str(tmp_path / "missing" / "rep"), "--no-video", "--quiet")
+    assert r.returncode == 2 and "does not exist" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_verdicts_follow_the_rounding_of_the_printed_digits():
+    assert rounding("-461049") == 0.5 and rounding("5.39e-3") == pytest.approx(5e-6)
+    assert Claim("x", "q", "u", "s", printed="-461049", analytic=-461049.13).verdict == "agrees"
+    assert Claim("x", "q", "u", "s", printed="-461049", analytic=-461049.6).verdict == "misprint"
+    assert Claim("x", "q", "u", "s", printed="3.5", analytic=2.92, excuse="formula").verdict == "approximation"
+    assert Claim("x", "q", "u", "s", analytic=1.0).verdict == "not-printed"
