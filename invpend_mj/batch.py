@@ -55,7 +55,7 @@ class BatchResult:
     steps: int
 
 
-def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback, initial: np.ndarray, *,
+def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[StateFeedback], initial: np.ndarray, *,
               duration: float, reference: Reference = Reference(), control_period: float | None = None,
               tail: float = 1.0, nthread: int | None = None,
               progress: Callable[[float], None] | None = None) -> BatchResult:
@@ -66,6 +66,9 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback, initial: np.nd
     plant
         One Plant for all simulations, or one per simulation (model variants of the same
         sizes and addresses, e.g. the nozzle-limit cases; run through ``Batch.set_models``).
+    law
+        One law for all simulations, or one per simulation (a grid of gains; each law's
+        integral state, if any, must be the same state).
     initial
         (nsim x 4) initial states in STATES order, SI units, added to the keyframe's.
     duration, reference, control_period
@@ -94,8 +97,17 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback, initial: np.nd
     qvel[:, vx] += initial[:, 2]
     qvel[:, vth] += sgn * initial[:, 3]
     limit = (np.array([p.nozzle_limit for p in plants]) if len(plants) > 1 else p0.nozzle_limit)
-    gains, k_r, k_i = law_gains(law), float(law.k_r), float(law.k_i)
-    i_int = STATES.index(law.integral_of) if law.integral_of else 0
+    laws = list(law) if isinstance(law, Sequence) else [law]
+    if len(laws) > 1:  # per-simulation gains: the same expression, elementwise
+        gains = tuple(np.array(k) for k in zip(*(law_gains(lw) for lw in laws)))
+        k_r, k_i = np.array([lw.k_r for lw in laws], dtype=float), np.array([lw.k_i for lw in laws], dtype=float)
+    else:
+        gains, k_r, k_i = law_gains(laws[0]), float(laws[0].k_r), float(laws[0].k_i)
+    integral = {lw.integral_of for lw in laws}
+    if len(integral) > 1:
+        raise ValueError(f"laws integrate different states {sorted(map(str, integral))}; one batch needs one")
+    integral_of = integral.pop()
+    i_int = STATES.index(integral_of) if integral_of else 0
     tc = nc * h
     r_control = reference(np.arange(n // nc + 1) * tc)
     xi = np.zeros(nsim)

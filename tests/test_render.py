@@ -129,3 +129,14 @@ def test_a_missing_gl_backend_is_one_line_and_exit_2(tmp_path):
                        env=dict(os.environ, MUJOCO_GL="glfw", DISPLAY=""), cwd=tmp_path)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "MUJOCO_GL=glfw" in r.stderr
     assert "MUJOCO_GL=egl" in r.stderr and not (tmp_path / "x.mp4").exists()
+
+
+def test_the_high_profile_keeps_mujocos_effects_and_looks_different():
+    plant = load_plant("cartpole_katupitiya")
+    frames = {}
+    for quality in ("fast", "high"):
+        with render.FrameRenderer(plant, width=128, height=96, quality=quality) as r:
+            r.set_state(0.0, 0.2)
+            frames[quality] = r.render().astype(int)
+            assert r.model.vis.quality.offsamples == (0 if quality == "fast" else plant.model.vis.quality.offsamples)
+    assert np.abs(frames["fast"] - frames["high"]).mean() > 0.5  # shadows and multisampling change pixels

@@ -146,3 +146,17 @@ def test_linear_twin_in_blocks_equals_one_python_control_call(monkeypatch):
     blocks = scenario.execute(sc).twin
     for key in ("x", "theta", "u"):
         np.testing.assert_allclose(blocks[key], whole[key], rtol=0, atol=1e-12)
+
+
+def test_a_batch_over_a_grid_of_gains_equals_each_design_alone():
+    from invpend_mj.controllers import pd_aircraft
+    from invpend_mj import analytic
+    from invpend_mj.params import DOC000 as P000
+
+    laws = [pd_aircraft(analytic.state_space(P000), omega_z=w) for w in (1.0, 1.5, 2.0, 3.0)]
+    plant = load_plant("vectored_nozzle_aircraft")
+    X0 = np.tile([0.0, math.radians(5), 0.0, 0.0], (4, 1))
+    grid = batch.run_batch(plant, laws, X0, duration=1.5)
+    for i, law in enumerate(laws):
+        r = simulate.run(plant, law, RunConfig(duration=1.5, initial={"theta": math.radians(5)}))
+        assert np.array_equal(grid.final[i], [r["x_m"][-1], r["theta_rad"][-1], r["x_dot_mps"][-1], r["theta_dot_radps"][-1]])

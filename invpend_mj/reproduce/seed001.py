@@ -132,9 +132,9 @@ def reproduce(ctx) -> None:
 
 
 def _charts() -> tuple[dict, dict]:
-    t = np.linspace(0, 12, 3001)
     charts = {}
     for z in (100, 10, 5, 1, 0.5, 0.1):
+        t = np.linspace(0, 12 + 10 / z, 4001)  # the slow pole -z must settle inside the window
         charts[z] = {}
         for xi in (0.2, 0.4, 0.6, 0.8, 1.0):
             w = np.array([2, 3, 4, 5, 6, 8, 10, 12, 15, 20, 25, 30], dtype=float)
@@ -146,6 +146,7 @@ def _charts() -> tuple[dict, dict]:
                 peak.append(abs(f["peak_rad"]))
                 settle.append(f["settling_time_s"])
             charts[z][xi] = (w, np.array(peak), np.array(settle))
+    t = np.linspace(0, 12, 4001)
     tf = control.tf([1, 0], np.polymul([1, SPEC["z"]], [1, 2 * SPEC["xi"] * SPEC["omega_n"], SPEC["omega_n"] ** 2]))
     f = response_figures(t, control.step_response(tf, T=t).outputs, step=False, unit="rad")
     return charts, dict(SPEC, peak=abs(f["peak_rad"]), settling=f["settling_time_s"])
