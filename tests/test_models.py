@@ -25,3 +25,21 @@ def test_bundled_model_compiles_with_header_names_and_cameras(name):
     assert cams.get("follow") == mujoco.mjtCamLight.mjCAMLIGHT_TRACK  # follows the cart or airframe
     assert all(model.actuator_ctrllimited), "every actuator has a ctrlrange"
     assert not re.search(r"<!--[^>]*<(body|geom|joint)", text.split("-->", 1)[1]), "no commented-out XML"
+
+
+def test_every_source_package_is_installed():
+    """pyproject's package list names every folder of modules (a missing one installs silently without it)."""
+    import tomllib
+    from pathlib import Path
+
+    import invpend_mj
+
+    root = Path(__file__).resolve().parents[1]
+    listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {"invpend_mj." + ".".join(p.parent.relative_to(root / "invpend_mj").parts)
+             for p in (root / "invpend_mj").rglob("__init__.py")}
+    found = {f.rstrip(".") for f in found}
+    assert found <= listed
+    for name in found:  # and the installed package has them
+        __import__(name)
+    assert Path(invpend_mj.__file__).parent.joinpath("reproduce", "claims.py").is_file()
