@@ -6,7 +6,6 @@ and their ratio. Run: python benchmarks/memory_hour.py
 """
 
 import os
-import resource
 import subprocess
 import sys
 import tempfile

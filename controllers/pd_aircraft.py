@@ -19,8 +19,10 @@ from .law import StateFeedback
 
 OMEGA_Z = 2.0
 """Doc 000 section 4: desired natural frequency, rad/s."""
-PRINTED = {"P": -461049.0, "D": -312133.0, "theta_ss": "9 deg 21 min", "t_r": 3.5, "u_max": 50932.0}
-"""Doc 000 section 4, as printed (theta(inf) printed without its sign)."""
+PRINTED = {"P": -461049, "D": -312133, "theta_ss": "9 deg 21 min", "t_r": 3.5, "u_max": 50932,
+           "K": -1.2815e-5, "omega0_sq": -1.90836}
+"""Doc 000 section 4 and eq (22), as printed: ``repr`` gives each number's printed digits
+(theta(inf) is printed without its sign)."""
 
 
 def pd_gains(K: float, omega0_sq: float, omega_z: float = OMEGA_Z) -> tuple[float, float]:

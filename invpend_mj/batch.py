@@ -20,6 +20,7 @@ import numpy as np
 from mujoco import batch
 
 from .controllers import StateFeedback
+from .controllers.pd_aircraft import nozzle_setpoint
 from .conventions import STATES
 from .plant import Plant
 from .signals import Reference
@@ -125,8 +126,8 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
             r = r_control[j]
             u = law_force(gains, k_r, k_i, x, th, xd, thd, r, xi)
             xi += tc * (r - (x, th, xd, thd)[i_int])
-            ctrl[:, p0.actuator] = (p0.ctrl(u) if p0.drive == "force"
-                                    else _nozzle(p0, u, limit))
+            ctrl[:, p0.actuator] = (u / p0.force_per_ctrl if p0.drive == "force"
+                                    else nozzle_setpoint(u, p0.thrust, limit))
             j += 1
         if all_active:
             b.step()
@@ -151,8 +152,3 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
     final = np.column_stack([qpos[:, ix], sgn * qpos[:, ith], qvel[:, vx], sgn * qvel[:, vth]])
     return BatchResult(final, fell, fell_time, tail_max, n)
 
-
-def _nozzle(plant: Plant, u: np.ndarray, limit) -> np.ndarray:
-    from .controllers.pd_aircraft import nozzle_setpoint
-
-    return nozzle_setpoint(u, plant.thrust, limit)

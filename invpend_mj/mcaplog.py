@@ -274,7 +274,7 @@ def read_log(path: str | Path) -> Log:
     return Log(topics, times, metadata, attachments, complete)
 
 
-def run_metadata(**fields) -> dict[str, str]:
+def string_map(**fields) -> dict[str, str]:
     """Return a metadata map with each value as JSON text (numbers, lists, dicts keep their structure)."""
     from .files import to_jsonable
 

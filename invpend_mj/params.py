@@ -78,7 +78,8 @@ DOC000_NOZZLE_TF = ([400.0], [1.0, 40.0, 400.0])
 DOC001 = PlantParams(M=2 * units.LBM_KG, m=0.25 * units.LBM_KG, l=8 * units.INCH_M, I=0.0,
                      b=0.013 * units.LBF_N / units.FOOT_M, g=units.G0)
 """Doc 001, chapter VII: m1 = 2 lbm, m2 = 0.25 lbm (point bob), l = 8 in, K = 0.013 lbf s/ft,
-in SI; g is standard gravity (32.174 ft/s^2), which reproduces the printed H1 = 214.2935."""
+in SI; g is standard gravity g0 = 9.80665 m/s^2 (32.17405 ft/s^2; the thesis's 32.174 changes
+H1 by 4e-7 relative)."""
 
 DOC002 = PlantParams(M=2.0, m=0.1, l=0.5, I=0.0, b=0.0, g=9.81)
 """Doc 002, Task 1 (a): M = 2 kg, m = 0.1 kg (point mass), l = 0.5 m, g = 9.81, no friction."""

@@ -332,8 +332,6 @@ class _Encoder:
 
 def plant_of_log(log) -> Plant:
     """Return the plant a log was recorded on, from its attached MJCF and its ``run`` metadata."""
-    import json
-
     from .plant import plant_from_model
 
     run = log.metadata.get("run")
@@ -344,7 +342,7 @@ def plant_of_log(log) -> Plant:
         model = mujoco.MjModel.from_xml_string(xml.decode())
     except Exception as exc:
         raise InputError(f"log: the attached MJCF does not compile: {' '.join(str(exc).split())}") from None
-    return plant_from_model(model, json.loads(run["model"]) if run["model"].startswith('"') else run["model"], xml.decode())
+    return plant_from_model(model, run["model"], xml.decode())
 
 
 def log_columns(log) -> dict[str, np.ndarray]:

@@ -113,7 +113,7 @@ def run_metadata(scenario: Scenario, plant: Plant, law: StateFeedback) -> dict[s
     """Return the ``run`` metadata record of a scenario's log."""
     cfg = scenario.config
     doc = design.DOCUMENT_PLANTS.get(DESIGNED_ON.get(scenario.model, scenario.model))
-    return mcaplog.run_metadata(
+    return mcaplog.string_map(
         model=str(scenario.model), controller=law.name, law=law.law,
         gains={"states": list(law.states), "K": law.K, "K_unit": "N per SI unit of each state",
                "k_r": law.k_r, "k_r_unit": f"N per {law.reference_unit}", "k_i": law.k_i,
@@ -141,11 +141,10 @@ def execute(scenario: Scenario, *, mcap_path: str | Path | None = None,
     if mcap_path is None:
         result = simulate.run(plant, law, config, progress=progress)
     else:
-        name = Path(plant.source).name if plant.source not in design.DOCUMENT_PLANTS else plant.source
         with mcaplog.McapWriter(mcap_path, columns=simulate.columns(plant, law),
                                 topics=topics(plant, law, config),
                                 metadata={"run": run_metadata(scenario, plant, law)},
-                                attachments=[(f"{Path(name).stem}.xml", "application/xml",
+                                attachments=[(f"{Path(plant.source).stem}.xml", "application/xml",
                                               plant.xml.encode())]) as writer:
             result = simulate.run(plant, law, config, sink=writer.write, progress=progress)
     twin = None

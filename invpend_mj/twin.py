@@ -48,7 +48,7 @@ def twin_response(lin: LinearModel, law: StateFeedback, config: RunConfig, resul
     A = np.block([[Phi - Gu @ K[None, :], Gu * law.k_i], [-tc * c, np.ones((1, 1))]])
     Bw = np.block([[Gu * law.k_r, Gp, -Gu @ K[None, :]], [np.full((1, 1), tc), np.zeros((1, 2)), -tc * c]])
     C = np.block([[np.eye(4), np.zeros((4, 1))], [-K[None, :], np.full((1, 1), law.k_i)]])
-    D = np.hstack([np.zeros((5, 1)), np.zeros((5, 2)), np.zeros((5, 4))])
+    D = np.zeros((5, 7))
     D[4, 0], D[4, 3:] = law.k_r, -K
     sys = control.ss(A, Bw, C, D, dt=tc)
     force = {target: result[f"disturbance_{target}_N"] for target in ("cart", "pendulum")}

@@ -92,12 +92,9 @@ def reproduce(out: str | Path = "invpend-report", *, video: bool = True, quiet: 
             (work / sub).mkdir()
         chosen = [only] if only else list(modules)
         bar = Progress("reproduce", quiet=quiet)
+        ctx = Context(work, video, bar)
         for i, doc in enumerate(chosen):
-            done = i / len(chosen)
-            ctx_progress = (lambda f, d=done: bar(d + f / len(chosen)))
-            if i == 0:
-                ctx = Context(work, video, ctx_progress)
-            ctx.progress = ctx_progress
+            ctx.progress = lambda f, i=i: bar((i + f) / len(chosen))  # this document's share of the bar
             modules[doc].reproduce(ctx)
             bar((i + 1) / len(chosen))
         bar.close()

@@ -19,7 +19,7 @@ from .claims import Claim
 
 DOC, SRC = "000", "000_d482e6076fd8546b.txt"
 MODEL = "vectored_nozzle_aircraft"
-U_STEP = 50932.0  # section 4: the largest lateral force, N, applied as the step
+U_STEP = float(PRINTED["u_max"])  # section 4: the largest lateral force, N, applied as the step
 DURATION = 10.0
 
 
@@ -38,16 +38,16 @@ def reproduce(ctx) -> None:
     g, gm = law.gains, mj["law"].gains
     c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SRC} " + kw.pop("where"), **kw))
     c(id="seed000.K", quantity="gain K of theta/U = K/(s^2 + omega0^2), eq (22) (= -l/I, eq (15))",
-      unit="rad/(N s^2)", where="eq (22)", printed="-1.2815e-5", analytic=K_a, mujoco=K_m)
+      unit="rad/(N s^2)", where="eq (22)", printed=repr(PRINTED["K"]), analytic=K_a, mujoco=K_m)
     c(id="seed000.omega0_sq", quantity="omega0^2 of eq (22) (= -g m l/I, eq (15))", unit="1/s^2",
-      where="eq (22)", printed="-1.90836", analytic=w0_a, mujoco=w0_m)
+      where="eq (22)", printed=repr(PRINTED["omega0_sq"]), analytic=w0_a, mujoco=w0_m)
     c(id="seed000.P", quantity="proportional gain P of eq (20), omega_z = 2 rad/s", unit="N/rad",
-      where="eq (20), section 4", printed="-461049", analytic=g["P_N_per_rad"], mujoco=gm["P_N_per_rad"])
+      where="eq (20), section 4", printed=repr(PRINTED["P"]), analytic=g["P_N_per_rad"], mujoco=gm["P_N_per_rad"])
     c(id="seed000.D", quantity="derivative gain D of eq (20), omega_z = 2 rad/s", unit="N s/rad",
-      where="eq (20), section 4", printed="-312133", analytic=g["D_Ns_per_rad"], mujoco=gm["D_Ns_per_rad"])
+      where="eq (20), section 4", printed=repr(PRINTED["D"]), analytic=g["D_Ns_per_rad"], mujoco=gm["D_Ns_per_rad"])
     limit_plant = roa.case_plants(MODEL)["position_rate_limit"]
     c(id="seed000.u_max_N", quantity="largest lateral force, T sin(20 deg) with T = 148916 N", unit="N",
-      where="section 4", printed="50932", analytic=DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD),
+      where="section 4", printed=repr(PRINTED["u_max"]), analytic=DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD),
       mujoco=limit_plant.force_limit, note="mujoco: the model's thrust times the sine of its nozzle ctrlrange")
 
     step = RunConfig(duration=DURATION, reference=Reference("step", U_STEP))
@@ -70,7 +70,7 @@ def reproduce(ctx) -> None:
            f"({math.degrees(theta_inf):.4f} deg = -9 deg {60 * (abs(math.degrees(theta_inf)) - 9):.1f} min); "
            "the magnitude agrees. mujoco: theta at 10 s, the paper's setting (sin theta makes it larger)")
     c(id="seed000.t_r_s", quantity="time of regulation of theta for the step (analytic and mujoco: 2 % settling time)",
-      unit="s", where="formula after eq (21), section 4", printed="3.5", analytic=lin_fig["settling_time_s"],
+      unit="s", where="formula after eq (21), section 4", printed=repr(PRINTED["t_r"]), analytic=lin_fig["settling_time_s"],
       mujoco=paper.summary["settling_time_s"], atol=1e-3,
       excuse="the document's t_r = 7/omega_z is its own approximate formula; the double pole at -2 settles "
              "to 2 % at (1 + 2 t) exp(-2 t) = 0.02")

@@ -22,8 +22,6 @@ MODEL = "cartpole_hamidi1973"
 PRINTED_TABLE1 = {"nonlinear": {"peak_rad": "5.39e-3", "settling_s": "8.70e-1", "rise_s": "2.40e-1"},
                   "linear": {"peak_rad": "5.45e-3", "settling_s": "9.70e-1", "rise_s": "2.40e-1"}}
 """Table 1 as printed: unit-step response of theta, nonlinear and linear model."""
-PRINTED_GAINS = {"H1": "214.2935", "H2": "27.7789", "H3": "15.8549", "C": "-.0414"}
-"""The gains under eq (36) exactly as printed (``controllers.three_state.PRINTED_US``)."""
 THESIS_SIMULATION = ("the thesis's responses come from its own digital simulation (method and step not "
                      "given); at |theta| < 6 mrad the nonlinear terms change them by < 1e-4")
 DURATION = 3.0
@@ -51,14 +49,14 @@ def reproduce(ctx) -> None:
     thesis_g = three_state(analytic.state_space(replace(DOC001, g=32.174 * units.FOOT_M))).gains["thesis_units"]
     units_of = {"H1": "1/s^2", "H2": "1/s", "H3": "1/(ft s)", "C": "lbf s^2"}
     for name in ("H1", "H2", "H3", "C"):
-        note = (f"relative difference {(float(PRINTED_GAINS[name]) - exact[name]) / abs(exact[name]):+.2e}; "
+        note = (f"relative difference {(PRINTED_US[name] - exact[name]) / abs(exact[name]):+.2e}; "
                 f"with the thesis's g = 32.174 ft/s^2 in place of g0: {thesis_g[name]:.6g}")
         if name == "H2":
             note += (f"; the printed value equals the exact H2 + 2K/m1 = {exact['H2'] + two_k_m1:.4f}: eq (36a)'s "
                      f"cart-friction term with its sign flipped")
         c(id=f"seed001.{name}", quantity=f"feedback constant {name} of eqs (36a)-(36c) in the thesis's units "
           "(s/((s+5)(s^2+12s+100)), C = -m1 l)", unit=units_of[name], where="eqs (36a)-(36c), chapter VII",
-          printed=PRINTED_GAINS[name], analytic=exact[name], mujoco=on_mj[name], note=note)
+          printed=repr(PRINTED_US[name]), analytic=exact[name], mujoco=on_mj[name], note=note)
     printed_law = law_from_gains(lin, *from_thesis_units(PRINTED_US))
 
     ctx.progress(0.05)

@@ -8,10 +8,9 @@ import control
 import numpy as np
 
 from .. import analytic, design
-from ..controllers import root_locus_pd, root_locus_pid
 from ..controllers.pole_placement import DOC_ORDER, PRINTED_K
 from ..controllers.root_locus import plot_root_locus
-from ..conventions import STATES, reorder
+from ..conventions import reorder
 from ..metrics import response_figures
 from ..params import DOC002
 from ..plots import time_panels
