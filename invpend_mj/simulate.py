@@ -12,7 +12,8 @@ command, its rate-limited setpoint (the pid's ``act``) and its angle at t_k. The
 command and force are those the law gives at t_N (no step follows).
 
 Stop conditions: |theta| within 1 deg of the hinge's range ("fell"), a non-finite state
-("non-finite"), a MuJoCo warning such as its reset on an unstable acceleration ("warning"),
+("non-finite"), a MuJoCo warning ("warning": its reset on an unstable acceleration at once,
+others such as a huge control within ``WARNING_CHECK`` steps),
 and, if asked, a saturated command ("saturated"); otherwise "finished".
 """
 
@@ -31,6 +32,9 @@ from .errors import InputError
 from .controllers.pd_aircraft import nozzle_setpoint
 from .plant import Plant, check_initial_angle
 from .signals import Disturbance, Noise, Reference
+
+WARNING_CHECK = 10
+"""Physics steps between looks at MuJoCo's warning counters (a reset is seen at once, by its time)."""
 
 REFERENCE_SUFFIX = {"m": "m", "N": "N", "rad": "rad", "1/s^2": "per_s2"}
 """A law's reference unit -> the suffix of its record column ``r_<suffix>``."""
@@ -181,7 +185,7 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     plant, law
         The MuJoCo plant and the control law u = -K x + k_r r + k_i xi (N).
     config
-        Duration, initial state, reference, timestep, control period, pushes, noise.
+        Duration, initial state, reference, control period, pushes, noise.
     sink
         Called with every ``flush_every`` s of simulated time's rows as they are recorded
         (an MCAP writer's ``write``), then with the rest when the run ends.
@@ -220,6 +224,7 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     sat_limit, fall = plant.force_limit, plant.fall_limit
     push_cart, push_pend = push["cart"], push["pendulum"]
     step, forward = mujoco.mj_step, mujoco.mj_forward
+    warned = data.warning.number  # live counters of MuJoCo's warnings
     block = max(1, round(flush_every / h))
     recorder = _Recorder(plant, names, n + 1, h, nc, r_control, push, sink)
     stop, message = "finished", f"finished at t = {n * h:g} s"
@@ -268,14 +273,12 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
             elif data.time < (k + 0.5) * h:
                 stop, message = "warning", (f"MuJoCo reset the simulation at t = {(k + 1) * h:g} s: "
                                             f"{_warnings(data) or 'unstable state'}")
+            elif k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any():
+                stop, message = "warning", f"MuJoCo warning by t = {(k + 1) * h:g} s: {_warnings(data)}"
             elif sat and config.stop_on_saturation:
                 stop, message = "saturated", (f"actuator saturated at t = {k * h:g} s: command "
                                               f"{u:.6g} N beyond the limit {sat_limit:.6g} N")
         if stop != "finished" or (k + 1) % block == 0 or k == n:
-            if stop == "finished" and (k + 1) % block == 0:
-                warned = _warnings(data)
-                if warned:
-                    stop, message = "warning", f"MuJoCo warning by t = {(k + 1) * h:g} s: {warned}"
             recorder.add(rows, act.item(iact) if iact >= 0 else 0.0)
             rows = []
             if progress is not None:

@@ -160,3 +160,33 @@ def test_a_batch_over_a_grid_of_gains_equals_each_design_alone():
     for i, law in enumerate(laws):
         r = simulate.run(plant, law, RunConfig(duration=1.5, initial={"theta": math.radians(5)}))
         assert np.array_equal(grid.final[i], [r["x_m"][-1], r["theta_rad"][-1], r["x_dot_mps"][-1], r["theta_dot_radps"][-1]])
+
+
+def test_noise_is_seeded_and_has_the_asked_spread():
+    from invpend_mj.signals import Noise
+
+    def run(seed):
+        sc = scenario.Scenario("cartpole_katupitiya", "pole-placement", config=RunConfig(
+            duration=2.0, initial={"theta": 0.02}, noise=Noise({"theta": 1e-3, "x": 2e-4}), seed=seed))
+        return scenario.execute(sc)
+    a, b, c = run(1), run(1), run(2)
+    assert np.array_equal(a.result.data, b.result.data) and not np.array_equal(a.result.data, c.result.data)
+    std = a.result.noise.std(axis=0)  # 2001 samples: the std is known to ~3 %
+    np.testing.assert_allclose(std, [2e-4, 1e-3, 0, 0], rtol=0.1, atol=1e-12)
+    # the linear twin reads the same noise, so the two still agree closely
+    assert a.summary["linear_max_abs_diff_theta_rad"] < 1e-3
+
+
+def test_a_mujoco_instability_stops_the_run_and_says_so(write_xml):
+    from invpend_mj.controllers import StateFeedback
+
+    path = write_xml("""<mujoco><option timestep="0.001"/><worldbody>
+      <body name="cart"><joint name="slider" type="slide" axis="1 0 0"/><geom type="box" size=".1 .1 .1" mass="1"/>
+        <body name="pole"><joint name="hinge" type="hinge" axis="0 1 0" range="-85 85"/>
+          <geom type="capsule" fromto="0 0 0 0 0 .5" size=".02" mass=".1"/></body></body></worldbody>
+      <actuator><motor name="u" joint="slider"/></actuator></mujoco>""")
+    law = StateFeedback("huge", ("theta",), np.array([-1e14]))  # u = 1e14 theta: far past anything stable
+    sc = scenario.Scenario(str(path), "lqr", config=RunConfig(duration=1.0, initial={"theta": 0.1}), law=law)
+    out = scenario.execute(sc, with_twin=False)
+    assert out.result.stop in ("warning", "non-finite")
+    assert "t = " in out.result.message and out.result["t_s"][-1] < 0.1
