@@ -12,11 +12,14 @@ import tempfile
 import time
 
 
-def peak_rss(duration_s: float, folder: str) -> tuple[float, float]:
+CASES = [("cartpole_katupitiya", "pole-placement"), ("vectored_nozzle_aircraft", "pd-aircraft")]
+
+
+def peak_rss(model: str, controller: str, duration_s: float, folder: str) -> tuple[float, float]:
     """Return (peak RSS in MiB, wall s) of a child ``invpend run`` of ``duration_s``."""
     t = time.perf_counter()
-    proc = subprocess.Popen([sys.executable, "-m", "invpend_mj", "run", "cartpole_katupitiya",
-                             "--controller", "pole-placement", "--theta0-deg", "2", "--quiet",
+    proc = subprocess.Popen([sys.executable, "-m", "invpend_mj", "run", model,
+                             "--controller", controller, "--theta0-deg", "2", "--quiet",
                              "--duration-s", str(duration_s), "--mcap", os.path.join(folder, f"{duration_s:g}.mcap")],
                             cwd=folder, stdout=subprocess.DEVNULL)
     _, status, usage = os.wait4(proc.pid, 0)
@@ -25,9 +28,10 @@ def peak_rss(duration_s: float, folder: str) -> tuple[float, float]:
     return usage.ru_maxrss / 1024, time.perf_counter() - t  # ru_maxrss is in KiB on Linux
 
 
-with tempfile.TemporaryDirectory() as tmp:
-    base, _ = peak_rss(10.0, tmp)
-    hour, wall = peak_rss(3600.0, tmp)
-    size = os.path.getsize(os.path.join(tmp, "3600.mcap")) / 2**20
-print(f"one-hour run at 1 kHz with MCAP: peak RSS {hour:.0f} MiB (need < 1024), 10 s run {base:.0f} MiB, "
-      f"ratio {hour / base:.1f}; wall {wall:.0f} s, log {size:.0f} MiB")
+for model, controller in CASES:
+    with tempfile.TemporaryDirectory() as tmp:
+        base, _ = peak_rss(model, controller, 10.0, tmp)
+        hour, wall = peak_rss(model, controller, 3600.0, tmp)
+        size = os.path.getsize(os.path.join(tmp, "3600.mcap")) / 2**20
+    print(f"{model}: one-hour run at 1 kHz with MCAP: peak RSS {hour:.0f} MiB (need < 1024), 10 s run "
+          f"{base:.0f} MiB, ratio {hour / base:.1f}; wall {wall:.0f} s, log {size:.0f} MiB")

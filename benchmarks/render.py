@@ -14,21 +14,22 @@ from pathlib import Path
 
 from invpend_mj import render, scenario
 from invpend_mj.signals import Reference
-from invpend_mj.simulate import RunConfig
+from invpend_mj.simulate import RunConfig, qpos_columns
 
 CASES = [("vectored_nozzle_aircraft", "pd-aircraft", RunConfig(duration=10.0, reference=Reference("step", 50932.0))),
          ("cartpole_katupitiya", "pole-placement", RunConfig(duration=10.0, initial={"theta": math.radians(2)}))]
 
 
 def render_only(plant, columns, quality: str, frames: int | None = None) -> tuple[float, int]:
-    """Draw the export's frames (same setup, overlay and pixel copy) without encoding; return (s, frames)."""
+    """Draw the export's frames (same setup, qpos replay, overlay and pixel copy) without encoding; return (s, frames)."""
     t = time.perf_counter()
     track, reference = render.track_of(columns)
     times = render.frame_times(float(track["t_s"][-1]), fps=30.0, speed=1.0)[:frames]
     s = render.sample_track(track, times)
+    qpos = [[s[c][i] for c in qpos_columns(plant.model)] for i in range(len(times))]
     with render.FrameRenderer(plant, width=640, height=480, quality=quality) as r:
         for i in range(len(times)):
-            r.set_state(s["x_m"][i], s["theta_rad"][i], s.get("nozzle_angle_rad", [None] * len(times))[i])
+            r.set_qpos(qpos[i])
             r.render(overlay=render.overlay_text(plant, s, i, None)).tobytes()
         return time.perf_counter() - t, len(times)
 

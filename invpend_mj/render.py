@@ -1,7 +1,7 @@
 """Off-screen MP4 videos of recorded runs: MuJoCo's classic renderer on an EGL context, H.264 by imageio-ffmpeg.
 
 Frames are drawn from recorded states (a run's record or its MCAP log), never during the
-simulation: each frame sets qpos from the record at its simulation time (linear
+simulation: each frame sets the recorded qpos of every joint at its simulation time (linear
 interpolation between the 1 ms samples; flags from the sample in force) and calls
 ``mj_forward``, so a video neither slows nor changes a run, and a log and the run it came
 from give the same pixels. On the frame: time, theta, the force (or nozzle angle and
@@ -36,7 +36,7 @@ RATE_LIMITED_RGBA = (1.0, 0.55, 0.0, 1.0)
 SATURATED_RGBA = (0.9, 0.1, 0.1, 1.0)
 TRACK_COLUMNS = ("t_s", "x_m", "theta_rad", "u_applied_N", "saturated", "rate_limited",
                  "nozzle_angle_rad", "nozzle_setpoint_rad")
-"""Record columns a video reads (the nozzle ones only for the aircraft)."""
+"""Record columns a video reads besides qpos (the nozzle ones only for the aircraft)."""
 
 
 class RenderError(InputError):
@@ -104,6 +104,11 @@ class FrameRenderer:
         nozzle_body = (model.jnt_bodyid[model.actuator_trnid[plant.actuator, 0]] if plant.drive == "nozzle" else -1)
         self._nozzle_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == nozzle_body]
         self._nozzle_rgba = model.geom_rgba[self._nozzle_geoms].copy()
+
+    def set_qpos(self, qpos: np.ndarray) -> None:
+        """Pose the model at a recorded (nq,) qpos."""
+        self.data.qpos[:] = qpos
+        mujoco.mj_forward(self.model, self.data)
 
     def set_state(self, x: float, theta: float, nozzle_angle: float | None = None) -> None:
         """Pose the model: cart position x (m, the slide joint's qpos), theta (rad), nozzle angle (rad)."""
@@ -204,11 +209,11 @@ def sample_track(track: dict[str, np.ndarray], times: np.ndarray) -> dict[str, n
     """Return the track at ``times``: positions interpolated linearly, flags and forces from the sample in force."""
     t = track["t_s"]
     held = np.clip(np.searchsorted(t, times, side="right") - 1, 0, len(t) - 1)
-    out = {}
+    out = {"t_s": np.asarray(times, dtype=float)}
     for name, values in track.items():
-        if name in ("x_m", "theta_rad", "nozzle_angle_rad"):
+        if name in ("x_m", "theta_rad", "nozzle_angle_rad") or name.startswith("qpos_"):
             out[name] = np.interp(times, t, values)
-        else:
+        elif name != "t_s":
             out[name] = values[held]
     return out
 
@@ -236,7 +241,7 @@ def overlay_text(plant: Plant, s: dict[str, np.ndarray], i: int, reference: tupl
 
 def track_of(columns: dict[str, np.ndarray]) -> tuple[dict[str, np.ndarray], tuple[str, np.ndarray] | None]:
     """Return the video's track (TRACK_COLUMNS present) and the reference column (unit, values) of a record."""
-    track = {c: np.asarray(columns[c]) for c in TRACK_COLUMNS if c in columns}
+    track = {c: np.asarray(columns[c]) for c in columns if c in TRACK_COLUMNS or c.startswith("qpos_")}
     ref = next(((c[2:], np.asarray(columns[c])) for c in columns if c.startswith("r_")), None)
     return track, ref
 
@@ -257,11 +262,19 @@ def write_mp4(plant: Plant, columns: dict[str, np.ndarray], path: str | Path, *,
         reference = (reference[0], sample_track({"t_s": track["t_s"], "r": reference[1]}, times)["r"])
     s = sample_track(track, times)
 
+    from .simulate import qpos_columns
+
+    names = qpos_columns(plant.model)
+    missing = [n for n in names if n not in s]
+    if missing:
+        raise InputError(f"record: no {missing[0]} column; a video replays the recorded qpos of every joint")
+    qpos = np.column_stack([s[n] for n in names])
+
     def encode(tmp: Path) -> None:
         with FrameRenderer(plant, width=width, height=height, camera=camera, quality=quality) as r, \
                 _Encoder(tmp, width=width, height=height, fps=fps) as encoder:
             for i in range(len(times)):
-                r.set_state(s["x_m"][i], s["theta_rad"][i], s["nozzle_angle_rad"][i] if "nozzle_angle_rad" in s else None)
+                r.set_qpos(qpos[i])
                 limit = "saturated" if s["saturated"][i] else ("rate_limited" if s["rate_limited"][i] else None)
                 encoder.put(r.render(overlay=overlay_text(plant, s, i, reference), limit=limit).tobytes())
                 if progress is not None:

@@ -100,6 +100,7 @@ def topics(plant: Plant, law: StateFeedback, config: RunConfig) -> dict[str, tup
            "/reference": (names[5], "xi")}
     if config.disturbances:
         out["/disturbance"] = ("disturbance_cart_N", "disturbance_pendulum_N")
+    out["/qpos"] = simulate.qpos_columns(plant.model)
     return out
 
 

@@ -46,11 +46,26 @@ NOZZLE_COLUMNS = ("nozzle_cmd_rad", "nozzle_setpoint_rad", "nozzle_angle_rad")
 
 
 def columns(plant: Plant, law: StateFeedback) -> tuple[str, ...]:
-    """Return the record's column names for this plant and law (units in the names)."""
+    """Return the record's column names for this plant and law (units in the names), qpos last."""
     base = ("t_s", *STATE_COLUMNS, f"r_{REFERENCE_SUFFIX.get(law.reference_unit, 'unit')}",
             "u_cmd_N", "u_applied_N", "saturated", "rate_limited", "xi",
             "disturbance_cart_N", "disturbance_pendulum_N")
-    return base + (NOZZLE_COLUMNS if plant.drive == "nozzle" else ())
+    return base + (NOZZLE_COLUMNS if plant.drive == "nozzle" else ()) + qpos_columns(plant.model)
+
+
+def qpos_columns(model: mujoco.MjModel) -> tuple[str, ...]:
+    """Return a column name per qpos entry: ``qpos_<joint>`` (``qpos_<joint>_<i>`` for multi-entry joints).
+
+    Units as MuJoCo's qpos (m for slide joints, rad for hinges); a recorded run replays into
+    the model by setting them (its video, every joint included).
+    """
+    out = []
+    for j in range(model.njnt):
+        name = model.joint(j).name or f"joint{j}"
+        start = model.jnt_qposadr[j]
+        stop = model.jnt_qposadr[j + 1] if j + 1 < model.njnt else model.nq
+        out += [f"qpos_{name}"] if stop - start == 1 else [f"qpos_{name}_{i}" for i in range(stop - start)]
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -259,8 +274,8 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
             step(model, data)
         else:
             forward(model, data)
-        rows.append((x, th, xd, thd, u, qfrc.item(vx), xi_now, setpoint, angle) if nozzle
-                    else (x, th, xd, thd, u, qfrc.item(vx), xi_now))
+        rows.append(((x, th, xd, thd, u, qfrc.item(vx), xi_now, setpoint, angle) if nozzle
+                     else (x, th, xd, thd, u, qfrc.item(vx), xi_now)) + tuple(q))
         if k < n:
             th_next = qpos.item(ith)
             if not abs(th_next) < fall:
@@ -321,6 +336,8 @@ class _Recorder:
             col["rate_limited"][:] = (np.abs(after - cmd) > 1e-12) & (self.plant.slewmax > 0)
         else:
             col["rate_limited"][:] = 0.0
+        nq = self.plant.model.nq
+        out[:, len(self.names) - nq:] = raw[:, raw.shape[1] - nq:]
         self.start += len(rows)
         if self.sink is not None:
             self.sink(out)

@@ -30,7 +30,7 @@ def test_a_run_log_reads_back_with_the_mcap_reader(tmp_path):
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         topics = {c.topic: summary.statistics.channel_message_counts[i] for i, c in summary.channels.items()}
-        assert topics == {"/state": n, "/control": n, "/reference": n}
+        assert topics == {"/state": n, "/control": n, "/reference": n, "/qpos": n}
         assert summary.statistics.message_start_time == 0 and summary.statistics.message_end_time == 2_500_000_000
         assert len(summary.chunk_indexes) == 3  # one chunk per 1 s flush (1000 + 1000 + 501 rows)
         states = [(m.log_time, d) for _, _, m, d in reader.iter_decoded_messages(topics=["/state"])]
@@ -40,6 +40,8 @@ def test_a_run_log_reads_back_with_the_mcap_reader(tmp_path):
         control = next(d for _, _, _, d in reader.iter_decoded_messages(topics=["/control"]))
         assert {"u_cmd_N", "u_applied_N", "nozzle_cmd_rad", "nozzle_setpoint_rad", "nozzle_angle_rad",
                 "saturated", "rate_limited"} <= set(control.__slots__)
+        qpos = next(d for _, _, _, d in reader.iter_decoded_messages(topics=["/qpos"]))
+        assert set(qpos.__slots__) == {"qpos_slider", "qpos_nozzle", "qpos_hinge"}  # every joint, to replay
         meta = {m.name: m.metadata for m in reader.iter_metadata()}["run"]
         assert meta["model"] == "vectored_nozzle_aircraft" and meta["controller"] == "pd-aircraft"
         assert json.loads(meta["seed"]) == 7 and json.loads(meta["initial_state"]) == {"theta": 0.05}

@@ -107,7 +107,7 @@ def test_frames_from_a_log_equal_frames_from_the_run_pixel_for_pixel(tmp_path):
         with render.FrameRenderer(plant, width=96, height=64) as r:
             frames[name] = []
             for i in range(len(times)):
-                r.set_state(s["x_m"][i], s["theta_rad"][i], s["nozzle_angle_rad"][i])
+                r.set_qpos([s[c][i] for c in ("qpos_slider", "qpos_nozzle", "qpos_hinge")])
                 limit = "saturated" if s["saturated"][i] else None
                 frames[name].append(r.render(limit=limit).copy())
     assert any(out.result["saturated"])  # 80 kN is past the nozzle's 50.9 kN: the red nozzle shows
@@ -139,3 +139,18 @@ def test_the_high_profile_keeps_mujocos_effects_and_looks_different():
             frames[quality] = r.render().astype(int)
             assert r.model.vis.quality.offsamples == (0 if quality == "fast" else plant.model.vis.quality.offsamples)
     assert np.abs(frames["fast"] - frames["high"]).mean() > 0.5  # shadows and multisampling change pixels
+
+
+def test_a_free_flight_video_replays_every_joint(tmp_path):
+    # the free airframe climbs or sinks (z) and pitches: a replay that set only x and theta would miss z
+    sc = scenario.Scenario("vectored_nozzle_aircraft_free", "pd-aircraft",
+                           config=RunConfig(duration=2.0, initial={"theta": 0.1}))
+    out = scenario.execute(sc, mcap_path=tmp_path / "f.mcap", with_twin=False)
+    z = out.result["qpos_z"]
+    assert abs(z[-1] - z[0]) > 1e-3
+    log = mcaplog.read_log(tmp_path / "f.mcap")
+    plant = render.plant_of_log(log)
+    with render.FrameRenderer(plant, width=64, height=48) as r:
+        r.set_qpos([log.topics["/qpos"][c][-1] for c in ("qpos_x", "qpos_z", "qpos_pitch", "qpos_nozzle")])
+        body = plant.model.body("airframe").id  # slide joint z: its qpos is the offset from the body's place
+        assert r.data.xpos[body][2] == pytest.approx(plant.model.body_pos[body][2] + z[-1], abs=1e-12)
