@@ -45,7 +45,8 @@ def reproduce(ctx) -> None:
       where="eq (20), section 4", printed=repr(PRINTED["P"]), analytic=g["P_N_per_rad"], mujoco=gm["P_N_per_rad"])
     c(id="seed000.D", quantity="derivative gain D of eq (20), omega_z = 2 rad/s", unit="N s/rad",
       where="eq (20), section 4", printed=repr(PRINTED["D"]), analytic=g["D_Ns_per_rad"], mujoco=gm["D_Ns_per_rad"])
-    limit_plant = roa.case_plants(MODEL)["position_rate_limit"]
+    cases = roa.case_plants(MODEL)
+    limit_plant = cases["position_rate_limit"]
     c(id="seed000.u_max_N", quantity="largest lateral force, T sin(20 deg) with T = 148916 N", unit="N",
       where="section 4", printed=repr(PRINTED["u_max"]), analytic=DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD),
       mujoco=limit_plant.force_limit, note="mujoco: the model's thrust times the sine of its nozzle ctrlrange")
@@ -86,7 +87,7 @@ def reproduce(ctx) -> None:
            f"joint limit's softness, 1e-3); the linear loop asks exactly U = 50932 N at t = 0")
 
     ctx.progress(0.35)
-    along = roa.roa_along_theta(roa.case_plants(MODEL), law, resolution=math.radians(0.01))
+    along = roa.roa_along_theta(cases, law, resolution=math.radians(0.01))
     mg = DOC000.m * DOC000.g
     bounds = {"no_limits": math.atan(DOC000_THRUST_N / mg),
               "position_limit": math.atan(DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD) / mg)}

@@ -84,7 +84,7 @@ def reproduce(ctx) -> None:
     ctx.progress(0.5)
     t = t2.result["t_s"]
     lin2, lin_sc, lin3 = _linear(task2, lin, t), _linear(scaled, lin, t, r=1.0), _linear(task3, lin, t, r=1.0)
-    rl = {"pd": design_law(MODEL, "root-locus-pd", {}), "pid": design_law(MODEL, "root-locus-pid", {})}
+    rl = {"pd": pd.law, "pid": pid.law}
     lin_rl = {k: _linear(law, lin, t) for k, law in rl.items()}
     reg = lambda y: response_figures(t, y, step=False, unit="rad")
     c(id="seed002.task2.theta_settling_s", quantity="Task 2 (c): 2 % settling time of theta from theta0 = 2 deg "
