@@ -391,12 +391,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the ``invpend`` command line; return its exit status."""
     try:
-        import mujoco  # noqa: F401 - MuJoCo loads the MUJOCO_GL backend when it is imported
+        import mujoco  # MuJoCo loads the MUJOCO_GL backend when it is imported
     except Exception as exc:
         from .gl_backend import failure
 
         print(f"invpend: error: {failure('MuJoCo cannot load this GL backend', exc)}", file=sys.stderr)
         return 2
+    # MuJoCo's warnings as one line on stderr, not also a MUJOCO_LOG.TXT in the user's folder;
+    # a run stops on them and says when (invpend_mj.simulate)
+    mujoco.set_mju_user_warning(lambda text: print(f"invpend: MuJoCo: {' '.join(text.split())}", file=sys.stderr))
     try:
         args = build_parser().parse_args(argv)
         return args.func(args)

@@ -79,7 +79,8 @@ def peak_force(law: StateFeedback, plant: analytic.LinearModel, *, theta0: float
     x0 = np.zeros(sys.nstates)
     x0[plant.states.index("theta")] = theta0
     t = np.linspace(0.0, duration, 2001)
-    resp = control.initial_response(sys, T=t, X0=x0)
+    with np.errstate(over="ignore", invalid="ignore"):  # a loop that diverges asks for an infinite force
+        resp = control.initial_response(sys, T=t, X0=x0)
     return float(np.abs(resp.outputs[-1]).max())
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from collections.abc import Callable
@@ -44,7 +45,8 @@ def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
 
 
 def to_jsonable(value):
-    """Return ``value`` with numpy arrays and scalars turned into lists and floats."""
+    """Return ``value`` with numpy arrays and scalars turned into lists and floats, and non-finite
+    floats (a settling time never reached, a diverged twin) into None (JSON null)."""
     if isinstance(value, dict):
         return {str(k): to_jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -54,7 +56,9 @@ def to_jsonable(value):
     if isinstance(value, (complex, np.complexfloating)):
         return [float(value.real), float(value.imag)]
     if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return value.item()
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     return value
 
 

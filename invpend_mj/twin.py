@@ -65,7 +65,8 @@ def twin_response(lin: LinearModel, law: StateFeedback, config: RunConfig, resul
             w[1 + i] = np.where(steps < len(force[target]), force[target][np.minimum(steps, len(force[target]) - 1)], 0.0).mean(axis=1)
         if result.noise is not None:
             w[3:] = result.noise[idx].T
-        resp = control.forced_response(sys, U=w, X0=z) if len(idx) > 1 else None  # T: 0, dt, 2 dt, ...
+        with np.errstate(over="ignore", invalid="ignore"):  # a sampled loop that diverges is a result
+            resp = control.forced_response(sys, U=w, X0=z) if len(idx) > 1 else None  # T: 0, dt, 2 dt, ...
         if resp is None:
             outputs[:, i0] = C @ z + D @ w[:, 0]
             break
