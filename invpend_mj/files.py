@@ -27,19 +27,38 @@ def check_writable(path: str | Path) -> Path:
     return path
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def temporary_beside(path: Path, folder: bool = False) -> Path:
+    """Create an empty temporary file (or folder) beside ``path`` with the permissions a plain
+    ``open`` (or ``mkdir``) would give it under the user's umask, not mkstemp's private 0600."""
+    make = tempfile.mkdtemp if folder else tempfile.mkstemp
+    made = make(prefix=f".{path.name}.", suffix=".part", dir=path.parent if str(path.parent) else ".")
+    if folder:
+        tmp = Path(made)
+    else:
+        os.close(made[0])
+        tmp = Path(made[1])
+    tmp.chmod((0o777 if folder else 0o666) & ~_umask())
+    return tmp
+
+
 def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
     """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``.
 
     If ``write`` raises, the temporary file is removed and ``path`` is left as it was.
     """
     path = check_writable(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    os.close(fd)
+    tmp = temporary_beside(path)
     try:
-        write(Path(tmp))
+        write(tmp)
         os.replace(tmp, path)
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise
     return path
 

@@ -1,10 +1,13 @@
 """The command line as a user meets it: output, JSON, and one-line errors with exit status 2."""
 
 import json
+import os
+import stat
 
 import pytest
 
 from invpend_mj import bundled
+from invpend_mj.files import temporary_beside, write_json
 from invpend_mj.cli import main
 
 from conftest import run_cli
@@ -75,3 +78,14 @@ def test_usage_errors_exit_2(capsys):
     assert main(["bogus"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all(line.startswith("invpend: error:") for line in err)
+
+
+def test_output_files_get_the_users_umask_not_a_private_mode(tmp_path):
+    old = os.umask(0o022)
+    try:
+        written = write_json(tmp_path / "s.json", {"a": 1})
+        folder = temporary_beside(tmp_path / "report", folder=True)
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(written.stat().st_mode) == 0o644  # what open() gives under umask 022
+    assert stat.S_IMODE(folder.stat().st_mode) == 0o755  # what mkdir gives

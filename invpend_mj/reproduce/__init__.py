@@ -20,7 +20,7 @@ from pathlib import Path
 
 from .. import scenario
 from ..errors import InputError
-from ..files import to_jsonable
+from ..files import temporary_beside, to_jsonable
 from ..progress import Progress
 from .claims import Claim
 
@@ -86,7 +86,7 @@ def reproduce(out: str | Path = "invpend-report", *, video: bool = True, quiet: 
         raise InputError(f"--out {out}: folder {parent} does not exist")
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a folder")
-    work = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".part", dir=parent))
+    work = temporary_beside(out, folder=True)
     try:
         for sub in ("figures", "logs", "videos"):
             (work / sub).mkdir()
