@@ -102,10 +102,10 @@ def reproduce(ctx) -> None:
           note="analytic: the static bound atan(Z_max/(m g)), the largest angle at which the largest "
                "lateral force can hold the pendulum" if case in bounds else "")
     ctx.progress(0.8)
-    _figures(ctx, t, paper, servo, free, theta_lin, theta_inf, along, limit_plant.force_limit)
+    _figures(ctx, t, paper, servo, free, theta_lin, linear.outputs[-1], theta_inf, along, limit_plant.force_limit)
 
 
-def _figures(ctx, t, paper, servo, free, theta_lin, theta_inf, along, force_limit) -> None:
+def _figures(ctx, t, paper, servo, free, theta_lin, force_lin, theta_inf, along, force_limit) -> None:
     deg = np.degrees
     r = paper.result
     ctx.figure(DOC, "000_fig4_theta", "Figure 4: theta for the step U = 50932 N. MuJoCo (nonlinear) in the paper's "
@@ -120,10 +120,11 @@ def _figures(ctx, t, paper, servo, free, theta_lin, theta_inf, along, force_limi
     rate = np.gradient(r["nozzle_angle_rad"], t)
     ctx.figure(DOC, "000_fig5_force_nozzle", "Figure 5: the lateral force T sin(phi) on the pendulum with its "
                "+-50932 N limit, the nozzle angle against +-20 deg and its rate against +-60 deg/s (MuJoCo, the "
-               "paper's setting); the linear loop's force for comparison.",
+               "paper's setting); dashed: the linear loop's force, which has no nozzle limits.",
                lambda p: time_panels(p, "Doc 000 Figure 5: force and nozzle", [
                    {"ylabel": "lateral force (N)", "lines": [(t, r["u_applied_N"], "MuJoCo: T sin φ", "mujoco"),
-                                                              (t, r["u_cmd_N"], "law's command Z", "other2")],
+                                                              (t, r["u_cmd_N"], "law's command Z", "other2"),
+                                                              (t, force_lin, "analytic (linear) Z, no limits", "linear")],
                     "hlines": [(force_limit, "±50932 N limit"), (-force_limit, "")]},
                    {"ylabel": "nozzle angle (deg)", "lines": [(t, deg(r["nozzle_angle_rad"]), "nozzle angle φ", "mujoco"),
                                                                (t, deg(r["nozzle_cmd_rad"]), "setpoint asin(Z/T), clipped", "other2")],
