@@ -1,11 +1,12 @@
 """invpend-mj: three classic inverted-pendulum documents as checkable MuJoCo simulations."""
 
-import os
 from importlib.metadata import PackageNotFoundError, version
 
+from . import gl_backend
+
 # Off-screen rendering through EGL (Mesa's software EGL on a CPU-only machine, a GPU's EGL
-# where there is one) unless the user chose a backend; MuJoCo reads this when it is imported.
-os.environ.setdefault("MUJOCO_GL", "egl")
+# where there is one) unless the user chose a backend; MuJoCo reads it when it is imported.
+gl_backend.choose()
 
 try:
     __version__ = version("invpend-mj")

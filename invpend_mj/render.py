@@ -9,8 +9,8 @@ setpoint) and the reference, drawn with MuJoCo's own font (``mjr_overlay``); the
 nozzle and plume turn orange while the nozzle is rate-limited and red while the command is
 saturated.
 
-GL backend: the package sets ``MUJOCO_GL=egl`` unless the user chose one (invpend_mj
-``__init__``); on a CPU-only machine that is Mesa's software EGL, with a GPU its EGL.
+GL backend: ``MUJOCO_GL``, egl unless the user chose one (invpend_mj.gl_backend); on a
+CPU-only machine that is Mesa's software EGL, with a GPU its EGL.
 Profiles: ``fast`` (default) turns off shadows, reflections and multisampling, about ten
 times faster on software GL; ``high`` keeps MuJoCo's full effects.
 """
@@ -167,6 +167,8 @@ def _gl_context(width: int, height: int):
     import warnings
 
     backend = gl_backend.backend()
+    if gl_backend.unloadable() is not None:
+        raise RenderError(gl_backend.failure("cannot load its library", gl_backend.unloadable()))
     try:
         with warnings.catch_warnings():  # glfw warns before it fails; the error says it all
             warnings.simplefilter("ignore")

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import os
 import re
 import struct
 import subprocess
+import sys
+import textwrap
 
 import imageio_ffmpeg
 import numpy as np
@@ -122,12 +125,32 @@ def test_frame_times_sample_simulation_time_exactly():
 
 
 def test_a_missing_gl_backend_is_one_line_and_exit_2(tmp_path):
-    import os
-    r = subprocess.run([__import__("sys").executable, "-m", "invpend_mj", "run", "cartpole_katupitiya", "--controller",
+    r = subprocess.run([sys.executable, "-m", "invpend_mj", "run", "cartpole_katupitiya", "--controller",
                         "lqr", "--mp4", str(tmp_path / "x.mp4"), "--quiet"], capture_output=True, text=True,
                        env=dict(os.environ, MUJOCO_GL="glfw", DISPLAY=""), cwd=tmp_path)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "MUJOCO_GL=glfw" in r.stderr
     assert "MUJOCO_GL=egl" in r.stderr and not (tmp_path / "x.mp4").exists()
+
+
+def test_an_unloadable_gl_library_still_simulates_and_refuses_only_videos(tmp_path):
+    # EGL's library made unfindable: MuJoCo must still import (it would fail on MUJOCO_GL=egl),
+    # non-rendering commands work, and rendering is one line naming the backend, exit 2
+    script = textwrap.dedent(f"""
+        import os, sys
+        from invpend_mj import gl_backend
+        gl_backend.LIBRARIES["egl"] = "invpend-no-such-library"
+        os.environ["MUJOCO_GL"] = "egl"
+        gl_backend.choose()
+        from invpend_mj.cli import main
+        ok = main(["validate", "cartpole_katupitiya"])
+        refused = main(["run", "cartpole_katupitiya", "--controller", "lqr", "--quiet",
+                        "--mp4", {str(tmp_path / "x.mp4")!r}])
+        sys.exit(10 * ok + refused)
+    """)
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr  # validate 0, run --mp4 2
+    assert r.stderr.count("\n") == 1 and "MUJOCO_GL=egl: cannot load its library" in r.stderr
+    assert "libinvpend-no-such-library not found" in r.stderr and not (tmp_path / "x.mp4").exists()
 
 
 def test_the_high_profile_keeps_mujocos_effects_and_looks_different():

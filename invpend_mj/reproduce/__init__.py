@@ -86,6 +86,13 @@ def reproduce(out: str | Path = "invpend-report", *, video: bool = True, quiet: 
         raise InputError(f"--out {out}: folder {parent} does not exist")
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out}: exists and is not a folder")
+    if video:  # say now, not after the runs, that no video can be made
+        from ..render import RenderError, probe
+
+        try:
+            probe()
+        except RenderError as exc:
+            raise RenderError(f"{exc}; or reproduce without videos: --no-video") from None
     work = temporary_beside(out, folder=True)
     try:
         for sub in ("figures", "logs", "videos"):
