@@ -2,8 +2,8 @@
 
 Definitions (JSON keys carry their units; ``<u>`` is rad for theta, m for x):
 
-* ``output``: the signal the response figures describe: x for a cart set point (reference
-  in m), theta otherwise.
+* ``output``: the signal the response figures describe: x for a cart set point (a non-zero
+  reference in m), theta otherwise (a regulation from an initial state, a force step).
 * A step (a non-zero reference, and y settles away from 0): ``peak_<u>``, ``time_to_peak_s``, ``overshoot_pct``,
   ``rise_time_s`` (10 % to 90 % of the final value), ``settling_time_s`` (2 %: the last time
   |y - y_final| > 0.02 |y_final|), ``steady_state_<u>`` (the last sample), all from
@@ -49,10 +49,10 @@ def response_figures(t: np.ndarray, y: np.ndarray, *, step: bool, unit: str) -> 
 def summary(result: RunResult, *, force_limit: float, reference_unit: str,
             twin: dict[str, np.ndarray] | None = None) -> dict:
     """Return the run's summary dict (module docstring); ``twin`` adds the linear-vs-MuJoCo differences."""
-    output = "x" if reference_unit == "m" else "theta"
-    column, unit = UNITS[output]
     t = result["t_s"]
     r = result.data[:, 5]
+    output = "x" if reference_unit == "m" and np.any(r != 0) else "theta"
+    column, unit = UNITS[output]
     out = {"output": output}
     out.update(response_figures(t, result[column], step=bool(np.any(r != 0)), unit=unit))
     force = np.abs(result["u_applied_N"])

@@ -217,9 +217,5 @@ def test_pole_placement_step_matches_python_control_feedback():
 
 
 def test_lqr_weights_without_a_riccati_solution_are_a_design_error():
-    from invpend_mj import analytic
-    from invpend_mj.controllers.checks import DesignError
-    from invpend_mj.params import DOC002 as P
-
     with pytest.raises(DesignError, match="Riccati"):
-        lqr(analytic.state_space(P), q={"x": 1e30, "theta": 1e30}, r=1e-30)
+        lqr(analytic.state_space(DOC002), q={"x": 1e30, "theta": 1e30}, r=1e-30)

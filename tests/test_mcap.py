@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -11,6 +12,7 @@ import tempfile
 import time
 
 import numpy as np
+import pytest
 from mcap.reader import make_reader
 from mcap_ros1.decoder import DecoderFactory
 
@@ -108,9 +110,14 @@ def test_run_and_sweep_commands_write_their_json(tmp_path):
                 "--quiet", "--json", str(tmp_path / "s.json"))
     assert r.returncode == 0, r.stderr
     s = json.loads((tmp_path / "s.json").read_text())
-    assert s["output"] == "x" and s["steady_state_m"] == __import__("pytest").approx(1.0, abs=1e-3)
+    assert s["output"] == "x" and s["steady_state_m"] == pytest.approx(1.0, abs=1e-3)
     assert {"peak_m", "settling_time_s", "rise_time_s", "max_force_N", "fell",
             "linear_max_abs_diff_theta_rad", "linear_max_abs_diff_x_m"} <= set(s)
+    r = run_cli("run", "cartpole_katupitiya", "--controller", "pole-placement", "--theta0-deg", "2",
+                "--quiet", "--json", str(tmp_path / "g.json"))
+    g = json.loads((tmp_path / "g.json").read_text())  # a regulation: figures of theta, not of x
+    assert g["output"] == "theta" and g["peak_rad"] == pytest.approx(math.radians(2), rel=1e-12)  # theta0
+    assert 0 < g["settling_time_s"] < 10 and abs(g["steady_state_rad"]) < 1e-3 * math.radians(2)
     r = run_cli("sweep", "roa", "cartpole_katupitiya", "--controller", "pole-placement", "--resolution-deg", "1",
                 "--duration-s", "10", "--quiet", "--json", str(tmp_path / "roa.json"), "--png", str(tmp_path / "roa.png"))
     assert r.returncode == 0, r.stderr

@@ -1,10 +1,14 @@
 """The bundled MJCF files: they compile, carry their header, name everything, and have cameras."""
 
+import importlib
 import re
+import tomllib
+from pathlib import Path
 
 import mujoco
 import pytest
 
+import invpend_mj
 from invpend_mj import bundled
 
 
@@ -29,11 +33,6 @@ def test_bundled_model_compiles_with_header_names_and_cameras(name):
 
 def test_every_source_package_is_installed():
     """pyproject's package list names every folder of modules (a missing one installs silently without it)."""
-    import tomllib
-    from pathlib import Path
-
-    import invpend_mj
-
     root = Path(__file__).resolve().parents[1]
     listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
     found = {"invpend_mj." + ".".join(p.parent.relative_to(root / "invpend_mj").parts)
@@ -41,5 +40,5 @@ def test_every_source_package_is_installed():
     found = {f.rstrip(".") for f in found}
     assert found <= listed
     for name in found:  # and the installed package has them
-        __import__(name)
+        importlib.import_module(name)
     assert Path(invpend_mj.__file__).parent.joinpath("reproduce", "claims.py").is_file()

@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from invpend_mj import batch, roa, scenario, simulate
+from invpend_mj import analytic, batch, roa, scenario, simulate, twin
+from invpend_mj.controllers import StateFeedback, pd_aircraft
 from invpend_mj.params import DOC000, DOC001, DOC002, DOC000_THRUST_N
 from invpend_mj.plant import load_plant
-from invpend_mj.signals import Disturbance, Reference
+from invpend_mj.signals import Disturbance, Noise, Reference
 from invpend_mj.simulate import RunConfig, law_force, law_gains
 
 
@@ -136,8 +137,6 @@ def test_a_run_that_falls_stops_and_says_when():
 
 
 def test_linear_twin_in_blocks_equals_one_python_control_call(monkeypatch):
-    from invpend_mj import twin
-
     sc = scenario.Scenario("cartpole_katupitiya", "pole-placement-integral",
                            config=RunConfig(duration=3, reference=Reference("step", 0.5), control_period=0.005,
                                             disturbances=(Disturbance("impulse", "cart", 0.3, 0.7),)))
@@ -149,11 +148,7 @@ def test_linear_twin_in_blocks_equals_one_python_control_call(monkeypatch):
 
 
 def test_a_batch_over_a_grid_of_gains_equals_each_design_alone():
-    from invpend_mj.controllers import pd_aircraft
-    from invpend_mj import analytic
-    from invpend_mj.params import DOC000 as P000
-
-    laws = [pd_aircraft(analytic.state_space(P000), omega_z=w) for w in (1.0, 1.5, 2.0, 3.0)]
+    laws = [pd_aircraft(analytic.state_space(DOC000), omega_z=w) for w in (1.0, 1.5, 2.0, 3.0)]
     plant = load_plant("vectored_nozzle_aircraft")
     X0 = np.tile([0.0, math.radians(5), 0.0, 0.0], (4, 1))
     grid = batch.run_batch(plant, laws, X0, duration=1.5)
@@ -163,8 +158,6 @@ def test_a_batch_over_a_grid_of_gains_equals_each_design_alone():
 
 
 def test_noise_is_seeded_and_has_the_asked_spread():
-    from invpend_mj.signals import Noise
-
     def run(seed):
         sc = scenario.Scenario("cartpole_katupitiya", "pole-placement", config=RunConfig(
             duration=2.0, initial={"theta": 0.02}, noise=Noise({"theta": 1e-3, "x": 2e-4}), seed=seed))
@@ -178,8 +171,6 @@ def test_noise_is_seeded_and_has_the_asked_spread():
 
 
 def test_a_mujoco_instability_stops_the_run_and_says_so(write_xml):
-    from invpend_mj.controllers import StateFeedback
-
     path = write_xml("""<mujoco><option timestep="0.001"/><worldbody>
       <body name="cart"><joint name="slider" type="slide" axis="1 0 0"/><geom type="box" size=".1 .1 .1" mass="1"/>
         <body name="pole"><joint name="hinge" type="hinge" axis="0 1 0" range="-85 85"/>
