@@ -33,7 +33,7 @@ def _umask() -> int:
     return mask
 
 
-def temporary_beside(path: Path, folder: bool = False) -> Path:
+def temporary_beside(path: Path, *, folder: bool = False) -> Path:
     """Create an empty temporary file (or folder) beside ``path`` with the permissions a plain
     ``open`` (or ``mkdir``) would give it under the user's umask, not mkstemp's private 0600."""
     make = tempfile.mkdtemp if folder else tempfile.mkstemp

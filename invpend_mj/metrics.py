@@ -50,11 +50,11 @@ def summary(result: RunResult, *, force_limit: float, reference_unit: str,
             twin: dict[str, np.ndarray] | None = None) -> dict:
     """Return the run's summary dict (module docstring); ``twin`` adds the linear-vs-MuJoCo differences."""
     t = result["t_s"]
-    r = result.data[:, 5]
-    output = "x" if reference_unit == "m" and np.any(r != 0) else "theta"
+    stepped = bool(np.any(result.reference != 0))
+    output = "x" if reference_unit == "m" and stepped else "theta"
     column, unit = UNITS[output]
     out = {"output": output}
-    out.update(response_figures(t, result[column], step=bool(np.any(r != 0)), unit=unit))
+    out.update(response_figures(t, result[column], step=stepped, unit=unit))
     force = np.abs(result["u_applied_N"])
     out["max_force_N"] = float(force.max())
     out["force_limit_N"] = force_limit

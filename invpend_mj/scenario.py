@@ -97,7 +97,7 @@ def topics(plant: Plant, law: StateFeedback, config: RunConfig) -> dict[str, tup
     if plant.drive == "nozzle":
         control_fields += simulate.NOZZLE_COLUMNS
     out = {"/state": ("t_s", *simulate.STATE_COLUMNS), "/control": control_fields,
-           "/reference": (names[5], "xi")}
+           "/reference": (names[simulate.REFERENCE_COLUMN], "xi")}
     if config.disturbances:
         out["/disturbance"] = ("disturbance_cart_N", "disturbance_pendulum_N")
     out["/qpos"] = simulate.qpos_columns(plant.model)

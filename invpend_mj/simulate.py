@@ -44,6 +44,9 @@ STATE_COLUMNS = ("x_m", "theta_rad", "x_dot_mps", "theta_dot_radps")
 
 NOZZLE_COLUMNS = ("nozzle_cmd_rad", "nozzle_setpoint_rad", "nozzle_angle_rad")
 
+REFERENCE_COLUMN = 1 + len(STATE_COLUMNS)
+"""Index of the reference column ``r_<unit>`` in the record (after t_s and the states)."""
+
 
 def columns(plant: Plant, law: StateFeedback) -> tuple[str, ...]:
     """Return the record's column names for this plant and law (units in the names), qpos last."""
@@ -136,6 +139,11 @@ class RunResult:
     def __getitem__(self, name: str) -> np.ndarray:
         """Return one column of the record by name."""
         return self.data[:, self.columns.index(name)]
+
+    @property
+    def reference(self) -> np.ndarray:
+        """Return the reference r the law was given at each row, in the law's reference unit."""
+        return self.data[:, REFERENCE_COLUMN]
 
 
 def control_steps(period: float | None, h: float) -> int:
@@ -322,7 +330,7 @@ class _Recorder:
         col["t_s"][:] = k * self.h
         for i, name in enumerate(STATE_COLUMNS):
             col[name][:] = raw[:, i]
-        col[self.names[5]][:] = self.r_control[k // self.nc]
+        col[self.names[REFERENCE_COLUMN]][:] = self.r_control[k // self.nc]
         u = raw[:, 4]
         col["u_cmd_N"][:], col["u_applied_N"][:], col["xi"][:] = u, raw[:, 5], raw[:, 6]
         col["saturated"][:] = np.abs(u) > self.plant.force_limit
