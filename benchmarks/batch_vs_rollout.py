@@ -1,6 +1,9 @@
 """Batched closed-loop runs (law in numpy) vs mujoco.rollout open-loop, same model, same threads.
 
-Prints sim-steps per second of each (median of 5 alternating trials, after a warm-up of
+The open-loop baseline does the same physics: each of its simulations starts from the same
+state as the closed loop's and is fed the controls that the closed loop computed (taken from
+one-by-one runs, which equal the batch bit for bit), so the two differ only in closing the
+loop. Prints sim-steps per second of each (median of 5 alternating trials, after a warm-up of
 each) and their ratio (issue 4: >= 0.8). Run: python benchmarks/batch_vs_rollout.py
 """
 
@@ -12,11 +15,29 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from invpend_mj import batch, scenario
+from invpend_mj import batch, scenario, simulate
+from invpend_mj.conventions import STATES
 from invpend_mj.plant import load_plant
 
 NSIM, DURATION, TRIALS = 1000, 2.0, 5
 THREADS = os.cpu_count() or 1
+SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+def open_loop_inputs(plant, law, X0, nstep):
+    """Return (initial states (NSIM x nstate), controls (NSIM x nstep x nu)) that replay the closed loop."""
+    m = plant.model
+    states = np.zeros((len(X0), mujoco.mj_stateSize(m, SPEC)))
+    ctrl = np.zeros((len(X0), nstep, m.nu))
+    for i, x0 in enumerate(X0):
+        initial = dict(zip(STATES, x0))
+        d = simulate.initial_data(plant, m, initial)
+        mujoco.mj_getState(m, d, states[i], SPEC)
+        r = simulate.run(plant, law, simulate.RunConfig(duration=DURATION, initial=initial))
+        ctrl[i] = d.ctrl
+        ctrl[i, :, plant.actuator] = plant.ctrl(r["u_cmd_N"][:nstep])
+    return states, ctrl
+
 
 for model, controller in [("cartpole_katupitiya", "pole-placement"), ("vectored_nozzle_aircraft", "pd-aircraft")]:
     plant = load_plant(model)
@@ -25,25 +46,22 @@ for model, controller in [("cartpole_katupitiya", "pole-placement"), ("vectored_
     X0 = np.zeros((NSIM, 4))
     X0[:, 1] = np.radians(np.linspace(-5, 5, NSIM))
     nstep = round(DURATION / m.opt.timestep)
+    states, ctrl = open_loop_inputs(plant, law, X0, nstep)
     datas = [mujoco.MjData(m) for _ in range(THREADS)]
-    d = mujoco.MjData(m)
-    if plant.key is not None:
-        mujoco.mj_resetDataKeyframe(m, d, plant.key)
-    state0 = np.zeros(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-    mujoco.mj_getState(m, d, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    states = np.tile(state0, (NSIM, 1))
-    ctrl = np.tile(d.ctrl, (NSIM, nstep, 1))
     closed, opened = [], []
     with rollout.Rollout(nthread=THREADS) as r:
         batch.run_batch(plant, law, X0, duration=0.2, nthread=THREADS)  # warm-up: thread pool, pages
         r.rollout(m, datas, states, ctrl[:, :200])
         for _ in range(TRIALS):
             t = time.perf_counter()
-            batch.run_batch(plant, law, X0, duration=DURATION, nthread=THREADS)
+            out = batch.run_batch(plant, law, X0, duration=DURATION, nthread=THREADS)
             closed.append(NSIM * nstep / (time.perf_counter() - t))
             t = time.perf_counter()
-            r.rollout(m, datas, states, ctrl)
+            final, _ = r.rollout(m, datas, states, ctrl)
             opened.append(NSIM * nstep / (time.perf_counter() - t))
+    replayed = final[:, -1, 1:1 + m.nq][:, plant.qpos_theta] * plant.theta_sign  # time, then qpos
     c, o = statistics.median(closed), statistics.median(opened)
     print(f"{model}: batch closed loop {c:.3g} steps/s, rollout open loop {o:.3g} steps/s, "
-          f"ratio {c / o:.2f} (need >= 0.8); {NSIM} sims, {THREADS} threads, median of {TRIALS}")
+          f"ratio {c / o:.2f} (need >= 0.8); {NSIM} sims, {THREADS} threads, median of {TRIALS}; "
+          f"open loop replays the closed loop: max |theta difference| at the end "
+          f"{np.max(np.abs(replayed - out.final[:, 1])):.1e} rad")
