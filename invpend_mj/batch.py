@@ -22,6 +22,7 @@ from mujoco import batch
 from .controllers import StateFeedback
 from .controllers.pd_aircraft import nozzle_setpoint
 from .conventions import STATES
+from .errors import InputError
 from .plant import Plant
 from .signals import Reference
 from .simulate import control_steps, law_force, law_gains
@@ -83,6 +84,10 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
     p0 = plants[0]
     initial = np.atleast_2d(np.asarray(initial, dtype=float))
     nsim = len(initial)
+    if nsim == 0 or initial.shape[1] != len(STATES):
+        raise InputError(f"initial states of shape {initial.shape}: expected (nsim >= 1) x {len(STATES)} ({', '.join(STATES)})")
+    if not (math.isfinite(duration) and duration > 0):
+        raise InputError(f"--duration-s {duration}: expected a positive finite time in s")
     model = p0.model
     h = model.opt.timestep
     nc = control_steps(control_period, h)

@@ -15,6 +15,9 @@ from . import __version__
 from .errors import InputError
 from .files import check_writable, write_json
 
+MAX_MAP = 1001
+"""Largest ``sweep roa --map`` grid side: 1001 x 1001 is about 2 h of 20 s runs on 2 cores (101 x 101: 75 s)."""
+
 
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose usage errors are one line and exit status 2."""
@@ -225,6 +228,10 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
             check_writable(path)
     if args.resolution_deg is not None and args.resolution_deg <= 0:
         raise InputError(f"--resolution-deg {args.resolution_deg}: expected > 0")
+    if args.duration_s <= 1.0:
+        raise InputError(f"--duration-s {args.duration_s:g}: expected more than the criterion's last 1 s")
+    if args.map is not None and not 2 <= args.map <= MAX_MAP:
+        raise InputError(f"--map {args.map}: expected a grid of 2 to {MAX_MAP} points a side")
     law = scenario.design_law(args.model, args.controller, _design_options(args))
     if load_plant(args.model).drive == "nozzle":
         cases = args.limits.split(",") if args.limits else list(roa.CASES)
@@ -248,7 +255,7 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     for c, v in report["roa_deg"].items():
         print(f"{c}: brought back from theta0 up to {v:.3f} deg (theta_dot0 = 0)")
     grid = None
-    if args.map:
+    if args.map is not None:
         case = list(plants)[min(2, len(plants) - 1)] if args.map_case is None else args.map_case
         if case not in plants:
             raise InputError(f"--map-case {case}: not among the swept cases ({', '.join(plants)})")

@@ -80,6 +80,20 @@ def test_usage_errors_exit_2(capsys):
     assert len(err) == 2 and all(line.startswith("invpend: error:") for line in err)
 
 
+@pytest.mark.parametrize("args, expected", [
+    (["--map", "1"], "--map 1: expected a grid of 2 to"),
+    (["--map", "100000"], "--map 100000"),
+    (["--duration-s", "-1"], "--duration-s -1: expected more than the criterion's last 1 s"),
+    (["--resolution-deg", "0"], "--resolution-deg 0.0: expected > 0"),
+    (["--limits", "position_limit"], "--limits applies to the nozzle aircraft"),
+])
+def test_sweep_bad_input_is_one_line_before_any_run(args, expected, capsys, tmp_path):
+    out = tmp_path / "roa.json"
+    assert main(["sweep", "roa", "cartpole_katupitiya", "--controller", "lqr", "--quiet", "--json", str(out), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and expected in err[0] and not out.exists()
+
+
 def test_output_files_get_the_users_umask_not_a_private_mode(tmp_path):
     old = os.umask(0o022)
     try:

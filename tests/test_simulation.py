@@ -11,6 +11,7 @@ from scipy.integrate import solve_ivp
 
 from invpend_mj import analytic, batch, roa, scenario, simulate, twin
 from invpend_mj.controllers import StateFeedback, pd_aircraft
+from invpend_mj.errors import InputError
 from invpend_mj.params import DOC000, DOC001, DOC002, DOC000_THRUST_N
 from invpend_mj.plant import load_plant
 from invpend_mj.signals import Disturbance, Noise, Reference
@@ -181,3 +182,12 @@ def test_a_mujoco_instability_stops_the_run_and_says_so(write_xml):
     out = scenario.execute(sc, with_twin=False)
     assert out.result.stop in ("warning", "non-finite")
     assert "t = " in out.result.message and out.result["t_s"][-1] < 0.1
+
+
+def test_a_batch_refuses_an_empty_grid_and_a_duration_that_is_not_positive():
+    plant = load_plant("cartpole_katupitiya")
+    law = scenario.design_law("cartpole_katupitiya", "lqr", {})
+    with pytest.raises(InputError, match="expected a positive finite time"):
+        batch.run_batch(plant, law, np.zeros((3, 4)), duration=-1.0)
+    with pytest.raises(InputError, match=r"expected \(nsim >= 1\) x 4"):
+        batch.run_batch(plant, law, np.zeros((0, 4)), duration=1.0)
