@@ -20,6 +20,7 @@ and, if asked, a saturated command ("saturated"); otherwise "finished".
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -222,6 +223,10 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     if not (math.isfinite(config.duration) and config.duration > 0):
         raise InputError(f"--duration-s {config.duration}: expected a positive finite time in s")
     n = round(config.duration / h)
+    if n < 1:
+        raise InputError(f"--duration-s {config.duration:g}: expected at least one physics step ({h:g} s)")
+    names = columns(plant, law)
+    _check_memory(n + 1, len(names), config.duration)
     ncontrol = n // nc + 1
     t_control = np.arange(ncontrol) * (nc * h)
     r_control = config.reference(t_control)
@@ -235,7 +240,6 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     i_int = STATES.index(law.integral_of) if law.integral_of else 0
     tc = nc * h
 
-    names = columns(plant, law)
     qpos, qvel, ctrl, qfrc = data.qpos, data.qvel, data.ctrl, data.qfrc_actuator
     xfrc, act = data.xfrc_applied, data.act
     ix, ith, vx, vth, sgn = plant.qpos_x, plant.qpos_theta, plant.dof_x, plant.dof_theta, plant.theta_sign
@@ -309,6 +313,19 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
             if stop != "finished":
                 break
     return RunResult(names, recorder.result(), stop, message, h, nc, noise[:j] if noisy else None)
+
+
+def _check_memory(rows: int, ncols: int, duration: float) -> None:
+    """Raise InputError if the record (rows x ncols float64, plus per-step inputs) needs more than
+    half this machine's memory: say so before the run rather than fail part-way."""
+    need = rows * (ncols + 6) * 8
+    try:
+        have = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # not a POSIX system: nothing to compare with
+        return
+    if need > have / 2:
+        raise InputError(f"--duration-s {duration:g}: the record of {rows:.3g} steps needs {need / 2**30:.3g} GiB, "
+                         f"more than half this machine's {have / 2**30:.3g} GiB; shorten the run or raise --dt-s")
 
 
 class _Recorder:

@@ -191,3 +191,12 @@ def test_a_batch_refuses_an_empty_grid_and_a_duration_that_is_not_positive():
         batch.run_batch(plant, law, np.zeros((3, 4)), duration=-1.0)
     with pytest.raises(InputError, match=r"expected \(nsim >= 1\) x 4"):
         batch.run_batch(plant, law, np.zeros((0, 4)), duration=1.0)
+
+
+def test_a_run_refuses_less_than_a_step_and_a_record_no_memory_holds():
+    plant = load_plant("cartpole_katupitiya")
+    law = scenario.design_law("cartpole_katupitiya", "lqr", {})
+    with pytest.raises(InputError, match=r"at least one physics step \(0.001 s\)"):
+        simulate.run(plant, law, RunConfig(duration=1e-4))
+    with pytest.raises(InputError, match="GiB, more than half this machine's"):  # 1e12 steps: ~200 TB
+        simulate.run(plant, law, RunConfig(duration=1e9))
