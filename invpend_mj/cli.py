@@ -413,6 +413,10 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"invpend: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the machine, not the input: a full disk, a file-size limit
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"invpend: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -57,10 +57,18 @@ def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
     try:
         write(tmp)
         os.replace(tmp, path)
+    except OSError as exc:  # a full disk, a file-size limit: name the user's file, not the temporary
+        tmp.unlink(missing_ok=True)
+        raise naming(exc, path) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def naming(exc: OSError, path: Path) -> OSError:
+    """Return ``exc`` as an OSError whose filename is ``path`` (for the CLI's one-line message)."""
+    return OSError(exc.errno, exc.strerror or str(exc), str(path))
 
 
 def to_jsonable(value):

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .files import check_writable
+from .files import check_writable, naming
 
 MAGIC = b"\x89MCAP0\r\n"
 _OP = {"header": 0x01, "footer": 0x02, "schema": 0x03, "channel": 0x04, "message": 0x05,
@@ -187,7 +187,10 @@ class McapWriter:
 
     def abort(self) -> None:
         """Close and delete the partial file (a run that failed with an error)."""
-        self._file.close()
+        try:
+            self._file.close()
+        except OSError:  # its last buffered bytes cannot be written either; the file goes anyway
+            pass
         self.part.unlink(missing_ok=True)
 
     def __enter__(self) -> "McapWriter":
@@ -195,9 +198,15 @@ class McapWriter:
 
     def __exit__(self, kind, value, tb) -> None:
         if kind is None:
-            self.close()
+            try:
+                self.close()
+            except OSError as exc:
+                self.abort()
+                raise naming(exc, self.path) from None
         else:
             self.abort()
+            if isinstance(value, OSError) and value.filename is None:
+                raise naming(value, self.path) from None
 
 
 @dataclass

@@ -20,6 +20,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+import signal
 from collections.abc import Callable
 from pathlib import Path
 
@@ -306,6 +307,7 @@ class _Encoder:
                "-c:v", "libx264", "-preset", "ultrafast", "-crf", "20", "-threads", "1",
                "-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4", str(path)]
         nice = (lambda: os.nice(10)) if hasattr(os, "nice") else None
+        self.path = path
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=nice)
         self._queue, self._error = queue.Queue(maxsize=depth), None
         self._thread = threading.Thread(target=self._feed, daemon=True)
@@ -323,8 +325,13 @@ class _Encoder:
     def put(self, frame: bytes) -> None:
         """Queue one (height x width x 3) RGB frame's bytes."""
         if self._error is not None:
-            raise RuntimeError(f"ffmpeg stopped: {self._stderr()}")
+            raise self._failure(self._proc.wait())
         self._queue.put(frame)
+
+    def _failure(self, code: int) -> OSError:
+        """Return ffmpeg's failure as an OSError naming the file (a full disk, a size limit, a signal)."""
+        how = f"killed by {signal.Signals(-code).name}" if code < 0 else f"exited with status {code}"
+        return OSError(None, f"ffmpeg {how}: {self._stderr() or 'no message'}", str(self.path))
 
     def _stderr(self) -> str:
         self._proc.wait()
@@ -342,7 +349,7 @@ class _Encoder:
             pass
         code = self._proc.wait()
         if kind is None and (code != 0 or self._error is not None):
-            raise RuntimeError(f"ffmpeg exited with status {code}: {self._stderr()}")
+            raise self._failure(code)
 
 
 def plant_of_log(log) -> Plant:

@@ -2,7 +2,10 @@
 
 import json
 import os
+import resource
 import stat
+import subprocess
+import sys
 
 import pytest
 
@@ -103,3 +106,16 @@ def test_output_files_get_the_users_umask_not_a_private_mode(tmp_path):
         os.umask(old)
     assert stat.S_IMODE(written.stat().st_mode) == 0o644  # what open() gives under umask 022
     assert stat.S_IMODE(folder.stat().st_mode) == 0o755  # what mkdir gives
+
+
+@pytest.mark.parametrize("option, message", [("--mcap", "x.mcap: File too large"),
+                                             ("--mp4", "x.mp4: ffmpeg killed by SIGXFSZ")])
+def test_an_output_the_disk_refuses_is_one_line_exit_1_and_no_file(option, message, tmp_path):
+    # a 100 kB file-size limit (RLIMIT_FSIZE) stands in for a full disk: writes past it fail
+    limit = lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000))
+    out = tmp_path / ("x" + option.replace("--", "."))
+    r = subprocess.run([sys.executable, "-m", "invpend_mj", "run", "cartpole_katupitiya", "--controller", "lqr",
+                        "--quiet", option, str(out)], capture_output=True, text=True, cwd=tmp_path,
+                       preexec_fn=limit, timeout=120)
+    assert r.returncode == 1 and r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == []
