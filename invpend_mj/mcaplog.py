@@ -237,7 +237,9 @@ def read_log(path: str | Path) -> Log:
 
     path = Path(path)
     if not path.is_file():
-        raise InputError(f"{path}: no such log file")
+        part = path.with_name(path.name + ".part")
+        raise InputError(f"{path}: no such log file" + (f"; {part} is what a killed run left, read it instead"
+                                                         if part.is_file() else ""))
     schemas, channels, messages = {}, {}, {}
     metadata, attachments, complete = {}, {}, True
     with open(path, "rb") as f:

@@ -17,6 +17,7 @@ from mcap.reader import make_reader
 from mcap_ros1.decoder import DecoderFactory
 
 from invpend_mj import mcaplog, scenario
+from invpend_mj.errors import InputError
 from invpend_mj.simulate import RunConfig
 
 from conftest import run_cli
@@ -75,6 +76,8 @@ def test_a_killed_run_keeps_every_flushed_second(tmp_path):
     finally:
         proc.kill()
     assert not path.exists()
+    with pytest.raises(InputError, match=r"long.mcap.part is what a killed run left"):
+        mcaplog.read_log(path)
     before = mcaplog.read_log(snapshot)
     log = mcaplog.read_log(part)
     assert not log.complete and log.metadata["run"]["controller"] == "pole-placement"
