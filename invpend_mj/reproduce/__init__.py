@@ -20,7 +20,7 @@ from pathlib import Path
 
 from .. import scenario
 from ..errors import InputError
-from ..files import temporary_beside, to_jsonable
+from ..files import naming, temporary_beside, to_jsonable
 from ..progress import Progress
 from .claims import Claim
 
@@ -117,6 +117,9 @@ def reproduce(out: str | Path = "invpend-report", *, video: bool = True, quiet: 
             shutil.rmtree(old)
         else:
             work.rename(out)
+    except OSError as exc:  # name the file as the user will look for it: inside DIR, not the build folder
+        shutil.rmtree(work, ignore_errors=True)
+        raise naming(exc, Path(str(exc.filename or work).replace(str(work), str(out)))) from None
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)
         raise
