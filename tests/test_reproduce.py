@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import resource
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -105,6 +108,16 @@ def test_a_second_run_gives_identical_results(tmp_path):
 def test_bad_output_folder_is_one_line_and_leaves_nothing(tmp_path):
     r = run_cli("reproduce", "--out", str(tmp_path / "missing" / "rep"), "--no-video", "--quiet")
     assert r.returncode == 2 and "does not exist" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_write_the_disk_refuses_names_the_file_in_dir_and_leaves_nothing(tmp_path):
+    # a 1 MB file-size limit (RLIMIT_FSIZE) stands in for a full disk: doc 002's first 2.3 MB log fails
+    limit = lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (1_000_000, 1_000_000))
+    r = subprocess.run([sys.executable, "-m", "invpend_mj", "reproduce", "--only", "002", "--no-video", "--quiet",
+                        "--out", "rep"], capture_output=True, text=True, cwd=tmp_path, preexec_fn=limit, timeout=300)
+    assert r.returncode == 1 and r.stderr.count("\n") == 1, r.stderr
+    assert r.stderr.startswith("invpend: error: rep/logs/") and "File too large" in r.stderr
     assert list(tmp_path.iterdir()) == []
 
 
