@@ -17,7 +17,10 @@ def _pyplot():
 
 
 def plot_roa(report: dict, path: str | Path) -> None:
-    """Plot a region-of-attraction report (``invpend sweep roa``): bars along theta0, and its map if any."""
+    """Plot a region-of-attraction report (``invpend sweep roa``): bars along theta0, and its map if any.
+
+    An optional ``bounds_deg`` (case -> deg) is drawn as markers on the bars (doc 000's static bounds).
+    """
     plt = _pyplot()
     has_map = "map" in report
     fig, axes = plt.subplots(1, 2 if has_map else 1, figsize=(12 if has_map else 7, 4.8), dpi=120)
@@ -26,13 +29,19 @@ def plot_roa(report: dict, path: str | Path) -> None:
     cases = list(report["roa_deg"])
     values = [report["roa_deg"][c] for c in cases]
     bars = ax.barh(cases, values, color="tab:blue")
-    for bar, v in zip(bars, values):
-        ax.text(v, bar.get_y() + bar.get_height() / 2, f" {v:.2f}°", va="center")
+    bounds = report.get("bounds_deg", {})  # optional: an analytic upper bound per case
+    for i, (c, bar, v) in enumerate(zip(cases, bars, values)):
+        if c in bounds:
+            ax.plot([bounds[c]], [i], "kD", ms=6, label="static bound atan(Z_max/(m g))" if i == 0 else None)
+        label = f"  {v:.2f}°" + (f" (bound {bounds[c]:.2f}°)" if c in bounds else "")
+        ax.text(max(v, bounds.get(c, v)), bar.get_y() + bar.get_height() / 2, label, va="center")
+    if bounds:
+        ax.legend(loc="lower right", fontsize=8)
     ax.set_xlabel("largest initial angle θ0 brought back (deg), θ̇0 = 0")
     ax.set_title(f"{report['controller']} on {report['model']}: region of attraction\n"
                  f"(|θ| ≤ 1° over the last second of {report['duration_s']:g} s; resolution "
                  f"{report['resolution_deg']:g}°)", fontsize=9)
-    ax.set_xlim(0, max(values) * 1.25)
+    ax.set_xlim(0, max(values + list(bounds.values())) * 1.6 if bounds else max(values) * 1.25)
     ax.invert_yaxis()
     ax.grid(axis="x", alpha=0.3)
     if has_map:

@@ -102,10 +102,11 @@ def reproduce(ctx) -> None:
           note="analytic: the static bound atan(Z_max/(m g)), the largest angle at which the largest "
                "lateral force can hold the pendulum" if case in bounds else "")
     ctx.progress(0.8)
-    _figures(ctx, t, paper, servo, free, theta_lin, linear.outputs[-1], theta_inf, along, limit_plant.force_limit)
+    _figures(ctx, t, paper, servo, free, theta_lin, linear.outputs[-1], theta_inf, along, bounds,
+             limit_plant.force_limit)
 
 
-def _figures(ctx, t, paper, servo, free, theta_lin, force_lin, theta_inf, along, force_limit) -> None:
+def _figures(ctx, t, paper, servo, free, theta_lin, force_lin, theta_inf, along, bounds, force_limit) -> None:
     deg = np.degrees
     r = paper.result
     ctx.figure(DOC, "000_fig4_theta", "Figure 4: theta for the step U = 50932 N. MuJoCo (nonlinear) in the paper's "
@@ -146,7 +147,10 @@ def _figures(ctx, t, paper, servo, free, theta_lin, force_lin, theta_inf, along,
                        (t, deg(r["theta_rad"]), "pendulum analog (MuJoCo)", "mujoco"),
                        (free.result["t_s"], deg(free.result["theta_rad"]), "free-flying airframe pitch (MuJoCo)", "other")]}]))
     report = {"model": MODEL, "controller": "pd-aircraft", "duration_s": 20.0, "resolution_deg": 0.01,
-              "roa_deg": {k: math.degrees(v) for k, v in along.roa.items()}}
+              "roa_deg": {k: math.degrees(v) for k, v in along.roa.items()},
+              "bounds_deg": {k: math.degrees(v) for k, v in bounds.items()}}
     ctx.figure(DOC, "000_roa", "Region of attraction along theta0 (theta_dot0 = 0) for the four limit cases: the "
-               "conclusion's 'relatively small range of regulated angles', quantified (batched MuJoCo runs).",
+               "conclusion's 'relatively small range of regulated angles', quantified (batched MuJoCo runs); diamonds: "
+               "the static bound atan(Z_max/(m g)) of the first two cases, the largest angle the largest lateral "
+               "force can hold.",
                lambda p: plot_roa(report, p))
