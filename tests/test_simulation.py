@@ -42,8 +42,11 @@ CASES = {
                                  config=RunConfig(duration=10, control_period=1e-3, initial={"theta": math.radians(2)})), DOC002),
     "doc001": (scenario.Scenario("cartpole_hamidi1973", "three-state", timestep=1e-4,
                                  config=RunConfig(duration=10, control_period=1e-3, reference=Reference("step", 1.0))), DOC001),
+    # doc 000 at h = 20 us: its massless carriage drifts 64 m, and MuJoCo's first-order error in x is
+    # ~ 4 mm x (h / 1 ms) (measured: 4.0e-3 m at 1 ms, 3.5e-4 at 0.1 ms, 2.5e-5 at 20 us)
     "doc000": (scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft", nozzle="ideal", limits="position",
-                                 config=RunConfig(duration=10, reference=Reference("step", 50932.0))), DOC000),
+                                 timestep=2e-5, config=RunConfig(duration=10, control_period=1e-3,
+                                                                 reference=Reference("step", 50932.0))), DOC000),
 }
 
 
@@ -57,10 +60,9 @@ def test_mujoco_run_matches_an_independent_nonlinear_solution(case):
                             force_limit=out.plant.force_limit)
     every = round(1e-3 / out.result.h)
     theta, x = out.result["theta_rad"][::every], out.result["x_m"][::every]
-    # first-order integrator at h: 1.6e-5 (doc 002, h = 0.1 ms) ... 6e-5 rad (doc 000, h = 1 ms)
+    # the issue's bound, 1e-4 rad and 1e-4 m; first-order integrator error at h (see CASES)
     assert np.abs(theta - ref[:, 1]).max() < 1e-4
-    # doc 000's massless carriage drifts ~63 m, integrating every force difference twice: relative 1e-4
-    assert np.abs(x - ref[:, 0]).max() < 1e-4 * max(1.0, np.abs(ref[:, 0]).max())
+    assert np.abs(x - ref[:, 0]).max() < 1e-4
 
 
 @pytest.mark.parametrize("model, controller", [("vectored_nozzle_aircraft", "pd-aircraft"),
