@@ -106,6 +106,11 @@ def test_region_of_attraction_converges_below_the_static_bounds():
     assert pos_bound - math.radians(0.5) < res.roa["position_limit"] <= pos_bound
     # each added limit shrinks the region
     assert res.roa["no_limits"] > res.roa["position_limit"] > res.roa["position_rate_limit"] > res.roa["nozzle_dynamics"]
+    # refined 5x (0.02 deg, a different grid sequence), each result stays inside the coarse final bracket
+    fine = roa.roa_along_theta(roa.case_plants(), law, resolution=math.radians(0.02))
+    for case, brackets in res.brackets.items():
+        lo, hi = brackets[-1]
+        assert lo <= fine.roa[case] < hi and fine.brackets[case][-1][1] - fine.brackets[case][-1][0] <= math.radians(0.02)
 
 
 def test_roa_map_mirrors_only_what_odd_symmetry_gives():
