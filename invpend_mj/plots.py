@@ -30,9 +30,11 @@ def plot_roa(report: dict, path: str | Path) -> None:
     values = [report["roa_deg"][c] for c in cases]
     bars = ax.barh(cases, values, color="tab:blue")
     bounds = report.get("bounds_deg", {})  # optional: an analytic upper bound per case
+    label_bound = "static bound atan(Z_max/(m g))"
     for i, (c, bar, v) in enumerate(zip(cases, bars, values)):
         if c in bounds:
-            ax.plot([bounds[c]], [i], "kD", ms=6, label="static bound atan(Z_max/(m g))" if i == 0 else None)
+            ax.plot([bounds[c]], [i], "kD", ms=6, label=label_bound)
+            label_bound = None  # one legend entry
         label = f"  {v:.2f}°" + (f" (bound {bounds[c]:.2f}°)" if c in bounds else "")
         ax.text(max(v, bounds.get(c, v)), bar.get_y() + bar.get_height() / 2, label, va="center")
     if bounds:

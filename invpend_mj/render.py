@@ -330,7 +330,10 @@ class _Encoder:
 
     def _failure(self, code: int) -> OSError:
         """Return ffmpeg's failure as an OSError naming the file (a full disk, a size limit, a signal)."""
-        how = f"killed by {signal.Signals(-code).name}" if code < 0 else f"exited with status {code}"
+        if code < 0:
+            how = f"killed by {signal.Signals(-code).name}" if -code in signal.valid_signals() else f"killed by signal {-code}"
+        else:
+            how = f"exited with status {code}"
         return OSError(None, f"ffmpeg {how}: {self._stderr() or 'no message'}", str(self.path))
 
     def _stderr(self) -> str:
