@@ -137,11 +137,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     outputs = [f for f in (args.mcap, args.json, args.mp4) if f]
     for path in outputs:
         check_writable(path)
-    if args.mp4:
-        from .render import even_size, probe
+    if args.mp4:  # every video option checked before the run, so a bad one leaves no log behind
+        from .plant import load_plant
+        from .render import check_camera, check_rate, even_size, probe
 
-        _finite(args, ("fps", "speed"))
+        check_rate(args.fps, args.speed)
         even_size(args.width, args.height)
+        check_camera(load_plant(args.model, nozzle=args.nozzle, limits=args.limits).model, args.camera)
         probe()
     if args.setpoint_m is not None and args.step_N is not None:
         raise InputError("--setpoint-m and --step-N: give one reference, not both")
@@ -158,14 +160,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        reference=reference, control_period=args.control_period_s,
                        disturbances=tuple(parse_disturbance(d) for d in args.disturbance),
                        noise=parse_noise(args.noise) if args.noise else None, seed=args.seed)
+    law = scenario.design_law(args.model, args.controller, options)
+    _check_reference_unit(law, args)
     sc = scenario.Scenario(args.model, args.controller, options, nozzle=args.nozzle, limits=args.limits,
-                           timestep=args.dt_s, config=config)
+                           timestep=args.dt_s, config=config, law=law)
     bar = Progress(f"run {args.model}", quiet=args.quiet)
     outcome = scenario.execute(sc, mcap_path=args.mcap, progress=bar)
     bar.close()
-    law = outcome.law
-    if (args.setpoint_m is not None and law.reference_unit != "m") or (args.step_N is not None and law.reference_unit != "N"):
-        print(f"invpend: warning: {law.name} takes its reference in {law.reference_unit}", file=sys.stderr)
     print(f"{law.name} on {args.model}: {outcome.result.message}")
     for key, value in outcome.summary.items():
         if key not in ("stop_message",):
@@ -180,11 +181,23 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0 if outcome.result.stop in ("finished", "fell", "saturated") else 1
 
 
+def _check_reference_unit(law, args: argparse.Namespace) -> None:
+    """Refuse a cart set point for a law whose reference is not a position, and a force step for one
+    whose reference is; say what a step of another unit means (doc 001's r in 1/s^2, a PD's rad)."""
+    if args.setpoint_m is not None and law.reference_unit != "m":
+        raise InputError(f"--setpoint-m: {law.name} takes its reference in {law.reference_unit}, not a cart "
+                         f"position; give a step of it with --step-N")
+    if args.step_N is not None and law.reference_unit == "m":
+        raise InputError(f"--step-N: {law.name} takes a cart set point in m; use --setpoint-m")
+    if args.step_N is not None and law.reference_unit != "N":
+        print(f"invpend: note: {law.name}'s reference r is in {law.reference_unit}: --step-N {args.step_N:g} "
+              f"steps r by {args.step_N:g} {law.reference_unit}", file=sys.stderr)
+
+
 def _render(plant, columns: dict, args: argparse.Namespace) -> None:
     from .progress import Progress
     from .render import even_size, write_mp4
 
-    _finite(args, ("fps", "speed"))
     width, height = even_size(args.width, args.height)
     if (width, height) != (args.width, args.height):
         print(f"invpend: note: rendering {width} x {height}: H.264 with yuv420p needs even sizes", file=sys.stderr)
@@ -345,14 +358,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--theta0-deg", type=float, default=0.0, help="initial angle, deg (default 0)")
     p.add_argument("--x0-m", type=float, default=0.0, help="initial cart position, m (default 0)")
     p.add_argument("--setpoint-m", type=float, help="step of the cart set point, m, at t = 0")
-    p.add_argument("--step-N", type=float, help="step of the reference force U, N, at t = 0 (pd-aircraft)")
+    p.add_argument("--step-N", type=float, help="step of the reference at t = 0: the force U, N, for pd-aircraft; "
+                                                "r in the law's own unit for the others (doc 001's 1/s^2, a PD's rad)")
     p.add_argument("--duration-s", type=float, default=10.0, help="simulated time, s (default 10)")
     p.add_argument("--dt-s", type=float, help="physics timestep, s (default: the model's)")
     p.add_argument("--control-period-s", type=float, help="law sampling period, s, a multiple of the timestep")
     p.add_argument("--disturbance", action="append", default=[], metavar="KIND:TARGET:SIZE:TIME",
                    help="a push: impulse (N s) or step (N) on cart or pendulum at TIME s; repeatable")
     p.add_argument("--noise", metavar="STATE=STD,...", help="measurement noise std per state, SI units")
-    p.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="noise seed, >= 0 (default 0)")
     p.add_argument("--nozzle", default="servo", choices=["servo", "ideal"], help="aircraft nozzle: servo (default) or ideal")
     p.add_argument("--limits", default="position_rate", choices=["position_rate", "position", "none"],
                    help="aircraft nozzle limits (default position_rate: +-20 deg, 60 deg/s)")

@@ -74,10 +74,8 @@ class FrameRenderer:
     def __init__(self, plant: Plant, *, width: int, height: int, camera: str = "follow", quality: str = "fast"):
         if quality not in QUALITIES:
             raise InputError(f"--quality {quality}: expected one of {', '.join(QUALITIES)}")
+        check_camera(plant.model, camera)
         model = copy.copy(plant.model)
-        names = [model.camera(i).name for i in range(model.ncam)]
-        if camera not in names:
-            raise InputError(f"--camera {camera}: the model has no such camera (cameras: {', '.join(names) or 'none'})")
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
         if quality == "fast":
@@ -196,14 +194,33 @@ def _backend_error(exc: BaseException) -> RenderError:
     return RenderError(gl_backend.failure("cannot render off-screen", exc))
 
 
+MIN_FPS, MAX_FPS = 1.0, 240.0
+"""Frame rates a video may have, frames/s (players handle these; 30 is the default)."""
+
+
+def check_camera(model: mujoco.MjModel, camera: str) -> None:
+    """Raise InputError unless the model has a camera named ``camera``."""
+    names = [model.camera(i).name for i in range(model.ncam)]
+    if camera not in names:
+        raise InputError(f"--camera {camera}: the model has no such camera (cameras: {', '.join(names) or 'none'})")
+
+
+def check_rate(fps: float, speed: float) -> None:
+    """Raise InputError unless ``fps`` (frames/s) is within MIN_FPS..MAX_FPS and ``speed`` (simulated s
+    per video s) is positive and finite."""
+    for name, v in (("--fps", fps), ("--speed", speed)):
+        if not (math.isfinite(v) and v > 0):
+            raise InputError(f"{name} {v}: expected a positive finite number")
+    if not MIN_FPS <= fps <= MAX_FPS:
+        raise InputError(f"--fps {fps:g}: expected {MIN_FPS:g} to {MAX_FPS:g} frames/s")
+
+
 def frame_times(duration: float, *, fps: float, speed: float) -> np.ndarray:
     """Return the simulation time of each frame, s: frame i shows t = i speed / fps, for t in [0, duration).
 
     A 10 s run at 30 frames/s and speed 1 is 300 frames, a video of exactly 10 s.
     """
-    for name, v in (("--fps", fps), ("--speed", speed)):
-        if not (math.isfinite(v) and v > 0):
-            raise InputError(f"{name} {v}: expected a positive finite number")
+    check_rate(fps, speed)
     n = max(1, int(math.ceil(duration * fps / speed - 1e-9)))
     return np.arange(n) * (speed / fps)
 

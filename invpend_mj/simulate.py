@@ -225,6 +225,12 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     n = round(config.duration / h)
     if n < 1:
         raise InputError(f"--duration-s {config.duration:g}: expected at least one physics step ({h:g} s)")
+    if config.seed < 0:
+        raise InputError(f"--seed {config.seed}: expected an integer >= 0")
+    for d in config.disturbances:
+        if d.t >= n * h:
+            raise InputError(f"--disturbance {d.kind}:{d.target}:{d.size:g}:{d.t:g}: at t = {d.t:g} s, "
+                             f"not before the run ends at {n * h:g} s")
     names = columns(plant, law)
     _check_memory(n + 1, len(names), config.duration)
     ncontrol = n // nc + 1

@@ -98,6 +98,13 @@ def test_bad_input_gives_one_line_exit_2_and_no_file(tmp_path):
         (["--controller", "lqr", "--duration-s", "inf"], "--duration-s inf"),
         (["--controller", "lqr", "--noise", "theta=nan"], "--noise"),
         (["--controller", "lqr", "--disturbance", "kick:cart:1:1"], "--disturbance"),
+        (["--controller", "lqr", "--disturbance", "impulse:cart:1:20"], "not before the run ends at 10 s"),
+        (["--controller", "lqr", "--noise", "theta=0.001", "--seed", "-1"], "--seed -1: expected an integer >= 0"),
+        (["--controller", "lqr", "--step-N", "1"], "--step-N: lqr takes a cart set point in m; use --setpoint-m"),
+        (["--controller", "root-locus-pd", "--setpoint-m", "1"], "--setpoint-m: root-locus-pd takes its reference in rad"),
+        # video options are checked before the run: a bad one leaves no log
+        (["--controller", "lqr", "--mp4", str(tmp_path / "x.mp4"), "--camera", "nope"], "--camera nope"),
+        (["--controller", "lqr", "--mp4", str(tmp_path / "x.mp4"), "--fps", "500"], "--fps 500: expected 1 to 240"),
     ]
     for args, expected in cases:
         r = run_cli("run", "cartpole_katupitiya", *args, "--mcap", str(out), "--json", str(tmp_path / "s.json"))
