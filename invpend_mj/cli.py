@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import re
 import sys
 
 import numpy as np
@@ -20,7 +22,12 @@ MAX_MAP = 1001
 
 
 class _Parser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one line and exit status 2."""
+    """An ArgumentParser whose usage errors are one line and exit status 2, and which takes a value
+    that starts with a minus and a digit (``--poles -1,-2``, ``--poles -1+2j,...``) as a value."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d")  # argparse's hook; no option starts so
 
     def error(self, message: str) -> None:  # noqa: D401 - argparse's hook
         raise InputError(f"{self.prog}: {message} (see --help)")
@@ -98,9 +105,16 @@ def _cmd_design(args: argparse.Namespace) -> int:
     for path in (args.json, args.png):
         if path:
             check_writable(path)
+    if args.png and not args.controller.startswith("root-locus"):
+        raise InputError("--png draws the root locus of root-locus-pd / root-locus-pid")
     report = design.design(args.model, args.controller, plant=args.plant, slider=args.slider,
                            hinge=args.hinge, theta0=math.radians(args.theta0_deg), **_design_options(args))
     print(design.format_design(report))
+    poles = np.asarray(report["law"].poles, dtype=complex)
+    unstable = poles[poles.real > 1e-9 * max(1.0, np.abs(poles).max())]
+    if unstable.size:
+        print(f"invpend: warning: the closed loop is unstable: poles {np.array2string(unstable, precision=4)} "
+              f"in the right half-plane", file=sys.stderr)
     limit = report["force_limit_N"]
     if limit is not None and report["peak_force_N"] > limit:
         print(f"invpend: warning: from theta0 = {args.theta0_deg:g} deg the linear design asks for "
@@ -109,8 +123,6 @@ def _cmd_design(args: argparse.Namespace) -> int:
         write_json(args.json, design.to_json(report))
         print(f"wrote {args.json}")
     if args.png:
-        if not args.controller.startswith("root-locus"):
-            raise InputError("--png draws the root locus of root-locus-pd / root-locus-pid")
         from .files import write_atomic
         from .controllers import root_locus_pd, root_locus_pid
         lin = report["design_model"]
@@ -427,6 +439,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"invpend: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader of stdout went away (``| head``): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except OSError as exc:  # the machine, not the input: a full disk, a file-size limit
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"invpend: error: {where}{exc.strerror or exc}", file=sys.stderr)

@@ -119,3 +119,16 @@ def test_an_output_the_disk_refuses_is_one_line_exit_1_and_no_file(option, messa
                        preexec_fn=limit, timeout=120)
     assert r.returncode == 1 and r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_negative_poles_parse_without_an_equals_sign_and_unstable_ones_are_flagged(capsys, tmp_path):
+    assert main(["design", "cartpole_katupitiya", "--controller", "pole-placement", "--poles", "-1,-1.5,-2,-3"]) == 0
+    assert "unstable" not in capsys.readouterr().err
+    assert main(["design", "cartpole_katupitiya", "--controller", "pole-placement", "--poles", "1,-1.5,-2,-3"]) == 0
+    err = capsys.readouterr().err
+    assert "the closed loop is unstable: poles [1.+0.j] in the right half-plane" in err
+    # --png of a law without a root locus is refused before anything is written
+    out = tmp_path / "d.json"
+    assert main(["design", "cartpole_katupitiya", "--controller", "lqr", "--json", str(out),
+                 "--png", str(tmp_path / "d.png")]) == 2
+    assert list(tmp_path.iterdir()) == []
