@@ -268,6 +268,9 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
         if args.limits:
             raise InputError("--limits applies to the nozzle aircraft; a cart model keeps its force limit")
         plants = {"force_limit": load_plant(args.model)}
+    case = list(plants)[min(2, len(plants) - 1)] if args.map_case is None else args.map_case
+    if args.map is not None and case not in plants:
+        raise InputError(f"--map-case {case}: not among the swept cases ({', '.join(plants)})")
     bar = Progress(f"roa {args.model}", quiet=args.quiet)
     along = roa.roa_along_theta(plants, law, resolution=math.radians(args.resolution_deg or 0.01),
                                 duration=args.duration_s, progress=bar)
@@ -281,9 +284,6 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
         print(f"{c}: brought back from theta0 up to {v:.3f} deg (theta_dot0 = 0)")
     grid = None
     if args.map is not None:
-        case = list(plants)[min(2, len(plants) - 1)] if args.map_case is None else args.map_case
-        if case not in plants:
-            raise InputError(f"--map-case {case}: not among the swept cases ({', '.join(plants)})")
         reach = max(report["roa_deg"].values())
         th = np.radians(np.linspace(-1.6 * reach, 1.6 * reach, args.map))
         w = np.radians(np.linspace(-2.6 * reach, 2.6 * reach, args.map))

@@ -89,6 +89,7 @@ def test_usage_errors_exit_2(capsys):
     (["--duration-s", "-1"], "--duration-s -1: expected more than the criterion's last 1 s"),
     (["--resolution-deg", "0"], "--resolution-deg 0.0: expected > 0"),
     (["--limits", "position_limit"], "--limits applies to the nozzle aircraft"),
+    (["--map", "3", "--map-case", "nope"], "--map-case nope: not among the swept cases (force_limit)"),
 ])
 def test_sweep_bad_input_is_one_line_before_any_run(args, expected, capsys, tmp_path):
     out = tmp_path / "roa.json"
