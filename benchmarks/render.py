@@ -3,7 +3,7 @@
 Prints, measured in this process: the whole export's wall time against the clip's duration
 (need <= 0.35), encoding's share over rendering the same frames alone (need <= 25 %), and
 the default profile's frames/s against MuJoCo's default scene settings for the same model
-and size (need >= 8x); medians of 3 alternating trials. Run: python benchmarks/render.py
+and size (need >= 8x); medians of 5 alternating trials. Run: python benchmarks/render.py
 """
 
 import math
@@ -16,6 +16,7 @@ from invpend_mj import render, scenario
 from invpend_mj.signals import Reference
 from invpend_mj.simulate import RunConfig, qpos_columns
 
+TRIALS = 5
 CASES = [("vectored_nozzle_aircraft", "pd-aircraft", RunConfig(duration=10.0, reference=Reference("step", 50932.0))),
          ("cartpole_katupitiya", "pole-placement", RunConfig(duration=10.0, initial={"theta": math.radians(2)}))]
 
@@ -40,7 +41,7 @@ with tempfile.TemporaryDirectory() as tmp:
         columns = {c: out.result[c] for c in out.result.columns}
         render_only(out.plant, columns, "fast", 10)  # warm-up
         exports, alones = [], []
-        for _ in range(3):  # alternating trials; medians
+        for _ in range(TRIALS):  # alternating trials; medians
             t = time.perf_counter()
             render.write_mp4(out.plant, columns, Path(tmp) / f"{model}.mp4")
             exports.append(time.perf_counter() - t)
@@ -49,6 +50,6 @@ with tempfile.TemporaryDirectory() as tmp:
         high, m = render_only(out.plant, columns, "high", 45)  # last: its 4096^2 shadow map stays out of the rest
         export, alone = statistics.median(exports), statistics.median(alones)
         print(f"{model}: export {export:.2f} s for a {config.duration:g} s clip, ratio {export / config.duration:.3f} "
-              f"(need <= 0.35); rendering alone {alone:.2f} s, encoding adds {100 * (export / alone - 1):.0f} % "
+              f"(need <= 0.35); rendering alone {alone:.2f} s, encoding adds {100 * (export / alone - 1):.1f} % "
               f"(need <= 25 %); fast {n / alone:.0f} frames/s vs MuJoCo defaults {m / high:.1f} frames/s, "
               f"ratio {(n / alone) / (m / high):.1f} (need >= 8)")
