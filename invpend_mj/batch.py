@@ -25,7 +25,7 @@ from .conventions import STATES
 from .errors import InputError
 from .plant import Plant
 from .signals import Reference
-from .simulate import control_steps, law_force, law_gains
+from .simulate import control_steps, law_force, law_gains, physics_steps
 
 
 FALL_CHECK = 0.01
@@ -86,12 +86,10 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
     nsim = len(initial)
     if nsim == 0 or initial.shape[1] != len(STATES):
         raise InputError(f"initial states of shape {initial.shape}: expected (nsim >= 1) x {len(STATES)} ({', '.join(STATES)})")
-    if not (math.isfinite(duration) and duration > 0):
-        raise InputError(f"--duration-s {duration}: expected a positive finite time in s")
     model = p0.model
     h = model.opt.timestep
     nc = control_steps(control_period, h)
-    n = round(duration / h)
+    n = physics_steps(duration, h)
     b = batch.Batch(model, nsim=nsim, nthread=nthread or os.cpu_count() or 1)
     if len(plants) > 1:
         b.set_models([p.model for p in plants])

@@ -158,6 +158,17 @@ def control_steps(period: float | None, h: float) -> int:
     return round(n)
 
 
+def physics_steps(duration: float, h: float) -> int:
+    """Return the number of physics steps of ``h`` s in ``duration`` s, or raise InputError unless
+    that is a finite number of at least one."""
+    if not (math.isfinite(duration) and duration > 0):
+        raise InputError(f"--duration-s {duration}: expected a positive finite time in s")
+    n = round(duration / h)
+    if n < 1:
+        raise InputError(f"--duration-s {duration:g}: expected at least one physics step ({h:g} s)")
+    return n
+
+
 def initial_data(plant: Plant, model: mujoco.MjModel, initial: Mapping[str, float]) -> mujoco.MjData:
     """Return MjData at the plant's keyframe with the named initial state set."""
     unknown = set(initial) - set(STATES)
@@ -220,11 +231,7 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     data = initial_data(plant, model, config.initial)
     h = model.opt.timestep
     nc = control_steps(config.control_period, h)
-    if not (math.isfinite(config.duration) and config.duration > 0):
-        raise InputError(f"--duration-s {config.duration}: expected a positive finite time in s")
-    n = round(config.duration / h)
-    if n < 1:
-        raise InputError(f"--duration-s {config.duration:g}: expected at least one physics step ({h:g} s)")
+    n = physics_steps(config.duration, h)
     if config.seed < 0:
         raise InputError(f"--seed {config.seed}: expected an integer >= 0")
     for d in config.disturbances:
