@@ -96,6 +96,7 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
     b.reset(keyframe=p0.key) if p0.key is not None else b.reset()
     qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
     ix, ith, vx, vth, sgn = p0.qpos_x, p0.qpos_theta, p0.dof_x, p0.dof_theta, p0.theta_sign
+    thr = p0.theta_ref
     qpos[:, ix] += initial[:, 0]
     qpos[:, ith] += sgn * initial[:, 1]
     qvel[:, vx] += initial[:, 2]
@@ -125,7 +126,7 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
     j = 0
     for k in range(n):
         if k % nc == 0:
-            x, th, xd, thd = qpos[:, ix], sgn * qpos[:, ith], qvel[:, vx], sgn * qvel[:, vth]
+            x, th, xd, thd = p0.states(qpos, qvel)
             r = r_control[j]
             u = law_force(gains, k_r, k_i, x, th, xd, thd, r, xi)
             xi += tc * (r - (x, th, xd, thd)[i_int])
@@ -138,7 +139,7 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
             b.step(active)
         in_tail = k + 1 >= tail_start
         if in_tail or (k + 1) % check_every == 0:
-            th_abs = np.abs(qpos[:, ith])
+            th_abs = np.abs(qpos[:, ith] - thr)
             newly = active & ~(th_abs < fall)
             if newly.any():
                 fell_time[newly] = (k + 1) * h
@@ -152,6 +153,6 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
             progress((k + 1) / n)
     fell = ~np.isnan(fell_time)
     tail_max[fell] = math.inf
-    final = np.column_stack([qpos[:, ix], sgn * qpos[:, ith], qvel[:, vx], sgn * qvel[:, vth]])
+    final = np.column_stack(p0.states(qpos, qvel))
     return BatchResult(final, fell, fell_time, tail_max, n)
 

@@ -25,6 +25,8 @@ BUNDLED: dict[str, str] = {
 }
 """Bundled model name -> one-line description."""
 
+MIN_TIMESTEP = 1e-9
+"""Smallest physics timestep taken, s: a nanosecond resolves any of these plants a million times over."""
 NOZZLE_MODES = ("servo", "ideal")
 IDEAL_BETA = 1e3
 """Ideal nozzle: implicit damping per step, kv h / J (see :func:`load_spec`)."""
@@ -77,6 +79,7 @@ def load_spec(model: str, *, nozzle: str = "servo", limits: str = "position_rate
         the "position"/"none" slew are set for it.
     """
     path = model_path(model)
+    _check_finite(path)
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except Exception as exc:  # MuJoCo raises ValueError with its parser's message
@@ -84,8 +87,8 @@ def load_spec(model: str, *, nozzle: str = "servo", limits: str = "position_rate
     if nozzle not in NOZZLE_MODES:
         raise ModelError(f"nozzle = {nozzle!r}: expected one of {', '.join(NOZZLE_MODES)}")
     if timestep is not None:
-        if not (math.isfinite(timestep) and timestep > 0):
-            raise InputError(f"--dt-s {timestep}: expected a positive finite timestep in s")
+        if not (math.isfinite(timestep) and MIN_TIMESTEP <= timestep):
+            raise InputError(f"--dt-s {timestep:g}: expected a finite timestep of at least {MIN_TIMESTEP:g} s")
         spec.option.timestep = timestep
     if limits not in NOZZLE_LIMITS:
         raise ModelError(f"limits = {limits!r}: expected one of {', '.join(NOZZLE_LIMITS)}")
@@ -105,6 +108,29 @@ def load_spec(model: str, *, nozzle: str = "servo", limits: str = "position_rate
         actuator.biasprm[1], actuator.biasprm[2] = -kv / h, -kv
         actuator.actearly = True
     return spec
+
+
+def _check_finite(path: Path) -> None:
+    """Raise ModelError naming the element and attribute of a number that is not finite (nan, inf).
+
+    MuJoCo only warns of a NaN and compiles it in, and takes inf as a number: either gives a
+    model whose answers are not numbers.
+    """
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError):
+        return  # MuJoCo's parser says what is wrong, in its words
+    for element in root.iter():
+        for attribute, value in element.attrib.items():
+            for token in value.split():
+                try:
+                    number = float(token)
+                except ValueError:
+                    continue
+                if not math.isfinite(number):
+                    name = f" name='{element.get('name')}'" if element.get("name") else ""
+                    raise ModelError(f"{path}: <{element.tag}{name}> {attribute}=\"{value}\": "
+                                     f"expected finite numbers")
 
 
 def compile_spec(spec: mujoco.MjSpec, source: str | Path) -> mujoco.MjModel:

@@ -6,6 +6,8 @@ Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 anythi
 from __future__ import annotations
 
 import argparse
+import contextlib
+import logging
 import math
 import os
 import re
@@ -13,12 +15,21 @@ import sys
 
 import numpy as np
 
-from . import __version__
-from .errors import InputError
-from .files import check_writable, write_json
+# matplotlib's notes (a cache folder it made elsewhere because HOME is not writable) are not ours to
+# print; python-control imports matplotlib, so this comes before the imports below
+logging.getLogger("matplotlib").setLevel(logging.ERROR)
+
+from . import __version__, interrupts  # noqa: E402
+from .controllers.checks import DesignError  # noqa: E402
+from .errors import InputError  # noqa: E402
+from .files import STDOUT, check_distinct, check_writable, write_json  # noqa: E402
+from .progress import end_line  # noqa: E402
 
 MAX_MAP = 1001
 """Largest ``sweep roa --map`` grid side: 1001 x 1001 is about 2 h of 20 s runs on 2 cores (101 x 101: 75 s)."""
+MIN_RESOLUTION_DEG, MAX_RESOLUTION_DEG = 1e-6, 10.0
+"""``sweep roa --resolution-deg`` range: finer than 1e-6 deg is past the search's float resolution of the
+brackets' ends; coarser than 10 deg says nothing of a range of at most 89 deg."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -45,21 +56,53 @@ def _cmd_models(args: argparse.Namespace) -> int:
 def _cmd_validate(args: argparse.Namespace) -> int:
     from . import validate
 
-    if args.json:
-        check_writable(args.json)
+    _check_outputs(args, "json")
     report = validate.report(args.model, slider=args.slider, hinge=args.hinge)
-    print(validate.format_report(report))
-    if args.json:
-        write_json(args.json, report)
-        print(f"wrote {args.json}")
+    print(validate.format_report(report), file=_text(args))
+    _write_json(args, report)
     return 0
 
 
-def _parse_weights(text: str) -> dict[str, float]:
-    try:
-        return {k.strip(): float(v) for k, v in (item.split("=") for item in text.split(","))}
-    except ValueError:
-        raise InputError(f"--q {text!r}: expected NAME=WEIGHT pairs like x=1,theta=10") from None
+def _text(args: argparse.Namespace):
+    """Return where a command's text goes: stdout, or stderr when stdout carries ``--json -``."""
+    return sys.stderr if getattr(args, "json", None) == STDOUT else sys.stdout
+
+
+def _check_outputs(args: argparse.Namespace, *names: str) -> None:
+    """Check the output options ``names`` before anything runs: writable, not two on one file."""
+    paths = {f"--{n}": getattr(args, n) for n in names if getattr(args, n, None)}
+    check_distinct(paths)
+    for flag, path in paths.items():
+        if not (flag == "--json" and path == STDOUT):
+            check_writable(path, flag=flag)
+
+
+def _write_json(args: argparse.Namespace, obj) -> None:
+    if args.json:
+        where = write_json(args.json, obj)
+        print(f"wrote {where}", file=_text(args))
+
+
+def _pairs(flag: str, text: str, *, example: str) -> dict[str, float]:
+    """Parse ``NAME=NUMBER,...`` (each name once, each number finite and >= 0)."""
+    out: dict[str, float] = {}
+    for item in text.split(","):
+        name, eq, value = item.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        name = name.strip()
+        if not eq or not name or not math.isfinite(number) or number < 0:
+            raise InputError(f"{flag} {text!r}: expected NAME=VALUE pairs with finite values >= 0, like {example}")
+        if name in out:
+            raise InputError(f"{flag} {text!r}: {name} is given twice")
+        out[name] = number
+    return out
+
+
+POSITIVE_OPTIONS = ("omega_z", "omega_n", "z", "xi", "r")
+"""Design options that must be finite and > 0."""
 
 
 def _design_options(args: argparse.Namespace) -> dict:
@@ -67,6 +110,10 @@ def _design_options(args: argparse.Namespace) -> dict:
     from .controllers.checks import parse_poles
 
     c, opts = args.controller, {}
+    for name in POSITIVE_OPTIONS:
+        value = getattr(args, name)
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise InputError(f"--{name.replace('_', '-')} {value:g}: expected a finite number > 0")
     if args.poles is not None:
         if c not in ("pole-placement", "pole-placement-integral"):
             raise InputError(f"--poles applies to pole-placement designs, not {c}")
@@ -89,27 +136,38 @@ def _design_options(args: argparse.Namespace) -> dict:
         if c != "lqr":
             raise InputError(f"--q/--r apply to lqr, not {c}")
         if args.q is not None:
-            opts["q"] = _parse_weights(args.q)
+            opts["q"] = _pairs("--q", args.q, example="x=1,theta=10")
         if args.r is not None:
             opts["r"] = args.r
-    for value in opts.values():
-        if isinstance(value, float) and not math.isfinite(value):
-            raise InputError(f"design option {value}: expected a finite number")
     return opts
+
+
+DESIGN_FLAGS = ("poles", "omega_z", "z", "omega_n", "xi", "q", "r", "reference_scaling")
+
+
+@contextlib.contextmanager
+def _naming_design_options(args: argparse.Namespace):
+    """Prefix a design's error with the design options the user gave (the ones to change)."""
+    try:
+        yield
+    except DesignError as exc:
+        given = " ".join(f"--{n.replace('_', '-')}" + ("" if v is True else f" {v}") for n in DESIGN_FLAGS
+                         if (v := getattr(args, n, None)) not in (None, False))
+        raise DesignError(f"{given}: {exc}" if given else str(exc)) from None
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
     from . import design
     from .controllers.root_locus import plot_root_locus
 
-    for path in (args.json, args.png):
-        if path:
-            check_writable(path)
+    _check_outputs(args, "json", "png")
+    _finite(args, ("theta0_deg",))
     if args.png and not args.controller.startswith("root-locus"):
         raise InputError("--png draws the root locus of root-locus-pd / root-locus-pid")
-    report = design.design(args.model, args.controller, plant=args.plant, slider=args.slider,
-                           hinge=args.hinge, theta0=math.radians(args.theta0_deg), **_design_options(args))
-    print(design.format_design(report))
+    with _naming_design_options(args):
+        report = design.design(args.model, args.controller, plant=args.plant, slider=args.slider,
+                               hinge=args.hinge, theta0=math.radians(args.theta0_deg), **_design_options(args))
+    print(design.format_design(report), file=_text(args))
     poles = np.asarray(report["law"].poles, dtype=complex)
     unstable = poles[poles.real > 1e-9 * max(1.0, np.abs(poles).max())]
     if unstable.size:
@@ -119,16 +177,14 @@ def _cmd_design(args: argparse.Namespace) -> int:
     if limit is not None and report["peak_force_N"] > limit:
         print(f"invpend: warning: from theta0 = {args.theta0_deg:g} deg the linear design asks for "
               f"{report['peak_force_N']:.4g} N, more than the actuator's {limit:.4g} N", file=sys.stderr)
-    if args.json:
-        write_json(args.json, design.to_json(report))
-        print(f"wrote {args.json}")
+    _write_json(args, design.to_json(report))
     if args.png:
         from .files import write_atomic
         from .controllers import root_locus_pd, root_locus_pid
         lin = report["design_model"]
         laws = [root_locus_pd(lin), root_locus_pid(lin)]
         write_atomic(args.png, lambda tmp: plot_root_locus(lin, laws, tmp))
-        print(f"wrote {args.png}")
+        print(f"wrote {args.png}", file=_text(args))
     return 0
 
 
@@ -146,9 +202,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .simulate import RunConfig
 
     _finite(args, ("theta0_deg", "x0_m", "setpoint_m", "step_N", "duration_s", "dt_s", "control_period_s"))
-    outputs = [f for f in (args.mcap, args.json, args.mp4) if f]
-    for path in outputs:
-        check_writable(path)
+    _check_outputs(args, "mcap", "json", "mp4")
     if args.mp4:  # every video option checked before the run, so a bad one leaves no log behind
         from .plant import load_plant
         from .render import check_camera, check_rate, even_size, probe
@@ -172,25 +226,25 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        reference=reference, control_period=args.control_period_s,
                        disturbances=tuple(parse_disturbance(d) for d in args.disturbance),
                        noise=parse_noise(args.noise) if args.noise else None, seed=args.seed)
-    law = scenario.design_law(args.model, args.controller, options)
+    with _naming_design_options(args):
+        law = scenario.design_law(args.model, args.controller, options)
     _check_reference_unit(law, args)
     sc = scenario.Scenario(args.model, args.controller, options, nozzle=args.nozzle, limits=args.limits,
                            timestep=args.dt_s, config=config, law=law)
     bar = Progress(f"run {args.model}", quiet=args.quiet)
     outcome = scenario.execute(sc, mcap_path=args.mcap, progress=bar)
     bar.close()
-    print(f"{law.name} on {args.model}: {outcome.result.message}")
+    text = _text(args)
+    print(f"{law.name} on {args.model}: {outcome.result.message}", file=text)
     for key, value in outcome.summary.items():
         if key not in ("stop_message",):
-            print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}")
+            print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}", file=text)
     if args.mcap:
-        print(f"wrote {args.mcap}")
-    if args.json:
-        write_json(args.json, outcome.summary)
-        print(f"wrote {args.json}")
+        print(f"wrote {args.mcap}", file=text)
+    _write_json(args, outcome.summary)
     if args.mp4:
         _render(outcome.plant, {c: outcome.result[c] for c in outcome.result.columns}, args)
-    return 0 if outcome.result.stop in ("finished", "fell", "saturated") else 1
+    return 0 if outcome.result.stop in ("finished", "fell") else 1
 
 
 def _check_reference_unit(law, args: argparse.Namespace) -> None:
@@ -217,18 +271,18 @@ def _render(plant, columns: dict, args: argparse.Namespace) -> None:
     write_mp4(plant, columns, args.mp4, width=width, height=height, fps=args.fps, speed=args.speed,
               camera=args.camera, quality=args.quality, progress=bar)
     bar.close()
-    print(f"wrote {args.mp4}")
+    print(f"wrote {args.mp4}", file=_text(args))
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
     from .mcaplog import read_log
     from .render import log_columns, plant_of_log
 
-    check_writable(args.mp4)
+    _check_outputs(args, "mp4")
     log = read_log(args.log)
     if not log.topics.get("/state", {}).get("t_s", np.empty(0)).size:
         raise InputError(f"{args.log}: no /state messages to render")
-    _render(plant_of_log(log), log_columns(log), args)
+    _render(plant_of_log(log, args.log), log_columns(log), args)
     return 0
 
 
@@ -248,16 +302,16 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     from .progress import Progress
 
     _finite(args, ("resolution_deg", "duration_s"))
-    for path in (args.json, args.png):
-        if path:
-            check_writable(path)
-    if args.resolution_deg is not None and args.resolution_deg <= 0:
-        raise InputError(f"--resolution-deg {args.resolution_deg}: expected > 0")
+    _check_outputs(args, "json", "png")
+    if args.resolution_deg is not None and not MIN_RESOLUTION_DEG <= args.resolution_deg <= MAX_RESOLUTION_DEG:
+        raise InputError(f"--resolution-deg {args.resolution_deg:g}: expected {MIN_RESOLUTION_DEG:g} to "
+                         f"{MAX_RESOLUTION_DEG:g} deg")
     if args.duration_s <= 1.0:
         raise InputError(f"--duration-s {args.duration_s:g}: expected more than the criterion's last 1 s")
     if args.map is not None and not 2 <= args.map <= MAX_MAP:
         raise InputError(f"--map {args.map}: expected a grid of 2 to {MAX_MAP} points a side")
-    law = scenario.design_law(args.model, args.controller, _design_options(args))
+    with _naming_design_options(args):
+        law = scenario.design_law(args.model, args.controller, _design_options(args))
     if load_plant(args.model).drive == "nozzle":
         cases = args.limits.split(",") if args.limits else list(roa.CASES)
         unknown = [c for c in cases if c not in roa.CASES]
@@ -280,8 +334,9 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
               "roa_deg": {c: math.degrees(v) for c, v in along.roa.items()},
               "brackets_deg": {c: [[math.degrees(a), math.degrees(b)] for a, b in br] for c, br in along.brackets.items()},
               "contiguous": along.contiguous}
+    text = _text(args)
     for c, v in report["roa_deg"].items():
-        print(f"{c}: brought back from theta0 up to {v:.3f} deg (theta_dot0 = 0)")
+        print(f"{c}: brought back from theta0 up to {v:.3f} deg (theta_dot0 = 0)", file=text)
     grid = None
     if args.map is not None:
         reach = max(report["roa_deg"].values())
@@ -292,15 +347,13 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
         bar.close()
         report["map"] = {"case": case, "theta0_deg": np.degrees(th), "theta_dot0_degps": np.degrees(w),
                          "brought_back": grid.ok.astype(int), "fraction": float(grid.ok.mean())}
-        print(f"map of {case}: {args.map} x {args.map}, {100 * grid.ok.mean():.1f} % brought back")
-    if args.json:
-        write_json(args.json, report)
-        print(f"wrote {args.json}")
+        print(f"map of {case}: {args.map} x {args.map}, {100 * grid.ok.mean():.1f} % brought back", file=text)
+    _write_json(args, report)
     if args.png:
         from .plots import plot_roa
         from .files import write_atomic
         write_atomic(args.png, lambda tmp: plot_roa(report, tmp))
-        print(f"wrote {args.png}")
+        print(f"wrote {args.png}", file=text)
     return 0
 
 
@@ -434,8 +487,12 @@ def main(argv: list[str] | None = None) -> int:
     # a run stops on them and says when (invpend_mj.simulate)
     mujoco.set_mju_user_warning(lambda text: print(f"invpend: MuJoCo: {' '.join(text.split())}", file=sys.stderr))
     try:
-        args = build_parser().parse_args(argv)
-        return args.func(args)
+        with interrupts.handled():
+            args = build_parser().parse_args(argv)
+            try:
+                return args.func(args)
+            finally:
+                end_line()  # a message below starts its own line
     except InputError as exc:
         print(f"invpend: error: {exc}", file=sys.stderr)
         return 2
@@ -446,6 +503,18 @@ def main(argv: list[str] | None = None) -> int:
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"invpend: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt as exc:  # SIGINT or SIGTERM: every temporary output is gone by now
+        print(f"invpend: {_interrupted(exc)}", file=sys.stderr)
+        return interrupts.exit_status(exc)
+
+
+def _interrupted(exc: KeyboardInterrupt) -> str:
+    """Return the one line that says where an interruption left the work."""
+    how = f"interrupted ({interrupts.signal_of(exc).name})"
+    if hasattr(exc, "sim_time"):
+        how += f" at t = {exc.sim_time:g} s"
+    partial = getattr(exc, "partial", None)
+    return f"{how}; partial log kept as {partial}" if partial else f"{how}; no partial file left"
 
 
 if __name__ == "__main__":

@@ -20,17 +20,22 @@ from .controllers.three_state import PRINTED_US, STATES as THREE_STATES
 from .controllers.three_state import from_thesis_units, law_from_gains
 from .conventions import reorder
 from .errors import InputError
-from .extract import find_cartpole
-from .params import DOC000, DOC000_NOZZLE_LIMIT_RAD, DOC000_THRUST_N, DOC001, DOC002
+from .controllers.checks import DesignError
+from .extract import CartPole, find_cartpole
+from .params import DOC000, DOC001, DOC002
+from .plant import nozzle_actuator, plant_from_model
 
 DOCUMENT_PLANTS = {"vectored_nozzle_aircraft": DOC000, "cartpole_hamidi1973": DOC001,
                    "cartpole_katupitiya": DOC002}
 """Bundled model -> the parameters of the document it reproduces."""
 
 
-def relative_difference(printed: float, computed: float) -> float:
-    """Return (printed - computed) / |computed|."""
-    return (printed - computed) / abs(computed)
+def relative_difference(printed, computed):
+    """Return (printed - computed) / |computed| (floats or arrays); nan where computed is 0."""
+    printed, computed = np.asarray(printed, dtype=float), np.asarray(computed, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(computed != 0, (printed - computed) / np.abs(computed), np.nan)
+    return float(out) if out.ndim == 0 else out
 
 
 def printed_comparison(controller: str, law: StateFeedback, plant: analytic.LinearModel) -> dict:
@@ -59,18 +64,19 @@ def printed_comparison(controller: str, law: StateFeedback, plant: analytic.Line
         printed = np.array(PRINTED_K)
         A, B = reorder(plant.A, plant.states, DOC_ORDER), reorder(plant.B, plant.states, DOC_ORDER)
         return {"K_doc_order": {"printed": printed.tolist(), "computed": mine.tolist(),
-                                "rel_diff": ((printed - mine) / np.abs(mine)).tolist(),
+                                "rel_diff": relative_difference(printed, mine).tolist(),
                                 "order": list(DOC_ORDER), "unit": "N per SI state unit"},
                 "printed_K_poles": np.sort_complex(np.linalg.eigvals(A - B @ printed[None, :])).tolist()}
     return {}
 
 
-def force_limit(model: str, mj) -> float | None:
-    """Return the largest force the model's actuator can put on the cart, N (None if unknown)."""
-    if model == "vectored_nozzle_aircraft":
-        return DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD)
-    cart = find_cartpole(mj, model)
-    return None if cart.force_range is None else max(abs(v) for v in cart.force_range)
+def force_limit(model: str, mj, cart: CartPole) -> float | None:
+    """Return the largest |force| the model's actuator can put on the cart both ways, N (None if unlimited
+    or there is no actuator): the plant's tightest limit (``plant.Plant.force_range``)."""
+    if cart.force_range is None and nozzle_actuator(mj) is None:
+        return None
+    limit = plant_from_model(mj, model, "", slider=cart.slider, hinge=cart.hinge).force_limit
+    return limit if math.isfinite(limit) else None
 
 
 def peak_force(law: StateFeedback, plant: analytic.LinearModel, *, theta0: float, duration: float = 10.0) -> float:
@@ -107,7 +113,15 @@ def design(model: str, controller: str, *, plant: str = "analytic", slider: str 
         raise InputError(f"{model}: not a document model, so there is no analytic design model; "
                          f"use --plant mujoco")
     design_model = analytic_lin if plant == "analytic" else mujoco_lin
-    law = DESIGNS[controller](design_model, **options)
+    try:
+        with np.errstate(all="ignore"):  # an overflow shows as a gain that is not finite, below
+            law = DESIGNS[controller](design_model, **options)
+    except (ArithmeticError, np.linalg.LinAlgError) as exc:
+        raise DesignError(f"the design cannot be computed ({type(exc).__name__}: {exc})") from None
+    gains = np.concatenate([np.ravel(law.K), [law.k_r, law.k_i]])
+    if not np.all(np.isfinite(gains)):
+        raise DesignError(f"the design's gains are not finite (K = {np.array2string(np.asarray(law.K), precision=4)}, "
+                          f"k_r = {law.k_r:g}, k_i = {law.k_i:g}); choose moderate design values")
     return {
         "model": model, "controller": controller, "plant": plant, "law": law,
         "design_model": design_model,
@@ -115,7 +129,7 @@ def design(model: str, controller: str, *, plant: str = "analytic", slider: str 
         "poles_mujoco": law.closed_loop_poles(mujoco_lin).tolist(),
         "printed": printed_comparison(controller, law, design_model) if doc is not None else {},
         "peak_force_N": peak_force(law, design_model, theta0=theta0),
-        "theta0_rad": theta0, "force_limit_N": force_limit(model, mj),
+        "theta0_rad": theta0, "force_limit_N": force_limit(model, mj, cart),
     }
 
 

@@ -1,13 +1,28 @@
 """Find the cart-pendulum in any MJCF model and extract its parameters (M, m, l, I, b, c, g).
 
-Works for any names, compiler angle units, hinge axis direction, pole geometry (point mass,
-capsule, several geoms or bodies) and damping: everything is read from the compiled model at
-qpos0 through MuJoCo's own kinematics (``mj_kinematics``, ``mj_comPos``). Units, signs:
+Works for any names (or none: an unnamed element is "joint #1", "actuator #0" in messages),
+compiler angle units, hinge axis direction, joint ``ref``, pole geometry (point mass, capsule,
+several geoms or bodies), damping and armature: everything is read from the compiled model
+at qpos0 through MuJoCo's own kinematics (``mj_kinematics``, ``mj_comPos``). Units, signs:
 invpend_mj.conventions.
+
+What changes the answer is honoured or refused by name (README "Reliability"):
+
+* joint ``ref``: qpos0 is the upright equilibrium, and x = qpos - ref, theta = sign (qpos - ref)
+  (MuJoCo's kinematics use qpos - ref); ``springref`` acts only through a stiffness, which is refused;
+* joint ``stiffness`` and ``frictionloss``: refused (the analytic model has neither); a joint
+  ``range`` of the slide or hinge that does not contain qpos0: refused;
+* actuators whose force reaches the slide or the hinge: only force actuators (``motor``, or
+  ``general`` with a fixed gain, no bias, no dynamics) are modelled; ``position``, ``velocity``,
+  ``intvelocity``, ``damper``, biased or filtered ``general``, ``pid`` and ``muscle`` are
+  refused, naming the actuator and its kind;
+* the force on the cart is limited by the tightest of the actuator's ctrlrange (times gain and
+  gear), its forcerange (times gear) and the slide joint's actuatorfrcrange.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -17,6 +32,9 @@ from .errors import ModelError
 from .params import PlantParams
 
 _TOL = 1e-9
+MAX_REF = 1e3
+"""Largest |ref| of the slide or hinge, m or rad: qpos = ref + state then keeps its last 1e-13 (rounding
+at 1e3 is 2e-13, below 1e-7 of the 1e-6 finite-difference step of invpend_mj.linearize)."""
 
 
 @dataclass(frozen=True)
@@ -28,31 +46,55 @@ class CartPole:
     source : str
         The model's name or file, for messages.
     slider, hinge : str
-        Names of the slide joint (its axis defines +x) and the pendulum's hinge.
+        Labels of the slide joint (its axis defines +x) and the pendulum's hinge: the joint's
+        name, or "joint #i" for an unnamed one.
+    slider_id, hinge_id : int
+        Their joint ids.
     theta_sign : float
-        +1 or -1: theta = theta_sign * qpos[hinge] (hinge axis +y or -y for a +x slide).
+        +1 or -1: theta = theta_sign * (qpos[hinge] - ref) (hinge axis +y or -y for a +x slide).
+    x_ref, theta_ref : float
+        qpos0 of the slide and the hinge (their ``ref``), m and rad: the upright equilibrium.
     params : PlantParams
         Extracted parameters; slide armature counts in M, hinge armature in I.
     actuator : str or None
-        The motor-like actuator driving the slide joint, if there is exactly one.
+        Label of the force actuator driving the slide joint, if there is exactly one.
+    actuator_id : int or None
+        Its id.
     force_per_ctrl : float or None
         Force on the cart per unit of that actuator's ctrl, N (gain times gear).
     force_range : tuple of float or None
-        (min, max) force the actuator can apply, N, from its ctrlrange.
+        (min, max) force that can reach the cart, N: the tightest of the ctrlrange (times gain
+        and gear), the forcerange (times gear) and the slide's actuatorfrcrange; None if unlimited.
     """
 
     source: str
     slider: str
     hinge: str
+    slider_id: int
+    hinge_id: int
     theta_sign: float
+    x_ref: float
+    theta_ref: float
     params: PlantParams
     actuator: str | None
+    actuator_id: int | None
     force_per_ctrl: float | None
     force_range: tuple[float, float] | None
 
 
-def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
-    return mujoco.mj_id2name(model, obj, i) or f"#{i}"
+_KIND = {mujoco.mjtObj.mjOBJ_JOINT: "joint", mujoco.mjtObj.mjOBJ_ACTUATOR: "actuator"}
+_JOINT, _ACTUATOR = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_ACTUATOR
+
+
+def label(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
+    """Return an element's name, or "joint #i" / "actuator #i" for an unnamed one."""
+    return mujoco.mj_id2name(model, obj, i) or f"{_KIND[obj]} #{i}"
+
+
+def quoted(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
+    """Return "joint 'hinge'" for a named element, "joint #1" for an unnamed one (for messages)."""
+    name = mujoco.mj_id2name(model, obj, i)
+    return f"{_KIND[obj]} '{name}'" if name else f"{_KIND[obj]} #{i}"
 
 
 def _subtree(model: mujoco.MjModel, body: int) -> list[int]:
@@ -64,13 +106,13 @@ def _subtree(model: mujoco.MjModel, body: int) -> list[int]:
     return out
 
 
-def _pick(model, kind: str, names: list[str], ids: list[int], requested: str | None,
-          flag: str, source: str) -> int:
-    obj = mujoco.mjtObj.mjOBJ_JOINT
-    all_joints = ", ".join(_name(model, obj, j) for j in range(model.njnt)) or "none"
+def _pick(model, kind: str, ids: list[int], requested: str | None, flag: str, source: str) -> int:
+    """Return the joint of ``ids`` named ``requested`` (a name, or "#i" / "joint #i"), or the only one."""
+    names = [label(model, _JOINT, j) for j in ids]
+    all_joints = ", ".join(label(model, _JOINT, j) for j in range(model.njnt)) or "none"
     if requested is not None:
         for j, n in zip(ids, names):
-            if n == requested:
+            if requested in (n, f"#{j}", f"joint #{j}"):
                 return j
         raise ModelError(f"{source}: {flag} {requested}: no {kind} joint of that name "
                          f"({kind} joints: {', '.join(names) or 'none'}; all joints: {all_joints})")
@@ -102,23 +144,20 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
     ModelError
         Naming the file and what is missing or unsupported.
     """
-    obj = mujoco.mjtObj.mjOBJ_JOINT
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     mujoco.mj_comPos(model, data)
 
     slides = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE]
-    js = _pick(model, "slide", [_name(model, obj, j) for j in slides], slides, slider,
-               "--slider", source)
+    js = _pick(model, "slide", slides, slider, "--slider", source)
     cart_body = model.jnt_bodyid[js]
     below = _subtree(model, cart_body)
     hinges = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
               and model.jnt_bodyid[j] in below and model.jnt_bodyid[j] != cart_body]
     if hinge is None:
         hinges = [j for j in hinges if _arm(model, data, j)[1] > _TOL]
-    jh = _pick(model, "hinge", [_name(model, obj, j) for j in hinges], hinges, hinge,
-               "--hinge", source)
-    s_name, h_name = _name(model, obj, js), _name(model, obj, jh)
+    jh = _pick(model, "hinge", hinges, hinge, "--hinge", source)
+    s_name, h_name = quoted(model, _JOINT, js), quoted(model, _JOINT, jh)
     pole_body = model.jnt_bodyid[jh]
 
     gravity = model.opt.gravity
@@ -128,10 +167,10 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
     a_s = data.xaxis[js] / np.linalg.norm(data.xaxis[js])
     a_h = data.xaxis[jh] / np.linalg.norm(data.xaxis[jh])
     if abs(a_s @ up) > _TOL:
-        raise ModelError(f"{source}: slide joint '{s_name}' axis {np.round(a_s, 6).tolist()} is not "
+        raise ModelError(f"{source}: slide {s_name} axis {np.round(a_s, 6).tolist()} is not "
                          f"horizontal (gravity along {np.round(-up, 6).tolist()})")
     if abs(a_h @ a_s) > _TOL or abs(a_h @ up) > _TOL:
-        raise ModelError(f"{source}: hinge '{h_name}' axis {np.round(a_h, 6).tolist()} is not "
+        raise ModelError(f"{source}: hinge {h_name} axis {np.round(a_h, 6).tolist()} is not "
                          f"perpendicular to the slide axis and to gravity: the pendulum must "
                          f"swing in the vertical plane of the track")
 
@@ -140,32 +179,27 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
     while b != 0:
         path.append(b)
         b = model.body_parentid[b]
+    pole = _subtree(model, pole_body)
     for j in range(model.njnt):
         on_chain = model.jnt_bodyid[j] in path and j not in (js, jh)
-        in_pole = model.jnt_bodyid[j] in _subtree(model, pole_body) and j != jh
+        in_pole = model.jnt_bodyid[j] in pole and j != jh
         if on_chain or in_pole:
             where = "inside the pendulum" if in_pole else "between the world and the pendulum"
-            raise ModelError(f"{source}: joint '{_name(model, obj, j)}' {where}: only the slide "
-                             f"'{s_name}' and the hinge '{h_name}' may move the pendulum")
+            raise ModelError(f"{source}: {quoted(model, _JOINT, j)} {where}: only the slide "
+                             f"{s_name} and the hinge {h_name} may move the pendulum")
     for j in (js, jh):
-        if model.jnt_stiffness[j] != 0:
-            raise ModelError(f"{source}: joint '{_name(model, obj, j)}' has stiffness "
-                             f"{model.jnt_stiffness[j]}; springs are not part of the cart-pendulum model")
-        if model.dof_frictionloss[model.jnt_dofadr[j]] != 0:
-            raise ModelError(f"{source}: joint '{_name(model, obj, j)}' has frictionloss "
-                             f"{model.dof_frictionloss[model.jnt_dofadr[j]]}; only viscous damping is modelled")
+        _check_joint(model, j, source)
     if np.any(model.body_gravcomp[below] != 0):
         raise ModelError(f"{source}: gravcomp is set on a body of the cart-pendulum; remove it")
 
     r_perp, length = _arm(model, data, jh)
     if length <= _TOL:
-        raise ModelError(f"{source}: hinge '{h_name}' carries no pendulum: its centre of mass is on the axis")
+        raise ModelError(f"{source}: hinge {h_name} carries no pendulum: its centre of mass is on the axis")
     if np.linalg.norm(r_perp / length - up) > 1e-6:
         angle = np.degrees(np.arccos(np.clip(r_perp @ up / length, -1, 1)))
-        raise ModelError(f"{source}: the pendulum on '{h_name}' is {angle:.3f} deg from upright at "
+        raise ModelError(f"{source}: the pendulum on {h_name} is {angle:.3f} deg from upright at "
                          f"qpos0; qpos0 must be the upright equilibrium (set the body's pose or ref)")
 
-    pole = _subtree(model, pole_body)
     m = float(model.body_subtreemass[pole_body])
     com = data.subtree_com[pole_body]
     inertia = 0.0
@@ -182,8 +216,29 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
                          g=float(np.linalg.norm(gravity)),
                          c=float(model.dof_damping[model.jnt_dofadr[jh]]))
     theta_sign = float(np.sign(np.cross(a_h, up) @ a_s))
-    actuator, per_ctrl, force_range = _slide_actuator(model, js)
-    return CartPole(source, s_name, h_name, theta_sign, params, actuator, per_ctrl, force_range)
+    actuator, per_ctrl, force_range = _slide_actuator(model, data, js, jh, source)
+    return CartPole(source, label(model, _JOINT, js), label(model, _JOINT, jh), int(js), int(jh), theta_sign,
+                    float(model.qpos0[model.jnt_qposadr[js]]), float(model.qpos0[model.jnt_qposadr[jh]]), params,
+                    None if actuator is None else label(model, _ACTUATOR, actuator), actuator, per_ctrl, force_range)
+
+
+def _check_joint(model: mujoco.MjModel, j: int, source: str) -> None:
+    """Refuse what the analytic model of a joint does not have: a spring, dry friction, a range off qpos0."""
+    name, dof = quoted(model, _JOINT, j), model.jnt_dofadr[j]
+    if model.jnt_stiffness[j] != 0:
+        raise ModelError(f"{source}: {name} has stiffness {model.jnt_stiffness[j]:g}; springs (and their "
+                         f"springref) are not part of the cart-pendulum model")
+    if model.dof_frictionloss[dof] != 0:
+        raise ModelError(f"{source}: {name} has frictionloss {model.dof_frictionloss[dof]:g}; "
+                         f"only viscous damping is modelled")
+    q0 = model.qpos0[model.jnt_qposadr[j]]
+    if not abs(q0) <= MAX_REF:
+        raise ModelError(f"{source}: {name} has ref (qpos0) {q0:g}; expected |ref| <= {MAX_REF:g}: further out, "
+                         f"rounding of qpos = ref + state spoils the 1e-6 finite differences of the linearisation")
+    lo, hi = model.jnt_range[j]
+    if model.jnt_limited[j] and not lo < q0 < hi:
+        raise ModelError(f"{source}: {name} range [{lo:g}, {hi:g}] does not hold its qpos0 (ref) {q0:g}: "
+                         f"the upright equilibrium must lie inside the joint's range")
 
 
 def _arm(model: mujoco.MjModel, data: mujoco.MjData, hinge: int) -> tuple[np.ndarray, float]:
@@ -194,20 +249,85 @@ def _arm(model: mujoco.MjModel, data: mujoco.MjData, hinge: int) -> tuple[np.nda
     return r_perp, float(np.linalg.norm(r_perp))
 
 
-def _slide_actuator(model: mujoco.MjModel, slide: int):
-    """Return (name, N per ctrl, force range) of the one plain force actuator on the slide."""
+def actuator_kind(model: mujoco.MjModel, i: int) -> str | None:
+    """Return None for a force actuator (fixed gain, no bias, no dynamics), else what it is, in words."""
+    gain, bias, dyn = model.actuator_gaintype[i], model.actuator_biastype[i], model.actuator_dyntype[i]
+    G, B, D = mujoco.mjtGain, mujoco.mjtBias, mujoco.mjtDyn
+    if gain == G.mjGAIN_FIXED and bias == B.mjBIAS_NONE and dyn == D.mjDYN_NONE:
+        return None
+    if gain == G.mjGAIN_PID:
+        return "a pid actuator (a servo on the joint's position)"
+    if gain == G.mjGAIN_MUSCLE or bias == B.mjBIAS_MUSCLE:
+        return "a muscle"
+    kp, kv = -model.actuator_biasprm[i, 1], -model.actuator_biasprm[i, 2]
+    if dyn == D.mjDYN_INTEGRATOR and bias == B.mjBIAS_AFFINE:
+        return "an intvelocity actuator (a servo on the integral of its command)"
+    if gain == G.mjGAIN_AFFINE and bias == B.mjBIAS_NONE and dyn == D.mjDYN_NONE:
+        return "a damper (a force -kv qvel ctrl)"
+    if dyn in (D.mjDYN_FILTER, D.mjDYN_FILTEREXACT):
+        return "a filter actuator (dyntype filter: its force lags its command)"
+    if dyn != D.mjDYN_NONE:
+        return f"an actuator with dynamics (dyntype {D(dyn).name.removeprefix('mjDYN_').lower()})"
+    if bias == B.mjBIAS_AFFINE and gain == G.mjGAIN_FIXED and model.actuator_biasprm[i, 0] == 0:
+        if kp != 0 and kv == 0:
+            return f"a position actuator (a servo force kp (ctrl - qpos), kp = {kp:g})"
+        if kp == 0 and kv != 0:
+            return f"a velocity actuator (a servo force kv (ctrl - qvel), kv = {kv:g})"
+    return "a biased general actuator (gain, bias or dynamics beyond a fixed gain)"
+
+
+def _moments(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """Return the (nu x nv) actuator moment matrix at qpos0."""
+    mujoco.mj_forward(model, data)
+    dense = np.zeros((model.nu, model.nv))
+    if model.nu:
+        mujoco.mju_sparse2dense(dense, data.actuator_moment, data.moment_rownnz, data.moment_rowadr,
+                                data.moment_colind)
+    return dense
+
+
+def _slide_actuator(model: mujoco.MjModel, data: mujoco.MjData, slide: int, hinge: int, source: str):
+    """Return (id, N per ctrl, force range) of the one force actuator on the slide (None, None, None if none).
+
+    Refuses, by name, an actuator that is not a force actuator and whose force reaches the
+    slide or the hinge (it would change the dynamics the analytic model describes).
+    """
+    dofs = [model.jnt_dofadr[slide], model.jnt_dofadr[hinge]]
+    moments = _moments(model, data)
+    for i in range(model.nu):
+        kind = actuator_kind(model, i)
+        if kind is not None and np.any(moments[i, dofs] != 0):
+            on = "the slide" if moments[i, dofs[0]] != 0 else "the hinge"
+            raise ModelError(f"{source}: {quoted(model, _ACTUATOR, i)} on {on} is {kind}; only force actuators "
+                             f"are modelled on the cart-pendulum (<motor>, or <general> with a fixed gain, no "
+                             f"bias and no dynamics)")
     found = [i for i in range(model.nu)
-             if model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT
-             and model.actuator_trnid[i, 0] == slide
-             and model.actuator_dyntype[i] == mujoco.mjtDyn.mjDYN_NONE
-             and model.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_FIXED
-             and model.actuator_biastype[i] == mujoco.mjtBias.mjBIAS_NONE]
-    if len(found) != 1:
+             if model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT and model.actuator_trnid[i, 0] == slide]
+    if len(found) > 1:
+        raise ModelError(f"{source}: {len(found)} actuators drive the slide "
+                         f"({', '.join(label(model, _ACTUATOR, i) for i in found)}); a closed-loop run needs one")
+    if not found:
         return None, None, None
     i = found[0]
-    per_ctrl = float(model.actuator_gainprm[i, 0] * model.actuator_gear[i, 0])
-    force_range = None
+    gear = float(model.actuator_gear[i, 0])
+    per_ctrl = float(model.actuator_gainprm[i, 0] * gear)
+    lo, hi = -math.inf, math.inf
     if model.actuator_ctrllimited[i]:
-        ends = sorted(per_ctrl * model.actuator_ctrlrange[i])
-        force_range = (float(ends[0]), float(ends[1]))
-    return _name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i), per_ctrl, force_range
+        lo, hi = _tighter((lo, hi), per_ctrl * model.actuator_ctrlrange[i])
+    if model.actuator_forcelimited[i]:
+        lo, hi = _tighter((lo, hi), gear * model.actuator_forcerange[i])
+    if model.jnt_actfrclimited[slide]:
+        lo, hi = _tighter((lo, hi), model.jnt_actfrcrange[slide])
+    if per_ctrl == 0:
+        raise ModelError(f"{source}: {quoted(model, _ACTUATOR, i)} has gain x gear = 0: its control puts no "
+                         f"force on the cart")
+    if not lo < 0 < hi:
+        raise ModelError(f"{source}: {quoted(model, _ACTUATOR, i)} can put only [{lo:g}, {hi:g}] N on the cart: "
+                         f"balancing needs force both ways about the upright's 0 N")
+    force_range = None if (lo, hi) == (-math.inf, math.inf) else (float(lo), float(hi))
+    return i, per_ctrl, force_range
+
+
+def _tighter(current: tuple[float, float], ends) -> tuple[float, float]:
+    a, b = sorted(float(v) for v in ends)
+    return max(current[0], a), min(current[1], b)

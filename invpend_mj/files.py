@@ -1,10 +1,22 @@
-"""Writing output files whole or not at all: a temporary name in the same folder, then rename."""
+"""Output files: written whole or not at all, and never in place of what the path really is.
+
+* A regular file (or a new path) is written to a temporary name beside it, then renamed over it;
+  a temporary name is unique to its writer (``mkstemp``), so two processes writing one path
+  never mix their bytes: the last complete file wins.
+* A symbolic link is followed: its final target is written that way, and the link stays.
+* A path that is not a regular file (a device such as ``/dev/null``, a FIFO, ``/dev/stdout``)
+  is written in place: opened and written, never replaced.
+* ``-`` (where a command allows it, ``--json -``) is standard output.
+"""
 
 from __future__ import annotations
 
 import json
 import math
 import os
+import shutil
+import stat
+import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -13,18 +25,53 @@ import numpy as np
 
 from .errors import InputError
 
+STDOUT = "-"
+"""The output path that means standard output."""
 
-def check_writable(path: str | Path) -> Path:
-    """Return ``path`` as a Path if its folder exists and is writable, else raise InputError."""
+
+def is_special(path: str | Path) -> bool:
+    """Return True if ``path`` (links followed) exists and is neither a regular file nor a folder."""
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+
+
+def real_target(path: str | Path) -> Path:
+    """Return the file a path names once its symbolic links are followed (the path itself if none)."""
+    return Path(os.path.realpath(path))
+
+
+def check_writable(path: str | Path, *, flag: str | None = None) -> Path:
+    """Return ``path`` as a Path if it can be written, else raise InputError naming it (and ``flag``)."""
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
+    where = f"{flag} {path}" if flag else str(path)
+    if is_special(path):
+        if not os.access(path, os.W_OK):
+            raise InputError(f"{where}: cannot write: permission denied")
+        return path
+    real = real_target(path)
+    folder = real.parent
     if not folder.is_dir():
-        raise InputError(f"{path}: cannot write: folder {folder} does not exist")
+        raise InputError(f"{where}: cannot write: folder {folder} does not exist")
     if not os.access(folder, os.W_OK):
-        raise InputError(f"{path}: cannot write: folder {folder} is not writable")
-    if path.is_dir():
-        raise InputError(f"{path}: cannot write: it is a folder")
+        raise InputError(f"{where}: cannot write: folder {folder} is not writable")
+    if real.is_dir():
+        raise InputError(f"{where}: cannot write: it is a folder")
     return path
+
+
+def check_distinct(outputs: dict[str, str | Path | None]) -> None:
+    """Raise InputError if two options (flag -> path) name the same regular file."""
+    seen: dict[Path, str] = {}
+    for flag, path in outputs.items():
+        if not path or path == STDOUT or is_special(path):
+            continue
+        real = real_target(path)
+        if real in seen:
+            raise InputError(f"{seen[real]} and {flag} name the same file {path}; give each its own")
+        seen[real] = flag
 
 
 def _umask() -> int:
@@ -33,11 +80,13 @@ def _umask() -> int:
     return mask
 
 
-def temporary_beside(path: Path, *, folder: bool = False) -> Path:
-    """Create an empty temporary file (or folder) beside ``path`` with the permissions a plain
-    ``open`` (or ``mkdir``) would give it under the user's umask, not mkstemp's private 0600."""
+def temporary_beside(path: Path, *, folder: bool = False, hidden: bool = True) -> Path:
+    """Create an empty temporary file (or folder) beside ``path``, unique to this writer, with the
+    permissions a plain ``open`` (or ``mkdir``) would give it under the user's umask (not mkstemp's
+    private 0600). Named ``.NAME.XXXXXXXX.part``, or ``NAME.XXXXXXXX.part`` if not ``hidden``."""
     make = tempfile.mkdtemp if folder else tempfile.mkstemp
-    made = make(prefix=f".{path.name}.", suffix=".part", dir=path.parent if str(path.parent) else ".")
+    prefix = f".{path.name}." if hidden else f"{path.name}."
+    made = make(prefix=prefix, suffix=".part", dir=path.parent if str(path.parent) else ".")
     if folder:
         tmp = Path(made)
     else:
@@ -48,21 +97,30 @@ def temporary_beside(path: Path, *, folder: bool = False) -> Path:
 
 
 def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``.
+    """Call ``write(tmp)`` on a temporary file, then put its bytes at ``path`` (module docstring).
 
-    If ``write`` raises, the temporary file is removed and ``path`` is left as it was.
+    If ``write`` raises (or a signal interrupts it), the temporary file is removed and ``path``
+    is left as it was.
     """
     path = check_writable(path)
-    tmp = temporary_beside(path)
+    special = is_special(path)
+    real = real_target(path)
+    scratch = Path(tempfile.mkdtemp(prefix="invpend-")) if special else None
+    tmp = scratch / real.name if scratch is not None else temporary_beside(real)
     try:
         write(tmp)
-        os.replace(tmp, path)
+        if scratch is not None:
+            with open(tmp, "rb") as src, open(path, "wb") as dst:
+                shutil.copyfileobj(src, dst)
+        else:
+            os.replace(tmp, real)
     except OSError as exc:  # a full disk, a file-size limit: name the user's file, not the temporary
-        tmp.unlink(missing_ok=True)
         raise naming(exc, path) from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    finally:
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
+        else:
+            tmp.unlink(missing_ok=True)
     return path
 
 
@@ -89,7 +147,11 @@ def to_jsonable(value):
     return value
 
 
-def write_json(path: str | Path, obj) -> Path:
-    """Write ``obj`` as indented JSON to ``path``, atomically."""
+def write_json(path: str | Path, obj) -> str:
+    """Write ``obj`` as indented JSON to ``path`` (``-``: standard output); return what was written, for messages."""
     text = json.dumps(to_jsonable(obj), indent=2, sort_keys=False, allow_nan=False) + "\n"
-    return write_atomic(path, lambda tmp: tmp.write_text(text))
+    if str(path) == STDOUT:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return "standard output"
+    return str(write_atomic(path, lambda tmp: tmp.write_text(text)))

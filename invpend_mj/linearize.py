@@ -22,7 +22,7 @@ import numpy as np
 
 from .analytic import LinearModel
 from .conventions import INPUT, STATES
-from .extract import CartPole
+from .extract import CartPole, label
 
 STEP = 1e-6
 """Finite-difference step for positions and velocities (SI)."""
@@ -48,12 +48,12 @@ def _qacc(model, data, qpos, qvel, qfrc) -> np.ndarray:
     return data.qacc.copy()
 
 
-def _dofs(model: mujoco.MjModel, joints: list[str]) -> list[int]:
-    return [int(model.jnt_dofadr[model.joint(j).id]) for j in joints]
+def _dofs(model: mujoco.MjModel, joints: list[int]) -> list[int]:
+    return [int(model.jnt_dofadr[j]) for j in joints]
 
 
-def continuous(model: mujoco.MjModel, joints: list[str], signs: list[float], *,
-               input_joint: str, input_kind: str = "force", key: str | None = None,
+def continuous(model: mujoco.MjModel, joints: list[int], signs: list[float], *,
+               input_joint: int, input_kind: str = "force", key: str | None = None,
                names: tuple[str, ...] = STATES, input_name: str = INPUT) -> LinearModel:
     """Linearise qacc about qpos0 (or keyframe ``key``) on the given joints' DOFs.
 
@@ -62,7 +62,7 @@ def continuous(model: mujoco.MjModel, joints: list[str], signs: list[float], *,
     model
         Compiled model; every joint not listed stays at its equilibrium value.
     joints
-        Names of single-DOF joints (slide or hinge), in state order; positions then velocities.
+        Ids of single-DOF joints (slide or hinge), in state order; positions then velocities.
     signs
         +1 or -1 per joint: the state is ``sign * qpos`` (for theta: CartPole.theta_sign).
     input_joint, input_kind
@@ -116,8 +116,8 @@ def continuous(model: mujoco.MjModel, joints: list[str], signs: list[float], *,
 
 def cartpole(model: mujoco.MjModel, cart: CartPole, *, key: str | None = None) -> LinearModel:
     """Return the MuJoCo linearisation of a cart-pendulum in the canonical states, input u in N."""
-    return continuous(model, [cart.slider, cart.hinge], [1.0, cart.theta_sign],
-                      input_joint=cart.slider, key=key)
+    return continuous(model, [cart.slider_id, cart.hinge_id], [1.0, cart.theta_sign],
+                      input_joint=cart.slider_id, key=key)
 
 
 def push_column(model: mujoco.MjModel, cart: CartPole, body: int, *, key: str | None = None) -> np.ndarray:
@@ -132,7 +132,7 @@ def push_column(model: mujoco.MjModel, cart: CartPole, body: int, *, key: str | 
     mujoco.mj_jac(model, data, jacp, None, data.xipos[body], body)
     qacc = _qacc(model, data, data.qpos.copy(), data.qvel.copy(), FORCE_STEP * jacp[0]) - \
         _qacc(model, data, data.qpos.copy(), data.qvel.copy(), -FORCE_STEP * jacp[0])
-    dofs = _dofs(model, [cart.slider, cart.hinge])
+    dofs = _dofs(model, [cart.slider_id, cart.hinge_id])
     return np.concatenate([[0.0, 0.0], qacc[dofs] * np.array([1.0, cart.theta_sign]) / (2 * FORCE_STEP)])
 
 
@@ -180,20 +180,20 @@ def discrete(model: mujoco.MjModel, cart: CartPole, dt: float, *, key: str | Non
     Bd = np.zeros((nx, model.nu))
     mujoco.mjd_transitionFD(model, data, STEP, True, Ad, Bd, None, None)
     names, signs = [], np.ones(nx)
-    dof_name = {}
-    for j in range(model.njnt):
-        dof_name[int(model.jnt_dofadr[j])] = model.joint(j).name
-    rename = {cart.slider: "x", cart.hinge: "theta"}
+    dof_joint = {int(model.jnt_dofadr[j]): j for j in range(model.njnt)}
+    rename = {cart.slider_id: "x", cart.hinge_id: "theta"}
     for dof in range(model.nv):
-        base = dof_name.get(dof, f"dof{dof}")
-        names.append(rename.get(base, base))
-        if base == cart.hinge:
+        j = dof_joint.get(dof)
+        names.append(f"dof{dof}" if j is None else rename.get(j, label(model, mujoco.mjtObj.mjOBJ_JOINT, j)))
+        if j == cart.hinge_id:
             signs[dof] = signs[model.nv + dof] = cart.theta_sign
     names += [f"{n}_dot" for n in names[: model.nv]]
-    names += [f"act:{model.actuator(i).name}" for i in range(model.nu) if model.actuator_actnum[i]]
+    names += [f"act:{label(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i)}" for i in range(model.nu)
+              if model.actuator_actnum[i]]
     S = np.diag(signs)
     integrator = mujoco.mjtIntegrator(model.opt.integrator).name.removeprefix("mjINT_").lower()
     return DiscreteModel(S @ Ad @ S, S @ Bd, tuple(names),
-                         tuple(model.actuator(i).name for i in range(model.nu)), dt, integrator)
+                         tuple(label(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(model.nu)), dt,
+                         integrator)
 
 

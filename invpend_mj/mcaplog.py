@@ -12,9 +12,12 @@ physics step). Records follow the MCAP specification: one chunk per flush (every
 ``close`` writes the summary (schemas, channels, statistics, chunk, attachment and metadata
 indexes), the summary offsets and the footer.
 
-The writer writes ``FILE.part`` and renames it to ``FILE`` when closed; a run killed part-way
-leaves ``FILE.part`` holding every chunk flushed so far, which :func:`read_log` reads without
-its summary.
+The writer writes ``FILE.XXXXXXXX.part`` (a name unique to the writer, beside the file a
+symbolic link points to) and renames it to ``FILE`` when closed, so concurrent runs to one path
+leave the last complete log; a run killed part-way leaves its ``.part`` holding every chunk
+flushed so far, which :func:`read_log` reads without its summary. Interrupted by SIGINT or
+SIGTERM, it keeps the ``.part`` (with the run's last rows) and names it on the exception
+(``partial``). A path that is not a regular file (a FIFO, a device) is written in place.
 """
 
 from __future__ import annotations
@@ -25,12 +28,14 @@ import os
 import struct
 import zlib
 from dataclasses import dataclass
+from glob import escape as glob_escape
 from pathlib import Path
 
 import numpy as np
 
+from . import interrupts
 from .errors import InputError
-from .files import check_writable, naming
+from .files import check_writable, is_special, naming, real_target, temporary_beside
 
 MAGIC = b"\x89MCAP0\r\n"
 _OP = {"header": 0x01, "footer": 0x02, "schema": 0x03, "channel": 0x04, "message": 0x05,
@@ -65,7 +70,8 @@ class McapWriter:
     Parameters
     ----------
     path
-        Output file; written as ``path.part`` and renamed by :meth:`close`.
+        Output file; written as ``path.XXXXXXXX.part`` and renamed by :meth:`close`
+        (in place, without a ``.part``, if it is not a regular file).
     columns
         Names of the columns of the blocks given to :meth:`write`; must include "t_s".
     topics
@@ -80,14 +86,14 @@ class McapWriter:
                  metadata: dict[str, dict[str, str]] | None = None,
                  attachments: list[tuple[str, str, bytes]] = (), library: str = "invpend-mj"):
         self.path = check_writable(path)
-        self.part = self.path.with_name(self.path.name + ".part")
+        self.part = None if is_special(self.path) else temporary_beside(real_target(self.path), hidden=False)
         missing = {c for fields in topics.values() for c in fields} - set(columns)
         if missing:
             raise ValueError(f"topic fields {sorted(missing)} are not record columns")
         self._t = columns.index("t_s")
         self._topics = [(i + 1, topic, [columns.index(c) for c in fields], fields)
                         for i, (topic, fields) in enumerate(topics.items())]
-        self._file = open(self.part, "wb")
+        self._file = open(self.part or self.path, "wb")
         self._pos = 0
         self._schemas, self._channels = [], []
         self._chunk_index, self._attachment_index, self._metadata_index = [], [], []
@@ -122,6 +128,10 @@ class McapWriter:
         """Write a (rows x columns) block as one chunk: one message per row per topic; flush."""
         if len(block) == 0:
             return
+        with interrupts.deferred():  # a signal never cuts a chunk
+            self._write_chunk(block)
+
+    def _write_chunk(self, block: np.ndarray) -> None:
         ns = np.round(block[:, self._t] * 1e9).astype("<u8")
         records, indexes = io.BytesIO(), []
         offset = 0
@@ -159,7 +169,11 @@ class McapWriter:
         self._file.flush()
 
     def close(self) -> Path:
-        """Write the summary and footer, close, and rename ``FILE.part`` to ``FILE``."""
+        """Write the summary and footer, close, and rename the ``.part`` to ``FILE``."""
+        with interrupts.deferred():
+            return self._close()
+
+    def _close(self) -> Path:
         self._write(_record("data_end", struct.pack("<I", 0)))
         summary_start = self._pos
         groups = []
@@ -182,7 +196,8 @@ class McapWriter:
         body = summary.getvalue() + footer_head
         self._write(body + struct.pack("<I", zlib.crc32(body)) + MAGIC)
         self._file.close()
-        os.replace(self.part, self.path)
+        if self.part is not None:
+            os.replace(self.part, real_target(self.path))
         return self.path
 
     def abort(self) -> None:
@@ -191,12 +206,17 @@ class McapWriter:
             self._file.close()
         except OSError:  # its last buffered bytes cannot be written either; the file goes anyway
             pass
-        self.part.unlink(missing_ok=True)
+        if self.part is not None:
+            self.part.unlink(missing_ok=True)
 
     def __enter__(self) -> "McapWriter":
         return self
 
     def __exit__(self, kind, value, tb) -> None:
+        if kind is not None and issubclass(kind, KeyboardInterrupt):  # keep what was flushed
+            self._file.close()
+            value.partial = self.part or self.path
+            return
         if kind is None:
             try:
                 self.close()
@@ -230,16 +250,23 @@ def read_log(path: str | Path) -> Log:
     A complete file is read through its summary by the ``mcap`` package's reader; a file
     without one (truncated) is streamed record by record up to its last whole record.
     """
+    path = Path(path)
+    if not path.is_file():
+        parts = sorted(path.parent.glob(f"{glob_escape(path.name)}.*.part"), key=lambda p: p.stat().st_mtime)
+        raise InputError(f"{path}: no such log file" + (f"; {parts[-1]} is what a killed run left, read it instead"
+                                                         if parts else ""))
+    try:
+        return _read(path)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read it as an MCAP log: {exc.strerror or exc}") from None
+
+
+def _read(path: Path) -> Log:
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
     from mcap.records import Attachment, Channel, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
 
-    path = Path(path)
-    if not path.is_file():
-        part = path.with_name(path.name + ".part")
-        raise InputError(f"{path}: no such log file" + (f"; {part} is what a killed run left, read it instead"
-                                                         if part.is_file() else ""))
     schemas, channels, messages = {}, {}, {}
     metadata, attachments, complete = {}, {}, True
     with open(path, "rb") as f:
@@ -276,13 +303,28 @@ def read_log(path: str | Path) -> Log:
                 pass  # the truncated tail: keep every whole record before it
     topics, times = {}, {}
     for cid, channel in channels.items():
-        fields = [line.split()[1] for line in schemas[channel.schema_id].data.decode().splitlines() if line.strip()]
+        fields = _fields(path, channel, schemas.get(channel.schema_id))
         rows = sorted(messages.get(cid, []), key=lambda m: m[0])
         payload = b"".join(d for _, d in rows)
+        if len(payload) != 8 * len(fields) * len(rows):
+            raise InputError(f"{path}: topic {channel.topic}: messages of {len(payload)} bytes in all do not hold "
+                             f"{len(fields)} float64 fields each; not an invpend log")
         values = np.frombuffer(payload, dtype="<f8").reshape(len(rows), len(fields))
         topics[channel.topic] = {name: values[:, i].copy() for i, name in enumerate(fields)}
         times[channel.topic] = np.array([t for t, _ in rows], dtype=np.uint64)
     return Log(topics, times, metadata, attachments, complete)
+
+
+def _fields(path: Path, channel, schema) -> list[str]:
+    """Return the float64 field names of a channel's ros1msg schema, or raise InputError naming the file."""
+    lines = [] if schema is None else schema.data.decode(errors="replace").splitlines()
+    fields = [line.split() for line in lines if line.strip()]
+    if (channel.message_encoding != "ros1" or schema is None or schema.encoding != "ros1msg"
+            or not all(len(f) == 2 and f[0] == "float64" for f in fields)):
+        encoding = f"{channel.message_encoding} messages" + (f" ({schema.encoding} schema)" if schema else "")
+        raise InputError(f"{path}: topic {channel.topic} has {encoding}, not an invpend log's ros1 float64 "
+                         f"fields; render reads logs of invpend run --mcap")
+    return [f[1] for f in fields]
 
 
 def string_map(**fields) -> dict[str, str]:

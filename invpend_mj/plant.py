@@ -45,9 +45,15 @@ class Plant:
     model : mujoco.MjModel
         The compiled model.
     slider, hinge : str
-        Joint names of x and theta.
+        Labels of the joints of x and theta (a name, or "joint #i" for an unnamed one).
     theta_sign : float
-        theta = theta_sign * qpos[hinge].
+        theta = theta_sign * (qpos[hinge] - theta_ref).
+    x_ref, theta_ref : float
+        qpos0 of the two joints (their MJCF ``ref``): x = qpos[slider] - x_ref, m.
+    qpos_x, qpos_theta, dof_x, dof_theta : int
+        qpos and dof addresses of the two joints.
+    cart_body, pendulum_body : int
+        Body ids of the cart and of the pendulum (the hinge's body).
     key : int or None
         Keyframe id every run starts from (the aircraft's "hover": thrust = weight).
     drive : str
@@ -56,8 +62,10 @@ class Plant:
         Id of the actuator the law writes (the cart motor or the nozzle pid).
     force_per_ctrl : float
         Force drive: N on the cart per unit ctrl. Nozzle drive: 0.
-    force_limit : float
-        Largest |u| the actuator can put on the cart, N (inf if it has no ctrlrange).
+    force_range : tuple of float
+        (min, max) force the actuator can put on the cart, N: the tightest of its ctrlrange,
+        forcerange and the slide's actuatorfrcrange (+-inf where unlimited); the nozzle's
+        +-T sin(nozzle_limit).
     thrust : float
         Nozzle drive: thrust T at the keyframe, N. Force drive: 0.
     nozzle_limit : float
@@ -65,7 +73,8 @@ class Plant:
     slewmax : float
         Nozzle drive: the engine-side setpoint rate limit, rad/s (0: none).
     theta_limit : float
-        The hinge's range, rad (pi if unlimited); a run stops as "fell" within 1 deg of it.
+        The hinge's range from the upright, rad (the nearer end; pi if unlimited); a run stops
+        as "fell" within 1 deg of it.
     xml : str
         MJCF text of the compiled model, switches applied (attached to every log).
     """
@@ -75,43 +84,29 @@ class Plant:
     slider: str
     hinge: str
     theta_sign: float
+    x_ref: float
+    theta_ref: float
+    qpos_x: int
+    qpos_theta: int
+    dof_x: int
+    dof_theta: int
+    cart_body: int
+    pendulum_body: int
     key: int | None
     drive: str
     actuator: int
     force_per_ctrl: float
-    force_limit: float
+    force_range: tuple[float, float]
     thrust: float
     nozzle_limit: float
     slewmax: float
     theta_limit: float
     xml: str
 
-    def _joint(self, name: str, field: str) -> int:
-        return int(getattr(self.model, field)[self.model.joint(name).id])
-
     @property
-    def qpos_x(self) -> int:
-        return self._joint(self.slider, "jnt_qposadr")
-
-    @property
-    def qpos_theta(self) -> int:
-        return self._joint(self.hinge, "jnt_qposadr")
-
-    @property
-    def dof_x(self) -> int:
-        return self._joint(self.slider, "jnt_dofadr")
-
-    @property
-    def dof_theta(self) -> int:
-        return self._joint(self.hinge, "jnt_dofadr")
-
-    @property
-    def cart_body(self) -> int:
-        return self._joint(self.slider, "jnt_bodyid")
-
-    @property
-    def pendulum_body(self) -> int:
-        return self._joint(self.hinge, "jnt_bodyid")
+    def force_limit(self) -> float:
+        """Largest |u| the actuator can put on the cart in both directions, N (inf if unlimited)."""
+        return min(-self.force_range[0], self.force_range[1])
 
     @property
     def nozzle_qpos(self) -> int:
@@ -122,6 +117,15 @@ class Plant:
     def fall_limit(self) -> float:
         """|theta| at which a run stops as "fell": the hinge's range less 1 deg, rad."""
         return self.theta_limit - math.radians(1.0)
+
+    def states(self, qpos, qvel) -> tuple:
+        """Return (x, theta, x_dot, theta_dot) of qpos and qvel rows (1-D for MjData, 2-D for a batch)."""
+        sgn = self.theta_sign
+        if np.ndim(qpos) == 1:
+            return (qpos[self.qpos_x] - self.x_ref, sgn * (qpos[self.qpos_theta] - self.theta_ref),
+                    qvel[self.dof_x], sgn * qvel[self.dof_theta])
+        return (qpos[:, self.qpos_x] - self.x_ref, sgn * (qpos[:, self.qpos_theta] - self.theta_ref),
+                qvel[:, self.dof_x], sgn * qvel[:, self.dof_theta])
 
     def ctrl(self, u):
         """Return the actuator control for force ``u`` (N along +x; float or array).
@@ -147,30 +151,33 @@ def plant_from_model(mj: mujoco.MjModel, source: str, xml: str, *, slider: str |
     """Return the Plant of a compiled model and its MJCF text (see :func:`load_plant`)."""
     key_name = equilibrium_key(mj)
     key = None if key_name is None else mj.key(key_name).id
-    nozzle = _pid_nozzle(mj)
+    nozzle = nozzle_actuator(mj)
     if source in FREE_FLIGHT_JOINTS and slider is None and hinge is None:
-        slider, hinge = FREE_FLIGHT_JOINTS[source]
-        theta_sign, actuator, per_ctrl, force_range = 1.0, None, None, None
+        js, jh = (mj.joint(name).id for name in FREE_FLIGHT_JOINTS[source])
+        labels, theta_sign = FREE_FLIGHT_JOINTS[source], 1.0
+        actuator, per_ctrl, force_range = None, None, None
     else:
         cart = find_cartpole(mj, str(source), slider=slider, hinge=hinge)
-        slider, hinge, theta_sign = cart.slider, cart.hinge, cart.theta_sign
-        actuator, per_ctrl, force_range = cart.actuator, cart.force_per_ctrl, cart.force_range
-    jh = mj.joint(hinge).id
-    theta_limit = float(np.max(np.abs(mj.jnt_range[jh]))) if mj.jnt_limited[jh] else math.pi
-    common = dict(source=str(source), model=mj, slider=slider, hinge=hinge, theta_sign=theta_sign,
-                  key=key, theta_limit=theta_limit, xml=xml)
+        js, jh, labels, theta_sign = cart.slider_id, cart.hinge_id, (cart.slider, cart.hinge), cart.theta_sign
+        actuator, per_ctrl, force_range = cart.actuator_id, cart.force_per_ctrl, cart.force_range
+    x_ref, theta_ref = (float(mj.qpos0[mj.jnt_qposadr[j]]) for j in (js, jh))
+    lo, hi = mj.jnt_range[jh]
+    theta_limit = float(min(theta_ref - lo, hi - theta_ref)) if mj.jnt_limited[jh] else math.pi
+    common = dict(source=str(source), model=mj, slider=labels[0], hinge=labels[1], theta_sign=theta_sign,
+                  x_ref=x_ref, theta_ref=theta_ref, qpos_x=int(mj.jnt_qposadr[js]), qpos_theta=int(mj.jnt_qposadr[jh]),
+                  dof_x=int(mj.jnt_dofadr[js]), dof_theta=int(mj.jnt_dofadr[jh]), cart_body=int(mj.jnt_bodyid[js]),
+                  pendulum_body=int(mj.jnt_bodyid[jh]), key=key, theta_limit=theta_limit, xml=xml)
     if nozzle is not None:
         thrust = _keyframe_thrust(mj, key, source)
         lo, hi = mj.actuator_ctrlrange[nozzle]
-        return Plant(**common, drive="nozzle", actuator=nozzle, force_per_ctrl=0.0,
-                     force_limit=thrust * math.sin(min(-lo, hi)), thrust=thrust,
-                     nozzle_limit=float(min(-lo, hi)), slewmax=float(mj.actuator_dynprm[nozzle, 1]))
+        limit = thrust * math.sin(min(-lo, hi))
+        return Plant(**common, drive="nozzle", actuator=nozzle, force_per_ctrl=0.0, force_range=(-limit, limit),
+                     thrust=thrust, nozzle_limit=float(min(-lo, hi)), slewmax=float(mj.actuator_dynprm[nozzle, 1]))
     if actuator is None:
-        raise ModelError(f"{source}: no motor drives the slide joint '{slider}'; a closed-loop "
-                         f"run needs one (a <motor joint=\"{slider}\"/> with a ctrlrange)")
-    limit = math.inf if force_range is None else min(-force_range[0], force_range[1])
-    return Plant(**common, drive="force", actuator=mj.actuator(actuator).id, force_per_ctrl=per_ctrl,
-                 force_limit=limit, thrust=0.0, nozzle_limit=0.0, slewmax=0.0)
+        raise ModelError(f"{source}: no force actuator drives the slide joint '{labels[0]}'; a closed-loop "
+                         f"run needs one (a <motor joint=\"{labels[0]}\"/> with a ctrlrange)")
+    return Plant(**common, drive="force", actuator=actuator, force_per_ctrl=per_ctrl,
+                 force_range=force_range or (-math.inf, math.inf), thrust=0.0, nozzle_limit=0.0, slewmax=0.0)
 
 
 def check_initial_angle(plant: Plant, theta0: float) -> None:
@@ -181,7 +188,8 @@ def check_initial_angle(plant: Plant, theta0: float) -> None:
                          f"'{plant.hinge}' range +-{math.degrees(plant.theta_limit):g} deg less 1 deg)")
 
 
-def _pid_nozzle(mj: mujoco.MjModel) -> int | None:
+def nozzle_actuator(mj: mujoco.MjModel) -> int | None:
+    """Return the id of doc 000's nozzle (a pid actuator named "nozzle"), or None."""
     for i in range(mj.nu):
         if mj.actuator(i).name == "nozzle" and mj.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_PID:
             return i

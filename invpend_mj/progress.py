@@ -1,4 +1,8 @@
-"""A progress bar on stderr for long work; silent with ``--quiet``."""
+"""A progress bar on stderr for long work; silent with ``--quiet``.
+
+The bar is redrawn in place (``\r``); :func:`end_line` ends a bar left drawn by work that stopped
+part-way, so that an error message starts its own line.
+"""
 
 from __future__ import annotations
 
@@ -26,9 +30,21 @@ class Progress:
         sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (self.width - filled)}] {100 * fraction:3.0f}%")
         sys.stderr.flush()
         self._drawn = True
+        _drawn.add(self)
 
     def close(self) -> None:
         if self._drawn and not self.quiet:
             sys.stderr.write("\n")
             sys.stderr.flush()
             self._drawn = False
+        _drawn.discard(self)
+
+
+_drawn: set[Progress] = set()
+"""Bars whose line is still open on stderr."""
+
+
+def end_line() -> None:
+    """End the line of any bar still drawn (work that stopped part-way)."""
+    for bar in list(_drawn):
+        bar.close()

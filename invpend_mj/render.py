@@ -325,7 +325,9 @@ class _Encoder:
                "-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4", str(path)]
         nice = (lambda: os.nice(10)) if hasattr(os, "nice") else None
         self.path = path
-        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=nice)
+        # its own session: a Ctrl-C at the terminal reaches this process, which ends ffmpeg by closing its input
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=nice,
+                                      start_new_session=True)
         self._queue, self._error = queue.Queue(maxsize=depth), None
         self._thread = threading.Thread(target=self._feed, daemon=True)
         self._thread.start()
@@ -372,18 +374,19 @@ class _Encoder:
             raise self._failure(code)
 
 
-def plant_of_log(log) -> Plant:
-    """Return the plant a log was recorded on, from its attached MJCF and its ``run`` metadata."""
+def plant_of_log(log, source: str | Path = "log") -> Plant:
+    """Return the plant a log (read from ``source``, named in messages) was recorded on, from its
+    attached MJCF and its ``run`` metadata."""
     from .plant import plant_from_model
 
     run = log.metadata.get("run")
     xml = next((data for name, data in log.attachments.items() if name.endswith(".xml")), None)
-    if run is None or xml is None:
-        raise InputError("log: no 'run' metadata or no attached MJCF; is it an invpend log?")
+    if run is None or "model" not in run or xml is None:
+        raise InputError(f"{source}: no 'run' metadata or no attached MJCF; is it a log of invpend run --mcap?")
     try:
-        model = mujoco.MjModel.from_xml_string(xml.decode())
+        model = mujoco.MjModel.from_xml_string(xml.decode(errors="replace"))
     except Exception as exc:
-        raise InputError(f"log: the attached MJCF does not compile: {' '.join(str(exc).split())}") from None
+        raise InputError(f"{source}: the attached MJCF does not compile: {' '.join(str(exc).split())}") from None
     return plant_from_model(model, run["model"], xml.decode())
 
 

@@ -17,6 +17,12 @@ from .errors import InputError
 IMPULSE_WIDTH = 0.01
 """Duration over which an impulse's force is spread, s (a short push, as the 1973 rig's)."""
 
+MAX_PUSH = 1e12
+"""Largest |SIZE| of a push, N s or N: keeps its force (an impulse's SIZE / width) and the linear
+twin's response finite (1e308 N s over 10 ms is an infinite force); real pushes are far below."""
+MAX_NOISE = 1e12
+"""Largest noise std, SI units: keeps the samples (and the law's force) finite; real sensors are far below."""
+
 
 @dataclass(frozen=True)
 class Reference:
@@ -97,18 +103,28 @@ def parse_disturbance(text: str) -> Disturbance:
         raise InputError(usage) from None
     if not (math.isfinite(size) and math.isfinite(t)) or t < 0:
         raise InputError(f"--disturbance {text!r}: SIZE and TIME must be finite and TIME >= 0")
+    if abs(size) > MAX_PUSH:
+        raise InputError(f"--disturbance {text!r}: |SIZE| {abs(size):g} is past {MAX_PUSH:g} "
+                         f"({'N s' if parts[0] == 'impulse' else 'N'}), beyond any push the simulation can resolve")
     return Disturbance(parts[0], parts[1], size, t)
 
 
 def parse_noise(text: str) -> Noise:
-    """Parse ``STATE=STD,...`` (e.g. "theta=0.001,x=0.0005"), std in the state's SI unit."""
-    try:
-        std = {k.strip(): float(v) for k, v in (item.split("=") for item in text.split(","))}
-    except ValueError:
-        raise InputError(f"--noise {text!r}: expected STATE=STD pairs like theta=0.001,x=0.0005") from None
-    for name, value in std.items():
-        if name not in STATES:
-            raise InputError(f"--noise {text!r}: unknown state {name!r} (states: {', '.join(STATES)})")
-        if not math.isfinite(value) or value < 0:
-            raise InputError(f"--noise {text!r}: std of {name} must be finite and >= 0, got {value}")
+    """Parse ``STATE=STD,...`` (e.g. "theta=0.001,x=0.0005"), std in the state's SI unit, each state once."""
+    std: dict[str, float] = {}
+    for item in text.split(","):
+        name, eq, value = item.partition("=")
+        name = name.strip()
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if not eq or name not in STATES:
+            raise InputError(f"--noise {text!r}: expected STATE=STD pairs like theta=0.001,x=0.0005 "
+                             f"(states: {', '.join(STATES)})")
+        if name in std:
+            raise InputError(f"--noise {text!r}: {name} is given twice")
+        if not (math.isfinite(number) and 0 <= number <= MAX_NOISE):
+            raise InputError(f"--noise {text!r}: std of {name} must be finite, >= 0 and <= {MAX_NOISE:g}, got {value}")
+        std[name] = number
     return Noise(std)

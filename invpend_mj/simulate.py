@@ -13,8 +13,10 @@ command and force are those the law gives at t_N (no step follows).
 
 Stop conditions: |theta| within 1 deg of the hinge's range ("fell"), a non-finite state
 ("non-finite"), a MuJoCo warning ("warning": its reset on an unstable acceleration at once,
-others such as a huge control within ``WARNING_CHECK`` steps),
-and, if asked, a saturated command ("saturated"); otherwise "finished".
+others such as a huge control within ``WARNING_CHECK`` steps); otherwise "finished".
+Interrupted by SIGINT or SIGTERM (a KeyboardInterrupt), a run hands every row recorded so far
+to its sink and re-raises with ``sim_time`` (s, the last row's time) set on the exception, so a
+log keeps all of it.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from . import interrupts
 from .controllers import StateFeedback
 from .conventions import STATES
 from .errors import InputError
@@ -36,6 +39,9 @@ from .signals import Disturbance, Noise, Reference
 
 WARNING_CHECK = 10
 """Physics steps between looks at MuJoCo's warning counters (a reset is seen at once, by its time)."""
+
+CHUNK = 4096
+"""Rows the loop gathers as Python tuples before they go into the record's array (bounds their memory)."""
 
 REFERENCE_SUFFIX = {"m": "m", "N": "N", "rad": "rad", "1/s^2": "per_s2"}
 """A law's reference unit -> the suffix of its record column ``r_<suffix>``."""
@@ -92,8 +98,6 @@ class RunConfig:
         Measurement noise on the states the law reads, seeded by ``seed``.
     seed : int
         Seed of the noise generator.
-    stop_on_saturation : bool
-        Stop the run the first time the command exceeds the actuator's limit.
     """
 
     duration: float = 10.0
@@ -103,7 +107,6 @@ class RunConfig:
     disturbances: tuple[Disturbance, ...] = ()
     noise: Noise | None = None
     seed: int = 0
-    stop_on_saturation: bool = False
 
 
 @dataclass
@@ -117,7 +120,7 @@ class RunResult:
     data : numpy.ndarray
         (rows x columns) record, rows up to where the run stopped.
     stop : str
-        "finished", "fell", "non-finite", "warning" or "saturated".
+        "finished", "fell", "non-finite" or "warning".
     message : str
         One line saying when and why the run stopped.
     h : float
@@ -163,7 +166,10 @@ def physics_steps(duration: float, h: float) -> int:
     that is a finite number of at least one."""
     if not (math.isfinite(duration) and duration > 0):
         raise InputError(f"--duration-s {duration}: expected a positive finite time in s")
-    n = round(duration / h)
+    steps = duration / h
+    if not math.isfinite(steps):
+        raise InputError(f"--duration-s {duration:g}: {steps:g} physics steps of {h:g} s; expected a countable number")
+    n = round(steps)
     if n < 1:
         raise InputError(f"--duration-s {duration:g}: expected at least one physics step ({h:g} s)")
     return n
@@ -256,12 +262,13 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     qpos, qvel, ctrl, qfrc = data.qpos, data.qvel, data.ctrl, data.qfrc_actuator
     xfrc, act = data.xfrc_applied, data.act
     ix, ith, vx, vth, sgn = plant.qpos_x, plant.qpos_theta, plant.dof_x, plant.dof_theta, plant.theta_sign
+    xr, thr = plant.x_ref, plant.theta_ref
     cart_body, pend_body, ia = plant.cart_body, plant.pendulum_body, plant.actuator
     nozzle = plant.drive == "nozzle"
     iact = int(model.actuator_actadr[ia]) if nozzle and model.actuator_actnum[ia] else -1
     inoz = plant.nozzle_qpos if nozzle else 0
     thrust, limit, per_ctrl = plant.thrust, plant.nozzle_limit, plant.force_per_ctrl
-    sat_limit, fall = plant.force_limit, plant.fall_limit
+    fall = plant.fall_limit
     push_cart, push_pend = push["cart"], push["pendulum"]
     step, forward = mujoco.mj_step, mujoco.mj_forward
     warned = data.warning.number  # live counters of MuJoCo's warnings
@@ -270,61 +277,67 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     stop, message = "finished", f"finished at t = {n * h:g} s"
     rows: list[tuple] = []
     u = c = xi = 0.0
-    sat = False
     j = 0
-    for k in range(n + 1):
-        q, v = qpos.tolist(), qvel.tolist()
-        x, th, xd, thd = q[ix], sgn * q[ith], v[vx], sgn * v[vth]
-        if k % nc == 0:
-            r = r_control.item(j)
-            if noisy:
-                e0, e1, e2, e3 = noise[j].tolist()
-                meas = (x + e0, th + e1, xd + e2, thd + e3)
-            else:
-                meas = (x, th, xd, thd)
-            u = law_force(gains, k_r, k_i, *meas, r, xi)
-            xi_now = xi
-            xi += tc * (r - meas[i_int])
-            c = nozzle_setpoint(u, thrust, limit) if nozzle else u / per_ctrl
-            ctrl[ia] = c
-            sat = abs(u) > sat_limit
-            j += 1
-        if pushed:
-            xfrc[cart_body, 0] = push_cart.item(k)
-            xfrc[pend_body, 0] = push_pend.item(k)
-        if nozzle:
-            setpoint = act.item(iact) if iact >= 0 else c
-            angle = q[inoz]
-        if k < n:
-            step(model, data)
-        else:
-            forward(model, data)
-        rows.append(((x, th, xd, thd, u, qfrc.item(vx), xi_now, setpoint, angle) if nozzle
-                     else (x, th, xd, thd, u, qfrc.item(vx), xi_now)) + tuple(q))
-        if k < n:
-            th_next = qpos.item(ith)
-            if not abs(th_next) < fall:
-                if not math.isfinite(th_next):
-                    stop, message = "non-finite", f"non-finite state at t = {(k + 1) * h:g} s"
+    try:
+        for k in range(n + 1):
+            q, v = qpos.tolist(), qvel.tolist()
+            x, th, xd, thd = q[ix] - xr, sgn * (q[ith] - thr), v[vx], sgn * v[vth]
+            if k % nc == 0:
+                r = r_control.item(j)
+                if noisy:
+                    e0, e1, e2, e3 = noise[j].tolist()
+                    meas = (x + e0, th + e1, xd + e2, thd + e3)
                 else:
-                    stop, message = "fell", (f"fell at t = {(k + 1) * h:g} s: |theta| = "
-                                             f"{math.degrees(abs(th_next)):.2f} deg past the limit "
-                                             f"{math.degrees(fall):.2f} deg")
-            elif data.time < (k + 0.5) * h:
-                stop, message = "warning", (f"MuJoCo reset the simulation at t = {(k + 1) * h:g} s: "
-                                            f"{_warnings(data) or 'unstable state'}")
-            elif k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any():
-                stop, message = "warning", f"MuJoCo warning by t = {(k + 1) * h:g} s: {_warnings(data)}"
-            elif sat and config.stop_on_saturation:
-                stop, message = "saturated", (f"actuator saturated at t = {k * h:g} s: command "
-                                              f"{u:.6g} N beyond the limit {sat_limit:.6g} N")
-        if stop != "finished" or (k + 1) % block == 0 or k == n:
+                    meas = (x, th, xd, thd)
+                u = law_force(gains, k_r, k_i, *meas, r, xi)
+                xi_now = xi
+                xi += tc * (r - meas[i_int])
+                c = nozzle_setpoint(u, thrust, limit) if nozzle else u / per_ctrl
+                ctrl[ia] = c
+                j += 1
+            if pushed:
+                xfrc[cart_body, 0] = push_cart.item(k)
+                xfrc[pend_body, 0] = push_pend.item(k)
+            if nozzle:
+                setpoint = act.item(iact) if iact >= 0 else c
+                angle = q[inoz]
+            if k < n:
+                step(model, data)
+            else:
+                forward(model, data)
+            rows.append(((x, th, xd, thd, u, qfrc.item(vx), xi_now, setpoint, angle) if nozzle
+                         else (x, th, xd, thd, u, qfrc.item(vx), xi_now)) + tuple(q))
+            if k < n:
+                th_next = sgn * (qpos.item(ith) - thr)
+                if not abs(th_next) < fall:
+                    if not math.isfinite(th_next):
+                        stop, message = "non-finite", f"non-finite state at t = {(k + 1) * h:g} s"
+                    else:
+                        stop, message = "fell", (f"fell at t = {(k + 1) * h:g} s: |theta| = "
+                                                 f"{math.degrees(abs(th_next)):.2f} deg past the limit "
+                                                 f"{math.degrees(fall):.2f} deg")
+                elif data.time < (k + 0.5) * h:
+                    stop, message = "warning", (f"MuJoCo reset the simulation at t = {(k + 1) * h:g} s: "
+                                                f"{_warnings(data) or 'unstable state'}")
+                elif k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any():
+                    stop, message = "warning", f"MuJoCo warning by t = {(k + 1) * h:g} s: {_warnings(data)}"
+            flush = stop != "finished" or (k + 1) % block == 0 or k == n
+            if flush or len(rows) >= CHUNK:
+                with interrupts.deferred():  # a signal lands between blocks, never inside one
+                    recorder.add(rows, act.item(iact) if iact >= 0 else 0.0)
+                    rows = []
+                    if flush:
+                        recorder.flush()
+                if progress is not None and flush:
+                    progress(min(1.0, (k + 1) / (n + 1)))
+                if stop != "finished":
+                    break
+    except KeyboardInterrupt as exc:  # SIGINT / SIGTERM: keep every row so far, say when
+        with interrupts.deferred():
             recorder.add(rows, act.item(iact) if iact >= 0 else 0.0)
-            rows = []
-            if progress is not None:
-                progress(min(1.0, (k + 1) / (n + 1)))
-            if stop != "finished":
-                break
+            recorder.flush()
+        exc.sim_time = max(recorder.start - 1, 0) * h
+        raise
     return RunResult(names, recorder.result(), stop, message, h, nc, noise[:j] if noisy else None)
 
 
@@ -348,11 +361,13 @@ class _Recorder:
         self.plant, self.names, self.h, self.nc = plant, names, h, nc
         self.r_control, self.push, self.sink = r_control, push, sink
         self.data = np.empty((rows, len(names)))
-        self.start = 0
+        self.start = self.flushed = 0
 
     def add(self, rows: list[tuple], act_after: float) -> None:
         """Record ``rows`` (the loop's raw rows from row ``self.start`` on); ``act_after`` is the
-        nozzle setpoint after the last of them."""
+        nozzle setpoint after the last of them. The sink sees them at the next :meth:`flush`."""
+        if not rows:
+            return
         raw = np.array(rows, dtype=float)
         k = np.arange(self.start, self.start + len(rows))
         out = self.data[self.start:self.start + len(rows)]
@@ -363,7 +378,8 @@ class _Recorder:
         col[self.names[REFERENCE_COLUMN]][:] = self.r_control[k // self.nc]
         u = raw[:, 4]
         col["u_cmd_N"][:], col["u_applied_N"][:], col["xi"][:] = u, raw[:, 5], raw[:, 6]
-        col["saturated"][:] = np.abs(u) > self.plant.force_limit
+        lo, hi = self.plant.force_range
+        col["saturated"][:] = (u < lo) | (u > hi)
         for target in ("cart", "pendulum"):
             col[f"disturbance_{target}_N"][:] = self.push[target][k] if len(self.push[target]) else 0.0
         if self.plant.drive == "nozzle":
@@ -377,8 +393,12 @@ class _Recorder:
         nq = self.plant.model.nq
         out[:, len(self.names) - nq:] = raw[:, raw.shape[1] - nq:]
         self.start += len(rows)
-        if self.sink is not None:
-            self.sink(out)
+
+    def flush(self) -> None:
+        """Hand the rows recorded since the last flush to the sink."""
+        if self.sink is not None and self.start > self.flushed:
+            self.sink(self.data[self.flushed:self.start])
+        self.flushed = self.start
 
     def result(self) -> np.ndarray:
         return self.data[:self.start]

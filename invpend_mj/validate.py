@@ -88,7 +88,8 @@ def free_flight_report(model: str = FREE_FLIGHT) -> dict:
     """
     mj = bundled.load_model(model)
     names = ("x", "z", "pitch", "x_dot", "z_dot", "pitch_dot")
-    lin = linearize.continuous(mj, ["x", "z", "pitch"], [1.0, 1.0, 1.0], input_joint="nozzle",
+    lin = linearize.continuous(mj, [mj.joint(j).id for j in ("x", "z", "pitch")], [1.0, 1.0, 1.0],
+                               input_joint=mj.joint("nozzle").id,
                                input_kind="position", key="hover", names=names, input_name="phi")
     B_Z = lin.B / DOC000_THRUST_N
     K_pendulum, w0sq_pendulum = analytic.pendulum_gain_and_frequency(DOC000)

@@ -30,3 +30,35 @@ def write_xml(tmp_path):
         path.write_text(text)
         return path
     return write
+
+
+KATUPITIYA_XML = Path(__file__).resolve().parents[1] / "models" / "cartpole_katupitiya.xml"
+
+
+@pytest.fixture
+def katupitiya(tmp_path):
+    """Write doc 002's bundled model with text edits (old -> new, each must match) and return its path."""
+    def variant(*edits: tuple[str, str], name: str = "variant.xml") -> Path:
+        text = KATUPITIYA_XML.read_text()
+        for old, new in edits:
+            assert old in text, old
+            text = text.replace(old, new)
+        path = tmp_path / name
+        path.write_text(text)
+        return path
+    return variant
+
+
+def tree(folder: Path) -> dict[str, tuple[int, bytes | str]]:
+    """Return every entry under ``folder`` (relative path -> (mode, bytes of a file, or a link's target))."""
+    out = {}
+    for path in sorted(folder.rglob("*")):
+        st = path.lstat()
+        if path.is_symlink():
+            body = os.readlink(path)
+        elif path.is_file():
+            body = path.read_bytes()
+        else:
+            body = b""
+        out[str(path.relative_to(folder))] = (st.st_mode, body)
+    return out

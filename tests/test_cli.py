@@ -87,7 +87,7 @@ def test_usage_errors_exit_2(capsys):
     (["--map", "1"], "--map 1: expected a grid of 2 to"),
     (["--map", "100000"], "--map 100000"),
     (["--duration-s", "-1"], "--duration-s -1: expected more than the criterion's last 1 s"),
-    (["--resolution-deg", "0"], "--resolution-deg 0.0: expected > 0"),
+    (["--resolution-deg", "0"], "--resolution-deg 0: expected 1e-06 to 10 deg"),
     (["--limits", "position_limit"], "--limits applies to the nozzle aircraft"),
     (["--map", "3", "--map-case", "nope"], "--map-case nope: not among the swept cases (force_limit)"),
 ])
@@ -101,7 +101,8 @@ def test_sweep_bad_input_is_one_line_before_any_run(args, expected, capsys, tmp_
 def test_output_files_get_the_users_umask_not_a_private_mode(tmp_path):
     old = os.umask(0o022)
     try:
-        written = write_json(tmp_path / "s.json", {"a": 1})
+        written = tmp_path / "s.json"
+        write_json(written, {"a": 1})
         folder = temporary_beside(tmp_path / "report", folder=True)
     finally:
         os.umask(old)

@@ -28,7 +28,7 @@ def test_a_run_log_reads_back_with_the_mcap_reader(tmp_path):
     sc = scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft", config=RunConfig(duration=2.5, initial={"theta": 0.05}, seed=7))
     out = scenario.execute(sc, mcap_path=path)
     n = len(out.result.data)
-    assert n == 2501 and not (tmp_path / "run.mcap.part").exists()
+    assert n == 2501 and [p.name for p in tmp_path.iterdir()] == ["run.mcap"]  # no .part left
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
@@ -59,7 +59,6 @@ def test_a_run_log_reads_back_with_the_mcap_reader(tmp_path):
 
 def test_a_killed_run_keeps_every_flushed_second(tmp_path):
     path = tmp_path / "long.mcap"
-    part = tmp_path / "long.mcap.part"
     env = dict(os.environ, PYTHONWARNINGS="error")
     proc = subprocess.Popen([sys.executable, "-m", "invpend_mj", "run", "cartpole_katupitiya", "--controller",
                              "pole-placement", "--theta0-deg", "2", "--duration-s", "3000", "--quiet",
@@ -67,8 +66,11 @@ def test_a_killed_run_keeps_every_flushed_second(tmp_path):
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and (not part.exists() or part.stat().st_size < 1_000_000):
+        parts = []  # the run's own FILE.XXXXXXXX.part
+        while time.monotonic() < deadline and (not parts or parts[0].stat().st_size < 1_000_000):
+            parts = list(tmp_path.glob("long.mcap.*.part"))
             time.sleep(0.01)
+        (part,) = parts
         snapshot = tmp_path / "snapshot.mcap"
         snapshot.write_bytes(part.read_bytes())  # what had been flushed just before the kill
         proc.send_signal(signal.SIGKILL)
@@ -76,7 +78,7 @@ def test_a_killed_run_keeps_every_flushed_second(tmp_path):
     finally:
         proc.kill()
     assert not path.exists()
-    with pytest.raises(InputError, match=r"long.mcap.part is what a killed run left"):
+    with pytest.raises(InputError, match=rf"{part.name} is what a killed run left"):
         mcaplog.read_log(path)
     before = mcaplog.read_log(snapshot)
     log = mcaplog.read_log(part)

@@ -3,7 +3,9 @@
 Writes into DIR (default ``./invpend-report``): ``results.json`` (DESIGN.md's schema),
 ``report.md`` and a self-contained ``report.html``, ``figures/*.png``, ``logs/*.mcap`` (one
 per scenario run) and ``videos/*.mp4`` (headline scenarios, unless ``--no-video``). The
-report is built in a temporary folder beside DIR and moved into place when complete.
+report is built in a temporary folder (beside a new DIR, inside an existing one) and moved into
+place when complete. DIR must be new, empty, or hold only an earlier report, which is replaced
+whole; a folder with anything else in it is refused and left untouched.
 
 One module per document (``seed000``, ``seed001``, ``seed002``): each runs its scenarios
 through a :class:`Context` and adds its claims and figures.
@@ -12,13 +14,14 @@ through a :class:`Context` and adds its claims and figures.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import scenario
+from .. import interrupts, scenario
 from ..errors import InputError
 from ..files import naming, temporary_beside, to_jsonable
 from ..progress import Progress
@@ -72,20 +75,96 @@ def results(ctx: Context) -> dict:
     return {"schema": "invpend-mj/results/1", "versions": scenario.versions(), "claims": claims}
 
 
+REPORT_ENTRIES = {"results.json": None, "report.md": None, "report.html": None,
+                  "figures": ".png", "logs": ".mcap", "videos": ".mp4"}
+"""What a report folder holds: top-level entries -> the suffix of the files in a subfolder (None: a file)."""
+
+
+def _earlier_report(out: Path) -> list[str]:
+    """Return the entries of folder ``out`` that are not part of an earlier report (empty: ``out`` is one, or empty).
+
+    A report is recognised by its results.json (schema ``invpend-mj/results/...``) and by holding
+    nothing else than what a report holds; a build folder a killed run left inside it counts as ours.
+    """
+    entries = [e for e in sorted(out.iterdir()) if not (e.name.startswith(f".{BUILD}") and e.name.endswith(".part"))]
+    if not entries:
+        return []
+    try:
+        schema = json.loads((out / "results.json").read_text()).get("schema", "")
+    except (OSError, ValueError, AttributeError):
+        schema = ""
+    if not str(schema).startswith("invpend-mj/results/"):
+        return [e.name for e in entries]
+    foreign = []
+    for e in entries:
+        suffix = REPORT_ENTRIES.get(e.name, "?")
+        if suffix is None:
+            ok = e.is_file() and not e.is_symlink()
+        elif suffix == "?":
+            ok = False
+        else:
+            ok = e.is_dir() and not e.is_symlink() and all(f.is_file() and not f.is_symlink() and f.suffix == suffix
+                                                            for f in e.iterdir())
+        if not ok:
+            foreign.append(e.name)
+    return foreign
+
+
+BUILD = "invpend-build."
+"""Prefix of the build folder of a report made into an existing folder (inside it, hidden)."""
+
+
+def _target(out: str | Path) -> Path:
+    """Check ``--out`` before anything runs; return the folder to write (a symbolic link's target)."""
+    given = Path(out)
+    out = Path(os.path.realpath(given))
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {given}: exists and is not a folder")
+    folder = out if out.exists() else out.parent
+    if not folder.is_dir():
+        raise InputError(f"--out {given}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"--out {given}: cannot write: folder {folder} is not writable")
+    if out.exists():
+        foreign = _earlier_report(out)
+        if foreign:
+            shown = ", ".join(foreign[:5]) + (f" and {len(foreign) - 5} more" if len(foreign) > 5 else "")
+            raise InputError(f"--out {given}: the folder holds files that are not an invpend report ({shown}); "
+                             f"give a new or empty folder, or one that holds only an earlier report")
+    return out
+
+
+def _install(work: Path, out: Path) -> None:
+    """Put the finished report of ``work`` at ``out``: a rename for a new folder; for an existing one
+    (empty or an earlier report), its entries replaced by the new ones, the folder itself kept."""
+    with interrupts.deferred():
+        if work.parent != out:
+            work.rename(out)
+            return
+        trash = Path(tempfile.mkdtemp(prefix=f".{BUILD}", suffix=".old.part", dir=out))
+        for e in out.iterdir():
+            if e not in (work, trash):
+                e.rename(trash / e.name)
+        for e in work.iterdir():
+            e.rename(out / e.name)
+        work.rmdir()
+        shutil.rmtree(trash)
+
+
 def reproduce(out: str | Path = "invpend-report", *, video: bool = True, quiet: bool = False,
               only: str | None = None) -> Path:
-    """Reproduce the documents (all, or ``only`` "000", "001" or "002") into ``out``; return its path."""
+    """Reproduce the documents (all, or ``only`` "000", "001" or "002") into ``out``; return its path.
+
+    ``out`` is a new folder, an empty one, or one holding only an earlier report (replaced
+    whole); any other folder is refused before anything runs, and nothing in it is touched.
+    """
     from . import report, seed000, seed001, seed002
 
     modules = {"000": seed000, "001": seed001, "002": seed002}
     if only is not None and only not in modules:
         raise InputError(f"--only {only}: expected one of {', '.join(modules)}")
-    out = Path(out)
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"--out {out}: folder {parent} does not exist")
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: exists and is not a folder")
+    given = Path(out)
+    out = _target(given)
     if video:  # say now, not after the runs, that no video can be made
         from ..render import RenderError, probe
 
@@ -93,8 +172,9 @@ def reproduce(out: str | Path = "invpend-report", *, video: bool = True, quiet: 
             probe()
         except RenderError as exc:
             raise RenderError(f"{exc}; or reproduce without videos: --no-video") from None
-    work = temporary_beside(out, folder=True)
+    work = None
     try:
+        work = temporary_beside(out / BUILD.rstrip(".") if out.exists() else out, folder=True)
         for sub in ("figures", "logs", "videos"):
             (work / sub).mkdir()
         chosen = [only] if only else list(modules)
@@ -110,17 +190,14 @@ def reproduce(out: str | Path = "invpend-report", *, video: bool = True, quiet: 
         report.write(ctx, work)
         if not ctx.videos:
             (work / "videos").rmdir()
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=parent))
-            out.rename(old / out.name)
-            work.rename(out)
-            shutil.rmtree(old)
-        else:
-            work.rename(out)
+        _install(work, out)
     except OSError as exc:  # name the file as the user will look for it: inside DIR, not the build folder
-        shutil.rmtree(work, ignore_errors=True)
-        raise naming(exc, Path(str(exc.filename or work).replace(str(work), str(out)))) from None
+        if work is not None:
+            shutil.rmtree(work, ignore_errors=True)
+        name = str(exc.filename or out)
+        raise naming(exc, Path(name.replace(str(work), str(given)) if work is not None else given)) from None
     except BaseException:
-        shutil.rmtree(work, ignore_errors=True)
+        if work is not None:
+            shutil.rmtree(work, ignore_errors=True)
         raise
-    return out
+    return given

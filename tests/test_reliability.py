@@ -1,0 +1,204 @@
+"""The user's files and signals (README "Reliability"): write only what is named, keep what is not ours,
+end cleanly on SIGINT and SIGTERM."""
+
+import json
+import os
+import re
+import signal
+import stat
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from invpend_mj import mcaplog
+from invpend_mj.cli import main
+
+from conftest import run_cli, tree
+
+CLI = [sys.executable, "-m", "invpend_mj"]
+RUN = ["run", "cartpole_katupitiya", "--controller", "pole-placement", "--theta0-deg", "2", "--quiet"]
+
+
+# --- reproduce --out ----------------------------------------------------------------------------
+
+def test_reproduce_refuses_a_folder_holding_a_users_files(tmp_path, capsys):
+    proj = tmp_path / "proj"
+    (proj / "src").mkdir(parents=True)
+    (proj / "src" / "main.c").write_text("x\n")
+    before = tree(tmp_path)
+    assert main(["reproduce", "--no-video", "--only", "002", "--quiet", "--out", str(proj)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"--out {proj}" in err[0] and "src" in err[0], err
+    assert tree(tmp_path) == before  # nothing added, nothing removed, beside it either
+
+
+def test_reproduce_into_the_current_folder_and_again_over_its_own_report(tmp_path):
+    here = tmp_path / "here"
+    here.mkdir()
+    first = run_cli("reproduce", "--no-video", "--only", "002", "--quiet", "--out", ".", cwd=here)
+    assert first.returncode == 0, first.stderr
+    assert json.loads((here / "results.json").read_text())["schema"].startswith("invpend-mj/results/")
+    (here / "figures" / "stale.png").write_bytes(b"from an earlier report")
+    again = run_cli("reproduce", "--no-video", "--only", "002", "--quiet", "--out", ".", cwd=here)
+    assert again.returncode == 0, again.stderr
+    assert not (here / "figures" / "stale.png").exists()  # an earlier report is replaced whole
+    assert sorted(p.name for p in here.iterdir()) == ["figures", "logs", "report.html", "report.md", "results.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["here"]  # no temporary folder left beside it
+
+
+# --- what a path is: links, FIFOs, stdout ----------------------------------------------------------
+
+def test_json_through_a_symlink_writes_its_target_and_keeps_the_link(tmp_path):
+    target = tmp_path / "real.json"
+    target.write_text("old\n")
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    assert main(["validate", "cartpole_katupitiya", "--json", str(link)]) == 0
+    assert link.is_symlink() and os.readlink(link) == str(target)
+    assert json.loads(target.read_text())["params"]["M_kg"] == 2.0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.json", "real.json"]
+
+
+def _read_fifo(path: Path, into: list) -> threading.Thread:
+    def read():
+        with open(path, "rb") as f:
+            into.append(f.read())
+    thread = threading.Thread(target=read, daemon=True)
+    thread.start()
+    return thread
+
+
+@pytest.mark.parametrize("option", ["--json", "--mcap"])
+def test_a_fifo_is_written_in_place_not_replaced(option, tmp_path):
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got: list[bytes] = []
+    reader = _read_fifo(fifo, got)
+    args = ["validate", "cartpole_katupitiya", "--json", str(fifo)] if option == "--json" else \
+        [*RUN, "--duration-s", "2", "--mcap", str(fifo)]
+    assert main(args) == 0
+    reader.join(30)
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe"]
+    if option == "--json":
+        assert json.loads(got[0])["params"]["l_m"] == 0.5
+    else:
+        import io
+        summary = make_reader(io.BytesIO(got[0])).get_summary()
+        assert summary.statistics.channel_message_counts[1] == 2001
+
+
+def test_a_link_to_the_processs_stdout_stays_a_link(tmp_path):
+    link = tmp_path / "out.json"
+    link.symlink_to("/proc/self/fd/1")
+    proc = run_cli("validate", "cartpole_katupitiya", "--json", str(link), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert link.is_symlink() and os.readlink(link) == "/proc/self/fd/1"
+    assert '"max_rel_diff_A"' in proc.stdout
+
+
+def test_json_dash_is_stdout_and_only_json(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main([*RUN, "--duration-s", "1", "--json", "-"]) == 0
+    out = capsys.readouterr().out
+    assert json.loads(out)["duration_s"] == 1.0  # stdout is the JSON alone
+    assert list(tmp_path.iterdir()) == []  # no file named "-"
+
+
+def test_two_outputs_on_one_path_are_refused(tmp_path, capsys):
+    path = tmp_path / "same"
+    assert main([*RUN, "--duration-s", "1", "--mcap", str(path), "--json", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "--mcap and --json name the same file" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_concurrent_runs_to_one_log_leave_a_complete_file(tmp_path):
+    path = tmp_path / "same.mcap"
+    # two different runs (200 s and 150 s, overlapping), so that interleaved writes could not pass for either
+    procs = [subprocess.Popen([*CLI, *RUN, "--duration-s", duration, "--mcap", str(path)], cwd=tmp_path,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for duration in ("200", "150")]
+    results = [p.communicate(timeout=120) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], results
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None and summary.statistics.channel_message_counts[1] in (150_001, 200_001)
+    log = mcaplog.read_log(path)  # the whole file, complete and self-consistent
+    assert log.complete and len(log.topics["/state"]["t_s"]) == summary.statistics.channel_message_counts[1]
+    assert [p.name for p in tmp_path.iterdir()] == ["same.mcap"]
+
+
+# --- signals ------------------------------------------------------------------------------------------
+
+def _wait_for(predicate, timeout: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.02)
+
+
+@pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_during_a_logged_run_keeps_every_flushed_second(sig, status, tmp_path):
+    path = tmp_path / "run.mcap"
+    proc = subprocess.Popen([*CLI, *RUN, "--duration-s", "2000", "--mcap", str(path)], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for(lambda: any(tmp_path.glob("run.mcap*.part")))  # the run has started
+        time.sleep(3.0)
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == status, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    m = re.fullmatch(rf"invpend: interrupted \({sig.name}\) at t = (\S+) s; partial log kept as (\S+)", lines[0])
+    assert m, lines[0]
+    part = Path(m.group(2))
+    assert part.parent == tmp_path and part.name.startswith("run.mcap") and part.suffix == ".part"
+    assert not path.exists() and [p.name for p in tmp_path.iterdir()] == [part.name]
+    log = mcaplog.read_log(part)
+    t = log.topics["/state"]["t_s"]
+    # every row up to the interruption, contiguous from t = 0 at h = 1 ms, the last at the time printed
+    assert len(t) > 3000 and np.array_equal(t, np.arange(len(t)) * 1e-3)
+    assert abs(t[-1] - float(m.group(1))) <= 1e-3
+    assert len(log.topics["/control"]["u_cmd_N"]) == len(t) and not log.complete
+
+
+def test_sigterm_during_reproduce_leaves_nothing(tmp_path):
+    proc = subprocess.Popen([*CLI, "reproduce", "--no-video", "--only", "000", "--out", "rep"], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for(lambda: any(tmp_path.iterdir()))  # its build folder exists: it is under way
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 143, err
+    last = err.strip().splitlines()[-1]
+    assert last == "invpend: interrupted (SIGTERM); no partial file left" and "Traceback" not in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sigint_during_render_leaves_no_video(tmp_path):
+    log = tmp_path / "l.mcap"
+    assert main([*RUN, "--duration-s", "30", "--mcap", str(log)]) == 0
+    proc = subprocess.Popen([*CLI, "render", str(log), "--mp4", "v.mp4", "--quiet"], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for(lambda: any(p.name != "l.mcap" for p in tmp_path.iterdir()))
+        time.sleep(0.5)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    assert err.strip() == "invpend: interrupted (SIGINT); no partial file left", err
+    assert [p.name for p in tmp_path.iterdir()] == ["l.mcap"]
