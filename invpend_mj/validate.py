@@ -21,13 +21,14 @@ FREE_FLIGHT = "vectored_nozzle_aircraft_free"
 def max_rel_diff(reference: np.ndarray, other: np.ndarray) -> float:
     """Return the largest entrywise relative difference of ``other`` from ``reference``.
 
-    Non-zero entries of ``reference`` count relative to themselves; zero entries relative
-    to the largest |entry| of ``reference`` (so finite-difference noise on a structural zero
-    is measured against the matrix's scale, not divided by zero).
+    Entries of ``reference`` count relative to themselves; entries that are zero, or below
+    1e-12 of the largest |entry| of ``reference`` (a 5e-324 damping), relative to that largest
+    entry: finite-difference noise on them is measured against the matrix's scale, not
+    divided by (nearly) zero.
     """
     reference, other = np.asarray(reference, float), np.asarray(other, float)
     scale = np.abs(reference).max()
-    denom = np.where(reference != 0, np.abs(reference), scale)
+    denom = np.maximum(np.abs(reference), 1e-12 * scale) if scale > 0 else np.ones_like(reference)
     return float((np.abs(other - reference) / denom).max())
 
 

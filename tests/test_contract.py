@@ -4,7 +4,7 @@ Whatever the input, every command ends with exit status 0, 1 or 2 and never a tr
 failed command leaves no output file; nothing but the named outputs appears or changes in the
 folder; and a model that ``validate`` accepts has an analytic linear model that agrees with
 MuJoCo's (a feature that changes the answer and slipped through would show here). A fixed seed
-and bounded example counts keep it under a minute; ``benchmarks/contract_soak.py`` runs longer.
+and bounded example counts keep it near 10 s; ``benchmarks/contract_soak.py`` runs 20 times as many.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from hypothesis import HealthCheck, event, given, seed, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from invpend_mj import mcaplog
@@ -62,8 +62,21 @@ RUN_OPTIONS = {
     "--noise": _pairs(STATE_NAMES), "--seed": st.one_of(st.integers(-2**70, 2**70).map(str), GARBAGE),
 }
 MODELS = st.sampled_from(["cartpole_katupitiya", "cartpole_hamidi1973", "vectored_nozzle_aircraft"])
-CONTROLLERS = st.sampled_from(["lqr", "pole-placement", "pole-placement-integral", "three-state", "pd-aircraft",
-                               "root-locus-pd", "root-locus-pid"])
+APPLIES = {"lqr": ["--q", "--r"], "pole-placement": ["--poles"], "pole-placement-integral": ["--poles"],
+           "three-state": ["--z", "--omega-n", "--xi"], "pd-aircraft": ["--omega-z"],
+           "root-locus-pd": ["--omega-n"], "root-locus-pid": ["--omega-n"]}
+"""Controller -> the design options it takes: drawn mostly, so that most examples reach the design."""
+
+
+def designs(extra: dict):
+    """Draw (controller, options): its own design options, sometimes one that does not apply, and ``extra``'s."""
+    def options(controller):
+        own = {k: DESIGN_OPTIONS[k] for k in APPLIES[controller]}
+        stray = st.sampled_from(sorted(set(DESIGN_OPTIONS) - set(own) - {"--theta0-deg"}))
+        return st.tuples(_options(own), st.lists(stray, max_size=1), _options(extra)).flatmap(
+            lambda t: st.fixed_dictionaries({k: DESIGN_OPTIONS[k] for k in t[1]}).map(
+                lambda s: {**t[0], **s, **t[2]}))
+    return st.sampled_from(sorted(APPLIES)).flatmap(lambda c: st.tuples(st.just(c), options(c)))
 
 
 def _options(table):
@@ -106,24 +119,27 @@ def _flat(options: dict[str, str]) -> list[str]:
     return [f"{k}={v}" for k, v in options.items()]  # "--opt=VALUE": a value may start with "-"
 
 
-SETTINGS = settings(max_examples=80, deadline=None, derandomize=True, database=None,
+SCALE = int(os.environ.get("INVPEND_CONTRACT_SCALE", "1"))
+"""Examples x SCALE; above 1 (benchmarks/contract_soak.py) the examples are drawn afresh, not from the fixed seed."""
+
+SETTINGS = settings(max_examples=80 * SCALE, deadline=None, derandomize=SCALE == 1, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
-@seed(2026)
-@SETTINGS
-@given(model=MODELS, controller=CONTROLLERS, options=_options(DESIGN_OPTIONS))
-def test_design_with_generated_options_keeps_the_contract(model, controller, options):
+@settings(SETTINGS, max_examples=250 * SCALE)  # a design is quick: many more examples
+@given(model=MODELS, design=designs({"--theta0-deg": DESIGN_OPTIONS["--theta0-deg"]}))
+def test_design_with_generated_options_keeps_the_contract(model, design):
+    controller, options = design
     with tempfile.TemporaryDirectory() as d:
         folder = Path(d)
         out = folder / "d.json"
         _check(["design", model, "--controller", controller, *_flat(options), "--json", str(out)], [out], folder)
 
 
-@seed(2026)
 @SETTINGS
-@given(model=MODELS, controller=CONTROLLERS, options=_options(RUN_OPTIONS))
-def test_run_with_generated_options_keeps_the_contract(model, controller, options):
+@given(model=MODELS, design=designs(RUN_OPTIONS))
+def test_run_with_generated_options_keeps_the_contract(model, design):
+    controller, options = design
     options.setdefault("--duration-s", "0.5")
     with tempfile.TemporaryDirectory() as d:
         folder = Path(d)
@@ -191,8 +207,7 @@ def cartpoles(draw) -> str:
 </mujoco>"""
 
 
-@seed(2026)
-@settings(max_examples=150, deadline=None, derandomize=True, database=None,
+@settings(max_examples=150 * SCALE, deadline=None, derandomize=SCALE == 1, database=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(xml=cartpoles())
 def test_generated_models_keep_the_contract_and_validate(xml):

@@ -143,19 +143,25 @@ def _wait_for(predicate, timeout: float = 60.0) -> None:
         time.sleep(0.02)
 
 
+def _interrupt(args: list[str], cwd: Path, *, ready, sig: signal.Signals, settle: float) -> tuple[int, str]:
+    """Start ``invpend ARGS``, send ``sig`` ``settle`` s after ``ready()`` holds; return its status and stderr."""
+    proc = subprocess.Popen([*CLI, *args], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for(ready)
+        time.sleep(settle)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    return proc.returncode, err
+
+
 @pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_during_a_logged_run_keeps_every_flushed_second(sig, status, tmp_path):
     path = tmp_path / "run.mcap"
-    proc = subprocess.Popen([*CLI, *RUN, "--duration-s", "2000", "--mcap", str(path)], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        _wait_for(lambda: any(tmp_path.glob("run.mcap*.part")))  # the run has started
-        time.sleep(3.0)
-        proc.send_signal(sig)
-        out, err = proc.communicate(timeout=30)
-    finally:
-        proc.kill()
-    assert proc.returncode == status, err
+    code, err = _interrupt([*RUN, "--duration-s", "2000", "--mcap", str(path)], tmp_path,
+                           ready=lambda: any(tmp_path.glob("run.mcap*.part")), sig=sig, settle=3.0)
+    assert code == status, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err, err
     m = re.fullmatch(rf"invpend: interrupted \({sig.name}\) at t = (\S+) s; partial log kept as (\S+)", lines[0])
@@ -172,16 +178,10 @@ def test_a_signal_during_a_logged_run_keeps_every_flushed_second(sig, status, tm
 
 
 def test_sigterm_during_reproduce_leaves_nothing(tmp_path):
-    proc = subprocess.Popen([*CLI, "reproduce", "--no-video", "--only", "000", "--out", "rep"], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        _wait_for(lambda: any(tmp_path.iterdir()))  # its build folder exists: it is under way
-        time.sleep(1.0)
-        proc.send_signal(signal.SIGTERM)
-        out, err = proc.communicate(timeout=30)
-    finally:
-        proc.kill()
-    assert proc.returncode == 143, err
+    # SIGTERM once its build folder exists: it is under way
+    code, err = _interrupt(["reproduce", "--no-video", "--only", "000", "--out", "rep"], tmp_path,
+                           ready=lambda: any(tmp_path.iterdir()), sig=signal.SIGTERM, settle=1.0)
+    assert code == 143, err
     last = err.strip().splitlines()[-1]
     assert last == "invpend: interrupted (SIGTERM); no partial file left" and "Traceback" not in err, err
     assert list(tmp_path.iterdir()) == []
@@ -190,15 +190,9 @@ def test_sigterm_during_reproduce_leaves_nothing(tmp_path):
 def test_sigint_during_render_leaves_no_video(tmp_path):
     log = tmp_path / "l.mcap"
     assert main([*RUN, "--duration-s", "30", "--mcap", str(log)]) == 0
-    proc = subprocess.Popen([*CLI, "render", str(log), "--mp4", "v.mp4", "--quiet"], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        _wait_for(lambda: any(p.name != "l.mcap" for p in tmp_path.iterdir()))
-        time.sleep(0.5)
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=30)
-    finally:
-        proc.kill()
-    assert proc.returncode == 130, err
+    code, err = _interrupt(["render", str(log), "--mp4", "v.mp4", "--quiet"], tmp_path,
+                           ready=lambda: any(p.name != "l.mcap" for p in tmp_path.iterdir()), sig=signal.SIGINT,
+                           settle=0.5)
+    assert code == 130, err
     assert err.strip() == "invpend: interrupted (SIGINT); no partial file left", err
     assert [p.name for p in tmp_path.iterdir()] == ["l.mcap"]
