@@ -17,7 +17,7 @@ from invpend_mj.signals import Reference
 from invpend_mj.simulate import RunConfig, qpos_columns
 
 TRIALS = 5
-CASES = [("vectored_nozzle_aircraft", "pd-aircraft", RunConfig(duration=10.0, reference=Reference("step", 50932.0))),
+CASES = [("vectored_nozzle_aircraft", "pd-aircraft", RunConfig(duration=10.0, reference=Reference(50932.0))),
          ("cartpole_katupitiya", "pole-placement", RunConfig(duration=10.0, initial={"theta": math.radians(2)}))]
 
 

@@ -20,8 +20,8 @@ from invpend_mj.simulate import RunConfig
 
 TRIALS = 5
 CASES = [("cartpole_katupitiya", "pole-placement", RunConfig(duration=10.0, initial={"theta": math.radians(2)})),
-         ("cartpole_hamidi1973", "three-state", RunConfig(duration=10.0, reference=Reference("step", 1.0))),
-         ("vectored_nozzle_aircraft", "pd-aircraft", RunConfig(duration=10.0, reference=Reference("step", 50932.0)))]
+         ("cartpole_hamidi1973", "three-state", RunConfig(duration=10.0, reference=Reference(1.0))),
+         ("vectored_nozzle_aircraft", "pd-aircraft", RunConfig(duration=10.0, reference=Reference(50932.0)))]
 
 with tempfile.TemporaryDirectory() as tmp:
     for model, controller, config in CASES:

@@ -7,7 +7,7 @@ or the MuJoCo linearisation of any MJCF) and returns a :class:`~.law.StateFeedba
 
 from .law import StateFeedback
 from .lqr import lqr
-from .pd_aircraft import nozzle_setpoint, pd_aircraft
+from .pd_aircraft import pd_aircraft
 from .pole_placement import pole_placement, pole_placement_integral
 from .root_locus import root_locus_pd, root_locus_pid
 from .three_state import three_state
@@ -23,5 +23,5 @@ DESIGNS = {
 }
 """Controller name -> design function (plant, **options) -> StateFeedback."""
 
-__all__ = ["DESIGNS", "StateFeedback", "lqr", "nozzle_setpoint", "pd_aircraft", "pole_placement",
+__all__ = ["DESIGNS", "StateFeedback", "lqr", "pd_aircraft", "pole_placement",
            "pole_placement_integral", "root_locus_pd", "root_locus_pid", "three_state"]

@@ -1,4 +1,4 @@
-"""PD regulator of doc 000 (000_d482e6076fd8546b.txt) and the nozzle allocation.
+"""PD regulator of doc 000 (000_d482e6076fd8546b.txt); the nozzle allocation of its force is the plant's (invpend_mj.plant).
 
 Law (eqs (16)-(19)): Z = U - (P theta + D theta_dot), Z the lateral force on the pivot
 (N, along +x), U the reference force input (N). Closed loop (eq (19)):
@@ -12,7 +12,6 @@ import math
 import numpy as np
 
 from invpend_mj.analytic import LinearModel
-from invpend_mj.params import DOC000_NOZZLE_LIMIT_RAD, DOC000_THRUST_N
 
 from .checks import DesignError
 from .law import StateFeedback
@@ -67,22 +66,3 @@ def theta_ss_per_newton(K: float, omega0_sq: float, P: float) -> float:
 def settling_estimate(omega_z: float) -> float:
     """Return t_r = 7/omega_z, s: doc 000's approximate time of regulation (after eq (21))."""
     return 7.0 / omega_z
-
-
-_ONE = np.empty(1)  # scratch for the scalar path (a per-step call in a run's loop)
-
-
-def nozzle_setpoint(Z: np.ndarray | float, thrust: float = DOC000_THRUST_N,
-                    limit: float = DOC000_NOZZLE_LIMIT_RAD) -> np.ndarray | float:
-    """Return the nozzle angle setpoint phi = asin(Z/T), rad, clipped to +-limit.
-
-    Z: lateral force, N, along +x (any shape); T: thrust, N. The engine enforces the rate
-    limit (models/vectored_nozzle_aircraft.xml); |Z| >= T sin(limit) = 50932 N saturates.
-    A float goes through a 1-element array: numpy's array arcsin can differ from its scalar
-    one in the last bit, and batched runs (arrays) must equal one-by-one runs bit for bit.
-    """
-    if isinstance(Z, (int, float)):  # min/max select exactly as np.clip does
-        _ONE[0] = min(max(float(Z) / thrust, -1.0), 1.0)
-        phi = float(np.arcsin(_ONE, out=_ONE)[0])
-        return min(max(phi, -limit), limit)
-    return np.clip(np.arcsin(np.clip(np.asarray(Z, dtype=float) / thrust, -1.0, 1.0)), -limit, limit)

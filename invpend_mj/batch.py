@@ -20,10 +20,9 @@ import numpy as np
 from mujoco import batch
 
 from .controllers import StateFeedback
-from .controllers.pd_aircraft import nozzle_setpoint
 from .conventions import STATES
 from .errors import InputError
-from .plant import Plant
+from .plant import Plant, allocate
 from .signals import Reference
 from .simulate import control_steps, law_force, law_gains, physics_steps
 
@@ -101,7 +100,11 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
     qpos[:, ith] += sgn * initial[:, 1]
     qvel[:, vx] += initial[:, 2]
     qvel[:, vth] += sgn * initial[:, 3]
-    limit = (np.array([p.nozzle_limit for p in plants]) if len(plants) > 1 else p0.nozzle_limit)
+    if len({p.drive for p in plants}) > 1 or len({(p.actuator, p.qpos_x, p.qpos_theta) for p in plants}) > 1:
+        raise InputError("a batch's model variants must share their drive and addresses")
+    # each simulation allocates its force with its own plant's numbers (thrust, gear, nozzle limit)
+    per_ctrl, thrust, limit = (np.array([getattr(p, f) for p in plants]) if len(plants) > 1 else getattr(p0, f)
+                               for f in ("force_per_ctrl", "thrust", "nozzle_limit"))
     laws = list(law) if isinstance(law, Sequence) else [law]
     if len(laws) > 1:  # per-simulation gains: the same expression, elementwise
         gains = tuple(np.array(k) for k in zip(*(law_gains(lw) for lw in laws)))
@@ -130,8 +133,7 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
             r = r_control[j]
             u = law_force(gains, k_r, k_i, x, th, xd, thd, r, xi)
             xi += tc * (r - (x, th, xd, thd)[i_int])
-            ctrl[:, p0.actuator] = (u / p0.force_per_ctrl if p0.drive == "force"
-                                    else nozzle_setpoint(u, p0.thrust, limit))
+            ctrl[:, p0.actuator] = allocate(u, p0.drive, per_ctrl, thrust, limit)
             j += 1
         if all_active:
             b.step()

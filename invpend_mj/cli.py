@@ -215,11 +215,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise InputError("--setpoint-m and --step-N: give one reference, not both")
     options = _design_options(args)
     if args.setpoint_m is not None:
-        reference = Reference("step", args.setpoint_m)
+        reference = Reference(args.setpoint_m)
         if args.controller == "pole-placement":
             options["setpoint_state"] = "x"
     elif args.step_N is not None:
-        reference = Reference("step", args.step_N)
+        reference = Reference(args.step_N)
     else:
         reference = Reference()
     config = RunConfig(duration=args.duration_s, initial={"theta": math.radians(args.theta0_deg), "x": args.x0_m},

@@ -10,10 +10,12 @@ Two drives:
 * ``"force"``: a motor on the cart's slide joint; ctrl = u / (force per ctrl), clamped by
   MuJoCo to its ctrlrange.
 * ``"nozzle"``: doc 000's vectored nozzle. The lateral force Z = u is allocated to the nozzle
-  setpoint phi = asin(Z / T) (``controllers.pd_aircraft.nozzle_setpoint``), clipped to the
-  actuator's ctrlrange; the engine's pid element rate-limits it (its ``act``) and its servo
-  moves the nozzle, so the force that reaches the carriage is T sin(phi) of the nozzle's
-  actual angle.
+  setpoint phi = asin(Z / T) (:func:`nozzle_setpoint`), clipped to the actuator's ctrlrange;
+  the engine's pid element rate-limits it (its ``act``) and its servo moves the nozzle, so the
+  force that reaches the carriage is T sin(phi) of the nozzle's actual angle.
+
+:func:`allocate` is that allocation for one plant or, with arrays of the plants' numbers, for
+each simulation of a batch of model variants (each with its own thrust or gear).
 """
 
 from __future__ import annotations
@@ -25,7 +27,6 @@ import mujoco
 import numpy as np
 
 from . import bundled
-from .controllers.pd_aircraft import nozzle_setpoint
 from .errors import InputError, ModelError
 from .extract import find_cartpole
 from .linearize import equilibrium_key
@@ -128,14 +129,41 @@ class Plant:
                 qvel[:, self.dof_x], sgn * qvel[:, self.dof_theta])
 
     def ctrl(self, u):
-        """Return the actuator control for force ``u`` (N along +x; float or array).
+        """Return the actuator control for force ``u`` (N along +x; float or array): :func:`allocate`."""
+        return allocate(u, self.drive, self.force_per_ctrl, self.thrust, self.nozzle_limit)
 
-        Force drive: u / (N per ctrl). Nozzle drive: the setpoint phi = asin(u / T), rad,
-        clipped to +-nozzle_limit (``controllers.pd_aircraft.nozzle_setpoint``).
-        """
-        if self.drive == "force":
-            return u / self.force_per_ctrl
-        return nozzle_setpoint(u, self.thrust, self.nozzle_limit)
+    def reset(self, data: mujoco.MjData) -> None:
+        """Reset ``data`` to the equilibrium every run starts from (the keyframe, else qpos0)."""
+        if self.key is None:
+            mujoco.mj_resetData(self.model, data)
+        else:
+            mujoco.mj_resetDataKeyframe(self.model, data, self.key)
+
+
+def nozzle_setpoint(Z, thrust, limit):
+    """Return the nozzle angle setpoint phi = asin(Z/T), rad, clipped to +-limit (doc 000 eq (5)).
+
+    Z: lateral force, N, along +x (a float or an array); T: thrust, N (a float or an array of
+    the same shape). The engine enforces the rate limit (models/vectored_nozzle_aircraft.xml);
+    |Z| >= T sin(limit) saturates. A float goes through a 1-element array: numpy's array arcsin
+    can differ from its scalar one in the last bit, and batched runs (arrays) must equal
+    one-by-one runs bit for bit.
+    """
+    if isinstance(Z, (int, float)):  # min/max select exactly as np.clip does
+        phi = float(np.arcsin(np.array([min(max(float(Z) / thrust, -1.0), 1.0)]))[0])
+        return min(max(phi, -limit), limit)
+    return np.clip(np.arcsin(np.clip(np.asarray(Z, dtype=float) / thrust, -1.0, 1.0)), -limit, limit)
+
+
+def allocate(u, drive: str, force_per_ctrl, thrust, nozzle_limit):
+    """Return the actuator control for force ``u`` (N along +x) of a plant's ``drive``.
+
+    "force": u / (N per ctrl); "nozzle": :func:`nozzle_setpoint` of u. The numbers are one
+    plant's floats, or arrays with one entry per simulation of a batch.
+    """
+    if drive == "force":
+        return u / force_per_ctrl
+    return nozzle_setpoint(u, thrust, nozzle_limit)
 
 
 def load_plant(model: str, *, nozzle: str = "servo", limits: str = "position_rate",

@@ -82,8 +82,7 @@ class FrameRenderer:
             model.vis.quality.offsamples = 0
         self.plant, self.model, self.width, self.height = plant, model, width, height
         self.data = mujoco.MjData(model)
-        if plant.key is not None:
-            mujoco.mj_resetDataKeyframe(model, self.data, plant.key)
+        plant.reset(self.data)
         self._gl = _gl_context(width, height)
         try:
             self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)

@@ -136,7 +136,7 @@ def execute(scenario: Scenario, *, mcap_path: str | Path | None = None,
     plant = load_plant(scenario.model, nozzle=scenario.nozzle, limits=scenario.limits,
                        timestep=scenario.timestep)
     config = scenario.config
-    if config.reference.kind == "step" and config.reference.value != 0 and law.k_r == 0 and law.k_i == 0:
+    if config.reference.value != 0 and law.k_r == 0 and law.k_i == 0:
         raise InputError(f"{law.name}: this law has no reference input (k_r = 0); for a cart set "
                          f"point use pole-placement (reference scaling) or pole-placement-integral")
     if mcap_path is None:

@@ -6,7 +6,6 @@ Units and signs: invpend_mj.conventions. Times in s; forces in N along +x; impul
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,27 +25,18 @@ MAX_NOISE = 1e12
 
 @dataclass(frozen=True)
 class Reference:
-    """A reference signal r(t) in the law's reference unit (``StateFeedback.reference_unit``).
+    """A step of the reference r in the law's reference unit (``StateFeedback.reference_unit``):
+    r = ``value`` for t >= ``t0`` (s), else 0."""
 
-    ``kind`` "step": r = value for t >= t0, else 0. "ramp": r = value (t - t0) for t >= t0
-    (value is the slope, unit per s). "function": r = fn(t) for an array t.
-    """
-
-    kind: str = "step"
     value: float = 0.0
     t0: float = 0.0
-    fn: Callable[[np.ndarray], np.ndarray] | None = None
+
+    kind = "step"
+    """What the reference is, in a log's metadata."""
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
         """Return r at the times ``t`` (s), an array of the same shape."""
-        t = np.asarray(t, dtype=float)
-        if self.kind == "step":
-            return np.where(t >= self.t0, self.value, 0.0)
-        if self.kind == "ramp":
-            return np.where(t >= self.t0, self.value * (t - self.t0), 0.0)
-        if self.kind == "function" and self.fn is not None:
-            return np.broadcast_to(np.asarray(self.fn(t), dtype=float), t.shape).copy()
-        raise InputError(f"reference kind {self.kind!r}: expected step, ramp or function (with fn)")
+        return np.where(np.asarray(t, dtype=float) >= self.t0, self.value, 0.0)
 
 
 @dataclass(frozen=True)

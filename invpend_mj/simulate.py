@@ -33,7 +33,6 @@ from . import interrupts
 from .controllers import StateFeedback
 from .conventions import STATES
 from .errors import InputError
-from .controllers.pd_aircraft import nozzle_setpoint
 from .plant import Plant, check_initial_angle
 from .signals import Disturbance, Noise, Reference
 
@@ -185,8 +184,7 @@ def initial_data(plant: Plant, model: mujoco.MjModel, initial: Mapping[str, floa
             raise InputError(f"initial {name} = {value}: expected a finite number")
     check_initial_angle(plant, initial.get("theta", 0.0))
     data = mujoco.MjData(model)
-    if plant.key is not None:
-        mujoco.mj_resetDataKeyframe(model, data, plant.key)
+    plant.reset(data)
     data.qpos[plant.qpos_x] += initial.get("x", 0.0)
     data.qpos[plant.qpos_theta] += plant.theta_sign * initial.get("theta", 0.0)
     data.qvel[plant.dof_x] += initial.get("x_dot", 0.0)
@@ -267,7 +265,7 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     nozzle = plant.drive == "nozzle"
     iact = int(model.actuator_actadr[ia]) if nozzle and model.actuator_actnum[ia] else -1
     inoz = plant.nozzle_qpos if nozzle else 0
-    thrust, limit, per_ctrl = plant.thrust, plant.nozzle_limit, plant.force_per_ctrl
+    allocate = plant.ctrl
     fall = plant.fall_limit
     push_cart, push_pend = push["cart"], push["pendulum"]
     step, forward = mujoco.mj_step, mujoco.mj_forward
@@ -292,7 +290,7 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
                 u = law_force(gains, k_r, k_i, *meas, r, xi)
                 xi_now = xi
                 xi += tc * (r - meas[i_int])
-                c = nozzle_setpoint(u, thrust, limit) if nozzle else u / per_ctrl
+                c = allocate(u)
                 ctrl[ia] = c
                 j += 1
             if pushed:

@@ -5,11 +5,13 @@ import math
 import control
 import numpy as np
 import pytest
+import scipy.linalg
 from numpy.testing import assert_allclose
 
 from invpend_mj import analytic, bundled, design, extract, linearize
 from invpend_mj.cli import main
-from invpend_mj.controllers import (DESIGNS, lqr, nozzle_setpoint, pd_aircraft, pole_placement,
+from invpend_mj.plant import nozzle_setpoint
+from invpend_mj.controllers import (DESIGNS, lqr, pd_aircraft, pole_placement,
                                     pole_placement_integral, root_locus_pd, root_locus_pid, three_state)
 from invpend_mj.controllers.checks import DesignError
 from invpend_mj.controllers.pole_placement import TASK2_POLES, TASK3_POLES
@@ -97,10 +99,11 @@ def test_doc000_pd_step_matches_python_control_feedback():
 
 
 def test_nozzle_allocation():
-    assert nozzle_setpoint(0.0) == 0.0
-    assert nozzle_setpoint(148916 * math.sin(0.1)) == pytest.approx(0.1, rel=1e-12)
-    assert nozzle_setpoint(1e9) == pytest.approx(math.radians(20))
-    assert nozzle_setpoint(-60000.0) == pytest.approx(-math.radians(20))
+    T, limit = 148916.0, math.radians(20)
+    assert nozzle_setpoint(0.0, T, limit) == 0.0
+    assert nozzle_setpoint(T * math.sin(0.1), T, limit) == pytest.approx(0.1, rel=1e-12)  # phi = asin(Z / T)
+    assert nozzle_setpoint(1e9, T, limit) == pytest.approx(limit)
+    assert nozzle_setpoint(-60000.0, T, limit) == pytest.approx(-limit)
 
 
 @pytest.mark.parametrize("plant", [analytic.state_space(DOC001), mujoco_model("cartpole_hamidi1973")],
@@ -146,12 +149,18 @@ def test_root_locus_pd_and_pid_poles_and_the_pi_that_cannot():
         assert np.max(np.roots(pi_closed_loop_polynomial(plant, Kp, Ki)).real) >= 0
 
 
-def test_lqr_matches_python_control_and_is_stable():
+def test_lqr_gain_is_optimal_by_its_lyapunov_cost():
+    # Independent of the design's Riccati solver: for the law's own K, the cost matrix P of the
+    # closed loop solves the Lyapunov equation (A - BK)' P + P (A - BK) + Q + K' r K = 0; K is the
+    # LQR optimum exactly when it is stabilising and K = B' P / r (the stationarity condition).
     plant = analytic.state_space(DOC002)
-    law = lqr(plant, q={"x": 2.0, "theta": 5.0}, r=0.1)
-    K, _, E = control.lqr(plant.A, plant.B, np.diag([2.0, 5.0, 0.0, 0.0]), [[0.1]])
-    assert_allclose(law.K, np.asarray(K)[0], rtol=1e-10)
-    assert np.all(np.real(law.poles) < 0)
+    Q, r = np.diag([2.0 if s == "x" else 5.0 if s == "theta" else 0.0 for s in plant.states]), 0.1
+    law = lqr(plant, q={"x": 2.0, "theta": 5.0}, r=r)
+    A, B, K = plant.A, plant.B[:, [0]], law.K[None, :]
+    Acl = A - B @ K
+    assert np.all(np.linalg.eigvals(Acl).real < 0)
+    P = scipy.linalg.solve_continuous_lyapunov(Acl.T, -(Q + K.T @ K * r))
+    assert_allclose(K, B.T @ P / r, rtol=1e-8)
 
 
 def test_design_input_checks():

@@ -142,4 +142,6 @@ def test_foreign_cartpole_mjcf(case, write_xml):
             assert p[keys[k]] == pytest.approx(v, rel=1e-9), k
         assert r["theta_sign"] == sign
     if gear is not None:
-        assert r["force_per_ctrl_N"] == gear and r["force_range_N"] == [-20.0, 20.0] or r["force_range_N"] == (-20.0, 20.0)
+        # N per ctrl is the gear (a motor's gain is 1); the force range is gear x ctrlrange (+-1)
+        assert r["force_per_ctrl_N"] == gear
+        assert tuple(r["force_range_N"]) == (-gear, gear)

@@ -97,7 +97,7 @@ def test_run_mp4_plays_everywhere_and_equals_the_render_of_its_log(tmp_path):
 
 def test_frames_from_a_log_equal_frames_from_the_run_pixel_for_pixel(tmp_path):
     sc = scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft",
-                           config=RunConfig(duration=1.0, reference=Reference("step", 80000.0)))
+                           config=RunConfig(duration=1.0, reference=Reference(80000.0)))
     out = scenario.execute(sc, mcap_path=tmp_path / "a.mcap", with_twin=False)
     log = mcaplog.read_log(tmp_path / "a.mcap")
     run_columns = {c: out.result[c] for c in out.result.columns}

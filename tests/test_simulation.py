@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from invpend_mj import analytic, batch, roa, scenario, simulate, twin
+from invpend_mj import analytic, batch, bundled, roa, scenario, simulate, twin
 from invpend_mj.controllers import StateFeedback, pd_aircraft
 from invpend_mj.errors import InputError
 from invpend_mj.params import DOC000, DOC001, DOC002, DOC000_THRUST_N
-from invpend_mj.plant import load_plant
+from invpend_mj.plant import Plant, load_plant, plant_from_model
 from invpend_mj.signals import Disturbance, Noise, Reference
 from invpend_mj.simulate import RunConfig, law_force, law_gains
 
@@ -41,12 +41,12 @@ CASES = {
     "doc002": (scenario.Scenario("cartpole_katupitiya", "pole-placement", timestep=1e-4,
                                  config=RunConfig(duration=10, control_period=1e-3, initial={"theta": math.radians(2)})), DOC002),
     "doc001": (scenario.Scenario("cartpole_hamidi1973", "three-state", timestep=1e-4,
-                                 config=RunConfig(duration=10, control_period=1e-3, reference=Reference("step", 1.0))), DOC001),
+                                 config=RunConfig(duration=10, control_period=1e-3, reference=Reference(1.0))), DOC001),
     # doc 000 at h = 20 us: its massless carriage drifts 64 m, and MuJoCo's first-order error in x is
     # ~ 4 mm x (h / 1 ms) (measured: 4.0e-3 m at 1 ms, 3.5e-4 at 0.1 ms, 2.5e-5 at 20 us)
     "doc000": (scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft", nozzle="ideal", limits="position",
                                  timestep=2e-5, config=RunConfig(duration=10, control_period=1e-3,
-                                                                 reference=Reference("step", 50932.0))), DOC000),
+                                                                 reference=Reference(50932.0))), DOC000),
 }
 
 
@@ -88,6 +88,36 @@ def test_batch_of_model_variants_equals_each_variant_alone():
     for i, p in enumerate(plants.values()):
         alone = batch.run_batch(p, law, X0[:1], duration=2.0)
         assert np.array_equal(mixed.final[i], alone.final[0])
+
+
+def _variant(model: str, edit) -> Plant:
+    """Return the Plant of a bundled model after ``edit(spec)``."""
+    spec = bundled.load_spec(model)
+    edit(spec)
+    return plant_from_model(bundled.compile_spec(spec, model), model, spec.to_xml())
+
+
+@pytest.mark.parametrize("model, controller, edit, same", [
+    # 1.3 x the thrust: from 10 deg the nozzle saturates, so the lateral force is 1.3 x larger
+    ("vectored_nozzle_aircraft", "pd-aircraft", lambda spec: setattr(spec.keys[0], "ctrl", [0.0, 1.3 * DOC000_THRUST_N]),
+     False),
+    # 2.5 x the gear: ctrl = u / 2.5, so the force on the cart, and the run, are the base model's (to rounding)
+    ("cartpole_katupitiya", "pole-placement", lambda spec: setattr(spec.actuators[0], "gear", [2.5, 0, 0, 0, 0, 0]),
+     True),
+])
+def test_a_batch_of_variants_with_their_own_thrust_or_gear_equals_each_run_alone(model, controller, edit, same):
+    # each simulation allocates its force with its own plant's thrust (asin(Z / T)) or gear (u / gear)
+    law = scenario.design_law(model, controller, {})
+    plants = [load_plant(model), _variant(model, edit)]
+    assert (plants[0].thrust, plants[0].force_per_ctrl) != (plants[1].thrust, plants[1].force_per_ctrl)
+    X0 = np.tile([0.0, math.radians(10), 0.0, 0.0], (2, 1))
+    mixed = batch.run_batch(plants, law, X0, duration=1.5)
+    finals = []
+    for p in plants:  # the reference: one-by-one runs, each on its own plant
+        r = simulate.run(p, law, RunConfig(duration=1.5, initial={"theta": math.radians(10)}))
+        finals.append([r["x_m"][-1], r["theta_rad"][-1], r["x_dot_mps"][-1], r["theta_dot_radps"][-1]])
+    assert np.array_equal(mixed.final, np.array(finals))
+    assert np.allclose(mixed.final[1], mixed.final[0], rtol=1e-12, atol=1e-15) == same
 
 
 def test_region_of_attraction_converges_below_the_static_bounds():
@@ -146,7 +176,7 @@ def test_a_run_that_falls_stops_and_says_when():
 
 def test_linear_twin_in_blocks_equals_one_python_control_call(monkeypatch):
     sc = scenario.Scenario("cartpole_katupitiya", "pole-placement-integral",
-                           config=RunConfig(duration=3, reference=Reference("step", 0.5), control_period=0.005,
+                           config=RunConfig(duration=3, reference=Reference(0.5), control_period=0.005,
                                             disturbances=(Disturbance("impulse", "cart", 0.3, 0.7),)))
     whole = scenario.execute(sc).twin
     monkeypatch.setattr(twin, "BLOCK", 7)

@@ -51,7 +51,7 @@ def reproduce(ctx) -> None:
       where="section 4", printed=repr(PRINTED["u_max"]), analytic=DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD),
       mujoco=limit_plant.force_limit, note="mujoco: the model's thrust times the sine of its nozzle ctrlrange")
 
-    step = RunConfig(duration=DURATION, reference=Reference("step", U_STEP))
+    step = RunConfig(duration=DURATION, reference=Reference(U_STEP))
     ctx.progress(0.05)
     paper = ctx.run(DOC, "000_step_paper", Scenario(MODEL, "pd-aircraft", nozzle="ideal", config=step),
                     video="Doc 000, U = 50932 N step, the paper's setting (ideal nozzle, +-20 deg, 60 deg/s)")

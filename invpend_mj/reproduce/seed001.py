@@ -60,7 +60,7 @@ def reproduce(ctx) -> None:
     printed_law = law_from_gains(lin, *from_thesis_units(PRINTED_US))
 
     ctx.progress(0.05)
-    step = RunConfig(duration=DURATION, reference=Reference("step", 1.0))
+    step = RunConfig(duration=DURATION, reference=Reference(1.0))
     runs = {"exact": ctx.run(DOC, "001_table1_step_exact_gains", Scenario(MODEL, "three-state", config=step)),
             "printed": ctx.run(DOC, "001_table1_step_printed_gains", Scenario(MODEL, "three-state", config=step,
                                                                               law=printed_law))}

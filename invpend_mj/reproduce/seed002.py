@@ -75,7 +75,7 @@ def reproduce(ctx) -> None:
     start = {"theta": THETA0}
     run = lambda name, controller, options=None, r=0.0, video=None: ctx.run(DOC, name, Scenario(
         MODEL, controller, options or {}, config=RunConfig(duration=DURATION, initial=start,
-                                                           reference=Reference("step", r))), video=video)
+                                                           reference=Reference(r))), video=video)
     pd, pid = run("002_task1_pd", "root-locus-pd"), run("002_task1_pid", "root-locus-pid")
     t2 = run("002_task2_pole_placement", "pole-placement")
     sc = run("002_scaling_1m", "pole-placement", {"setpoint_state": "x"}, r=1.0)
