@@ -14,7 +14,8 @@ from pathlib import Path
 
 from invpend_mj import render, scenario
 from invpend_mj.signals import Reference
-from invpend_mj.simulate import RunConfig, qpos_columns
+from invpend_mj.record import qpos_columns
+from invpend_mj.simulate import RunConfig
 
 TRIALS = 5
 CASES = [("vectored_nozzle_aircraft", "pd-aircraft", RunConfig(duration=10.0, reference=Reference(50932.0))),

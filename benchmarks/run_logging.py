@@ -14,7 +14,7 @@ from pathlib import Path
 
 import mujoco
 
-from invpend_mj import mcaplog, scenario, simulate
+from invpend_mj import scenario, simulate
 from invpend_mj.signals import Reference
 from invpend_mj.simulate import RunConfig
 
@@ -40,10 +40,7 @@ with tempfile.TemporaryDirectory() as tmp:
             simulate.run(plant, law, config)
             plain.append(time.perf_counter() - t)
             t = time.perf_counter()  # the writer's setup (metadata, attachment) and close count too
-            with mcaplog.McapWriter(Path(tmp) / f"{model}{i}.mcap", columns=simulate.columns(plant, law),
-                                    topics=scenario.topics(plant, law, config),
-                                    metadata={"run": scenario.run_metadata(sc, plant, law)},
-                                    attachments=[("model.xml", "application/xml", plant.xml.encode())]) as w:
+            with scenario.open_log(Path(tmp) / f"{model}{i}.mcap", sc, plant, law) as w:
                 simulate.run(plant, law, config, sink=w.write)
             logged.append(time.perf_counter() - t)
         b, p, lg = (statistics.median(v) for v in (bare, plain, logged))

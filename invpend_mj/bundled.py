@@ -141,37 +141,48 @@ def compile_spec(spec: mujoco.MjSpec, source: str | Path) -> mujoco.MjModel:
         raise ModelError(f"{source}: MuJoCo cannot compile it: {_one_line(exc)}") from None
 
 
-def load_model(model: str, *, nozzle: str = "servo", limits: str = "position_rate",
-               rate_limiter: str = "native") -> mujoco.MjModel:
-    """Load and compile a bundled model or an MJCF file.
+def load(model: str, *, nozzle: str = "servo", limits: str = "position_rate", timestep: float | None = None,
+         rate_limiter: str = "native") -> tuple[mujoco.MjModel, str]:
+    """Load and compile a bundled model or an MJCF file; return the model and its MJCF text.
 
     Parameters
     ----------
-    model, nozzle, limits
+    model, nozzle, limits, timestep
         As for :func:`load_spec`.
     rate_limiter
         "native": MuJoCo 4's pid element with slewmax (the file as written). "plugin": the
         first-party ``mujoco.pid`` plugin with the same kp, kd (= kv) and slewmax, compiled
         from MJCF text (a plugin added through MjSpec compiles with its config dropped in
         mujoco 4.0.1). It clamps and slews the setpoint as the native element does once
-        time > 0; it does not slew while time <= 0.
+        time > 0; it does not slew while time <= 0, and its kd is explicit (docs/models.md).
     """
     if rate_limiter not in RATE_LIMITERS:
-        raise ModelError(f"rate_limiter = {rate_limiter!r}: expected one of {', '.join(RATE_LIMITERS)}")
+        raise ModelError(f"--rate-limiter {rate_limiter}: expected one of {', '.join(RATE_LIMITERS)}")
     if rate_limiter == "plugin" and nozzle == "ideal":
-        raise ModelError("nozzle = 'ideal' needs rate_limiter = 'native': the plugin's kd is not "
-                         "in the implicit integrators' derivatives, so a deadbeat nozzle diverges")
+        raise ModelError("--rate-limiter plugin needs the nozzle servo (--nozzle servo): the plugin's kd is not "
+                         "in the implicit integrators' derivatives, so a deadbeat (ideal) nozzle diverges")
     if rate_limiter == "plugin" and limits != "position_rate":
-        raise ModelError(f"limits = {limits!r} needs rate_limiter = 'native' (the plugin form "
+        raise ModelError(f"--rate-limiter plugin needs --limits position_rate, not {limits} (the plugin form "
                          f"keeps the file's limits)")
     path = model_path(model)
-    native = compile_spec(load_spec(model, nozzle=nozzle, limits=limits), path)
+    spec = load_spec(model, nozzle=nozzle, limits=limits, timestep=timestep)
+    native = compile_spec(spec, path)
     if rate_limiter == "native":
-        return native
+        return native, spec.to_xml()
+    _nozzle_actuator(spec, path)
     i = native.actuator("nozzle").id  # pid: dynprm = (imax, slewmax, 0)
     xml = _plugin_xml(path, kp=-native.actuator_biasprm[i, 1], kv=-native.actuator_biasprm[i, 2],
-                      slewmax=native.actuator_dynprm[i, 1], actearly=bool(native.actuator_actearly[i]))
-    return mujoco.MjModel.from_xml_string(xml)
+                      slewmax=native.actuator_dynprm[i, 1], actearly=bool(native.actuator_actearly[i]),
+                      timestep=native.opt.timestep)
+    try:
+        return mujoco.MjModel.from_xml_string(xml), xml
+    except Exception as exc:
+        raise ModelError(f"{path}: MuJoCo cannot compile its plugin form: {_one_line(exc)}") from None
+
+
+def load_model(model: str, **switches) -> mujoco.MjModel:
+    """Load and compile a bundled model or an MJCF file (switches as for :func:`load`)."""
+    return load(model, **switches)[0]
 
 
 def _one_line(exc: BaseException) -> str:
@@ -185,12 +196,17 @@ def _nozzle_actuator(spec: mujoco.MjSpec, path: Path) -> mujoco.MjsActuator:
     return actuator
 
 
-def _plugin_xml(path: Path, *, kp: float, kv: float, slewmax: float, actearly: bool) -> str:
-    """Return the MJCF text with the native pid "nozzle" replaced by a ``mujoco.pid`` plugin.
+def _plugin_xml(path: Path, *, kp: float, kv: float, slewmax: float, actearly: bool, timestep: float) -> str:
+    """Return the file's MJCF text with the native pid "nozzle" replaced by a ``mujoco.pid`` plugin
+    and the physics timestep set (every number else as the file writes it).
 
     The plugin actuator takes the pid element's place, so ctrl keeps its layout.
     """
     root = ET.parse(path).getroot()
+    option = root.find("option")
+    if option is None:
+        option = ET.SubElement(root, "option")
+    option.set("timestep", repr(float(timestep)))
     actuators = root.find("actuator")
     pid = actuators.find("pid[@name='nozzle']")
     index = list(actuators).index(pid)

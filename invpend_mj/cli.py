@@ -1,4 +1,4 @@
-"""The ``invpend`` command line: ``main(argv) -> exit status`` (DESIGN.md, "Command line").
+"""The ``invpend`` command line: ``main(argv) -> exit status`` (docs/cli.md).
 
 Exit status: 0 success, 2 bad input (one line on stderr, no traceback), 1 anything else.
 """
@@ -209,7 +209,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         check_rate(args.fps, args.speed)
         even_size(args.width, args.height)
-        check_camera(load_plant(args.model, nozzle=args.nozzle, limits=args.limits).model, args.camera)
+        check_camera(load_plant(args.model, nozzle=args.nozzle, limits=args.limits,
+                                rate_limiter=args.rate_limiter).model, args.camera)
         probe()
     if args.setpoint_m is not None and args.step_N is not None:
         raise InputError("--setpoint-m and --step-N: give one reference, not both")
@@ -230,6 +231,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         law = scenario.design_law(args.model, args.controller, options)
     _check_reference_unit(law, args)
     sc = scenario.Scenario(args.model, args.controller, options, nozzle=args.nozzle, limits=args.limits,
+                           rate_limiter=args.rate_limiter,
                            timestep=args.dt_s, config=config, law=law)
     bar = Progress(f"run {args.model}", quiet=args.quiet)
     outcome = scenario.execute(sc, mcap_path=args.mcap, progress=bar)
@@ -276,13 +278,14 @@ def _render(plant, columns: dict, args: argparse.Namespace) -> None:
 
 def _cmd_render(args: argparse.Namespace) -> int:
     from .mcaplog import read_log
-    from .render import log_columns, plant_of_log
+    from .record import from_log
+    from .render import plant_of_log
 
     _check_outputs(args, "mp4")
     log = read_log(args.log)
     if not log.topics.get("/state", {}).get("t_s", np.empty(0)).size:
         raise InputError(f"{args.log}: no /state messages to render")
-    _render(plant_of_log(log, args.log), log_columns(log), args)
+    _render(plant_of_log(log, args.log), from_log(log), args)
     return 0
 
 
@@ -317,7 +320,7 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
         unknown = [c for c in cases if c not in roa.CASES]
         if unknown:
             raise InputError(f"--limits {args.limits}: unknown case {unknown[0]!r} (cases: {', '.join(roa.CASES)})")
-        plants = {c: load_plant(args.model, **roa.CASES[c]) for c in cases}
+        plants = {c: load_plant(args.model, **roa.CASES[c], rate_limiter=args.rate_limiter) for c in cases}
     else:
         if args.limits:
             raise InputError("--limits applies to the nozzle aircraft; a cart model keeps its force limit")
@@ -389,6 +392,12 @@ def _add_design_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--r", type=float, help="lqr input weight, 1/N^2 (default 0.01)")
 
 
+def _add_rate_limiter(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--rate-limiter", default="native", choices=["native", "plugin"],
+                   help="aircraft nozzle rate limit: MuJoCo's native pid element (default) or the mujoco.pid "
+                        "plugin (docs/models.md says why native is the default)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of every ``invpend`` command."""
     parser = _Parser(prog="invpend", description="Inverted-pendulum documents as MuJoCo simulations.")
@@ -435,6 +444,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--nozzle", default="servo", choices=["servo", "ideal"], help="aircraft nozzle: servo (default) or ideal")
     p.add_argument("--limits", default="position_rate", choices=["position_rate", "position", "none"],
                    help="aircraft nozzle limits (default position_rate: +-20 deg, 60 deg/s)")
+    _add_rate_limiter(p)
     p.add_argument("--mcap", metavar="FILE", help="write the run's MCAP log")
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
     p.add_argument("--mp4", metavar="FILE", help="render the run to an MP4 video (from its record)")
@@ -463,6 +473,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_design_options(p)
     p.add_argument("--limits", help="aircraft: comma-separated cases (default all: no_limits, position_limit, "
                                     "position_rate_limit, nozzle_dynamics)")
+    _add_rate_limiter(p)
     p.add_argument("--resolution-deg", type=float, help="resolution along theta0, deg (default 0.01)")
     p.add_argument("--duration-s", type=float, default=20.0, help="run length, s (default 20)")
     p.add_argument("--map", type=int, metavar="N", help="also classify an N x N (theta0, theta_dot0) grid")

@@ -1,4 +1,4 @@
-"""MCAP logs of runs (DESIGN.md, "MCAP logs"): a bulk writer and a reader.
+"""MCAP logs of runs (docs/records.md): a bulk writer and a reader.
 
 Encoding: each topic is a ROS 1 message definition of flat ``float64`` fields ("ros1msg"
 schema, "ros1" message encoding), which Foxglove's Plot panel reads field by field. ROS 1

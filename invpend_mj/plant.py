@@ -21,6 +21,7 @@ each simulation of a batch of model variants (each with its own thrust or gear).
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import mujoco
@@ -166,12 +167,11 @@ def allocate(u, drive: str, force_per_ctrl, thrust, nozzle_limit):
     return nozzle_setpoint(u, thrust, nozzle_limit)
 
 
-def load_plant(model: str, *, nozzle: str = "servo", limits: str = "position_rate",
-               timestep: float | None = None, slider: str | None = None, hinge: str | None = None) -> Plant:
-    """Load a bundled model or MJCF file as a Plant (switches as in :func:`bundled.load_spec`)."""
-    spec = bundled.load_spec(model, nozzle=nozzle, limits=limits, timestep=timestep)
-    mj = bundled.compile_spec(spec, bundled.model_path(model))
-    return plant_from_model(mj, model, spec.to_xml(), slider=slider, hinge=hinge)
+def load_plant(model: str, *, nozzle: str = "servo", limits: str = "position_rate", timestep: float | None = None,
+               rate_limiter: str = "native", slider: str | None = None, hinge: str | None = None) -> Plant:
+    """Load a bundled model or MJCF file as a Plant (switches as in :func:`bundled.load`)."""
+    mj, xml = bundled.load(model, nozzle=nozzle, limits=limits, timestep=timestep, rate_limiter=rate_limiter)
+    return plant_from_model(mj, model, xml, slider=slider, hinge=hinge)
 
 
 def plant_from_model(mj: mujoco.MjModel, source: str, xml: str, *, slider: str | None = None,
@@ -200,7 +200,7 @@ def plant_from_model(mj: mujoco.MjModel, source: str, xml: str, *, slider: str |
         lo, hi = mj.actuator_ctrlrange[nozzle]
         limit = thrust * math.sin(min(-lo, hi))
         return Plant(**common, drive="nozzle", actuator=nozzle, force_per_ctrl=0.0, force_range=(-limit, limit),
-                     thrust=thrust, nozzle_limit=float(min(-lo, hi)), slewmax=float(mj.actuator_dynprm[nozzle, 1]))
+                     thrust=thrust, nozzle_limit=float(min(-lo, hi)), slewmax=_slewmax(mj, nozzle, xml))
     if actuator is None:
         raise ModelError(f"{source}: no force actuator drives the slide joint '{labels[0]}'; a closed-loop "
                          f"run needs one (a <motor joint=\"{labels[0]}\"/> with a ctrlrange)")
@@ -217,11 +217,20 @@ def check_initial_angle(plant: Plant, theta0: float) -> None:
 
 
 def nozzle_actuator(mj: mujoco.MjModel) -> int | None:
-    """Return the id of doc 000's nozzle (a pid actuator named "nozzle"), or None."""
+    """Return the id of doc 000's nozzle (an actuator named "nozzle": the native pid or the pid plugin), or None."""
     for i in range(mj.nu):
-        if mj.actuator(i).name == "nozzle" and mj.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_PID:
+        if mj.actuator(i).name == "nozzle" and (mj.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_PID
+                                                or mj.actuator_plugin[i] >= 0):
             return i
     return None
+
+
+def _slewmax(mj: mujoco.MjModel, nozzle: int, xml: str) -> float:
+    """Return the nozzle's setpoint rate limit, rad/s: the pid element's dynprm, or the plugin's config."""
+    if mj.actuator_plugin[nozzle] < 0:
+        return float(mj.actuator_dynprm[nozzle, 1])
+    config = ET.fromstring(xml).find(".//extension/plugin/instance/config[@key='slewmax']")
+    return 0.0 if config is None else float(config.get("value"))
 
 
 def _keyframe_thrust(mj: mujoco.MjModel, key: int | None, source: str) -> float:

@@ -27,7 +27,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from . import gl_backend
+from . import gl_backend, record
 from .errors import InputError
 from .files import write_atomic
 from .plant import Plant
@@ -281,9 +281,7 @@ def write_mp4(plant: Plant, columns: dict[str, np.ndarray], path: str | Path, *,
         reference = (reference[0], sample_track({"t_s": track["t_s"], "r": reference[1]}, times)["r"])
     s = sample_track(track, times)
 
-    from .simulate import qpos_columns
-
-    names = qpos_columns(plant.model)
+    names = record.qpos_columns(plant.model)
     missing = [n for n in names if n not in s]
     if missing:
         raise InputError(f"record: no {missing[0]} column; a video replays the recorded qpos of every joint")
@@ -387,8 +385,3 @@ def plant_of_log(log, source: str | Path = "log") -> Plant:
     except Exception as exc:
         raise InputError(f"{source}: the attached MJCF does not compile: {' '.join(str(exc).split())}") from None
     return plant_from_model(model, run["model"], xml.decode())
-
-
-def log_columns(log) -> dict[str, np.ndarray]:
-    """Return every field of every topic of a log as one column dict (field names are unique)."""
-    return {name: values for fields in log.topics.values() for name, values in fields.items()}

@@ -16,7 +16,7 @@ import mcap
 import mujoco
 import numpy as np
 
-from . import __version__, analytic, design, linearize, mcaplog, metrics, simulate
+from . import __version__, analytic, design, linearize, mcaplog, metrics, record, simulate
 from .controllers import StateFeedback
 from .errors import InputError
 from .extract import find_cartpole
@@ -40,8 +40,8 @@ class Scenario:
         Design name (``controllers.DESIGNS``).
     options : dict
         Keyword options of the design (poles, omega_z, setpoint_state, ...).
-    nozzle, limits : str
-        Aircraft switches (``bundled.load_spec``).
+    nozzle, limits, rate_limiter : str
+        Aircraft switches (``bundled.load``).
     timestep : float or None
         Physics timestep, s (None: the model's).
     config : RunConfig
@@ -55,6 +55,7 @@ class Scenario:
     options: dict = field(default_factory=dict)
     nozzle: str = "servo"
     limits: str = "position_rate"
+    rate_limiter: str = "native"
     timestep: float | None = None
     config: RunConfig = field(default_factory=RunConfig)
     law: StateFeedback | None = None
@@ -90,20 +91,6 @@ def linear_plant(plant: Plant) -> tuple[analytic.LinearModel, dict[str, np.ndarr
     return lin, pushes
 
 
-def topics(plant: Plant, law: StateFeedback, config: RunConfig) -> dict[str, tuple[str, ...]]:
-    """Return the MCAP topics of a run and the record columns each carries."""
-    names = simulate.columns(plant, law)
-    control_fields = ("u_cmd_N", "u_applied_N", "saturated", "rate_limited")
-    if plant.drive == "nozzle":
-        control_fields += simulate.NOZZLE_COLUMNS
-    out = {"/state": ("t_s", *simulate.STATE_COLUMNS), "/control": control_fields,
-           "/reference": (names[simulate.REFERENCE_COLUMN], "xi")}
-    if config.disturbances:
-        out["/disturbance"] = ("disturbance_cart_N", "disturbance_pendulum_N")
-    out["/qpos"] = simulate.qpos_columns(plant.model)
-    return out
-
-
 def versions() -> dict[str, str]:
     """Return the versions of the package and of the libraries that shape its numbers."""
     return {"invpend_mj": __version__, "mujoco": mujoco.__version__, "control": control.__version__,
@@ -126,7 +113,18 @@ def run_metadata(scenario: Scenario, plant: Plant, law: StateFeedback) -> dict[s
         control_period_s=cfg.control_period, duration_s=cfg.duration,
         disturbances=[asdict(d) for d in cfg.disturbances],
         noise_std=dict(cfg.noise.std) if cfg.noise else {}, seed=cfg.seed,
-        nozzle=scenario.nozzle, limits=scenario.limits, versions=versions())
+        nozzle=scenario.nozzle, limits=scenario.limits, rate_limiter=scenario.rate_limiter,
+        record_schema=record.SCHEMA, versions=versions())
+
+
+def open_log(path: str | Path, scenario: Scenario, plant: Plant, law: StateFeedback) -> mcaplog.McapWriter:
+    """Return the MCAP writer of a scenario's log: the record's topics, the ``run`` metadata, the MJCF attached."""
+    return mcaplog.McapWriter(path, columns=simulate.columns(plant, law),
+                              topics=record.topics(plant.model, nozzle=plant.drive == "nozzle",
+                                                   reference_unit=law.reference_unit,
+                                                   pushed=bool(scenario.config.disturbances)),
+                              metadata={"run": run_metadata(scenario, plant, law)},
+                              attachments=[(f"{Path(plant.source).stem}.xml", "application/xml", plant.xml.encode())])
 
 
 def execute(scenario: Scenario, *, mcap_path: str | Path | None = None,
@@ -134,7 +132,7 @@ def execute(scenario: Scenario, *, mcap_path: str | Path | None = None,
     """Design, run, log (if ``mcap_path``), run the linear twin, summarise."""
     law = scenario.law or design_law(scenario.model, scenario.controller, scenario.options)
     plant = load_plant(scenario.model, nozzle=scenario.nozzle, limits=scenario.limits,
-                       timestep=scenario.timestep)
+                       timestep=scenario.timestep, rate_limiter=scenario.rate_limiter)
     config = scenario.config
     if config.reference.value != 0 and law.k_r == 0 and law.k_i == 0:
         raise InputError(f"{law.name}: this law has no reference input (k_r = 0); for a cart set "
@@ -142,11 +140,7 @@ def execute(scenario: Scenario, *, mcap_path: str | Path | None = None,
     if mcap_path is None:
         result = simulate.run(plant, law, config, progress=progress)
     else:
-        with mcaplog.McapWriter(mcap_path, columns=simulate.columns(plant, law),
-                                topics=topics(plant, law, config),
-                                metadata={"run": run_metadata(scenario, plant, law)},
-                                attachments=[(f"{Path(plant.source).stem}.xml", "application/xml",
-                                              plant.xml.encode())]) as writer:
+        with open_log(mcap_path, scenario, plant, law) as writer:
             result = simulate.run(plant, law, config, sink=writer.write, progress=progress)
     twin = None
     linear = linear_plant(plant) if with_twin else None

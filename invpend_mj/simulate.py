@@ -5,11 +5,8 @@ The law (``controllers.law.StateFeedback``) is sampled every control period and 
 Gaussian noise; pushes are ``xfrc_applied`` forces along +x at the cart's or the pendulum's
 centre of mass. Units and signs: invpend_mj.conventions.
 
-Row k of the record is time t_k = k h (h the physics step), k = 0..N with N h the
-duration: the state at t_k, the command in force over [t_k, t_k+1), the force the actuator
-applied in that step (MuJoCo's ``qfrc_actuator`` on the cart's DOF), and for the nozzle its
-command, its rate-limited setpoint (the pid's ``act``) and its angle at t_k. The last row's
-command and force are those the law gives at t_N (no step follows).
+The record (invpend_mj.record) has a row per physics step, k = 0..N with N h the duration;
+the last row's command and force are those the law gives at t_N (no step follows).
 
 Stop conditions: |theta| within 1 deg of the hinge's range ("fell"), a non-finite state
 ("non-finite"), a MuJoCo warning ("warning": its reset on an unstable acceleration at once,
@@ -29,7 +26,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from . import interrupts
+from . import interrupts, record
 from .controllers import StateFeedback
 from .conventions import STATES
 from .errors import InputError
@@ -42,39 +39,9 @@ WARNING_CHECK = 10
 CHUNK = 4096
 """Rows the loop gathers as Python tuples before they go into the record's array (bounds their memory)."""
 
-REFERENCE_SUFFIX = {"m": "m", "N": "N", "rad": "rad", "1/s^2": "per_s2"}
-"""A law's reference unit -> the suffix of its record column ``r_<suffix>``."""
-
-STATE_COLUMNS = ("x_m", "theta_rad", "x_dot_mps", "theta_dot_radps")
-"""Record columns of the canonical states, in STATES order."""
-
-NOZZLE_COLUMNS = ("nozzle_cmd_rad", "nozzle_setpoint_rad", "nozzle_angle_rad")
-
-REFERENCE_COLUMN = 1 + len(STATE_COLUMNS)
-"""Index of the reference column ``r_<unit>`` in the record (after t_s and the states)."""
-
-
 def columns(plant: Plant, law: StateFeedback) -> tuple[str, ...]:
-    """Return the record's column names for this plant and law (units in the names), qpos last."""
-    base = ("t_s", *STATE_COLUMNS, f"r_{REFERENCE_SUFFIX.get(law.reference_unit, 'unit')}",
-            "u_cmd_N", "u_applied_N", "saturated", "rate_limited", "xi",
-            "disturbance_cart_N", "disturbance_pendulum_N")
-    return base + (NOZZLE_COLUMNS if plant.drive == "nozzle" else ()) + qpos_columns(plant.model)
-
-
-def qpos_columns(model: mujoco.MjModel) -> tuple[str, ...]:
-    """Return a column name per qpos entry: ``qpos_<joint>`` (``qpos_<joint>_<i>`` for multi-entry joints).
-
-    Units as MuJoCo's qpos (m for slide joints, rad for hinges); a recorded run replays into
-    the model by setting them (its video, every joint included).
-    """
-    out = []
-    for j in range(model.njnt):
-        name = model.joint(j).name or f"joint{j}"
-        start = model.jnt_qposadr[j]
-        stop = model.jnt_qposadr[j + 1] if j + 1 < model.njnt else model.nq
-        out += [f"qpos_{name}"] if stop - start == 1 else [f"qpos_{name}_{i}" for i in range(stop - start)]
-    return tuple(out)
+    """Return the record's column names for this plant and law (invpend_mj.record)."""
+    return record.columns(plant.model, nozzle=plant.drive == "nozzle", reference_unit=law.reference_unit)
 
 
 @dataclass(frozen=True)
@@ -146,7 +113,7 @@ class RunResult:
     @property
     def reference(self) -> np.ndarray:
         """Return the reference r the law was given at each row, in the law's reference unit."""
-        return self.data[:, REFERENCE_COLUMN]
+        return self.data[:, record.REFERENCE_COLUMN]
 
 
 def control_steps(period: float | None, h: float) -> int:
@@ -371,9 +338,9 @@ class _Recorder:
         out = self.data[self.start:self.start + len(rows)]
         col = {name: out[:, i] for i, name in enumerate(self.names)}
         col["t_s"][:] = k * self.h
-        for i, name in enumerate(STATE_COLUMNS):
+        for i, name in enumerate(record.STATE_COLUMNS):
             col[name][:] = raw[:, i]
-        col[self.names[REFERENCE_COLUMN]][:] = self.r_control[k // self.nc]
+        col[self.names[record.REFERENCE_COLUMN]][:] = self.r_control[k // self.nc]
         u = raw[:, 4]
         col["u_cmd_N"][:], col["u_applied_N"][:], col["xi"][:] = u, raw[:, 5], raw[:, 6]
         lo, hi = self.plant.force_range

@@ -17,7 +17,7 @@ def test_bundled_model_compiles_with_header_names_and_cameras(name):
     path = bundled.model_path(name)
     text = path.read_text()
     header = text.split("-->")[0]
-    for word in ("Units", "Signs", "Integrator", ".txt"):  # DESIGN.md: what, source, units, signs
+    for word in ("Units", "Signs", "Integrator", ".txt"):  # docs/models.md: what, source, units, signs
         assert word in header, f"{name}: header lacks {word!r}"
     assert '<compiler angle="radian"' in text
     model = bundled.load_model(name)

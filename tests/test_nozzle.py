@@ -7,7 +7,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from invpend_mj import bundled
+from invpend_mj import bundled, mcaplog
+from invpend_mj.cli import main
 from invpend_mj.errors import ModelError
 from invpend_mj.params import DOC000_NOZZLE_LIMIT_RAD, DOC000_NOZZLE_RATE_RADPS, DOC000_NOZZLE_TF
 
@@ -92,7 +93,7 @@ def test_plugin_and_native_identical_under_euler():
 
 
 def test_ideal_nozzle_refuses_the_plugin():
-    with pytest.raises(ModelError, match="needs rate_limiter = 'native'"):
+    with pytest.raises(ModelError, match="--rate-limiter plugin needs the nozzle servo"):
         bundled.load_model("vectored_nozzle_aircraft", nozzle="ideal", rate_limiter="plugin")
 
 
@@ -116,3 +117,18 @@ def test_thrust_gives_lateral_force_T_sin_phi():
     x_dd, th_dd = np.linalg.solve(Mm, rhs)
     assert data.joint("slider").qacc[0] == pytest.approx(x_dd, rel=1e-6)
     assert data.joint("hinge").qacc[0] == pytest.approx(th_dd, rel=1e-6)
+
+
+def test_run_and_sweep_take_the_plugin_rate_limiter(tmp_path, capsys):
+    log = tmp_path / "p.mcap"
+    assert main(["run", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--step-N", "50932",
+                 "--duration-s", "2", "--rate-limiter", "plugin", "--quiet", "--mcap", str(log)]) == 0
+    meta = mcaplog.read_log(log).metadata["run"]
+    assert meta["rate_limiter"] == "plugin"
+    xml = mcaplog.read_log(log).attachments["vectored_nozzle_aircraft.xml"].decode()
+    assert 'plugin="mujoco.pid"' in xml  # the log replays the model it ran on
+    assert main(["sweep", "roa", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--rate-limiter", "plugin",
+                 "--limits", "nozzle_dynamics", "--resolution-deg", "1", "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["run", "cartpole_katupitiya", "--controller", "lqr", "--rate-limiter", "plugin", "--quiet"]) == 2
+    assert "pid actuator named 'nozzle'" in capsys.readouterr().err

@@ -13,7 +13,7 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from invpend_mj import mcaplog, render, scenario
+from invpend_mj import mcaplog, record, render, scenario
 from invpend_mj.bundled import BUNDLED
 from invpend_mj.plant import load_plant
 from invpend_mj.signals import Reference
@@ -104,7 +104,7 @@ def test_frames_from_a_log_equal_frames_from_the_run_pixel_for_pixel(tmp_path):
     times = render.frame_times(1.0, fps=10, speed=1.0)
     frames = {}
     for name, plant, columns in (("run", out.plant, run_columns),
-                                 ("log", render.plant_of_log(log), render.log_columns(log))):
+                                 ("log", render.plant_of_log(log), record.from_log(log))):
         track, _ = render.track_of(columns)
         s = render.sample_track(track, times)
         with render.FrameRenderer(plant, width=96, height=64) as r:

@@ -16,14 +16,15 @@ from conftest import run_cli
 from invpend_mj import units
 from invpend_mj.reproduce.claims import Claim, rounding
 
-REQUIRED = """seed000.K seed000.omega0_sq seed000.P seed000.D seed000.u_max_N seed000.theta_ss_deg seed000.t_r_s
-seed000.settling_2pct_s seed000.force_limit_respected seed000.roa_deg.no_limits seed000.roa_deg.position_limit
-seed000.roa_deg.position_rate_limit seed000.roa_deg.nozzle_dynamics seed001.H1 seed001.H2 seed001.H3 seed001.C
-seed001.table1.linear.peak_rad seed001.table1.linear.settling_s seed001.table1.linear.rise_s
-seed001.table1.nonlinear.peak_rad seed001.table1.nonlinear.settling_s seed001.table1.nonlinear.rise_s
-seed001.zero_input.settling_s seed001.zero_input.max_cart_ft seed002.K seed002.printed_K_poles
-seed002.reference_scale seed002.K_integral seed002.task2.theta_settling_s seed002.task2.cart_peak_m
-seed002.task3.cart_peak_m seed002.task3.cart_settling_s""".split()
+REQUIRED = """doc000.K doc000.omega0_sq doc000.P doc000.D doc000.u_max_N doc000.theta_ss_deg doc000.t_r_s
+doc000.settling_2pct_s doc000.force_limit_respected doc000.roa_deg.no_limits doc000.roa_deg.position_limit
+doc000.roa_deg.position_rate_limit doc000.roa_deg.nozzle_dynamics doc001.H1 doc001.H2 doc001.H3 doc001.C
+doc001.table1.linear.peak_rad doc001.table1.linear.settling_s doc001.table1.linear.rise_s
+doc001.table1.nonlinear.peak_rad doc001.table1.nonlinear.settling_s doc001.table1.nonlinear.rise_s
+doc001.zero_input.settling_s doc001.zero_input.max_cart_ft doc002.K doc002.printed_K_poles
+doc002.reference_scale doc002.K_integral doc002.task2.theta_settling_s doc002.task2.cart_peak_m
+doc002.task3.cart_peak_m doc002.task3.cart_settling_s doc000.rate_limiter_plugin.setpoint
+doc000.rate_limiter_plugin.angle""".split()
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +38,7 @@ def report(tmp_path_factory):
 
 def test_results_json_has_every_claim_in_the_schema(report):
     res = json.loads((report / "results.json").read_text())
-    assert res["schema"] == "invpend-mj/results/1"
+    assert res["schema"] == "invpend-mj/results/2"
     assert {"invpend_mj", "mujoco", "control", "numpy"} <= set(res["versions"])
     assert set(REQUIRED) <= set(res["claims"])
     for cid, c in res["claims"].items():
@@ -47,10 +48,17 @@ def test_results_json_has_every_claim_in_the_schema(report):
         assert c["source"].split()[0].endswith(".txt"), cid
     for name in ("report.md", "report.html"):
         text = (report / name).read_text()
-        assert "seed001.H2" in text and "misprint" in text
+        assert "doc001.H2" in text and "misprint" in text
     html = (report / "report.html").read_text()
     assert html.count("data:image/png;base64,") == len(list((report / "figures").glob("*.png"))) >= 12
     assert len(list((report / "logs").glob("*.mcap"))) >= 12 and not (report / "videos").exists()
+
+
+def test_the_plugin_rate_limiter_follows_the_native_one(report):
+    # fed the same commands: the same clamp and slew bit for bit, the angle within the O(h) bound of test_nozzle
+    claims = json.loads((report / "results.json").read_text())["claims"]
+    assert claims["doc000.rate_limiter_plugin.setpoint"]["mujoco"] == 0.0
+    assert 0 < claims["doc000.rate_limiter_plugin.angle"]["mujoco"] < 1e-3
 
 
 def thesis_gains(g: float) -> dict[str, float]:
@@ -73,12 +81,12 @@ def test_h2_verdict_follows_an_independent_solution_of_eq_36(report):
     res = json.loads((report / "results.json").read_text())["claims"]
     si, thesis_g = thesis_gains(units.G0), thesis_gains(32.174 * units.FOOT_M)  # g0, and the thesis's 32.174 ft/s^2
     for name in ("H1", "H2", "H3", "C"):
-        claim = res[f"seed001.{name}"]
+        claim = res[f"doc001.{name}"]
         assert claim["analytic"] == pytest.approx(si[name], rel=1e-9)
         printed, tol = claim["printed"], rounding(repr(claim["printed"]))
         off = all(abs(printed - gains[name]) > tol for gains in (si, thesis_g))
         assert claim["verdict"] == ("misprint" if off else "agrees"), name
-    assert res["seed001.H2"]["verdict"] == "misprint"  # 27.7789 vs 27.3603: 1.5 %
+    assert res["doc001.H2"]["verdict"] == "misprint"  # 27.7789 vs 27.3603: 1.5 %
 
 
 def test_printed_k_verdict_follows_independent_pole_placement(report):
@@ -88,12 +96,12 @@ def test_printed_k_verdict_follows_independent_pole_placement(report):
     wanted = np.array([-1.25 + 5j, -1.25 - 5j, -4.5396, -2.9748])
     K = place_poles(A, B, wanted).gain_matrix[0]
     res = json.loads((report / "results.json").read_text())["claims"]
-    np.testing.assert_allclose(res["seed002.K"]["analytic"], K, rtol=1e-6)
-    printed = np.array(res["seed002.K"]["printed"])
+    np.testing.assert_allclose(res["doc002.K"]["analytic"], K, rtol=1e-6)
+    printed = np.array(res["doc002.K"]["printed"])
     got = np.sort_complex(np.linalg.eigvals(A - B @ printed[None, :]))
     assert np.max(np.abs(got - np.sort_complex(wanted))) > 1.0  # the printed K does not place them
-    assert res["seed002.K"]["verdict"] == "misprint" and res["seed002.printed_K_poles"]["verdict"] == "misprint"
-    np.testing.assert_allclose([complex(*p) for p in res["seed002.printed_K_poles"]["analytic"]], got, rtol=1e-6)
+    assert res["doc002.K"]["verdict"] == "misprint" and res["doc002.printed_K_poles"]["verdict"] == "misprint"
+    np.testing.assert_allclose([complex(*p) for p in res["doc002.printed_K_poles"]["analytic"]], got, rtol=1e-6)
 
 
 def test_a_second_run_gives_identical_results(tmp_path):

@@ -1,13 +1,13 @@
 """``invpend reproduce``: every document's numbers, tables and figures, checked on MuJoCo.
 
-Writes into DIR (default ``./invpend-report``): ``results.json`` (DESIGN.md's schema),
+Writes into DIR (default ``./invpend-report``): ``results.json`` (docs/results.md),
 ``report.md`` and a self-contained ``report.html``, ``figures/*.png``, ``logs/*.mcap`` (one
 per scenario run) and ``videos/*.mp4`` (headline scenarios, unless ``--no-video``). The
 report is built in a temporary folder (beside a new DIR, inside an existing one) and moved into
 place when complete. DIR must be new, empty, or hold only an earlier report, which is replaced
 whole; a folder with anything else in it is refused and left untouched.
 
-One module per document (``seed000``, ``seed001``, ``seed002``): each runs its scenarios
+One module per document (``doc000``, ``doc001``, ``doc002``): each runs its scenarios
 through a :class:`Context` and adds its claims and figures.
 """
 
@@ -70,9 +70,9 @@ class Context:
 
 
 def results(ctx: Context) -> dict:
-    """Return results.json's content (DESIGN.md): schema, versions, claims by id."""
+    """Return results.json's content (docs/results.md): schema, versions, claims by id."""
     claims = {c.id: c.as_json() for doc in sorted(ctx.claims) for c in ctx.claims[doc]}
-    return {"schema": "invpend-mj/results/1", "versions": scenario.versions(), "claims": claims}
+    return {"schema": "invpend-mj/results/2", "versions": scenario.versions(), "claims": claims}
 
 
 REPORT_ENTRIES = {"results.json": None, "report.md": None, "report.html": None,
@@ -158,9 +158,9 @@ def reproduce(out: str | Path = "invpend-report", *, video: bool = True, quiet: 
     ``out`` is a new folder, an empty one, or one holding only an earlier report (replaced
     whole); any other folder is refused before anything runs, and nothing in it is touched.
     """
-    from . import report, seed000, seed001, seed002
+    from . import report, doc000, doc001, doc002
 
-    modules = {"000": seed000, "001": seed001, "002": seed002}
+    modules = {"000": doc000, "001": doc001, "002": doc002}
     if only is not None and only not in modules:
         raise InputError(f"--only {only}: expected one of {', '.join(modules)}")
     given = Path(out)

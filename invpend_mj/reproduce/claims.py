@@ -1,6 +1,6 @@
 """Claims: a document's printed number beside the value computed from the equations and the one measured on MuJoCo.
 
-A claim's verdict (DESIGN.md, results.json) is decided from the numbers, never typed in:
+A claim's verdict (docs/results.md) is decided from the numbers, never typed in:
 
 * ``not-printed``: the document prints no value.
 * ``agrees``: the printed value equals the reference value (``analytic``, or ``mujoco``

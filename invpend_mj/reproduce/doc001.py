@@ -54,7 +54,7 @@ def reproduce(ctx) -> None:
         if name == "H2":
             note += (f"; the printed value equals the exact H2 + 2K/m1 = {exact['H2'] + two_k_m1:.4f}: eq (36a)'s "
                      f"cart-friction term with its sign flipped")
-        c(id=f"seed001.{name}", quantity=f"feedback constant {name} of eqs (36a)-(36c) in the thesis's units "
+        c(id=f"doc001.{name}", quantity=f"feedback constant {name} of eqs (36a)-(36c) in the thesis's units "
           "(s/((s+5)(s^2+12s+100)), C = -m1 l)", unit=units_of[name], where="eqs (36a)-(36c), chapter VII",
           printed=repr(PRINTED_US[name]), analytic=exact[name], mujoco=on_mj[name], note=note)
     printed_law = law_from_gains(lin, *from_thesis_units(PRINTED_US))
@@ -69,7 +69,7 @@ def reproduce(ctx) -> None:
               for k, lw in (("exact", law), ("printed", printed_law))}
     figs = {k: {"linear": table_figures(t, linear[k]), "nonlinear": table_figures(t, runs[k].result["theta_rad"])}
             for k in runs}
-    for gains, prefix in (("exact", "seed001.table1"), ("printed", "seed001.table1_printed_gains")):
+    for gains, prefix in (("exact", "doc001.table1"), ("printed", "doc001.table1_printed_gains")):
         for model in ("linear", "nonlinear"):
             f, fl, fn = figs[gains][model], figs[gains]["linear"], figs[gains]["nonlinear"]
             for key, value_key, what in (("peak_rad", "peak_rad", "maximum peak of theta"),
@@ -103,10 +103,10 @@ def reproduce(ctx) -> None:
     z_lin = control.initial_response(law.closed_loop(lin), T=tz, X0=[0.0, 0.2, 0.0, 0.0])
     zl = {s: z_lin.outputs[lin.states.index(s)] for s in ("x", "theta", "x_dot")}
     settle = lambda th: response_figures(tz, th, step=False, unit="rad")["settling_time_s"]
-    c(id="seed001.zero_input.settling_s", quantity="zero-input response from theta0 = 0.2 rad: 2 % settling "
+    c(id="doc001.zero_input.settling_s", quantity="zero-input response from theta0 = 0.2 rad: 2 % settling "
       "time of theta (last |theta| > 0.02 x 0.2 rad)", unit="s", where="Figure 9", analytic=settle(zl["theta"]),
       mujoco=zero.summary["settling_time_s"])
-    c(id="seed001.zero_input.max_cart_ft", quantity="zero-input response from theta0 = 0.2 rad: largest |x| "
+    c(id="doc001.zero_input.max_cart_ft", quantity="zero-input response from theta0 = 0.2 rad: largest |x| "
       "of the cart", unit="ft", where="Figure 9", analytic=float(np.abs(zl["x"]).max()) / units.FOOT_M,
       mujoco=float(np.abs(zero.result["x_m"]).max()) / units.FOOT_M)
 
@@ -119,7 +119,7 @@ def reproduce(ctx) -> None:
             video=f"Doc 001 rig push test: {size} N s impulse on the {'bob' if target == 'pendulum' else 'cart'} at 0.5 s"
             if target == "pendulum" else None)
         s = pushes[target].summary
-        c(id=f"seed001.push_{target}.peak_rad", quantity=f"the rig's push test: largest |theta| after a {size} N s "
+        c(id=f"doc001.push_{target}.peak_rad", quantity=f"the rig's push test: largest |theta| after a {size} N s "
           f"impulse on the {'bob' if target == 'pendulum' else 'cart'} (over 10 ms at 0.5 s); recovered: "
           f"|theta| at {DURATION:g} s = {abs(pushes[target].result['theta_rad'][-1]):.2e} rad", unit="rad",
           where="chapter VII (the built rig)", analytic=float(np.abs(pushes[target].twin["theta"]).max()),

@@ -49,23 +49,23 @@ def reproduce(ctx) -> None:
     A, B = reorder(lin.A, lin.states, DOC_ORDER), reorder(lin.B, lin.states, DOC_ORDER)
     given = np.sort_complex(np.linalg.eigvals(A - B @ np.array(PRINTED_K)[None, :]))
     gives = ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" if abs(p.imag) > 1e-9 else f"{p.real:.4g}" for p in given)
-    c(id="seed002.K", quantity="state feedback K of Task 2 (b), u = -K x, in the document's order "
+    c(id="doc002.K", quantity="state feedback K of Task 2 (b), u = -K x, in the document's order "
       "(theta, theta_dot, x, x_dot), placing -1.25 +- 5j, -4.5396, -2.9748", unit="N per SI state unit",
       where="Task 2 (b), eq (2.18)", printed=[f"{k:g}" for k in PRINTED_K],
       analytic=reorder(task2.K, task2.states, DOC_ORDER), mujoco=reorder(task2_mj.K, task2_mj.states, DOC_ORDER),
       note=f"the printed K places {gives}")
     printed_order = [f"{p.real:g}{p.imag:+g}j" if p.imag else f"{p.real:g}"
                      for p in np.sort_complex(np.array([complex(s) for s in TASK2_PRINTED_POLES]))]
-    c(id="seed002.printed_K_poles", quantity="closed-loop poles that the printed K places (eig(A - B K)), "
+    c(id="doc002.printed_K_poles", quantity="closed-loop poles that the printed K places (eig(A - B K)), "
       "against the poles Task 2 (b) asks for", unit="1/s", where="Task 2 (b)", printed=printed_order,
       analytic=given.tolist(), note="printed: the requested poles, sorted; analytic: where the printed K puts them")
     scaled = design_law(MODEL, "pole-placement", {"setpoint_state": "x"})
     scaled_mj = design.design(MODEL, "pole-placement", plant="mujoco", setpoint_state="x")["law"]
-    c(id="seed002.reference_scale", quantity="reference scale K x_f + u_f of eq (2.26) for a cart set point",
+    c(id="doc002.reference_scale", quantity="reference scale K x_f + u_f of eq (2.26) for a cart set point",
       unit="N/m", where="eq (2.26)", analytic=scaled.k_r, mujoco=scaled_mj.k_r)
     task3 = design_law(MODEL, "pole-placement-integral", {})
     task3_mj = design.design(MODEL, "pole-placement-integral", plant="mujoco")["law"]
-    c(id="seed002.K_integral", quantity="Task 3 gains (k1..k4 in the document's order, then k_I) of "
+    c(id="doc002.K_integral", quantity="Task 3 gains (k1..k4 in the document's order, then k_I) of "
       "u = -K x + k_I xi, eqs (2.28), (2.37), placing -1.25 +- 5j, -4.5396 (double), -2.9748", unit="N per SI unit",
       where="Task 3 (b), eqs (2.34)-(2.38)",
       analytic=list(reorder(task3.K, task3.states, DOC_ORDER)) + [task3.k_i],
@@ -87,22 +87,22 @@ def reproduce(ctx) -> None:
     rl = {"pd": pd.law, "pid": pid.law}
     lin_rl = {k: _linear(law, lin, t) for k, law in rl.items()}
     reg = lambda y: response_figures(t, y, step=False, unit="rad")
-    c(id="seed002.task2.theta_settling_s", quantity="Task 2 (c): 2 % settling time of theta from theta0 = 2 deg "
+    c(id="doc002.task2.theta_settling_s", quantity="Task 2 (c): 2 % settling time of theta from theta0 = 2 deg "
       "(last |theta| > 0.02 x 2 deg)", unit="s", where="Task 2 (c)", analytic=reg(lin2["theta"])["settling_time_s"],
       mujoco=reg(t2.result["theta_rad"])["settling_time_s"])
-    c(id="seed002.task2.cart_peak_m", quantity="Task 2 (c): largest cart excursion x (signed) from theta0 = 2 deg",
+    c(id="doc002.task2.cart_peak_m", quantity="Task 2 (c): largest cart excursion x (signed) from theta0 = 2 deg",
       unit="m", where="Task 2 (c)", analytic=float(lin2["x"][np.argmax(np.abs(lin2["x"]))]),
       mujoco=float(t2.result["x_m"][np.argmax(np.abs(t2.result["x_m"]))]))
     step = lambda y: response_figures(t, y, step=True, unit="m")
-    c(id="seed002.task3.cart_peak_m", quantity="Task 3 (c): peak cart position for the 1.0 m set point from "
+    c(id="doc002.task3.cart_peak_m", quantity="Task 3 (c): peak cart position for the 1.0 m set point from "
       "theta0 = 2 deg", unit="m", where="Task 3 (c)", analytic=step(lin3["x"])["peak_m"], mujoco=t3.summary["peak_m"])
-    c(id="seed002.task3.cart_settling_s", quantity="Task 3 (c): 2 % settling time of the cart to 1.0 m (last "
+    c(id="doc002.task3.cart_settling_s", quantity="Task 3 (c): 2 % settling time of the cart to 1.0 m (last "
       "|x - x_final| > 0.02 |x_final|)", unit="s", where="Task 3 (c)", analytic=step(lin3["x"])["settling_time_s"],
       mujoco=t3.summary["settling_time_s"])
-    c(id="seed002.scaling.cart_settling_s", quantity="reference scaling (eq (2.26)) to a 1.0 m set point from "
+    c(id="doc002.scaling.cart_settling_s", quantity="reference scaling (eq (2.26)) to a 1.0 m set point from "
       "theta0 = 2 deg: 2 % settling time of the cart", unit="s", where="section 2.3.2",
       analytic=step(lin_sc["x"])["settling_time_s"], mujoco=sc.summary["settling_time_s"])
-    c(id="seed002.task1.pd_theta_settling_s", quantity="Task 1 (d): root-locus PD (zeta 0.7, omega_n 8 rad/s) from "
+    c(id="doc002.task1.pd_theta_settling_s", quantity="Task 1 (d): root-locus PD (zeta 0.7, omega_n 8 rad/s) from "
       "theta0 = 2 deg: 2 % settling time of theta", unit="s", where="Task 1 (c)-(d)",
       analytic=reg(lin_rl["pd"]["theta"])["settling_time_s"], mujoco=pd.summary["settling_time_s"])
     ctx.progress(0.7)

@@ -5,11 +5,13 @@ from __future__ import annotations
 import math
 
 import control
+import mujoco
 import numpy as np
 
 from .. import analytic, design, roa
 from ..controllers.pd_aircraft import PRINTED
 from ..metrics import response_figures
+from ..plant import load_plant
 from ..params import DOC000, DOC000_NOZZLE_LIMIT_RAD, DOC000_NOZZLE_RATE_RADPS, DOC000_THRUST_N
 from ..plots import plot_roa, time_panels
 from ..scenario import Scenario, design_law
@@ -21,6 +23,11 @@ DOC, SRC = "000", "000_d482e6076fd8546b.txt"
 MODEL = "vectored_nozzle_aircraft"
 U_STEP = float(PRINTED["u_max"])  # section 4: the largest lateral force, N, applied as the step
 DURATION = 10.0
+PLUGIN_STEP_S = 0.1
+"""When the rate limiter comparison steps U, s: after t = 0, where the plugin does not slew."""
+PLUGIN_ANGLE_BOUND_RAD = 1e-3
+"""Bound on the nozzle angle's plugin-vs-native difference at h = 1 ms (first order in h: the plugin's
+explicit kd against the native implicit kv), as tests/test_nozzle.py holds it."""
 
 
 def _theta_dot_row(lin: analytic.LinearModel) -> tuple[float, float]:
@@ -37,17 +44,17 @@ def reproduce(ctx) -> None:
     law = design_law(MODEL, "pd-aircraft", {})
     g, gm = law.gains, mj["law"].gains
     c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SRC} " + kw.pop("where"), **kw))
-    c(id="seed000.K", quantity="gain K of theta/U = K/(s^2 + omega0^2), eq (22) (= -l/I, eq (15))",
+    c(id="doc000.K", quantity="gain K of theta/U = K/(s^2 + omega0^2), eq (22) (= -l/I, eq (15))",
       unit="rad/(N s^2)", where="eq (22)", printed=repr(PRINTED["K"]), analytic=K_a, mujoco=K_m)
-    c(id="seed000.omega0_sq", quantity="omega0^2 of eq (22) (= -g m l/I, eq (15))", unit="1/s^2",
+    c(id="doc000.omega0_sq", quantity="omega0^2 of eq (22) (= -g m l/I, eq (15))", unit="1/s^2",
       where="eq (22)", printed=repr(PRINTED["omega0_sq"]), analytic=w0_a, mujoco=w0_m)
-    c(id="seed000.P", quantity="proportional gain P of eq (20), omega_z = 2 rad/s", unit="N/rad",
+    c(id="doc000.P", quantity="proportional gain P of eq (20), omega_z = 2 rad/s", unit="N/rad",
       where="eq (20), section 4", printed=repr(PRINTED["P"]), analytic=g["P_N_per_rad"], mujoco=gm["P_N_per_rad"])
-    c(id="seed000.D", quantity="derivative gain D of eq (20), omega_z = 2 rad/s", unit="N s/rad",
+    c(id="doc000.D", quantity="derivative gain D of eq (20), omega_z = 2 rad/s", unit="N s/rad",
       where="eq (20), section 4", printed=repr(PRINTED["D"]), analytic=g["D_Ns_per_rad"], mujoco=gm["D_Ns_per_rad"])
     cases = roa.case_plants(MODEL)
     limit_plant = cases["position_rate_limit"]
-    c(id="seed000.u_max_N", quantity="largest lateral force, T sin(20 deg) with T = 148916 N", unit="N",
+    c(id="doc000.u_max_N", quantity="largest lateral force, T sin(20 deg) with T = 148916 N", unit="N",
       where="section 4", printed=repr(PRINTED["u_max"]), analytic=DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD),
       mujoco=limit_plant.force_limit, note="mujoco: the model's thrust times the sine of its nozzle ctrlrange")
 
@@ -64,27 +71,43 @@ def reproduce(ctx) -> None:
     theta_lin = linear.outputs[lin.states.index("theta")]
     lin_fig = response_figures(t, theta_lin, step=True, unit="rad")
     theta_inf = g["theta_ss_rad_per_N"] * U_STEP
-    c(id="seed000.theta_ss_deg", quantity="theta(inf) for the step U = 50932 N, eq (21)", unit="deg",
+    c(id="doc000.theta_ss_deg", quantity="theta(inf) for the step U = 50932 N, eq (21)", unit="deg",
       where="eq (21), section 4", printed="9.35", atol=1 / 120 - 0.005, analytic=math.degrees(theta_inf),
       mujoco=math.degrees(paper.result["theta_rad"][-1]),
       note="printed as 9 deg 21 min without its sign: eq (21) gives -l U/(I omega_z^2) < 0 "
            f"({math.degrees(theta_inf):.4f} deg = -9 deg {60 * (abs(math.degrees(theta_inf)) - 9):.1f} min); "
            "the magnitude agrees. mujoco: theta at 10 s, the paper's setting (sin theta makes it larger)")
-    c(id="seed000.t_r_s", quantity="time of regulation of theta for the step (analytic and mujoco: 2 % settling time)",
+    c(id="doc000.t_r_s", quantity="time of regulation of theta for the step (analytic and mujoco: 2 % settling time)",
       unit="s", where="formula after eq (21), section 4", printed=repr(PRINTED["t_r"]), analytic=lin_fig["settling_time_s"],
       mujoco=paper.summary["settling_time_s"], atol=1e-3,
       excuse="the document's t_r = 7/omega_z is its own approximate formula; the double pole at -2 settles "
              "to 2 % at (1 + 2 t) exp(-2 t) = 0.02")
-    c(id="seed000.settling_2pct_s", quantity="2 % settling time of theta for the step: last time "
+    c(id="doc000.settling_2pct_s", quantity="2 % settling time of theta for the step: last time "
       "|theta - theta_inf| > 0.02 |theta_inf|", unit="s", where="Figure 4", analytic=lin_fig["settling_time_s"],
       mujoco=paper.summary["settling_time_s"])
     peak_lin = float(np.abs(linear.outputs[-1]).max())
-    c(id="seed000.force_limit_respected", quantity="largest |lateral force| in the step, against the 50932 N limit "
+    c(id="doc000.force_limit_respected", quantity="largest |lateral force| in the step, against the 50932 N limit "
       "(Figure 5: 'limited value has not been exceeded')", unit="N", where="Figure 5",
       analytic=peak_lin, mujoco=paper.summary["max_force_N"],
       note=f"limit {limit_plant.force_limit:.6g} N; MuJoCo respects it: "
            f"{paper.summary['max_force_N'] <= limit_plant.force_limit * (1 + 1e-3)} (within the nozzle "
            f"joint limit's softness, 1e-3); the linear loop asks exactly U = 50932 N at t = 0")
+
+    # the rate limiter's two forms fed the same nozzle commands (the closed loop's, U stepped after t = 0,
+    # since the plugin does not slew while t <= 0)
+    late = RunConfig(duration=3.0, reference=Reference(U_STEP, t0=PLUGIN_STEP_S))
+    commands = ctx.run(DOC, "000_step_rate_limiter", Scenario(MODEL, "pd-aircraft", config=late),
+                       with_twin=False).result["nozzle_cmd_rad"]
+    native, plugin = (_replay_nozzle(load_plant(MODEL, rate_limiter=form), commands) for form in ("native", "plugin"))
+    for i, (what, bound) in enumerate((("rate-limited nozzle setpoint (the actuator's act)", 0.0),
+                                       ("nozzle angle phi", PLUGIN_ANGLE_BOUND_RAD))):
+        diff = float(np.abs(plugin[i] - native[i]).max())
+        c(id=f"doc000.rate_limiter_plugin.{('setpoint', 'angle')[i]}", unit="rad",
+          quantity=f"largest |difference| of the {what}, the mujoco.pid plugin against MuJoCo's native pid element "
+                   f"(the models' default), fed the nozzle commands of the servo step U = 50932 N at "
+                   f"t = {PLUGIN_STEP_S:g} s", where="section 1 (nozzle limits and servo)", mujoco=diff,
+          note=f"within {bound:g} rad: {diff <= bound}. The same clamp and slew; the angles differ by O(h) "
+               "because the plugin's kd is explicit where the native kv is implicit (docs/models.md)")
 
     ctx.progress(0.35)
     along = roa.roa_along_theta(cases, law, resolution=math.radians(0.01))
@@ -95,7 +118,7 @@ def reproduce(ctx) -> None:
              "position_rate_limit": "+-20 deg and 60 deg/s (the paper's simulation)",
              "nozzle_dynamics": "+-20 deg, 60 deg/s and the 400/(s^2+40s+400) servo"}
     for case, value in along.roa.items():
-        c(id=f"seed000.roa_deg.{case}", quantity=f"largest theta0 (theta_dot0 = 0) brought back to |theta| <= 1 deg "
+        c(id=f"doc000.roa_deg.{case}", quantity=f"largest theta0 (theta_dot0 = 0) brought back to |theta| <= 1 deg "
           f"over the last second of 20 s, {names[case]}; resolution 0.01 deg", unit="deg",
           where="section 5 ('relatively small range of regulated angles')",
           analytic=math.degrees(bounds[case]) if case in bounds else None, mujoco=math.degrees(value),
@@ -104,6 +127,19 @@ def reproduce(ctx) -> None:
     ctx.progress(0.8)
     _figures(ctx, t, paper, servo, free, theta_lin, linear.outputs[-1], theta_inf, along, bounds,
              limit_plant.force_limit)
+
+
+def _replay_nozzle(plant, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Feed ``commands`` (rad, one per physics step) to the plant's nozzle; return its setpoint (act) and angle, rad."""
+    data = mujoco.MjData(plant.model)
+    plant.reset(data)
+    act, angle = np.empty(len(commands)), np.empty(len(commands))
+    iact = plant.model.actuator_actadr[plant.actuator]
+    for k, cmd in enumerate(commands):
+        data.ctrl[plant.actuator] = cmd
+        mujoco.mj_step(plant.model, data)
+        act[k], angle[k] = data.act[iact], data.qpos[plant.nozzle_qpos]
+    return act, angle
 
 
 def _figures(ctx, t, paper, servo, free, theta_lin, force_lin, theta_inf, along, bounds, force_limit) -> None:

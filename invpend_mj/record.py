@@ -1,0 +1,106 @@
+"""The record of a run: its columns (name, unit, meaning), the MCAP topics that carry them, its version.
+
+One row per physics step k, at t_k = k h: the state at t_k, the command in force over
+[t_k, t_k+1), the force the actuator applied in that step, and for the nozzle its command,
+rate-limited setpoint and angle at t_k. ``invpend_mj.simulate`` fills it, ``invpend_mj.mcaplog``
+writes and reads it, ``invpend_mj.render`` draws it; ``docs/records.md`` is this table (a test
+keeps the two in step). Units and signs: invpend_mj.conventions.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import mujoco
+
+SCHEMA = "invpend-mj/record/1"
+"""Version of the record's columns and topics, in every log's ``run`` metadata."""
+
+
+class Column(NamedTuple):
+    """One column of the record."""
+
+    name: str
+    unit: str
+    meaning: str
+    topic: str
+
+
+STATE = (
+    Column("t_s", "s", "simulation time of the row, k h", "/state"),
+    Column("x_m", "m", "cart (or carriage) position along the slide axis, qpos - ref", "/state"),
+    Column("theta_rad", "rad", "pendulum angle from upright, positive toward +x", "/state"),
+    Column("x_dot_mps", "m/s", "cart velocity", "/state"),
+    Column("theta_dot_radps", "rad/s", "pendulum angular velocity", "/state"),
+)
+REFERENCE = Column("r_<unit>", "the law's", "reference r given to the law, held over each control period "
+                   "(r_m, r_N, r_rad or r_per_s2 by the law's reference unit)", "/reference")
+CONTROL = (
+    Column("u_cmd_N", "N", "the law's force command along +x", "/control"),
+    Column("u_applied_N", "N", "force the actuator applied on the cart in the step (MuJoCo's qfrc_actuator)",
+           "/control"),
+    Column("saturated", "0/1", "1 where the command is outside the actuator's force range", "/control"),
+    Column("rate_limited", "0/1", "1 where the nozzle's setpoint is held back by its rate limit", "/control"),
+)
+INTEGRAL = Column("xi", "r's unit x s", "integral of the reference error the law integrates (0 if none)", "/reference")
+DISTURBANCE = (
+    Column("disturbance_cart_N", "N", "push on the cart along +x", "/disturbance"),
+    Column("disturbance_pendulum_N", "N", "push at the pendulum's centre of mass along +x", "/disturbance"),
+)
+NOZZLE = (
+    Column("nozzle_cmd_rad", "rad", "nozzle setpoint commanded, asin(Z/T) clipped to the limit", "/control"),
+    Column("nozzle_setpoint_rad", "rad", "rate-limited setpoint (the actuator's act)", "/control"),
+    Column("nozzle_angle_rad", "rad", "nozzle angle phi, positive pushing toward +x", "/control"),
+)
+QPOS = Column("qpos_<joint>", "m or rad", "MuJoCo's qpos of every joint (ref included), so that a log replays "
+              "into the model exactly; qpos_<joint>_<i> for a joint of several entries", "/qpos")
+
+STATE_COLUMNS = tuple(c.name for c in STATE[1:])
+"""The canonical states' columns, in STATES order."""
+NOZZLE_COLUMNS = tuple(c.name for c in NOZZLE)
+REFERENCE_SUFFIX = {"m": "m", "N": "N", "rad": "rad", "1/s^2": "per_s2"}
+"""A law's reference unit -> the suffix of its record column ``r_<suffix>``."""
+REFERENCE_COLUMN = len(STATE)
+"""Index of the reference column ``r_<unit>`` in the record (after t_s and the states)."""
+TABLE = (*STATE, REFERENCE, *CONTROL, INTEGRAL, *DISTURBANCE, *NOZZLE, QPOS)
+"""Every column, in record order (the nozzle's only on the aircraft)."""
+
+
+def reference_column(reference_unit: str) -> str:
+    """Return the reference column's name for a law's reference unit."""
+    return f"r_{REFERENCE_SUFFIX.get(reference_unit, 'unit')}"
+
+
+def qpos_columns(model: mujoco.MjModel) -> tuple[str, ...]:
+    """Return a column name per qpos entry: ``qpos_<joint>`` (``qpos_<joint>_<i>`` for multi-entry joints)."""
+    out = []
+    for j in range(model.njnt):
+        name = model.joint(j).name or f"joint{j}"
+        start = model.jnt_qposadr[j]
+        stop = model.jnt_qposadr[j + 1] if j + 1 < model.njnt else model.nq
+        out += [f"qpos_{name}"] if stop - start == 1 else [f"qpos_{name}_{i}" for i in range(stop - start)]
+    return tuple(out)
+
+
+def columns(model: mujoco.MjModel, *, nozzle: bool, reference_unit: str) -> tuple[str, ...]:
+    """Return the record's column names, in order, for a model (with a nozzle or not) and a law's reference unit."""
+    middle = (reference_column(reference_unit), *(c.name for c in CONTROL), INTEGRAL.name,
+              *(c.name for c in DISTURBANCE))
+    return ("t_s", *STATE_COLUMNS, *middle, *(NOZZLE_COLUMNS if nozzle else ()), *qpos_columns(model))
+
+
+def topics(model: mujoco.MjModel, *, nozzle: bool, reference_unit: str,
+           pushed: bool) -> dict[str, tuple[str, ...]]:
+    """Return the MCAP topics of a run's log and the columns each carries (``/disturbance`` only if ``pushed``)."""
+    out = {"/state": ("t_s", *STATE_COLUMNS),
+           "/control": (*(c.name for c in CONTROL), *(NOZZLE_COLUMNS if nozzle else ())),
+           "/reference": (reference_column(reference_unit), INTEGRAL.name)}
+    if pushed:
+        out["/disturbance"] = tuple(c.name for c in DISTURBANCE)
+    out["/qpos"] = qpos_columns(model)
+    return out
+
+
+def from_log(log) -> dict[str, object]:
+    """Return every field of every topic of a read log (``mcaplog.Log``) as one column dict (names are unique)."""
+    return {name: values for fields in log.topics.values() for name, values in fields.items()}
