@@ -68,7 +68,7 @@ def test_every_column_of_a_real_record_is_in_the_table():
 
 def test_no_file_cites_anything_outside_the_repository():
     tracked = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
-    outside = re.compile(r"DESIGN\.md|STYLE\.md|\.\./shared|/work/")
+    outside = re.compile(r"DESIGN\.md|STYLE\.md|\.\./shared|/w[o]rk/")  # spelt so as not to match itself
     for name in tracked:
         path = ROOT / name
         if path.suffix in (".py", ".md", ".xml", ".toml", ".txt", "") and path.is_file():
