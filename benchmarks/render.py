@@ -12,7 +12,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from invpend_mj import render, scenario
+from invpend_mj import scenario, video
+from invpend_mj.frames import FrameRenderer
 from invpend_mj.signals import Reference
 from invpend_mj.record import qpos_columns
 from invpend_mj.simulate import RunConfig
@@ -25,14 +26,14 @@ CASES = [("vectored_nozzle_aircraft", "pd-aircraft", RunConfig(duration=10.0, re
 def render_only(plant, columns, quality: str, frames: int | None = None) -> tuple[float, int]:
     """Draw the export's frames (same setup, qpos replay, overlay and pixel copy) without encoding; return (s, frames)."""
     t = time.perf_counter()
-    track, reference = render.track_of(columns)
-    times = render.frame_times(float(track["t_s"][-1]), fps=30.0, speed=1.0)[:frames]
-    s = render.sample_track(track, times)
+    track, reference = video.track_of(columns)
+    times = video.frame_times(float(track["t_s"][-1]), fps=30.0, speed=1.0)[:frames]
+    s = video.sample_track(track, times)
     qpos = [[s[c][i] for c in qpos_columns(plant.model)] for i in range(len(times))]
-    with render.FrameRenderer(plant, width=640, height=480, quality=quality) as r:
+    with FrameRenderer(plant, width=640, height=480, quality=quality) as r:
         for i in range(len(times)):
             r.set_qpos(qpos[i])
-            r.render(overlay=render.overlay_text(plant, s, i, None)).tobytes()
+            r.render(overlay=video.overlay_text(plant, s, i, None)).tobytes()
         return time.perf_counter() - t, len(times)
 
 
@@ -44,7 +45,7 @@ with tempfile.TemporaryDirectory() as tmp:
         exports, alones = [], []
         for _ in range(TRIALS):  # alternating trials; medians
             t = time.perf_counter()
-            render.write_mp4(out.plant, columns, Path(tmp) / f"{model}.mp4")
+            video.write_mp4(out.plant, columns, Path(tmp) / f"{model}.mp4")
             exports.append(time.perf_counter() - t)
             alone, n = render_only(out.plant, columns, "fast")
             alones.append(alone)

@@ -205,7 +205,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _check_outputs(args, "mcap", "json", "mp4")
     if args.mp4:  # every video option checked before the run, so a bad one leaves no log behind
         from .plant import load_plant
-        from .render import check_camera, check_rate, even_size, probe
+        from .frames import check_camera, probe
+        from .video import check_rate, even_size
 
         check_rate(args.fps, args.speed)
         even_size(args.width, args.height)
@@ -264,7 +265,7 @@ def _check_reference_unit(law, args: argparse.Namespace) -> None:
 
 def _render(plant, columns: dict, args: argparse.Namespace) -> None:
     from .progress import Progress
-    from .render import even_size, write_mp4
+    from .video import even_size, write_mp4
 
     width, height = even_size(args.width, args.height)
     if (width, height) != (args.width, args.height):
@@ -279,7 +280,7 @@ def _render(plant, columns: dict, args: argparse.Namespace) -> None:
 def _cmd_render(args: argparse.Namespace) -> int:
     from .mcaplog import read_log
     from .record import from_log
-    from .render import plant_of_log
+    from .video import plant_of_log
 
     _check_outputs(args, "mp4")
     log = read_log(args.log)

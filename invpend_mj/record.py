@@ -3,7 +3,7 @@
 One row per physics step k, at t_k = k h: the state at t_k, the command in force over
 [t_k, t_k+1), the force the actuator applied in that step, and for the nozzle its command,
 rate-limited setpoint and angle at t_k. ``invpend_mj.simulate`` fills it, ``invpend_mj.mcaplog``
-writes and reads it, ``invpend_mj.render`` draws it; ``docs/records.md`` is this table (a test
+writes and reads it, ``invpend_mj.video`` draws it; ``docs/records.md`` is this table (a test
 keeps the two in step). Units and signs: invpend_mj.conventions.
 """
 

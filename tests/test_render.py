@@ -10,10 +10,12 @@ import sys
 import textwrap
 
 import imageio_ffmpeg
+import mujoco
 import numpy as np
 import pytest
 
-from invpend_mj import mcaplog, record, render, scenario
+from invpend_mj import mcaplog, record, scenario, video
+from invpend_mj.frames import FrameRenderer
 from invpend_mj.bundled import BUNDLED
 from invpend_mj.plant import load_plant
 from invpend_mj.signals import Reference
@@ -22,10 +24,35 @@ from invpend_mj.simulate import RunConfig
 from conftest import run_cli
 
 
+def pose(r, plant, theta: float) -> None:
+    """Pose the renderer's model at the equilibrium with the pendulum at ``theta`` (rad)."""
+    qpos = plant.model.qpos0.copy() if plant.key is None else plant.model.key_qpos[plant.key].copy()
+    qpos[plant.qpos_theta] += plant.theta_sign * theta
+    r.set_qpos(qpos)
+
+
+def segmentation(r) -> np.ndarray:
+    """Return the (height x width) id of the geom a FrameRenderer sees at each pixel (-1: background), by
+    MuJoCo's segmentation rendering of its scene."""
+    flags = r._scene.flags
+    flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 1
+    try:
+        rgb = r.render().astype(np.int64)
+    finally:
+        flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 0
+    segid = rgb[..., 0] + (rgb[..., 1] << 8) + (rgb[..., 2] << 16) - 1
+    geoms = -np.ones(r._scene.ngeom + 1, dtype=np.int64)
+    for i in range(r._scene.ngeom):
+        g = r._scene.geoms[i]
+        if g.objtype == mujoco.mjtObj.mjOBJ_GEOM:
+            geoms[g.segid] = g.objid
+    return np.where(segid >= 0, geoms[np.clip(segid, 0, len(geoms) - 1)], -1)
+
+
 def pendulum_pixels(plant, r, theta):
     """Return the (rows, cols) of the pixels showing the pendulum's geoms at angle theta, x = 0."""
-    r.set_state(r.data.qpos[plant.qpos_x], theta, 0.0)
-    seg = r.segmentation()
+    pose(r, plant, theta)
+    seg = segmentation(r)
     pendulum = [g for g in range(plant.model.ngeom) if plant.model.geom_bodyid[g] == plant.pendulum_body]
     return np.nonzero(np.isin(seg, pendulum))
 
@@ -33,8 +60,8 @@ def pendulum_pixels(plant, r, theta):
 @pytest.mark.parametrize("model", list(BUNDLED))
 def test_frames_are_not_blank_and_the_pole_leans_where_theta_says(model):
     plant = load_plant(model)
-    with render.FrameRenderer(plant, width=160, height=120, camera="side") as r:
-        r.set_state(r.data.qpos[plant.qpos_x], 0.0, 0.0)
+    with FrameRenderer(plant, width=160, height=120, camera="side") as r:
+        pose(r, plant, 0.0)
         frame = r.render(overlay=("time", "0.00 s"))
         assert frame.shape == (120, 160, 3) and frame.std() > 10  # not one flat colour
         cols = {}
@@ -50,7 +77,7 @@ def test_frames_are_not_blank_and_the_pole_leans_where_theta_says(model):
 def test_a_size_beyond_the_offscreen_buffer_is_raised_not_refused():
     plant = load_plant("cartpole_katupitiya")
     assert plant.model.vis.global_.offwidth < 1400
-    with render.FrameRenderer(plant, width=1400, height=800) as r:
+    with FrameRenderer(plant, width=1400, height=800) as r:
         assert r.render().shape == (800, 1400, 3)
 
 
@@ -101,13 +128,13 @@ def test_frames_from_a_log_equal_frames_from_the_run_pixel_for_pixel(tmp_path):
     out = scenario.execute(sc, mcap_path=tmp_path / "a.mcap", with_twin=False)
     log = mcaplog.read_log(tmp_path / "a.mcap")
     run_columns = {c: out.result[c] for c in out.result.columns}
-    times = render.frame_times(1.0, fps=10, speed=1.0)
+    times = video.frame_times(1.0, fps=10, speed=1.0)
     frames = {}
     for name, plant, columns in (("run", out.plant, run_columns),
-                                 ("log", render.plant_of_log(log), record.from_log(log))):
-        track, _ = render.track_of(columns)
-        s = render.sample_track(track, times)
-        with render.FrameRenderer(plant, width=96, height=64) as r:
+                                 ("log", video.plant_of_log(log), record.from_log(log))):
+        track, _ = video.track_of(columns)
+        s = video.sample_track(track, times)
+        with FrameRenderer(plant, width=96, height=64) as r:
             frames[name] = []
             for i in range(len(times)):
                 r.set_qpos([s[c][i] for c in ("qpos_slider", "qpos_nozzle", "qpos_hinge")])
@@ -119,9 +146,9 @@ def test_frames_from_a_log_equal_frames_from_the_run_pixel_for_pixel(tmp_path):
 
 
 def test_frame_times_sample_simulation_time_exactly():
-    t = render.frame_times(10.0, fps=30.0, speed=1.0)
+    t = video.frame_times(10.0, fps=30.0, speed=1.0)
     assert len(t) == 300 and t[1] == pytest.approx(1 / 30) and t[-1] < 10.0
-    assert len(render.frame_times(10.0, fps=30.0, speed=2.0)) == 150
+    assert len(video.frame_times(10.0, fps=30.0, speed=2.0)) == 150
 
 
 def test_a_missing_gl_backend_is_one_line_and_exit_2(tmp_path):
@@ -157,8 +184,8 @@ def test_the_high_profile_keeps_mujocos_effects_and_looks_different():
     plant = load_plant("cartpole_katupitiya")
     frames = {}
     for quality in ("fast", "high"):
-        with render.FrameRenderer(plant, width=128, height=96, quality=quality) as r:
-            r.set_state(0.0, 0.2)
+        with FrameRenderer(plant, width=128, height=96, quality=quality) as r:
+            pose(r, plant, 0.2)
             frames[quality] = r.render().astype(int)
             assert r.model.vis.quality.offsamples == (0 if quality == "fast" else plant.model.vis.quality.offsamples)
     assert np.abs(frames["fast"] - frames["high"]).mean() > 0.5  # shadows and multisampling change pixels
@@ -172,8 +199,23 @@ def test_a_free_flight_video_replays_every_joint(tmp_path):
     z = out.result["qpos_z"]
     assert abs(z[-1] - z[0]) > 1e-3
     log = mcaplog.read_log(tmp_path / "f.mcap")
-    plant = render.plant_of_log(log)
-    with render.FrameRenderer(plant, width=64, height=48) as r:
+    plant = video.plant_of_log(log)
+    with FrameRenderer(plant, width=64, height=48) as r:
         r.set_qpos([log.topics["/qpos"][c][-1] for c in ("qpos_x", "qpos_z", "qpos_pitch", "qpos_nozzle")])
         body = plant.model.body("airframe").id  # slide joint z: its qpos is the offset from the body's place
         assert r.data.xpos[body][2] == pytest.approx(plant.model.body_pos[body][2] + z[-1], abs=1e-12)
+
+
+def test_a_frame_renderer_closes_twice_and_gives_fresh_frames():
+    plant = load_plant("cartpole_katupitiya")
+    r = FrameRenderer(plant, width=64, height=48)
+    pose(r, plant, 0.0)
+    first = r.render()
+    first[:] = 0  # a frame is the caller's: drawing the next one does not touch it, nor it the next
+    pose(r, plant, 0.3)
+    second = r.render()
+    assert second is not first and second.std() > 10 and not first.any()
+    r.close()
+    r.close()  # a second close does nothing
+    with FrameRenderer(plant, width=64, height=48) as again:  # the context is free again for a new one
+        assert again.render().shape == (48, 64, 3)

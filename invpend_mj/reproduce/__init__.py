@@ -52,7 +52,7 @@ class Context:
         outcome = scenario.execute(sc, mcap_path=path, with_twin=with_twin)
         self.logs.append(f"logs/{name}.mcap")
         if video is not None and self.video:
-            from ..render import write_mp4
+            from ..video import write_mp4
 
             columns = {c: outcome.result[c] for c in outcome.result.columns}
             write_mp4(outcome.plant, columns, self.out / "videos" / f"{name}.mp4")
@@ -166,7 +166,7 @@ def reproduce(out: str | Path = "invpend-report", *, video: bool = True, quiet: 
     given = Path(out)
     out = _target(given)
     if video:  # say now, not after the runs, that no video can be made
-        from ..render import RenderError, probe
+        from ..frames import RenderError, probe
 
         try:
             probe()

@@ -1,23 +1,15 @@
-"""Off-screen MP4 videos of recorded runs: MuJoCo's classic renderer on an EGL context, H.264 by imageio-ffmpeg.
+"""MP4 videos of recorded runs: frames drawn from the record (invpend_mj.frames), H.264 by imageio-ffmpeg.
 
 Frames are drawn from recorded states (a run's record or its MCAP log), never during the
 simulation: each frame sets the recorded qpos of every joint at its simulation time (linear
-interpolation between the 1 ms samples; flags from the sample in force) and calls
-``mj_forward``, so a video neither slows nor changes a run, and a log and the run it came
-from give the same pixels. On the frame: time, theta, the force (or nozzle angle and
-setpoint) and the reference, drawn with MuJoCo's own font (``mjr_overlay``); the aircraft's
-nozzle and plume turn orange while the nozzle is rate-limited and red while the command is
-saturated.
-
-GL backend: ``MUJOCO_GL``, egl unless the user chose one (invpend_mj.gl_backend); on a
-CPU-only machine that is Mesa's software EGL, with a GPU its EGL.
-Profiles: ``fast`` (default) turns off shadows, reflections and multisampling, about ten
-times faster on software GL; ``high`` keeps MuJoCo's full effects.
+interpolation between the 1 ms samples; flags from the sample in force), so a video neither
+slows nor changes a run, and a log and the run it came from give the same pixels. On the
+frame: time, theta, the force (or nozzle angle and setpoint) and the reference, drawn with
+MuJoCo's own font (``mjr_overlay``).
 """
 
 from __future__ import annotations
 
-import copy
 import math
 import os
 import signal
@@ -27,21 +19,15 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from . import gl_backend, record
+from . import record
 from .errors import InputError
 from .files import write_atomic
+from .frames import FrameRenderer
 from .plant import Plant
 
-QUALITIES = ("fast", "high")
-RATE_LIMITED_RGBA = (1.0, 0.55, 0.0, 1.0)
-SATURATED_RGBA = (0.9, 0.1, 0.1, 1.0)
 TRACK_COLUMNS = ("t_s", "x_m", "theta_rad", "u_applied_N", "saturated", "rate_limited",
                  "nozzle_angle_rad", "nozzle_setpoint_rad")
 """Record columns a video reads besides qpos (the nozzle ones only for the aircraft)."""
-
-
-class RenderError(InputError):
-    """The GL backend cannot render: the message says which backend and what to install or set."""
 
 
 def even_size(width: int, height: int) -> tuple[int, int]:
@@ -55,153 +41,8 @@ def even_size(width: int, height: int) -> tuple[int, int]:
     return width + width % 2, height + height % 2
 
 
-class FrameRenderer:
-    """Render frames of a plant's model from states, off-screen, in the thread that made it.
-
-    Parameters
-    ----------
-    plant
-        The plant whose model is drawn (its model is copied; the off-screen buffer is raised
-        to the frame size if it is smaller).
-    width, height
-        Frame size, pixels (even).
-    camera
-        Name of a camera of the model ("follow" tracks the cart or airframe).
-    quality
-        "fast" or "high" (module docstring).
-    """
-
-    def __init__(self, plant: Plant, *, width: int, height: int, camera: str = "follow", quality: str = "fast"):
-        if quality not in QUALITIES:
-            raise InputError(f"--quality {quality}: expected one of {', '.join(QUALITIES)}")
-        check_camera(plant.model, camera)
-        model = copy.copy(plant.model)
-        model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
-        model.vis.global_.offheight = max(model.vis.global_.offheight, height)
-        if quality == "fast":
-            model.vis.quality.offsamples = 0
-        self.plant, self.model, self.width, self.height = plant, model, width, height
-        self.data = mujoco.MjData(model)
-        plant.reset(self.data)
-        self._gl = _gl_context(width, height)
-        try:
-            self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
-        except mujoco.FatalError as exc:  # a context that was made but does not work (glfw without a display)
-            raise _backend_error(exc) from None
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
-        self._scene = mujoco.MjvScene(model, maxgeom=1000)
-        if quality == "fast":
-            self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
-            self._scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-        self._camera = mujoco.MjvCamera()
-        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self._camera.fixedcamid = model.camera(camera).id
-        self._option = mujoco.MjvOption()
-        self._viewport = mujoco.MjrRect(0, 0, width, height)
-        self._rgb = np.empty((height, width, 3), dtype=np.uint8)
-        nozzle_body = (model.jnt_bodyid[model.actuator_trnid[plant.actuator, 0]] if plant.drive == "nozzle" else -1)
-        self._nozzle_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == nozzle_body]
-        self._nozzle_rgba = model.geom_rgba[self._nozzle_geoms].copy()
-
-    def set_qpos(self, qpos: np.ndarray) -> None:
-        """Pose the model at a recorded (nq,) qpos."""
-        self.data.qpos[:] = qpos
-        mujoco.mj_forward(self.model, self.data)
-
-    def set_state(self, x: float, theta: float, nozzle_angle: float | None = None) -> None:
-        """Pose the model: cart position x (m, the slide joint's qpos), theta (rad), nozzle angle (rad)."""
-        p, q = self.plant, self.data.qpos
-        q[p.qpos_x] = x
-        q[p.qpos_theta] = p.theta_sign * theta
-        if nozzle_angle is not None and p.drive == "nozzle":
-            q[p.nozzle_qpos] = nozzle_angle
-        mujoco.mj_forward(self.model, self.data)
-
-    def render(self, *, overlay: tuple[str, str] = ("", ""), limit: str | None = None) -> np.ndarray:
-        """Return the (height x width x 3) uint8 frame of the current pose; ``limit`` "saturated" or
-        "rate_limited" colours the nozzle."""
-        rgba = {"saturated": SATURATED_RGBA, "rate_limited": RATE_LIMITED_RGBA}.get(limit)
-        self.model.geom_rgba[self._nozzle_geoms] = self._nozzle_rgba if rgba is None else rgba
-        mujoco.mjv_updateScene(self.model, self.data, self._option, None, self._camera,
-                               mujoco.mjtCatBit.mjCAT_ALL, self._scene)
-        mujoco.mjr_render(self._viewport, self._scene, self._context)
-        if overlay[0]:
-            mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_TOPLEFT,
-                               self._viewport, overlay[0], overlay[1], self._context)
-        mujoco.mjr_readPixels(self._rgb, None, self._viewport, self._context)
-        return np.flipud(self._rgb)
-
-    def segmentation(self) -> np.ndarray:
-        """Return the (height x width) id of the geom seen at each pixel (-1: background)."""
-        flags = self._scene.flags
-        flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 1
-        try:
-            rgb = self.render().astype(np.int64)
-        finally:
-            flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 0
-        segid = rgb[..., 0] + (rgb[..., 1] << 8) + (rgb[..., 2] << 16) - 1
-        geoms = -np.ones(self._scene.ngeom + 1, dtype=np.int64)
-        for i in range(self._scene.ngeom):
-            g = self._scene.geoms[i]
-            if g.objtype == mujoco.mjtObj.mjOBJ_GEOM:
-                geoms[g.segid] = g.objid
-        return np.where(segid >= 0, geoms[np.clip(segid, 0, len(geoms) - 1)], -1)
-
-    def close(self) -> None:
-        """Free the GL context."""
-        self._context.free()
-        self._gl.free()
-
-    def __enter__(self) -> "FrameRenderer":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-
-def _gl_context(width: int, height: int):
-    """Return a current GL context of the MUJOCO_GL backend, chosen here rather than by import order."""
-    import importlib
-    import warnings
-
-    backend = gl_backend.backend()
-    if gl_backend.unloadable() is not None:
-        raise RenderError(gl_backend.failure("cannot load its library", gl_backend.unloadable()))
-    try:
-        with warnings.catch_warnings():  # glfw warns before it fails; the error says it all
-            warnings.simplefilter("ignore")
-            module = importlib.import_module(f"mujoco.{backend}") if backend in ("egl", "osmesa", "glfw") else mujoco
-            gl = module.GLContext(width, height)
-            gl.make_current()
-        return gl
-    except Exception as exc:  # MuJoCo raises RuntimeError/FatalError/ImportError by backend
-        raise _backend_error(exc) from None
-
-
-def probe() -> None:
-    """Raise RenderError now if the GL backend cannot render (before a long run that would end in a video)."""
-    gl = _gl_context(16, 16)
-    try:
-        mujoco.MjrContext(mujoco.MjModel.from_xml_string("<mujoco/>"), mujoco.mjtFontScale.mjFONTSCALE_100).free()
-    except mujoco.FatalError as exc:
-        raise _backend_error(exc) from None
-    finally:
-        gl.free()
-
-
-def _backend_error(exc: BaseException) -> RenderError:
-    return RenderError(gl_backend.failure("cannot render off-screen", exc))
-
-
 MIN_FPS, MAX_FPS = 1.0, 240.0
 """Frame rates a video may have, frames/s (players handle these; 30 is the default)."""
-
-
-def check_camera(model: mujoco.MjModel, camera: str) -> None:
-    """Raise InputError unless the model has a camera named ``camera``."""
-    names = [model.camera(i).name for i in range(model.ncam)]
-    if camera not in names:
-        raise InputError(f"--camera {camera}: the model has no such camera (cameras: {', '.join(names) or 'none'})")
 
 
 def check_rate(fps: float, speed: float) -> None:
