@@ -4,8 +4,11 @@ Each simulation starts from its own initial state (and may run its own model var
 ``Batch.set_models``); every control period the law is evaluated for all simulations at once
 with the same operations, in the same order, as :func:`invpend_mj.simulate.run`
 (``simulate.law_force``, ``Plant.ctrl``), so a batched run equals the one-by-one runs bit for
-bit. A simulation that falls (|theta| within 1 deg of the hinge's range, looked for every
-``FALL_CHECK`` s) stops stepping.
+bit. Every ``FALL_CHECK`` s (and every step of the final window) the stop rules of single runs
+(``simulate.stop_reason``) are applied to each simulation: one that falls (|theta| within 1 deg
+of the hinge's range), turns non-finite, or that MuJoCo reset as unstable stops stepping and
+says so; MuJoCo's warning counters, which are not among ``mujoco.batch``'s bound fields, are
+read once at the end, and a simulation whose counters rose ends as "warning" too.
 No noise or pushes here: a batch sweeps initial states, models or gains.
 """
 
@@ -16,6 +19,7 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 from mujoco import batch
 
@@ -24,11 +28,11 @@ from .conventions import STATES
 from .errors import InputError
 from .plant import Plant, allocate
 from .signals import Reference
-from .simulate import control_steps, law_force, law_gains, physics_steps
+from .simulate import control_steps, law_force, law_gains, physics_steps, stop_reason
 
 
 FALL_CHECK = 0.01
-"""How often a batch looks for fallen simulations, s (a fall is timed to within this)."""
+"""How often a batch applies the stop rules, s (a stop is timed to within this)."""
 
 
 @dataclass
@@ -38,22 +42,27 @@ class BatchResult:
     Attributes
     ----------
     final : numpy.ndarray
-        (nsim x 4) state in STATES at the end (or when it fell).
-    fell : numpy.ndarray
-        (nsim,) bool: stopped because |theta| reached the fall limit.
-    fell_time : numpy.ndarray
-        (nsim,) time the fall was seen, s, within FALL_CHECK of it (nan if it did not fall).
+        (nsim x 4) state in STATES at the end (or when it stopped).
+    stop : numpy.ndarray
+        (nsim,) str: "finished", "fell", "non-finite" or "warning" (``simulate.stop_reason``).
+    stop_time : numpy.ndarray
+        (nsim,) time the stop was seen, s, within FALL_CHECK of it (nan if it finished).
     tail_max_abs_theta : numpy.ndarray
-        (nsim,) max |theta| over the last ``tail`` s of the run, rad (inf if it fell).
+        (nsim,) max |theta| over the last ``tail`` s of the run, rad (inf if it stopped).
     steps : int
         Physics steps per simulation.
     """
 
     final: np.ndarray
-    fell: np.ndarray
-    fell_time: np.ndarray
+    stop: np.ndarray
+    stop_time: np.ndarray
     tail_max_abs_theta: np.ndarray
     steps: int
+
+    @property
+    def fell(self) -> np.ndarray:
+        """(nsim,) bool: stopped because |theta| reached the fall limit."""
+        return self.stop == "fell"
 
 
 def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[StateFeedback], initial: np.ndarray, *,
@@ -120,7 +129,9 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
     r_control = reference(np.arange(n // nc + 1) * tc)
     xi = np.zeros(nsim)
     active = np.ones(nsim, dtype=bool)
-    fell_time = np.full(nsim, math.nan)
+    stop = np.full(nsim, "finished", dtype=object)
+    stop_time = np.full(nsim, math.nan)
+    sim_time = b.bind("time")
     tail_max = np.zeros(nsim)
     tail_start = n - round(tail / h)
     fall = p0.fall_limit
@@ -142,9 +153,12 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
         in_tail = k + 1 >= tail_start
         if in_tail or (k + 1) % check_every == 0:
             th_abs = np.abs(qpos[:, ith] - thr)
-            newly = active & ~(th_abs < fall)
+            reset = sim_time < (k + 0.5) * h
+            newly = active & (~(th_abs < fall) | reset)
             if newly.any():
-                fell_time[newly] = (k + 1) * h
+                for i in np.flatnonzero(newly):
+                    stop[i] = stop_reason(sgn * (qpos[i, ith] - thr), (k + 1) * h, fall, reset=bool(reset[i]))[0]
+                stop_time[newly] = (k + 1) * h
                 active &= ~newly
                 all_active = False
                 if not active.any():
@@ -153,8 +167,12 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
                 np.maximum(tail_max, th_abs, out=tail_max)
         if progress is not None and (k + 1) % 1000 == 0:
             progress((k + 1) / n)
-    fell = ~np.isnan(fell_time)
-    tail_max[fell] = math.inf
+    data = mujoco.MjData(model)  # MuJoCo's warning counters, looked at once at the end: those that rose stop it
+    for i in np.flatnonzero(stop == "finished"):
+        b.get_data(int(i), data)
+        if data.warning.number.any():
+            stop[i], stop_time[i] = "warning", n * h
+    tail_max[stop != "finished"] = math.inf
     final = np.column_stack(p0.states(qpos, qvel))
-    return BatchResult(final, fell, fell_time, tail_max, n)
+    return BatchResult(final, stop.astype(str), stop_time, tail_max, n)
 

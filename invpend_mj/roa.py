@@ -49,8 +49,9 @@ def case_plants(model: str = "vectored_nozzle_aircraft") -> dict[str, Plant]:
 
 
 def brought_back(result, tolerance: float = TOLERANCE) -> np.ndarray:
-    """Return which simulations of a BatchResult ended within ``tolerance`` rad over their last second."""
-    return ~result.fell & (result.tail_max_abs_theta <= tolerance)
+    """Return which simulations of a BatchResult ran to the end and stayed within ``tolerance`` rad over
+    their last second (one that fell, turned non-finite or was reset by MuJoCo is not brought back)."""
+    return (result.stop == "finished") & (result.tail_max_abs_theta <= tolerance)
 
 
 @dataclass

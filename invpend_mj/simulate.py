@@ -141,6 +141,26 @@ def physics_steps(duration: float, h: float) -> int:
     return n
 
 
+def stop_reason(theta: float, t: float, fall: float, *, reset: bool, warnings: str = "") -> tuple[str, str]:
+    """Return (stop, message) for a simulation at time ``t`` (s) with ``theta`` (rad), or ("finished", "").
+
+    The one set of stop rules of single and batched runs, in this order: a non-finite state
+    ("non-finite"), |theta| not below ``fall`` ("fell"), MuJoCo's reset of an unstable
+    simulation (its time went back; "warning"), another MuJoCo warning (``warnings``, its
+    counters as text; "warning").
+    """
+    if not math.isfinite(theta):
+        return "non-finite", f"non-finite state at t = {t:g} s"
+    if not abs(theta) < fall:
+        return "fell", (f"fell at t = {t:g} s: |theta| = {math.degrees(abs(theta)):.2f} deg past the limit "
+                        f"{math.degrees(fall):.2f} deg")
+    if reset:
+        return "warning", f"MuJoCo reset the simulation at t = {t:g} s: {warnings or 'unstable state'}"
+    if warnings:
+        return "warning", f"MuJoCo warning by t = {t:g} s: {warnings}"
+    return "finished", ""
+
+
 def initial_data(plant: Plant, model: mujoco.MjModel, initial: Mapping[str, float]) -> mujoco.MjData:
     """Return MjData at the plant's keyframe with the named initial state set."""
     unknown = set(initial) - set(STATES)
@@ -274,18 +294,11 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
                          else (x, th, xd, thd, u, qfrc.item(vx), xi_now)) + tuple(q))
             if k < n:
                 th_next = sgn * (qpos.item(ith) - thr)
-                if not abs(th_next) < fall:
-                    if not math.isfinite(th_next):
-                        stop, message = "non-finite", f"non-finite state at t = {(k + 1) * h:g} s"
-                    else:
-                        stop, message = "fell", (f"fell at t = {(k + 1) * h:g} s: |theta| = "
-                                                 f"{math.degrees(abs(th_next)):.2f} deg past the limit "
-                                                 f"{math.degrees(fall):.2f} deg")
-                elif data.time < (k + 0.5) * h:
-                    stop, message = "warning", (f"MuJoCo reset the simulation at t = {(k + 1) * h:g} s: "
-                                                f"{_warnings(data) or 'unstable state'}")
-                elif k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any():
-                    stop, message = "warning", f"MuJoCo warning by t = {(k + 1) * h:g} s: {_warnings(data)}"
+                reset = data.time < (k + 0.5) * h
+                warn = k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any()
+                if reset or warn or not abs(th_next) < fall:
+                    stop, message = stop_reason(th_next, (k + 1) * h, fall, reset=reset,
+                                                warnings=_warnings(data) if reset or warn else "")
             flush = stop != "finished" or (k + 1) % block == 0 or k == n
             if flush or len(rows) >= CHUNK:
                 with interrupts.deferred():  # a signal lands between blocks, never inside one

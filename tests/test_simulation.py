@@ -237,3 +237,16 @@ def test_a_run_refuses_less_than_a_step_and_a_record_no_memory_holds():
         simulate.run(plant, law, RunConfig(duration=1e-4))
     with pytest.raises(InputError, match="GiB, more than half this machine's"):  # 1e12 steps: ~200 TB
         simulate.run(plant, law, RunConfig(duration=1e9))
+
+
+def test_a_batch_stops_as_a_single_run_does_and_a_reset_is_not_brought_back():
+    # x_dot0 = 1e15 m/s: MuJoCo finds a huge qvel and resets the simulation to its initial state,
+    # which then looks perfectly balanced; a single run stops on it, and so must a batch
+    law = scenario.design_law("cartpole_katupitiya", "pole-placement", {})
+    plant = load_plant("cartpole_katupitiya")
+    X0 = np.array([[0.0, 0.0, 1e15, 0.0], [0.0, 1.5, 0.0, 0.0], [0.0, 0.02, 0.0, 0.0]])
+    got = batch.run_batch(plant, law, X0, duration=6.0)
+    alone = [simulate.run(plant, law, RunConfig(duration=6.0, initial=dict(zip(("x", "theta", "x_dot", "theta_dot"), x0))))
+             for x0 in X0]
+    assert list(got.stop) == [r.stop for r in alone] == ["warning", "fell", "finished"]
+    assert list(roa.brought_back(got)) == [False, False, True]
