@@ -186,3 +186,29 @@ def format_design(report: dict) -> str:
                  f"{report['peak_force_N']:.4g} N (actuator limit "
                  f"{'unknown' if report['force_limit_N'] is None else format(report['force_limit_N'], '.5g') + ' N'})")
     return "\n".join(lines)
+
+
+def warnings(report: dict) -> list[str]:
+    """Return what a user should hear of a design report: an unstable closed loop (its right-half-plane
+    poles), a peak force from theta0 beyond the actuator's limit."""
+    out = []
+    poles = np.asarray(report["law"].poles, dtype=complex)
+    unstable = poles[poles.real > 1e-9 * max(1.0, np.abs(poles).max())]
+    if unstable.size:
+        out.append(f"the closed loop is unstable: poles {np.array2string(unstable, precision=4)} in the right half-plane")
+    limit = report["force_limit_N"]
+    if limit is not None and report["peak_force_N"] > limit:
+        out.append(f"from theta0 = {math.degrees(report['theta0_rad']):g} deg the linear design asks for "
+                   f"{report['peak_force_N']:.4g} N, more than the actuator's {limit:.4g} N")
+    return out
+
+
+def draw_root_locus(report: dict, path) -> None:
+    """Write the root locus PNG of a root-locus design's model, with doc 002 Task 1's PD and PID poles marked."""
+    from .controllers import root_locus_pd, root_locus_pid
+    from .controllers.root_locus import plot_root_locus
+    from .files import write_atomic
+
+    lin = report["design_model"]
+    laws = [root_locus_pd(lin), root_locus_pid(lin)]
+    write_atomic(path, lambda tmp: plot_root_locus(lin, laws, tmp))

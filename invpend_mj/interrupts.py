@@ -33,6 +33,15 @@ def exit_status(exc: KeyboardInterrupt) -> int:
     return 128 + int(signal_of(exc))
 
 
+def describe(exc: KeyboardInterrupt) -> str:
+    """Return the one line that says where an interruption left the work (its signal, a run's time, a kept log)."""
+    how = f"interrupted ({signal_of(exc).name})"
+    if hasattr(exc, "sim_time"):
+        how += f" at t = {exc.sim_time:g} s"
+    partial = getattr(exc, "partial", None)
+    return f"{how}; partial log kept as {partial}" if partial else f"{how}; no partial file left"
+
+
 @contextlib.contextmanager
 def handled() -> Iterator[None]:
     """Raise KeyboardInterrupt (with ``signum``) on SIGINT and SIGTERM inside the block (main thread only)."""

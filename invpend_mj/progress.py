@@ -48,3 +48,15 @@ def end_line() -> None:
     """End the line of any bar still drawn (work that stopped part-way)."""
     for bar in list(_drawn):
         bar.close()
+
+
+def stages(subject: str, *, quiet: bool = False):
+    """Return ``bar(label)``: a fresh Progress "LABEL SUBJECT" for each stage of a work, ending the one before."""
+    current: list[Progress] = []
+
+    def bar(label: str) -> Progress:
+        for old in current:
+            old.close()
+        current[:] = [Progress(f"{label} {subject}", quiet=quiet)]
+        return current[0]
+    return bar

@@ -29,6 +29,7 @@ import numpy as np
 
 from .batch import run_batch
 from .controllers import StateFeedback
+from .errors import InputError
 from .plant import Plant, load_plant
 
 CASES = {
@@ -118,3 +119,91 @@ def roa_map(plant: Plant, law: StateFeedback, theta0: np.ndarray, theta_dot0: np
     # (theta0, theta_dot0) -> (-theta0, -theta_dot0): index reversal on a grid symmetric about 0
     ok[mirror] = ok[::-1, ::-1][mirror]
     return RoaMap(np.asarray(theta0), np.asarray(theta_dot0), ok)
+
+
+MAX_MAP = 1001
+"""Largest map side: 1001 x 1001 is about 2 h of 20 s runs on 2 cores (101 x 101: 75 s)."""
+MIN_RESOLUTION_DEG, MAX_RESOLUTION_DEG = 1e-6, 10.0
+"""Resolution along theta0: finer than 1e-6 deg is past the float resolution of the brackets' ends;
+coarser than 10 deg says nothing of a range of at most 89 deg."""
+MAP_SPAN = (1.6, 2.6)
+"""A map spans +-1.6 x the largest theta0 brought back, and +-2.6 x that in deg/s of theta_dot0."""
+CRITERION = "not fallen and |theta| <= 1 deg over the last 1 s"
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A region-of-attraction sweep (``invpend sweep roa``): per case the largest theta0 brought back, deg,
+    the brackets of every refinement level, deg, and whether the successes were contiguous; and a map."""
+
+    model: str
+    controller: str
+    duration_s: float
+    resolution_deg: float
+    roa_deg: dict[str, float]
+    brackets_deg: dict[str, list[list[float]]]
+    contiguous: dict[str, bool]
+    map_case: str | None = None
+    map: RoaMap | None = None
+
+    def to_json(self) -> dict:
+        """Return the sweep as ``--json`` writes it (degrees, the map's points brought back as 0/1)."""
+        out = {"model": self.model, "controller": self.controller, "criterion": CRITERION,
+               "duration_s": self.duration_s, "resolution_deg": self.resolution_deg, "roa_deg": self.roa_deg,
+               "brackets_deg": self.brackets_deg, "contiguous": self.contiguous}
+        if self.map is not None:
+            out["map"] = {"case": self.map_case, "theta0_deg": np.degrees(self.map.theta0),
+                          "theta_dot0_degps": np.degrees(self.map.theta_dot0),
+                          "brought_back": self.map.ok.astype(int), "fraction": float(self.map.ok.mean())}
+        return out
+
+
+def sweep_plants(model: str, limits: str | None, rate_limiter: str = "native") -> dict[str, Plant]:
+    """Return the plants a sweep runs: doc 000's limit cases (``limits``: comma-separated, default all) for a
+    nozzle model, the model with its force limit for a cart."""
+    if load_plant(model, rate_limiter=rate_limiter).drive != "nozzle":
+        if limits:
+            raise InputError("--limits applies to the nozzle aircraft; a cart model keeps its force limit")
+        return {"force_limit": load_plant(model)}
+    cases = limits.split(",") if limits else list(CASES)
+    unknown = [c for c in cases if c not in CASES]
+    if unknown:
+        raise InputError(f"--limits {limits}: unknown case {unknown[0]!r} (cases: {', '.join(CASES)})")
+    return {c: load_plant(model, **CASES[c], rate_limiter=rate_limiter) for c in cases}
+
+
+def check_sweep(*, resolution_deg: float, duration: float, map_points: int | None) -> None:
+    """Raise InputError unless a sweep's resolution, duration and map size are in range."""
+    if not (math.isfinite(resolution_deg) and MIN_RESOLUTION_DEG <= resolution_deg <= MAX_RESOLUTION_DEG):
+        raise InputError(f"--resolution-deg {resolution_deg:g}: expected {MIN_RESOLUTION_DEG:g} to "
+                         f"{MAX_RESOLUTION_DEG:g} deg")
+    if not (math.isfinite(duration) and duration > 1.0):
+        raise InputError(f"--duration-s {duration:g}: expected more than the criterion's last 1 s")
+    if map_points is not None and not 2 <= map_points <= MAX_MAP:
+        raise InputError(f"--map {map_points}: expected a grid of 2 to {MAX_MAP} points a side")
+
+
+def sweep(model: str, plants: dict[str, Plant], law: StateFeedback, *, resolution_deg: float = 0.01,
+          duration: float = DURATION, map_points: int | None = None, map_case: str | None = None,
+          progress: Callable[[str], Callable[[float], None]] | None = None) -> Sweep:
+    """Run a sweep: the largest theta0 per case (:func:`roa_along_theta`), and a ``map_points``-square map of
+    ``map_case`` (default the third case, the paper's setting for the aircraft) if asked.
+
+    ``progress(label)`` returns the progress callback of each stage.
+    """
+    check_sweep(resolution_deg=resolution_deg, duration=duration, map_points=map_points)
+    case = list(plants)[min(2, len(plants) - 1)] if map_case is None else map_case
+    if map_points is not None and case not in plants:
+        raise InputError(f"--map-case {case}: not among the swept cases ({', '.join(plants)})")
+    along = roa_along_theta(plants, law, resolution=math.radians(resolution_deg), duration=duration,
+                            progress=progress("roa") if progress else None)
+    roa_deg = {c: math.degrees(v) for c, v in along.roa.items()}
+    grid = None
+    if map_points is not None:
+        reach = max(roa_deg.values())
+        th = np.radians(np.linspace(-MAP_SPAN[0] * reach, MAP_SPAN[0] * reach, map_points))
+        w = np.radians(np.linspace(-MAP_SPAN[1] * reach, MAP_SPAN[1] * reach, map_points))
+        grid = roa_map(plants[case], law, th, w, duration=duration, progress=progress(f"map {case}") if progress else None)
+    return Sweep(model, law.name, duration, resolution_deg, roa_deg,
+                 {c: [[math.degrees(a), math.degrees(b)] for a, b in br] for c, br in along.brackets.items()},
+                 along.contiguous, case if grid is not None else None, grid)

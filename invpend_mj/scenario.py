@@ -79,6 +79,22 @@ def design_law(model: str, controller: str, options: dict) -> StateFeedback:
     return design.design(target, controller, plant=plant, **options)["law"]
 
 
+def check_reference(law: StateFeedback, *, setpoint_m: float | None, step: float | None) -> str | None:
+    """Refuse a cart set point for a law whose reference is not a position, and a step (``--step-N``) for one
+    whose reference is; return what a step of another unit than N means (doc 001's r in 1/s^2), or None."""
+    if setpoint_m is not None and step is not None:
+        raise InputError("--setpoint-m and --step-N: give one reference, not both")
+    if setpoint_m is not None and law.reference_unit != "m":
+        raise InputError(f"--setpoint-m: {law.name} takes its reference in {law.reference_unit}, not a cart "
+                         f"position; give a step of it with --step-N")
+    if step is not None and law.reference_unit == "m":
+        raise InputError(f"--step-N: {law.name} takes a cart set point in m; use --setpoint-m")
+    if step is not None and law.reference_unit != "N":
+        return f"{law.name}'s reference r is in {law.reference_unit}: --step-N {step:g} steps r by {step:g} " \
+               f"{law.reference_unit}"
+    return None
+
+
 def linear_plant(plant: Plant) -> tuple[analytic.LinearModel, dict[str, np.ndarray]] | None:
     """Return the MuJoCo linearisation of a cart-pendulum plant and its push columns (None if free-flying)."""
     if plant.source in FREE_FLIGHT_JOINTS:

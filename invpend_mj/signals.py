@@ -12,6 +12,7 @@ import numpy as np
 
 from .conventions import STATES
 from .errors import InputError
+from .options import pairs
 
 IMPULSE_WIDTH = 0.01
 """Duration over which an impulse's force is spread, s (a short push, as the 1973 rig's)."""
@@ -101,20 +102,10 @@ def parse_disturbance(text: str) -> Disturbance:
 
 def parse_noise(text: str) -> Noise:
     """Parse ``STATE=STD,...`` (e.g. "theta=0.001,x=0.0005"), std in the state's SI unit, each state once."""
-    std: dict[str, float] = {}
-    for item in text.split(","):
-        name, eq, value = item.partition("=")
-        name = name.strip()
-        try:
-            number = float(value)
-        except ValueError:
-            number = math.nan
-        if not eq or name not in STATES:
-            raise InputError(f"--noise {text!r}: expected STATE=STD pairs like theta=0.001,x=0.0005 "
-                             f"(states: {', '.join(STATES)})")
-        if name in std:
-            raise InputError(f"--noise {text!r}: {name} is given twice")
-        if not (math.isfinite(number) and 0 <= number <= MAX_NOISE):
-            raise InputError(f"--noise {text!r}: std of {name} must be finite, >= 0 and <= {MAX_NOISE:g}, got {value}")
-        std[name] = number
+    std = pairs("--noise", text, example="theta=0.001,x=0.0005")
+    for name, value in std.items():
+        if name not in STATES:
+            raise InputError(f"--noise {text!r}: unknown state {name!r} (states: {', '.join(STATES)})")
+        if value > MAX_NOISE:
+            raise InputError(f"--noise {text!r}: std of {name} {value:g} is past {MAX_NOISE:g}")
     return Noise(std)

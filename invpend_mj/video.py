@@ -22,7 +22,7 @@ import numpy as np
 from . import record
 from .errors import InputError
 from .files import write_atomic
-from .frames import FrameRenderer
+from .frames import FrameRenderer, check_camera, probe
 from .plant import Plant
 
 TRACK_COLUMNS = ("t_s", "x_m", "theta_rad", "u_applied_N", "saturated", "rate_limited",
@@ -226,3 +226,11 @@ def plant_of_log(log, source: str | Path = "log") -> Plant:
     except Exception as exc:
         raise InputError(f"{source}: the attached MJCF does not compile: {' '.join(str(exc).split())}") from None
     return plant_from_model(model, run["model"], xml.decode())
+
+
+def check_options(plant: Plant, *, fps: float, speed: float, width: int, height: int, camera: str) -> None:
+    """Raise InputError (or RenderError) now, before a run, if a video of it could not be made with these options."""
+    check_rate(fps, speed)
+    even_size(width, height)
+    check_camera(plant.model, camera)
+    probe()

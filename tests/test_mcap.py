@@ -97,7 +97,7 @@ def test_bad_input_gives_one_line_exit_2_and_no_file(tmp_path):
         (["--controller", "nope"], "--controller"),
         (["--controller", "lqr", "--theta0-deg", "95"], "initial angle 95 deg"),
         (["--controller", "lqr", "--control-period-s", "0.0015"], "whole multiple of the physics timestep 0.001 s"),
-        (["--controller", "lqr", "--duration-s", "inf"], "--duration-s inf"),
+        (["--controller", "lqr", "--duration-s", "inf"], "--duration-s: inf: expected a finite number"),
         (["--controller", "lqr", "--noise", "theta=nan"], "--noise"),
         (["--controller", "lqr", "--disturbance", "kick:cart:1:1"], "--disturbance"),
         (["--controller", "lqr", "--disturbance", "impulse:cart:1:20"], "not before the run ends at 10 s"),

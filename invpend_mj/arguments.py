@@ -1,0 +1,159 @@
+"""The command line's grammar: every ``invpend`` command, its options, their defaults and help (docs/cli.md).
+
+Each command's parser sets ``command`` (``"run"``, ``"sweep roa"``, ...) for invpend_mj.cli to run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+
+from . import __version__
+from .errors import InputError
+
+
+def number(text: str) -> float:
+    """Return an option's number, or refuse one that is not finite (nan, inf) or not a number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text}: expected a finite number")
+    return value
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line and exit status 2, and which takes a value
+    that starts with a minus and a digit (``--poles -1,-2``, ``--poles -1+2j,...``) as a value."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d")  # argparse's hook; no option starts so
+
+    def error(self, message: str) -> None:  # noqa: D401 - argparse's hook
+        raise InputError(f"{self.prog}: {message} (see --help)")
+
+
+def _add_video_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--camera", default="follow", help="model camera (default follow: tracks the cart or airframe)")
+    p.add_argument("--width", type=int, default=640, help="frame width, pixels (default 640; rounded up to even)")
+    p.add_argument("--height", type=int, default=480, help="frame height, pixels (default 480; rounded up to even)")
+    p.add_argument("--fps", type=number, default=30.0, help="video frames per second (default 30)")
+    p.add_argument("--speed", type=number, default=1.0, help="simulated seconds per video second (default 1)")
+    p.add_argument("--quality", default="fast", choices=["fast", "high"],
+                   help="fast (default: no shadows, reflections, multisampling) or high (MuJoCo's full effects)")
+
+
+def _add_model_and_controller(p: argparse.ArgumentParser) -> None:
+    from .controllers import DESIGNS
+
+    p.add_argument("model", help="bundled model name or path to an MJCF file")
+    p.add_argument("--controller", required=True, choices=list(DESIGNS), metavar="NAME",
+                   help="one of: " + ", ".join(DESIGNS))
+
+
+def _add_design_options(p: argparse.ArgumentParser) -> None:
+    """Add the design options shared by ``design`` and ``run``."""
+    p.add_argument("--poles", help="pole-placement poles, comma-separated (1/s), e.g. -1.25+5j,-1.25-5j,-4.5396,-2.9748")
+    p.add_argument("--reference-scaling", action="store_true", help="pole-placement: scale r by eq (2.26) for a cart set point")
+    p.add_argument("--omega-z", type=number, help="pd-aircraft: desired natural frequency, rad/s (default 2)")
+    p.add_argument("--z", type=number, help="three-state: real pole -z, 1/s (default 5)")
+    p.add_argument("--omega-n", type=number, help="three-state / root-locus: natural frequency, rad/s")
+    p.add_argument("--xi", type=number, help="three-state: damping ratio (default 0.6)")
+    p.add_argument("--q", help="lqr state weights, e.g. x=1,theta=10,x_dot=0.1,theta_dot=0.1")
+    p.add_argument("--r", type=number, help="lqr input weight, 1/N^2 (default 0.01)")
+
+
+def _add_rate_limiter(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--rate-limiter", default="native", choices=["native", "plugin"],
+                   help="aircraft nozzle rate limit: MuJoCo's native pid element (default) or the mujoco.pid "
+                        "plugin (docs/models.md says why native is the default)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the argument parser of every ``invpend`` command."""
+    parser = Parser(prog="invpend", description="Inverted-pendulum documents as MuJoCo simulations.")
+    parser.add_argument("--version", action="version", version=f"invpend-mj {__version__}")
+    sub = parser.add_subparsers(dest="verb", required=True, parser_class=Parser)
+
+    p = sub.add_parser("models", help="list the bundled models, one line each")
+    p.set_defaults(command="models")
+
+    p = sub.add_parser("validate", help="parameters and analytic vs MuJoCo linearisation of a model")
+    p.add_argument("model", help="bundled model name (invpend models) or path to an MJCF file")
+    p.add_argument("--slider", metavar="J", help="name of the cart's slide joint (default: the only one)")
+    p.add_argument("--hinge", metavar="J", help="name of the pendulum's hinge joint (default: the only one)")
+    p.add_argument("--json", metavar="FILE", help="also write the report as JSON")
+    p.set_defaults(command="validate")
+
+    p = sub.add_parser("design", help="gains of a document's design on a model, with its closed-loop poles")
+    _add_model_and_controller(p)
+    p.add_argument("--plant", default="analytic", choices=["analytic", "mujoco"],
+                   help="design model: the document's analytic one (default) or the MJCF's linearisation")
+    p.add_argument("--slider", metavar="J", help="the cart's slide joint")
+    p.add_argument("--hinge", metavar="J", help="the pendulum's hinge joint")
+    _add_design_options(p)
+    p.add_argument("--theta0-deg", type=number, default=2.0, help="initial angle for the force check, deg (default 2)")
+    p.add_argument("--json", metavar="FILE", help="also write the report as JSON")
+    p.add_argument("--png", metavar="FILE", help="root-locus designs: write the root locus PNG")
+    p.set_defaults(command="design")
+
+    p = sub.add_parser("run", help="one headless closed-loop run on MuJoCo and its summary")
+    _add_model_and_controller(p)
+    _add_design_options(p)
+    p.add_argument("--theta0-deg", type=number, default=0.0, help="initial angle, deg (default 0)")
+    p.add_argument("--x0-m", type=number, default=0.0, help="initial cart position, m (default 0)")
+    p.add_argument("--setpoint-m", type=number, help="step of the cart set point, m, at t = 0")
+    p.add_argument("--step-N", type=number, help="step of the reference at t = 0: the force U, N, for pd-aircraft; "
+                                                "r in the law's own unit for the others (doc 001's 1/s^2, a PD's rad)")
+    p.add_argument("--duration-s", type=number, default=10.0, help="simulated time, s (default 10)")
+    p.add_argument("--dt-s", type=number, help="physics timestep, s (default: the model's)")
+    p.add_argument("--control-period-s", type=number, help="law sampling period, s, a multiple of the timestep")
+    p.add_argument("--disturbance", action="append", default=[], metavar="KIND:TARGET:SIZE:TIME",
+                   help="a push: impulse (N s) or step (N) on cart or pendulum at TIME s; repeatable")
+    p.add_argument("--noise", metavar="STATE=STD,...", help="measurement noise std per state, SI units")
+    p.add_argument("--seed", type=int, default=0, help="noise seed, >= 0 (default 0)")
+    p.add_argument("--nozzle", default="servo", choices=["servo", "ideal"], help="aircraft nozzle: servo (default) or ideal")
+    p.add_argument("--limits", default="position_rate", choices=["position_rate", "position", "none"],
+                   help="aircraft nozzle limits (default position_rate: +-20 deg, 60 deg/s)")
+    _add_rate_limiter(p)
+    p.add_argument("--mcap", metavar="FILE", help="write the run's MCAP log")
+    p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
+    p.add_argument("--mp4", metavar="FILE", help="render the run to an MP4 video (from its record)")
+    _add_video_options(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(command="run")
+
+    p = sub.add_parser("render", help="MP4 video of a recorded run (an MCAP log)")
+    p.add_argument("log", help="MCAP log of invpend run --mcap (or the .part of a killed run)")
+    p.add_argument("--mp4", metavar="FILE", required=True, help="output video")
+    _add_video_options(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(command="render")
+
+    p = sub.add_parser("reproduce", help="every document's numbers, tables and figures, checked on MuJoCo")
+    p.add_argument("--out", default="invpend-report", metavar="DIR", help="report folder (default ./invpend-report)")
+    p.add_argument("--no-video", action="store_true", help="skip the MP4 videos")
+    p.add_argument("--only", choices=["000", "001", "002"], help="reproduce one document")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(command="reproduce")
+
+    p = sub.add_parser("sweep", help="batched runs on mujoco.batch")
+    sweeps = p.add_subparsers(dest="sweep", required=True, parser_class=Parser)
+    p = sweeps.add_parser("roa", help="region of attraction along theta0 (and a (theta0, theta_dot0) map)")
+    _add_model_and_controller(p)
+    _add_design_options(p)
+    p.add_argument("--limits", help="aircraft: comma-separated cases (default all: no_limits, position_limit, "
+                                    "position_rate_limit, nozzle_dynamics)")
+    _add_rate_limiter(p)
+    p.add_argument("--resolution-deg", type=number, default=0.01, help="resolution along theta0, deg (default 0.01)")
+    p.add_argument("--duration-s", type=number, default=20.0, help="run length, s (default 20)")
+    p.add_argument("--map", type=int, metavar="N", help="also classify an N x N (theta0, theta_dot0) grid")
+    p.add_argument("--map-case", help="case of the map (default position_rate_limit)")
+    p.add_argument("--json", metavar="FILE", help="write the result as JSON")
+    p.add_argument("--png", metavar="FILE", help="plot the result as PNG")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(command="sweep roa")
+    return parser
