@@ -133,6 +133,15 @@ class Plant:
         """Return the actuator control for force ``u`` (N along +x; float or array): :func:`allocate`."""
         return allocate(u, self.drive, self.force_per_ctrl, self.thrust, self.nozzle_limit)
 
+    def allocation(self):
+        """Return ctrl(u) for one float u at a time (a run's loop): the numbers of :meth:`ctrl`, with a
+        scratch array of its own for the nozzle's arcsin."""
+        if self.drive == "force":
+            per_ctrl = self.force_per_ctrl
+            return lambda u: u / per_ctrl
+        thrust, limit, scratch = self.thrust, self.nozzle_limit, np.empty(1)
+        return lambda u: nozzle_setpoint(u, thrust, limit, scratch)
+
     def reset(self, data: mujoco.MjData) -> None:
         """Reset ``data`` to the equilibrium every run starts from (the keyframe, else qpos0)."""
         if self.key is None:
@@ -141,18 +150,21 @@ class Plant:
             mujoco.mj_resetDataKeyframe(self.model, data, self.key)
 
 
-def nozzle_setpoint(Z, thrust, limit):
+def nozzle_setpoint(Z, thrust, limit, scratch: np.ndarray | None = None):
     """Return the nozzle angle setpoint phi = asin(Z/T), rad, clipped to +-limit (doc 000 eq (5)).
 
     Z: lateral force, N, along +x (a float or an array); T: thrust, N (a float or an array of
     the same shape). The engine enforces the rate limit (models/vectored_nozzle_aircraft.xml);
     |Z| >= T sin(limit) saturates. A float goes through a 1-element array: numpy's array arcsin
     can differ from its scalar one in the last bit, and batched runs (arrays) must equal
-    one-by-one runs bit for bit.
+    one-by-one runs bit for bit; ``scratch`` is that array, reused by a caller that allocates often
+    (a run's loop, :meth:`Plant.allocation`).
     """
     if isinstance(Z, (int, float)):  # min/max select exactly as np.clip does
-        phi = float(np.arcsin(np.array([min(max(float(Z) / thrust, -1.0), 1.0)]))[0])
-        return min(max(phi, -limit), limit)
+        one = np.empty(1) if scratch is None else scratch
+        one[0] = min(max(float(Z) / thrust, -1.0), 1.0)
+        np.arcsin(one, out=one)
+        return min(max(one.item(0), -limit), limit)
     return np.clip(np.arcsin(np.clip(np.asarray(Z, dtype=float) / thrust, -1.0, 1.0)), -limit, limit)
 
 

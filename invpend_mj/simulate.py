@@ -252,7 +252,7 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     nozzle = plant.drive == "nozzle"
     iact = int(model.actuator_actadr[ia]) if nozzle and model.actuator_actnum[ia] else -1
     inoz = plant.nozzle_qpos if nozzle else 0
-    allocate = plant.ctrl
+    allocate = plant.allocation()
     fall = plant.fall_limit
     push_cart, push_pend = push["cart"], push["pendulum"]
     step, forward = mujoco.mj_step, mujoco.mj_forward
