@@ -83,7 +83,7 @@ def _umask() -> int:
 def temporary_beside(path: Path, *, folder: bool = False, hidden: bool = True) -> Path:
     """Create an empty temporary file (or folder) beside ``path``, unique to this writer, with the
     permissions a plain ``open`` (or ``mkdir``) would give it under the user's umask (not mkstemp's
-    private 0600). Named ``.NAME.XXXXXXXX.part``, or ``NAME.XXXXXXXX.part`` if not ``hidden``."""
+    private 0600). Named ``.NAME.<random>.part``, or ``NAME.<random>.part`` if not ``hidden``."""
     make = tempfile.mkdtemp if folder else tempfile.mkstemp
     prefix = f".{path.name}." if hidden else f"{path.name}."
     made = make(prefix=prefix, suffix=".part", dir=path.parent if str(path.parent) else ".")

@@ -12,7 +12,7 @@ physics step). Records follow the MCAP specification: one chunk per flush (every
 ``close`` writes the summary (schemas, channels, statistics, chunk, attachment and metadata
 indexes), the summary offsets and the footer.
 
-The writer writes ``FILE.XXXXXXXX.part`` (a name unique to the writer, beside the file a
+The writer writes ``FILE.<random>.part`` (a name unique to the writer, beside the file a
 symbolic link points to) and renames it to ``FILE`` when closed, so concurrent runs to one path
 leave the last complete log; a run killed part-way leaves its ``.part`` holding every chunk
 flushed so far, which :func:`read_log` reads without its summary. Interrupted by SIGINT or
@@ -70,7 +70,7 @@ class McapWriter:
     Parameters
     ----------
     path
-        Output file; written as ``path.XXXXXXXX.part`` and renamed by :meth:`close`
+        Output file; written as ``path.<random>.part`` and renamed by :meth:`close`
         (in place, without a ``.part``, if it is not a regular file).
     columns
         Names of the columns of the blocks given to :meth:`write`; must include "t_s".

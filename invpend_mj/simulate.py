@@ -39,6 +39,7 @@ WARNING_CHECK = 10
 CHUNK = 4096
 """Rows the loop gathers as Python tuples before they go into the record's array (bounds their memory)."""
 
+
 def columns(plant: Plant, law: StateFeedback) -> tuple[str, ...]:
     """Return the record's column names for this plant and law (invpend_mj.record)."""
     return record.columns(plant.model, nozzle=plant.drive == "nozzle", reference_unit=law.reference_unit)

@@ -66,7 +66,7 @@ def test_a_killed_run_keeps_every_flushed_second(tmp_path):
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60
-        parts = []  # the run's own FILE.XXXXXXXX.part
+        parts = []  # the run's own FILE.<random>.part
         while time.monotonic() < deadline and (not parts or parts[0].stat().st_size < 1_000_000):
             parts = list(tmp_path.glob("long.mcap.*.part"))
             time.sleep(0.01)
