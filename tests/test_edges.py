@@ -98,15 +98,16 @@ def test_a_read_only_folder_names_the_target_not_a_temporary(tmp_path):
 
 
 def test_a_runs_memory_is_what_its_check_estimates(tmp_path):
-    # 5e5 steps at h = 2 us: the record is 5e5 x 21 float64 = 84 MB; the check promises that
-    # bound (with its input arrays), so the process may not grow much past it
-    def peak_rss_mb(duration: str) -> float:
+    # At h = 2 us, 0.5 s and 1 s are 2.5e5 and 5e5 rows of 15 columns; the memory check counts
+    # (15 + 6) float64 a row (the record and its per-step inputs). The peak grows by that between the
+    # two runs, not by the record plus a Python tuple per row (the old loop's flush block: ~600 B a row).
+    def peak_rss_bytes(duration: str) -> float:
         proc = subprocess.Popen([sys.executable, "-m", "invpend_mj", "run", CART, "--controller", "lqr", "--quiet",
                                  "--dt-s", "2e-6", "--duration-s", duration], cwd=tmp_path,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         _, status, usage = os.wait4(proc.pid, 0)
         proc.returncode = os.waitstatus_to_exitcode(status)
         assert proc.returncode == 0
-        return usage.ru_maxrss / 1024
-    grown = peak_rss_mb("1") - peak_rss_mb("0.01")
-    assert grown < 84 * 1.6, grown
+        return usage.ru_maxrss * 1024.0
+    per_row = (peak_rss_bytes("1") - peak_rss_bytes("0.5")) / 2.5e5
+    assert per_row < 1.25 * (15 + 6) * 8, per_row
