@@ -6,7 +6,8 @@ several geoms or bodies), damping and armature: everything is read from the comp
 at qpos0 through MuJoCo's own kinematics (``mj_kinematics``, ``mj_comPos``). Units, signs:
 invpend_mj.conventions.
 
-What changes the answer is honoured or refused by name (README "Reliability"):
+What changes the answer is honoured or refused by name (docs/reliability.md; the actuators'
+part is invpend_mj.actuators):
 
 * joint ``ref``: qpos0 is the upright equilibrium, and x = qpos - ref, theta = sign (qpos - ref)
   (MuJoCo's kinematics use qpos - ref); ``springref`` acts only through a stiffness, which is refused;
@@ -22,13 +23,14 @@ What changes the answer is honoured or refused by name (README "Reliability"):
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from .actuators import slide_actuator
 from .errors import ModelError
+from .names import ACTUATOR, JOINT, label, quoted
 from .params import PlantParams
 
 _TOL = 1e-9
@@ -82,21 +84,6 @@ class CartPole:
     force_range: tuple[float, float] | None
 
 
-_KIND = {mujoco.mjtObj.mjOBJ_JOINT: "joint", mujoco.mjtObj.mjOBJ_ACTUATOR: "actuator"}
-_JOINT, _ACTUATOR = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_ACTUATOR
-
-
-def label(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
-    """Return an element's name, or "joint #i" / "actuator #i" for an unnamed one."""
-    return mujoco.mj_id2name(model, obj, i) or f"{_KIND[obj]} #{i}"
-
-
-def quoted(model: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
-    """Return "joint 'hinge'" for a named element, "joint #1" for an unnamed one (for messages)."""
-    name = mujoco.mj_id2name(model, obj, i)
-    return f"{_KIND[obj]} '{name}'" if name else f"{_KIND[obj]} #{i}"
-
-
 def _subtree(model: mujoco.MjModel, body: int) -> list[int]:
     """Return the ids of ``body`` and all its descendants."""
     out = [body]
@@ -108,8 +95,8 @@ def _subtree(model: mujoco.MjModel, body: int) -> list[int]:
 
 def _pick(model, kind: str, ids: list[int], requested: str | None, flag: str, source: str) -> int:
     """Return the joint of ``ids`` named ``requested`` (a name, or "#i" / "joint #i"), or the only one."""
-    names = [label(model, _JOINT, j) for j in ids]
-    all_joints = ", ".join(label(model, _JOINT, j) for j in range(model.njnt)) or "none"
+    names = [label(model, JOINT, j) for j in ids]
+    all_joints = ", ".join(label(model, JOINT, j) for j in range(model.njnt)) or "none"
     if requested is not None:
         for j, n in zip(ids, names):
             if requested in (n, f"#{j}", f"joint #{j}"):
@@ -157,7 +144,7 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
     if hinge is None:
         hinges = [j for j in hinges if _arm(model, data, j)[1] > _TOL]
     jh = _pick(model, "hinge", hinges, hinge, "--hinge", source)
-    s_name, h_name = quoted(model, _JOINT, js), quoted(model, _JOINT, jh)
+    s_name, h_name = quoted(model, JOINT, js), quoted(model, JOINT, jh)
     pole_body = model.jnt_bodyid[jh]
 
     gravity = model.opt.gravity
@@ -185,7 +172,7 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
         in_pole = model.jnt_bodyid[j] in pole and j != jh
         if on_chain or in_pole:
             where = "inside the pendulum" if in_pole else "between the world and the pendulum"
-            raise ModelError(f"{source}: {quoted(model, _JOINT, j)} {where}: only the slide "
+            raise ModelError(f"{source}: {quoted(model, JOINT, j)} {where}: only the slide "
                              f"{s_name} and the hinge {h_name} may move the pendulum")
     for j in (js, jh):
         _check_joint(model, j, source)
@@ -216,15 +203,15 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
                          g=float(np.linalg.norm(gravity)),
                          c=float(model.dof_damping[model.jnt_dofadr[jh]]))
     theta_sign = float(np.sign(np.cross(a_h, up) @ a_s))
-    actuator, per_ctrl, force_range = _slide_actuator(model, data, js, jh, source)
-    return CartPole(source, label(model, _JOINT, js), label(model, _JOINT, jh), int(js), int(jh), theta_sign,
+    actuator, per_ctrl, force_range = slide_actuator(model, data, js, jh, source)
+    return CartPole(source, label(model, JOINT, js), label(model, JOINT, jh), int(js), int(jh), theta_sign,
                     float(model.qpos0[model.jnt_qposadr[js]]), float(model.qpos0[model.jnt_qposadr[jh]]), params,
-                    None if actuator is None else label(model, _ACTUATOR, actuator), actuator, per_ctrl, force_range)
+                    None if actuator is None else label(model, ACTUATOR, actuator), actuator, per_ctrl, force_range)
 
 
 def _check_joint(model: mujoco.MjModel, j: int, source: str) -> None:
     """Refuse what the analytic model of a joint does not have: a spring, dry friction, a range off qpos0."""
-    name, dof = quoted(model, _JOINT, j), model.jnt_dofadr[j]
+    name, dof = quoted(model, JOINT, j), model.jnt_dofadr[j]
     if model.jnt_stiffness[j] != 0:
         raise ModelError(f"{source}: {name} has stiffness {model.jnt_stiffness[j]:g}; springs (and their "
                          f"springref) are not part of the cart-pendulum model")
@@ -249,85 +236,3 @@ def _arm(model: mujoco.MjModel, data: mujoco.MjData, hinge: int) -> tuple[np.nda
     return r_perp, float(np.linalg.norm(r_perp))
 
 
-def actuator_kind(model: mujoco.MjModel, i: int) -> str | None:
-    """Return None for a force actuator (fixed gain, no bias, no dynamics), else what it is, in words."""
-    gain, bias, dyn = model.actuator_gaintype[i], model.actuator_biastype[i], model.actuator_dyntype[i]
-    G, B, D = mujoco.mjtGain, mujoco.mjtBias, mujoco.mjtDyn
-    if gain == G.mjGAIN_FIXED and bias == B.mjBIAS_NONE and dyn == D.mjDYN_NONE:
-        return None
-    if gain == G.mjGAIN_PID:
-        return "a pid actuator (a servo on the joint's position)"
-    if gain == G.mjGAIN_MUSCLE or bias == B.mjBIAS_MUSCLE:
-        return "a muscle"
-    kp, kv = -model.actuator_biasprm[i, 1], -model.actuator_biasprm[i, 2]
-    if dyn == D.mjDYN_INTEGRATOR and bias == B.mjBIAS_AFFINE:
-        return "an intvelocity actuator (a servo on the integral of its command)"
-    if gain == G.mjGAIN_AFFINE and bias == B.mjBIAS_NONE and dyn == D.mjDYN_NONE:
-        return "a damper (a force -kv qvel ctrl)"
-    if dyn in (D.mjDYN_FILTER, D.mjDYN_FILTEREXACT):
-        return "a filter actuator (dyntype filter: its force lags its command)"
-    if dyn != D.mjDYN_NONE:
-        return f"an actuator with dynamics (dyntype {D(dyn).name.removeprefix('mjDYN_').lower()})"
-    if bias == B.mjBIAS_AFFINE and gain == G.mjGAIN_FIXED and model.actuator_biasprm[i, 0] == 0:
-        if kp != 0 and kv == 0:
-            return f"a position actuator (a servo force kp (ctrl - qpos), kp = {kp:g})"
-        if kp == 0 and kv != 0:
-            return f"a velocity actuator (a servo force kv (ctrl - qvel), kv = {kv:g})"
-    return "a biased general actuator (gain, bias or dynamics beyond a fixed gain)"
-
-
-def _moments(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    """Return the (nu x nv) actuator moment matrix at qpos0."""
-    mujoco.mj_forward(model, data)
-    dense = np.zeros((model.nu, model.nv))
-    if model.nu:
-        mujoco.mju_sparse2dense(dense, data.actuator_moment, data.moment_rownnz, data.moment_rowadr,
-                                data.moment_colind)
-    return dense
-
-
-def _slide_actuator(model: mujoco.MjModel, data: mujoco.MjData, slide: int, hinge: int, source: str):
-    """Return (id, N per ctrl, force range) of the one force actuator on the slide (None, None, None if none).
-
-    Refuses, by name, an actuator that is not a force actuator and whose force reaches the
-    slide or the hinge (it would change the dynamics the analytic model describes).
-    """
-    dofs = [model.jnt_dofadr[slide], model.jnt_dofadr[hinge]]
-    moments = _moments(model, data)
-    for i in range(model.nu):
-        kind = actuator_kind(model, i)
-        if kind is not None and np.any(moments[i, dofs] != 0):
-            on = "the slide" if moments[i, dofs[0]] != 0 else "the hinge"
-            raise ModelError(f"{source}: {quoted(model, _ACTUATOR, i)} on {on} is {kind}; only force actuators "
-                             f"are modelled on the cart-pendulum (<motor>, or <general> with a fixed gain, no "
-                             f"bias and no dynamics)")
-    found = [i for i in range(model.nu)
-             if model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT and model.actuator_trnid[i, 0] == slide]
-    if len(found) > 1:
-        raise ModelError(f"{source}: {len(found)} actuators drive the slide "
-                         f"({', '.join(label(model, _ACTUATOR, i) for i in found)}); a closed-loop run needs one")
-    if not found:
-        return None, None, None
-    i = found[0]
-    gear = float(model.actuator_gear[i, 0])
-    per_ctrl = float(model.actuator_gainprm[i, 0] * gear)
-    lo, hi = -math.inf, math.inf
-    if model.actuator_ctrllimited[i]:
-        lo, hi = _tighter((lo, hi), per_ctrl * model.actuator_ctrlrange[i])
-    if model.actuator_forcelimited[i]:
-        lo, hi = _tighter((lo, hi), gear * model.actuator_forcerange[i])
-    if model.jnt_actfrclimited[slide]:
-        lo, hi = _tighter((lo, hi), model.jnt_actfrcrange[slide])
-    if per_ctrl == 0:
-        raise ModelError(f"{source}: {quoted(model, _ACTUATOR, i)} has gain x gear = 0: its control puts no "
-                         f"force on the cart")
-    if not lo < 0 < hi:
-        raise ModelError(f"{source}: {quoted(model, _ACTUATOR, i)} can put only [{lo:g}, {hi:g}] N on the cart: "
-                         f"balancing needs force both ways about the upright's 0 N")
-    force_range = None if (lo, hi) == (-math.inf, math.inf) else (float(lo), float(hi))
-    return i, per_ctrl, force_range
-
-
-def _tighter(current: tuple[float, float], ends) -> tuple[float, float]:
-    a, b = sorted(float(v) for v in ends)
-    return max(current[0], a), min(current[1], b)

@@ -22,7 +22,8 @@ import numpy as np
 
 from .analytic import LinearModel
 from .conventions import INPUT, STATES
-from .extract import CartPole, label
+from .extract import CartPole
+from .names import label
 
 STEP = 1e-6
 """Finite-difference step for positions and velocities (SI)."""

@@ -2,16 +2,22 @@
 
 One row per physics step k, at t_k = k h: the state at t_k, the command in force over
 [t_k, t_k+1), the force the actuator applied in that step, and for the nozzle its command,
-rate-limited setpoint and angle at t_k. ``invpend_mj.simulate`` fills it, ``invpend_mj.mcaplog``
+rate-limited setpoint and angle at t_k. ``invpend_mj.simulate`` fills it (through
+:class:`Recorder`, which also checks beforehand that it fits in memory), ``invpend_mj.mcaplog``
 writes and reads it, ``invpend_mj.video`` draws it; ``docs/records.md`` is this table (a test
 keeps the two in step). Units and signs: invpend_mj.conventions.
 """
 
 from __future__ import annotations
 
+import os
 from typing import NamedTuple
 
 import mujoco
+import numpy as np
+
+from .errors import InputError
+from .plant import Plant
 
 SCHEMA = "invpend-mj/record/1"
 """Version of the record's columns and topics, in every log's ``run`` metadata."""
@@ -99,6 +105,70 @@ def topics(model: mujoco.MjModel, *, nozzle: bool, reference_unit: str,
         out["/disturbance"] = tuple(c.name for c in DISTURBANCE)
     out["/qpos"] = qpos_columns(model)
     return out
+
+
+def check_memory(rows: int, ncols: int, duration: float) -> None:
+    """Raise InputError if the record (rows x ncols float64, plus per-step inputs) needs more than
+    half this machine's memory: say so before the run rather than fail part-way."""
+    need = rows * (ncols + 6) * 8
+    try:
+        have = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):  # not a POSIX system: nothing to compare with
+        return
+    if need > have / 2:
+        raise InputError(f"--duration-s {duration:g}: the record of {rows:.3g} steps needs {need / 2**30:.3g} GiB, "
+                         f"more than half this machine's {have / 2**30:.3g} GiB; shorten the run or raise --dt-s")
+
+
+class Recorder:
+    """Turns a run's raw rows (``simulate.run``'s loop) into the record: derived columns filled in numpy,
+    blocks handed to the sink (an MCAP writer) at each flush."""
+
+    def __init__(self, plant: Plant, names, rows: int, h, nc, r_control, push, sink):
+        self.plant, self.names, self.h, self.nc = plant, names, h, nc
+        self.r_control, self.push, self.sink = r_control, push, sink
+        self.data = np.empty((rows, len(names)))
+        self.start = self.flushed = 0
+
+    def add(self, rows: list[tuple], act_after: float) -> None:
+        """Record ``rows`` (the loop's raw rows from row ``self.start`` on); ``act_after`` is the
+        nozzle setpoint after the last of them. The sink sees them at the next :meth:`flush`."""
+        if not rows:
+            return
+        raw = np.array(rows, dtype=float)
+        k = np.arange(self.start, self.start + len(rows))
+        out = self.data[self.start:self.start + len(rows)]
+        col = {name: out[:, i] for i, name in enumerate(self.names)}
+        col["t_s"][:] = k * self.h
+        for i, name in enumerate(STATE_COLUMNS):
+            col[name][:] = raw[:, i]
+        col[self.names[REFERENCE_COLUMN]][:] = self.r_control[k // self.nc]
+        u = raw[:, 4]
+        col["u_cmd_N"][:], col["u_applied_N"][:], col["xi"][:] = u, raw[:, 5], raw[:, 6]
+        lo, hi = self.plant.force_range
+        col["saturated"][:] = (u < lo) | (u > hi)
+        for target in ("cart", "pendulum"):
+            col[f"disturbance_{target}_N"][:] = self.push[target][k] if len(self.push[target]) else 0.0
+        if self.plant.drive == "nozzle":
+            cmd = self.plant.ctrl(u)
+            col["nozzle_cmd_rad"][:], col["nozzle_setpoint_rad"][:] = cmd, raw[:, 7]
+            col["nozzle_angle_rad"][:] = raw[:, 8]
+            after = np.append(raw[1:, 7], act_after)  # the setpoint each step reached
+            col["rate_limited"][:] = (np.abs(after - cmd) > 1e-12) & (self.plant.slewmax > 0)
+        else:
+            col["rate_limited"][:] = 0.0
+        nq = self.plant.model.nq
+        out[:, len(self.names) - nq:] = raw[:, raw.shape[1] - nq:]
+        self.start += len(rows)
+
+    def flush(self) -> None:
+        """Hand the rows recorded since the last flush to the sink."""
+        if self.sink is not None and self.start > self.flushed:
+            self.sink(self.data[self.flushed:self.start])
+        self.flushed = self.start
+
+    def result(self) -> np.ndarray:
+        return self.data[:self.start]
 
 
 def from_log(log) -> dict[str, object]:

@@ -19,7 +19,6 @@ log keeps all of it.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
@@ -231,7 +230,7 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
             raise InputError(f"--disturbance {d.kind}:{d.target}:{d.size:g}:{d.t:g}: at t = {d.t:g} s, "
                              f"not before the run ends at {n * h:g} s")
     names = columns(plant, law)
-    _check_memory(n + 1, len(names), config.duration)
+    record.check_memory(n + 1, len(names), config.duration)
     ncontrol = n // nc + 1
     t_control = np.arange(ncontrol) * (nc * h)
     r_control = config.reference(t_control)
@@ -259,7 +258,7 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
     step, forward = mujoco.mj_step, mujoco.mj_forward
     warned = data.warning.number  # live counters of MuJoCo's warnings
     block = max(1, round(flush_every / h))
-    recorder = _Recorder(plant, names, n + 1, h, nc, r_control, push, sink)
+    recorder = record.Recorder(plant, names, n + 1, h, nc, r_control, push, sink)
     stop, message = "finished", f"finished at t = {n * h:g} s"
     rows: list[tuple] = []
     u = c = xi = 0.0
@@ -318,69 +317,6 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
         exc.sim_time = max(recorder.start - 1, 0) * h
         raise
     return RunResult(names, recorder.result(), stop, message, h, nc, noise[:j] if noisy else None)
-
-
-def _check_memory(rows: int, ncols: int, duration: float) -> None:
-    """Raise InputError if the record (rows x ncols float64, plus per-step inputs) needs more than
-    half this machine's memory: say so before the run rather than fail part-way."""
-    need = rows * (ncols + 6) * 8
-    try:
-        have = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):  # not a POSIX system: nothing to compare with
-        return
-    if need > have / 2:
-        raise InputError(f"--duration-s {duration:g}: the record of {rows:.3g} steps needs {need / 2**30:.3g} GiB, "
-                         f"more than half this machine's {have / 2**30:.3g} GiB; shorten the run or raise --dt-s")
-
-
-class _Recorder:
-    """Turns the loop's raw rows into record blocks (derived columns filled in numpy) for the sink."""
-
-    def __init__(self, plant: Plant, names, rows: int, h, nc, r_control, push, sink):
-        self.plant, self.names, self.h, self.nc = plant, names, h, nc
-        self.r_control, self.push, self.sink = r_control, push, sink
-        self.data = np.empty((rows, len(names)))
-        self.start = self.flushed = 0
-
-    def add(self, rows: list[tuple], act_after: float) -> None:
-        """Record ``rows`` (the loop's raw rows from row ``self.start`` on); ``act_after`` is the
-        nozzle setpoint after the last of them. The sink sees them at the next :meth:`flush`."""
-        if not rows:
-            return
-        raw = np.array(rows, dtype=float)
-        k = np.arange(self.start, self.start + len(rows))
-        out = self.data[self.start:self.start + len(rows)]
-        col = {name: out[:, i] for i, name in enumerate(self.names)}
-        col["t_s"][:] = k * self.h
-        for i, name in enumerate(record.STATE_COLUMNS):
-            col[name][:] = raw[:, i]
-        col[self.names[record.REFERENCE_COLUMN]][:] = self.r_control[k // self.nc]
-        u = raw[:, 4]
-        col["u_cmd_N"][:], col["u_applied_N"][:], col["xi"][:] = u, raw[:, 5], raw[:, 6]
-        lo, hi = self.plant.force_range
-        col["saturated"][:] = (u < lo) | (u > hi)
-        for target in ("cart", "pendulum"):
-            col[f"disturbance_{target}_N"][:] = self.push[target][k] if len(self.push[target]) else 0.0
-        if self.plant.drive == "nozzle":
-            cmd = self.plant.ctrl(u)
-            col["nozzle_cmd_rad"][:], col["nozzle_setpoint_rad"][:] = cmd, raw[:, 7]
-            col["nozzle_angle_rad"][:] = raw[:, 8]
-            after = np.append(raw[1:, 7], act_after)  # the setpoint each step reached
-            col["rate_limited"][:] = (np.abs(after - cmd) > 1e-12) & (self.plant.slewmax > 0)
-        else:
-            col["rate_limited"][:] = 0.0
-        nq = self.plant.model.nq
-        out[:, len(self.names) - nq:] = raw[:, raw.shape[1] - nq:]
-        self.start += len(rows)
-
-    def flush(self) -> None:
-        """Hand the rows recorded since the last flush to the sink."""
-        if self.sink is not None and self.start > self.flushed:
-            self.sink(self.data[self.flushed:self.start])
-        self.flushed = self.start
-
-    def result(self) -> np.ndarray:
-        return self.data[:self.start]
 
 
 def _warnings(data: mujoco.MjData) -> str:
