@@ -23,5 +23,14 @@ DESIGNS = {
 }
 """Controller name -> design function (plant, **options) -> StateFeedback."""
 
-__all__ = ["DESIGNS", "StateFeedback", "lqr", "pd_aircraft", "pole_placement",
-           "pole_placement_integral", "root_locus_pd", "root_locus_pid", "three_state"]
+__all__ = [
+    "DESIGNS",
+    "StateFeedback",
+    "lqr",
+    "pd_aircraft",
+    "pole_placement",
+    "pole_placement_integral",
+    "root_locus_pd",
+    "root_locus_pid",
+    "three_state",
+]

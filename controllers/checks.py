@@ -18,8 +18,10 @@ def check_controllable(A: np.ndarray, B: np.ndarray, states: tuple[str, ...]) ->
     s = np.linalg.svd(ctrb, compute_uv=False)
     rank = int((s > s[0] * 1e-10).sum())
     if rank < n:
-        raise DesignError(f"(A, B) is not controllable: controllability matrix rank {rank} < {n} "
-                          f"(states {', '.join(states)}; singular values {np.array2string(s, precision=3)})")
+        raise DesignError(
+            f"(A, B) is not controllable: controllability matrix rank {rank} < {n} "
+            f"(states {', '.join(states)}; singular values {np.array2string(s, precision=3)})"
+        )
 
 
 def check_poles(poles, n: int) -> np.ndarray:

@@ -96,6 +96,6 @@ class StateFeedback:
         """Return the sorted closed-loop eigenvalues on ``plant``."""
         return np.sort_complex(np.linalg.eigvals(self.closed_loop(plant).A))
 
-    def with_poles(self, plant: LinearModel) -> "StateFeedback":
+    def with_poles(self, plant: LinearModel) -> StateFeedback:
         """Return this law with ``poles`` set to its closed-loop poles on ``plant``."""
         return replace(self, poles=tuple(self.closed_loop_poles(plant).tolist()))

@@ -29,8 +29,11 @@ def lqr(plant: LinearModel, *, q: dict[str, float] | None = None, r: float = DEF
     try:
         K, _, _ = control.lqr(plant.A, plant.B[:, [0]], np.diag(weights), np.array([[r]]))
     except (np.linalg.LinAlgError, ValueError) as exc:
-        raise DesignError(f"LQR weights q = {q}, r = {r}: the Riccati equation has no stabilising solution "
-                          f"({' '.join(str(exc).split())}); use weights nearer 1") from None
-    law = StateFeedback("lqr", plant.states, np.asarray(K)[0], law="u = -K x (LQR)",
-                        reference_unit="m", gains={"q": q, "r": r})
+        raise DesignError(
+            f"LQR weights q = {q}, r = {r}: the Riccati equation has no stabilising solution "
+            f"({' '.join(str(exc).split())}); use weights nearer 1"
+        ) from None
+    law = StateFeedback(
+        "lqr", plant.states, np.asarray(K)[0], law="u = -K x (LQR)", reference_unit="m", gains={"q": q, "r": r}
+    )
     return law.with_poles(plant)

@@ -1,4 +1,4 @@
-"""PD regulator of doc 000 (000_d482e6076fd8546b.txt); the nozzle allocation of its force is the plant's (invpend_mj.plant).
+"""PD regulator of doc 000 (000_d482e6076fd8546b.txt); its force's nozzle allocation is the plant's.
 
 Law (eqs (16)-(19)): Z = U - (P theta + D theta_dot), Z the lateral force on the pivot
 (N, along +x), U the reference force input (N). Closed loop (eq (19)):
@@ -18,8 +18,15 @@ from .law import StateFeedback
 
 OMEGA_Z = 2.0
 """Doc 000 section 4: desired natural frequency, rad/s."""
-PRINTED = {"P": -461049, "D": -312133, "theta_ss": "9 deg 21 min", "t_r": 3.5, "u_max": 50932,
-           "K": -1.2815e-5, "omega0_sq": -1.90836}
+PRINTED = {
+    "P": -461049,
+    "D": -312133,
+    "theta_ss": "9 deg 21 min",
+    "t_r": 3.5,
+    "u_max": 50932,
+    "K": -1.2815e-5,
+    "omega0_sq": -1.90836,
+}
 """Doc 000 section 4 and eq (22), as printed: ``repr`` gives each number's printed digits
 (theta(inf) is printed without its sign)."""
 
@@ -47,14 +54,24 @@ def pd_aircraft(plant: LinearModel, omega_z: float = OMEGA_Z) -> StateFeedback:
     i, j = plant.states.index("theta_dot"), plant.states.index("theta")
     K, omega0_sq = float(plant.B[i, 0]), float(-plant.A[i, j])
     P, D = pd_gains(K, omega0_sq, omega_z)
-    gains = np.array([0.0 if s not in ("theta", "theta_dot") else (P if s == "theta" else D)
-                      for s in plant.states])
-    law = StateFeedback("pd-aircraft", plant.states, gains, k_r=1.0,
-                        law="Z = U - (P theta + D theta_dot) (eqs (16)-(19))", reference_unit="N",
-                        gains={"P_N_per_rad": P, "D_Ns_per_rad": D, "omega_z_radps": omega_z,
-                               "K_rad_per_Ns2": K, "omega0_sq_per_s2": omega0_sq,
-                               "theta_ss_rad_per_N": theta_ss_per_newton(K, omega0_sq, P),
-                               "t_r_s": settling_estimate(omega_z)})
+    gains = np.array([0.0 if s not in ("theta", "theta_dot") else (P if s == "theta" else D) for s in plant.states])
+    law = StateFeedback(
+        "pd-aircraft",
+        plant.states,
+        gains,
+        k_r=1.0,
+        law="Z = U - (P theta + D theta_dot) (eqs (16)-(19))",
+        reference_unit="N",
+        gains={
+            "P_N_per_rad": P,
+            "D_Ns_per_rad": D,
+            "omega_z_radps": omega_z,
+            "K_rad_per_Ns2": K,
+            "omega0_sq_per_s2": omega0_sq,
+            "theta_ss_rad_per_N": theta_ss_per_newton(K, omega0_sq, P),
+            "t_r_s": settling_estimate(omega_z),
+        },
+    )
     return law.with_poles(plant)
 
 

@@ -33,8 +33,9 @@ def place(A: np.ndarray, B: np.ndarray, poles, states: tuple[str, ...]) -> np.nd
     return np.real(np.atleast_2d(control.acker(A, B, p)))[0]
 
 
-def pole_placement(plant: LinearModel, poles=TASK2_POLES, *, setpoint_state: str | None = None,
-                   name: str = "pole-placement") -> StateFeedback:
+def pole_placement(
+    plant: LinearModel, poles=TASK2_POLES, *, setpoint_state: str | None = None, name: str = "pole-placement"
+) -> StateFeedback:
     """Design Task 2's u = -K x (eqs (2.18)-(2.21)), with reference scaling if asked.
 
     Parameters
@@ -49,7 +50,7 @@ def pole_placement(plant: LinearModel, poles=TASK2_POLES, *, setpoint_state: str
     """
     K = place(plant.A, plant.B, poles, plant.states)
     k_r, law = 0.0, "u = -K x (eq (2.18))"
-    gains = {"K": dict(zip(plant.states, K.tolist()))}
+    gains: dict[str, object] = {"K": dict(zip(plant.states, K.tolist()))}
     if setpoint_state is not None:
         n = len(plant.states)
         C = np.zeros((1, n))
@@ -58,12 +59,12 @@ def pole_placement(plant: LinearModel, poles=TASK2_POLES, *, setpoint_state: str
         k_r = float(K @ sol[:n] + sol[n])
         law = "u = -K x + (K x_f + u_f) r (eqs (2.18), (2.26))"
         gains["reference_scale_N_per_m"] = k_r
-    return StateFeedback(name, plant.states, K, k_r=k_r, law=law, reference_unit="m",
-                         gains=gains).with_poles(plant)
+    return StateFeedback(name, plant.states, K, k_r=k_r, law=law, reference_unit="m", gains=gains).with_poles(plant)
 
 
-def pole_placement_integral(plant: LinearModel, poles=TASK3_POLES, *, integral_of: str = "x",
-                            name: str = "pole-placement-integral") -> StateFeedback:
+def pole_placement_integral(
+    plant: LinearModel, poles=TASK3_POLES, *, integral_of: str = "x", name: str = "pole-placement-integral"
+) -> StateFeedback:
     """Design Task 3's u = -K x + k_I xi, xi' = r - x (eqs (2.27)-(2.38)).
 
     Places the poles of the augmented A' = [[A, 0], [-C, 0]], B' = [B; 0] with
@@ -77,7 +78,14 @@ def pole_placement_integral(plant: LinearModel, poles=TASK3_POLES, *, integral_o
     Kp = place(Aa, Ba, poles, plant.states + ("xi",))
     K, k_i = Kp[:n], float(-Kp[n])
     gains = {"K": dict(zip(plant.states, K.tolist())), "k_I_N_per_ms": k_i}
-    law = StateFeedback(name, plant.states, K, k_i=k_i, integral_of=integral_of,
-                        law="u = -K x + k_I xi, xi' = r - x (eqs (2.27), (2.38))",
-                        reference_unit="m", gains=gains)
+    law = StateFeedback(
+        name,
+        plant.states,
+        K,
+        k_i=k_i,
+        integral_of=integral_of,
+        law="u = -K x + k_I xi, xi' = r - x (eqs (2.27), (2.38))",
+        reference_unit="m",
+        gains=gains,
+    )
     return law.with_poles(plant)

@@ -36,8 +36,9 @@ def _plant(plant: LinearModel) -> tuple[float, float]:
     return a, b
 
 
-def root_locus_pd(plant: LinearModel, *, zeta: float = PD_SPEC["zeta"],
-                  omega_n: float = PD_SPEC["omega_n"]) -> StateFeedback:
+def root_locus_pd(
+    plant: LinearModel, *, zeta: float = PD_SPEC["zeta"], omega_n: float = PD_SPEC["omega_n"]
+) -> StateFeedback:
     """Return the PD u = Kp theta + Kd theta_dot placing s^2 + 2 zeta omega_n s + omega_n^2.
 
     On the root locus of L(s) = b Kd (s + Kp/Kd) / (s^2 - a) at gain Kd, the zero at
@@ -46,15 +47,24 @@ def root_locus_pd(plant: LinearModel, *, zeta: float = PD_SPEC["zeta"],
     a, b = _plant(plant)
     Kd, Kp = 2 * zeta * omega_n / b, (omega_n**2 + a) / b
     K = np.array([-Kp if s == "theta" else -Kd if s == "theta_dot" else 0.0 for s in plant.states])
-    law = StateFeedback("root-locus-pd", plant.states, K,
-                        law="u = -(Kp e + Kd de/dt), e = r - theta, r = 0 (Task 1 (c))",
-                        reference_unit="rad", gains={"Kp_N_per_rad": Kp, "Kd_Ns_per_rad": Kd,
-                                                     "zero": -Kp / Kd})
+    law = StateFeedback(
+        "root-locus-pd",
+        plant.states,
+        K,
+        law="u = -(Kp e + Kd de/dt), e = r - theta, r = 0 (Task 1 (c))",
+        reference_unit="rad",
+        gains={"Kp_N_per_rad": Kp, "Kd_Ns_per_rad": Kd, "zero": -Kp / Kd},
+    )
     return law.with_poles(plant)
 
 
-def root_locus_pid(plant: LinearModel, *, zeta: float = PD_SPEC["zeta"], omega_n: float = PD_SPEC["omega_n"],
-                   extra_pole: float = PID_EXTRA_POLE) -> StateFeedback:
+def root_locus_pid(
+    plant: LinearModel,
+    *,
+    zeta: float = PD_SPEC["zeta"],
+    omega_n: float = PD_SPEC["omega_n"],
+    extra_pole: float = PID_EXTRA_POLE,
+) -> StateFeedback:
     """Return the PID placing (s - extra_pole)(s^2 + 2 zeta omega_n s + omega_n^2) (Task 1 (e)).
 
     The integral is of theta (r = 0): xi' = 0 - theta, so u = Kp theta + Kd theta_dot - Ki xi
@@ -66,10 +76,16 @@ def root_locus_pid(plant: LinearModel, *, zeta: float = PD_SPEC["zeta"], omega_n
     c2, c1, c0 = np.poly([extra_pole, *np.roots([1, 2 * zeta * omega_n, omega_n**2])]).real[1:]
     Kd, Kp, Ki = c2 / b, (c1 + a) / b, c0 / b
     K = np.array([-Kp if s == "theta" else -Kd if s == "theta_dot" else 0.0 for s in plant.states])
-    law = StateFeedback("root-locus-pid", plant.states, K, k_i=-Ki, integral_of="theta",
-                        law="u = -(Kp e + Kd de/dt + Ki int e), e = r - theta, r = 0 (Task 1 (e))",
-                        reference_unit="rad",
-                        gains={"Kp_N_per_rad": Kp, "Kd_Ns_per_rad": Kd, "Ki_N_per_rads": Ki})
+    law = StateFeedback(
+        "root-locus-pid",
+        plant.states,
+        K,
+        k_i=-Ki,
+        integral_of="theta",
+        law="u = -(Kp e + Kd de/dt + Ki int e), e = r - theta, r = 0 (Task 1 (e))",
+        reference_unit="rad",
+        gains={"Kp_N_per_rad": Kp, "Kd_Ns_per_rad": Kd, "Ki_N_per_rads": Ki},
+    )
     return law.with_poles(plant)
 
 
@@ -82,6 +98,7 @@ def pi_closed_loop_polynomial(plant: LinearModel, Kp: float, Ki: float) -> np.nd
 def plot_root_locus(plant: LinearModel, laws: list[StateFeedback], path) -> None:
     """Write a PNG of the root loci of the PD and PID loops with the chosen poles marked."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -93,12 +110,11 @@ def plot_root_locus(plant: LinearModel, laws: list[StateFeedback], path) -> None
         g = law.gains
         Kd, Kp = g["Kd_Ns_per_rad"], g["Kp_N_per_rad"]
         Ki = g.get("Ki_N_per_rads", 0.0)
-        roots = []
+        locus = []
         for k in gains:  # scale all gains together: the locus of the chosen controller's shape
             poly = [1.0, b * k * Kd, b * k * Kp - a] if Ki == 0 else [1.0, b * k * Kd, b * k * Kp - a, b * k * Ki]
-            roots.append(np.roots(poly))
-        roots = np.array(roots)
-        for branch in roots.T:
+            locus.append(np.roots(poly))
+        for branch in np.array(locus).T:
             ax.plot(branch.real, branch.imag, ".", ms=1.5, color=colors[law.name])
         ax.plot([], [], "-", color=colors[law.name], label=f"{law.name} locus (gain x k, k >= 0)")
         p = np.array(law.poles)

@@ -26,12 +26,21 @@ STATES = ("theta", "theta_dot", "x_dot")
 
 
 def target_polynomial(z: float, omega_n: float, xi: float) -> np.ndarray:
-    """Return s^3 + a s^2 + b s + c of eq (33): a = 2 xi omega_n + z, b = omega_n^2 + 2 xi omega_n z, c = z omega_n^2."""
+    """Return s^3 + a s^2 + b s + c of eq (33).
+
+    a = 2 xi omega_n + z, b = omega_n^2 + 2 xi omega_n z, c = z omega_n^2.
+    """
     return np.array([1.0, 2 * xi * omega_n + z, omega_n**2 + 2 * xi * omega_n * z, z * omega_n**2])
 
 
-def three_state(plant: LinearModel, *, z: float = SPEC["z"], omega_n: float = SPEC["omega_n"],
-                xi: float = SPEC["xi"], C: float | None = None) -> StateFeedback:
+def three_state(
+    plant: LinearModel,
+    *,
+    z: float = SPEC["z"],
+    omega_n: float = SPEC["omega_n"],
+    xi: float = SPEC["xi"],
+    C: float | None = None,
+) -> StateFeedback:
     """Design H1, H2, H3 (and C) of eqs (36a)-(36c) on any cart-pendulum model.
 
     The gains match the characteristic polynomial of A - B C H on (theta, theta_dot, x_dot)
@@ -75,6 +84,12 @@ def law_from_gains(plant: LinearModel, H: np.ndarray, C: float, name: str = "thr
     K = np.zeros(len(plant.states))
     for s, h in zip(STATES, H):
         K[plant.states.index(s)] = C * h
-    return StateFeedback(name, plant.states, K, k_r=C, reference_unit="1/s^2",
-                         law="u = C (r - H1 theta - H2 theta_dot - H3 x_dot)",
-                         gains={"H1_per_s2": H[0], "H2_per_s": H[1], "H3_per_ms": H[2], "C_Ns2": C}).with_poles(plant)
+    return StateFeedback(
+        name,
+        plant.states,
+        K,
+        k_r=C,
+        reference_unit="1/s^2",
+        law="u = C (r - H1 theta - H2 theta_dot - H3 x_dot)",
+        gains={"H1_per_s2": H[0], "H2_per_s": H[1], "H3_per_ms": H[2], "C_Ns2": C},
+    ).with_poles(plant)

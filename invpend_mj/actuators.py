@@ -17,6 +17,7 @@ import numpy as np
 from .errors import ModelError
 from .names import ACTUATOR, label, quoted
 
+
 def actuator_kind(model: mujoco.MjModel, i: int) -> str | None:
     """Return None for a force actuator (fixed gain, no bias, no dynamics), else what it is, in words."""
     gain, bias, dyn = model.actuator_gaintype[i], model.actuator_biastype[i], model.actuator_dyntype[i]
@@ -49,8 +50,7 @@ def _moments(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     mujoco.mj_forward(model, data)
     dense = np.zeros((model.nu, model.nv))
     if model.nu:
-        mujoco.mju_sparse2dense(dense, data.actuator_moment, data.moment_rownnz, data.moment_rowadr,
-                                data.moment_colind)
+        mujoco.mju_sparse2dense(dense, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind)
     return dense
 
 
@@ -66,14 +66,21 @@ def slide_actuator(model: mujoco.MjModel, data: mujoco.MjData, slide: int, hinge
         kind = actuator_kind(model, i)
         if kind is not None and np.any(moments[i, dofs] != 0):
             on = "the slide" if moments[i, dofs[0]] != 0 else "the hinge"
-            raise ModelError(f"{source}: {quoted(model, ACTUATOR, i)} on {on} is {kind}; only force actuators "
-                             f"are modelled on the cart-pendulum (<motor>, or <general> with a fixed gain, no "
-                             f"bias and no dynamics)")
-    found = [i for i in range(model.nu)
-             if model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT and model.actuator_trnid[i, 0] == slide]
+            raise ModelError(
+                f"{source}: {quoted(model, ACTUATOR, i)} on {on} is {kind}; only force actuators "
+                f"are modelled on the cart-pendulum (<motor>, or <general> with a fixed gain, no "
+                f"bias and no dynamics)"
+            )
+    found = [
+        i
+        for i in range(model.nu)
+        if model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT and model.actuator_trnid[i, 0] == slide
+    ]
     if len(found) > 1:
-        raise ModelError(f"{source}: {len(found)} actuators drive the slide "
-                         f"({', '.join(label(model, ACTUATOR, i) for i in found)}); a closed-loop run needs one")
+        raise ModelError(
+            f"{source}: {len(found)} actuators drive the slide "
+            f"({', '.join(label(model, ACTUATOR, i) for i in found)}); a closed-loop run needs one"
+        )
     if not found:
         return None, None, None
     i = found[0]
@@ -87,11 +94,14 @@ def slide_actuator(model: mujoco.MjModel, data: mujoco.MjData, slide: int, hinge
     if model.jnt_actfrclimited[slide]:
         lo, hi = _tighter((lo, hi), model.jnt_actfrcrange[slide])
     if per_ctrl == 0:
-        raise ModelError(f"{source}: {quoted(model, ACTUATOR, i)} has gain x gear = 0: its control puts no "
-                         f"force on the cart")
+        raise ModelError(
+            f"{source}: {quoted(model, ACTUATOR, i)} has gain x gear = 0: its control puts no force on the cart"
+        )
     if not lo < 0 < hi:
-        raise ModelError(f"{source}: {quoted(model, ACTUATOR, i)} can put only [{lo:g}, {hi:g}] N on the cart: "
-                         f"balancing needs force both ways about the upright's 0 N")
+        raise ModelError(
+            f"{source}: {quoted(model, ACTUATOR, i)} can put only [{lo:g}, {hi:g}] N on the cart: "
+            f"balancing needs force both ways about the upright's 0 N"
+        )
     force_range = None if (lo, hi) == (-math.inf, math.inf) else (float(lo), float(hi))
     return i, per_ctrl, force_range
 

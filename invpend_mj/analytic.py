@@ -49,11 +49,17 @@ class LinearModel:
         C = np.zeros((len(outputs), len(self.states)))
         for row, name in enumerate(outputs):
             C[row, self.states.index(name)] = 1.0
-        return control.ss(self.A, self.B, C, np.zeros((len(outputs), len(self.inputs))),
-                          states=list(self.states), inputs=list(self.inputs),
-                          outputs=list(outputs))
+        return control.ss(
+            self.A,
+            self.B,
+            C,
+            np.zeros((len(outputs), len(self.inputs))),
+            states=list(self.states),
+            inputs=list(self.inputs),
+            outputs=list(outputs),
+        )
 
-    def subset(self, states: tuple[str, ...]) -> "LinearModel":
+    def subset(self, states: tuple[str, ...]) -> LinearModel:
         """Return the model on a subset of its states, e.g. doc 001's (theta, theta_dot, x_dot).
 
         The dropped states must not drive the kept ones (their columns of A are zero on the
@@ -63,8 +69,10 @@ class LinearModel:
         drop = [i for i in range(len(self.states)) if i not in keep]
         coupling = self.A[np.ix_(keep, drop)]
         if np.any(coupling != 0):
-            raise InputError(f"cannot drop states {[self.states[i] for i in drop]}: they drive "
-                             f"{list(states)} (A block {coupling.tolist()})")
+            raise InputError(
+                f"cannot drop states {[self.states[i] for i in drop]}: they drive "
+                f"{list(states)} (A block {coupling.tolist()})"
+            )
         return LinearModel(self.A[np.ix_(keep, keep)], self.B[keep], tuple(states), self.inputs)
 
 
@@ -79,12 +87,14 @@ def state_space(p: PlantParams) -> LinearModel:
     delta = (M + m) * J - (m * l) ** 2
     # x''     = [ J (u - b x') - m l (m g l theta - c theta') ] / delta
     # theta'' = [ -m l (u - b x') + (M + m)(m g l theta - c theta') ] / delta
-    A = np.array([
-        [0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 0.0, 1.0],
-        [0.0, -(m * l) * m * g * l / delta, -J * b / delta, m * l * c / delta],
-        [0.0, (M + m) * m * g * l / delta, m * l * b / delta, -(M + m) * c / delta],
-    ])
+    A = np.array(
+        [
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+            [0.0, -(m * l) * m * g * l / delta, -J * b / delta, m * l * c / delta],
+            [0.0, (M + m) * m * g * l / delta, m * l * b / delta, -(M + m) * c / delta],
+        ]
+    )
     B = np.array([[0.0], [0.0], [J / delta], [-m * l / delta]])
     return LinearModel(A + 0.0, B + 0.0)  # + 0.0 turns -0.0 into 0.0 for printing
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+from typing import NoReturn
 
 from . import __version__
 from .errors import InputError
@@ -32,7 +33,7 @@ class Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(r"^-\.?\d")  # argparse's hook; no option starts so
 
-    def error(self, message: str) -> None:  # noqa: D401 - argparse's hook
+    def error(self, message: str) -> NoReturn:  # argparse's hook
         raise InputError(f"{self.prog}: {message} (see --help)")
 
 
@@ -42,22 +43,31 @@ def _add_video_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--height", type=int, default=480, help="frame height, pixels (default 480; rounded up to even)")
     p.add_argument("--fps", type=number, default=30.0, help="video frames per second (default 30)")
     p.add_argument("--speed", type=number, default=1.0, help="simulated seconds per video second (default 1)")
-    p.add_argument("--quality", default="fast", choices=["fast", "high"],
-                   help="fast (default: no shadows, reflections, multisampling) or high (MuJoCo's full effects)")
+    p.add_argument(
+        "--quality",
+        default="fast",
+        choices=["fast", "high"],
+        help="fast (default: no shadows, reflections, multisampling) or high (MuJoCo's full effects)",
+    )
 
 
 def _add_model_and_controller(p: argparse.ArgumentParser) -> None:
     from .controllers import DESIGNS
 
     p.add_argument("model", help="bundled model name or path to an MJCF file")
-    p.add_argument("--controller", required=True, choices=list(DESIGNS), metavar="NAME",
-                   help="one of: " + ", ".join(DESIGNS))
+    p.add_argument(
+        "--controller", required=True, choices=list(DESIGNS), metavar="NAME", help="one of: " + ", ".join(DESIGNS)
+    )
 
 
 def _add_design_options(p: argparse.ArgumentParser) -> None:
     """Add the design options shared by ``design`` and ``run``."""
-    p.add_argument("--poles", help="pole-placement poles, comma-separated (1/s), e.g. -1.25+5j,-1.25-5j,-4.5396,-2.9748")
-    p.add_argument("--reference-scaling", action="store_true", help="pole-placement: scale r by eq (2.26) for a cart set point")
+    p.add_argument(
+        "--poles", help="pole-placement poles, comma-separated (1/s), e.g. -1.25+5j,-1.25-5j,-4.5396,-2.9748"
+    )
+    p.add_argument(
+        "--reference-scaling", action="store_true", help="pole-placement: scale r by eq (2.26) for a cart set point"
+    )
     p.add_argument("--omega-z", type=number, help="pd-aircraft: desired natural frequency, rad/s (default 2)")
     p.add_argument("--z", type=number, help="three-state: real pole -z, 1/s (default 5)")
     p.add_argument("--omega-n", type=number, help="three-state / root-locus: natural frequency, rad/s")
@@ -67,9 +77,13 @@ def _add_design_options(p: argparse.ArgumentParser) -> None:
 
 
 def _add_rate_limiter(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--rate-limiter", default="native", choices=["native", "plugin"],
-                   help="aircraft nozzle rate limit: MuJoCo's native pid element (default) or the mujoco.pid "
-                        "plugin (docs/models.md says why native is the default)")
+    p.add_argument(
+        "--rate-limiter",
+        default="native",
+        choices=["native", "plugin"],
+        help="aircraft nozzle rate limit: MuJoCo's native pid element (default) or the mujoco.pid "
+        "plugin (docs/models.md says why native is the default)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -90,8 +104,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("design", help="gains of a document's design on a model, with its closed-loop poles")
     _add_model_and_controller(p)
-    p.add_argument("--plant", default="analytic", choices=["analytic", "mujoco"],
-                   help="design model: the document's analytic one (default) or the MJCF's linearisation")
+    p.add_argument(
+        "--plant",
+        default="analytic",
+        choices=["analytic", "mujoco"],
+        help="design model: the document's analytic one (default) or the MJCF's linearisation",
+    )
     p.add_argument("--slider", metavar="J", help="the cart's slide joint")
     p.add_argument("--hinge", metavar="J", help="the pendulum's hinge joint")
     _add_design_options(p)
@@ -106,18 +124,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--theta0-deg", type=number, default=0.0, help="initial angle, deg (default 0)")
     p.add_argument("--x0-m", type=number, default=0.0, help="initial cart position, m (default 0)")
     p.add_argument("--setpoint-m", type=number, help="step of the cart set point, m, at t = 0")
-    p.add_argument("--step-N", type=number, help="step of the reference at t = 0: the force U, N, for pd-aircraft; "
-                                                "r in the law's own unit for the others (doc 001's 1/s^2, a PD's rad)")
+    p.add_argument(
+        "--step-N",
+        type=number,
+        help="step of the reference at t = 0: the force U, N, for pd-aircraft; "
+        "r in the law's own unit for the others (doc 001's 1/s^2, a PD's rad)",
+    )
     p.add_argument("--duration-s", type=number, default=10.0, help="simulated time, s (default 10)")
     p.add_argument("--dt-s", type=number, help="physics timestep, s (default: the model's)")
     p.add_argument("--control-period-s", type=number, help="law sampling period, s, a multiple of the timestep")
-    p.add_argument("--disturbance", action="append", default=[], metavar="KIND:TARGET:SIZE:TIME",
-                   help="a push: impulse (N s) or step (N) on cart or pendulum at TIME s; repeatable")
+    p.add_argument(
+        "--disturbance",
+        action="append",
+        default=[],
+        metavar="KIND:TARGET:SIZE:TIME",
+        help="a push: impulse (N s) or step (N) on cart or pendulum at TIME s; repeatable",
+    )
     p.add_argument("--noise", metavar="STATE=STD,...", help="measurement noise std per state, SI units")
     p.add_argument("--seed", type=int, default=0, help="noise seed, >= 0 (default 0)")
-    p.add_argument("--nozzle", default="servo", choices=["servo", "ideal"], help="aircraft nozzle: servo (default) or ideal")
-    p.add_argument("--limits", default="position_rate", choices=["position_rate", "position", "none"],
-                   help="aircraft nozzle limits (default position_rate: +-20 deg, 60 deg/s)")
+    p.add_argument(
+        "--nozzle", default="servo", choices=["servo", "ideal"], help="aircraft nozzle: servo (default) or ideal"
+    )
+    p.add_argument(
+        "--limits",
+        default="position_rate",
+        choices=["position_rate", "position", "none"],
+        help="aircraft nozzle limits (default position_rate: +-20 deg, 60 deg/s)",
+    )
     _add_rate_limiter(p)
     p.add_argument("--mcap", metavar="FILE", help="write the run's MCAP log")
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
@@ -145,8 +178,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sweeps.add_parser("roa", help="region of attraction along theta0 (and a (theta0, theta_dot0) map)")
     _add_model_and_controller(p)
     _add_design_options(p)
-    p.add_argument("--limits", help="aircraft: comma-separated cases (default all: no_limits, position_limit, "
-                                    "position_rate_limit, nozzle_dynamics)")
+    p.add_argument(
+        "--limits",
+        help="aircraft: comma-separated cases (default all: no_limits, position_limit, "
+        "position_rate_limit, nozzle_dynamics)",
+    )
     _add_rate_limiter(p)
     p.add_argument("--resolution-deg", type=number, default=0.01, help="resolution along theta0, deg (default 0.01)")
     p.add_argument("--duration-s", type=number, default=20.0, help="run length, s (default 20)")

@@ -30,7 +30,6 @@ from .plant import Plant, allocate
 from .signals import Reference
 from .simulate import control_steps, law_force, law_gains, physics_steps, stop_reason
 
-
 FALL_CHECK = 0.01
 """How often a batch applies the stop rules, s (a stop is timed to within this)."""
 
@@ -65,10 +64,18 @@ class BatchResult:
         return self.stop == "fell"
 
 
-def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[StateFeedback], initial: np.ndarray, *,
-              duration: float, reference: Reference = Reference(), control_period: float | None = None,
-              tail: float = 1.0, nthread: int | None = None,
-              progress: Callable[[float], None] | None = None) -> BatchResult:
+def run_batch(
+    plant: Plant | Sequence[Plant],
+    law: StateFeedback | Sequence[StateFeedback],
+    initial: np.ndarray,
+    *,
+    duration: float,
+    reference: Reference = Reference(),
+    control_period: float | None = None,
+    tail: float = 1.0,
+    nthread: int | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> BatchResult:
     """Run ``law`` from each row of ``initial`` and return every simulation's outcome.
 
     Parameters
@@ -93,7 +100,9 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
     initial = np.atleast_2d(np.asarray(initial, dtype=float))
     nsim = len(initial)
     if nsim == 0 or initial.shape[1] != len(STATES):
-        raise InputError(f"initial states of shape {initial.shape}: expected (nsim >= 1) x {len(STATES)} ({', '.join(STATES)})")
+        raise InputError(
+            f"initial states of shape {initial.shape}: expected (nsim >= 1) x {len(STATES)} ({', '.join(STATES)})"
+        )
     model = p0.model
     h = model.opt.timestep
     nc = control_steps(control_period, h)
@@ -112,9 +121,14 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
     if len({p.drive for p in plants}) > 1 or len({(p.actuator, p.qpos_x, p.qpos_theta) for p in plants}) > 1:
         raise InputError("a batch's model variants must share their drive and addresses")
     # each simulation allocates its force with its own plant's numbers (thrust, gear, nozzle limit)
-    per_ctrl, thrust, limit = (np.array([getattr(p, f) for p in plants]) if len(plants) > 1 else getattr(p0, f)
-                               for f in ("force_per_ctrl", "thrust", "nozzle_limit"))
+    per_ctrl, thrust, limit = (
+        np.array([getattr(p, f) for p in plants]) if len(plants) > 1 else getattr(p0, f)
+        for f in ("force_per_ctrl", "thrust", "nozzle_limit")
+    )
     laws = list(law) if isinstance(law, Sequence) else [law]
+    gains: tuple[float, ...] | tuple[np.ndarray, ...]
+    k_r: float | np.ndarray
+    k_i: float | np.ndarray
     if len(laws) > 1:  # per-simulation gains: the same expression, elementwise
         gains = tuple(np.array(k) for k in zip(*(law_gains(lw) for lw in laws)))
         k_r, k_i = np.array([lw.k_r for lw in laws], dtype=float), np.array([lw.k_i for lw in laws], dtype=float)
@@ -175,4 +189,3 @@ def run_batch(plant: Plant | Sequence[Plant], law: StateFeedback | Sequence[Stat
     tail_max[stop != "finished"] = math.inf
     final = np.column_stack(p0.states(qpos, qvel))
     return BatchResult(final, stop.astype(str), stop_time, tail_max, n)
-

@@ -20,7 +20,9 @@ from .errors import InputError, ModelError
 BUNDLED: dict[str, str] = {
     "cartpole_katupitiya": "doc 002 cart-pendulum, M = 2 kg, m = 0.1 kg point mass, l = 0.5 m, no friction",
     "cartpole_hamidi1973": "doc 001 rig in SI: 2 lbm cart, 0.25 lbm bob, l = 8 in, 0.013 lbf s/ft friction",
-    "vectored_nozzle_aircraft": "doc 000 aircraft on a massless carriage: +-20 deg, 60 deg/s nozzle, 400/(s^2+40s+400) servo",
+    "vectored_nozzle_aircraft": (
+        "doc 000 aircraft on a massless carriage: +-20 deg, 60 deg/s nozzle, 400/(s^2+40s+400) servo"
+    ),
     "vectored_nozzle_aircraft_free": "doc 000 airframe, nozzle and thrust flying free in the x-z plane (Figure 1)",
 }
 """Bundled model name -> one-line description."""
@@ -46,13 +48,13 @@ def model_path(model: str) -> Path:
         return Path(str(resources.files("invpend_mj.models").joinpath(f"{model}.xml")))
     path = Path(model)
     if not path.is_file():
-        raise ModelError(f"{model}: no such file, and not a bundled model "
-                         f"(bundled: {', '.join(BUNDLED)})")
+        raise ModelError(f"{model}: no such file, and not a bundled model (bundled: {', '.join(BUNDLED)})")
     return path
 
 
-def load_spec(model: str, *, nozzle: str = "servo", limits: str = "position_rate",
-              timestep: float | None = None) -> mujoco.MjSpec:
+def load_spec(
+    model: str, *, nozzle: str = "servo", limits: str = "position_rate", timestep: float | None = None
+) -> mujoco.MjSpec:
     """Parse a bundled model or an MJCF file into an MjSpec, with the nozzle switch applied.
 
     Parameters
@@ -129,8 +131,7 @@ def _check_finite(path: Path) -> None:
                     continue
                 if not math.isfinite(number):
                     name = f" name='{element.get('name')}'" if element.get("name") else ""
-                    raise ModelError(f"{path}: <{element.tag}{name}> {attribute}=\"{value}\": "
-                                     f"expected finite numbers")
+                    raise ModelError(f'{path}: <{element.tag}{name}> {attribute}="{value}": expected finite numbers')
 
 
 def compile_spec(spec: mujoco.MjSpec, source: str | Path) -> mujoco.MjModel:
@@ -141,8 +142,14 @@ def compile_spec(spec: mujoco.MjSpec, source: str | Path) -> mujoco.MjModel:
         raise ModelError(f"{source}: MuJoCo cannot compile it: {_one_line(exc)}") from None
 
 
-def load(model: str, *, nozzle: str = "servo", limits: str = "position_rate", timestep: float | None = None,
-         rate_limiter: str = "native") -> tuple[mujoco.MjModel, str]:
+def load(
+    model: str,
+    *,
+    nozzle: str = "servo",
+    limits: str = "position_rate",
+    timestep: float | None = None,
+    rate_limiter: str = "native",
+) -> tuple[mujoco.MjModel, str]:
     """Load and compile a bundled model or an MJCF file; return the model and its MJCF text.
 
     Parameters
@@ -159,11 +166,15 @@ def load(model: str, *, nozzle: str = "servo", limits: str = "position_rate", ti
     if rate_limiter not in RATE_LIMITERS:
         raise ModelError(f"--rate-limiter {rate_limiter}: expected one of {', '.join(RATE_LIMITERS)}")
     if rate_limiter == "plugin" and nozzle == "ideal":
-        raise ModelError("--rate-limiter plugin needs the nozzle servo (--nozzle servo): the plugin's kd is not "
-                         "in the implicit integrators' derivatives, so a deadbeat (ideal) nozzle diverges")
+        raise ModelError(
+            "--rate-limiter plugin needs the nozzle servo (--nozzle servo): the plugin's kd is not "
+            "in the implicit integrators' derivatives, so a deadbeat (ideal) nozzle diverges"
+        )
     if rate_limiter == "plugin" and limits != "position_rate":
-        raise ModelError(f"--rate-limiter plugin needs --limits position_rate, not {limits} (the plugin form "
-                         f"keeps the file's limits)")
+        raise ModelError(
+            f"--rate-limiter plugin needs --limits position_rate, not {limits} (the plugin form "
+            f"keeps the file's limits)"
+        )
     path = model_path(model)
     spec = load_spec(model, nozzle=nozzle, limits=limits, timestep=timestep)
     native = compile_spec(spec, path)
@@ -171,9 +182,14 @@ def load(model: str, *, nozzle: str = "servo", limits: str = "position_rate", ti
         return native, spec.to_xml()
     _nozzle_actuator(spec, path)
     i = native.actuator("nozzle").id  # pid: dynprm = (imax, slewmax, 0)
-    xml = _plugin_xml(path, kp=-native.actuator_biasprm[i, 1], kv=-native.actuator_biasprm[i, 2],
-                      slewmax=native.actuator_dynprm[i, 1], actearly=bool(native.actuator_actearly[i]),
-                      timestep=native.opt.timestep)
+    xml = _plugin_xml(
+        path,
+        kp=-native.actuator_biasprm[i, 1],
+        kv=-native.actuator_biasprm[i, 2],
+        slewmax=native.actuator_dynprm[i, 1],
+        actearly=bool(native.actuator_actearly[i]),
+        timestep=native.opt.timestep,
+    )
     try:
         return mujoco.MjModel.from_xml_string(xml), xml
     except Exception as exc:
@@ -208,12 +224,22 @@ def _plugin_xml(path: Path, *, kp: float, kv: float, slewmax: float, actearly: b
         option = ET.SubElement(root, "option")
     option.set("timestep", repr(float(timestep)))
     actuators = root.find("actuator")
-    pid = actuators.find("pid[@name='nozzle']")
+    pid = None if actuators is None else actuators.find("pid[@name='nozzle']")
+    if actuators is None or pid is None:
+        raise ModelError(f'{path}: the plugin form needs a <pid name="nozzle"> actuator in the file')
     index = list(actuators).index(pid)
     actuators.remove(pid)
-    plugin = ET.Element("plugin", name="nozzle", joint=pid.get("joint"), plugin="mujoco.pid",
-                        instance="nozzle_pid", actdim="1", ctrllimited="true",
-                        ctrlrange=pid.get("ctrlrange"), actearly=str(actearly).lower())
+    plugin = ET.Element(
+        "plugin",
+        name="nozzle",
+        joint=pid.get("joint", ""),
+        plugin="mujoco.pid",
+        instance="nozzle_pid",
+        actdim="1",
+        ctrllimited="true",
+        ctrlrange=pid.get("ctrlrange", ""),
+        actearly=str(actearly).lower(),
+    )
     actuators.insert(index, plugin)
     extension = ET.Element("extension")
     declaration = ET.SubElement(extension, "plugin", plugin="mujoco.pid")

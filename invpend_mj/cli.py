@@ -75,9 +75,15 @@ def _cmd_design(args: argparse.Namespace) -> int:
     if args.png and not args.controller.startswith("root-locus"):
         raise InputError("--png draws the root locus of root-locus-pd / root-locus-pid")
     with options.naming(_given(args)):
-        report = design.design(args.model, args.controller, plant=args.plant, slider=args.slider, hinge=args.hinge,
-                               theta0=math.radians(args.theta0_deg),
-                               **options.design_options(args.controller, _given(args)))
+        report = design.design(
+            args.model,
+            args.controller,
+            plant=args.plant,
+            slider=args.slider,
+            hinge=args.hinge,
+            theta0=math.radians(args.theta0_deg),
+            **options.design_options(args.controller, _given(args)),
+        )
     print(design.format_design(report), file=_text(args))
     for warning in design.warnings(report):
         print(f"invpend: warning: {warning}", file=sys.stderr)
@@ -99,25 +105,44 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from .plant import load_plant
         from .video import check_options
 
-        check_options(load_plant(args.model, nozzle=args.nozzle, limits=args.limits, rate_limiter=args.rate_limiter),
-                      fps=args.fps, speed=args.speed, width=args.width, height=args.height, camera=args.camera)
+        check_options(
+            load_plant(args.model, nozzle=args.nozzle, limits=args.limits, rate_limiter=args.rate_limiter),
+            fps=args.fps,
+            speed=args.speed,
+            width=args.width,
+            height=args.height,
+            camera=args.camera,
+        )
     given = _given(args)
     opts = options.design_options(args.controller, given)
     if args.setpoint_m is not None and args.controller == "pole-placement":
         opts["setpoint_state"] = "x"  # a cart set point: eq (2.26)'s reference scaling
     reference = Reference(next((v for v in (args.setpoint_m, args.step_N) if v is not None), 0.0))
-    config = RunConfig(duration=args.duration_s, initial={"theta": math.radians(args.theta0_deg), "x": args.x0_m},
-                       reference=reference, control_period=args.control_period_s,
-                       disturbances=tuple(parse_disturbance(d) for d in args.disturbance),
-                       noise=parse_noise(args.noise) if args.noise else None, seed=args.seed)
+    config = RunConfig(
+        duration=args.duration_s,
+        initial={"theta": math.radians(args.theta0_deg), "x": args.x0_m},
+        reference=reference,
+        control_period=args.control_period_s,
+        disturbances=tuple(parse_disturbance(d) for d in args.disturbance),
+        noise=parse_noise(args.noise) if args.noise else None,
+        seed=args.seed,
+    )
     with options.naming(given):
         law = scenario.design_law(args.model, args.controller, opts)
     note = scenario.check_reference(law, setpoint_m=args.setpoint_m, step=args.step_N)
     if note:
         print(f"invpend: note: {note}", file=sys.stderr)
-    sc = scenario.Scenario(args.model, args.controller, opts, nozzle=args.nozzle, limits=args.limits,
-                           rate_limiter=args.rate_limiter,
-                           timestep=args.dt_s, config=config, law=law)
+    sc = scenario.Scenario(
+        args.model,
+        args.controller,
+        opts,
+        nozzle=args.nozzle,
+        limits=args.limits,
+        rate_limiter=args.rate_limiter,
+        timestep=args.dt_s,
+        config=config,
+        law=law,
+    )
     bar = Progress(f"run {args.model}", quiet=args.quiet)
     outcome = scenario.execute(sc, mcap_path=args.mcap, progress=bar)
     bar.close()
@@ -142,8 +167,18 @@ def _render(plant, columns: dict, args: argparse.Namespace) -> None:
     if (width, height) != (args.width, args.height):
         print(f"invpend: note: rendering {width} x {height}: H.264 with yuv420p needs even sizes", file=sys.stderr)
     bar = Progress(f"render {args.mp4}", quiet=args.quiet)
-    write_mp4(plant, columns, args.mp4, width=width, height=height, fps=args.fps, speed=args.speed,
-              camera=args.camera, quality=args.quality, progress=bar)
+    write_mp4(
+        plant,
+        columns,
+        args.mp4,
+        width=width,
+        height=height,
+        fps=args.fps,
+        speed=args.speed,
+        camera=args.camera,
+        quality=args.quality,
+        progress=bar,
+    )
     bar.close()
     print(f"wrote {args.mp4}", file=_text(args))
 
@@ -170,19 +205,30 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     with options.naming(_given(args)):
         law = scenario.design_law(args.model, args.controller, options.design_options(args.controller, _given(args)))
     plants = roa.sweep_plants(args.model, args.limits, args.rate_limiter)
-    result = roa.sweep(args.model, plants, law, resolution_deg=args.resolution_deg, duration=args.duration_s,
-                       map_points=args.map, map_case=args.map_case, progress=stages(args.model, quiet=args.quiet))
+    result = roa.sweep(
+        args.model,
+        plants,
+        law,
+        resolution_deg=args.resolution_deg,
+        duration=args.duration_s,
+        map_points=args.map,
+        map_case=args.map_case,
+        progress=stages(args.model, quiet=args.quiet),
+    )
     end_line()
     text, report = _text(args), result.to_json()
     for c, v in result.roa_deg.items():
         print(f"{c}: brought back from theta0 up to {v:.3f} deg (theta_dot0 = 0)", file=text)
     if result.map is not None:
-        print(f"map of {result.map_case}: {args.map} x {args.map}, {100 * result.map.ok.mean():.1f} % brought back",
-              file=text)
+        print(
+            f"map of {result.map_case}: {args.map} x {args.map}, {100 * result.map.ok.mean():.1f} % brought back",
+            file=text,
+        )
     _write_json(args, report)
     if args.png:
-        from .plots import plot_roa
         from .files import write_atomic
+        from .plots import plot_roa
+
         write_atomic(args.png, lambda tmp: plot_roa(report, tmp))
         print(f"wrote {args.png}", file=text)
     return 0
@@ -195,13 +241,22 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     start = time.perf_counter()
     out = reproduce(args.out, video=not args.no_video, quiet=args.quiet, only=args.only)
-    print(f"report written to {out}/ ({time.perf_counter() - start:.0f} s): {out / 'report.html'}, "
-          f"{out / 'report.md'}, {out / 'results.json'}")
+    print(
+        f"report written to {out}/ ({time.perf_counter() - start:.0f} s): {out / 'report.html'}, "
+        f"{out / 'report.md'}, {out / 'results.json'}"
+    )
     return 0
 
 
-COMMANDS = {"models": _cmd_models, "validate": _cmd_validate, "design": _cmd_design, "run": _cmd_run,
-            "render": _cmd_render, "reproduce": _cmd_reproduce, "sweep roa": _cmd_sweep_roa}
+COMMANDS = {
+    "models": _cmd_models,
+    "validate": _cmd_validate,
+    "design": _cmd_design,
+    "run": _cmd_run,
+    "render": _cmd_render,
+    "reproduce": _cmd_reproduce,
+    "sweep roa": _cmd_sweep_roa,
+}
 """Command (``arguments.build_parser``'s ``command``) -> the function that runs it."""
 
 

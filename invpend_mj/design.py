@@ -14,19 +14,18 @@ import numpy as np
 
 from . import analytic, bundled, linearize
 from .controllers import DESIGNS, StateFeedback
+from .controllers.checks import DesignError
 from .controllers.pd_aircraft import PRINTED as PD_PRINTED
 from .controllers.pole_placement import DOC_ORDER, PRINTED_K
-from .controllers.three_state import PRINTED_US, STATES as THREE_STATES
-from .controllers.three_state import from_thesis_units, law_from_gains
+from .controllers.three_state import PRINTED_US, from_thesis_units, law_from_gains
+from .controllers.three_state import STATES as THREE_STATES
 from .conventions import reorder
 from .errors import InputError
-from .controllers.checks import DesignError
 from .extract import CartPole, find_cartpole
 from .params import DOC000, DOC001, DOC002
 from .plant import nozzle_actuator, plant_from_model
 
-DOCUMENT_PLANTS = {"vectored_nozzle_aircraft": DOC000, "cartpole_hamidi1973": DOC001,
-                   "cartpole_katupitiya": DOC002}
+DOCUMENT_PLANTS = {"vectored_nozzle_aircraft": DOC000, "cartpole_hamidi1973": DOC001, "cartpole_katupitiya": DOC002}
 """Bundled model -> the parameters of the document it reproduces."""
 
 
@@ -42,31 +41,55 @@ def printed_comparison(controller: str, law: StateFeedback, plant: analytic.Line
     """Return the document's printed gains beside the computed ones, and what the printed ones give."""
     if controller == "pd-aircraft":
         g = law.gains
-        return {"P": {"printed": PD_PRINTED["P"], "computed": g["P_N_per_rad"], "unit": "N/rad",
-                      "rel_diff": relative_difference(PD_PRINTED["P"], g["P_N_per_rad"])},
-                "D": {"printed": PD_PRINTED["D"], "computed": g["D_Ns_per_rad"], "unit": "N s/rad",
-                      "rel_diff": relative_difference(PD_PRINTED["D"], g["D_Ns_per_rad"])}}
+        return {
+            "P": {
+                "printed": PD_PRINTED["P"],
+                "computed": g["P_N_per_rad"],
+                "unit": "N/rad",
+                "rel_diff": relative_difference(PD_PRINTED["P"], g["P_N_per_rad"]),
+            },
+            "D": {
+                "printed": PD_PRINTED["D"],
+                "computed": g["D_Ns_per_rad"],
+                "unit": "N s/rad",
+                "rel_diff": relative_difference(PD_PRINTED["D"], g["D_Ns_per_rad"]),
+            },
+        }
     if controller == "three-state":
         mine = law.gains["thesis_units"]
-        out = {k: {"printed": v, "computed": mine[k], "rel_diff": relative_difference(v, mine[k]),
-                   "unit": {"H1": "1/s^2", "H2": "1/s", "H3": "1/(ft s)", "C": "lbf s^2"}[k]}
-               for k, v in PRINTED_US.items()}
+        out: dict[str, object] = {
+            k: {
+                "printed": v,
+                "computed": mine[k],
+                "rel_diff": relative_difference(v, mine[k]),
+                "unit": {"H1": "1/s^2", "H2": "1/s", "H3": "1/(ft s)", "C": "lbf s^2"}[k],
+            }
+            for k, v in PRINTED_US.items()
+        }
         H, C = from_thesis_units(PRINTED_US)
         printed_law = law_from_gains(plant, H, C)
         sub = plant.subset(THREE_STATES)
         Kp = np.array([printed_law.K[plant.states.index(s)] for s in THREE_STATES])
         out["printed_closed_loop_polynomial"] = np.poly(sub.A - sub.B[:, [0]] @ Kp[None, :]).tolist()
-        out["printed_closed_loop_poles"] = np.sort_complex(np.linalg.eigvals(sub.A - sub.B[:, [0]] @ Kp[None, :])).tolist()
-        out["inconsistent"] = [k for k in PRINTED_US if abs(out[k]["rel_diff"]) > 1e-3]
+        out["printed_closed_loop_poles"] = np.sort_complex(
+            np.linalg.eigvals(sub.A - sub.B[:, [0]] @ Kp[None, :])
+        ).tolist()
+        out["inconsistent"] = [k for k, v in PRINTED_US.items() if abs(relative_difference(v, mine[k])) > 1e-3]
         return out
     if controller == "pole-placement":
         mine = reorder(law.K, law.states, DOC_ORDER)
         printed = np.array(PRINTED_K)
         A, B = reorder(plant.A, plant.states, DOC_ORDER), reorder(plant.B, plant.states, DOC_ORDER)
-        return {"K_doc_order": {"printed": printed.tolist(), "computed": mine.tolist(),
-                                "rel_diff": relative_difference(printed, mine).tolist(),
-                                "order": list(DOC_ORDER), "unit": "N per SI state unit"},
-                "printed_K_poles": np.sort_complex(np.linalg.eigvals(A - B @ printed[None, :])).tolist()}
+        return {
+            "K_doc_order": {
+                "printed": printed.tolist(),
+                "computed": mine.tolist(),
+                "rel_diff": relative_difference(printed, mine).tolist(),
+                "order": list(DOC_ORDER),
+                "unit": "N per SI state unit",
+            },
+            "printed_K_poles": np.sort_complex(np.linalg.eigvals(A - B @ printed[None, :])).tolist(),
+        }
     return {}
 
 
@@ -90,8 +113,16 @@ def peak_force(law: StateFeedback, plant: analytic.LinearModel, *, theta0: float
     return float(np.abs(resp.outputs[-1]).max())
 
 
-def design(model: str, controller: str, *, plant: str = "analytic", slider: str | None = None,
-           hinge: str | None = None, theta0: float = math.radians(2.0), **options) -> dict:
+def design(
+    model: str,
+    controller: str,
+    *,
+    plant: str = "analytic",
+    slider: str | None = None,
+    hinge: str | None = None,
+    theta0: float = math.radians(2.0),
+    **options,
+) -> dict:
     """Design ``controller`` on ``model`` and return the report ``invpend design`` prints.
 
     Keys: ``law`` (the StateFeedback), ``plant`` ("analytic" or "mujoco"), ``design_model``
@@ -110,9 +141,8 @@ def design(model: str, controller: str, *, plant: str = "analytic", slider: str 
     doc = DOCUMENT_PLANTS.get(model)
     analytic_lin = analytic.state_space(doc) if doc is not None else None
     if plant == "analytic" and analytic_lin is None:
-        raise InputError(f"{model}: not a document model, so there is no analytic design model; "
-                         f"use --plant mujoco")
-    design_model = analytic_lin if plant == "analytic" else mujoco_lin
+        raise InputError(f"{model}: not a document model, so there is no analytic design model; use --plant mujoco")
+    design_model = analytic_lin if plant == "analytic" and analytic_lin is not None else mujoco_lin
     try:
         with np.errstate(all="ignore"):  # an overflow shows as a gain that is not finite, below
             law = DESIGNS[controller](design_model, **options)
@@ -120,16 +150,22 @@ def design(model: str, controller: str, *, plant: str = "analytic", slider: str 
         raise DesignError(f"the design cannot be computed ({type(exc).__name__}: {exc})") from None
     gains = np.concatenate([np.ravel(law.K), [law.k_r, law.k_i]])
     if not np.all(np.isfinite(gains)):
-        raise DesignError(f"the design's gains are not finite (K = {np.array2string(np.asarray(law.K), precision=4)}, "
-                          f"k_r = {law.k_r:g}, k_i = {law.k_i:g}); choose moderate design values")
+        raise DesignError(
+            f"the design's gains are not finite (K = {np.array2string(np.asarray(law.K), precision=4)}, "
+            f"k_r = {law.k_r:g}, k_i = {law.k_i:g}); choose moderate design values"
+        )
     return {
-        "model": model, "controller": controller, "plant": plant, "law": law,
+        "model": model,
+        "controller": controller,
+        "plant": plant,
+        "law": law,
         "design_model": design_model,
         "poles_analytic": None if analytic_lin is None else law.closed_loop_poles(analytic_lin).tolist(),
         "poles_mujoco": law.closed_loop_poles(mujoco_lin).tolist(),
         "printed": printed_comparison(controller, law, design_model) if doc is not None else {},
         "peak_force_N": peak_force(law, design_model, theta0=theta0),
-        "theta0_rad": theta0, "force_limit_N": force_limit(model, mj, cart),
+        "theta0_rad": theta0,
+        "force_limit_N": force_limit(model, mj, cart),
     }
 
 
@@ -137,22 +173,37 @@ def to_json(report: dict) -> dict:
     """Return a design report with its law flattened to JSON-ready fields."""
     law = report["law"]
     out = {k: v for k, v in report.items() if k not in ("law", "design_model")}
-    out.update({"law": law.law, "states": list(law.states), "K": law.K, "k_r": law.k_r,
-                "k_i": law.k_i, "integral_of": law.integral_of, "reference_unit": law.reference_unit,
-                "gains": law.gains, "poles_design": list(law.poles)})
+    out.update(
+        {
+            "law": law.law,
+            "states": list(law.states),
+            "K": law.K,
+            "k_r": law.k_r,
+            "k_i": law.k_i,
+            "integral_of": law.integral_of,
+            "reference_unit": law.reference_unit,
+            "gains": law.gains,
+            "poles_design": list(law.poles),
+        }
+    )
     return out
 
 
 def _poles(poles) -> str:
-    return ", ".join(f"{complex(p).real:.6g}{complex(p).imag:+.6g}j" if abs(complex(p).imag) > 1e-12
-                     else f"{complex(p).real:.6g}" for p in poles)
+    return ", ".join(
+        f"{complex(p).real:.6g}{complex(p).imag:+.6g}j" if abs(complex(p).imag) > 1e-12 else f"{complex(p).real:.6g}"
+        for p in poles
+    )
 
 
 def format_design(report: dict) -> str:
     """Return a design report as text for the terminal."""
     law = report["law"]
-    lines = [f"{report['controller']} on {report['model']} (designed on the {report['plant']} model)",
-             f"law: {law.law}", "gains:"]
+    lines = [
+        f"{report['controller']} on {report['model']} (designed on the {report['plant']} model)",
+        f"law: {law.law}",
+        "gains:",
+    ]
     for s, k in zip(law.states, law.K):
         lines.append(f"  K[{s}] = {k:.6g}")
     if law.k_r:
@@ -171,20 +222,28 @@ def format_design(report: dict) -> str:
         if isinstance(entry, dict) and "printed" in entry:
             pr, co = entry["printed"], entry["computed"]
             if isinstance(pr, list):
-                lines.append(f"printed {name} ({', '.join(entry['order'])}): {pr} vs computed "
-                             f"{[round(v, 4) for v in co]}, rel diff {[f'{d:+.2e}' for d in entry['rel_diff']]}")
+                lines.append(
+                    f"printed {name} ({', '.join(entry['order'])}): {pr} vs computed "
+                    f"{[round(v, 4) for v in co]}, rel diff {[f'{d:+.2e}' for d in entry['rel_diff']]}"
+                )
             else:
-                lines.append(f"printed {name} = {pr:g} {entry['unit']} vs computed {co:.7g}: rel diff {entry['rel_diff']:+.2e}")
+                lines.append(
+                    f"printed {name} = {pr:g} {entry['unit']} vs computed {co:.7g}: rel diff {entry['rel_diff']:+.2e}"
+                )
     if "printed_K_poles" in report["printed"]:
         lines.append(f"poles the printed K places: {_poles(report['printed']['printed_K_poles'])}")
     if "printed_closed_loop_polynomial" in report["printed"]:
         c = report["printed"]["printed_closed_loop_polynomial"]
-        lines.append(f"printed gains give s^3 + {c[1]:.6g} s^2 + {c[2]:.6g} s + {c[3]:.6g} "
-                     f"(poles {_poles(report['printed']['printed_closed_loop_poles'])}); "
-                     f"inconsistent: {', '.join(report['printed']['inconsistent']) or 'none'}")
-    lines.append(f"peak |u| of the linear loop from theta0 = {report['theta0_rad']:.4g} rad: "
-                 f"{report['peak_force_N']:.4g} N (actuator limit "
-                 f"{'unknown' if report['force_limit_N'] is None else format(report['force_limit_N'], '.5g') + ' N'})")
+        lines.append(
+            f"printed gains give s^3 + {c[1]:.6g} s^2 + {c[2]:.6g} s + {c[3]:.6g} "
+            f"(poles {_poles(report['printed']['printed_closed_loop_poles'])}); "
+            f"inconsistent: {', '.join(report['printed']['inconsistent']) or 'none'}"
+        )
+    lines.append(
+        f"peak |u| of the linear loop from theta0 = {report['theta0_rad']:.4g} rad: "
+        f"{report['peak_force_N']:.4g} N (actuator limit "
+        f"{'unknown' if report['force_limit_N'] is None else format(report['force_limit_N'], '.5g') + ' N'})"
+    )
     return "\n".join(lines)
 
 
@@ -195,11 +254,15 @@ def warnings(report: dict) -> list[str]:
     poles = np.asarray(report["law"].poles, dtype=complex)
     unstable = poles[poles.real > 1e-9 * max(1.0, np.abs(poles).max())]
     if unstable.size:
-        out.append(f"the closed loop is unstable: poles {np.array2string(unstable, precision=4)} in the right half-plane")
+        out.append(
+            f"the closed loop is unstable: poles {np.array2string(unstable, precision=4)} in the right half-plane"
+        )
     limit = report["force_limit_N"]
     if limit is not None and report["peak_force_N"] > limit:
-        out.append(f"from theta0 = {math.degrees(report['theta0_rad']):g} deg the linear design asks for "
-                   f"{report['peak_force_N']:.4g} N, more than the actuator's {limit:.4g} N")
+        out.append(
+            f"from theta0 = {math.degrees(report['theta0_rad']):g} deg the linear design asks for "
+            f"{report['peak_force_N']:.4g} N, more than the actuator's {limit:.4g} N"
+        )
     return out
 
 

@@ -101,19 +101,25 @@ def _pick(model, kind: str, ids: list[int], requested: str | None, flag: str, so
         for j, n in zip(ids, names):
             if requested in (n, f"#{j}", f"joint #{j}"):
                 return j
-        raise ModelError(f"{source}: {flag} {requested}: no {kind} joint of that name "
-                         f"({kind} joints: {', '.join(names) or 'none'}; all joints: {all_joints})")
+        raise ModelError(
+            f"{source}: {flag} {requested}: no {kind} joint of that name "
+            f"({kind} joints: {', '.join(names) or 'none'}; all joints: {all_joints})"
+        )
     if not ids:
-        raise ModelError(f"{source}: no {kind} joint found (joints: {all_joints}); "
-                         f"a cart-pendulum needs one slide joint and one hinge under it")
+        raise ModelError(
+            f"{source}: no {kind} joint found (joints: {all_joints}); "
+            f"a cart-pendulum needs one slide joint and one hinge under it"
+        )
     if len(ids) > 1:
-        raise ModelError(f"{source}: {len(ids)} candidate {kind} joints ({', '.join(names)}); "
-                         f"pass {flag} NAME to choose one")
+        raise ModelError(
+            f"{source}: {len(ids)} candidate {kind} joints ({', '.join(names)}); pass {flag} NAME to choose one"
+        )
     return ids[0]
 
 
-def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = None,
-                  hinge: str | None = None) -> CartPole:
+def find_cartpole(
+    model: mujoco.MjModel, source: str, *, slider: str | None = None, hinge: str | None = None
+) -> CartPole:
     """Find the slide and hinge joints of a cart-pendulum and extract its parameters.
 
     Parameters
@@ -139,8 +145,13 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
     js = _pick(model, "slide", slides, slider, "--slider", source)
     cart_body = model.jnt_bodyid[js]
     below = _subtree(model, cart_body)
-    hinges = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
-              and model.jnt_bodyid[j] in below and model.jnt_bodyid[j] != cart_body]
+    hinges = [
+        j
+        for j in range(model.njnt)
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+        and model.jnt_bodyid[j] in below
+        and model.jnt_bodyid[j] != cart_body
+    ]
     if hinge is None:
         hinges = [j for j in hinges if _arm(model, data, j)[1] > _TOL]
     jh = _pick(model, "hinge", hinges, hinge, "--hinge", source)
@@ -154,12 +165,16 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
     a_s = data.xaxis[js] / np.linalg.norm(data.xaxis[js])
     a_h = data.xaxis[jh] / np.linalg.norm(data.xaxis[jh])
     if abs(a_s @ up) > _TOL:
-        raise ModelError(f"{source}: slide {s_name} axis {np.round(a_s, 6).tolist()} is not "
-                         f"horizontal (gravity along {np.round(-up, 6).tolist()})")
+        raise ModelError(
+            f"{source}: slide {s_name} axis {np.round(a_s, 6).tolist()} is not "
+            f"horizontal (gravity along {np.round(-up, 6).tolist()})"
+        )
     if abs(a_h @ a_s) > _TOL or abs(a_h @ up) > _TOL:
-        raise ModelError(f"{source}: hinge {h_name} axis {np.round(a_h, 6).tolist()} is not "
-                         f"perpendicular to the slide axis and to gravity: the pendulum must "
-                         f"swing in the vertical plane of the track")
+        raise ModelError(
+            f"{source}: hinge {h_name} axis {np.round(a_h, 6).tolist()} is not "
+            f"perpendicular to the slide axis and to gravity: the pendulum must "
+            f"swing in the vertical plane of the track"
+        )
 
     # The chain world -> cart -> pendulum may hold no other joints, and the pendulum is rigid.
     path, b = [], pole_body
@@ -172,8 +187,10 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
         in_pole = model.jnt_bodyid[j] in pole and j != jh
         if on_chain or in_pole:
             where = "inside the pendulum" if in_pole else "between the world and the pendulum"
-            raise ModelError(f"{source}: {quoted(model, JOINT, j)} {where}: only the slide "
-                             f"{s_name} and the hinge {h_name} may move the pendulum")
+            raise ModelError(
+                f"{source}: {quoted(model, JOINT, j)} {where}: only the slide "
+                f"{s_name} and the hinge {h_name} may move the pendulum"
+            )
     for j in (js, jh):
         _check_joint(model, j, source)
     if np.any(model.body_gravcomp[below] != 0):
@@ -184,8 +201,10 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
         raise ModelError(f"{source}: hinge {h_name} carries no pendulum: its centre of mass is on the axis")
     if np.linalg.norm(r_perp / length - up) > 1e-6:
         angle = np.degrees(np.arccos(np.clip(r_perp @ up / length, -1, 1)))
-        raise ModelError(f"{source}: the pendulum on {h_name} is {angle:.3f} deg from upright at "
-                         f"qpos0; qpos0 must be the upright equilibrium (set the body's pose or ref)")
+        raise ModelError(
+            f"{source}: the pendulum on {h_name} is {angle:.3f} deg from upright at "
+            f"qpos0; qpos0 must be the upright equilibrium (set the body's pose or ref)"
+        )
 
     m = float(model.body_subtreemass[pole_body])
     com = data.subtree_com[pole_body]
@@ -198,34 +217,58 @@ def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = No
     inertia += model.dof_armature[model.jnt_dofadr[jh]]
     M = float(model.body_subtreemass[cart_body] - m + model.dof_armature[model.jnt_dofadr[js]])
 
-    params = PlantParams(M=M, m=m, l=float(length), I=float(inertia),
-                         b=float(model.dof_damping[model.jnt_dofadr[js]]),
-                         g=float(np.linalg.norm(gravity)),
-                         c=float(model.dof_damping[model.jnt_dofadr[jh]]))
+    params = PlantParams(
+        M=M,
+        m=m,
+        l=float(length),
+        I=float(inertia),
+        b=float(model.dof_damping[model.jnt_dofadr[js]]),
+        g=float(np.linalg.norm(gravity)),
+        c=float(model.dof_damping[model.jnt_dofadr[jh]]),
+    )
     theta_sign = float(np.sign(np.cross(a_h, up) @ a_s))
     actuator, per_ctrl, force_range = slide_actuator(model, data, js, jh, source)
-    return CartPole(source, label(model, JOINT, js), label(model, JOINT, jh), int(js), int(jh), theta_sign,
-                    float(model.qpos0[model.jnt_qposadr[js]]), float(model.qpos0[model.jnt_qposadr[jh]]), params,
-                    None if actuator is None else label(model, ACTUATOR, actuator), actuator, per_ctrl, force_range)
+    return CartPole(
+        source,
+        label(model, JOINT, js),
+        label(model, JOINT, jh),
+        int(js),
+        int(jh),
+        theta_sign,
+        float(model.qpos0[model.jnt_qposadr[js]]),
+        float(model.qpos0[model.jnt_qposadr[jh]]),
+        params,
+        None if actuator is None else label(model, ACTUATOR, actuator),
+        actuator,
+        per_ctrl,
+        force_range,
+    )
 
 
 def _check_joint(model: mujoco.MjModel, j: int, source: str) -> None:
     """Refuse what the analytic model of a joint does not have: a spring, dry friction, a range off qpos0."""
     name, dof = quoted(model, JOINT, j), model.jnt_dofadr[j]
     if model.jnt_stiffness[j] != 0:
-        raise ModelError(f"{source}: {name} has stiffness {model.jnt_stiffness[j]:g}; springs (and their "
-                         f"springref) are not part of the cart-pendulum model")
+        raise ModelError(
+            f"{source}: {name} has stiffness {model.jnt_stiffness[j]:g}; springs (and their "
+            f"springref) are not part of the cart-pendulum model"
+        )
     if model.dof_frictionloss[dof] != 0:
-        raise ModelError(f"{source}: {name} has frictionloss {model.dof_frictionloss[dof]:g}; "
-                         f"only viscous damping is modelled")
+        raise ModelError(
+            f"{source}: {name} has frictionloss {model.dof_frictionloss[dof]:g}; only viscous damping is modelled"
+        )
     q0 = model.qpos0[model.jnt_qposadr[j]]
     if not abs(q0) <= MAX_REF:
-        raise ModelError(f"{source}: {name} has ref (qpos0) {q0:g}; expected |ref| <= {MAX_REF:g}: further out, "
-                         f"rounding of qpos = ref + state spoils the 1e-6 finite differences of the linearisation")
+        raise ModelError(
+            f"{source}: {name} has ref (qpos0) {q0:g}; expected |ref| <= {MAX_REF:g}: further out, "
+            f"rounding of qpos = ref + state spoils the 1e-6 finite differences of the linearisation"
+        )
     lo, hi = model.jnt_range[j]
     if model.jnt_limited[j] and not lo < q0 < hi:
-        raise ModelError(f"{source}: {name} range [{lo:g}, {hi:g}] does not hold its qpos0 (ref) {q0:g}: "
-                         f"the upright equilibrium must lie inside the joint's range")
+        raise ModelError(
+            f"{source}: {name} range [{lo:g}, {hi:g}] does not hold its qpos0 (ref) {q0:g}: "
+            f"the upright equilibrium must lie inside the joint's range"
+        )
 
 
 def _arm(model: mujoco.MjModel, data: mujoco.MjData, hinge: int) -> tuple[np.ndarray, float]:
@@ -234,5 +277,3 @@ def _arm(model: mujoco.MjModel, data: mujoco.MjData, hinge: int) -> tuple[np.nda
     r = data.subtree_com[model.jnt_bodyid[hinge]] - data.xanchor[hinge]
     r_perp = r - (r @ a) * a
     return r_perp, float(np.linalg.norm(r_perp))
-
-

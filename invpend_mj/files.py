@@ -84,14 +84,14 @@ def temporary_beside(path: Path, *, folder: bool = False, hidden: bool = True) -
     """Create an empty temporary file (or folder) beside ``path``, unique to this writer, with the
     permissions a plain ``open`` (or ``mkdir``) would give it under the user's umask (not mkstemp's
     private 0600). Named ``.NAME.<random>.part``, or ``NAME.<random>.part`` if not ``hidden``."""
-    make = tempfile.mkdtemp if folder else tempfile.mkstemp
     prefix = f".{path.name}." if hidden else f"{path.name}."
-    made = make(prefix=prefix, suffix=".part", dir=path.parent if str(path.parent) else ".")
+    where = path.parent if str(path.parent) else Path(".")
     if folder:
-        tmp = Path(made)
+        tmp = Path(tempfile.mkdtemp(prefix=prefix, suffix=".part", dir=where))
     else:
-        os.close(made[0])
-        tmp = Path(made[1])
+        fd, name = tempfile.mkstemp(prefix=prefix, suffix=".part", dir=where)
+        os.close(fd)
+        tmp = Path(name)
     tmp.chmod((0o777 if folder else 0o666) & ~_umask())
     return tmp
 
@@ -154,4 +154,8 @@ def write_json(path: str | Path, obj) -> str:
         sys.stdout.write(text)
         sys.stdout.flush()
         return "standard output"
-    return str(write_atomic(path, lambda tmp: tmp.write_text(text)))
+
+    def write(tmp: Path) -> None:
+        tmp.write_text(text)
+
+    return str(write_atomic(path, write))

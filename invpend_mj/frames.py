@@ -24,6 +24,8 @@ from .plant import Plant
 QUALITIES = ("fast", "high")
 RATE_LIMITED_RGBA = (1.0, 0.55, 0.0, 1.0)
 SATURATED_RGBA = (0.9, 0.1, 0.1, 1.0)
+
+
 class RenderError(InputError):
     """The GL backend cannot render: the message says which backend and what to install or set."""
 
@@ -77,7 +79,7 @@ class FrameRenderer:
         self._option = mujoco.MjvOption()
         self._viewport = mujoco.MjrRect(0, 0, width, height)
         self._rgb = np.empty((height, width, 3), dtype=np.uint8)
-        nozzle_body = (model.jnt_bodyid[model.actuator_trnid[plant.actuator, 0]] if plant.drive == "nozzle" else -1)
+        nozzle_body = model.jnt_bodyid[model.actuator_trnid[plant.actuator, 0]] if plant.drive == "nozzle" else -1
         self._nozzle_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == nozzle_body]
         self._nozzle_rgba = model.geom_rgba[self._nozzle_geoms].copy()
 
@@ -89,14 +91,21 @@ class FrameRenderer:
     def render(self, *, overlay: tuple[str, str] = ("", ""), limit: str | None = None) -> np.ndarray:
         """Return the (height x width x 3) uint8 frame of the current pose; ``limit`` "saturated" or
         "rate_limited" colours the nozzle."""
-        rgba = {"saturated": SATURATED_RGBA, "rate_limited": RATE_LIMITED_RGBA}.get(limit)
+        rgba = {"saturated": SATURATED_RGBA, "rate_limited": RATE_LIMITED_RGBA}.get(limit or "")
         self.model.geom_rgba[self._nozzle_geoms] = self._nozzle_rgba if rgba is None else rgba
-        mujoco.mjv_updateScene(self.model, self.data, self._option, None, self._camera,
-                               mujoco.mjtCatBit.mjCAT_ALL, self._scene)
+        mujoco.mjv_updateScene(
+            self.model, self.data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene
+        )
         mujoco.mjr_render(self._viewport, self._scene, self._context)
         if overlay[0]:
-            mujoco.mjr_overlay(mujoco.mjtFont.mjFONT_NORMAL, mujoco.mjtGridPos.mjGRID_TOPLEFT,
-                               self._viewport, overlay[0], overlay[1], self._context)
+            mujoco.mjr_overlay(
+                mujoco.mjtFont.mjFONT_NORMAL,
+                mujoco.mjtGridPos.mjGRID_TOPLEFT,
+                self._viewport,
+                overlay[0],
+                overlay[1],
+                self._context,
+            )
         mujoco.mjr_readPixels(self._rgb, None, self._viewport, self._context)
         return np.flipud(self._rgb).copy()  # a fresh array: the buffer is drawn again next frame
 
@@ -113,7 +122,7 @@ class FrameRenderer:
         if getattr(self, "_gl", None) is not None:
             self.close()
 
-    def __enter__(self) -> "FrameRenderer":
+    def __enter__(self) -> FrameRenderer:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -126,8 +135,9 @@ def _gl_context(width: int, height: int):
     import warnings
 
     backend = gl_backend.backend()
-    if gl_backend.unloadable() is not None:
-        raise RenderError(gl_backend.failure("cannot load its library", gl_backend.unloadable()))
+    why = gl_backend.unloadable()
+    if why is not None:
+        raise RenderError(gl_backend.failure("cannot load its library", why))
     try:
         with warnings.catch_warnings():  # glfw warns before it fails; the error says it all
             warnings.simplefilter("ignore")

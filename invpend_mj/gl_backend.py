@@ -54,11 +54,11 @@ def unloadable() -> str | None:
 
 def hint(name: str) -> str:
     """Return what to install or set when the backend ``name`` cannot render."""
-    return {"egl": "install Mesa's EGL (Debian: libegl1 libegl-mesa0) or set MUJOCO_GL=osmesa "
-                   "with Debian's libosmesa6",
-            "osmesa": "install Debian's libosmesa6, or set MUJOCO_GL=egl (Mesa's EGL: libegl-mesa0)",
-            "glfw": "run with a display, or set MUJOCO_GL=egl for off-screen rendering"}.get(
-                name, "set MUJOCO_GL=egl")
+    return {
+        "egl": "install Mesa's EGL (Debian: libegl1 libegl-mesa0) or set MUJOCO_GL=osmesa with Debian's libosmesa6",
+        "osmesa": "install Debian's libosmesa6, or set MUJOCO_GL=egl (Mesa's EGL: libegl-mesa0)",
+        "glfw": "run with a display, or set MUJOCO_GL=egl for off-screen rendering",
+    }.get(name, "set MUJOCO_GL=egl")
 
 
 def failure(what: str, exc: BaseException | str) -> str:

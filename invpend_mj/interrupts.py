@@ -1,4 +1,5 @@
-"""SIGINT and SIGTERM end a command cleanly: both raise KeyboardInterrupt, which carries the signal.
+"""SIGINT and SIGTERM end a command cleanly: both raise :class:`Interrupted`, a KeyboardInterrupt that carries
+the signal.
 
 :func:`handled` installs the handlers for the duration of a CLI command (and restores the
 previous ones), so every ``except BaseException`` / ``finally`` on the way out removes its
@@ -13,19 +14,33 @@ import contextlib
 import signal
 import threading
 from collections.abc import Iterator
+from pathlib import Path
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM: the signal, and where the work was (a run's time, the log it kept)."""
+
+    def __init__(self, signum: int = signal.SIGINT):
+        super().__init__()
+        self.signum = signum
+        self.sim_time: float | None = None
+        self.partial: Path | None = None
+
+
+def interrupted(exc: KeyboardInterrupt) -> Interrupted:
+    """Return ``exc`` as an Interrupted (a plain KeyboardInterrupt is SIGINT's)."""
+    return exc if isinstance(exc, Interrupted) else Interrupted()
+
+
 def _raise(signum: int, frame) -> None:
-    exc = KeyboardInterrupt()
-    exc.signum = signum
-    raise exc
+    raise Interrupted(signum)
 
 
 def signal_of(exc: KeyboardInterrupt) -> signal.Signals:
     """Return the signal behind an interruption (SIGINT for a plain KeyboardInterrupt)."""
-    return signal.Signals(getattr(exc, "signum", signal.SIGINT))
+    return signal.Signals(interrupted(exc).signum)
 
 
 def exit_status(exc: KeyboardInterrupt) -> int:
@@ -35,11 +50,11 @@ def exit_status(exc: KeyboardInterrupt) -> int:
 
 def describe(exc: KeyboardInterrupt) -> str:
     """Return the one line that says where an interruption left the work (its signal, a run's time, a kept log)."""
+    exc = interrupted(exc)
     how = f"interrupted ({signal_of(exc).name})"
-    if hasattr(exc, "sim_time"):
+    if exc.sim_time is not None:
         how += f" at t = {exc.sim_time:g} s"
-    partial = getattr(exc, "partial", None)
-    return f"{how}; partial log kept as {partial}" if partial else f"{how}; no partial file left"
+    return f"{how}; partial log kept as {exc.partial}" if exc.partial else f"{how}; no partial file left"
 
 
 @contextlib.contextmanager

@@ -53,9 +53,17 @@ def _dofs(model: mujoco.MjModel, joints: list[int]) -> list[int]:
     return [int(model.jnt_dofadr[j]) for j in joints]
 
 
-def continuous(model: mujoco.MjModel, joints: list[int], signs: list[float], *,
-               input_joint: int, input_kind: str = "force", key: str | None = None,
-               names: tuple[str, ...] = STATES, input_name: str = INPUT) -> LinearModel:
+def continuous(
+    model: mujoco.MjModel,
+    joints: list[int],
+    signs: list[float],
+    *,
+    input_joint: int,
+    input_kind: str = "force",
+    key: str | None = None,
+    names: tuple[str, ...] = STATES,
+    input_name: str = INPUT,
+) -> LinearModel:
     """Linearise qacc about qpos0 (or keyframe ``key``) on the given joints' DOFs.
 
     Parameters
@@ -94,10 +102,14 @@ def continuous(model: mujoco.MjModel, joints: list[int], signs: list[float], *,
         plus, minus = qpos0.copy(), qpos0.copy()
         mujoco.mj_integratePos(model, plus, dq, 1.0)
         mujoco.mj_integratePos(model, minus, dq, -1.0)
-        A[n:, col] = (_qacc(model, data, plus, qvel0, qfrc0) - _qacc(model, data, minus, qvel0, qfrc0))[dofs] / (2 * STEP)
+        A[n:, col] = (_qacc(model, data, plus, qvel0, qfrc0) - _qacc(model, data, minus, qvel0, qfrc0))[dofs] / (
+            2 * STEP
+        )
         dv = np.zeros(model.nv)
         dv[dof] = STEP
-        A[n:, n + col] = (_qacc(model, data, qpos0, qvel0 + dv, qfrc0) - _qacc(model, data, qpos0, qvel0 - dv, qfrc0))[dofs] / (2 * STEP)
+        A[n:, n + col] = (_qacc(model, data, qpos0, qvel0 + dv, qfrc0) - _qacc(model, data, qpos0, qvel0 - dv, qfrc0))[
+            dofs
+        ] / (2 * STEP)
     du = np.zeros(model.nv)
     B = np.zeros((2 * n, 1))
     if input_kind == "force":
@@ -117,8 +129,9 @@ def continuous(model: mujoco.MjModel, joints: list[int], signs: list[float], *,
 
 def cartpole(model: mujoco.MjModel, cart: CartPole, *, key: str | None = None) -> LinearModel:
     """Return the MuJoCo linearisation of a cart-pendulum in the canonical states, input u in N."""
-    return continuous(model, [cart.slider_id, cart.hinge_id], [1.0, cart.theta_sign],
-                      input_joint=cart.slider_id, key=key)
+    return continuous(
+        model, [cart.slider_id, cart.hinge_id], [1.0, cart.theta_sign], input_joint=cart.slider_id, key=key
+    )
 
 
 def push_column(model: mujoco.MjModel, cart: CartPole, body: int, *, key: str | None = None) -> np.ndarray:
@@ -131,8 +144,9 @@ def push_column(model: mujoco.MjModel, cart: CartPole, body: int, *, key: str | 
     mujoco.mj_forward(model, data)
     jacp = np.zeros((3, model.nv))
     mujoco.mj_jac(model, data, jacp, None, data.xipos[body], body)
-    qacc = _qacc(model, data, data.qpos.copy(), data.qvel.copy(), FORCE_STEP * jacp[0]) - \
-        _qacc(model, data, data.qpos.copy(), data.qvel.copy(), -FORCE_STEP * jacp[0])
+    qacc = _qacc(model, data, data.qpos.copy(), data.qvel.copy(), FORCE_STEP * jacp[0]) - _qacc(
+        model, data, data.qpos.copy(), data.qvel.copy(), -FORCE_STEP * jacp[0]
+    )
     dofs = _dofs(model, [cart.slider_id, cart.hinge_id])
     return np.concatenate([[0.0, 0.0], qacc[dofs] * np.array([1.0, cart.theta_sign]) / (2 * FORCE_STEP)])
 
@@ -189,12 +203,16 @@ def discrete(model: mujoco.MjModel, cart: CartPole, dt: float, *, key: str | Non
         if j == cart.hinge_id:
             signs[dof] = signs[model.nv + dof] = cart.theta_sign
     names += [f"{n}_dot" for n in names[: model.nv]]
-    names += [f"act:{label(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i)}" for i in range(model.nu)
-              if model.actuator_actnum[i]]
+    names += [
+        f"act:{label(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i)}" for i in range(model.nu) if model.actuator_actnum[i]
+    ]
     S = np.diag(signs)
     integrator = mujoco.mjtIntegrator(model.opt.integrator).name.removeprefix("mjINT_").lower()
-    return DiscreteModel(S @ Ad @ S, S @ Bd, tuple(names),
-                         tuple(label(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(model.nu)), dt,
-                         integrator)
-
-
+    return DiscreteModel(
+        S @ Ad @ S,
+        S @ Bd,
+        tuple(names),
+        tuple(label(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(model.nu)),
+        dt,
+        integrator,
+    )

@@ -27,6 +27,7 @@ import json
 import os
 import struct
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from glob import escape as glob_escape
 from pathlib import Path
@@ -38,10 +39,23 @@ from .errors import InputError
 from .files import check_writable, is_special, naming, real_target, temporary_beside
 
 MAGIC = b"\x89MCAP0\r\n"
-_OP = {"header": 0x01, "footer": 0x02, "schema": 0x03, "channel": 0x04, "message": 0x05,
-       "chunk": 0x06, "message_index": 0x07, "chunk_index": 0x08, "attachment": 0x09,
-       "attachment_index": 0x0A, "statistics": 0x0B, "metadata": 0x0C, "metadata_index": 0x0D,
-       "summary_offset": 0x0E, "data_end": 0x0F}
+_OP = {
+    "header": 0x01,
+    "footer": 0x02,
+    "schema": 0x03,
+    "channel": 0x04,
+    "message": 0x05,
+    "chunk": 0x06,
+    "message_index": 0x07,
+    "chunk_index": 0x08,
+    "attachment": 0x09,
+    "attachment_index": 0x0A,
+    "statistics": 0x0B,
+    "metadata": 0x0C,
+    "metadata_index": 0x0D,
+    "summary_offset": 0x0E,
+    "data_end": 0x0F,
+}
 _MESSAGE_FIXED = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log and publish time
 
 
@@ -82,27 +96,45 @@ class McapWriter:
         (name, media type, bytes) written as MCAP Attachments (the compiled MJCF).
     """
 
-    def __init__(self, path: str | Path, *, columns: tuple[str, ...], topics: dict[str, tuple[str, ...]],
-                 metadata: dict[str, dict[str, str]] | None = None,
-                 attachments: list[tuple[str, str, bytes]] = (), library: str = "invpend-mj"):
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        columns: tuple[str, ...],
+        topics: dict[str, tuple[str, ...]],
+        metadata: dict[str, dict[str, str]] | None = None,
+        attachments: Sequence[tuple[str, str, bytes]] = (),
+        library: str = "invpend-mj",
+    ):
         self.path = check_writable(path)
         self.part = None if is_special(self.path) else temporary_beside(real_target(self.path), hidden=False)
         missing = {c for fields in topics.values() for c in fields} - set(columns)
         if missing:
             raise ValueError(f"topic fields {sorted(missing)} are not record columns")
         self._t = columns.index("t_s")
-        self._topics = [(i + 1, topic, [columns.index(c) for c in fields], fields)
-                        for i, (topic, fields) in enumerate(topics.items())]
+        self._topics = [
+            (i + 1, topic, [columns.index(c) for c in fields], fields)
+            for i, (topic, fields) in enumerate(topics.items())
+        ]
         self._file = open(self.part or self.path, "wb")
         self._pos = 0
-        self._schemas, self._channels = [], []
-        self._chunk_index, self._attachment_index, self._metadata_index = [], [], []
+        self._schemas: list[bytes] = []
+        self._channels: list[bytes] = []
+        self._chunk_index: list[bytes] = []
+        self._attachment_index: list[bytes] = []
+        self._metadata_index: list[bytes] = []
         self._counts = {cid: 0 for cid, *_ in self._topics}
-        self._start_ns, self._end_ns = None, 0
+        self._start_ns: int | None = None
+        self._end_ns = 0
         self._write(MAGIC + _record("header", _s("") + _s(library)))
         for cid, topic, _, fields in self._topics:
-            schema = _record("schema", struct.pack("<H", cid) + _s(f"invpend_mj/{topic.strip('/').capitalize()}")
-                             + _s("ros1msg") + _s(message_definition(fields)))
+            schema = _record(
+                "schema",
+                struct.pack("<H", cid)
+                + _s(f"invpend_mj/{topic.strip('/').capitalize()}")
+                + _s("ros1msg")
+                + _s(message_definition(fields)),
+            )
             channel = _record("channel", struct.pack("<HH", cid, cid) + _s(topic) + _s("ros1") + _map({}))
             self._schemas.append(schema)
             self._channels.append(channel)
@@ -114,9 +146,12 @@ class McapWriter:
         for name, media_type, data in attachments:
             body = struct.pack("<QQ", 0, 0) + _s(name) + _s(media_type) + struct.pack("<Q", len(data)) + data
             rec = _record("attachment", body + struct.pack("<I", zlib.crc32(body)))
-            self._attachment_index.append(_record(
-                "attachment_index", struct.pack("<QQQQQ", self._pos, len(rec), 0, 0, len(data))
-                + _s(name) + _s(media_type)))
+            self._attachment_index.append(
+                _record(
+                    "attachment_index",
+                    struct.pack("<QQQQQ", self._pos, len(rec), 0, 0, len(data)) + _s(name) + _s(media_type),
+                )
+            )
             self._write(rec)
         self._file.flush()
 
@@ -137,35 +172,54 @@ class McapWriter:
         offset = 0
         for cid, _, cols, fields in self._topics:
             n, size = len(block), 8 * len(fields)
-            msg = np.empty(n, dtype=np.dtype([("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"),
-                                              ("log", "<u8"), ("pub", "<u8"), ("f", "<f8", (len(fields),))]))
+            msg = np.empty(
+                n,
+                dtype=np.dtype(
+                    [
+                        ("op", "u1"),
+                        ("len", "<u8"),
+                        ("ch", "<u2"),
+                        ("seq", "<u4"),
+                        ("log", "<u8"),
+                        ("pub", "<u8"),
+                        ("f", "<f8", (len(fields),)),
+                    ]
+                ),
+            )
             msg["op"], msg["len"], msg["ch"] = _OP["message"], _MESSAGE_FIXED - 9 + size, cid
             msg["seq"] = (np.arange(n) + self._counts[cid]) & 0xFFFFFFFF
             msg["log"] = msg["pub"] = ns
             msg["f"] = block[:, cols]
-            index = np.empty(n, dtype=np.dtype([("t", "<u8"), ("o", "<u8")]))
-            index["t"], index["o"] = ns, offset + np.arange(n, dtype="<u8") * (_MESSAGE_FIXED + size)
+            entries = np.empty(n, dtype=np.dtype([("t", "<u8"), ("o", "<u8")]))
+            entries["t"], entries["o"] = ns, offset + np.arange(n, dtype="<u8") * (_MESSAGE_FIXED + size)
             records.write(msg.tobytes())
             offset += n * (_MESSAGE_FIXED + size)
-            indexes.append((cid, index.tobytes()))
+            indexes.append((cid, entries.tobytes()))
             self._counts[cid] += n
         data = records.getvalue()
         t0, t1 = int(ns[0]), int(ns[-1])
         self._start_ns = t0 if self._start_ns is None else self._start_ns
         self._end_ns = t1
-        chunk = _record("chunk", struct.pack("<QQQI", t0, t1, len(data), zlib.crc32(data)) + _s("")
-                        + struct.pack("<Q", len(data)) + data)
+        chunk = _record(
+            "chunk",
+            struct.pack("<QQQI", t0, t1, len(data), zlib.crc32(data)) + _s("") + struct.pack("<Q", len(data)) + data,
+        )
         chunk_start = self._pos
         self._write(chunk)
         index_start, index_offsets = self._pos, {}
         for cid, index in indexes:
             index_offsets[cid] = self._pos
             self._write(_record("message_index", struct.pack("<H", cid) + struct.pack("<I", len(index)) + index))
-        self._chunk_index.append(_record("chunk_index", struct.pack("<QQQQ", t0, t1, chunk_start, len(chunk))
-                                         + _map(index_offsets, key=lambda k: struct.pack("<H", k),
-                                                value=lambda v: struct.pack("<Q", v))
-                                         + struct.pack("<Q", self._pos - index_start) + _s("")
-                                         + struct.pack("<QQ", len(data), len(data))))
+        self._chunk_index.append(
+            _record(
+                "chunk_index",
+                struct.pack("<QQQQ", t0, t1, chunk_start, len(chunk))
+                + _map(index_offsets, key=lambda k: struct.pack("<H", k), value=lambda v: struct.pack("<Q", v))
+                + struct.pack("<Q", self._pos - index_start)
+                + _s("")
+                + struct.pack("<QQ", len(data), len(data)),
+            )
+        )
         self._file.flush()
 
     def close(self) -> Path:
@@ -177,15 +231,29 @@ class McapWriter:
         self._write(_record("data_end", struct.pack("<I", 0)))
         summary_start = self._pos
         groups = []
-        stats = _record("statistics", struct.pack("<QHIIII", sum(self._counts.values()), len(self._schemas),
-                                                  len(self._channels), len(self._attachment_index),
-                                                  len(self._metadata_index), len(self._chunk_index))
-                        + struct.pack("<QQ", self._start_ns or 0, self._end_ns)
-                        + _map(self._counts, key=lambda k: struct.pack("<H", k), value=lambda v: struct.pack("<Q", v)))
+        stats = _record(
+            "statistics",
+            struct.pack(
+                "<QHIIII",
+                sum(self._counts.values()),
+                len(self._schemas),
+                len(self._channels),
+                len(self._attachment_index),
+                len(self._metadata_index),
+                len(self._chunk_index),
+            )
+            + struct.pack("<QQ", self._start_ns or 0, self._end_ns)
+            + _map(self._counts, key=lambda k: struct.pack("<H", k), value=lambda v: struct.pack("<Q", v)),
+        )
         summary = io.BytesIO()
-        for op, recs in (("schema", self._schemas), ("channel", self._channels), ("statistics", [stats]),
-                         ("chunk_index", self._chunk_index), ("attachment_index", self._attachment_index),
-                         ("metadata_index", self._metadata_index)):
+        for op, recs in (
+            ("schema", self._schemas),
+            ("channel", self._channels),
+            ("statistics", [stats]),
+            ("chunk_index", self._chunk_index),
+            ("attachment_index", self._attachment_index),
+            ("metadata_index", self._metadata_index),
+        ):
             if recs:
                 groups.append((op, summary_start + summary.tell(), sum(map(len, recs))))
                 summary.write(b"".join(recs))
@@ -209,11 +277,11 @@ class McapWriter:
         if self.part is not None:
             self.part.unlink(missing_ok=True)
 
-    def __enter__(self) -> "McapWriter":
+    def __enter__(self) -> McapWriter:
         return self
 
     def __exit__(self, kind, value, tb) -> None:
-        if kind is not None and issubclass(kind, KeyboardInterrupt):  # keep what was flushed
+        if isinstance(value, interrupts.Interrupted):  # SIGINT / SIGTERM: keep what was flushed
             self._file.close()
             value.partial = self.part or self.path
             return
@@ -253,8 +321,9 @@ def read_log(path: str | Path) -> Log:
     path = Path(path)
     if not path.is_file():
         parts = sorted(path.parent.glob(f"{glob_escape(path.name)}.*.part"), key=lambda p: p.stat().st_mtime)
-        raise InputError(f"{path}: no such log file" + (f"; {parts[-1]} is what a killed run left, read it instead"
-                                                         if parts else ""))
+        raise InputError(
+            f"{path}: no such log file" + (f"; {parts[-1]} is what a killed run left, read it instead" if parts else "")
+        )
     try:
         return _read(path)
     except OSError as exc:
@@ -267,8 +336,12 @@ def _read(path: Path) -> Log:
     from mcap.records import Attachment, Channel, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
 
-    schemas, channels, messages = {}, {}, {}
-    metadata, attachments, complete = {}, {}, True
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    messages: dict[int, list[tuple[int, bytes]]] = {}
+    metadata: dict[str, dict[str, str]] = {}
+    attachments: dict[str, bytes] = {}
+    complete = True
     with open(path, "rb") as f:
         if f.read(len(MAGIC)) != MAGIC:
             raise InputError(f"{path}: not an MCAP file (no MCAP magic at its start)")
@@ -307,8 +380,10 @@ def _read(path: Path) -> Log:
         rows = sorted(messages.get(cid, []), key=lambda m: m[0])
         payload = b"".join(d for _, d in rows)
         if len(payload) != 8 * len(fields) * len(rows):
-            raise InputError(f"{path}: topic {channel.topic}: messages of {len(payload)} bytes in all do not hold "
-                             f"{len(fields)} float64 fields each; not an invpend log")
+            raise InputError(
+                f"{path}: topic {channel.topic}: messages of {len(payload)} bytes in all do not hold "
+                f"{len(fields)} float64 fields each; not an invpend log"
+            )
         values = np.frombuffer(payload, dtype="<f8").reshape(len(rows), len(fields))
         topics[channel.topic] = {name: values[:, i].copy() for i, name in enumerate(fields)}
         times[channel.topic] = np.array([t for t, _ in rows], dtype=np.uint64)
@@ -319,11 +394,17 @@ def _fields(path: Path, channel, schema) -> list[str]:
     """Return the float64 field names of a channel's ros1msg schema, or raise InputError naming the file."""
     lines = [] if schema is None else schema.data.decode(errors="replace").splitlines()
     fields = [line.split() for line in lines if line.strip()]
-    if (channel.message_encoding != "ros1" or schema is None or schema.encoding != "ros1msg"
-            or not all(len(f) == 2 and f[0] == "float64" for f in fields)):
+    if (
+        channel.message_encoding != "ros1"
+        or schema is None
+        or schema.encoding != "ros1msg"
+        or not all(len(f) == 2 and f[0] == "float64" for f in fields)
+    ):
         encoding = f"{channel.message_encoding} messages" + (f" ({schema.encoding} schema)" if schema else "")
-        raise InputError(f"{path}: topic {channel.topic} has {encoding}, not an invpend log's ros1 float64 "
-                         f"fields; render reads logs of invpend run --mcap")
+        raise InputError(
+            f"{path}: topic {channel.topic} has {encoding}, not an invpend log's ros1 float64 "
+            f"fields; render reads logs of invpend run --mcap"
+        )
     return [f[1] for f in fields]
 
 

@@ -34,26 +34,39 @@ def response_figures(t: np.ndarray, y: np.ndarray, *, step: bool, unit: str) -> 
     if step and abs(y[-1]) > 1e-3 * np.max(np.abs(y)):
         info = control.step_info(y, t, SettlingTimeThreshold=0.02, RiseTimeLimits=(0.1, 0.9))
         i_peak = int(np.argmax(np.abs(y)))
-        return {f"peak_{unit}": float(y[i_peak]), "time_to_peak_s": float(info["PeakTime"]),
-                "overshoot_pct": float(info["Overshoot"]), "rise_time_s": float(info["RiseTime"]),
-                "settling_time_s": float(info["SettlingTime"]), f"steady_state_{unit}": float(y[-1])}
+        return {
+            f"peak_{unit}": float(y[i_peak]),
+            "time_to_peak_s": float(info["PeakTime"]),
+            "overshoot_pct": float(info["Overshoot"]),
+            "rise_time_s": float(info["RiseTime"]),
+            "settling_time_s": float(info["SettlingTime"]),
+            f"steady_state_{unit}": float(y[-1]),
+        }
     a = np.abs(y)
     i_peak = int(np.argmax(a))
     outside = np.nonzero(a > 0.02 * a[i_peak])[0]
-    settle = float(t[outside[-1] + 1]) if len(outside) and outside[-1] + 1 < len(t) else (
-        float(t[0]) if not len(outside) else math.nan)
-    return {f"peak_{unit}": float(y[i_peak]), "time_to_peak_s": float(t[i_peak]),
-            "settling_time_s": settle, f"steady_state_{unit}": float(y[-1])}
+    settle = (
+        float(t[outside[-1] + 1])
+        if len(outside) and outside[-1] + 1 < len(t)
+        else (float(t[0]) if not len(outside) else math.nan)
+    )
+    return {
+        f"peak_{unit}": float(y[i_peak]),
+        "time_to_peak_s": float(t[i_peak]),
+        "settling_time_s": settle,
+        f"steady_state_{unit}": float(y[-1]),
+    }
 
 
-def summary(result: RunResult, *, force_limit: float, reference_unit: str,
-            twin: dict[str, np.ndarray] | None = None) -> dict:
+def summary(
+    result: RunResult, *, force_limit: float, reference_unit: str, twin: dict[str, np.ndarray] | None = None
+) -> dict:
     """Return the run's summary dict (module docstring); ``twin`` adds the linear-vs-MuJoCo differences."""
     t = result["t_s"]
     stepped = bool(np.any(result.reference != 0))
     output = "x" if reference_unit == "m" and stepped else "theta"
     column, unit = UNITS[output]
-    out = {"output": output}
+    out: dict[str, object] = {"output": output}
     out.update(response_figures(t, result[column], step=stepped, unit=unit))
     force = np.abs(result["u_applied_N"])
     out["max_force_N"] = float(force.max())

@@ -64,7 +64,7 @@ def design_options(controller: str, given: dict[str, object]) -> dict[str, objec
     for name, value in given.items():
         if controller not in TAKEN_BY[name]:
             raise InputError(f"{flag(name)} applies to {' / '.join(TAKEN_BY[name])}, not {controller}")
-        if name in POSITIVE and not (math.isfinite(value) and value > 0):  # type: ignore[arg-type]
+        if name in POSITIVE and not (isinstance(value, float) and math.isfinite(value) and value > 0):
             raise InputError(f"{flag(name)} {value:g}: expected a finite number > 0")
         if name == "poles":
             out[name] = parse_poles(str(value))

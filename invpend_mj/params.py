@@ -53,13 +53,22 @@ class PlantParams:
             if getattr(self, name) <= 0:
                 raise InputError(f"plant parameter {name} = {getattr(self, name)}: expected > 0")
         if self.M == 0 and self.I == 0:
-            raise InputError("plant parameters M = 0 and I = 0: the pendulum has no inertia to "
-                             "balance; give the cart a mass or the pendulum an inertia")
+            raise InputError(
+                "plant parameters M = 0 and I = 0: the pendulum has no inertia to "
+                "balance; give the cart a mass or the pendulum an inertia"
+            )
 
     def as_dict(self) -> dict[str, float]:
         """Return the parameters with SI-suffixed keys (``M_kg``, ``I_kgm2``, ...)."""
-        return {"M_kg": self.M, "m_kg": self.m, "l_m": self.l, "I_kgm2": self.I,
-                "b_Nspm": self.b, "g_mps2": self.g, "c_Nmsprad": self.c}
+        return {
+            "M_kg": self.M,
+            "m_kg": self.m,
+            "l_m": self.l,
+            "I_kgm2": self.I,
+            "b_Nspm": self.b,
+            "g_mps2": self.g,
+            "c_Nmsprad": self.c,
+        }
 
 
 DOC000 = PlantParams(M=0.0, m=15180.0, l=5.4, I=4.2138e5, b=0.0, g=9.81)
@@ -75,8 +84,14 @@ DOC000_NOZZLE_RATE_RADPS = math.radians(60.0)
 DOC000_NOZZLE_TF = ([400.0], [1.0, 40.0, 400.0])
 """Doc 000, section 1: nozzle dynamics 400/(s^2 + 40 s + 400), numerator and denominator."""
 
-DOC001 = PlantParams(M=2 * units.LBM_KG, m=0.25 * units.LBM_KG, l=8 * units.INCH_M, I=0.0,
-                     b=0.013 * units.LBF_N / units.FOOT_M, g=units.G0)
+DOC001 = PlantParams(
+    M=2 * units.LBM_KG,
+    m=0.25 * units.LBM_KG,
+    l=8 * units.INCH_M,
+    I=0.0,
+    b=0.013 * units.LBF_N / units.FOOT_M,
+    g=units.G0,
+)
 """Doc 001, chapter VII: m1 = 2 lbm, m2 = 0.25 lbm (point bob), l = 8 in, K = 0.013 lbf s/ft,
 in SI; g is standard gravity g0 = 9.80665 m/s^2 (32.17405 ft/s^2; the thesis's 32.174 changes
 H1 by 4e-7 relative)."""

@@ -124,10 +124,18 @@ class Plant:
         """Return (x, theta, x_dot, theta_dot) of qpos and qvel rows (1-D for MjData, 2-D for a batch)."""
         sgn = self.theta_sign
         if np.ndim(qpos) == 1:
-            return (qpos[self.qpos_x] - self.x_ref, sgn * (qpos[self.qpos_theta] - self.theta_ref),
-                    qvel[self.dof_x], sgn * qvel[self.dof_theta])
-        return (qpos[:, self.qpos_x] - self.x_ref, sgn * (qpos[:, self.qpos_theta] - self.theta_ref),
-                qvel[:, self.dof_x], sgn * qvel[:, self.dof_theta])
+            return (
+                qpos[self.qpos_x] - self.x_ref,
+                sgn * (qpos[self.qpos_theta] - self.theta_ref),
+                qvel[self.dof_x],
+                sgn * qvel[self.dof_theta],
+            )
+        return (
+            qpos[:, self.qpos_x] - self.x_ref,
+            sgn * (qpos[:, self.qpos_theta] - self.theta_ref),
+            qvel[:, self.dof_x],
+            sgn * qvel[:, self.dof_theta],
+        )
 
     def ctrl(self, u):
         """Return the actuator control for force ``u`` (N along +x; float or array): :func:`allocate`."""
@@ -179,15 +187,24 @@ def allocate(u, drive: str, force_per_ctrl, thrust, nozzle_limit):
     return nozzle_setpoint(u, thrust, nozzle_limit)
 
 
-def load_plant(model: str, *, nozzle: str = "servo", limits: str = "position_rate", timestep: float | None = None,
-               rate_limiter: str = "native", slider: str | None = None, hinge: str | None = None) -> Plant:
+def load_plant(
+    model: str,
+    *,
+    nozzle: str = "servo",
+    limits: str = "position_rate",
+    timestep: float | None = None,
+    rate_limiter: str = "native",
+    slider: str | None = None,
+    hinge: str | None = None,
+) -> Plant:
     """Load a bundled model or MJCF file as a Plant (switches as in :func:`bundled.load`)."""
     mj, xml = bundled.load(model, nozzle=nozzle, limits=limits, timestep=timestep, rate_limiter=rate_limiter)
     return plant_from_model(mj, model, xml, slider=slider, hinge=hinge)
 
 
-def plant_from_model(mj: mujoco.MjModel, source: str, xml: str, *, slider: str | None = None,
-                     hinge: str | None = None) -> Plant:
+def plant_from_model(
+    mj: mujoco.MjModel, source: str, xml: str, *, slider: str | None = None, hinge: str | None = None
+) -> Plant:
     """Return the Plant of a compiled model and its MJCF text (see :func:`load_plant`)."""
     key_name = equilibrium_key(mj)
     key = None if key_name is None else mj.key(key_name).id
@@ -203,36 +220,71 @@ def plant_from_model(mj: mujoco.MjModel, source: str, xml: str, *, slider: str |
     x_ref, theta_ref = (float(mj.qpos0[mj.jnt_qposadr[j]]) for j in (js, jh))
     lo, hi = mj.jnt_range[jh]
     theta_limit = float(min(theta_ref - lo, hi - theta_ref)) if mj.jnt_limited[jh] else math.pi
-    common = dict(source=str(source), model=mj, slider=labels[0], hinge=labels[1], theta_sign=theta_sign,
-                  x_ref=x_ref, theta_ref=theta_ref, qpos_x=int(mj.jnt_qposadr[js]), qpos_theta=int(mj.jnt_qposadr[jh]),
-                  dof_x=int(mj.jnt_dofadr[js]), dof_theta=int(mj.jnt_dofadr[jh]), cart_body=int(mj.jnt_bodyid[js]),
-                  pendulum_body=int(mj.jnt_bodyid[jh]), key=key, theta_limit=theta_limit, xml=xml)
+    common = dict(
+        source=str(source),
+        model=mj,
+        slider=labels[0],
+        hinge=labels[1],
+        theta_sign=theta_sign,
+        x_ref=x_ref,
+        theta_ref=theta_ref,
+        qpos_x=int(mj.jnt_qposadr[js]),
+        qpos_theta=int(mj.jnt_qposadr[jh]),
+        dof_x=int(mj.jnt_dofadr[js]),
+        dof_theta=int(mj.jnt_dofadr[jh]),
+        cart_body=int(mj.jnt_bodyid[js]),
+        pendulum_body=int(mj.jnt_bodyid[jh]),
+        key=key,
+        theta_limit=theta_limit,
+        xml=xml,
+    )
     if nozzle is not None:
         thrust = _keyframe_thrust(mj, key, source)
         lo, hi = mj.actuator_ctrlrange[nozzle]
         limit = thrust * math.sin(min(-lo, hi))
-        return Plant(**common, drive="nozzle", actuator=nozzle, force_per_ctrl=0.0, force_range=(-limit, limit),
-                     thrust=thrust, nozzle_limit=float(min(-lo, hi)), slewmax=_slewmax(mj, nozzle, xml))
+        return Plant(
+            **common,
+            drive="nozzle",
+            actuator=nozzle,
+            force_per_ctrl=0.0,
+            force_range=(-limit, limit),
+            thrust=thrust,
+            nozzle_limit=float(min(-lo, hi)),
+            slewmax=_slewmax(mj, nozzle, xml),
+        )
     if actuator is None:
-        raise ModelError(f"{source}: no force actuator drives the slide joint '{labels[0]}'; a closed-loop "
-                         f"run needs one (a <motor joint=\"{labels[0]}\"/> with a ctrlrange)")
-    return Plant(**common, drive="force", actuator=actuator, force_per_ctrl=per_ctrl,
-                 force_range=force_range or (-math.inf, math.inf), thrust=0.0, nozzle_limit=0.0, slewmax=0.0)
+        raise ModelError(
+            f"{source}: no force actuator drives the slide joint '{labels[0]}'; a closed-loop "
+            f'run needs one (a <motor joint="{labels[0]}"/> with a ctrlrange)'
+        )
+    return Plant(
+        **common,
+        drive="force",
+        actuator=actuator,
+        force_per_ctrl=float(per_ctrl or 0.0),  # an actuator found has a non-zero gain (actuators.py)
+        force_range=force_range or (-math.inf, math.inf),
+        thrust=0.0,
+        nozzle_limit=0.0,
+        slewmax=0.0,
+    )
 
 
 def check_initial_angle(plant: Plant, theta0: float) -> None:
     """Raise InputError if |theta0| (rad) is at or past the angle where a run counts as fallen."""
     if not math.isfinite(theta0) or abs(theta0) >= plant.fall_limit:
-        raise InputError(f"initial angle {math.degrees(theta0):g} deg: expected |theta0| < "
-                         f"{math.degrees(plant.fall_limit):g} deg ({plant.source}: hinge "
-                         f"'{plant.hinge}' range +-{math.degrees(plant.theta_limit):g} deg less 1 deg)")
+        raise InputError(
+            f"initial angle {math.degrees(theta0):g} deg: expected |theta0| < "
+            f"{math.degrees(plant.fall_limit):g} deg ({plant.source}: hinge "
+            f"'{plant.hinge}' range +-{math.degrees(plant.theta_limit):g} deg less 1 deg)"
+        )
 
 
 def nozzle_actuator(mj: mujoco.MjModel) -> int | None:
     """Return the id of doc 000's nozzle (an actuator named "nozzle": the native pid or the pid plugin), or None."""
     for i in range(mj.nu):
-        if mj.actuator(i).name == "nozzle" and (mj.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_PID
-                                                or mj.actuator_plugin[i] >= 0):
+        if mj.actuator(i).name == "nozzle" and (
+            mj.actuator_gaintype[i] == mujoco.mjtGain.mjGAIN_PID or mj.actuator_plugin[i] >= 0
+        ):
             return i
     return None
 
@@ -242,7 +294,7 @@ def _slewmax(mj: mujoco.MjModel, nozzle: int, xml: str) -> float:
     if mj.actuator_plugin[nozzle] < 0:
         return float(mj.actuator_dynprm[nozzle, 1])
     config = ET.fromstring(xml).find(".//extension/plugin/instance/config[@key='slewmax']")
-    return 0.0 if config is None else float(config.get("value"))
+    return 0.0 if config is None else float(config.get("value", "0"))
 
 
 def _keyframe_thrust(mj: mujoco.MjModel, key: int | None, source: str) -> float:

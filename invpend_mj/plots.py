@@ -30,7 +30,7 @@ def plot_roa(report: dict, path: str | Path) -> None:
     values = [report["roa_deg"][c] for c in cases]
     bars = ax.barh(cases, values, color="tab:blue")
     bounds = report.get("bounds_deg", {})  # optional: an analytic upper bound per case
-    label_bound = "static bound atan(Z_max/(m g))"
+    label_bound: str | None = "static bound atan(Z_max/(m g))"
     for i, (c, bar, v) in enumerate(zip(cases, bars, values)):
         if c in bounds:
             ax.plot([bounds[c]], [i], "kD", ms=6, label=label_bound)
@@ -40,9 +40,12 @@ def plot_roa(report: dict, path: str | Path) -> None:
     if bounds:
         ax.legend(loc="lower right", fontsize=8)
     ax.set_xlabel("largest initial angle θ0 brought back (deg), θ̇0 = 0")
-    ax.set_title(f"{report['controller']} on {report['model']}: region of attraction\n"
-                 f"(|θ| ≤ 1° over the last second of {report['duration_s']:g} s; resolution "
-                 f"{report['resolution_deg']:g}°)", fontsize=9)
+    ax.set_title(
+        f"{report['controller']} on {report['model']}: region of attraction\n"
+        f"(|θ| ≤ 1° over the last second of {report['duration_s']:g} s; resolution "
+        f"{report['resolution_deg']:g}°)",
+        fontsize=9,
+    )
     ax.set_xlim(0, max(values + list(bounds.values())) * 1.6 if bounds else max(values) * 1.25)
     ax.invert_yaxis()
     ax.grid(axis="x", alpha=0.3)
@@ -65,9 +68,13 @@ def plot_roa(report: dict, path: str | Path) -> None:
     plt.close(fig)
 
 
-STYLE = {"mujoco": dict(color="tab:blue", lw=1.8), "linear": dict(color="tab:orange", lw=1.4, ls="--"),
-         "other": dict(color="tab:green", lw=1.6), "other2": dict(color="tab:purple", lw=1.4),
-         "other3": dict(color="tab:brown", lw=1.2, ls="-.")}
+STYLE = {
+    "mujoco": dict(color="tab:blue", lw=1.8),
+    "linear": dict(color="tab:orange", lw=1.4, ls="--"),
+    "other": dict(color="tab:green", lw=1.6),
+    "other2": dict(color="tab:purple", lw=1.4),
+    "other3": dict(color="tab:brown", lw=1.2, ls="-."),
+}
 """Line styles by role: MuJoCo (nonlinear) solid blue, analytic (linear) dashed orange, comparisons others."""
 
 
@@ -83,7 +90,7 @@ def time_panels(path: str | Path, title: str, panels: list[dict], *, xlabel: str
     for ax, panel in zip(axes[:, 0], panels):
         for t, y, label, role in panel["lines"]:
             ax.plot(t, y, label=label, **STYLE[role])
-        for i, (value, label) in enumerate(panel.get("hlines", [])):
+        for value, label in panel.get("hlines", []):
             ax.axhline(value, color="0.35", ls=(0, (4, 3)), lw=1.0, label=label if label else None)
         for t, y, label in panel.get("marks", []):
             ax.plot([t], [y], "kD", ms=6, label=label)

@@ -59,4 +59,5 @@ def stages(subject: str, *, quiet: bool = False):
             old.close()
         current[:] = [Progress(f"{label} {subject}", quiet=quiet)]
         return current[0]
+
     return bar

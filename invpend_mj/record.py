@@ -39,12 +39,18 @@ STATE = (
     Column("x_dot_mps", "m/s", "cart velocity", "/state"),
     Column("theta_dot_radps", "rad/s", "pendulum angular velocity", "/state"),
 )
-REFERENCE = Column("r_<unit>", "the law's", "reference r given to the law, held over each control period "
-                   "(r_m, r_N, r_rad or r_per_s2 by the law's reference unit)", "/reference")
+REFERENCE = Column(
+    "r_<unit>",
+    "the law's",
+    "reference r given to the law, held over each control period "
+    "(r_m, r_N, r_rad or r_per_s2 by the law's reference unit)",
+    "/reference",
+)
 CONTROL = (
     Column("u_cmd_N", "N", "the law's force command along +x", "/control"),
-    Column("u_applied_N", "N", "force the actuator applied on the cart in the step (MuJoCo's qfrc_actuator)",
-           "/control"),
+    Column(
+        "u_applied_N", "N", "force the actuator applied on the cart in the step (MuJoCo's qfrc_actuator)", "/control"
+    ),
     Column("saturated", "0/1", "1 where the command is outside the actuator's force range", "/control"),
     Column("rate_limited", "0/1", "1 where the nozzle's setpoint is held back by its rate limit", "/control"),
 )
@@ -58,8 +64,13 @@ NOZZLE = (
     Column("nozzle_setpoint_rad", "rad", "rate-limited setpoint (the actuator's act)", "/control"),
     Column("nozzle_angle_rad", "rad", "nozzle angle phi, positive pushing toward +x", "/control"),
 )
-QPOS = Column("qpos_<joint>", "m or rad", "MuJoCo's qpos of every joint (ref included), so that a log replays "
-              "into the model exactly; qpos_<joint>_<i> for a joint of several entries", "/qpos")
+QPOS = Column(
+    "qpos_<joint>",
+    "m or rad",
+    "MuJoCo's qpos of every joint (ref included), so that a log replays "
+    "into the model exactly; qpos_<joint>_<i> for a joint of several entries",
+    "/qpos",
+)
 
 STATE_COLUMNS = tuple(c.name for c in STATE[1:])
 """The canonical states' columns, in STATES order."""
@@ -90,17 +101,22 @@ def qpos_columns(model: mujoco.MjModel) -> tuple[str, ...]:
 
 def columns(model: mujoco.MjModel, *, nozzle: bool, reference_unit: str) -> tuple[str, ...]:
     """Return the record's column names, in order, for a model (with a nozzle or not) and a law's reference unit."""
-    middle = (reference_column(reference_unit), *(c.name for c in CONTROL), INTEGRAL.name,
-              *(c.name for c in DISTURBANCE))
+    middle = (
+        reference_column(reference_unit),
+        *(c.name for c in CONTROL),
+        INTEGRAL.name,
+        *(c.name for c in DISTURBANCE),
+    )
     return ("t_s", *STATE_COLUMNS, *middle, *(NOZZLE_COLUMNS if nozzle else ()), *qpos_columns(model))
 
 
-def topics(model: mujoco.MjModel, *, nozzle: bool, reference_unit: str,
-           pushed: bool) -> dict[str, tuple[str, ...]]:
+def topics(model: mujoco.MjModel, *, nozzle: bool, reference_unit: str, pushed: bool) -> dict[str, tuple[str, ...]]:
     """Return the MCAP topics of a run's log and the columns each carries (``/disturbance`` only if ``pushed``)."""
-    out = {"/state": ("t_s", *STATE_COLUMNS),
-           "/control": (*(c.name for c in CONTROL), *(NOZZLE_COLUMNS if nozzle else ())),
-           "/reference": (reference_column(reference_unit), INTEGRAL.name)}
+    out = {
+        "/state": ("t_s", *STATE_COLUMNS),
+        "/control": (*(c.name for c in CONTROL), *(NOZZLE_COLUMNS if nozzle else ())),
+        "/reference": (reference_column(reference_unit), INTEGRAL.name),
+    }
     if pushed:
         out["/disturbance"] = tuple(c.name for c in DISTURBANCE)
     out["/qpos"] = qpos_columns(model)
@@ -116,8 +132,10 @@ def check_memory(rows: int, ncols: int, duration: float) -> None:
     except (ValueError, OSError, AttributeError):  # not a POSIX system: nothing to compare with
         return
     if need > have / 2:
-        raise InputError(f"--duration-s {duration:g}: the record of {rows:.3g} steps needs {need / 2**30:.3g} GiB, "
-                         f"more than half this machine's {have / 2**30:.3g} GiB; shorten the run or raise --dt-s")
+        raise InputError(
+            f"--duration-s {duration:g}: the record of {rows:.3g} steps needs {need / 2**30:.3g} GiB, "
+            f"more than half this machine's {have / 2**30:.3g} GiB; shorten the run or raise --dt-s"
+        )
 
 
 class Recorder:
@@ -137,7 +155,7 @@ class Recorder:
             return
         raw = np.array(rows, dtype=float)
         k = np.arange(self.start, self.start + len(rows))
-        out = self.data[self.start:self.start + len(rows)]
+        out = self.data[self.start : self.start + len(rows)]
         col = {name: out[:, i] for i, name in enumerate(self.names)}
         col["t_s"][:] = k * self.h
         for i, name in enumerate(STATE_COLUMNS):
@@ -158,17 +176,17 @@ class Recorder:
         else:
             col["rate_limited"][:] = 0.0
         nq = self.plant.model.nq
-        out[:, len(self.names) - nq:] = raw[:, raw.shape[1] - nq:]
+        out[:, len(self.names) - nq :] = raw[:, raw.shape[1] - nq :]
         self.start += len(rows)
 
     def flush(self) -> None:
         """Hand the rows recorded since the last flush to the sink."""
         if self.sink is not None and self.start > self.flushed:
-            self.sink(self.data[self.flushed:self.start])
+            self.sink(self.data[self.flushed : self.start])
         self.flushed = self.start
 
     def result(self) -> np.ndarray:
-        return self.data[:self.start]
+        return self.data[: self.start]
 
 
 def from_log(log) -> dict[str, object]:

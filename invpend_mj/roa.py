@@ -32,7 +32,7 @@ from .controllers import StateFeedback
 from .errors import InputError
 from .plant import Plant, load_plant
 
-CASES = {
+CASES: dict[str, dict[str, str]] = {
     "no_limits": {"nozzle": "ideal", "limits": "none"},
     "position_limit": {"nozzle": "ideal", "limits": "position"},
     "position_rate_limit": {"nozzle": "ideal", "limits": "position_rate"},
@@ -46,7 +46,7 @@ TOLERANCE = math.radians(1.0)
 
 def case_plants(model: str = "vectored_nozzle_aircraft") -> dict[str, Plant]:
     """Return the plant of each limit case of ``CASES``."""
-    return {name: load_plant(model, **switches) for name, switches in CASES.items()}
+    return {name: load_plant(model, nozzle=s["nozzle"], limits=s["limits"]) for name, s in CASES.items()}
 
 
 def brought_back(result, tolerance: float = TOLERANCE) -> np.ndarray:
@@ -65,9 +65,15 @@ class AlongTheta:
     contiguous: dict[str, bool]
 
 
-def roa_along_theta(plants: dict[str, Plant], law: StateFeedback, *, resolution: float = math.radians(0.01),
-                    points: int = 10, duration: float = DURATION,
-                    progress: Callable[[float], None] | None = None) -> AlongTheta:
+def roa_along_theta(
+    plants: dict[str, Plant],
+    law: StateFeedback,
+    *,
+    resolution: float = math.radians(0.01),
+    points: int = 10,
+    duration: float = DURATION,
+    progress: Callable[[float], None] | None = None,
+) -> AlongTheta:
     """Find the largest theta0 (rad) each case brings back, to ``resolution`` rad (all cases in one batch)."""
     names = list(plants)
     upper = min(p.fall_limit for p in plants.values())
@@ -106,8 +112,15 @@ class RoaMap:
     ok: np.ndarray  # (len(theta_dot0) x len(theta0)) bool
 
 
-def roa_map(plant: Plant, law: StateFeedback, theta0: np.ndarray, theta_dot0: np.ndarray, *,
-            duration: float = DURATION, progress: Callable[[float], None] | None = None) -> RoaMap:
+def roa_map(
+    plant: Plant,
+    law: StateFeedback,
+    theta0: np.ndarray,
+    theta_dot0: np.ndarray,
+    *,
+    duration: float = DURATION,
+    progress: Callable[[float], None] | None = None,
+) -> RoaMap:
     """Classify the grid theta0 (rad) x theta_dot0 (rad/s), symmetric about 0, using its odd symmetry."""
     T, W = np.meshgrid(theta0, theta_dot0)
     half = (T > 0) | ((T == 0) & (W >= 0))
@@ -148,13 +161,24 @@ class Sweep:
 
     def to_json(self) -> dict:
         """Return the sweep as ``--json`` writes it (degrees, the map's points brought back as 0/1)."""
-        out = {"model": self.model, "controller": self.controller, "criterion": CRITERION,
-               "duration_s": self.duration_s, "resolution_deg": self.resolution_deg, "roa_deg": self.roa_deg,
-               "brackets_deg": self.brackets_deg, "contiguous": self.contiguous}
+        out = {
+            "model": self.model,
+            "controller": self.controller,
+            "criterion": CRITERION,
+            "duration_s": self.duration_s,
+            "resolution_deg": self.resolution_deg,
+            "roa_deg": self.roa_deg,
+            "brackets_deg": self.brackets_deg,
+            "contiguous": self.contiguous,
+        }
         if self.map is not None:
-            out["map"] = {"case": self.map_case, "theta0_deg": np.degrees(self.map.theta0),
-                          "theta_dot0_degps": np.degrees(self.map.theta_dot0),
-                          "brought_back": self.map.ok.astype(int), "fraction": float(self.map.ok.mean())}
+            out["map"] = {
+                "case": self.map_case,
+                "theta0_deg": np.degrees(self.map.theta0),
+                "theta_dot0_degps": np.degrees(self.map.theta_dot0),
+                "brought_back": self.map.ok.astype(int),
+                "fraction": float(self.map.ok.mean()),
+            }
         return out
 
 
@@ -169,23 +193,35 @@ def sweep_plants(model: str, limits: str | None, rate_limiter: str = "native") -
     unknown = [c for c in cases if c not in CASES]
     if unknown:
         raise InputError(f"--limits {limits}: unknown case {unknown[0]!r} (cases: {', '.join(CASES)})")
-    return {c: load_plant(model, **CASES[c], rate_limiter=rate_limiter) for c in cases}
+    return {
+        c: load_plant(model, nozzle=CASES[c]["nozzle"], limits=CASES[c]["limits"], rate_limiter=rate_limiter)
+        for c in cases
+    }
 
 
 def check_sweep(*, resolution_deg: float, duration: float, map_points: int | None) -> None:
     """Raise InputError unless a sweep's resolution, duration and map size are in range."""
     if not (math.isfinite(resolution_deg) and MIN_RESOLUTION_DEG <= resolution_deg <= MAX_RESOLUTION_DEG):
-        raise InputError(f"--resolution-deg {resolution_deg:g}: expected {MIN_RESOLUTION_DEG:g} to "
-                         f"{MAX_RESOLUTION_DEG:g} deg")
+        raise InputError(
+            f"--resolution-deg {resolution_deg:g}: expected {MIN_RESOLUTION_DEG:g} to {MAX_RESOLUTION_DEG:g} deg"
+        )
     if not (math.isfinite(duration) and duration > 1.0):
         raise InputError(f"--duration-s {duration:g}: expected more than the criterion's last 1 s")
     if map_points is not None and not 2 <= map_points <= MAX_MAP:
         raise InputError(f"--map {map_points}: expected a grid of 2 to {MAX_MAP} points a side")
 
 
-def sweep(model: str, plants: dict[str, Plant], law: StateFeedback, *, resolution_deg: float = 0.01,
-          duration: float = DURATION, map_points: int | None = None, map_case: str | None = None,
-          progress: Callable[[str], Callable[[float], None]] | None = None) -> Sweep:
+def sweep(
+    model: str,
+    plants: dict[str, Plant],
+    law: StateFeedback,
+    *,
+    resolution_deg: float = 0.01,
+    duration: float = DURATION,
+    map_points: int | None = None,
+    map_case: str | None = None,
+    progress: Callable[[str], Callable[[float], None]] | None = None,
+) -> Sweep:
     """Run a sweep: the largest theta0 per case (:func:`roa_along_theta`), and a ``map_points``-square map of
     ``map_case`` (default the third case, the paper's setting for the aircraft) if asked.
 
@@ -195,15 +231,30 @@ def sweep(model: str, plants: dict[str, Plant], law: StateFeedback, *, resolutio
     case = list(plants)[min(2, len(plants) - 1)] if map_case is None else map_case
     if map_points is not None and case not in plants:
         raise InputError(f"--map-case {case}: not among the swept cases ({', '.join(plants)})")
-    along = roa_along_theta(plants, law, resolution=math.radians(resolution_deg), duration=duration,
-                            progress=progress("roa") if progress else None)
+    along = roa_along_theta(
+        plants,
+        law,
+        resolution=math.radians(resolution_deg),
+        duration=duration,
+        progress=progress("roa") if progress else None,
+    )
     roa_deg = {c: math.degrees(v) for c, v in along.roa.items()}
     grid = None
     if map_points is not None:
         reach = max(roa_deg.values())
         th = np.radians(np.linspace(-MAP_SPAN[0] * reach, MAP_SPAN[0] * reach, map_points))
         w = np.radians(np.linspace(-MAP_SPAN[1] * reach, MAP_SPAN[1] * reach, map_points))
-        grid = roa_map(plants[case], law, th, w, duration=duration, progress=progress(f"map {case}") if progress else None)
-    return Sweep(model, law.name, duration, resolution_deg, roa_deg,
-                 {c: [[math.degrees(a), math.degrees(b)] for a, b in br] for c, br in along.brackets.items()},
-                 along.contiguous, case if grid is not None else None, grid)
+        grid = roa_map(
+            plants[case], law, th, w, duration=duration, progress=progress(f"map {case}") if progress else None
+        )
+    return Sweep(
+        model,
+        law.name,
+        duration,
+        resolution_deg,
+        roa_deg,
+        {c: [[math.degrees(a), math.degrees(b)] for a, b in br] for c, br in along.brackets.items()},
+        along.contiguous,
+        case if grid is not None else None,
+        grid,
+    )

@@ -85,13 +85,17 @@ def check_reference(law: StateFeedback, *, setpoint_m: float | None, step: float
     if setpoint_m is not None and step is not None:
         raise InputError("--setpoint-m and --step-N: give one reference, not both")
     if setpoint_m is not None and law.reference_unit != "m":
-        raise InputError(f"--setpoint-m: {law.name} takes its reference in {law.reference_unit}, not a cart "
-                         f"position; give a step of it with --step-N")
+        raise InputError(
+            f"--setpoint-m: {law.name} takes its reference in {law.reference_unit}, not a cart "
+            f"position; give a step of it with --step-N"
+        )
     if step is not None and law.reference_unit == "m":
         raise InputError(f"--step-N: {law.name} takes a cart set point in m; use --setpoint-m")
     if step is not None and law.reference_unit != "N":
-        return f"{law.name}'s reference r is in {law.reference_unit}: --step-N {step:g} steps r by {step:g} " \
-               f"{law.reference_unit}"
+        return (
+            f"{law.name}'s reference r is in {law.reference_unit}: --step-N {step:g} steps r by {step:g} "
+            f"{law.reference_unit}"
+        )
     return None
 
 
@@ -102,15 +106,22 @@ def linear_plant(plant: Plant) -> tuple[analytic.LinearModel, dict[str, np.ndarr
     cart = find_cartpole(plant.model, plant.source, slider=plant.slider, hinge=plant.hinge)
     key = linearize.equilibrium_key(plant.model)
     lin = linearize.cartpole(plant.model, cart, key=key)
-    pushes = {"cart": linearize.push_column(plant.model, cart, plant.cart_body, key=key),
-              "pendulum": linearize.push_column(plant.model, cart, plant.pendulum_body, key=key)}
+    pushes = {
+        "cart": linearize.push_column(plant.model, cart, plant.cart_body, key=key),
+        "pendulum": linearize.push_column(plant.model, cart, plant.pendulum_body, key=key),
+    }
     return lin, pushes
 
 
 def versions() -> dict[str, str]:
     """Return the versions of the package and of the libraries that shape its numbers."""
-    return {"invpend_mj": __version__, "mujoco": mujoco.__version__, "control": control.__version__,
-            "numpy": np.__version__, "mcap": mcap.__version__}
+    return {
+        "invpend_mj": __version__,
+        "mujoco": mujoco.__version__,
+        "control": control.__version__,
+        "numpy": np.__version__,
+        "mcap": mcap.__version__,
+    }
 
 
 def run_metadata(scenario: Scenario, plant: Plant, law: StateFeedback) -> dict[str, str]:
@@ -118,41 +129,79 @@ def run_metadata(scenario: Scenario, plant: Plant, law: StateFeedback) -> dict[s
     cfg = scenario.config
     doc = design.DOCUMENT_PLANTS.get(DESIGNED_ON.get(scenario.model, scenario.model))
     return mcaplog.string_map(
-        model=str(scenario.model), controller=law.name, law=law.law,
-        gains={"states": list(law.states), "K": law.K, "K_unit": "N per SI unit of each state",
-               "k_r": law.k_r, "k_r_unit": f"N per {law.reference_unit}", "k_i": law.k_i,
-               "integral_of": law.integral_of, "document_gains": law.gains},
+        model=str(scenario.model),
+        controller=law.name,
+        law=law.law,
+        gains={
+            "states": list(law.states),
+            "K": law.K,
+            "K_unit": "N per SI unit of each state",
+            "k_r": law.k_r,
+            "k_r_unit": f"N per {law.reference_unit}",
+            "k_i": law.k_i,
+            "integral_of": law.integral_of,
+            "document_gains": law.gains,
+        },
         parameters=doc.as_dict() if doc is not None else {},
-        initial_state=dict(cfg.initial), reference={"kind": cfg.reference.kind, "value": cfg.reference.value,
-                                                    "t0_s": cfg.reference.t0, "unit": law.reference_unit},
+        initial_state=dict(cfg.initial),
+        reference={
+            "kind": cfg.reference.kind,
+            "value": cfg.reference.value,
+            "t0_s": cfg.reference.t0,
+            "unit": law.reference_unit,
+        },
         timestep_s=plant.model.opt.timestep,
-        control_period_s=cfg.control_period, duration_s=cfg.duration,
+        control_period_s=cfg.control_period,
+        duration_s=cfg.duration,
         disturbances=[asdict(d) for d in cfg.disturbances],
-        noise_std=dict(cfg.noise.std) if cfg.noise else {}, seed=cfg.seed,
-        nozzle=scenario.nozzle, limits=scenario.limits, rate_limiter=scenario.rate_limiter,
-        record_schema=record.SCHEMA, versions=versions())
+        noise_std=dict(cfg.noise.std) if cfg.noise else {},
+        seed=cfg.seed,
+        nozzle=scenario.nozzle,
+        limits=scenario.limits,
+        rate_limiter=scenario.rate_limiter,
+        record_schema=record.SCHEMA,
+        versions=versions(),
+    )
 
 
 def open_log(path: str | Path, scenario: Scenario, plant: Plant, law: StateFeedback) -> mcaplog.McapWriter:
     """Return the MCAP writer of a scenario's log: the record's topics, the ``run`` metadata, the MJCF attached."""
-    return mcaplog.McapWriter(path, columns=simulate.columns(plant, law),
-                              topics=record.topics(plant.model, nozzle=plant.drive == "nozzle",
-                                                   reference_unit=law.reference_unit,
-                                                   pushed=bool(scenario.config.disturbances)),
-                              metadata={"run": run_metadata(scenario, plant, law)},
-                              attachments=[(f"{Path(plant.source).stem}.xml", "application/xml", plant.xml.encode())])
+    return mcaplog.McapWriter(
+        path,
+        columns=simulate.columns(plant, law),
+        topics=record.topics(
+            plant.model,
+            nozzle=plant.drive == "nozzle",
+            reference_unit=law.reference_unit,
+            pushed=bool(scenario.config.disturbances),
+        ),
+        metadata={"run": run_metadata(scenario, plant, law)},
+        attachments=[(f"{Path(plant.source).stem}.xml", "application/xml", plant.xml.encode())],
+    )
 
 
-def execute(scenario: Scenario, *, mcap_path: str | Path | None = None,
-            progress: Callable[[float], None] | None = None, with_twin: bool = True) -> Outcome:
+def execute(
+    scenario: Scenario,
+    *,
+    mcap_path: str | Path | None = None,
+    progress: Callable[[float], None] | None = None,
+    with_twin: bool = True,
+) -> Outcome:
     """Design, run, log (if ``mcap_path``), run the linear twin, summarise."""
     law = scenario.law or design_law(scenario.model, scenario.controller, scenario.options)
-    plant = load_plant(scenario.model, nozzle=scenario.nozzle, limits=scenario.limits,
-                       timestep=scenario.timestep, rate_limiter=scenario.rate_limiter)
+    plant = load_plant(
+        scenario.model,
+        nozzle=scenario.nozzle,
+        limits=scenario.limits,
+        timestep=scenario.timestep,
+        rate_limiter=scenario.rate_limiter,
+    )
     config = scenario.config
     if config.reference.value != 0 and law.k_r == 0 and law.k_i == 0:
-        raise InputError(f"{law.name}: this law has no reference input (k_r = 0); for a cart set "
-                         f"point use pole-placement (reference scaling) or pole-placement-integral")
+        raise InputError(
+            f"{law.name}: this law has no reference input (k_r = 0); for a cart set "
+            f"point use pole-placement (reference scaling) or pole-placement-integral"
+        )
     if mcap_path is None:
         result = simulate.run(plant, law, config, progress=progress)
     else:

@@ -64,7 +64,7 @@ class Disturbance:
         k0 = round(self.t / h)
         if self.kind == "impulse":
             n = max(1, round(self.width / h))
-            out[k0:k0 + n] = self.size / (n * h)
+            out[k0 : k0 + n] = self.size / (n * h)
         else:
             out[k0:] = self.size
         return out
@@ -84,8 +84,10 @@ class Noise:
 def parse_disturbance(text: str) -> Disturbance:
     """Parse ``KIND:TARGET:SIZE:TIME`` (e.g. "impulse:cart:0.5:1.0", "step:pendulum:2:0")."""
     parts = text.split(":")
-    usage = (f"--disturbance {text!r}: expected KIND:TARGET:SIZE:TIME, KIND impulse (SIZE in N s) "
-             f"or step (N), TARGET cart or pendulum, TIME in s, e.g. impulse:cart:0.5:1.0")
+    usage = (
+        f"--disturbance {text!r}: expected KIND:TARGET:SIZE:TIME, KIND impulse (SIZE in N s) "
+        f"or step (N), TARGET cart or pendulum, TIME in s, e.g. impulse:cart:0.5:1.0"
+    )
     if len(parts) != 4 or parts[0] not in ("impulse", "step") or parts[1] not in ("cart", "pendulum"):
         raise InputError(usage)
     try:
@@ -95,8 +97,10 @@ def parse_disturbance(text: str) -> Disturbance:
     if not (math.isfinite(size) and math.isfinite(t)) or t < 0:
         raise InputError(f"--disturbance {text!r}: SIZE and TIME must be finite and TIME >= 0")
     if abs(size) > MAX_PUSH:
-        raise InputError(f"--disturbance {text!r}: |SIZE| {abs(size):g} is past {MAX_PUSH:g} "
-                         f"({'N s' if parts[0] == 'impulse' else 'N'}), beyond any push the simulation can resolve")
+        raise InputError(
+            f"--disturbance {text!r}: |SIZE| {abs(size):g} is past {MAX_PUSH:g} "
+            f"({'N s' if parts[0] == 'impulse' else 'N'}), beyond any push the simulation can resolve"
+        )
     return Disturbance(parts[0], parts[1], size, t)
 
 

@@ -122,8 +122,7 @@ def control_steps(period: float | None, h: float) -> int:
         return 1
     n = period / h
     if not math.isfinite(n) or n < 0.5 or abs(n - round(n)) > 1e-9 * max(1.0, n):
-        raise InputError(f"--control-period-s {period:g}: expected a whole multiple of the "
-                         f"physics timestep {h:g} s")
+        raise InputError(f"--control-period-s {period:g}: expected a whole multiple of the physics timestep {h:g} s")
     return round(n)
 
 
@@ -152,8 +151,10 @@ def stop_reason(theta: float, t: float, fall: float, *, reset: bool, warnings: s
     if not math.isfinite(theta):
         return "non-finite", f"non-finite state at t = {t:g} s"
     if not abs(theta) < fall:
-        return "fell", (f"fell at t = {t:g} s: |theta| = {math.degrees(abs(theta)):.2f} deg past the limit "
-                        f"{math.degrees(fall):.2f} deg")
+        return "fell", (
+            f"fell at t = {t:g} s: |theta| = {math.degrees(abs(theta)):.2f} deg past the limit "
+            f"{math.degrees(fall):.2f} deg"
+        )
     if reset:
         return "warning", f"MuJoCo reset the simulation at t = {t:g} s: {warnings or 'unstable state'}"
     if warnings:
@@ -187,7 +188,7 @@ def law_gains(law: StateFeedback) -> tuple[float, ...]:
     return tuple(float(law.K[law.states.index(s)]) if s in law.states else 0.0 for s in STATES)
 
 
-def law_force(gains: tuple[float, ...], k_r: float, k_i: float, x, th, xd, thd, r, xi):
+def law_force(gains, k_r, k_i, x, th, xd, thd, r, xi):
     """Return u = k_r r + k_i xi - (k_x x + k_th th + k_xd xd + k_thd thd), floats or arrays.
 
     One expression, summed in one order, so that a batch (arrays) and a single run (floats)
@@ -201,9 +202,15 @@ Sink = Callable[[np.ndarray], None]
 """Receives each flushed block of record rows (rows x columns), in order."""
 
 
-def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
-        sink: Sink | None = None, flush_every: float = 1.0,
-        progress: Callable[[float], None] | None = None) -> RunResult:
+def run(
+    plant: Plant,
+    law: StateFeedback,
+    config: RunConfig = RunConfig(),
+    *,
+    sink: Sink | None = None,
+    flush_every: float = 1.0,
+    progress: Callable[[float], None] | None = None,
+) -> RunResult:
     """Run ``law`` on ``plant`` closed loop and return the record.
 
     Parameters
@@ -227,16 +234,21 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
         raise InputError(f"--seed {config.seed}: expected an integer >= 0")
     for d in config.disturbances:
         if d.t >= n * h:
-            raise InputError(f"--disturbance {d.kind}:{d.target}:{d.size:g}:{d.t:g}: at t = {d.t:g} s, "
-                             f"not before the run ends at {n * h:g} s")
+            raise InputError(
+                f"--disturbance {d.kind}:{d.target}:{d.size:g}:{d.t:g}: at t = {d.t:g} s, "
+                f"not before the run ends at {n * h:g} s"
+            )
     names = columns(plant, law)
     record.check_memory(n + 1, len(names), config.duration)
     ncontrol = n // nc + 1
     t_control = np.arange(ncontrol) * (nc * h)
     r_control = config.reference(t_control)
     noisy, pushed = config.noise is not None, bool(config.disturbances)
-    noise = (np.random.default_rng(config.seed).normal(size=(ncontrol, 4)) * config.noise.vector()
-             if noisy else np.zeros((0, 4)))
+    noise = (
+        np.random.default_rng(config.seed).normal(size=(ncontrol, 4)) * config.noise.vector()
+        if config.noise is not None
+        else np.zeros((0, 4))
+    )
     push = {"cart": np.zeros(n + 1 if pushed else 0), "pendulum": np.zeros(n + 1 if pushed else 0)}
     for d in config.disturbances:
         push[d.target] += d.force(n + 1, h)
@@ -290,15 +302,22 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
                 step(model, data)
             else:
                 forward(model, data)
-            rows.append(((x, th, xd, thd, u, qfrc.item(vx), xi_now, setpoint, angle) if nozzle
-                         else (x, th, xd, thd, u, qfrc.item(vx), xi_now)) + tuple(q))
+            rows.append(
+                (
+                    (x, th, xd, thd, u, qfrc.item(vx), xi_now, setpoint, angle)
+                    if nozzle
+                    else (x, th, xd, thd, u, qfrc.item(vx), xi_now)
+                )
+                + tuple(q)
+            )
             if k < n:
                 th_next = sgn * (qpos.item(ith) - thr)
                 reset = data.time < (k + 0.5) * h
                 warn = k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any()
                 if reset or warn or not abs(th_next) < fall:
-                    stop, message = stop_reason(th_next, (k + 1) * h, fall, reset=reset,
-                                                warnings=_warnings(data) if reset or warn else "")
+                    stop, message = stop_reason(
+                        th_next, (k + 1) * h, fall, reset=reset, warnings=_warnings(data) if reset or warn else ""
+                    )
             flush = stop != "finished" or (k + 1) % block == 0 or k == n
             if flush or len(rows) >= CHUNK:
                 with interrupts.deferred():  # a signal lands between blocks, never inside one
@@ -314,12 +333,12 @@ def run(plant: Plant, law: StateFeedback, config: RunConfig = RunConfig(), *,
         with interrupts.deferred():
             recorder.add(rows, act.item(iact) if iact >= 0 else 0.0)
             recorder.flush()
-        exc.sim_time = max(recorder.start - 1, 0) * h
-        raise
+        stopped = interrupts.interrupted(exc)
+        stopped.sim_time = max(recorder.start - 1, 0) * h
+        raise stopped from None
     return RunResult(names, recorder.result(), stop, message, h, nc, noise[:j] if noisy else None)
 
 
 def _warnings(data: mujoco.MjData) -> str:
     """Return the MuJoCo warnings raised so far, as text ("" if none)."""
-    return ", ".join(f"{mujoco.mjtWarning(i).name} x{w.number}" for i, w in enumerate(data.warning)
-                     if w.number > 0)
+    return ", ".join(f"{mujoco.mjtWarning(i).name} x{w.number}" for i, w in enumerate(data.warning) if w.number > 0)

@@ -21,8 +21,9 @@ BLOCK = 100_000
 """Control instants per python-control call (bounds the memory of long runs)."""
 
 
-def twin_response(lin: LinearModel, law: StateFeedback, config: RunConfig, result: RunResult,
-                  push_columns: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+def twin_response(
+    lin: LinearModel, law: StateFeedback, config: RunConfig, result: RunResult, push_columns: dict[str, np.ndarray]
+) -> dict[str, np.ndarray]:
     """Return the linear twin's t (s), states (STATES names) and u (N) at the control instants.
 
     Parameters
@@ -62,7 +63,9 @@ def twin_response(lin: LinearModel, law: StateFeedback, config: RunConfig, resul
         w[0] = config.reference(t[idx])
         for i, target in enumerate(("cart", "pendulum")):
             steps = idx[:, None] * nc + np.arange(nc)[None, :]
-            w[1 + i] = np.where(steps < len(force[target]), force[target][np.minimum(steps, len(force[target]) - 1)], 0.0).mean(axis=1)
+            w[1 + i] = np.where(
+                steps < len(force[target]), force[target][np.minimum(steps, len(force[target]) - 1)], 0.0
+            ).mean(axis=1)
         if result.noise is not None:
             w[3:] = result.noise[idx].T
         with np.errstate(over="ignore", invalid="ignore"):  # a sampled loop that diverges is a result

@@ -64,18 +64,34 @@ def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None 
     Ad = dis.Ad[np.ix_(idx, idx)]
     zoh = scipy.linalg.expm(an.A * h)
     return {
-        "model": model, "file": str(path), "slider": cart.slider, "hinge": cart.hinge,
-        "theta_sign": cart.theta_sign, "params": cart.params.as_dict(),
-        "actuator": cart.actuator, "force_per_ctrl_N": cart.force_per_ctrl,
-        "force_range_N": cart.force_range, "states": list(an.states),
-        "A_analytic": an.A, "A_mujoco": lin.A, "B_analytic": an.B, "B_mujoco": lin.B,
-        "max_rel_diff_A": max_rel_diff(an.A, lin.A), "max_rel_diff_B": max_rel_diff(an.B, lin.B),
-        "poles_analytic": _sorted_poles(an.A), "poles_mujoco": _sorted_poles(lin.A),
+        "model": model,
+        "file": str(path),
+        "slider": cart.slider,
+        "hinge": cart.hinge,
+        "theta_sign": cart.theta_sign,
+        "params": cart.params.as_dict(),
+        "actuator": cart.actuator,
+        "force_per_ctrl_N": cart.force_per_ctrl,
+        "force_range_N": cart.force_range,
+        "states": list(an.states),
+        "A_analytic": an.A,
+        "A_mujoco": lin.A,
+        "B_analytic": an.B,
+        "B_mujoco": lin.B,
+        "max_rel_diff_A": max_rel_diff(an.A, lin.A),
+        "max_rel_diff_B": max_rel_diff(an.B, lin.B),
+        "poles_analytic": _sorted_poles(an.A),
+        "poles_mujoco": _sorted_poles(lin.A),
         "tf_theta_u": _tf_dict(analytic.tf_theta_u(cart.params)),
         "tf_x_u": _tf_dict(analytic.tf_x_u(cart.params)),
-        "discrete": {"dt_s": h, "integrator": dis.integrator, "states": list(an.states),
-                     "Ad_mujoco": Ad, "Ad_zoh_analytic": zoh,
-                     "max_abs_diff_vs_zoh": float(np.abs(Ad - zoh).max())},
+        "discrete": {
+            "dt_s": h,
+            "integrator": dis.integrator,
+            "states": list(an.states),
+            "Ad_mujoco": Ad,
+            "Ad_zoh_analytic": zoh,
+            "max_abs_diff_vs_zoh": float(np.abs(Ad - zoh).max()),
+        },
     }
 
 
@@ -89,15 +105,26 @@ def free_flight_report(model: str = FREE_FLIGHT) -> dict:
     """
     mj = bundled.load_model(model)
     names = ("x", "z", "pitch", "x_dot", "z_dot", "pitch_dot")
-    lin = linearize.continuous(mj, [mj.joint(j).id for j in ("x", "z", "pitch")], [1.0, 1.0, 1.0],
-                               input_joint=mj.joint("nozzle").id,
-                               input_kind="position", key="hover", names=names, input_name="phi")
+    lin = linearize.continuous(
+        mj,
+        [mj.joint(j).id for j in ("x", "z", "pitch")],
+        [1.0, 1.0, 1.0],
+        input_joint=mj.joint("nozzle").id,
+        input_kind="position",
+        key="hover",
+        names=names,
+        input_name="phi",
+    )
     B_Z = lin.B / DOC000_THRUST_N
     K_pendulum, w0sq_pendulum = analytic.pendulum_gain_and_frequency(DOC000)
     i = names.index("pitch_dot")
     return {
-        "model": model, "file": str(bundled.model_path(model)), "states": list(names),
-        "A_mujoco": lin.A, "B_per_rad_mujoco": lin.B, "B_per_N_mujoco": B_Z,
+        "model": model,
+        "file": str(bundled.model_path(model)),
+        "states": list(names),
+        "A_mujoco": lin.A,
+        "B_per_rad_mujoco": lin.B,
+        "B_per_N_mujoco": B_Z,
         "poles_mujoco": _sorted_poles(lin.A),
         "pitch_over_Z": {"num": [float(B_Z[i, 0])], "den": [1.0, float(-lin.A[i, names.index("pitch")]), 0.0]},
         "pitch_stiffness_per_s2": float(lin.A[i, names.index("pitch")]),
@@ -124,36 +151,50 @@ def format_report(r: dict) -> str:
     """Return a report of :func:`report` as text for the terminal."""
     lines = [f"model {r['model']} ({r['file']})"]
     if "pitch_over_Z" in r:
-        lines += [f"states {', '.join(r['states'])}; input phi (rad), hover thrust {DOC000_THRUST_N:g} N",
-                  "A (MuJoCo, about hover):", _fmt_matrix(r["A_mujoco"]),
-                  "B per N of lateral force Z = T phi:", _fmt_matrix(np.ravel(r["B_per_N_mujoco"])),
-                  f"open-loop poles: {_fmt_poles(r['poles_mujoco'])}",
-                  f"pitch/Z = {r['pitch_over_Z']['num'][0]:.5g} / (s^2 {-r['pitch_stiffness_per_s2']:+.3g}): "
-                  "a double integrator",
-                  f"beside doc 000 eq (14), the pendulum analog: K = {r['eq14_pendulum']['K_rad_per_Ns2']:.5g} "
-                  f"rad/(N s^2), omega0^2 = {r['eq14_pendulum']['omega0_sq_per_s2']:.6g} 1/s^2"]
+        lines += [
+            f"states {', '.join(r['states'])}; input phi (rad), hover thrust {DOC000_THRUST_N:g} N",
+            "A (MuJoCo, about hover):",
+            _fmt_matrix(r["A_mujoco"]),
+            "B per N of lateral force Z = T phi:",
+            _fmt_matrix(np.ravel(r["B_per_N_mujoco"])),
+            f"open-loop poles: {_fmt_poles(r['poles_mujoco'])}",
+            f"pitch/Z = {r['pitch_over_Z']['num'][0]:.5g} / (s^2 {-r['pitch_stiffness_per_s2']:+.3g}): "
+            "a double integrator",
+            f"beside doc 000 eq (14), the pendulum analog: K = {r['eq14_pendulum']['K_rad_per_Ns2']:.5g} "
+            f"rad/(N s^2), omega0^2 = {r['eq14_pendulum']['omega0_sq_per_s2']:.6g} 1/s^2",
+        ]
         return "\n".join(lines)
     p = r["params"]
-    lines += [f"joints: slider '{r['slider']}', hinge '{r['hinge']}' (theta = {r['theta_sign']:+g} x qpos)",
-              "parameters: " + ", ".join(f"{k} = {v:.6g}" for k, v in p.items()),
-              f"force actuator: {r['actuator'] or 'none on the slider'}"
-              + (f", {r['force_per_ctrl_N']:g} N per ctrl, range {r['force_range_N']} N" if r["force_range_N"] else ""),
-              f"states: {', '.join(r['states'])}; input u = force on the cart along +x, N",
-              "A analytic:", _fmt_matrix(r["A_analytic"]), "A MuJoCo:", _fmt_matrix(r["A_mujoco"]),
-              "B analytic: " + "  ".join(f"{v:.6g}" for v in np.ravel(r["B_analytic"])),
-              "B MuJoCo:   " + "  ".join(f"{v:.6g}" for v in np.ravel(r["B_mujoco"])),
-              f"max relative difference: A {r['max_rel_diff_A']:.2e}, B {r['max_rel_diff_B']:.2e}",
-              f"open-loop poles analytic: {_fmt_poles(r['poles_analytic'])}",
-              f"open-loop poles MuJoCo:   {_fmt_poles(r['poles_mujoco'])}",
-              "theta/u = " + _fmt_tf(r["tf_theta_u"]), "x/u     = " + _fmt_tf(r["tf_x_u"]),
-              f"discrete ({r['discrete']['integrator']}, h = {r['discrete']['dt_s']:g} s): "
-              f"max |Ad_MuJoCo - expm(A h)| = {r['discrete']['max_abs_diff_vs_zoh']:.2e}"]
+    lines += [
+        f"joints: slider '{r['slider']}', hinge '{r['hinge']}' (theta = {r['theta_sign']:+g} x qpos)",
+        "parameters: " + ", ".join(f"{k} = {v:.6g}" for k, v in p.items()),
+        f"force actuator: {r['actuator'] or 'none on the slider'}"
+        + (f", {r['force_per_ctrl_N']:g} N per ctrl, range {r['force_range_N']} N" if r["force_range_N"] else ""),
+        f"states: {', '.join(r['states'])}; input u = force on the cart along +x, N",
+        "A analytic:",
+        _fmt_matrix(r["A_analytic"]),
+        "A MuJoCo:",
+        _fmt_matrix(r["A_mujoco"]),
+        "B analytic: " + "  ".join(f"{v:.6g}" for v in np.ravel(r["B_analytic"])),
+        "B MuJoCo:   " + "  ".join(f"{v:.6g}" for v in np.ravel(r["B_mujoco"])),
+        f"max relative difference: A {r['max_rel_diff_A']:.2e}, B {r['max_rel_diff_B']:.2e}",
+        f"open-loop poles analytic: {_fmt_poles(r['poles_analytic'])}",
+        f"open-loop poles MuJoCo:   {_fmt_poles(r['poles_mujoco'])}",
+        "theta/u = " + _fmt_tf(r["tf_theta_u"]),
+        "x/u     = " + _fmt_tf(r["tf_x_u"]),
+        f"discrete ({r['discrete']['integrator']}, h = {r['discrete']['dt_s']:g} s): "
+        f"max |Ad_MuJoCo - expm(A h)| = {r['discrete']['max_abs_diff_vs_zoh']:.2e}",
+    ]
     return "\n".join(lines)
 
 
 def _fmt_tf(tf: dict) -> str:
     def poly(c):
         n = len(c) - 1
-        return " ".join(f"{v:+.6g}" + (f" s^{n - i}" if n - i > 1 else " s" if n - i == 1 else "")
-                        for i, v in enumerate(c) if v != 0)
+        return " ".join(
+            f"{v:+.6g}" + (f" s^{n - i}" if n - i > 1 else " s" if n - i == 1 else "")
+            for i, v in enumerate(c)
+            if v != 0
+        )
+
     return f"({poly(tf['num'])}) / ({poly(tf['den'])})"

@@ -15,6 +15,7 @@ import os
 import signal
 from collections.abc import Callable
 from pathlib import Path
+from typing import IO, cast
 
 import mujoco
 import numpy as np
@@ -25,8 +26,16 @@ from .files import write_atomic
 from .frames import FrameRenderer, check_camera, probe
 from .plant import Plant
 
-TRACK_COLUMNS = ("t_s", "x_m", "theta_rad", "u_applied_N", "saturated", "rate_limited",
-                 "nozzle_angle_rad", "nozzle_setpoint_rad")
+TRACK_COLUMNS = (
+    "t_s",
+    "x_m",
+    "theta_rad",
+    "u_applied_N",
+    "saturated",
+    "rate_limited",
+    "nozzle_angle_rad",
+    "nozzle_setpoint_rad",
+)
 """Record columns a video reads besides qpos (the nozzle ones only for the aircraft)."""
 
 
@@ -78,14 +87,18 @@ def sample_track(track: dict[str, np.ndarray], times: np.ndarray) -> dict[str, n
     return out
 
 
-def overlay_text(plant: Plant, s: dict[str, np.ndarray], i: int, reference: tuple[str, np.ndarray] | None) -> tuple[str, str]:
+def overlay_text(
+    plant: Plant, s: dict[str, np.ndarray], i: int, reference: tuple[str, np.ndarray] | None
+) -> tuple[str, str]:
     """Return the (labels, values) overlay of frame ``i``."""
     labels = ["time", "theta"]
     values = [f"{s['t_s'][i]:6.2f} s", f"{math.degrees(s['theta_rad'][i]):+7.2f} deg"]
     if plant.drive == "nozzle":
         labels += ["nozzle", "lateral force"]
-        values += [f"{math.degrees(s['nozzle_angle_rad'][i]):+6.1f} deg (limit +-{math.degrees(plant.nozzle_limit):.0f})",
-                   f"{s['u_applied_N'][i]:+9.0f} N"]
+        values += [
+            f"{math.degrees(s['nozzle_angle_rad'][i]):+6.1f} deg (limit +-{math.degrees(plant.nozzle_limit):.0f})",
+            f"{s['u_applied_N'][i]:+9.0f} N",
+        ]
     else:
         labels.append("force")
         values.append(f"{s['u_applied_N'][i]:+8.2f} N (limit +-{plant.force_limit:g})")
@@ -106,9 +119,19 @@ def track_of(columns: dict[str, np.ndarray]) -> tuple[dict[str, np.ndarray], tup
     return track, ref
 
 
-def write_mp4(plant: Plant, columns: dict[str, np.ndarray], path: str | Path, *, width: int = 640,
-              height: int = 480, fps: float = 30.0, speed: float = 1.0, camera: str = "follow",
-              quality: str = "fast", progress: Callable[[float], None] | None = None) -> Path:
+def write_mp4(
+    plant: Plant,
+    columns: dict[str, np.ndarray],
+    path: str | Path,
+    *,
+    width: int = 640,
+    height: int = 480,
+    fps: float = 30.0,
+    speed: float = 1.0,
+    camera: str = "follow",
+    quality: str = "fast",
+    progress: Callable[[float], None] | None = None,
+) -> Path:
     """Render a recorded run (named columns, see TRACK_COLUMNS) to an H.264 MP4 at ``path``, atomically.
 
     yuv420p, ``+faststart`` (moov before mdat), ``fps`` frames per second of video, frame i
@@ -129,8 +152,10 @@ def write_mp4(plant: Plant, columns: dict[str, np.ndarray], path: str | Path, *,
     qpos = np.column_stack([s[n] for n in names])
 
     def encode(tmp: Path) -> None:
-        with FrameRenderer(plant, width=width, height=height, camera=camera, quality=quality) as r, \
-                _Encoder(tmp, width=width, height=height, fps=fps) as encoder:
+        with (
+            FrameRenderer(plant, width=width, height=height, camera=camera, quality=quality) as r,
+            _Encoder(tmp, width=width, height=height, fps=fps) as encoder,
+        ):
             for i in range(len(times)):
                 r.set_qpos(qpos[i])
                 limit = "saturated" if s["saturated"][i] else ("rate_limited" if s["rate_limited"][i] else None)
@@ -157,23 +182,54 @@ class _Encoder:
 
         import imageio_ffmpeg
 
-        cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-loglevel", "error", "-f", "rawvideo",
-               "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", repr(float(fps)), "-i", "-",
-               "-c:v", "libx264", "-preset", "ultrafast", "-crf", "20", "-threads", "1",
-               "-pix_fmt", "yuv420p", "-movflags", "+faststart", "-f", "mp4", str(path)]
+        cmd = [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-y",
+            "-loglevel",
+            "error",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "rgb24",
+            "-s",
+            f"{width}x{height}",
+            "-r",
+            repr(float(fps)),
+            "-i",
+            "-",
+            "-c:v",
+            "libx264",
+            "-preset",
+            "ultrafast",
+            "-crf",
+            "20",
+            "-threads",
+            "1",
+            "-pix_fmt",
+            "yuv420p",
+            "-movflags",
+            "+faststart",
+            "-f",
+            "mp4",
+            str(path),
+        ]
         nice = (lambda: os.nice(10)) if hasattr(os, "nice") else None
         self.path = path
         # its own session: a Ctrl-C at the terminal reaches this process, which ends ffmpeg by closing its input
-        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=nice,
-                                      start_new_session=True)
-        self._queue, self._error = queue.Queue(maxsize=depth), None
+        self._proc = subprocess.Popen(
+            cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=nice, start_new_session=True
+        )
+        self._stdin = cast(IO[bytes], self._proc.stdin)  # both pipes exist: PIPE was asked for
+        self._stderr_pipe = cast(IO[bytes], self._proc.stderr)
+        self._queue: queue.Queue[bytes | None] = queue.Queue(maxsize=depth)
+        self._error: OSError | None = None
         self._thread = threading.Thread(target=self._feed, daemon=True)
         self._thread.start()
 
     def _feed(self) -> None:
         try:
             while (frame := self._queue.get()) is not None:
-                self._proc.stdin.write(frame)
+                self._stdin.write(frame)
         except OSError as exc:  # ffmpeg stopped reading; its stderr says why
             self._error = exc
             while self._queue.get() is not None:
@@ -188,23 +244,27 @@ class _Encoder:
     def _failure(self, code: int) -> OSError:
         """Return ffmpeg's failure as an OSError naming the file (a full disk, a size limit, a signal)."""
         if code < 0:
-            how = f"killed by {signal.Signals(-code).name}" if -code in signal.valid_signals() else f"killed by signal {-code}"
+            how = (
+                f"killed by {signal.Signals(-code).name}"
+                if -code in signal.valid_signals()
+                else f"killed by signal {-code}"
+            )
         else:
             how = f"exited with status {code}"
         return OSError(None, f"ffmpeg {how}: {self._stderr() or 'no message'}", str(self.path))
 
     def _stderr(self) -> str:
         self._proc.wait()
-        return " ".join(self._proc.stderr.read().decode(errors="replace").split())
+        return " ".join(self._stderr_pipe.read().decode(errors="replace").split())
 
-    def __enter__(self) -> "_Encoder":
+    def __enter__(self) -> _Encoder:
         return self
 
     def __exit__(self, kind, *exc) -> None:
         self._queue.put(None)
         self._thread.join()
         try:
-            self._proc.stdin.close()
+            self._stdin.close()
         except OSError:
             pass
         code = self._proc.wait()

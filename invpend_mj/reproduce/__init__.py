@@ -28,9 +28,11 @@ from ..progress import Progress
 from .claims import Claim
 
 DOCUMENTS = {"000": "000_d482e6076fd8546b.txt", "001": "001_2b71566d0b29e135.txt", "002": "002_48d7415e9a048277.txt"}
-TITLES = {"000": "Lazar & Pástor: inverted pendulum with aircraft properties (vectored nozzle)",
-          "001": "Hamidi-Hashemi (1973): three-state feedback of a cart-pendulum",
-          "002": "Katupitiya: root locus, pole placement, reference scaling, integral action"}
+TITLES = {
+    "000": "Lazar & Pástor: inverted pendulum with aircraft properties (vectored nozzle)",
+    "001": "Hamidi-Hashemi (1973): three-state feedback of a cart-pendulum",
+    "002": "Katupitiya: root locus, pole placement, reference scaling, integral action",
+}
 
 
 @dataclass
@@ -45,8 +47,9 @@ class Context:
     videos: dict[str, list[tuple[str, str]]] = field(default_factory=dict)
     logs: list[str] = field(default_factory=list)
 
-    def run(self, doc: str, name: str, sc: scenario.Scenario, *, video: str | None = None,
-            with_twin: bool = True) -> scenario.Outcome:
+    def run(
+        self, doc: str, name: str, sc: scenario.Scenario, *, video: str | None = None, with_twin: bool = True
+    ) -> scenario.Outcome:
         """Execute a scenario, logging it to ``logs/NAME.mcap``; render ``videos/NAME.mp4`` if ``video`` (a caption)."""
         path = self.out / "logs" / f"{name}.mcap"
         outcome = scenario.execute(sc, mcap_path=path, with_twin=with_twin)
@@ -75,8 +78,14 @@ def results(ctx: Context) -> dict:
     return {"schema": "invpend-mj/results/2", "versions": scenario.versions(), "claims": claims}
 
 
-REPORT_ENTRIES = {"results.json": None, "report.md": None, "report.html": None,
-                  "figures": ".png", "logs": ".mcap", "videos": ".mp4"}
+REPORT_ENTRIES = {
+    "results.json": None,
+    "report.md": None,
+    "report.html": None,
+    "figures": ".png",
+    "logs": ".mcap",
+    "videos": ".mp4",
+}
 """What a report folder holds: top-level entries -> the suffix of the files in a subfolder (None: a file)."""
 
 
@@ -103,8 +112,11 @@ def _earlier_report(out: Path) -> list[str]:
         elif suffix == "?":
             ok = False
         else:
-            ok = e.is_dir() and not e.is_symlink() and all(f.is_file() and not f.is_symlink() and f.suffix == suffix
-                                                            for f in e.iterdir())
+            ok = (
+                e.is_dir()
+                and not e.is_symlink()
+                and all(f.is_file() and not f.is_symlink() and f.suffix == suffix for f in e.iterdir())
+            )
         if not ok:
             foreign.append(e.name)
     return foreign
@@ -129,8 +141,10 @@ def _target(out: str | Path) -> Path:
         foreign = _earlier_report(out)
         if foreign:
             shown = ", ".join(foreign[:5]) + (f" and {len(foreign) - 5} more" if len(foreign) > 5 else "")
-            raise InputError(f"--out {given}: the folder holds files that are not an invpend report ({shown}); "
-                             f"give a new or empty folder, or one that holds only an earlier report")
+            raise InputError(
+                f"--out {given}: the folder holds files that are not an invpend report ({shown}); "
+                f"give a new or empty folder, or one that holds only an earlier report"
+            )
     return out
 
 
@@ -151,14 +165,15 @@ def _install(work: Path, out: Path) -> None:
         shutil.rmtree(trash)
 
 
-def reproduce(out: str | Path = "invpend-report", *, video: bool = True, quiet: bool = False,
-              only: str | None = None) -> Path:
+def reproduce(
+    out: str | Path = "invpend-report", *, video: bool = True, quiet: bool = False, only: str | None = None
+) -> Path:
     """Reproduce the documents (all, or ``only`` "000", "001" or "002") into ``out``; return its path.
 
     ``out`` is a new folder, an empty one, or one holding only an earlier report (replaced
     whole); any other folder is refused before anything runs, and nothing in it is touched.
     """
-    from . import report, doc000, doc001, doc002
+    from . import doc000, doc001, doc002, report
 
     modules = {"000": doc000, "001": doc001, "002": doc002}
     if only is not None and only not in modules:
@@ -181,7 +196,11 @@ def reproduce(out: str | Path = "invpend-report", *, video: bool = True, quiet: 
         bar = Progress("reproduce", quiet=quiet)
         ctx = Context(work, video, bar)
         for i, doc in enumerate(chosen):
-            ctx.progress = lambda f, i=i: bar((i + f) / len(chosen))  # this document's share of the bar
+
+            def share(f: float, i: int = i) -> None:  # this document's share of the bar
+                bar((i + f) / len(chosen))
+
+            ctx.progress = share
             modules[doc].reproduce(ctx)
             bar((i + 1) / len(chosen))
         bar.close()

@@ -25,7 +25,10 @@ import numpy as np
 def rounding(printed: str) -> float:
     """Return half a unit in the last digit of a number as printed ("-461049" -> 0.5, "5.39e-3" -> 5e-6)."""
     d = Decimal(printed.replace("−", "-"))
-    return 0.5 * float(Decimal(1).scaleb(d.as_tuple().exponent))
+    exponent = d.as_tuple().exponent
+    if not isinstance(exponent, int):  # nan or inf: no digits to round
+        raise ValueError(f"printed value {printed!r} is not a number")
+    return 0.5 * float(Decimal(1).scaleb(exponent))
 
 
 @dataclass
@@ -51,9 +54,15 @@ class Claim:
 
     def as_json(self) -> dict:
         """Return the claim as results.json writes it (printed values as numbers)."""
-        out = {"quantity": self.quantity, "unit": self.unit, "source": self.source,
-               "printed": _number(self.printed), "analytic": _plain(self.analytic),
-               "mujoco": _plain(self.mujoco), "verdict": self.verdict}
+        out = {
+            "quantity": self.quantity,
+            "unit": self.unit,
+            "source": self.source,
+            "printed": _number(self.printed),
+            "analytic": _plain(self.analytic),
+            "mujoco": _plain(self.mujoco),
+            "verdict": self.verdict,
+        }
         if self.reason:
             out["reason"] = self.reason
         if self.note:
@@ -70,7 +79,7 @@ def judge(c: Claim) -> tuple[str, str]:
     computed = np.atleast_1d(np.asarray(value, dtype=complex))
     if len(printed) != len(computed):
         return "misprint", f"printed {len(printed)} values, computed {len(computed)}"
-    parsed = [parse_printed(s) for s in printed]
+    parsed = [parse_printed(str(s)) for s in printed]
     p = np.array([v for v, _ in parsed])
     tol = np.array([t for _, t in parsed]) + c.atol
     diff = np.abs(p - computed)
@@ -78,7 +87,10 @@ def judge(c: Claim) -> tuple[str, str]:
         return "agrees", ""
     worst = int(np.argmax(diff - tol))
     rel = diff[worst] / max(abs(computed[worst]), 1e-300)
-    what = f"printed {printed[worst]} vs {c.reference} {_fmt(computed[worst])} ({100 * rel:.3g} % off, more than its rounding)"
+    what = (
+        f"printed {printed[worst]} vs {c.reference} {_fmt(computed[worst])} "
+        f"({100 * rel:.3g} % off, more than its rounding)"
+    )
     if c.excuse:
         return "approximation", f"{what}; {c.excuse}"
     return "misprint", what + (f"; {c.note}" if c.note else "")
@@ -88,7 +100,9 @@ def parse_printed(text: str) -> tuple[complex, float]:
     """Return a printed number (real, or complex as "-1.25+5j") and its rounding (module docstring)."""
     text = text.replace("−", "-").replace(" ", "")
     parts = re.findall(r"[-+]?[0-9.]+(?:e[-+]?[0-9]+)?", text)
-    return complex(text) if "j" in text else complex(float(text)), max(rounding(q) for q in parts) * (2 ** 0.5 if "j" in text else 1)
+    return complex(text) if "j" in text else complex(float(text)), max(rounding(q) for q in parts) * (
+        2**0.5 if "j" in text else 1
+    )
 
 
 def _fmt(v) -> str:
@@ -115,7 +129,11 @@ def _plain(value):
         return value
     arr = np.asarray(value)
     if np.iscomplexobj(arr):
-        return [[float(z.real), float(z.imag)] for z in np.atleast_1d(arr)] if arr.ndim else [float(arr.real), float(arr.imag)]
+        return (
+            [[float(z.real), float(z.imag)] for z in np.atleast_1d(arr)]
+            if arr.ndim
+            else [float(arr.real), float(arr.imag)]
+        )
     out = arr.tolist()
     if isinstance(out, float) and not math.isfinite(out):
         return None

@@ -11,8 +11,8 @@ import numpy as np
 from .. import analytic, design, roa
 from ..controllers.pd_aircraft import PRINTED
 from ..metrics import response_figures
-from ..plant import load_plant
 from ..params import DOC000, DOC000_NOZZLE_LIMIT_RAD, DOC000_NOZZLE_RATE_RADPS, DOC000_THRUST_N
+from ..plant import load_plant
 from ..plots import plot_roa, time_panels
 from ..scenario import Scenario, design_law
 from ..signals import Reference
@@ -44,89 +44,177 @@ def reproduce(ctx) -> None:
     law = design_law(MODEL, "pd-aircraft", {})
     g, gm = law.gains, mj["law"].gains
     c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SRC} " + kw.pop("where"), **kw))
-    c(id="doc000.K", quantity="gain K of theta/U = K/(s^2 + omega0^2), eq (22) (= -l/I, eq (15))",
-      unit="rad/(N s^2)", where="eq (22)", printed=repr(PRINTED["K"]), analytic=K_a, mujoco=K_m)
-    c(id="doc000.omega0_sq", quantity="omega0^2 of eq (22) (= -g m l/I, eq (15))", unit="1/s^2",
-      where="eq (22)", printed=repr(PRINTED["omega0_sq"]), analytic=w0_a, mujoco=w0_m)
-    c(id="doc000.P", quantity="proportional gain P of eq (20), omega_z = 2 rad/s", unit="N/rad",
-      where="eq (20), section 4", printed=repr(PRINTED["P"]), analytic=g["P_N_per_rad"], mujoco=gm["P_N_per_rad"])
-    c(id="doc000.D", quantity="derivative gain D of eq (20), omega_z = 2 rad/s", unit="N s/rad",
-      where="eq (20), section 4", printed=repr(PRINTED["D"]), analytic=g["D_Ns_per_rad"], mujoco=gm["D_Ns_per_rad"])
+    c(
+        id="doc000.K",
+        quantity="gain K of theta/U = K/(s^2 + omega0^2), eq (22) (= -l/I, eq (15))",
+        unit="rad/(N s^2)",
+        where="eq (22)",
+        printed=repr(PRINTED["K"]),
+        analytic=K_a,
+        mujoco=K_m,
+    )
+    c(
+        id="doc000.omega0_sq",
+        quantity="omega0^2 of eq (22) (= -g m l/I, eq (15))",
+        unit="1/s^2",
+        where="eq (22)",
+        printed=repr(PRINTED["omega0_sq"]),
+        analytic=w0_a,
+        mujoco=w0_m,
+    )
+    c(
+        id="doc000.P",
+        quantity="proportional gain P of eq (20), omega_z = 2 rad/s",
+        unit="N/rad",
+        where="eq (20), section 4",
+        printed=repr(PRINTED["P"]),
+        analytic=g["P_N_per_rad"],
+        mujoco=gm["P_N_per_rad"],
+    )
+    c(
+        id="doc000.D",
+        quantity="derivative gain D of eq (20), omega_z = 2 rad/s",
+        unit="N s/rad",
+        where="eq (20), section 4",
+        printed=repr(PRINTED["D"]),
+        analytic=g["D_Ns_per_rad"],
+        mujoco=gm["D_Ns_per_rad"],
+    )
     cases = roa.case_plants(MODEL)
     limit_plant = cases["position_rate_limit"]
-    c(id="doc000.u_max_N", quantity="largest lateral force, T sin(20 deg) with T = 148916 N", unit="N",
-      where="section 4", printed=repr(PRINTED["u_max"]), analytic=DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD),
-      mujoco=limit_plant.force_limit, note="mujoco: the model's thrust times the sine of its nozzle ctrlrange")
+    c(
+        id="doc000.u_max_N",
+        quantity="largest lateral force, T sin(20 deg) with T = 148916 N",
+        unit="N",
+        where="section 4",
+        printed=repr(PRINTED["u_max"]),
+        analytic=DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD),
+        mujoco=limit_plant.force_limit,
+        note="mujoco: the model's thrust times the sine of its nozzle ctrlrange",
+    )
 
     step = RunConfig(duration=DURATION, reference=Reference(U_STEP))
     ctx.progress(0.05)
-    paper = ctx.run(DOC, "000_step_paper", Scenario(MODEL, "pd-aircraft", nozzle="ideal", config=step),
-                    video="Doc 000, U = 50932 N step, the paper's setting (ideal nozzle, +-20 deg, 60 deg/s)")
+    paper = ctx.run(
+        DOC,
+        "000_step_paper",
+        Scenario(MODEL, "pd-aircraft", nozzle="ideal", config=step),
+        video="Doc 000, U = 50932 N step, the paper's setting (ideal nozzle, +-20 deg, 60 deg/s)",
+    )
     servo = ctx.run(DOC, "000_step_nozzle_servo", Scenario(MODEL, "pd-aircraft", config=step))
-    free = ctx.run(DOC, "000_step_free_airframe", Scenario("vectored_nozzle_aircraft_free", "pd-aircraft",
-                                                            nozzle="ideal", config=step), with_twin=False)
+    free = ctx.run(
+        DOC,
+        "000_step_free_airframe",
+        Scenario("vectored_nozzle_aircraft_free", "pd-aircraft", nozzle="ideal", config=step),
+        with_twin=False,
+    )
     ctx.progress(0.3)
     t = paper.result["t_s"]
     linear = control.forced_response(law.closed_loop(lin), T=t, U=np.full(len(t), U_STEP))
     theta_lin = linear.outputs[lin.states.index("theta")]
     lin_fig = response_figures(t, theta_lin, step=True, unit="rad")
     theta_inf = g["theta_ss_rad_per_N"] * U_STEP
-    c(id="doc000.theta_ss_deg", quantity="theta(inf) for the step U = 50932 N, eq (21)", unit="deg",
-      where="eq (21), section 4", printed="9.35", atol=1 / 120 - 0.005, analytic=math.degrees(theta_inf),
-      mujoco=math.degrees(paper.result["theta_rad"][-1]),
-      note="printed as 9 deg 21 min without its sign: eq (21) gives -l U/(I omega_z^2) < 0 "
-           f"({math.degrees(theta_inf):.4f} deg = -9 deg {60 * (abs(math.degrees(theta_inf)) - 9):.1f} min); "
-           "the magnitude agrees. mujoco: theta at 10 s, the paper's setting (sin theta makes it larger)")
-    c(id="doc000.t_r_s", quantity="time of regulation of theta for the step (analytic and mujoco: 2 % settling time)",
-      unit="s", where="formula after eq (21), section 4", printed=repr(PRINTED["t_r"]), analytic=lin_fig["settling_time_s"],
-      mujoco=paper.summary["settling_time_s"], atol=1e-3,
-      excuse="the document's t_r = 7/omega_z is its own approximate formula; the double pole at -2 settles "
-             "to 2 % at (1 + 2 t) exp(-2 t) = 0.02")
-    c(id="doc000.settling_2pct_s", quantity="2 % settling time of theta for the step: last time "
-      "|theta - theta_inf| > 0.02 |theta_inf|", unit="s", where="Figure 4", analytic=lin_fig["settling_time_s"],
-      mujoco=paper.summary["settling_time_s"])
+    c(
+        id="doc000.theta_ss_deg",
+        quantity="theta(inf) for the step U = 50932 N, eq (21)",
+        unit="deg",
+        where="eq (21), section 4",
+        printed="9.35",
+        atol=1 / 120 - 0.005,
+        analytic=math.degrees(theta_inf),
+        mujoco=math.degrees(paper.result["theta_rad"][-1]),
+        note="printed as 9 deg 21 min without its sign: eq (21) gives -l U/(I omega_z^2) < 0 "
+        f"({math.degrees(theta_inf):.4f} deg = -9 deg {60 * (abs(math.degrees(theta_inf)) - 9):.1f} min); "
+        "the magnitude agrees. mujoco: theta at 10 s, the paper's setting (sin theta makes it larger)",
+    )
+    c(
+        id="doc000.t_r_s",
+        quantity="time of regulation of theta for the step (analytic and mujoco: 2 % settling time)",
+        unit="s",
+        where="formula after eq (21), section 4",
+        printed=repr(PRINTED["t_r"]),
+        analytic=lin_fig["settling_time_s"],
+        mujoco=paper.summary["settling_time_s"],
+        atol=1e-3,
+        excuse="the document's t_r = 7/omega_z is its own approximate formula; the double pole at -2 settles "
+        "to 2 % at (1 + 2 t) exp(-2 t) = 0.02",
+    )
+    c(
+        id="doc000.settling_2pct_s",
+        quantity="2 % settling time of theta for the step: last time |theta - theta_inf| > 0.02 |theta_inf|",
+        unit="s",
+        where="Figure 4",
+        analytic=lin_fig["settling_time_s"],
+        mujoco=paper.summary["settling_time_s"],
+    )
     peak_lin = float(np.abs(linear.outputs[-1]).max())
-    c(id="doc000.force_limit_respected", quantity="largest |lateral force| in the step, against the 50932 N limit "
-      "(Figure 5: 'limited value has not been exceeded')", unit="N", where="Figure 5",
-      analytic=peak_lin, mujoco=paper.summary["max_force_N"],
-      note=f"limit {limit_plant.force_limit:.6g} N; MuJoCo respects it: "
-           f"{paper.summary['max_force_N'] <= limit_plant.force_limit * (1 + 1e-3)} (within the nozzle "
-           f"joint limit's softness, 1e-3); the linear loop asks exactly U = 50932 N at t = 0")
+    c(
+        id="doc000.force_limit_respected",
+        quantity="largest |lateral force| in the step, against the 50932 N limit "
+        "(Figure 5: 'limited value has not been exceeded')",
+        unit="N",
+        where="Figure 5",
+        analytic=peak_lin,
+        mujoco=paper.summary["max_force_N"],
+        note=f"limit {limit_plant.force_limit:.6g} N; MuJoCo respects it: "
+        f"{paper.summary['max_force_N'] <= limit_plant.force_limit * (1 + 1e-3)} (within the nozzle "
+        f"joint limit's softness, 1e-3); the linear loop asks exactly U = 50932 N at t = 0",
+    )
 
     # the rate limiter's two forms fed the same nozzle commands (the closed loop's, U stepped after t = 0,
     # since the plugin does not slew while t <= 0)
     late = RunConfig(duration=3.0, reference=Reference(U_STEP, t0=PLUGIN_STEP_S))
-    commands = ctx.run(DOC, "000_step_rate_limiter", Scenario(MODEL, "pd-aircraft", config=late),
-                       with_twin=False).result["nozzle_cmd_rad"]
+    commands = ctx.run(
+        DOC, "000_step_rate_limiter", Scenario(MODEL, "pd-aircraft", config=late), with_twin=False
+    ).result["nozzle_cmd_rad"]
     native, plugin = (_replay_nozzle(load_plant(MODEL, rate_limiter=form), commands) for form in ("native", "plugin"))
-    for i, (what, bound) in enumerate((("rate-limited nozzle setpoint (the actuator's act)", 0.0),
-                                       ("nozzle angle phi", PLUGIN_ANGLE_BOUND_RAD))):
+    for i, (what, bound) in enumerate(
+        (("rate-limited nozzle setpoint (the actuator's act)", 0.0), ("nozzle angle phi", PLUGIN_ANGLE_BOUND_RAD))
+    ):
         diff = float(np.abs(plugin[i] - native[i]).max())
-        c(id=f"doc000.rate_limiter_plugin.{('setpoint', 'angle')[i]}", unit="rad",
-          quantity=f"largest |difference| of the {what}, the mujoco.pid plugin against MuJoCo's native pid element "
-                   f"(the models' default), fed the nozzle commands of the servo step U = 50932 N at "
-                   f"t = {PLUGIN_STEP_S:g} s", where="section 1 (nozzle limits and servo)", mujoco=diff,
-          note=f"within {bound:g} rad: {diff <= bound}. The same clamp and slew; the angles differ by O(h) "
-               "because the plugin's kd is explicit where the native kv is implicit (docs/models.md)")
+        c(
+            id=f"doc000.rate_limiter_plugin.{('setpoint', 'angle')[i]}",
+            unit="rad",
+            quantity=f"largest |difference| of the {what}, the mujoco.pid plugin against MuJoCo's native pid element "
+            f"(the models' default), fed the nozzle commands of the servo step U = 50932 N at "
+            f"t = {PLUGIN_STEP_S:g} s",
+            where="section 1 (nozzle limits and servo)",
+            mujoco=diff,
+            note=f"within {bound:g} rad: {diff <= bound}. The same clamp and slew; the angles differ by O(h) "
+            "because the plugin's kd is explicit where the native kv is implicit (docs/models.md)",
+        )
 
     ctx.progress(0.35)
     along = roa.roa_along_theta(cases, law, resolution=math.radians(0.01))
     mg = DOC000.m * DOC000.g
-    bounds = {"no_limits": math.atan(DOC000_THRUST_N / mg),
-              "position_limit": math.atan(DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD) / mg)}
-    names = {"no_limits": "no limits (ideal nozzle)", "position_limit": "the +-20 deg limit (ideal nozzle)",
-             "position_rate_limit": "+-20 deg and 60 deg/s (the paper's simulation)",
-             "nozzle_dynamics": "+-20 deg, 60 deg/s and the 400/(s^2+40s+400) servo"}
+    bounds = {
+        "no_limits": math.atan(DOC000_THRUST_N / mg),
+        "position_limit": math.atan(DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD) / mg),
+    }
+    names = {
+        "no_limits": "no limits (ideal nozzle)",
+        "position_limit": "the +-20 deg limit (ideal nozzle)",
+        "position_rate_limit": "+-20 deg and 60 deg/s (the paper's simulation)",
+        "nozzle_dynamics": "+-20 deg, 60 deg/s and the 400/(s^2+40s+400) servo",
+    }
     for case, value in along.roa.items():
-        c(id=f"doc000.roa_deg.{case}", quantity=f"largest theta0 (theta_dot0 = 0) brought back to |theta| <= 1 deg "
-          f"over the last second of 20 s, {names[case]}; resolution 0.01 deg", unit="deg",
-          where="section 5 ('relatively small range of regulated angles')",
-          analytic=math.degrees(bounds[case]) if case in bounds else None, mujoco=math.degrees(value),
-          note="analytic: the static bound atan(Z_max/(m g)), the largest angle at which the largest "
-               "lateral force can hold the pendulum" if case in bounds else "")
+        c(
+            id=f"doc000.roa_deg.{case}",
+            quantity=f"largest theta0 (theta_dot0 = 0) brought back to |theta| <= 1 deg "
+            f"over the last second of 20 s, {names[case]}; resolution 0.01 deg",
+            unit="deg",
+            where="section 5 ('relatively small range of regulated angles')",
+            analytic=math.degrees(bounds[case]) if case in bounds else None,
+            mujoco=math.degrees(value),
+            note="analytic: the static bound atan(Z_max/(m g)), the largest angle at which the largest "
+            "lateral force can hold the pendulum"
+            if case in bounds
+            else "",
+        )
     ctx.progress(0.8)
-    _figures(ctx, t, paper, servo, free, theta_lin, linear.outputs[-1], theta_inf, along, bounds,
-             limit_plant.force_limit)
+    _figures(
+        ctx, t, paper, servo, free, theta_lin, linear.outputs[-1], theta_inf, along, bounds, limit_plant.force_limit
+    )
 
 
 def _replay_nozzle(plant, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -145,48 +233,130 @@ def _replay_nozzle(plant, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 def _figures(ctx, t, paper, servo, free, theta_lin, force_lin, theta_inf, along, bounds, force_limit) -> None:
     deg = np.degrees
     r = paper.result
-    ctx.figure(DOC, "000_fig4_theta", "Figure 4: theta for the step U = 50932 N. MuJoCo (nonlinear) in the paper's "
-               "setting (ideal nozzle, +-20 deg, 60 deg/s) and with the nozzle servo, the analytic linear loop "
-               "(eq (19)); dashed: theta(inf) of eq (21); marker: the printed 9 deg 21 min, sign restored.",
-               lambda p: time_panels(p, "Doc 000 Figure 4: θ for U = 50932 N", [
-                   {"ylabel": "θ (deg)", "lines": [(t, deg(r["theta_rad"]), "MuJoCo (nonlinear), paper's setting", "mujoco"),
-                                                   (servo.result["t_s"], deg(servo.result["theta_rad"]), "MuJoCo, with nozzle servo", "other"),
-                                                   (t, deg(theta_lin), "analytic (linear), eq (19)", "linear")],
+    ctx.figure(
+        DOC,
+        "000_fig4_theta",
+        "Figure 4: theta for the step U = 50932 N. MuJoCo (nonlinear) in the paper's "
+        "setting (ideal nozzle, +-20 deg, 60 deg/s) and with the nozzle servo, the analytic linear loop "
+        "(eq (19)); dashed: theta(inf) of eq (21); marker: the printed 9 deg 21 min, sign restored.",
+        lambda p: time_panels(
+            p,
+            "Doc 000 Figure 4: θ for U = 50932 N",
+            [
+                {
+                    "ylabel": "θ (deg)",
+                    "lines": [
+                        (t, deg(r["theta_rad"]), "MuJoCo (nonlinear), paper's setting", "mujoco"),
+                        (servo.result["t_s"], deg(servo.result["theta_rad"]), "MuJoCo, with nozzle servo", "other"),
+                        (t, deg(theta_lin), "analytic (linear), eq (19)", "linear"),
+                    ],
                     "hlines": [(math.degrees(theta_inf), f"θ(∞) eq (21) = {math.degrees(theta_inf):.3f}°")],
-                    "marks": [(t[-1], -(9 + 21 / 60), "printed 9°21′ (sign restored)")]}]))
+                    "marks": [(t[-1], -(9 + 21 / 60), "printed 9°21′ (sign restored)")],
+                }
+            ],
+        ),
+    )
     rate = np.gradient(r["nozzle_angle_rad"], t)
-    ctx.figure(DOC, "000_fig5_force_nozzle", "Figure 5: the lateral force T sin(phi) on the pendulum with its "
-               "+-50932 N limit, the nozzle angle against +-20 deg and its rate against +-60 deg/s (MuJoCo, the "
-               "paper's setting); dashed: the linear loop's force, which has no nozzle limits.",
-               lambda p: time_panels(p, "Doc 000 Figure 5: force and nozzle", [
-                   {"ylabel": "lateral force (N)", "lines": [(t, r["u_applied_N"], "MuJoCo: T sin φ", "mujoco"),
-                                                              (t, r["u_cmd_N"], "law's command Z", "other2"),
-                                                              (t, force_lin, "analytic (linear) Z, no limits", "linear")],
-                    "hlines": [(force_limit, "±50932 N limit"), (-force_limit, "")]},
-                   {"ylabel": "nozzle angle (deg)", "lines": [(t, deg(r["nozzle_angle_rad"]), "nozzle angle φ", "mujoco"),
-                                                               (t, deg(r["nozzle_cmd_rad"]), "setpoint asin(Z/T), clipped", "other2")],
-                    "hlines": [(20, "±20° limit"), (-20, "")]},
-                   {"ylabel": "nozzle rate (deg/s)", "lines": [(t, deg(rate), "dφ/dt", "mujoco")],
-                    "hlines": [(math.degrees(DOC000_NOZZLE_RATE_RADPS), "±60°/s limit"),
-                               (-math.degrees(DOC000_NOZZLE_RATE_RADPS), "")]}]))
-    ctx.figure(DOC, "000_fig6_linear_vs_nonlinear", "Figure 6: the linear model (eq (22) with the PD) against "
-               "MuJoCo's nonlinear rigid-body model (eqs (5)-(6)), and their difference.",
-               lambda p: time_panels(p, "Doc 000 Figure 6: linear vs nonlinear", [
-                   {"ylabel": "θ (deg)", "lines": [(t, deg(r["theta_rad"]), "MuJoCo (nonlinear)", "mujoco"),
-                                                   (t, deg(theta_lin), "analytic (linear)", "linear")]},
-                   {"ylabel": "difference (deg)", "lines": [(t, deg(r["theta_rad"] - theta_lin), "MuJoCo − linear", "other")]}]))
-    ctx.figure(DOC, "000_fig1_free_airframe", "Figure 1: the pendulum analog (airframe on a massless carriage) "
-               "against the free-flying airframe with the same m, I, l, nozzle and PD, for the same step: the "
-               "free airframe's pitch has no gravity term (a double integrator about hover, see README).",
-               lambda p: time_panels(p, "Doc 000 Figure 1: pendulum analog vs free-flying airframe", [
-                   {"ylabel": "θ / pitch (deg)", "lines": [
-                       (t, deg(r["theta_rad"]), "pendulum analog (MuJoCo)", "mujoco"),
-                       (free.result["t_s"], deg(free.result["theta_rad"]), "free-flying airframe pitch (MuJoCo)", "other")]}]))
-    report = {"model": MODEL, "controller": "pd-aircraft", "duration_s": 20.0, "resolution_deg": 0.01,
-              "roa_deg": {k: math.degrees(v) for k, v in along.roa.items()},
-              "bounds_deg": {k: math.degrees(v) for k, v in bounds.items()}}
-    ctx.figure(DOC, "000_roa", "Region of attraction along theta0 (theta_dot0 = 0) for the four limit cases: the "
-               "conclusion's 'relatively small range of regulated angles', quantified (batched MuJoCo runs); diamonds: "
-               "the static bound atan(Z_max/(m g)) of the first two cases, the largest angle the largest lateral "
-               "force can hold.",
-               lambda p: plot_roa(report, p))
+    ctx.figure(
+        DOC,
+        "000_fig5_force_nozzle",
+        "Figure 5: the lateral force T sin(phi) on the pendulum with its "
+        "+-50932 N limit, the nozzle angle against +-20 deg and its rate against +-60 deg/s (MuJoCo, the "
+        "paper's setting); dashed: the linear loop's force, which has no nozzle limits.",
+        lambda p: time_panels(
+            p,
+            "Doc 000 Figure 5: force and nozzle",
+            [
+                {
+                    "ylabel": "lateral force (N)",
+                    "lines": [
+                        (t, r["u_applied_N"], "MuJoCo: T sin φ", "mujoco"),
+                        (t, r["u_cmd_N"], "law's command Z", "other2"),
+                        (t, force_lin, "analytic (linear) Z, no limits", "linear"),
+                    ],
+                    "hlines": [(force_limit, "±50932 N limit"), (-force_limit, "")],
+                },
+                {
+                    "ylabel": "nozzle angle (deg)",
+                    "lines": [
+                        (t, deg(r["nozzle_angle_rad"]), "nozzle angle φ", "mujoco"),
+                        (t, deg(r["nozzle_cmd_rad"]), "setpoint asin(Z/T), clipped", "other2"),
+                    ],
+                    "hlines": [(20, "±20° limit"), (-20, "")],
+                },
+                {
+                    "ylabel": "nozzle rate (deg/s)",
+                    "lines": [(t, deg(rate), "dφ/dt", "mujoco")],
+                    "hlines": [
+                        (math.degrees(DOC000_NOZZLE_RATE_RADPS), "±60°/s limit"),
+                        (-math.degrees(DOC000_NOZZLE_RATE_RADPS), ""),
+                    ],
+                },
+            ],
+        ),
+    )
+    ctx.figure(
+        DOC,
+        "000_fig6_linear_vs_nonlinear",
+        "Figure 6: the linear model (eq (22) with the PD) against "
+        "MuJoCo's nonlinear rigid-body model (eqs (5)-(6)), and their difference.",
+        lambda p: time_panels(
+            p,
+            "Doc 000 Figure 6: linear vs nonlinear",
+            [
+                {
+                    "ylabel": "θ (deg)",
+                    "lines": [
+                        (t, deg(r["theta_rad"]), "MuJoCo (nonlinear)", "mujoco"),
+                        (t, deg(theta_lin), "analytic (linear)", "linear"),
+                    ],
+                },
+                {
+                    "ylabel": "difference (deg)",
+                    "lines": [(t, deg(r["theta_rad"] - theta_lin), "MuJoCo − linear", "other")],
+                },
+            ],
+        ),
+    )
+    ctx.figure(
+        DOC,
+        "000_fig1_free_airframe",
+        "Figure 1: the pendulum analog (airframe on a massless carriage) "
+        "against the free-flying airframe with the same m, I, l, nozzle and PD, for the same step: the "
+        "free airframe's pitch has no gravity term (a double integrator about hover, see README).",
+        lambda p: time_panels(
+            p,
+            "Doc 000 Figure 1: pendulum analog vs free-flying airframe",
+            [
+                {
+                    "ylabel": "θ / pitch (deg)",
+                    "lines": [
+                        (t, deg(r["theta_rad"]), "pendulum analog (MuJoCo)", "mujoco"),
+                        (
+                            free.result["t_s"],
+                            deg(free.result["theta_rad"]),
+                            "free-flying airframe pitch (MuJoCo)",
+                            "other",
+                        ),
+                    ],
+                }
+            ],
+        ),
+    )
+    report = {
+        "model": MODEL,
+        "controller": "pd-aircraft",
+        "duration_s": 20.0,
+        "resolution_deg": 0.01,
+        "roa_deg": {k: math.degrees(v) for k, v in along.roa.items()},
+        "bounds_deg": {k: math.degrees(v) for k, v in bounds.items()},
+    }
+    ctx.figure(
+        DOC,
+        "000_roa",
+        "Region of attraction along theta0 (theta_dot0 = 0) for the four limit cases: the "
+        "conclusion's 'relatively small range of regulated angles', quantified (batched MuJoCo runs); diamonds: "
+        "the static bound atan(Z_max/(m g)) of the first two cases, the largest angle the largest lateral "
+        "force can hold.",
+        lambda p: plot_roa(report, p),
+    )

@@ -19,11 +19,15 @@ from .claims import Claim
 
 DOC, SRC = "001", "001_2b71566d0b29e135.txt"
 MODEL = "cartpole_hamidi1973"
-PRINTED_TABLE1 = {"nonlinear": {"peak_rad": "5.39e-3", "settling_s": "8.70e-1", "rise_s": "2.40e-1"},
-                  "linear": {"peak_rad": "5.45e-3", "settling_s": "9.70e-1", "rise_s": "2.40e-1"}}
+PRINTED_TABLE1 = {
+    "nonlinear": {"peak_rad": "5.39e-3", "settling_s": "8.70e-1", "rise_s": "2.40e-1"},
+    "linear": {"peak_rad": "5.45e-3", "settling_s": "9.70e-1", "rise_s": "2.40e-1"},
+}
 """Table 1 as printed: unit-step response of theta, nonlinear and linear model."""
-THESIS_SIMULATION = ("the thesis's responses come from its own digital simulation (method and step not "
-                     "given); at |theta| < 6 mrad the nonlinear terms change them by < 1e-4")
+THESIS_SIMULATION = (
+    "the thesis's responses come from its own digital simulation (method and step not "
+    "given); at |theta| < 6 mrad the nonlinear terms change them by < 1e-4"
+)
 DURATION = 3.0
 
 
@@ -32,10 +36,14 @@ def table_figures(t: np.ndarray, theta: np.ndarray) -> dict:
     (last |theta| > 0.02 peak), time to peak, and the 10-90 % rise of the leading edge (s)."""
     f = response_figures(t, theta, step=False, unit="rad")
     i_peak = int(np.argmax(np.abs(theta)))
-    rising = np.abs(theta[:i_peak + 1]) / abs(theta[i_peak])
-    rise = float(np.interp(0.9, rising, t[:i_peak + 1]) - np.interp(0.1, rising, t[:i_peak + 1]))
-    return {"peak_rad": f["peak_rad"], "settling_s": f["settling_time_s"], "time_to_peak_s": f["time_to_peak_s"],
-            "rise_10_90_s": rise}
+    rising = np.abs(theta[: i_peak + 1]) / abs(theta[i_peak])
+    rise = float(np.interp(0.9, rising, t[: i_peak + 1]) - np.interp(0.1, rising, t[: i_peak + 1]))
+    return {
+        "peak_rad": f["peak_rad"],
+        "settling_s": f["settling_time_s"],
+        "time_to_peak_s": f["time_to_peak_s"],
+        "rise_10_90_s": rise,
+    }
 
 
 def reproduce(ctx) -> None:
@@ -49,88 +57,141 @@ def reproduce(ctx) -> None:
     thesis_g = three_state(analytic.state_space(replace(DOC001, g=32.174 * units.FOOT_M))).gains["thesis_units"]
     units_of = {"H1": "1/s^2", "H2": "1/s", "H3": "1/(ft s)", "C": "lbf s^2"}
     for name in ("H1", "H2", "H3", "C"):
-        note = (f"relative difference {(PRINTED_US[name] - exact[name]) / abs(exact[name]):+.2e}; "
-                f"with the thesis's g = 32.174 ft/s^2 in place of g0: {thesis_g[name]:.6g}")
+        note = (
+            f"relative difference {(PRINTED_US[name] - exact[name]) / abs(exact[name]):+.2e}; "
+            f"with the thesis's g = 32.174 ft/s^2 in place of g0: {thesis_g[name]:.6g}"
+        )
         if name == "H2":
-            note += (f"; the printed value equals the exact H2 + 2K/m1 = {exact['H2'] + two_k_m1:.4f}: eq (36a)'s "
-                     f"cart-friction term with its sign flipped")
-        c(id=f"doc001.{name}", quantity=f"feedback constant {name} of eqs (36a)-(36c) in the thesis's units "
-          "(s/((s+5)(s^2+12s+100)), C = -m1 l)", unit=units_of[name], where="eqs (36a)-(36c), chapter VII",
-          printed=repr(PRINTED_US[name]), analytic=exact[name], mujoco=on_mj[name], note=note)
+            note += (
+                f"; the printed value equals the exact H2 + 2K/m1 = {exact['H2'] + two_k_m1:.4f}: eq (36a)'s "
+                f"cart-friction term with its sign flipped"
+            )
+        c(
+            id=f"doc001.{name}",
+            quantity=f"feedback constant {name} of eqs (36a)-(36c) in the thesis's units "
+            "(s/((s+5)(s^2+12s+100)), C = -m1 l)",
+            unit=units_of[name],
+            where="eqs (36a)-(36c), chapter VII",
+            printed=repr(PRINTED_US[name]),
+            analytic=exact[name],
+            mujoco=on_mj[name],
+            note=note,
+        )
     printed_law = law_from_gains(lin, *from_thesis_units(PRINTED_US))
 
     ctx.progress(0.05)
     step = RunConfig(duration=DURATION, reference=Reference(1.0))
-    runs = {"exact": ctx.run(DOC, "001_table1_step_exact_gains", Scenario(MODEL, "three-state", config=step)),
-            "printed": ctx.run(DOC, "001_table1_step_printed_gains", Scenario(MODEL, "three-state", config=step,
-                                                                              law=printed_law))}
+    runs = {
+        "exact": ctx.run(DOC, "001_table1_step_exact_gains", Scenario(MODEL, "three-state", config=step)),
+        "printed": ctx.run(
+            DOC, "001_table1_step_printed_gains", Scenario(MODEL, "three-state", config=step, law=printed_law)
+        ),
+    }
     t = runs["exact"].result["t_s"]
-    linear = {k: control.step_response(lw.closed_loop(lin), T=t).outputs[lin.states.index("theta")][0]
-              for k, lw in (("exact", law), ("printed", printed_law))}
-    figs = {k: {"linear": table_figures(t, linear[k]), "nonlinear": table_figures(t, runs[k].result["theta_rad"])}
-            for k in runs}
+    linear = {
+        k: control.step_response(lw.closed_loop(lin), T=t).outputs[lin.states.index("theta")][0]
+        for k, lw in (("exact", law), ("printed", printed_law))
+    }
+    figs = {
+        k: {"linear": table_figures(t, linear[k]), "nonlinear": table_figures(t, runs[k].result["theta_rad"])}
+        for k in runs
+    }
     for gains, prefix in (("exact", "doc001.table1"), ("printed", "doc001.table1_printed_gains")):
         for model in ("linear", "nonlinear"):
             f, fl, fn = figs[gains][model], figs[gains]["linear"], figs[gains]["nonlinear"]
-            for key, value_key, what in (("peak_rad", "peak_rad", "maximum peak of theta"),
-                                         ("settling_s", "settling_s", "2 % settling time of theta (last |theta| > "
-                                                                      "0.02 x its peak)"),
-                                         ("rise_s", "time_to_peak_s", "'rise time' of theta, taken as the time to "
-                                                                      "the peak")):
+            for key, value_key, what in (
+                ("peak_rad", "peak_rad", "maximum peak of theta"),
+                ("settling_s", "settling_s", "2 % settling time of theta (last |theta| > 0.02 x its peak)"),
+                ("rise_s", "time_to_peak_s", "'rise time' of theta, taken as the time to the peak"),
+            ):
                 note = ""
                 if key == "peak_rad":
                     printed_peak = float(PRINTED_TABLE1[model][key])
                     near = {k: abs(figs[k][model]["peak_rad"] - printed_peak) for k in ("exact", "printed")}
-                    closest = min(near, key=near.get)
-                    note = (f"Table 1's {model} peak is closer to the {closest} gains' {model} response "
-                            f"({figs[closest][model]['peak_rad']:.4g} rad) than to the "
-                            f"{'printed' if closest == 'exact' else 'exact'} gains' "
-                            f"({figs['printed' if closest == 'exact' else 'exact'][model]['peak_rad']:.4g} rad)")
+                    closest = min(near, key=lambda k: near[k])
+                    note = (
+                        f"Table 1's {model} peak is closer to the {closest} gains' {model} response "
+                        f"({figs[closest][model]['peak_rad']:.4g} rad) than to the "
+                        f"{'printed' if closest == 'exact' else 'exact'} gains' "
+                        f"({figs['printed' if closest == 'exact' else 'exact'][model]['peak_rad']:.4g} rad)"
+                    )
                 if key == "rise_s":
-                    note = (f"the printed 'rise time' matches the time to the peak ({f['time_to_peak_s']:.3f} s), "
-                            f"not the 10-90 % rise of the leading edge ({f['rise_10_90_s']:.3f} s)")
-                c(id=f"{prefix}.{model}.{key}", quantity=f"{what}, unit step of r, {model} model, "
-                  f"{'exact' if gains == 'exact' else 'the printed'} gains", unit=key.split("_")[-1],
-                  where="Table 1", printed=PRINTED_TABLE1[model][key], analytic=fl[value_key],
-                  mujoco=fn[value_key], reference="analytic" if model == "linear" else "mujoco",
-                  atol=0.0 if key == "peak_rad" else 1e-3,  # times: one 1 ms sample
-                  excuse=THESIS_SIMULATION, note=note)
+                    note = (
+                        f"the printed 'rise time' matches the time to the peak ({f['time_to_peak_s']:.3f} s), "
+                        f"not the 10-90 % rise of the leading edge ({f['rise_10_90_s']:.3f} s)"
+                    )
+                c(
+                    id=f"{prefix}.{model}.{key}",
+                    quantity=f"{what}, unit step of r, {model} model, "
+                    f"{'exact' if gains == 'exact' else 'the printed'} gains",
+                    unit=key.split("_")[-1],
+                    where="Table 1",
+                    printed=PRINTED_TABLE1[model][key],
+                    analytic=fl[value_key],
+                    mujoco=fn[value_key],
+                    reference="analytic" if model == "linear" else "mujoco",
+                    atol=0.0 if key == "peak_rad" else 1e-3,  # times: one 1 ms sample
+                    excuse=THESIS_SIMULATION,
+                    note=note,
+                )
 
     ctx.progress(0.3)
-    zero = ctx.run(DOC, "001_fig9_zero_input", Scenario(MODEL, "three-state",
-                                                        config=RunConfig(duration=DURATION, initial={"theta": 0.2})))
+    zero = ctx.run(
+        DOC,
+        "001_fig9_zero_input",
+        Scenario(MODEL, "three-state", config=RunConfig(duration=DURATION, initial={"theta": 0.2})),
+    )
     tz = zero.result["t_s"]
     z_lin = control.initial_response(law.closed_loop(lin), T=tz, X0=[0.0, 0.2, 0.0, 0.0])
     zl = {s: z_lin.outputs[lin.states.index(s)] for s in ("x", "theta", "x_dot")}
     settle = lambda th: response_figures(tz, th, step=False, unit="rad")["settling_time_s"]
-    c(id="doc001.zero_input.settling_s", quantity="zero-input response from theta0 = 0.2 rad: 2 % settling "
-      "time of theta (last |theta| > 0.02 x 0.2 rad)", unit="s", where="Figure 9", analytic=settle(zl["theta"]),
-      mujoco=zero.summary["settling_time_s"])
-    c(id="doc001.zero_input.max_cart_ft", quantity="zero-input response from theta0 = 0.2 rad: largest |x| "
-      "of the cart", unit="ft", where="Figure 9", analytic=float(np.abs(zl["x"]).max()) / units.FOOT_M,
-      mujoco=float(np.abs(zero.result["x_m"]).max()) / units.FOOT_M)
+    c(
+        id="doc001.zero_input.settling_s",
+        quantity="zero-input response from theta0 = 0.2 rad: 2 % settling "
+        "time of theta (last |theta| > 0.02 x 0.2 rad)",
+        unit="s",
+        where="Figure 9",
+        analytic=settle(zl["theta"]),
+        mujoco=zero.summary["settling_time_s"],
+    )
+    c(
+        id="doc001.zero_input.max_cart_ft",
+        quantity="zero-input response from theta0 = 0.2 rad: largest |x| of the cart",
+        unit="ft",
+        where="Figure 9",
+        analytic=float(np.abs(zl["x"]).max()) / units.FOOT_M,
+        mujoco=float(np.abs(zero.result["x_m"]).max()) / units.FOOT_M,
+    )
 
     ctx.progress(0.4)
     pushes = {}
     for target, size in (("cart", 0.05), ("pendulum", 0.01)):
         push = Disturbance("impulse", target, size, 0.5)
-        pushes[target] = ctx.run(DOC, f"001_push_{target}", Scenario(MODEL, "three-state", config=RunConfig(
-            duration=DURATION, disturbances=(push,))),
-            video=f"Doc 001 rig push test: {size} N s impulse on the {'bob' if target == 'pendulum' else 'cart'} at 0.5 s"
-            if target == "pendulum" else None)
+        caption = f"Doc 001 rig push test: {size} N s impulse on the bob at 0.5 s"
+        pushes[target] = ctx.run(
+            DOC,
+            f"001_push_{target}",
+            Scenario(MODEL, "three-state", config=RunConfig(duration=DURATION, disturbances=(push,))),
+            video=caption if target == "pendulum" else None,
+        )
         s = pushes[target].summary
-        c(id=f"doc001.push_{target}.peak_rad", quantity=f"the rig's push test: largest |theta| after a {size} N s "
-          f"impulse on the {'bob' if target == 'pendulum' else 'cart'} (over 10 ms at 0.5 s); recovered: "
-          f"|theta| at {DURATION:g} s = {abs(pushes[target].result['theta_rad'][-1]):.2e} rad", unit="rad",
-          where="chapter VII (the built rig)", analytic=float(np.abs(pushes[target].twin["theta"]).max()),
-          mujoco=abs(s["peak_rad"]))
+        c(
+            id=f"doc001.push_{target}.peak_rad",
+            quantity=f"the rig's push test: largest |theta| after a {size} N s "
+            f"impulse on the {'bob' if target == 'pendulum' else 'cart'} (over 10 ms at 0.5 s); recovered: "
+            f"|theta| at {DURATION:g} s = {abs(pushes[target].result['theta_rad'][-1]):.2e} rad",
+            unit="rad",
+            where="chapter VII (the built rig)",
+            analytic=float(np.abs(pushes[target].twin["theta"]).max()),
+            mujoco=abs(s["peak_rad"]),
+        )
 
     ctx.progress(0.55)
     _figures(ctx, law, lin, t, runs, linear, figs, zero, zl, pushes)
 
 
 def _charts() -> tuple[dict, dict]:
-    charts = {}
+    charts: dict[float, dict] = {}
     for z in (100, 10, 5, 1, 0.5, 0.1):
         t = np.linspace(0, 12 + 10 / z, 4001)  # the slow pole -z must settle inside the window
         charts[z] = {}
@@ -152,46 +213,123 @@ def _charts() -> tuple[dict, dict]:
 
 def _figures(ctx, law, lin, t, runs, linear, figs, zero, zl, pushes) -> None:
     charts, chosen = _charts()
-    ctx.figure(DOC, "001_fig6_design_charts", "Figure 6: peak and 2 % settling time of theta's unit-step response "
-               "for T = s/((s+z)(s^2+2 xi omega_n s+omega_n^2)), against omega_n for five xi and six z; the "
-               "chosen design (z = 5, omega_n = 10, xi = 0.6: eq (35)) marked.",
-               lambda p: design_charts(p, charts, chosen, "Doc 001 Figure 6: design charts (python-control)"))
+    ctx.figure(
+        DOC,
+        "001_fig6_design_charts",
+        "Figure 6: peak and 2 % settling time of theta's unit-step response "
+        "for T = s/((s+z)(s^2+2 xi omega_n s+omega_n^2)), against omega_n for five xi and six z; the "
+        "chosen design (z = 5, omega_n = 10, xi = 0.6: eq (35)) marked.",
+        lambda p: design_charts(p, charts, chosen, "Doc 001 Figure 6: design charts (python-control)"),
+    )
     r = runs["exact"].result
     pr = PRINTED_TABLE1
-    ctx.figure(DOC, "001_fig7a_8_unit_step", "Figures 7a and 8 / Table 1: theta for a unit step of r, linear "
-               "(python-control) and MuJoCo (nonlinear), exact and printed gains; markers: Table 1's printed "
-               "peaks at its printed 'rise time'.",
-               lambda p: time_panels(p, "Doc 001 Figures 7a, 8: unit-step response of θ", [
-                   {"ylabel": "θ (rad)", "lines": [(t, r["theta_rad"], "MuJoCo (nonlinear), exact gains", "mujoco"),
-                                                   (t, linear["exact"], "analytic (linear), exact gains", "linear"),
-                                                   (t, runs["printed"].result["theta_rad"], "MuJoCo, printed gains", "other"),
-                                                   (t, linear["printed"], "linear, printed gains", "other3")],
-                    "marks": [(float(pr["nonlinear"]["rise_s"]), float(pr["nonlinear"]["peak_rad"]), "Table 1 nonlinear (printed)"),
-                              (float(pr["linear"]["rise_s"]) + 0.01, float(pr["linear"]["peak_rad"]), "Table 1 linear (printed)")]}]))
+    ctx.figure(
+        DOC,
+        "001_fig7a_8_unit_step",
+        "Figures 7a and 8 / Table 1: theta for a unit step of r, linear "
+        "(python-control) and MuJoCo (nonlinear), exact and printed gains; markers: Table 1's printed "
+        "peaks at its printed 'rise time'.",
+        lambda p: time_panels(
+            p,
+            "Doc 001 Figures 7a, 8: unit-step response of θ",
+            [
+                {
+                    "ylabel": "θ (rad)",
+                    "lines": [
+                        (t, r["theta_rad"], "MuJoCo (nonlinear), exact gains", "mujoco"),
+                        (t, linear["exact"], "analytic (linear), exact gains", "linear"),
+                        (t, runs["printed"].result["theta_rad"], "MuJoCo, printed gains", "other"),
+                        (t, linear["printed"], "linear, printed gains", "other3"),
+                    ],
+                    "marks": [
+                        (
+                            float(pr["nonlinear"]["rise_s"]),
+                            float(pr["nonlinear"]["peak_rad"]),
+                            "Table 1 nonlinear (printed)",
+                        ),
+                        (
+                            float(pr["linear"]["rise_s"]) + 0.01,
+                            float(pr["linear"]["peak_rad"]),
+                            "Table 1 linear (printed)",
+                        ),
+                    ],
+                }
+            ],
+        ),
+    )
     theta_of_r = law.closed_loop(lin)[lin.states.index("theta"), 0]  # no feedthrough to theta
     impulse = control.impulse_response(theta_of_r, T=t).outputs
-    ctx.figure(DOC, "001_fig7b_impulse", "Figure 7b: theta for a unit impulse of r (linear closed loop, "
-               "python-control).",
-               lambda p: time_panels(p, "Doc 001 Figure 7b: impulse response of θ", [
-                   {"ylabel": "θ (rad per unit impulse)", "lines": [(t, impulse, "analytic (linear)", "linear")]}]))
+    ctx.figure(
+        DOC,
+        "001_fig7b_impulse",
+        "Figure 7b: theta for a unit impulse of r (linear closed loop, python-control).",
+        lambda p: time_panels(
+            p,
+            "Doc 001 Figure 7b: impulse response of θ",
+            [{"ylabel": "θ (rad per unit impulse)", "lines": [(t, impulse, "analytic (linear)", "linear")]}],
+        ),
+    )
     tz, zr = zero.result["t_s"], zero.result
-    ctx.figure(DOC, "001_fig9_zero_input", "Figure 9: zero-input response from theta0 = 0.2 rad: theta, cart "
-               "velocity and cart position (ft, as the thesis plots), MuJoCo and linear.",
-               lambda p: time_panels(p, "Doc 001 Figure 9: zero-input response from 0.2 rad", [
-                   {"ylabel": "θ (rad)", "lines": [(tz, zr["theta_rad"], "MuJoCo (nonlinear)", "mujoco"),
-                                                   (tz, zl["theta"], "analytic (linear)", "linear")]},
-                   {"ylabel": "cart velocity (ft/s)", "lines": [(tz, zr["x_dot_mps"] / units.FOOT_M, "MuJoCo", "mujoco"),
-                                                                (tz, zl["x_dot"] / units.FOOT_M, "linear", "linear")]},
-                   {"ylabel": "cart position (ft)", "lines": [(tz, zr["x_m"] / units.FOOT_M, "MuJoCo", "mujoco"),
-                                                              (tz, zl["x"] / units.FOOT_M, "linear", "linear")]}]))
+    ctx.figure(
+        DOC,
+        "001_fig9_zero_input",
+        "Figure 9: zero-input response from theta0 = 0.2 rad: theta, cart "
+        "velocity and cart position (ft, as the thesis plots), MuJoCo and linear.",
+        lambda p: time_panels(
+            p,
+            "Doc 001 Figure 9: zero-input response from 0.2 rad",
+            [
+                {
+                    "ylabel": "θ (rad)",
+                    "lines": [
+                        (tz, zr["theta_rad"], "MuJoCo (nonlinear)", "mujoco"),
+                        (tz, zl["theta"], "analytic (linear)", "linear"),
+                    ],
+                },
+                {
+                    "ylabel": "cart velocity (ft/s)",
+                    "lines": [
+                        (tz, zr["x_dot_mps"] / units.FOOT_M, "MuJoCo", "mujoco"),
+                        (tz, zl["x_dot"] / units.FOOT_M, "linear", "linear"),
+                    ],
+                },
+                {
+                    "ylabel": "cart position (ft)",
+                    "lines": [
+                        (tz, zr["x_m"] / units.FOOT_M, "MuJoCo", "mujoco"),
+                        (tz, zl["x"] / units.FOOT_M, "linear", "linear"),
+                    ],
+                },
+            ],
+        ),
+    )
     pc, pp = pushes["cart"], pushes["pendulum"]
-    ctx.figure(DOC, "001_push_test", "The rig's push test: a 0.05 N s impulse on the cart and a 0.01 N s impulse "
-               "on the bob at 0.5 s (over 10 ms), recovered by the three-state law (MuJoCo; linear twin dashed). "
-               "The law does not feed back x, so the cart keeps an offset.",
-               lambda p: time_panels(p, "Doc 001: push test", [
-                   {"ylabel": "θ (rad)", "lines": [(pc.result["t_s"], pc.result["theta_rad"], "push on cart, MuJoCo", "mujoco"),
-                                                   (pc.twin["t"], pc.twin["theta"], "push on cart, linear", "linear"),
-                                                   (pp.result["t_s"], pp.result["theta_rad"], "push on bob, MuJoCo", "other"),
-                                                   (pp.twin["t"], pp.twin["theta"], "push on bob, linear", "other3")]},
-                   {"ylabel": "cart position (m)", "lines": [(pc.result["t_s"], pc.result["x_m"], "push on cart", "mujoco"),
-                                                             (pp.result["t_s"], pp.result["x_m"], "push on bob", "other")]}]))
+    ctx.figure(
+        DOC,
+        "001_push_test",
+        "The rig's push test: a 0.05 N s impulse on the cart and a 0.01 N s impulse "
+        "on the bob at 0.5 s (over 10 ms), recovered by the three-state law (MuJoCo; linear twin dashed). "
+        "The law does not feed back x, so the cart keeps an offset.",
+        lambda p: time_panels(
+            p,
+            "Doc 001: push test",
+            [
+                {
+                    "ylabel": "θ (rad)",
+                    "lines": [
+                        (pc.result["t_s"], pc.result["theta_rad"], "push on cart, MuJoCo", "mujoco"),
+                        (pc.twin["t"], pc.twin["theta"], "push on cart, linear", "linear"),
+                        (pp.result["t_s"], pp.result["theta_rad"], "push on bob, MuJoCo", "other"),
+                        (pp.twin["t"], pp.twin["theta"], "push on bob, linear", "other3"),
+                    ],
+                },
+                {
+                    "ylabel": "cart position (m)",
+                    "lines": [
+                        (pc.result["t_s"], pc.result["x_m"], "push on cart", "mujoco"),
+                        (pp.result["t_s"], pp.result["x_m"], "push on bob", "other"),
+                    ],
+                },
+            ],
+        ),
+    )

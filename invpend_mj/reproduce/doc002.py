@@ -1,4 +1,5 @@
-"""Document 002 (Katupitiya): Task 1 root locus PD/PID, Task 2 pole placement, reference scaling, Task 3 integral action."""
+"""Document 002 (Katupitiya): Task 1 root locus PD/PID, Task 2 pole placement and reference scaling, Task 3
+integral action."""
 
 from __future__ import annotations
 
@@ -49,100 +50,232 @@ def reproduce(ctx) -> None:
     A, B = reorder(lin.A, lin.states, DOC_ORDER), reorder(lin.B, lin.states, DOC_ORDER)
     given = np.sort_complex(np.linalg.eigvals(A - B @ np.array(PRINTED_K)[None, :]))
     gives = ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" if abs(p.imag) > 1e-9 else f"{p.real:.4g}" for p in given)
-    c(id="doc002.K", quantity="state feedback K of Task 2 (b), u = -K x, in the document's order "
-      "(theta, theta_dot, x, x_dot), placing -1.25 +- 5j, -4.5396, -2.9748", unit="N per SI state unit",
-      where="Task 2 (b), eq (2.18)", printed=[f"{k:g}" for k in PRINTED_K],
-      analytic=reorder(task2.K, task2.states, DOC_ORDER), mujoco=reorder(task2_mj.K, task2_mj.states, DOC_ORDER),
-      note=f"the printed K places {gives}")
-    printed_order = [f"{p.real:g}{p.imag:+g}j" if p.imag else f"{p.real:g}"
-                     for p in np.sort_complex(np.array([complex(s) for s in TASK2_PRINTED_POLES]))]
-    c(id="doc002.printed_K_poles", quantity="closed-loop poles that the printed K places (eig(A - B K)), "
-      "against the poles Task 2 (b) asks for", unit="1/s", where="Task 2 (b)", printed=printed_order,
-      analytic=given.tolist(), note="printed: the requested poles, sorted; analytic: where the printed K puts them")
+    c(
+        id="doc002.K",
+        quantity="state feedback K of Task 2 (b), u = -K x, in the document's order "
+        "(theta, theta_dot, x, x_dot), placing -1.25 +- 5j, -4.5396, -2.9748",
+        unit="N per SI state unit",
+        where="Task 2 (b), eq (2.18)",
+        printed=[f"{k:g}" for k in PRINTED_K],
+        analytic=reorder(task2.K, task2.states, DOC_ORDER),
+        mujoco=reorder(task2_mj.K, task2_mj.states, DOC_ORDER),
+        note=f"the printed K places {gives}",
+    )
+    printed_order = [
+        f"{p.real:g}{p.imag:+g}j" if p.imag else f"{p.real:g}"
+        for p in np.sort_complex(np.array([complex(s) for s in TASK2_PRINTED_POLES]))
+    ]
+    c(
+        id="doc002.printed_K_poles",
+        quantity="closed-loop poles that the printed K places (eig(A - B K)), against the poles Task 2 (b) asks for",
+        unit="1/s",
+        where="Task 2 (b)",
+        printed=printed_order,
+        analytic=given.tolist(),
+        note="printed: the requested poles, sorted; analytic: where the printed K puts them",
+    )
     scaled = design_law(MODEL, "pole-placement", {"setpoint_state": "x"})
     scaled_mj = design.design(MODEL, "pole-placement", plant="mujoco", setpoint_state="x")["law"]
-    c(id="doc002.reference_scale", quantity="reference scale K x_f + u_f of eq (2.26) for a cart set point",
-      unit="N/m", where="eq (2.26)", analytic=scaled.k_r, mujoco=scaled_mj.k_r)
+    c(
+        id="doc002.reference_scale",
+        quantity="reference scale K x_f + u_f of eq (2.26) for a cart set point",
+        unit="N/m",
+        where="eq (2.26)",
+        analytic=scaled.k_r,
+        mujoco=scaled_mj.k_r,
+    )
     task3 = design_law(MODEL, "pole-placement-integral", {})
     task3_mj = design.design(MODEL, "pole-placement-integral", plant="mujoco")["law"]
-    c(id="doc002.K_integral", quantity="Task 3 gains (k1..k4 in the document's order, then k_I) of "
-      "u = -K x + k_I xi, eqs (2.28), (2.37), placing -1.25 +- 5j, -4.5396 (double), -2.9748", unit="N per SI unit",
-      where="Task 3 (b), eqs (2.34)-(2.38)",
-      analytic=list(reorder(task3.K, task3.states, DOC_ORDER)) + [task3.k_i],
-      mujoco=list(reorder(task3_mj.K, task3_mj.states, DOC_ORDER)) + [task3_mj.k_i])
+    c(
+        id="doc002.K_integral",
+        quantity="Task 3 gains (k1..k4 in the document's order, then k_I) of "
+        "u = -K x + k_I xi, eqs (2.28), (2.37), placing -1.25 +- 5j, -4.5396 (double), -2.9748",
+        unit="N per SI unit",
+        where="Task 3 (b), eqs (2.34)-(2.38)",
+        analytic=list(reorder(task3.K, task3.states, DOC_ORDER)) + [task3.k_i],
+        mujoco=list(reorder(task3_mj.K, task3_mj.states, DOC_ORDER)) + [task3_mj.k_i],
+    )
 
     ctx.progress(0.05)
     start = {"theta": THETA0}
-    run = lambda name, controller, options=None, r=0.0, video=None: ctx.run(DOC, name, Scenario(
-        MODEL, controller, options or {}, config=RunConfig(duration=DURATION, initial=start,
-                                                           reference=Reference(r))), video=video)
+    run = lambda name, controller, options=None, r=0.0, video=None: ctx.run(
+        DOC,
+        name,
+        Scenario(
+            MODEL, controller, options or {}, config=RunConfig(duration=DURATION, initial=start, reference=Reference(r))
+        ),
+        video=video,
+    )
     pd, pid = run("002_task1_pd", "root-locus-pd"), run("002_task1_pid", "root-locus-pid")
     t2 = run("002_task2_pole_placement", "pole-placement")
     sc = run("002_scaling_1m", "pole-placement", {"setpoint_state": "x"}, r=1.0)
-    t3 = run("002_task3_integral_1m", "pole-placement-integral", r=1.0,
-             video="Doc 002 Task 3: integral action moves the cart to 1.0 m from theta0 = 2 deg")
+    t3 = run(
+        "002_task3_integral_1m",
+        "pole-placement-integral",
+        r=1.0,
+        video="Doc 002 Task 3: integral action moves the cart to 1.0 m from theta0 = 2 deg",
+    )
     ctx.progress(0.5)
     t = t2.result["t_s"]
     lin2, lin_sc, lin3 = _linear(task2, lin, t), _linear(scaled, lin, t, r=1.0), _linear(task3, lin, t, r=1.0)
     rl = {"pd": pd.law, "pid": pid.law}
     lin_rl = {k: _linear(law, lin, t) for k, law in rl.items()}
     reg = lambda y: response_figures(t, y, step=False, unit="rad")
-    c(id="doc002.task2.theta_settling_s", quantity="Task 2 (c): 2 % settling time of theta from theta0 = 2 deg "
-      "(last |theta| > 0.02 x 2 deg)", unit="s", where="Task 2 (c)", analytic=reg(lin2["theta"])["settling_time_s"],
-      mujoco=reg(t2.result["theta_rad"])["settling_time_s"])
-    c(id="doc002.task2.cart_peak_m", quantity="Task 2 (c): largest cart excursion x (signed) from theta0 = 2 deg",
-      unit="m", where="Task 2 (c)", analytic=float(lin2["x"][np.argmax(np.abs(lin2["x"]))]),
-      mujoco=float(t2.result["x_m"][np.argmax(np.abs(t2.result["x_m"]))]))
+    c(
+        id="doc002.task2.theta_settling_s",
+        quantity="Task 2 (c): 2 % settling time of theta from theta0 = 2 deg (last |theta| > 0.02 x 2 deg)",
+        unit="s",
+        where="Task 2 (c)",
+        analytic=reg(lin2["theta"])["settling_time_s"],
+        mujoco=reg(t2.result["theta_rad"])["settling_time_s"],
+    )
+    c(
+        id="doc002.task2.cart_peak_m",
+        quantity="Task 2 (c): largest cart excursion x (signed) from theta0 = 2 deg",
+        unit="m",
+        where="Task 2 (c)",
+        analytic=float(lin2["x"][np.argmax(np.abs(lin2["x"]))]),
+        mujoco=float(t2.result["x_m"][np.argmax(np.abs(t2.result["x_m"]))]),
+    )
     step = lambda y: response_figures(t, y, step=True, unit="m")
-    c(id="doc002.task3.cart_peak_m", quantity="Task 3 (c): peak cart position for the 1.0 m set point from "
-      "theta0 = 2 deg", unit="m", where="Task 3 (c)", analytic=step(lin3["x"])["peak_m"], mujoco=t3.summary["peak_m"])
-    c(id="doc002.task3.cart_settling_s", quantity="Task 3 (c): 2 % settling time of the cart to 1.0 m (last "
-      "|x - x_final| > 0.02 |x_final|)", unit="s", where="Task 3 (c)", analytic=step(lin3["x"])["settling_time_s"],
-      mujoco=t3.summary["settling_time_s"])
-    c(id="doc002.scaling.cart_settling_s", quantity="reference scaling (eq (2.26)) to a 1.0 m set point from "
-      "theta0 = 2 deg: 2 % settling time of the cart", unit="s", where="section 2.3.2",
-      analytic=step(lin_sc["x"])["settling_time_s"], mujoco=sc.summary["settling_time_s"])
-    c(id="doc002.task1.pd_theta_settling_s", quantity="Task 1 (d): root-locus PD (zeta 0.7, omega_n 8 rad/s) from "
-      "theta0 = 2 deg: 2 % settling time of theta", unit="s", where="Task 1 (c)-(d)",
-      analytic=reg(lin_rl["pd"]["theta"])["settling_time_s"], mujoco=pd.summary["settling_time_s"])
+    c(
+        id="doc002.task3.cart_peak_m",
+        quantity="Task 3 (c): peak cart position for the 1.0 m set point from theta0 = 2 deg",
+        unit="m",
+        where="Task 3 (c)",
+        analytic=step(lin3["x"])["peak_m"],
+        mujoco=t3.summary["peak_m"],
+    )
+    c(
+        id="doc002.task3.cart_settling_s",
+        quantity="Task 3 (c): 2 % settling time of the cart to 1.0 m (last |x - x_final| > 0.02 |x_final|)",
+        unit="s",
+        where="Task 3 (c)",
+        analytic=step(lin3["x"])["settling_time_s"],
+        mujoco=t3.summary["settling_time_s"],
+    )
+    c(
+        id="doc002.scaling.cart_settling_s",
+        quantity="reference scaling (eq (2.26)) to a 1.0 m set point from "
+        "theta0 = 2 deg: 2 % settling time of the cart",
+        unit="s",
+        where="section 2.3.2",
+        analytic=step(lin_sc["x"])["settling_time_s"],
+        mujoco=sc.summary["settling_time_s"],
+    )
+    c(
+        id="doc002.task1.pd_theta_settling_s",
+        quantity="Task 1 (d): root-locus PD (zeta 0.7, omega_n 8 rad/s) from "
+        "theta0 = 2 deg: 2 % settling time of theta",
+        unit="s",
+        where="Task 1 (c)-(d)",
+        analytic=reg(lin_rl["pd"]["theta"])["settling_time_s"],
+        mujoco=pd.summary["settling_time_s"],
+    )
     ctx.progress(0.7)
     _figures(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl)
 
 
 def _figures(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl) -> None:
     deg = np.degrees
-    ctx.figure(DOC, "002_task1_root_locus", "Task 1 (b)-(c): root locus of theta/u with the PD and PID designs' "
-               "chosen poles (a PI cannot stabilise theta: its closed loop s^3 + (Kp - a) s + Ki lacks s^2).",
-               lambda p: plot_root_locus(lin, [rl["pd"], rl["pid"]], p))
-    ctx.figure(DOC, "002_task1_responses", "Task 1 (d)-(e): theta and cart position from theta0 = 2 deg under the "
-               "root-locus PD and PID (in place of the PI, which cannot stabilise), MuJoCo and linear. Neither "
-               "law feeds back x, so the cart runs away.",
-               lambda p: time_panels(p, "Doc 002 Task 1: PD and PID from θ0 = 2°", [
-                   {"ylabel": "θ (deg)", "lines": [(t, deg(pd.result["theta_rad"]), "PD, MuJoCo (nonlinear)", "mujoco"),
-                                                   (t, deg(lin_rl["pd"]["theta"]), "PD, analytic (linear)", "linear"),
-                                                   (t, deg(pid.result["theta_rad"]), "PID, MuJoCo", "other"),
-                                                   (t, deg(lin_rl["pid"]["theta"]), "PID, linear", "other3")]},
-                   {"ylabel": "cart x (m)", "lines": [(t, pd.result["x_m"], "PD, MuJoCo", "mujoco"),
-                                                      (t, lin_rl["pd"]["x"], "PD, linear", "linear"),
-                                                      (t, pid.result["x_m"], "PID, MuJoCo", "other")]}]))
-    ctx.figure(DOC, "002_task2_vs_task1", "Task 2 (c)-(d): pole placement from theta0 = 2 deg against Task 1's PD: "
-               "the full state feedback brings the cart back too.",
-               lambda p: time_panels(p, "Doc 002 Task 2 vs Task 1, from θ0 = 2°", [
-                   {"ylabel": "θ (deg)", "lines": [(t, deg(t2.result["theta_rad"]), "Task 2, MuJoCo (nonlinear)", "mujoco"),
-                                                   (t, deg(lin2["theta"]), "Task 2, analytic (linear)", "linear"),
-                                                   (t, deg(pd.result["theta_rad"]), "Task 1 PD, MuJoCo", "other")]},
-                   {"ylabel": "cart x (m)", "lines": [(t, t2.result["x_m"], "Task 2, MuJoCo", "mujoco"),
-                                                      (t, lin2["x"], "Task 2, linear", "linear"),
-                                                      (t, pd.result["x_m"], "Task 1 PD, MuJoCo", "other")]}]))
-    ctx.figure(DOC, "002_task3_vs_scaling", "Task 3 (c)-(d) and section 2.3.2: the cart to a 1.0 m set point from "
-               "theta0 = 2 deg by integral action (Task 3) and by reference scaling (eq (2.26)), MuJoCo and linear.",
-               lambda p: time_panels(p, "Doc 002: cart to 1.0 m, integral action vs reference scaling", [
-                   {"ylabel": "cart x (m)", "lines": [(t, t3.result["x_m"], "Task 3 integral, MuJoCo (nonlinear)", "mujoco"),
-                                                      (t, lin3["x"], "Task 3 integral, analytic (linear)", "linear"),
-                                                      (t, sc.result["x_m"], "reference scaling, MuJoCo", "other"),
-                                                      (t, lin_sc["x"], "reference scaling, linear", "other3")],
-                    "hlines": [(1.0, "set point 1.0 m")]},
-                   {"ylabel": "θ (deg)", "lines": [(t, deg(t3.result["theta_rad"]), "Task 3, MuJoCo", "mujoco"),
-                                                   (t, deg(sc.result["theta_rad"]), "scaling, MuJoCo", "other")]},
-                   {"ylabel": "force u (N)", "lines": [(t, t3.result["u_applied_N"], "Task 3, MuJoCo", "mujoco"),
-                                                       (t, sc.result["u_applied_N"], "scaling, MuJoCo", "other")]}]))
+    ctx.figure(
+        DOC,
+        "002_task1_root_locus",
+        "Task 1 (b)-(c): root locus of theta/u with the PD and PID designs' "
+        "chosen poles (a PI cannot stabilise theta: its closed loop s^3 + (Kp - a) s + Ki lacks s^2).",
+        lambda p: plot_root_locus(lin, [rl["pd"], rl["pid"]], p),
+    )
+    ctx.figure(
+        DOC,
+        "002_task1_responses",
+        "Task 1 (d)-(e): theta and cart position from theta0 = 2 deg under the "
+        "root-locus PD and PID (in place of the PI, which cannot stabilise), MuJoCo and linear. Neither "
+        "law feeds back x, so the cart runs away.",
+        lambda p: time_panels(
+            p,
+            "Doc 002 Task 1: PD and PID from θ0 = 2°",
+            [
+                {
+                    "ylabel": "θ (deg)",
+                    "lines": [
+                        (t, deg(pd.result["theta_rad"]), "PD, MuJoCo (nonlinear)", "mujoco"),
+                        (t, deg(lin_rl["pd"]["theta"]), "PD, analytic (linear)", "linear"),
+                        (t, deg(pid.result["theta_rad"]), "PID, MuJoCo", "other"),
+                        (t, deg(lin_rl["pid"]["theta"]), "PID, linear", "other3"),
+                    ],
+                },
+                {
+                    "ylabel": "cart x (m)",
+                    "lines": [
+                        (t, pd.result["x_m"], "PD, MuJoCo", "mujoco"),
+                        (t, lin_rl["pd"]["x"], "PD, linear", "linear"),
+                        (t, pid.result["x_m"], "PID, MuJoCo", "other"),
+                    ],
+                },
+            ],
+        ),
+    )
+    ctx.figure(
+        DOC,
+        "002_task2_vs_task1",
+        "Task 2 (c)-(d): pole placement from theta0 = 2 deg against Task 1's PD: "
+        "the full state feedback brings the cart back too.",
+        lambda p: time_panels(
+            p,
+            "Doc 002 Task 2 vs Task 1, from θ0 = 2°",
+            [
+                {
+                    "ylabel": "θ (deg)",
+                    "lines": [
+                        (t, deg(t2.result["theta_rad"]), "Task 2, MuJoCo (nonlinear)", "mujoco"),
+                        (t, deg(lin2["theta"]), "Task 2, analytic (linear)", "linear"),
+                        (t, deg(pd.result["theta_rad"]), "Task 1 PD, MuJoCo", "other"),
+                    ],
+                },
+                {
+                    "ylabel": "cart x (m)",
+                    "lines": [
+                        (t, t2.result["x_m"], "Task 2, MuJoCo", "mujoco"),
+                        (t, lin2["x"], "Task 2, linear", "linear"),
+                        (t, pd.result["x_m"], "Task 1 PD, MuJoCo", "other"),
+                    ],
+                },
+            ],
+        ),
+    )
+    ctx.figure(
+        DOC,
+        "002_task3_vs_scaling",
+        "Task 3 (c)-(d) and section 2.3.2: the cart to a 1.0 m set point from "
+        "theta0 = 2 deg by integral action (Task 3) and by reference scaling (eq (2.26)), MuJoCo and linear.",
+        lambda p: time_panels(
+            p,
+            "Doc 002: cart to 1.0 m, integral action vs reference scaling",
+            [
+                {
+                    "ylabel": "cart x (m)",
+                    "lines": [
+                        (t, t3.result["x_m"], "Task 3 integral, MuJoCo (nonlinear)", "mujoco"),
+                        (t, lin3["x"], "Task 3 integral, analytic (linear)", "linear"),
+                        (t, sc.result["x_m"], "reference scaling, MuJoCo", "other"),
+                        (t, lin_sc["x"], "reference scaling, linear", "other3"),
+                    ],
+                    "hlines": [(1.0, "set point 1.0 m")],
+                },
+                {
+                    "ylabel": "θ (deg)",
+                    "lines": [
+                        (t, deg(t3.result["theta_rad"]), "Task 3, MuJoCo", "mujoco"),
+                        (t, deg(sc.result["theta_rad"]), "scaling, MuJoCo", "other"),
+                    ],
+                },
+                {
+                    "ylabel": "force u (N)",
+                    "lines": [
+                        (t, t3.result["u_applied_N"], "Task 3, MuJoCo", "mujoco"),
+                        (t, sc.result["u_applied_N"], "scaling, MuJoCo", "other"),
+                    ],
+                },
+            ],
+        ),
+    )

@@ -8,8 +8,12 @@ from pathlib import Path
 
 from . import DOCUMENTS, TITLES
 
-VERDICT_MARK = {"agrees": "agrees", "misprint": "**misprint**", "approximation": "approximation",
-                "not-printed": "not printed"}
+VERDICT_MARK = {
+    "agrees": "agrees",
+    "misprint": "**misprint**",
+    "approximation": "approximation",
+    "not-printed": "not printed",
+}
 
 
 def _value(v) -> str:
@@ -38,18 +42,30 @@ def write(ctx, folder: Path) -> None:
 
 def markdown(ctx) -> str:
     """Return the report as Markdown (figures and videos linked)."""
-    out = ["# invpend-mj: the documents reproduced on MuJoCo", "",
-           "Each claim: the document's printed value, the value from the equations (analytic: exact design or "
-           "linear model) and the value measured on the MuJoCo model, with the verdict computed from them "
-           "(`agrees` within the printed rounding; `misprint`; `approximation`: the document's own approximate "
-           "method; `not printed`). `results.json` holds the same with full precision.", ""]
+    out = [
+        "# invpend-mj: the documents reproduced on MuJoCo",
+        "",
+        "Each claim: the document's printed value, the value from the equations (analytic: exact design or "
+        "linear model) and the value measured on the MuJoCo model, with the verdict computed from them "
+        "(`agrees` within the printed rounding; `misprint`; `approximation`: the document's own approximate "
+        "method; `not printed`). `results.json` holds the same with full precision.",
+        "",
+    ]
     for doc in sorted(ctx.claims):
-        out += [f"## {doc}: {TITLES[doc]}", "", f"Source: `{DOCUMENTS[doc]}`", "",
-                "| claim | quantity | unit | printed | analytic | MuJoCo | verdict | source |", "|---|---|---|---|---|---|---|---|"]
+        out += [
+            f"## {doc}: {TITLES[doc]}",
+            "",
+            f"Source: `{DOCUMENTS[doc]}`",
+            "",
+            "| claim | quantity | unit | printed | analytic | MuJoCo | verdict | source |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
         for r in _rows(ctx, doc):
             q = r["quantity"].replace("|", "/")
-            out.append(f"| `{r['id']}` | {q} | {r['unit']} | {_value(r['printed'])} | {_value(r['analytic'])} | "
-                       f"{_value(r['mujoco'])} | {VERDICT_MARK[r['verdict']]} | {r['source'].split(' ', 1)[-1]} |")
+            out.append(
+                f"| `{r['id']}` | {q} | {r['unit']} | {_value(r['printed'])} | {_value(r['analytic'])} | "
+                f"{_value(r['mujoco'])} | {VERDICT_MARK[r['verdict']]} | {r['source'].split(' ', 1)[-1]} |"
+            )
         flagged = [r for r in _rows(ctx, doc) if r["verdict"] in ("misprint", "approximation")]
         if flagged:
             out += ["", "### Misprints and approximations", ""]
@@ -71,23 +87,29 @@ def markdown(ctx) -> str:
 def html_report(ctx, folder: Path) -> str:
     """Return the report as one HTML page with its figures embedded (videos linked)."""
     e = html.escape
-    parts = ["<!DOCTYPE html><html><head><meta charset='utf-8'><title>invpend-mj report</title><style>",
-             "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
-             "table{border-collapse:collapse;font-size:13px;width:100%}td,th{border:1px solid #ccc;padding:3px 6px;"
-             "vertical-align:top}th{background:#f0f0f0}.misprint{background:#fde2e2}.approximation{background:#fff4d6}"
-             ".agrees{background:#e3f6e3}figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:13px;color:#444}",
-             "</style></head><body><h1>invpend-mj: the documents reproduced on MuJoCo</h1>",
-             "<p>Printed value, the value from the equations (analytic) and the value measured on the MuJoCo model; "
-             "the verdict is computed from them. Full precision in <code>results.json</code>.</p>"]
+    parts = [
+        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>invpend-mj report</title><style>",
+        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
+        "table{border-collapse:collapse;font-size:13px;width:100%}td,th{border:1px solid #ccc;padding:3px 6px;"
+        "vertical-align:top}th{background:#f0f0f0}.misprint{background:#fde2e2}.approximation{background:#fff4d6}"
+        ".agrees{background:#e3f6e3}figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:13px;color:#444}",
+        "</style></head><body><h1>invpend-mj: the documents reproduced on MuJoCo</h1>",
+        "<p>Printed value, the value from the equations (analytic) and the value measured on the MuJoCo model; "
+        "the verdict is computed from them. Full precision in <code>results.json</code>.</p>",
+    ]
     for doc in sorted(ctx.claims):
         parts.append(f"<h2>{e(doc)}: {e(TITLES[doc])}</h2><p>Source: <code>{e(DOCUMENTS[doc])}</code></p>")
-        parts.append("<table><tr><th>claim</th><th>quantity</th><th>unit</th><th>printed</th><th>analytic</th>"
-                     "<th>MuJoCo</th><th>verdict</th><th>source</th></tr>")
+        parts.append(
+            "<table><tr><th>claim</th><th>quantity</th><th>unit</th><th>printed</th><th>analytic</th>"
+            "<th>MuJoCo</th><th>verdict</th><th>source</th></tr>"
+        )
         for r in _rows(ctx, doc):
-            parts.append(f"<tr class='{r['verdict']}'><td><code>{e(r['id'])}</code></td><td>{e(r['quantity'])}</td>"
-                         f"<td>{e(r['unit'])}</td><td>{e(_value(r['printed']))}</td><td>{e(_value(r['analytic']))}</td>"
-                         f"<td>{e(_value(r['mujoco']))}</td><td>{e(r['verdict'])}</td>"
-                         f"<td>{e(r['source'].split(' ', 1)[-1])}</td></tr>")
+            parts.append(
+                f"<tr class='{r['verdict']}'><td><code>{e(r['id'])}</code></td><td>{e(r['quantity'])}</td>"
+                f"<td>{e(r['unit'])}</td><td>{e(_value(r['printed']))}</td><td>{e(_value(r['analytic']))}</td>"
+                f"<td>{e(_value(r['mujoco']))}</td><td>{e(r['verdict'])}</td>"
+                f"<td>{e(r['source'].split(' ', 1)[-1])}</td></tr>"
+            )
         parts.append("</table>")
         flagged = [r for r in _rows(ctx, doc) if r["verdict"] in ("misprint", "approximation")]
         if flagged:
@@ -96,8 +118,10 @@ def html_report(ctx, folder: Path) -> str:
             parts.append("</ul>")
         for path, caption in ctx.figures.get(doc, []):
             data = base64.b64encode((folder / path).read_bytes()).decode()
-            parts.append(f"<figure><img alt='{e(Path(path).stem)}' src='data:image/png;base64,{data}'>"
-                         f"<figcaption>{e(caption)}</figcaption></figure>")
+            parts.append(
+                f"<figure><img alt='{e(Path(path).stem)}' src='data:image/png;base64,{data}'>"
+                f"<figcaption>{e(caption)}</figcaption></figure>"
+            )
         for path, caption in ctx.videos.get(doc, []):
             parts.append(f"<p>Video: <a href='{e(path)}'>{e(path)}</a>: {e(caption)}</p>")
     parts.append("<h2>Logs</h2><ul>" + "".join(f"<li><a href='{e(p)}'>{e(p)}</a></li>" for p in ctx.logs) + "</ul>")
