@@ -63,6 +63,15 @@ def _write_json(args: argparse.Namespace, obj) -> None:
         print(f"wrote {where}", file=_text(args))
 
 
+SWITCHES = ("nozzle", "limits", "rate_limiter")
+"""The aircraft's switches (``bundled.load``), as ``run`` takes them."""
+
+
+def _picked(args: argparse.Namespace, names: tuple[str, ...]) -> dict:
+    """Return the options ``names`` as keyword arguments."""
+    return {n: getattr(args, n) for n in names}
+
+
 def _given(args: argparse.Namespace) -> dict[str, object]:
     """Return the design options the user gave (name -> value as given)."""
     return {n: v for n in options.TAKEN_BY if (v := getattr(args, n, None)) is not None and v is not False}
@@ -105,14 +114,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from .plant import load_plant
         from .video import check_options
 
-        check_options(
-            load_plant(args.model, nozzle=args.nozzle, limits=args.limits, rate_limiter=args.rate_limiter),
-            fps=args.fps,
-            speed=args.speed,
-            width=args.width,
-            height=args.height,
-            camera=args.camera,
-        )
+        plant = load_plant(args.model, **_picked(args, SWITCHES))
+        check_options(plant, **_picked(args, ("fps", "speed", "width", "height", "camera")))
     given = _given(args)
     opts = options.design_options(args.controller, given)
     if args.setpoint_m is not None and args.controller == "pole-placement":
@@ -133,15 +136,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if note:
         print(f"invpend: note: {note}", file=sys.stderr)
     sc = scenario.Scenario(
-        args.model,
-        args.controller,
-        opts,
-        nozzle=args.nozzle,
-        limits=args.limits,
-        rate_limiter=args.rate_limiter,
-        timestep=args.dt_s,
-        config=config,
-        law=law,
+        args.model, args.controller, opts, **_picked(args, SWITCHES), timestep=args.dt_s, config=config, law=law
     )
     bar = Progress(f"run {args.model}", quiet=args.quiet)
     outcome = scenario.execute(sc, mcap_path=args.mcap, progress=bar)
@@ -167,18 +162,8 @@ def _render(plant, columns: dict, args: argparse.Namespace) -> None:
     if (width, height) != (args.width, args.height):
         print(f"invpend: note: rendering {width} x {height}: H.264 with yuv420p needs even sizes", file=sys.stderr)
     bar = Progress(f"render {args.mp4}", quiet=args.quiet)
-    write_mp4(
-        plant,
-        columns,
-        args.mp4,
-        width=width,
-        height=height,
-        fps=args.fps,
-        speed=args.speed,
-        camera=args.camera,
-        quality=args.quality,
-        progress=bar,
-    )
+    video_options = _picked(args, ("fps", "speed", "camera", "quality"))
+    write_mp4(plant, columns, args.mp4, width=width, height=height, **video_options, progress=bar)
     bar.close()
     print(f"wrote {args.mp4}", file=_text(args))
 
