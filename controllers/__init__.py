@@ -5,6 +5,8 @@ or the MuJoCo linearisation of any MJCF) and returns a :class:`~.law.StateFeedba
 ``DESIGNS`` maps the ``invpend design --controller`` names to them.
 """
 
+from collections.abc import Callable
+
 from .law import StateFeedback
 from .lqr import lqr
 from .pd_aircraft import pd_aircraft
@@ -12,7 +14,7 @@ from .pole_placement import pole_placement, pole_placement_integral
 from .root_locus import root_locus_pd, root_locus_pid
 from .three_state import three_state
 
-DESIGNS = {
+DESIGNS: dict[str, Callable[..., StateFeedback]] = {
     "pd-aircraft": pd_aircraft,
     "three-state": three_state,
     "pole-placement": pole_placement,
