@@ -96,7 +96,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
     print(design.format_design(report), file=_text(args))
     for warning in design.warnings(report):
         print(f"invpend: warning: {warning}", file=sys.stderr)
-    _write_json(args, design.to_json(report))
+    _write_json(args, report.to_json())
     if args.png:
         design.draw_root_locus(report, args.png)
         print(f"wrote {args.png}", file=_text(args))

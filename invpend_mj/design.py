@@ -8,6 +8,7 @@ for a user's MJCF); either way the closed-loop poles are reported on both models
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, fields
 
 import control
 import numpy as np
@@ -113,6 +114,47 @@ def peak_force(law: StateFeedback, plant: analytic.LinearModel, *, theta0: float
     return float(np.abs(resp.outputs[-1]).max())
 
 
+@dataclass(frozen=True)
+class Design:
+    """A design on a model (``invpend design``): the law, the model it was designed on, its closed-loop
+    poles on the analytic and MuJoCo models, the document's printed gains beside the computed ones, and
+    the peak force of the linear loop from ``theta0_rad`` against the actuator's limit."""
+
+    model: str
+    controller: str
+    plant: str
+    """"analytic" or "mujoco": the model the design ran on."""
+    law: StateFeedback
+    design_model: analytic.LinearModel
+    poles_analytic: list[complex] | None
+    """Closed-loop poles on the document's analytic model (None for a user's MJCF)."""
+    poles_mujoco: list[complex]
+    printed: dict
+    """The document's printed gains beside the computed ones, and what the printed ones give."""
+    peak_force_N: float
+    theta0_rad: float
+    force_limit_N: float | None
+
+    def to_json(self) -> dict:
+        """Return the design as ``--json`` writes it: the law flattened to its fields."""
+        law = self.law
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("law", "design_model")}
+        out.update(
+            {
+                "law": law.law,
+                "states": list(law.states),
+                "K": law.K,
+                "k_r": law.k_r,
+                "k_i": law.k_i,
+                "integral_of": law.integral_of,
+                "reference_unit": law.reference_unit,
+                "gains": law.gains,
+                "poles_design": list(law.poles),
+            }
+        )
+        return out
+
+
 def design(
     model: str,
     controller: str,
@@ -122,14 +164,8 @@ def design(
     hinge: str | None = None,
     theta0: float = math.radians(2.0),
     **options,
-) -> dict:
-    """Design ``controller`` on ``model`` and return the report ``invpend design`` prints.
-
-    Keys: ``law`` (the StateFeedback), ``plant`` ("analytic" or "mujoco"), ``design_model``
-    (the LinearModel the design ran on), ``poles_analytic``
-    (None for a user's MJCF), ``poles_mujoco``, ``printed`` (document comparison),
-    ``peak_force_N`` from theta0 (rad) on the design model, ``force_limit_N``.
-    """
+) -> Design:
+    """Design ``controller`` on ``model`` and return the :class:`Design` that ``invpend design`` prints."""
     if controller not in DESIGNS:
         raise InputError(f"--controller {controller}: unknown (known: {', '.join(DESIGNS)})")
     if plant not in ("analytic", "mujoco"):
@@ -154,39 +190,19 @@ def design(
             f"the design's gains are not finite (K = {np.array2string(np.asarray(law.K), precision=4)}, "
             f"k_r = {law.k_r:g}, k_i = {law.k_i:g}); choose moderate design values"
         )
-    return {
-        "model": model,
-        "controller": controller,
-        "plant": plant,
-        "law": law,
-        "design_model": design_model,
-        "poles_analytic": None if analytic_lin is None else law.closed_loop_poles(analytic_lin).tolist(),
-        "poles_mujoco": law.closed_loop_poles(mujoco_lin).tolist(),
-        "printed": printed_comparison(controller, law, design_model) if doc is not None else {},
-        "peak_force_N": peak_force(law, design_model, theta0=theta0),
-        "theta0_rad": theta0,
-        "force_limit_N": force_limit(model, mj, cart),
-    }
-
-
-def to_json(report: dict) -> dict:
-    """Return a design report with its law flattened to JSON-ready fields."""
-    law = report["law"]
-    out = {k: v for k, v in report.items() if k not in ("law", "design_model")}
-    out.update(
-        {
-            "law": law.law,
-            "states": list(law.states),
-            "K": law.K,
-            "k_r": law.k_r,
-            "k_i": law.k_i,
-            "integral_of": law.integral_of,
-            "reference_unit": law.reference_unit,
-            "gains": law.gains,
-            "poles_design": list(law.poles),
-        }
+    return Design(
+        model=model,
+        controller=controller,
+        plant=plant,
+        law=law,
+        design_model=design_model,
+        poles_analytic=None if analytic_lin is None else law.closed_loop_poles(analytic_lin).tolist(),
+        poles_mujoco=law.closed_loop_poles(mujoco_lin).tolist(),
+        printed=printed_comparison(controller, law, design_model) if doc is not None else {},
+        peak_force_N=peak_force(law, design_model, theta0=theta0),
+        theta0_rad=theta0,
+        force_limit_N=force_limit(model, mj, cart),
     )
-    return out
 
 
 def _poles(poles) -> str:
@@ -196,11 +212,11 @@ def _poles(poles) -> str:
     )
 
 
-def format_design(report: dict) -> str:
+def format_design(report: Design) -> str:
     """Return a design report as text for the terminal."""
-    law = report["law"]
+    law = report.law
     lines = [
-        f"{report['controller']} on {report['model']} (designed on the {report['plant']} model)",
+        f"{report.controller} on {report.model} (designed on the {report.plant} model)",
         f"law: {law.law}",
         "gains:",
     ]
@@ -215,10 +231,10 @@ def format_design(report: dict) -> str:
             lines.append(f"  {name} = {float(value):.7g}")
         elif isinstance(value, dict) and name == "thesis_units":
             lines.append("  thesis units: " + ", ".join(f"{k} = {v:.6g}" for k, v in value.items()))
-    if report["poles_analytic"] is not None:
-        lines.append(f"closed-loop poles, analytic model: {_poles(report['poles_analytic'])}")
-    lines.append(f"closed-loop poles, MuJoCo linearisation: {_poles(report['poles_mujoco'])}")
-    for name, entry in report["printed"].items():
+    if report.poles_analytic is not None:
+        lines.append(f"closed-loop poles, analytic model: {_poles(report.poles_analytic)}")
+    lines.append(f"closed-loop poles, MuJoCo linearisation: {_poles(report.poles_mujoco)}")
+    for name, entry in report.printed.items():
         if isinstance(entry, dict) and "printed" in entry:
             pr, co = entry["printed"], entry["computed"]
             if isinstance(pr, list):
@@ -230,48 +246,48 @@ def format_design(report: dict) -> str:
                 lines.append(
                     f"printed {name} = {pr:g} {entry['unit']} vs computed {co:.7g}: rel diff {entry['rel_diff']:+.2e}"
                 )
-    if "printed_K_poles" in report["printed"]:
-        lines.append(f"poles the printed K places: {_poles(report['printed']['printed_K_poles'])}")
-    if "printed_closed_loop_polynomial" in report["printed"]:
-        c = report["printed"]["printed_closed_loop_polynomial"]
+    if "printed_K_poles" in report.printed:
+        lines.append(f"poles the printed K places: {_poles(report.printed['printed_K_poles'])}")
+    if "printed_closed_loop_polynomial" in report.printed:
+        c = report.printed["printed_closed_loop_polynomial"]
         lines.append(
             f"printed gains give s^3 + {c[1]:.6g} s^2 + {c[2]:.6g} s + {c[3]:.6g} "
-            f"(poles {_poles(report['printed']['printed_closed_loop_poles'])}); "
-            f"inconsistent: {', '.join(report['printed']['inconsistent']) or 'none'}"
+            f"(poles {_poles(report.printed['printed_closed_loop_poles'])}); "
+            f"inconsistent: {', '.join(report.printed['inconsistent']) or 'none'}"
         )
     lines.append(
-        f"peak |u| of the linear loop from theta0 = {report['theta0_rad']:.4g} rad: "
-        f"{report['peak_force_N']:.4g} N (actuator limit "
-        f"{'unknown' if report['force_limit_N'] is None else format(report['force_limit_N'], '.5g') + ' N'})"
+        f"peak |u| of the linear loop from theta0 = {report.theta0_rad:.4g} rad: "
+        f"{report.peak_force_N:.4g} N (actuator limit "
+        f"{'unknown' if report.force_limit_N is None else format(report.force_limit_N, '.5g') + ' N'})"
     )
     return "\n".join(lines)
 
 
-def warnings(report: dict) -> list[str]:
+def warnings(report: Design) -> list[str]:
     """Return what a user should hear of a design report: an unstable closed loop (its right-half-plane
     poles), a peak force from theta0 beyond the actuator's limit."""
     out = []
-    poles = np.asarray(report["law"].poles, dtype=complex)
+    poles = np.asarray(report.law.poles, dtype=complex)
     unstable = poles[poles.real > 1e-9 * max(1.0, np.abs(poles).max())]
     if unstable.size:
         out.append(
             f"the closed loop is unstable: poles {np.array2string(unstable, precision=4)} in the right half-plane"
         )
-    limit = report["force_limit_N"]
-    if limit is not None and report["peak_force_N"] > limit:
+    limit = report.force_limit_N
+    if limit is not None and report.peak_force_N > limit:
         out.append(
-            f"from theta0 = {math.degrees(report['theta0_rad']):g} deg the linear design asks for "
-            f"{report['peak_force_N']:.4g} N, more than the actuator's {limit:.4g} N"
+            f"from theta0 = {math.degrees(report.theta0_rad):g} deg the linear design asks for "
+            f"{report.peak_force_N:.4g} N, more than the actuator's {limit:.4g} N"
         )
     return out
 
 
-def draw_root_locus(report: dict, path) -> None:
+def draw_root_locus(report: Design, path) -> None:
     """Write the root locus PNG of a root-locus design's model, with doc 002 Task 1's PD and PID poles marked."""
     from .controllers import root_locus_pd, root_locus_pid
     from .controllers.root_locus import plot_root_locus
     from .files import write_atomic
 
-    lin = report["design_model"]
+    lin = report.design_model
     laws = [root_locus_pd(lin), root_locus_pid(lin)]
     write_atomic(path, lambda tmp: plot_root_locus(lin, laws, tmp))

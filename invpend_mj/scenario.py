@@ -76,7 +76,7 @@ def design_law(model: str, controller: str, options: dict) -> StateFeedback:
     """Design ``controller`` for ``model``: on its document's analytic model when it has one."""
     target = DESIGNED_ON.get(model, model)
     plant = "analytic" if target in design.DOCUMENT_PLANTS else "mujoco"
-    return design.design(target, controller, plant=plant, **options)["law"]
+    return design.design(target, controller, plant=plant, **options).law
 
 
 def check_reference(law: StateFeedback, *, setpoint_m: float | None, step: float | None) -> str | None:

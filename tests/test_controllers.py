@@ -52,7 +52,7 @@ def test_task3_places_the_double_pole(plant):
 
 def test_printed_task2_K_places_other_poles():
     r = design.design("cartpole_katupitiya", "pole-placement")
-    printed_poles = np.array(r["printed"]["printed_K_poles"])
+    printed_poles = np.array(r.printed["printed_K_poles"])
     # Independent: the printed K in the document's order on eq (2.22)'s printed matrices.
     A = np.array([[0, 1, 0, 0], [20.601, 0, 0, 0], [0, 0, 0, 1], [-0.4905, 0, 0, 0]])
     B = np.array([[0], [-1], [0], [0.5]])
@@ -121,7 +121,7 @@ def test_doc001_three_state_places_eq35(plant):
 
 def test_doc001_printed_gains_h2_is_the_misprint():
     r = design.design("cartpole_hamidi1973", "three-state")
-    p = r["printed"]
+    p = r.printed
     assert p["inconsistent"] == ["H2"]
     # Independent: eq (36a)-(36c) solved by hand in US units (slug, ft): H2 = 17 + 500 l/g.
     g, l = 32.174, 8 / 12
@@ -181,8 +181,8 @@ def test_every_design_runs_on_a_user_mjcf_linearisation(write_xml):
       </body></body></worldbody><actuator><motor joint="s" ctrlrange="-30 30"/></actuator></mujoco>""")
     for name in DESIGNS:
         r = design.design(str(path), name, plant="mujoco")
-        stable = np.real(r["poles_mujoco"])
-        assert np.all(stable <= 1e-9), (name, r["poles_mujoco"])
+        stable = np.real(r.poles_mujoco)
+        assert np.all(stable <= 1e-9), (name, r.poles_mujoco)
 
 
 def test_design_cli_warns_when_the_force_exceeds_the_actuator(capsys, tmp_path):

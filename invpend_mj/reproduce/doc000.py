@@ -40,9 +40,9 @@ def reproduce(ctx) -> None:
     lin = analytic.state_space(DOC000)
     K_a, w0_a = analytic.pendulum_gain_and_frequency(DOC000)
     mj = design.design(MODEL, "pd-aircraft", plant="mujoco")
-    K_m, w0_m = _theta_dot_row(mj["design_model"])
+    K_m, w0_m = _theta_dot_row(mj.design_model)
     law = design_law(MODEL, "pd-aircraft", {})
-    g, gm = law.gains, mj["law"].gains
+    g, gm = law.gains, mj.law.gains
     c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SRC} " + kw.pop("where"), **kw))
     c(
         id="doc000.K",

@@ -50,7 +50,7 @@ def reproduce(ctx) -> None:
     """Add doc 001's claims, scenarios and figures to ``ctx``."""
     lin = analytic.state_space(DOC001)
     law = design_law(MODEL, "three-state", {})
-    mj = design.design(MODEL, "three-state", plant="mujoco")["law"]
+    mj = design.design(MODEL, "three-state", plant="mujoco").law
     exact, on_mj = law.gains["thesis_units"], mj.gains["thesis_units"]
     c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SRC} " + kw.pop("where"), **kw))
     two_k_m1 = 2 * DOC001.b / DOC001.M  # 2K/m1, 1/s in any units

@@ -46,7 +46,7 @@ def reproduce(ctx) -> None:
     lin = analytic.state_space(DOC002)
     c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SRC} " + kw.pop("where"), **kw))
     task2 = design_law(MODEL, "pole-placement", {})
-    task2_mj = design.design(MODEL, "pole-placement", plant="mujoco")["law"]
+    task2_mj = design.design(MODEL, "pole-placement", plant="mujoco").law
     A, B = reorder(lin.A, lin.states, DOC_ORDER), reorder(lin.B, lin.states, DOC_ORDER)
     given = np.sort_complex(np.linalg.eigvals(A - B @ np.array(PRINTED_K)[None, :]))
     gives = ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" if abs(p.imag) > 1e-9 else f"{p.real:.4g}" for p in given)
@@ -75,7 +75,7 @@ def reproduce(ctx) -> None:
         note="printed: the requested poles, sorted; analytic: where the printed K puts them",
     )
     scaled = design_law(MODEL, "pole-placement", {"setpoint_state": "x"})
-    scaled_mj = design.design(MODEL, "pole-placement", plant="mujoco", setpoint_state="x")["law"]
+    scaled_mj = design.design(MODEL, "pole-placement", plant="mujoco", setpoint_state="x").law
     c(
         id="doc002.reference_scale",
         quantity="reference scale K x_f + u_f of eq (2.26) for a cart set point",
@@ -85,7 +85,7 @@ def reproduce(ctx) -> None:
         mujoco=scaled_mj.k_r,
     )
     task3 = design_law(MODEL, "pole-placement-integral", {})
-    task3_mj = design.design(MODEL, "pole-placement-integral", plant="mujoco")["law"]
+    task3_mj = design.design(MODEL, "pole-placement-integral", plant="mujoco").law
     c(
         id="doc002.K_integral",
         quantity="Task 3 gains (k1..k4 in the document's order, then k_I) of "
