@@ -39,7 +39,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     _check_outputs(args, "json")
     report = validate.report(args.model, slider=args.slider, hinge=args.hinge)
     print(validate.format_report(report), file=_text(args))
-    _write_json(args, report)
+    _write_json(args, report.to_json())
     return 0
 
 

@@ -8,6 +8,8 @@ and sets its pitch dynamics beside the pendulum's eq (14) of doc 000.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
+
 import numpy as np
 import scipy.linalg
 
@@ -16,6 +18,67 @@ from .extract import find_cartpole
 from .params import DOC000, DOC000_THRUST_N
 
 FREE_FLIGHT = "vectored_nozzle_aircraft_free"
+
+
+class _Fields:
+    """A result whose JSON is its fields, by name (numpy arrays as lists when written)."""
+
+    def to_json(self) -> dict:
+        """Return the result as ``--json`` writes it."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class CartPoleValidation(_Fields):
+    """A cart-pendulum's analytic linear model beside MuJoCo's (``invpend validate``).
+
+    ``params``: the extracted parameters with SI keys; ``force_range_N``: what can reach the cart;
+    ``B_*`` per N of force on the cart; ``max_rel_diff_*`` (see :func:`max_rel_diff`); ``tf_*``
+    monic coefficients, highest power first; ``discrete``: mjd_transitionFD at the model's timestep
+    against the exact zero-order-hold expm of the analytic A (its difference is the integrator's, O(h^2)).
+    """
+
+    model: str
+    file: str
+    slider: str
+    hinge: str
+    theta_sign: float
+    params: dict[str, float]
+    actuator: str | None
+    force_per_ctrl_N: float | None
+    force_range_N: tuple[float, float] | None
+    states: list[str]
+    A_analytic: np.ndarray
+    A_mujoco: np.ndarray
+    B_analytic: np.ndarray
+    B_mujoco: np.ndarray
+    max_rel_diff_A: float
+    max_rel_diff_B: float
+    poles_analytic: list[complex]
+    poles_mujoco: list[complex]
+    tf_theta_u: dict
+    tf_x_u: dict
+    discrete: dict
+
+
+@dataclass(frozen=True)
+class FreeFlightValidation(_Fields):
+    """The free-flying airframe linearised about hover, its pitch beside the pendulum's eq (14) of doc 000.
+
+    Input: the nozzle angle phi (rad) with the ideal nozzle; ``B_per_N_mujoco`` per N of the lateral
+    force Z = T phi; ``pitch_over_Z`` the pitch transfer function K_free / s^2 (coefficients).
+    """
+
+    model: str
+    file: str
+    states: list[str]
+    A_mujoco: np.ndarray
+    B_per_rad_mujoco: np.ndarray
+    B_per_N_mujoco: np.ndarray
+    poles_mujoco: list[complex]
+    pitch_over_Z: dict
+    pitch_stiffness_per_s2: float
+    eq14_pendulum: dict
 
 
 def max_rel_diff(reference: np.ndarray, other: np.ndarray) -> float:
@@ -41,17 +104,8 @@ def _sorted_poles(A: np.ndarray) -> list[complex]:
     return sorted(eig.tolist(), key=lambda z: (round(z.real, 9), z.imag))
 
 
-def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None = None) -> dict:
-    """Return the analytic-vs-MuJoCo comparison of a cart-pendulum model as a JSON-ready dict.
-
-    Keys: ``model``, ``file``, ``slider``, ``hinge``, ``theta_sign``, ``params`` (SI keys),
-    ``actuator``, ``force_per_ctrl_N``, ``force_range_N``, ``states``, ``A_analytic``,
-    ``A_mujoco``, ``B_analytic``, ``B_mujoco`` (B per N of force on the cart),
-    ``max_rel_diff_A``, ``max_rel_diff_B`` (see :func:`max_rel_diff`), ``poles_analytic``,
-    ``poles_mujoco``, ``tf_theta_u``, ``tf_x_u`` (monic coefficients, highest power first),
-    and ``discrete``: mjd_transitionFD at the model's timestep against the exact
-    zero-order-hold expm of the analytic A (its difference is the integrator's, O(h^2)).
-    """
+def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None = None) -> CartPoleValidation:
+    """Return the analytic-vs-MuJoCo comparison of a cart-pendulum model (:class:`CartPoleValidation`)."""
     path = bundled.model_path(model)
     mj = bundled.load_model(model)
     cart = find_cartpole(mj, str(path), slider=slider, hinge=hinge)
@@ -63,28 +117,28 @@ def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None 
     idx = [dis.states.index(s) for s in an.states]
     Ad = dis.Ad[np.ix_(idx, idx)]
     zoh = scipy.linalg.expm(an.A * h)
-    return {
-        "model": model,
-        "file": str(path),
-        "slider": cart.slider,
-        "hinge": cart.hinge,
-        "theta_sign": cart.theta_sign,
-        "params": cart.params.as_dict(),
-        "actuator": cart.actuator,
-        "force_per_ctrl_N": cart.force_per_ctrl,
-        "force_range_N": cart.force_range,
-        "states": list(an.states),
-        "A_analytic": an.A,
-        "A_mujoco": lin.A,
-        "B_analytic": an.B,
-        "B_mujoco": lin.B,
-        "max_rel_diff_A": max_rel_diff(an.A, lin.A),
-        "max_rel_diff_B": max_rel_diff(an.B, lin.B),
-        "poles_analytic": _sorted_poles(an.A),
-        "poles_mujoco": _sorted_poles(lin.A),
-        "tf_theta_u": _tf_dict(analytic.tf_theta_u(cart.params)),
-        "tf_x_u": _tf_dict(analytic.tf_x_u(cart.params)),
-        "discrete": {
+    return CartPoleValidation(
+        model=model,
+        file=str(path),
+        slider=cart.slider,
+        hinge=cart.hinge,
+        theta_sign=cart.theta_sign,
+        params=cart.params.as_dict(),
+        actuator=cart.actuator,
+        force_per_ctrl_N=cart.force_per_ctrl,
+        force_range_N=cart.force_range,
+        states=list(an.states),
+        A_analytic=an.A,
+        A_mujoco=lin.A,
+        B_analytic=an.B,
+        B_mujoco=lin.B,
+        max_rel_diff_A=max_rel_diff(an.A, lin.A),
+        max_rel_diff_B=max_rel_diff(an.B, lin.B),
+        poles_analytic=_sorted_poles(an.A),
+        poles_mujoco=_sorted_poles(lin.A),
+        tf_theta_u=_tf_dict(analytic.tf_theta_u(cart.params)),
+        tf_x_u=_tf_dict(analytic.tf_x_u(cart.params)),
+        discrete={
             "dt_s": h,
             "integrator": dis.integrator,
             "states": list(an.states),
@@ -92,10 +146,10 @@ def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None 
             "Ad_zoh_analytic": zoh,
             "max_abs_diff_vs_zoh": float(np.abs(Ad - zoh).max()),
         },
-    }
+    )
 
 
-def free_flight_report(model: str = FREE_FLIGHT) -> dict:
+def free_flight_report(model: str = FREE_FLIGHT) -> FreeFlightValidation:
     """Linearise the free-flying airframe about hover (thrust = weight) and compare with eq (14).
 
     Input: the nozzle angle phi (rad) with the ideal nozzle; the lateral force is Z = T phi
@@ -118,21 +172,23 @@ def free_flight_report(model: str = FREE_FLIGHT) -> dict:
     B_Z = lin.B / DOC000_THRUST_N
     K_pendulum, w0sq_pendulum = analytic.pendulum_gain_and_frequency(DOC000)
     i = names.index("pitch_dot")
-    return {
-        "model": model,
-        "file": str(bundled.model_path(model)),
-        "states": list(names),
-        "A_mujoco": lin.A,
-        "B_per_rad_mujoco": lin.B,
-        "B_per_N_mujoco": B_Z,
-        "poles_mujoco": _sorted_poles(lin.A),
-        "pitch_over_Z": {"num": [float(B_Z[i, 0])], "den": [1.0, float(-lin.A[i, names.index("pitch")]), 0.0]},
-        "pitch_stiffness_per_s2": float(lin.A[i, names.index("pitch")]),
-        "eq14_pendulum": {"K_rad_per_Ns2": K_pendulum, "omega0_sq_per_s2": w0sq_pendulum},
-    }
+    return FreeFlightValidation(
+        model=model,
+        file=str(bundled.model_path(model)),
+        states=list(names),
+        A_mujoco=lin.A,
+        B_per_rad_mujoco=lin.B,
+        B_per_N_mujoco=B_Z,
+        poles_mujoco=_sorted_poles(lin.A),
+        pitch_over_Z={"num": [float(B_Z[i, 0])], "den": [1.0, float(-lin.A[i, names.index("pitch")]), 0.0]},
+        pitch_stiffness_per_s2=float(lin.A[i, names.index("pitch")]),
+        eq14_pendulum={"K_rad_per_Ns2": K_pendulum, "omega0_sq_per_s2": w0sq_pendulum},
+    )
 
 
-def report(model: str, *, slider: str | None = None, hinge: str | None = None) -> dict:
+def report(
+    model: str, *, slider: str | None = None, hinge: str | None = None
+) -> CartPoleValidation | FreeFlightValidation:
     """Return :func:`free_flight_report` for the bundled free-flight model, else :func:`cartpole_report`."""
     if model == FREE_FLIGHT:
         return free_flight_report(model)
@@ -147,43 +203,42 @@ def _fmt_poles(poles) -> str:
     return ", ".join(f"{p.real:.6g}{p.imag:+.6g}j" if abs(p.imag) > 0 else f"{p.real:.6g}" for p in poles)
 
 
-def format_report(r: dict) -> str:
+def format_report(r: CartPoleValidation | FreeFlightValidation) -> str:
     """Return a report of :func:`report` as text for the terminal."""
-    lines = [f"model {r['model']} ({r['file']})"]
-    if "pitch_over_Z" in r:
+    lines = [f"model {r.model} ({r.file})"]
+    if isinstance(r, FreeFlightValidation):
         lines += [
-            f"states {', '.join(r['states'])}; input phi (rad), hover thrust {DOC000_THRUST_N:g} N",
+            f"states {', '.join(r.states)}; input phi (rad), hover thrust {DOC000_THRUST_N:g} N",
             "A (MuJoCo, about hover):",
-            _fmt_matrix(r["A_mujoco"]),
+            _fmt_matrix(r.A_mujoco),
             "B per N of lateral force Z = T phi:",
-            _fmt_matrix(np.ravel(r["B_per_N_mujoco"])),
-            f"open-loop poles: {_fmt_poles(r['poles_mujoco'])}",
-            f"pitch/Z = {r['pitch_over_Z']['num'][0]:.5g} / (s^2 {-r['pitch_stiffness_per_s2']:+.3g}): "
-            "a double integrator",
-            f"beside doc 000 eq (14), the pendulum analog: K = {r['eq14_pendulum']['K_rad_per_Ns2']:.5g} "
-            f"rad/(N s^2), omega0^2 = {r['eq14_pendulum']['omega0_sq_per_s2']:.6g} 1/s^2",
+            _fmt_matrix(np.ravel(r.B_per_N_mujoco)),
+            f"open-loop poles: {_fmt_poles(r.poles_mujoco)}",
+            f"pitch/Z = {r.pitch_over_Z['num'][0]:.5g} / (s^2 {-r.pitch_stiffness_per_s2:+.3g}): a double integrator",
+            f"beside doc 000 eq (14), the pendulum analog: K = {r.eq14_pendulum['K_rad_per_Ns2']:.5g} "
+            f"rad/(N s^2), omega0^2 = {r.eq14_pendulum['omega0_sq_per_s2']:.6g} 1/s^2",
         ]
         return "\n".join(lines)
-    p = r["params"]
+    p = r.params
     lines += [
-        f"joints: slider '{r['slider']}', hinge '{r['hinge']}' (theta = {r['theta_sign']:+g} x qpos)",
+        f"joints: slider '{r.slider}', hinge '{r.hinge}' (theta = {r.theta_sign:+g} x qpos)",
         "parameters: " + ", ".join(f"{k} = {v:.6g}" for k, v in p.items()),
-        f"force actuator: {r['actuator'] or 'none on the slider'}"
-        + (f", {r['force_per_ctrl_N']:g} N per ctrl, range {r['force_range_N']} N" if r["force_range_N"] else ""),
-        f"states: {', '.join(r['states'])}; input u = force on the cart along +x, N",
+        f"force actuator: {r.actuator or 'none on the slider'}"
+        + (f", {r.force_per_ctrl_N:g} N per ctrl, range {r.force_range_N} N" if r.force_range_N else ""),
+        f"states: {', '.join(r.states)}; input u = force on the cart along +x, N",
         "A analytic:",
-        _fmt_matrix(r["A_analytic"]),
+        _fmt_matrix(r.A_analytic),
         "A MuJoCo:",
-        _fmt_matrix(r["A_mujoco"]),
-        "B analytic: " + "  ".join(f"{v:.6g}" for v in np.ravel(r["B_analytic"])),
-        "B MuJoCo:   " + "  ".join(f"{v:.6g}" for v in np.ravel(r["B_mujoco"])),
-        f"max relative difference: A {r['max_rel_diff_A']:.2e}, B {r['max_rel_diff_B']:.2e}",
-        f"open-loop poles analytic: {_fmt_poles(r['poles_analytic'])}",
-        f"open-loop poles MuJoCo:   {_fmt_poles(r['poles_mujoco'])}",
-        "theta/u = " + _fmt_tf(r["tf_theta_u"]),
-        "x/u     = " + _fmt_tf(r["tf_x_u"]),
-        f"discrete ({r['discrete']['integrator']}, h = {r['discrete']['dt_s']:g} s): "
-        f"max |Ad_MuJoCo - expm(A h)| = {r['discrete']['max_abs_diff_vs_zoh']:.2e}",
+        _fmt_matrix(r.A_mujoco),
+        "B analytic: " + "  ".join(f"{v:.6g}" for v in np.ravel(r.B_analytic)),
+        "B MuJoCo:   " + "  ".join(f"{v:.6g}" for v in np.ravel(r.B_mujoco)),
+        f"max relative difference: A {r.max_rel_diff_A:.2e}, B {r.max_rel_diff_B:.2e}",
+        f"open-loop poles analytic: {_fmt_poles(r.poles_analytic)}",
+        f"open-loop poles MuJoCo:   {_fmt_poles(r.poles_mujoco)}",
+        "theta/u = " + _fmt_tf(r.tf_theta_u),
+        "x/u     = " + _fmt_tf(r.tf_x_u),
+        f"discrete ({r.discrete['integrator']}, h = {r.discrete['dt_s']:g} s): "
+        f"max |Ad_MuJoCo - expm(A h)| = {r.discrete['max_abs_diff_vs_zoh']:.2e}",
     ]
     return "\n".join(lines)
 

@@ -16,9 +16,9 @@ PENDULUMS = ["cartpole_katupitiya", "cartpole_hamidi1973", "vectored_nozzle_airc
 def test_bundled_analytic_matches_mujoco(name):
     r = validate.cartpole_report(name)
     # Centred differences with h = 1e-6 on O(1) smooth dynamics: error ~1e-10 (linearize docstring).
-    assert r["max_rel_diff_A"] < 1e-8
-    assert r["max_rel_diff_B"] < 1e-8
-    assert_allclose(np.array(r["poles_mujoco"]), np.array(r["poles_analytic"]), atol=1e-7)
+    assert r.max_rel_diff_A < 1e-8
+    assert r.max_rel_diff_B < 1e-8
+    assert_allclose(np.array(r.poles_mujoco), np.array(r.poles_analytic), atol=1e-7)
 
 
 @pytest.mark.parametrize("name, doc", [("cartpole_katupitiya", DOC002), ("cartpole_hamidi1973", DOC001),
@@ -134,14 +134,14 @@ def test_foreign_cartpole_mjcf(case, write_xml):
     text, expected, sign, gear = FOREIGN[case]
     path = write_xml(text)
     r = validate.cartpole_report(str(path))
-    assert r["max_rel_diff_A"] < 1e-6 and r["max_rel_diff_B"] < 1e-6
+    assert r.max_rel_diff_A < 1e-6 and r.max_rel_diff_B < 1e-6
     if expected is not None:  # hand-computed parameters (parallel-axis sums written out above)
-        p = r["params"]
+        p = r.params
         keys = {"M": "M_kg", "m": "m_kg", "l": "l_m", "I": "I_kgm2", "b": "b_Nspm", "g": "g_mps2", "c": "c_Nmsprad"}
         for k, v in expected.items():
             assert p[keys[k]] == pytest.approx(v, rel=1e-9), k
-        assert r["theta_sign"] == sign
+        assert r.theta_sign == sign
     if gear is not None:
         # N per ctrl is the gear (a motor's gain is 1); the force range is gear x ctrlrange (+-1)
-        assert r["force_per_ctrl_N"] == gear
-        assert tuple(r["force_range_N"]) == (-gear, gear)
+        assert r.force_per_ctrl_N == gear
+        assert tuple(r.force_range_N) == (-gear, gear)
