@@ -19,7 +19,7 @@ from invpend_mj import roa, scenario
 
 THREADS = os.cpu_count() or 1
 law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
-plants = roa.case_plants()
+plants = roa.sweep_plants()
 
 
 def rollout_seconds(nsim: int, nstep: int) -> float:

@@ -44,11 +44,6 @@ DURATION = 20.0
 TOLERANCE = math.radians(1.0)
 
 
-def case_plants(model: str = "vectored_nozzle_aircraft") -> dict[str, Plant]:
-    """Return the plant of each limit case of ``CASES``."""
-    return {name: load_plant(model, nozzle=s["nozzle"], limits=s["limits"]) for name, s in CASES.items()}
-
-
 def brought_back(result, tolerance: float = TOLERANCE) -> np.ndarray:
     """Return which simulations of a BatchResult ran to the end and stayed within ``tolerance`` rad over
     their last second (one that fell, turned non-finite or was reset by MuJoCo is not brought back)."""
@@ -182,7 +177,9 @@ class Sweep:
         return out
 
 
-def sweep_plants(model: str, limits: str | None, rate_limiter: str = "native") -> dict[str, Plant]:
+def sweep_plants(
+    model: str = "vectored_nozzle_aircraft", limits: str | None = None, rate_limiter: str = "native"
+) -> dict[str, Plant]:
     """Return the plants a sweep runs: doc 000's limit cases (``limits``: comma-separated, default all) for a
     nozzle model, the model with its force limit for a cart."""
     if load_plant(model, rate_limiter=rate_limiter).drive != "nozzle":

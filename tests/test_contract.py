@@ -84,7 +84,7 @@ def _options(table):
         lambda keys: st.fixed_dictionaries({k: table[k] for k in keys}))
 
 
-def _call(argv: list[str], folder: Path) -> tuple[int, str]:
+def _call(argv: list[str]) -> tuple[int, str]:
     err = io.StringIO()
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         status = main(argv)
@@ -95,7 +95,7 @@ def _check(argv: list[str], outputs: list[Path], folder: Path) -> tuple[int, str
     sentinel = folder / "user.txt"
     sentinel.write_text("the user's file\n")
     before = tree(folder)
-    status, err = _call(argv, folder)
+    status, err = _call(argv)
     event(f"{argv[0]} exit {status}")
     assert status in (0, 1, 2), (argv, status, err)
     assert "Traceback" not in err, (argv, err)

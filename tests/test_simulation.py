@@ -82,7 +82,7 @@ def test_batched_runs_equal_one_by_one_runs_bit_for_bit(model, controller):
 
 def test_batch_of_model_variants_equals_each_variant_alone():
     law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
-    plants = roa.case_plants()
+    plants = roa.sweep_plants()
     X0 = np.tile([0.0, math.radians(14), 0.0, 0.0], (4, 1))
     mixed = batch.run_batch(list(plants.values()), law, X0, duration=2.0)
     for i, p in enumerate(plants.values()):
@@ -122,7 +122,7 @@ def test_a_batch_of_variants_with_their_own_thrust_or_gear_equals_each_run_alone
 
 def test_region_of_attraction_converges_below_the_static_bounds():
     law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
-    res = roa.roa_along_theta(roa.case_plants(), law, resolution=math.radians(0.1))
+    res = roa.roa_along_theta(roa.sweep_plants(), law, resolution=math.radians(0.1))
     mg = DOC000.m * DOC000.g
     for case, brackets in res.brackets.items():
         for (lo, hi), (lo2, hi2) in zip(brackets, brackets[1:]):
@@ -137,7 +137,7 @@ def test_region_of_attraction_converges_below_the_static_bounds():
     # each added limit shrinks the region
     assert res.roa["no_limits"] > res.roa["position_limit"] > res.roa["position_rate_limit"] > res.roa["nozzle_dynamics"]
     # refined 5x (0.02 deg, a different grid sequence), each result stays inside the coarse final bracket
-    fine = roa.roa_along_theta(roa.case_plants(), law, resolution=math.radians(0.02))
+    fine = roa.roa_along_theta(roa.sweep_plants(), law, resolution=math.radians(0.02))
     for case, brackets in res.brackets.items():
         lo, hi = brackets[-1]
         assert lo <= fine.roa[case] < hi and fine.brackets[case][-1][1] - fine.brackets[case][-1][0] <= math.radians(0.02)

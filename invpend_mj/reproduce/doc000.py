@@ -80,7 +80,7 @@ def reproduce(ctx) -> None:
         analytic=g["D_Ns_per_rad"],
         mujoco=gm["D_Ns_per_rad"],
     )
-    cases = roa.case_plants(MODEL)
+    cases = roa.sweep_plants(MODEL)
     limit_plant = cases["position_rate_limit"]
     c(
         id="doc000.u_max_N",
