@@ -1,8 +1,9 @@
-"""Peak memory of a one-hour simulated run at 1 kHz with MCAP logging (issue 4: < 1 GiB).
+"""Peak memory of a four-hour simulated run at 1 kHz with MCAP logging (issue 11: under 300 MiB and within
+1.2x of a 10 s run: memory flat in duration; issue 4's bound for one hour was 1 GiB).
 
-Runs ``invpend run`` (linear twin and summary included) in a child process and reads its
-peak resident set size; as the baseline, the peak of a 10 s run in the same way. Prints both
-and their ratio. Run: python benchmarks/memory_hour.py
+Runs ``invpend run`` (linear twin and summary included) in a child process and reads its peak
+resident set size; as the baseline, the peak of a 10 s run in the same way. Prints both and their
+ratio. Run: python benchmarks/memory_hour.py [HOURS]
 """
 
 import os
@@ -11,8 +12,8 @@ import sys
 import tempfile
 import time
 
-
 CASES = [("cartpole_katupitiya", "pole-placement"), ("vectored_nozzle_aircraft", "pd-aircraft")]
+HOURS = float(sys.argv[1]) if len(sys.argv) > 1 else 4.0
 
 
 def peak_rss(model: str, controller: str, duration_s: float, folder: str) -> tuple[float, float]:
@@ -31,7 +32,7 @@ def peak_rss(model: str, controller: str, duration_s: float, folder: str) -> tup
 for model, controller in CASES:
     with tempfile.TemporaryDirectory() as tmp:
         base, _ = peak_rss(model, controller, 10.0, tmp)
-        hour, wall = peak_rss(model, controller, 3600.0, tmp)
-        size = os.path.getsize(os.path.join(tmp, "3600.mcap")) / 2**20
-    print(f"{model}: one-hour run at 1 kHz with MCAP: peak RSS {hour:.0f} MiB (need < 1024), 10 s run "
-          f"{base:.0f} MiB, ratio {hour / base:.1f}; wall {wall:.0f} s, log {size:.0f} MiB")
+        long, wall = peak_rss(model, controller, HOURS * 3600.0, tmp)
+        size = os.path.getsize(os.path.join(tmp, f"{HOURS * 3600.0:g}.mcap")) / 2**20
+    print(f"{model}: {HOURS:g} h run at 1 kHz with MCAP: peak RSS {long:.0f} MiB (need < 300), 10 s run "
+          f"{base:.0f} MiB, ratio {long / base:.2f} (need <= 1.2); wall {wall:.0f} s, log {size:.0f} MiB", flush=True)

@@ -41,7 +41,7 @@ with tempfile.TemporaryDirectory() as tmp:
             plain.append(time.perf_counter() - t)
             t = time.perf_counter()  # the writer's setup (metadata, attachment) and close count too
             with scenario.open_log(Path(tmp) / f"{model}{i}.mcap", sc, plant, law) as w:
-                simulate.run(plant, law, config, sink=w.write)
+                simulate.run(plant, law, config, sinks=[w])
             logged.append(time.perf_counter() - t)
         b, p, lg = (statistics.median(v) for v in (bare, plain, logged))
         print(f"{model}: bare mj_step loop {b * 1e3:.1f} ms, run {p * 1e3:.1f} ms, run + MCAP {lg * 1e3:.1f} ms; "

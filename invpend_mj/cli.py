@@ -139,16 +139,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
         args.model, args.controller, opts, **_picked(args, SWITCHES), timestep=args.dt_s, config=config, law=law
     )
     bar = Progress(f"run {args.model}", quiet=args.quiet)
-    outcome = scenario.execute(sc, mcap_path=args.mcap, progress=bar)
+    outcome = scenario.execute(sc, mcap_path=args.mcap, progress=bar, keep=bool(args.mp4))  # the video reads it
     bar.close()
     text = _text(args)
     print(f"{law.name} on {args.model}: {outcome.result.message}", file=text)
-    for key, value in outcome.summary.items():
+    summary = outcome.summary.to_json()
+    for key, value in summary.items():
         if key not in ("stop_message",):
             print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}", file=text)
     if args.mcap:
         print(f"wrote {args.mcap}", file=text)
-    _write_json(args, outcome.summary)
+    _write_json(args, summary)
     if args.mp4:
         _render(outcome.plant, {c: outcome.result[c] for c in outcome.result.columns}, args)
     return 0 if outcome.result.stop in ("finished", "fell") else 1

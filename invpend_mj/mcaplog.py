@@ -7,8 +7,8 @@ units (``u_cmd_N``). A ROS 1 message of n float64s is exactly 8 n little-endian 
 whole block of samples is encoded at once with a numpy structured array: one message per sample
 per topic, ``log_time`` = ``publish_time`` = simulation time in ns, without a Python call
 per message (the ``mcap`` package's writer costs about 3.6 us per message, more than a
-physics step). Records follow the MCAP specification: one chunk per flush (every
-``flush_every`` s of simulated time) with its message indexes, the file flushed after each;
+physics step). Records follow the MCAP specification: one chunk per block the run hands
+over (a simulated second, at most ``simulate.BLOCK_ROWS`` rows) with its message indexes, the file flushed after each;
 ``close`` writes the summary (schemas, channels, statistics, chunk, attachment and metadata
 indexes), the summary offsets and the footer.
 

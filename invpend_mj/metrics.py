@@ -1,4 +1,4 @@
-"""The summary of a run: step-response figures (python-control's ``step_info``), force use, outcome.
+"""The summary of a run: step-response figures (as python-control's ``step_info`` defines them), force use, outcome.
 
 Definitions (JSON keys carry their units; ``<u>`` is rad for theta, m for x):
 
@@ -6,8 +6,8 @@ Definitions (JSON keys carry their units; ``<u>`` is rad for theta, m for x):
   reference in m), theta otherwise (a regulation from an initial state, a force step).
 * A step (a non-zero reference, and y settles away from 0): ``peak_<u>``, ``time_to_peak_s``, ``overshoot_pct``,
   ``rise_time_s`` (10 % to 90 % of the final value), ``settling_time_s`` (2 %: the last time
-  |y - y_final| > 0.02 |y_final|), ``steady_state_<u>`` (the last sample), all from
-  ``control.step_info`` on the recorded samples.
+  |y - y_final| > 0.02 |y_final|), ``steady_state_<u>`` (the last sample), defined as
+  ``control.step_info`` defines them on the recorded samples (a test compares the two).
 * A regulation (zero reference, or a response that returns to 0, such as theta after doc
   001's step, whose transfer function has a zero at s = 0): ``peak_<u>`` = max |y|,
   ``time_to_peak_s`` its time, ``settling_time_s`` the last time |y| > 0.02 max |y|,
@@ -15,72 +15,207 @@ Definitions (JSON keys carry their units; ``<u>`` is rad for theta, m for x):
 * ``max_force_N`` = max |applied force|, ``force_limit_N``, ``max_force_ratio``,
   ``saturated_time_s`` / ``rate_limited_time_s`` (time with the flag set),
   ``fell``, ``stop``, ``stop_message``, ``duration_s`` (simulated time reached).
+
+:class:`Summary` is a run's sink (``invpend_mj.record.Sink``): it keeps running figures and
+spools the output's samples (8 bytes each) to an unnamed temporary file, which the figures that
+need the final value (rise and settling times) read back in chunks once the run has ended; so a
+run's summary needs no more memory for four hours than for ten seconds.
 """
 
 from __future__ import annotations
 
 import math
+import tempfile
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 
-import control
 import numpy as np
 
+from . import record
 from .simulate import RunResult
 
-UNITS = {"theta": ("theta_rad", "rad"), "x": ("x_m", "m")}
+CHUNK = 1 << 16
+"""Samples read back from the spool at a time."""
 
 
-def response_figures(t: np.ndarray, y: np.ndarray, *, step: bool, unit: str) -> dict:
-    """Return the step or regulation figures of ``y`` (see the module docstring)."""
-    if step and abs(y[-1]) > 1e-3 * np.max(np.abs(y)):
-        info = control.step_info(y, t, SettlingTimeThreshold=0.02, RiseTimeLimits=(0.1, 0.9))
-        i_peak = int(np.argmax(np.abs(y)))
-        return {
-            f"peak_{unit}": float(y[i_peak]),
-            "time_to_peak_s": float(info["PeakTime"]),
-            "overshoot_pct": float(info["Overshoot"]),
-            "rise_time_s": float(info["RiseTime"]),
-            "settling_time_s": float(info["SettlingTime"]),
-            f"steady_state_{unit}": float(y[-1]),
+@dataclass(frozen=True)
+class RunSummary:
+    """The summary of one run (module docstring); ``to_json`` gives its JSON object."""
+
+    output: str
+    unit: str
+    peak: float
+    time_to_peak_s: float
+    settling_time_s: float
+    steady_state: float
+    max_force_N: float
+    force_limit_N: float
+    max_force_ratio: float
+    saturated_time_s: float
+    rate_limited_time_s: float
+    stop: str
+    stop_message: str
+    duration_s: float
+    overshoot_pct: float | None = None
+    rise_time_s: float | None = None
+    linear_max_abs_diff_theta_rad: float | None = None
+    linear_max_abs_diff_x_m: float | None = None
+
+    @property
+    def fell(self) -> bool:
+        return self.stop == "fell"
+
+    def to_json(self) -> dict[str, object]:
+        out: dict[str, object] = {
+            "output": self.output,
+            f"peak_{self.unit}": self.peak,
+            "time_to_peak_s": self.time_to_peak_s,
         }
-    a = np.abs(y)
-    i_peak = int(np.argmax(a))
-    outside = np.nonzero(a > 0.02 * a[i_peak])[0]
-    settle = (
-        float(t[outside[-1] + 1])
-        if len(outside) and outside[-1] + 1 < len(t)
-        else (float(t[0]) if not len(outside) else math.nan)
-    )
-    return {
-        f"peak_{unit}": float(y[i_peak]),
-        "time_to_peak_s": float(t[i_peak]),
-        "settling_time_s": settle,
-        f"steady_state_{unit}": float(y[-1]),
-    }
+        if self.rise_time_s is not None:
+            out.update(overshoot_pct=self.overshoot_pct, rise_time_s=self.rise_time_s)
+        out["settling_time_s"] = self.settling_time_s
+        out[f"steady_state_{self.unit}"] = self.steady_state
+        for name in ("max_force_N", "force_limit_N", "max_force_ratio", "saturated_time_s", "rate_limited_time_s"):
+            out[name] = getattr(self, name)
+        out.update(fell=self.fell, stop=self.stop, stop_message=self.stop_message, duration_s=self.duration_s)
+        for name in ("linear_max_abs_diff_theta_rad", "linear_max_abs_diff_x_m"):
+            if getattr(self, name) is not None:
+                out[name] = getattr(self, name)
+        return out
 
 
-def summary(
-    result: RunResult, *, force_limit: float, reference_unit: str, twin: dict[str, np.ndarray] | None = None
-) -> dict:
-    """Return the run's summary dict (module docstring); ``twin`` adds the linear-vs-MuJoCo differences."""
-    t = result["t_s"]
-    stepped = bool(np.any(result.reference != 0))
-    output = "x" if reference_unit == "m" and stepped else "theta"
-    column, unit = UNITS[output]
-    out: dict[str, object] = {"output": output}
-    out.update(response_figures(t, result[column], step=stepped, unit=unit))
-    force = np.abs(result["u_applied_N"])
-    out["max_force_N"] = float(force.max())
-    out["force_limit_N"] = force_limit
-    out["max_force_ratio"] = float(force.max() / force_limit) if math.isfinite(force_limit) else 0.0
-    out["saturated_time_s"] = float(result["saturated"].sum() * result.h)
-    out["rate_limited_time_s"] = float(result["rate_limited"].sum() * result.h)
-    out["fell"] = result.stop == "fell"
-    out["stop"] = result.stop
-    out["stop_message"] = result.message
-    out["duration_s"] = float(t[-1])
-    if twin is not None:
-        nc = result.control_steps
-        n = min(len(twin["t"]), len(t[::nc]))
-        out["linear_max_abs_diff_theta_rad"] = float(np.max(np.abs(twin["theta"][:n] - result["theta_rad"][::nc][:n])))
-        out["linear_max_abs_diff_x_m"] = float(np.max(np.abs(twin["x"][:n] - result["x_m"][::nc][:n])))
-    return out
+class Signal:
+    """One output's samples y_i at times ``time(i)``: running extremes, and the samples spooled for a second pass."""
+
+    def __init__(self, time: Callable[[int], float]):
+        self.t, self.n = time, 0
+        self.peak_abs, self.peak_value, self.i_peak = -1.0, math.nan, 0
+        self.y_max, self.y_min, self.last = -math.inf, math.inf, math.nan
+        self.spool = tempfile.TemporaryFile()
+
+    def add(self, y: np.ndarray) -> None:
+        if not len(y):
+            return
+        a = np.abs(y)
+        i = int(np.argmax(a))
+        if a[i] > self.peak_abs:  # strictly: the first of equal peaks, as numpy's argmax
+            self.peak_abs, self.peak_value, self.i_peak = float(a[i]), float(y[i]), self.n + i
+        self.y_max, self.y_min = max(self.y_max, float(y.max())), min(self.y_min, float(y.min()))
+        self.last = float(y[-1])
+        np.ascontiguousarray(y, dtype=float).tofile(self.spool)
+        self.n += len(y)
+
+    def chunks(self) -> Iterator[tuple[int, np.ndarray]]:
+        """Yield (index of the first sample, samples) over the whole signal, in order."""
+        self.spool.seek(0)
+        i = 0
+        while i < self.n:
+            y = np.fromfile(self.spool, count=min(CHUNK, self.n - i))
+            yield i, y
+            i += len(y)
+
+    def first(self, test: Callable[[np.ndarray], np.ndarray]) -> int:
+        """Return the index of the first sample where ``test`` holds."""
+        for i, y in self.chunks():
+            hit = np.nonzero(test(y))[0]
+            if len(hit):
+                return i + int(hit[0])
+        raise ValueError("no sample passes the test")
+
+    def last_index(self, test: Callable[[np.ndarray], np.ndarray]) -> int | None:
+        """Return the index of the last sample where ``test`` holds, or None."""
+        found = None
+        for i, y in self.chunks():
+            hit = np.nonzero(test(y))[0]
+            if len(hit):
+                found = i + int(hit[-1])
+        return found
+
+    def figures(self, *, step: bool) -> dict[str, float]:
+        """Return the step or regulation figures (module docstring) of the whole signal."""
+        yf, settled = self.last, None
+        if step and abs(yf) > 1e-3 * self.peak_abs:
+            s = np.sign(yf)
+            rise = self.t(self.first(lambda y: s * (y - 0.9 * yf) >= 0)) - self.t(
+                self.first(lambda y: s * (y - 0.1 * yf) >= 0)
+            )
+            outside = self.last_index(lambda y: np.abs(y / yf - 1) >= 0.02)
+            settled = 0 if outside is None else outside + 1
+            y_os = self.y_max if s > 0 else -self.y_min
+            dy = abs(y_os) - abs(yf)
+            extra = {"overshoot_pct": float(abs(100.0 * dy / yf)) if dy > 0 else 0.0, "rise_time_s": float(rise)}
+        else:
+            outside = self.last_index(lambda y: np.abs(y) > 0.02 * self.peak_abs)
+            settled = 0 if outside is None else outside + 1
+            extra = {}
+        return {
+            "peak": self.peak_value,
+            "time_to_peak_s": self.t(self.i_peak),
+            "settling_time_s": self.t(settled) if settled < self.n else math.nan,
+            "steady_state": yf,
+            **extra,
+        }
+
+
+def response_figures(t: np.ndarray, y: np.ndarray, *, step: bool) -> dict[str, float]:
+    """Return the step or regulation figures (module docstring) of samples ``y`` at times ``t`` (s)."""
+    signal = Signal(lambda i: float(t[i]))
+    with signal.spool:
+        signal.add(np.asarray(y, dtype=float).ravel())
+        return signal.figures(step=step)
+
+
+class Summary:
+    """A run's summary, built from its record as the run streams it (``write``), finished by :meth:`finish`;
+    a context manager that closes its spools."""
+
+    def __init__(self, columns: tuple[str, ...], h: float, *, reference_unit: str, force_limit: float):
+        self.h, self.force_limit, self.reference_unit = h, force_limit, reference_unit
+        self.at = {name: columns.index(name) for name in ("t_s", "u_applied_N", "saturated", "rate_limited")}
+        self.at["r"] = record.REFERENCE_COLUMN
+        time = lambda i: float(i * h)  # the record's t_s, k h
+        self.outputs = {"theta": (columns.index("theta_rad"), Signal(time))}
+        if reference_unit == "m":  # a cart set point: x is the output if the reference is stepped
+            self.outputs["x"] = (columns.index("x_m"), Signal(time))
+        self.stepped, self.max_force, self.saturated, self.rate_limited = False, 0.0, 0, 0
+        self.t_last = 0.0
+
+    def __enter__(self) -> Summary:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        """Close the spools (their unnamed files go with them)."""
+        for _, signal in self.outputs.values():
+            signal.spool.close()
+
+    def write(self, block: np.ndarray) -> None:
+        at = self.at
+        self.stepped = self.stepped or bool(np.any(block[:, at["r"]] != 0))
+        self.max_force = float(np.maximum(self.max_force, np.abs(block[:, at["u_applied_N"]]).max()))  # nan stays
+        self.saturated += int(np.count_nonzero(block[:, at["saturated"]]))
+        self.rate_limited += int(np.count_nonzero(block[:, at["rate_limited"]]))
+        self.t_last = float(block[-1, at["t_s"]])
+        for column, signal in self.outputs.values():
+            signal.add(block[:, column])
+
+    def finish(self, result: RunResult, twin_diff: dict[str, float] | None = None) -> RunSummary:
+        """Return the summary of the run that ended as ``result`` (``twin_diff``: the linear twin's differences)."""
+        output = "x" if self.reference_unit == "m" and self.stepped else "theta"
+        signal = self.outputs[output][1]
+        figures = signal.figures(step=self.stepped)
+        limit = self.force_limit
+        return RunSummary(
+            output=output,
+            unit="m" if output == "x" else "rad",
+            **figures,  # type: ignore[arg-type]
+            max_force_N=self.max_force,
+            force_limit_N=limit,
+            max_force_ratio=self.max_force / limit if math.isfinite(limit) else 0.0,
+            saturated_time_s=float(self.saturated * self.h),
+            rate_limited_time_s=float(self.rate_limited * self.h),
+            stop=result.stop,
+            stop_message=result.message,
+            duration_s=self.t_last,
+            linear_max_abs_diff_theta_rad=twin_diff["theta"] if twin_diff else None,
+            linear_max_abs_diff_x_m=twin_diff["x"] if twin_diff else None,
+        )

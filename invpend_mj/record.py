@@ -3,7 +3,7 @@
 One row per physics step k, at t_k = k h: the state at t_k, the command in force over
 [t_k, t_k+1), the force the actuator applied in that step, and for the nozzle its command,
 rate-limited setpoint and angle at t_k. ``invpend_mj.simulate`` fills it (through
-:class:`Recorder`, which also checks beforehand that it fits in memory), ``invpend_mj.mcaplog``
+:class:`Recorder`) and streams it, block by block, to its sinks, ``invpend_mj.mcaplog``
 writes and reads it, ``invpend_mj.video`` draws it; ``docs/records.md`` is this table (a test
 keeps the two in step). Units and signs: invpend_mj.conventions.
 """
@@ -11,13 +11,15 @@ keeps the two in step). Units and signs: invpend_mj.conventions.
 from __future__ import annotations
 
 import os
-from typing import NamedTuple
+from collections.abc import Sequence
+from typing import NamedTuple, Protocol
 
 import mujoco
 import numpy as np
 
 from .errors import InputError
 from .plant import Plant
+from .signals import Block
 
 SCHEMA = "invpend-mj/record/1"
 """Version of the record's columns and topics, in every log's ``run`` metadata."""
@@ -124,9 +126,9 @@ def topics(model: mujoco.MjModel, *, nozzle: bool, reference_unit: str, pushed: 
 
 
 def check_memory(rows: int, ncols: int, duration: float) -> None:
-    """Raise InputError if the record (rows x ncols float64, plus per-step inputs) needs more than
-    half this machine's memory: say so before the run rather than fail part-way."""
-    need = rows * (ncols + 6) * 8
+    """Raise InputError if a record held in memory (rows x ncols float64) needs more than half this
+    machine's memory: say so before the run rather than fail part-way (a streamed run holds one block)."""
+    need = rows * ncols * 8
     try:
         have = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):  # not a POSIX system: nothing to compare with
@@ -134,39 +136,55 @@ def check_memory(rows: int, ncols: int, duration: float) -> None:
     if need > have / 2:
         raise InputError(
             f"--duration-s {duration:g}: the record of {rows:.3g} steps needs {need / 2**30:.3g} GiB, "
-            f"more than half this machine's {have / 2**30:.3g} GiB; shorten the run or raise --dt-s"
+            f"more than half this machine's {have / 2**30:.3g} GiB; shorten the run, raise --dt-s, "
+            f"or stream it to a log (--mcap) without keeping it"
         )
+
+
+class Sink(Protocol):
+    """What a run hands its record to, block by block, in order (an MCAP writer, a summary, the linear twin)."""
+
+    def write(self, block: np.ndarray) -> None:
+        """Take a (rows x columns) block of the record; a view of the run's buffer, valid only during the call."""
 
 
 class Recorder:
     """Turns a run's raw rows (``simulate.run``'s loop) into the record: derived columns filled in numpy,
-    blocks handed to the sink (an MCAP writer) at each flush."""
+    blocks handed to the sinks at each flush. Holds the whole record if ``keep``, else one block at a time."""
 
-    def __init__(self, plant: Plant, names, rows: int, h, nc, r_control, push, sink):
+    def __init__(self, plant: Plant, names, h: float, nc: int, capacity: int, sinks: Sequence[Sink], keep: bool):
         self.plant, self.names, self.h, self.nc = plant, names, h, nc
-        self.r_control, self.push, self.sink = r_control, push, sink
-        self.data = np.empty((rows, len(names)))
-        self.start = self.flushed = 0
+        self.sinks, self.keep = sinks, keep
+        self.data = np.empty((capacity, len(names)))
+        self.start = self.flushed = 0  # rows in the buffer: recorded, handed to the sinks
+        self.rows = 0  # rows recorded in all
+        self.inputs: Block | None = None
+        self.k0 = 0
+
+    def begin(self, k0: int, inputs: Block) -> None:
+        """Start the block of steps from ``k0`` (a control instant), given to the run as ``inputs``."""
+        self.k0, self.inputs = k0, inputs
 
     def add(self, rows: list[tuple], act_after: float) -> None:
-        """Record ``rows`` (the loop's raw rows from row ``self.start`` on); ``act_after`` is the
-        nozzle setpoint after the last of them. The sink sees them at the next :meth:`flush`."""
-        if not rows:
+        """Record ``rows`` (the loop's raw rows of the current block, from row ``self.rows`` on); ``act_after``
+        is the nozzle setpoint after the last of them. The sinks see them at the next :meth:`flush`."""
+        if not rows or self.inputs is None:
             return
         raw = np.array(rows, dtype=float)
-        k = np.arange(self.start, self.start + len(rows))
+        k = np.arange(self.rows, self.rows + len(rows))
         out = self.data[self.start : self.start + len(rows)]
         col = {name: out[:, i] for i, name in enumerate(self.names)}
         col["t_s"][:] = k * self.h
         for i, name in enumerate(STATE_COLUMNS):
             col[name][:] = raw[:, i]
-        col[self.names[REFERENCE_COLUMN]][:] = self.r_control[k // self.nc]
+        col[self.names[REFERENCE_COLUMN]][:] = self.inputs.r[k // self.nc - self.k0 // self.nc]
         u = raw[:, 4]
         col["u_cmd_N"][:], col["u_applied_N"][:], col["xi"][:] = u, raw[:, 5], raw[:, 6]
         lo, hi = self.plant.force_range
         col["saturated"][:] = (u < lo) | (u > hi)
+        push = self.inputs.push
         for target in ("cart", "pendulum"):
-            col[f"disturbance_{target}_N"][:] = self.push[target][k] if len(self.push[target]) else 0.0
+            col[f"disturbance_{target}_N"][:] = push[target][k - self.k0] if push is not None else 0.0
         if self.plant.drive == "nozzle":
             cmd = self.plant.ctrl(u)
             col["nozzle_cmd_rad"][:], col["nozzle_setpoint_rad"][:] = cmd, raw[:, 7]
@@ -178,15 +196,21 @@ class Recorder:
         nq = self.plant.model.nq
         out[:, len(self.names) - nq :] = raw[:, raw.shape[1] - nq :]
         self.start += len(rows)
+        self.rows += len(rows)
 
     def flush(self) -> None:
-        """Hand the rows recorded since the last flush to the sink."""
-        if self.sink is not None and self.start > self.flushed:
-            self.sink(self.data[self.flushed : self.start])
+        """Hand the rows recorded since the last flush to the sinks (then reuse the buffer unless ``keep``)."""
+        if self.start > self.flushed:
+            block = self.data[self.flushed : self.start]
+            for sink in self.sinks:
+                sink.write(block)
         self.flushed = self.start
+        if not self.keep:
+            self.start = self.flushed = 0
 
-    def result(self) -> np.ndarray:
-        return self.data[: self.start]
+    def result(self) -> np.ndarray | None:
+        """Return the whole record if kept, else None."""
+        return self.data[: self.start] if self.keep else None
 
 
 def from_log(log) -> dict[str, object]:

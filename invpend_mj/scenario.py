@@ -22,7 +22,7 @@ from .errors import InputError
 from .extract import find_cartpole
 from .plant import FREE_FLIGHT_JOINTS, Plant, load_plant
 from .simulate import RunConfig, RunResult
-from .twin import twin_response
+from .twin import Twin
 
 DESIGNED_ON = {"vectored_nozzle_aircraft_free": "vectored_nozzle_aircraft"}
 """Models whose law is designed on another (the free airframe flies doc 000's pendulum design)."""
@@ -63,13 +63,13 @@ class Scenario:
 
 @dataclass
 class Outcome:
-    """What executing a scenario gives: the plant, law, record, twin (or None) and summary."""
+    """What executing a scenario gives: the plant, law, record, the twin's response (or None) and summary."""
 
     plant: Plant
     law: StateFeedback
     result: RunResult
     twin: dict[str, np.ndarray] | None
-    summary: dict
+    summary: metrics.RunSummary
 
 
 def design_law(model: str, controller: str, options: dict) -> StateFeedback:
@@ -186,8 +186,10 @@ def execute(
     mcap_path: str | Path | None = None,
     progress: Callable[[float], None] | None = None,
     with_twin: bool = True,
+    keep: bool = True,
 ) -> Outcome:
-    """Design, run, log (if ``mcap_path``), run the linear twin, summarise."""
+    """Design, run, log (if ``mcap_path``), run the linear twin, summarise; streamed, and kept if ``keep``
+    (else the outcome's record and twin hold no samples, and memory does not grow with the duration)."""
     law = scenario.law or design_law(scenario.model, scenario.controller, scenario.options)
     plant = load_plant(
         scenario.model,
@@ -202,14 +204,20 @@ def execute(
             f"{law.name}: this law has no reference input (k_r = 0); for a cart set "
             f"point use pole-placement (reference scaling) or pole-placement-integral"
         )
-    if mcap_path is None:
-        result = simulate.run(plant, law, config, progress=progress)
-    else:
-        with open_log(mcap_path, scenario, plant, law) as writer:
-            result = simulate.run(plant, law, config, sink=writer.write, progress=progress)
-    twin = None
+    names, h = simulate.columns(plant, law), plant.model.opt.timestep
     linear = linear_plant(plant) if with_twin else None
+    twin = None
     if linear is not None:
-        twin = twin_response(linear[0], law, config, result, linear[1])
-    summary = metrics.summary(result, force_limit=plant.force_limit, reference_unit=law.reference_unit, twin=twin)
-    return Outcome(plant, law, result, twin, summary)
+        nc = simulate.control_steps(config.control_period, h)
+        twin = Twin(linear[0], law, config, names, h, nc, linear[1], keep=keep)
+    with metrics.Summary(names, h, reference_unit=law.reference_unit, force_limit=plant.force_limit) as summary:
+        sinks: list[record.Sink] = [summary] + ([twin] if twin is not None else [])
+        if mcap_path is None:
+            result = simulate.run(plant, law, config, sinks=sinks, keep=keep, progress=progress)
+        else:
+            with open_log(mcap_path, scenario, plant, law) as writer:
+                result = simulate.run(plant, law, config, sinks=[writer, *sinks], keep=keep, progress=progress)
+        if twin is not None:
+            twin.finish()
+        figures = summary.finish(result, twin.max_abs_diff if twin is not None else None)
+    return Outcome(plant, law, result, twin.response() if twin is not None and keep else None, figures)

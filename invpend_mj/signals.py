@@ -6,6 +6,7 @@ Units and signs: invpend_mj.conventions. Times in s; forces in N along +x; impul
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -54,20 +55,18 @@ class Disturbance:
     t: float
     width: float = IMPULSE_WIDTH
 
-    def force(self, nsteps: int, h: float) -> np.ndarray:
-        """Return the (nsteps,) force, N, held over each physics step of ``h`` s from t = 0.
+    def force(self, k: np.ndarray, h: float) -> np.ndarray:
+        """Return the force, N, held over each physics step ``k`` (an array of step numbers; steps of ``h`` s
+        from t = 0).
 
         An impulse covers round(width / h) steps (at least one) from step round(t / h), at
         size / (steps h) N, so the impulse delivered is exactly ``size`` N s.
         """
-        out = np.zeros(nsteps)
         k0 = round(self.t / h)
         if self.kind == "impulse":
             n = max(1, round(self.width / h))
-            out[k0 : k0 + n] = self.size / (n * h)
-        else:
-            out[k0:] = self.size
-        return out
+            return np.where((k >= k0) & (k < k0 + n), self.size / (n * h), 0.0)
+        return np.where(k >= k0, self.size, 0.0)
 
 
 @dataclass(frozen=True)
@@ -79,6 +78,44 @@ class Noise:
     def vector(self) -> np.ndarray:
         """Return the (4,) std in the canonical state order."""
         return np.array([self.std.get(s, 0.0) for s in STATES])
+
+    def stream(self, seed: int) -> Callable[[int], np.ndarray]:
+        """Return a draw of the next m samples, (m x 4) in STATES order, from a generator seeded by ``seed``:
+        consecutive draws give the same numbers however they are split, so a run and its linear twin,
+        each drawing block by block, read the same noise."""
+        rng, std = np.random.default_rng(seed), self.vector()
+        return lambda m: rng.normal(size=(m, 4)) * std
+
+
+@dataclass(frozen=True)
+class Block:
+    """A run's inputs over physics steps k0 <= k < k1 (k0 a control instant): ``r`` and ``noise`` at the
+    control instants among them (r in the law's unit; noise None if the run has none), ``push`` the
+    force on the cart and at the pendulum at each step (None if the run has no pushes)."""
+
+    r: np.ndarray
+    noise: np.ndarray | None
+    push: dict[str, np.ndarray] | None
+
+
+class Inputs:
+    """What a run is given, block by block (so that its memory does not grow with its duration)."""
+
+    def __init__(self, reference: Reference, disturbances: tuple[Disturbance, ...], noise, seed: int, h, nc):
+        self.reference, self.disturbances, self.h, self.nc = reference, disturbances, h, nc
+        self.draw = noise.stream(seed) if noise is not None else None
+
+    def block(self, k0: int, k1: int) -> Block:
+        """Return the inputs of steps k0..k1-1 (blocks asked for in order, k0 a whole number of control periods)."""
+        j = np.arange(k0 // self.nc, -(-k1 // self.nc))
+        push = None
+        if self.disturbances:
+            k = np.arange(k0, k1)
+            push = {"cart": np.zeros(k1 - k0), "pendulum": np.zeros(k1 - k0)}
+            for d in self.disturbances:
+                push[d.target] += d.force(k, self.h)
+        noise = self.draw(len(j)) if self.draw is not None else None
+        return Block(self.reference(j * (self.nc * self.h)), noise, push)
 
 
 def parse_disturbance(text: str) -> Disturbance:

@@ -19,7 +19,7 @@ log keeps all of it.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -30,13 +30,14 @@ from .controllers import StateFeedback
 from .conventions import STATES
 from .errors import InputError
 from .plant import Plant, check_initial_angle
-from .signals import Disturbance, Noise, Reference
+from .signals import Disturbance, Inputs, Noise, Reference
 
 WARNING_CHECK = 10
 """Physics steps between looks at MuJoCo's warning counters (a reset is seen at once, by its time)."""
 
-CHUNK = 4096
-"""Rows the loop gathers as Python tuples before they go into the record's array (bounds their memory)."""
+BLOCK_ROWS = 4096
+"""Most rows in a block (unless one control period is longer): the loop gathers a block's rows as Python
+tuples, then the record turns them into an array and hands it to the sinks; so this bounds a run's memory."""
 
 
 def columns(plant: Plant, law: StateFeedback) -> tuple[str, ...]:
@@ -74,17 +75,22 @@ class RunConfig:
     noise: Noise | None = None
     seed: int = 0
 
+    def __post_init__(self):
+        if self.seed < 0:
+            raise InputError(f"--seed {self.seed}: expected an integer >= 0")
+
 
 @dataclass
 class RunResult:
-    """The record of a run and how it ended.
+    """The record of a run (if kept) and how it ended.
 
     Attributes
     ----------
     columns : tuple of str
         Names of the record's columns (see :func:`columns`).
-    data : numpy.ndarray
-        (rows x columns) record, rows up to where the run stopped.
+    data : numpy.ndarray or None
+        (rows x columns) record, rows up to where the run stopped; None if the run streamed it
+        to its sinks without keeping it.
     stop : str
         "finished", "fell", "non-finite" or "warning".
     message : str
@@ -93,27 +99,28 @@ class RunResult:
         Physics timestep, s.
     control_steps : int
         Physics steps per control period.
-    noise : numpy.ndarray or None
-        (control instants x 4) measurement noise added to the STATES the law read (None
-        when the run had none).
+    rows : int
+        Rows recorded.
     """
 
     columns: tuple[str, ...]
-    data: np.ndarray
+    data: np.ndarray | None
     stop: str
     message: str
     h: float
     control_steps: int
-    noise: np.ndarray | None
+    rows: int
 
     def __getitem__(self, name: str) -> np.ndarray:
         """Return one column of the record by name."""
+        if self.data is None:
+            raise ValueError("this run streamed its record to its sinks without keeping it (keep=False)")
         return self.data[:, self.columns.index(name)]
 
     @property
     def reference(self) -> np.ndarray:
         """Return the reference r the law was given at each row, in the law's reference unit."""
-        return self.data[:, record.REFERENCE_COLUMN]
+        return self[self.columns[record.REFERENCE_COLUMN]]
 
 
 def control_steps(period: float | None, h: float) -> int:
@@ -198,16 +205,13 @@ def law_force(gains, k_r, k_i, x, th, xd, thd, r, xi):
     return k_r * r + k_i * xi - (((kx * x + kth * th) + kxd * xd) + kthd * thd)
 
 
-Sink = Callable[[np.ndarray], None]
-"""Receives each flushed block of record rows (rows x columns), in order."""
-
-
 def run(
     plant: Plant,
     law: StateFeedback,
     config: RunConfig = RunConfig(),
     *,
-    sink: Sink | None = None,
+    sinks: Sequence[record.Sink] = (),
+    keep: bool = True,
     flush_every: float = 1.0,
     progress: Callable[[float], None] | None = None,
 ) -> RunResult:
@@ -219,19 +223,20 @@ def run(
         The MuJoCo plant and the control law u = -K x + k_r r + k_i xi (N).
     config
         Duration, initial state, reference, control period, pushes, noise.
-    sink
-        Called with every ``flush_every`` s of simulated time's rows as they are recorded
-        (an MCAP writer's ``write``), then with the rest when the run ends.
+    sinks
+        Each given every block of rows as it is recorded (an MCAP writer, a summary, the linear
+        twin): ``flush_every`` s of simulated time, at most BLOCK_ROWS rows (but whole control periods).
+    keep
+        Hold the whole record (``RunResult.data``); if False only a block is held at a time, so
+        that memory does not grow with the duration, and the sinks are the record's only readers.
     progress
-        Called with the fraction done after each flush block.
+        Called with the fraction done after each block.
     """
     model = plant.model
     data = initial_data(plant, model, config.initial)
     h = model.opt.timestep
     nc = control_steps(config.control_period, h)
     n = physics_steps(config.duration, h)
-    if config.seed < 0:
-        raise InputError(f"--seed {config.seed}: expected an integer >= 0")
     for d in config.disturbances:
         if d.t >= n * h:
             raise InputError(
@@ -239,19 +244,10 @@ def run(
                 f"not before the run ends at {n * h:g} s"
             )
     names = columns(plant, law)
-    record.check_memory(n + 1, len(names), config.duration)
-    ncontrol = n // nc + 1
-    t_control = np.arange(ncontrol) * (nc * h)
-    r_control = config.reference(t_control)
-    noisy, pushed = config.noise is not None, bool(config.disturbances)
-    noise = (
-        np.random.default_rng(config.seed).normal(size=(ncontrol, 4)) * config.noise.vector()
-        if config.noise is not None
-        else np.zeros((0, 4))
-    )
-    push = {"cart": np.zeros(n + 1 if pushed else 0), "pendulum": np.zeros(n + 1 if pushed else 0)}
-    for d in config.disturbances:
-        push[d.target] += d.force(n + 1, h)
+    block = nc * max(1, min(round(flush_every / h), BLOCK_ROWS) // nc)  # whole control periods
+    if keep:
+        record.check_memory(n + 1, len(names), config.duration)
+    inputs = Inputs(config.reference, config.disturbances, config.noise, config.seed, h, nc)
     gains, k_r, k_i = law_gains(law), float(law.k_r), float(law.k_i)
     i_int = STATES.index(law.integral_of) if law.integral_of else 0
     tc = nc * h
@@ -266,77 +262,80 @@ def run(
     inoz = plant.nozzle_qpos if nozzle else 0
     allocate = plant.allocation()
     fall = plant.fall_limit
-    push_cart, push_pend = push["cart"], push["pendulum"]
     step, forward = mujoco.mj_step, mujoco.mj_forward
     warned = data.warning.number  # live counters of MuJoCo's warnings
-    block = max(1, round(flush_every / h))
-    recorder = record.Recorder(plant, names, n + 1, h, nc, r_control, push, sink)
+    recorder = record.Recorder(plant, names, h, nc, n + 1 if keep else min(block, n + 1), sinks, keep)
     stop, message = "finished", f"finished at t = {n * h:g} s"
     rows: list[tuple] = []
     u = c = xi = 0.0
-    j = 0
     try:
-        for k in range(n + 1):
-            q, v = qpos.tolist(), qvel.tolist()
-            x, th, xd, thd = q[ix] - xr, sgn * (q[ith] - thr), v[vx], sgn * v[vth]
-            if k % nc == 0:
-                r = r_control.item(j)
-                if noisy:
-                    e0, e1, e2, e3 = noise[j].tolist()
-                    meas = (x + e0, th + e1, xd + e2, thd + e3)
+        for k0 in range(0, n + 1, block):
+            k1 = min(k0 + block, n + 1)
+            given = inputs.block(k0, k1)
+            recorder.begin(k0, given)
+            r_block, noise, push = given.r, given.noise, given.push
+            j = 0
+            for k in range(k0, k1):
+                q, v = qpos.tolist(), qvel.tolist()
+                x, th, xd, thd = q[ix] - xr, sgn * (q[ith] - thr), v[vx], sgn * v[vth]
+                if k % nc == 0:
+                    r = r_block.item(j)
+                    if noise is not None:
+                        e0, e1, e2, e3 = noise[j].tolist()
+                        meas = (x + e0, th + e1, xd + e2, thd + e3)
+                    else:
+                        meas = (x, th, xd, thd)
+                    u = law_force(gains, k_r, k_i, *meas, r, xi)
+                    xi_now = xi
+                    xi += tc * (r - meas[i_int])
+                    c = allocate(u)
+                    ctrl[ia] = c
+                    j += 1
+                if push is not None:
+                    xfrc[cart_body, 0] = push["cart"].item(k - k0)
+                    xfrc[pend_body, 0] = push["pendulum"].item(k - k0)
+                if nozzle:
+                    setpoint = act.item(iact) if iact >= 0 else c
+                    angle = q[inoz]
+                if k < n:
+                    step(model, data)
                 else:
-                    meas = (x, th, xd, thd)
-                u = law_force(gains, k_r, k_i, *meas, r, xi)
-                xi_now = xi
-                xi += tc * (r - meas[i_int])
-                c = allocate(u)
-                ctrl[ia] = c
-                j += 1
-            if pushed:
-                xfrc[cart_body, 0] = push_cart.item(k)
-                xfrc[pend_body, 0] = push_pend.item(k)
-            if nozzle:
-                setpoint = act.item(iact) if iact >= 0 else c
-                angle = q[inoz]
-            if k < n:
-                step(model, data)
-            else:
-                forward(model, data)
-            rows.append(
-                (
-                    (x, th, xd, thd, u, qfrc.item(vx), xi_now, setpoint, angle)
-                    if nozzle
-                    else (x, th, xd, thd, u, qfrc.item(vx), xi_now)
-                )
-                + tuple(q)
-            )
-            if k < n:
-                th_next = sgn * (qpos.item(ith) - thr)
-                reset = data.time < (k + 0.5) * h
-                warn = k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any()
-                if reset or warn or not abs(th_next) < fall:
-                    stop, message = stop_reason(
-                        th_next, (k + 1) * h, fall, reset=reset, warnings=_warnings(data) if reset or warn else ""
+                    forward(model, data)
+                rows.append(
+                    (
+                        (x, th, xd, thd, u, qfrc.item(vx), xi_now, setpoint, angle)
+                        if nozzle
+                        else (x, th, xd, thd, u, qfrc.item(vx), xi_now)
                     )
-            flush = stop != "finished" or (k + 1) % block == 0 or k == n
-            if flush or len(rows) >= CHUNK:
-                with interrupts.deferred():  # a signal lands between blocks, never inside one
-                    recorder.add(rows, act.item(iact) if iact >= 0 else 0.0)
-                    rows = []
-                    if flush:
+                    + tuple(q)
+                )
+                if k < n:
+                    th_next = sgn * (qpos.item(ith) - thr)
+                    reset = data.time < (k + 0.5) * h
+                    warn = k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any()
+                    if reset or warn or not abs(th_next) < fall:
+                        stop, message = stop_reason(
+                            th_next, (k + 1) * h, fall, reset=reset, warnings=_warnings(data) if reset or warn else ""
+                        )
+                if stop != "finished" or k == k1 - 1:
+                    with interrupts.deferred():  # a signal lands between blocks, never inside one
+                        recorder.add(rows, act.item(iact) if iact >= 0 else 0.0)
                         recorder.flush()
-                if progress is not None and flush:
-                    progress(min(1.0, (k + 1) / (n + 1)))
-                if stop != "finished":
-                    break
+                        rows = []
+                    if stop != "finished":
+                        break
+            if progress is not None:
+                progress(min(1.0, recorder.rows / (n + 1)))
+            if stop != "finished":
+                break
     except KeyboardInterrupt as exc:  # SIGINT / SIGTERM: keep every row so far, say when
         with interrupts.deferred():
             recorder.add(rows, act.item(iact) if iact >= 0 else 0.0)
             recorder.flush()
         stopped = interrupts.interrupted(exc)
-        stopped.sim_time = max(recorder.start - 1, 0) * h
+        stopped.sim_time = max(recorder.rows - 1, 0) * h
         raise stopped from None
-    return RunResult(names, recorder.result(), stop, message, h, nc, noise[:j] if noisy else None)
+    return RunResult(names, recorder.result(), stop, message, h, nc, recorder.rows)
 
 
 def _warnings(data: mujoco.MjData) -> str:

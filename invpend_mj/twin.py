@@ -5,6 +5,11 @@ The linear plant (python-control) is discretised by zero-order hold over the con
 the run evaluates it (u_j = -K (x_j + n_j) + k_r r_j + k_i xi_j, xi_{j+1} = xi_j + T_c
 (r_j - y_j)), and pushes enter as their mean force over each period through their own input
 columns. The actuator is ideal: no saturation, no rate limit, no nozzle servo.
+
+The twin is one of a run's sinks (``invpend_mj.record.Sink``): it reads the record block by block
+(the control instants, the pushes, MuJoCo's x and theta), draws the run's noise from the same
+seed, steps the linear loop ``BLOCK`` instants per python-control call, and keeps the largest
+linear-vs-MuJoCo differences; so its memory does not grow with the run's duration.
 """
 
 from __future__ import annotations
@@ -15,66 +20,113 @@ import numpy as np
 from .analytic import LinearModel
 from .controllers import StateFeedback
 from .conventions import STATES
-from .simulate import RunConfig, RunResult, law_gains
+from .simulate import RunConfig, law_gains
 
-BLOCK = 100_000
+BLOCK = 10_000
 """Control instants per python-control call (bounds the memory of long runs)."""
 
 
-def twin_response(
-    lin: LinearModel, law: StateFeedback, config: RunConfig, result: RunResult, push_columns: dict[str, np.ndarray]
-) -> dict[str, np.ndarray]:
-    """Return the linear twin's t (s), states (STATES names) and u (N) at the control instants.
+class Twin:
+    """The linear twin of a run, fed the run's record (``write``), finished by :meth:`finish`.
 
     Parameters
     ----------
     lin
         Linear plant in STATES with input u (N along +x on the cart).
+    law, config
+        The run's law and configuration (initial state, noise and its seed).
+    columns, h, nc
+        The record's column names, the physics timestep (s) and the physics steps per control period.
     push_columns
         "cart" / "pendulum" -> the (4,) input column of a horizontal force (N) there.
+    keep
+        Hold the twin's whole response (:meth:`response`); else only the differences.
     """
-    h, nc = result.h, result.control_steps
-    tc = h * nc
-    t = result["t_s"][::nc]
-    n = len(t)
-    K = np.array(law_gains(law))
-    B = lin.B[:, [0]]
-    Bp = np.column_stack([push_columns["cart"], push_columns["pendulum"]])
-    plant = control.c2d(control.ss(lin.A, np.hstack([B, Bp]), np.eye(4), np.zeros((4, 3))), tc, "zoh")
-    Phi, Gu, Gp = plant.A, plant.B[:, [0]], plant.B[:, 1:]
-    c = np.zeros((1, 4))
-    if law.integral_of:
-        c[0, STATES.index(law.integral_of)] = 1.0
-    # z = (x, xi); inputs w = (r, push_cart, push_pendulum, noise x4)
-    A = np.block([[Phi - Gu @ K[None, :], Gu * law.k_i], [-tc * c, np.ones((1, 1))]])
-    Bw = np.block([[Gu * law.k_r, Gp, -Gu @ K[None, :]], [np.full((1, 1), tc), np.zeros((1, 2)), -tc * c]])
-    C = np.block([[np.eye(4), np.zeros((4, 1))], [-K[None, :], np.full((1, 1), law.k_i)]])
-    D = np.zeros((5, 7))
-    D[4, 0], D[4, 3:] = law.k_r, -K
-    sys = control.ss(A, Bw, C, D, dt=tc)
-    force = {target: result[f"disturbance_{target}_N"] for target in ("cart", "pendulum")}
-    z = np.array([config.initial.get(s, 0.0) for s in STATES] + [0.0])
-    outputs = np.empty((5, n))
-    # blocks that share their end points, so memory stays bounded on hour-long runs
-    for i0 in range(0, max(n - 1, 1), BLOCK):
-        i1 = min(i0 + BLOCK, n - 1)
-        idx = np.arange(i0, i1 + 1)
-        w = np.zeros((7, len(idx)))
-        w[0] = config.reference(t[idx])
+
+    def __init__(
+        self,
+        lin: LinearModel,
+        law: StateFeedback,
+        config: RunConfig,
+        columns: tuple[str, ...],
+        h: float,
+        nc: int,
+        push_columns: dict[str, np.ndarray],
+        *,
+        keep: bool = False,
+    ):
+        tc = h * nc
+        K = np.array(law_gains(law))
+        B = lin.B[:, [0]]
+        Bp = np.column_stack([push_columns["cart"], push_columns["pendulum"]])
+        plant = control.c2d(control.ss(lin.A, np.hstack([B, Bp]), np.eye(4), np.zeros((4, 3))), tc, "zoh")
+        Phi, Gu, Gp = plant.A, plant.B[:, [0]], plant.B[:, 1:]
+        c = np.zeros((1, 4))
+        if law.integral_of:
+            c[0, STATES.index(law.integral_of)] = 1.0
+        # z = (x, xi); inputs w = (r, push_cart, push_pendulum, noise x4)
+        A = np.block([[Phi - Gu @ K[None, :], Gu * law.k_i], [-tc * c, np.ones((1, 1))]])
+        Bw = np.block([[Gu * law.k_r, Gp, -Gu @ K[None, :]], [np.full((1, 1), tc), np.zeros((1, 2)), -tc * c]])
+        self.C = np.block([[np.eye(4), np.zeros((4, 1))], [-K[None, :], np.full((1, 1), law.k_i)]])
+        self.D = np.zeros((5, 7))
+        self.D[4, 0], self.D[4, 3:] = law.k_r, -K
+        self.sys = control.ss(A, Bw, self.C, self.D, dt=tc)
+        self.nc, self.reference = nc, config.reference
+        self.draw = config.noise.stream(config.seed) if config.noise is not None else None
+        self.at = {name: columns.index(name) for name in ("t_s", "x_m", "theta_rad")}
+        self.at.update({t: columns.index(f"disturbance_{t}_N") for t in ("cart", "pendulum")})
+        self.z = np.array([config.initial.get(s, 0.0) for s in STATES] + [0.0])
+        self.pending: list[np.ndarray] = []  # (7 + 3) x m: inputs w, then t, MuJoCo's x and theta
+        self.carry: np.ndarray | None = None  # the last instant stepped: the next call starts there
+        self.max_abs_diff = {"theta": 0.0, "x": 0.0}
+        self.kept: list[np.ndarray] | None = [] if keep else None
+
+    def write(self, block: np.ndarray) -> None:
+        """Take a block of the record (whole control periods, but for the run's last block)."""
+        nc, at = self.nc, self.at
+        rows = block[::nc]
+        m = len(rows)
+        w = np.zeros((10, m))
+        w[0] = self.reference(rows[:, at["t_s"]])
         for i, target in enumerate(("cart", "pendulum")):
-            steps = idx[:, None] * nc + np.arange(nc)[None, :]
-            w[1 + i] = np.where(
-                steps < len(force[target]), force[target][np.minimum(steps, len(force[target]) - 1)], 0.0
-            ).mean(axis=1)
-        if result.noise is not None:
-            w[3:] = result.noise[idx].T
-        with np.errstate(over="ignore", invalid="ignore"):  # a sampled loop that diverges is a result
-            resp = control.forced_response(sys, U=w, X0=z) if len(idx) > 1 else None  # T: 0, dt, 2 dt, ...
-        if resp is None:
-            outputs[:, i0] = C @ z + D @ w[:, 0]
-            break
-        outputs[:, idx] = resp.outputs
-        z = resp.states[:, -1]
-    out = {"t": t, "u": outputs[4]}
-    out.update({s: outputs[i] for i, s in enumerate(STATES)})
-    return out
+            force = np.zeros(m * nc)
+            force[: len(block)] = block[:, at[target]]
+            w[1 + i] = force.reshape(m, nc).mean(axis=1)
+        if self.draw is not None:
+            w[3:7] = self.draw(m).T
+        w[7], w[8], w[9] = rows[:, at["t_s"]], rows[:, at["x_m"]], rows[:, at["theta_rad"]]
+        self.pending.append(w)
+        if sum(p.shape[1] for p in self.pending) >= BLOCK:
+            self._step()
+
+    def finish(self) -> None:
+        """Step the instants still pending (call once the run has ended)."""
+        self._step()
+
+    def _step(self) -> None:
+        if not self.pending:
+            return
+        w = np.hstack(([self.carry[:, None]] if self.carry is not None else []) + self.pending)
+        self.pending = []
+        if w.shape[1] == 1:  # the run's only instant
+            out = (self.C @ self.z + self.D @ w[:7, 0])[:, None]
+        else:
+            with np.errstate(over="ignore", invalid="ignore"):  # a sampled loop that diverges is a result
+                resp = control.forced_response(self.sys, U=w[:7], X0=self.z)  # T: 0, dt, 2 dt, ...
+            out, self.z = resp.outputs, resp.states[:, -1]
+        if self.carry is not None:  # its output was counted with the call before
+            out, w = out[:, 1:], w[:, 1:]
+        self.carry = w[:, -1]
+        for i, name in enumerate(("x", "theta")):  # np.maximum: a diverged twin's nan or inf stays
+            self.max_abs_diff[name] = float(np.maximum(self.max_abs_diff[name], np.abs(out[i] - w[8 + i]).max()))
+        if self.kept is not None:
+            self.kept.append(np.vstack([w[7:8], out]))
+
+    def response(self) -> dict[str, np.ndarray]:
+        """Return the twin's t (s), states (STATES names) and u (N) at the control instants (if kept)."""
+        if self.kept is None:
+            raise ValueError("this twin kept only its differences (keep=False)")
+        out = np.hstack(self.kept) if self.kept else np.zeros((6, 0))
+        response = {"t": out[0], "u": out[5]}
+        response.update({s: out[1 + i] for i, s in enumerate(STATES)})
+        return response

@@ -97,17 +97,17 @@ def test_a_read_only_folder_names_the_target_not_a_temporary(tmp_path):
     assert list(ro.iterdir()) == []
 
 
-def test_a_runs_memory_is_what_its_check_estimates(tmp_path):
-    # At h = 2 us, 0.5 s and 1 s are 2.5e5 and 5e5 rows of 15 columns; the memory check counts
-    # (15 + 6) float64 a row (the record and its per-step inputs). The peak grows by that between the
-    # two runs, not by the record plus a Python tuple per row (the old loop's flush block: ~600 B a row).
+def test_a_streamed_runs_memory_does_not_grow_with_its_duration(tmp_path):
+    # At h = 2 us, 0.5 s and 2 s are 2.5e5 and 1e6 rows. A run that held its record would grow by at least
+    # 15 float64 a row (90 MiB between the two; the loop before streaming, ~170 B a row); a streamed
+    # run holds one block of rows, the twin's pending instants and the summary's running figures.
     def peak_rss_bytes(duration: str) -> float:
         proc = subprocess.Popen([sys.executable, "-m", "invpend_mj", "run", CART, "--controller", "lqr", "--quiet",
-                                 "--dt-s", "2e-6", "--duration-s", duration], cwd=tmp_path,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                 "--dt-s", "2e-6", "--duration-s", duration, "--mcap", f"{duration}.mcap"],
+                                cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         _, status, usage = os.wait4(proc.pid, 0)
         proc.returncode = os.waitstatus_to_exitcode(status)
         assert proc.returncode == 0
         return usage.ru_maxrss * 1024.0
-    per_row = (peak_rss_bytes("1") - peak_rss_bytes("0.5")) / 2.5e5
-    assert per_row < 1.25 * (15 + 6) * 8, per_row
+    growth = peak_rss_bytes("2") - peak_rss_bytes("0.5")
+    assert growth < 4 * 2**20, growth / 2**20

@@ -163,13 +163,13 @@ def test_an_impulse_on_the_bob_is_recovered_and_matches_the_linear_twin():
     assert delivered == pytest.approx(0.02, rel=1e-12)
     assert out.result.stop == "finished" and abs(out.result["theta_rad"][-1]) < 1e-3
     peak = np.abs(out.twin["theta"]).max()
-    assert out.summary["linear_max_abs_diff_theta_rad"] < 0.02 * peak  # small push: near-linear
+    assert out.summary.linear_max_abs_diff_theta_rad < 0.02 * peak  # small push: near-linear
 
 
 def test_a_run_that_falls_stops_and_says_when():
     sc = scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft", config=RunConfig(duration=20, initial={"theta": math.radians(30)}))
     out = scenario.execute(sc, with_twin=False)
-    assert out.result.stop == "fell" and out.summary["fell"]
+    assert out.result.stop == "fell" and out.summary.fell
     assert "fell at t = " in out.result.message and out.result["t_s"][-1] < 20
     assert abs(out.result["theta_rad"][-1]) > math.radians(80)
 
@@ -202,10 +202,14 @@ def test_noise_is_seeded_and_has_the_asked_spread():
         return scenario.execute(sc)
     a, b, c = run(1), run(1), run(2)
     assert np.array_equal(a.result.data, b.result.data) and not np.array_equal(a.result.data, c.result.data)
-    std = a.result.noise.std(axis=0)  # 2001 samples: the std is known to ~3 %
-    np.testing.assert_allclose(std, [2e-4, 1e-3, 0, 0], rtol=0.1, atol=1e-12)
+    # the law read the state plus the noise: u_cmd + K x (the true x) = -K n, whose spread the stds give
+    k = simulate.law_gains(a.law)  # STATES order: x, theta, x_dot, theta_dot
+    true = np.column_stack([a.result[c] for c in ("x_m", "theta_rad", "x_dot_mps", "theta_dot_radps")])
+    residual = a.result["u_cmd_N"] + true @ np.array(k)
+    expected = math.hypot(k[0] * 2e-4, k[1] * 1e-3)  # 2001 samples: the std is known to ~3 %
+    assert abs(residual.std() / expected - 1) < 0.1
     # the linear twin reads the same noise, so the two still agree closely
-    assert a.summary["linear_max_abs_diff_theta_rad"] < 1e-3
+    assert a.summary.linear_max_abs_diff_theta_rad < 1e-3
 
 
 def test_a_mujoco_instability_stops_the_run_and_says_so(write_xml):

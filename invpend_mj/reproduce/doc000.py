@@ -112,7 +112,7 @@ def reproduce(ctx) -> None:
     t = paper.result["t_s"]
     linear = control.forced_response(law.closed_loop(lin), T=t, U=np.full(len(t), U_STEP))
     theta_lin = linear.outputs[lin.states.index("theta")]
-    lin_fig = response_figures(t, theta_lin, step=True, unit="rad")
+    lin_fig = response_figures(t, theta_lin, step=True)
     theta_inf = g["theta_ss_rad_per_N"] * U_STEP
     c(
         id="doc000.theta_ss_deg",
@@ -134,7 +134,7 @@ def reproduce(ctx) -> None:
         where="formula after eq (21), section 4",
         printed=repr(PRINTED["t_r"]),
         analytic=lin_fig["settling_time_s"],
-        mujoco=paper.summary["settling_time_s"],
+        mujoco=paper.summary.settling_time_s,
         atol=1e-3,
         excuse="the document's t_r = 7/omega_z is its own approximate formula; the double pole at -2 settles "
         "to 2 % at (1 + 2 t) exp(-2 t) = 0.02",
@@ -145,7 +145,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Figure 4",
         analytic=lin_fig["settling_time_s"],
-        mujoco=paper.summary["settling_time_s"],
+        mujoco=paper.summary.settling_time_s,
     )
     peak_lin = float(np.abs(linear.outputs[-1]).max())
     c(
@@ -155,9 +155,9 @@ def reproduce(ctx) -> None:
         unit="N",
         where="Figure 5",
         analytic=peak_lin,
-        mujoco=paper.summary["max_force_N"],
+        mujoco=paper.summary.max_force_N,
         note=f"limit {limit_plant.force_limit:.6g} N; MuJoCo respects it: "
-        f"{paper.summary['max_force_N'] <= limit_plant.force_limit * (1 + 1e-3)} (within the nozzle "
+        f"{paper.summary.max_force_N <= limit_plant.force_limit * (1 + 1e-3)} (within the nozzle "
         f"joint limit's softness, 1e-3); the linear loop asks exactly U = 50932 N at t = 0",
     )
 

@@ -34,12 +34,12 @@ DURATION = 3.0
 def table_figures(t: np.ndarray, theta: np.ndarray) -> dict:
     """Return Table 1's figures of a unit-step theta response that returns to 0: peak (rad), 2 % settling
     (last |theta| > 0.02 peak), time to peak, and the 10-90 % rise of the leading edge (s)."""
-    f = response_figures(t, theta, step=False, unit="rad")
+    f = response_figures(t, theta, step=False)
     i_peak = int(np.argmax(np.abs(theta)))
     rising = np.abs(theta[: i_peak + 1]) / abs(theta[i_peak])
     rise = float(np.interp(0.9, rising, t[: i_peak + 1]) - np.interp(0.1, rising, t[: i_peak + 1]))
     return {
-        "peak_rad": f["peak_rad"],
+        "peak_rad": f["peak"],
         "settling_s": f["settling_time_s"],
         "time_to_peak_s": f["time_to_peak_s"],
         "rise_10_90_s": rise,
@@ -144,7 +144,7 @@ def reproduce(ctx) -> None:
     tz = zero.result["t_s"]
     z_lin = control.initial_response(law.closed_loop(lin), T=tz, X0=[0.0, 0.2, 0.0, 0.0])
     zl = {s: z_lin.outputs[lin.states.index(s)] for s in ("x", "theta", "x_dot")}
-    settle = lambda th: response_figures(tz, th, step=False, unit="rad")["settling_time_s"]
+    settle = lambda th: response_figures(tz, th, step=False)["settling_time_s"]
     c(
         id="doc001.zero_input.settling_s",
         quantity="zero-input response from theta0 = 0.2 rad: 2 % settling "
@@ -152,7 +152,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Figure 9",
         analytic=settle(zl["theta"]),
-        mujoco=zero.summary["settling_time_s"],
+        mujoco=zero.summary.settling_time_s,
     )
     c(
         id="doc001.zero_input.max_cart_ft",
@@ -183,7 +183,7 @@ def reproduce(ctx) -> None:
             unit="rad",
             where="chapter VII (the built rig)",
             analytic=float(np.abs(pushes[target].twin["theta"]).max()),
-            mujoco=abs(s["peak_rad"]),
+            mujoco=abs(s.peak),
         )
 
     ctx.progress(0.55)
@@ -201,14 +201,14 @@ def _charts() -> tuple[dict, dict]:
             for wn in w:
                 tf = control.tf([1, 0], np.polymul([1, z], [1, 2 * xi * wn, wn * wn]))
                 y = control.step_response(tf, T=t).outputs
-                f = response_figures(t, y, step=False, unit="rad")
-                peak.append(abs(f["peak_rad"]))
+                f = response_figures(t, y, step=False)
+                peak.append(abs(f["peak"]))
                 settle.append(f["settling_time_s"])
             charts[z][xi] = (w, np.array(peak), np.array(settle))
     t = np.linspace(0, 12, 4001)
     tf = control.tf([1, 0], np.polymul([1, SPEC["z"]], [1, 2 * SPEC["xi"] * SPEC["omega_n"], SPEC["omega_n"] ** 2]))
-    f = response_figures(t, control.step_response(tf, T=t).outputs, step=False, unit="rad")
-    return charts, dict(SPEC, peak=abs(f["peak_rad"]), settling=f["settling_time_s"])
+    f = response_figures(t, control.step_response(tf, T=t).outputs, step=False)
+    return charts, dict(SPEC, peak=abs(f["peak"]), settling=f["settling_time_s"])
 
 
 def _figures(ctx, law, lin, t, runs, linear, figs, zero, zl, pushes) -> None:

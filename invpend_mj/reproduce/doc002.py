@@ -120,7 +120,7 @@ def reproduce(ctx) -> None:
     lin2, lin_sc, lin3 = _linear(task2, lin, t), _linear(scaled, lin, t, r=1.0), _linear(task3, lin, t, r=1.0)
     rl = {"pd": pd.law, "pid": pid.law}
     lin_rl = {k: _linear(law, lin, t) for k, law in rl.items()}
-    reg = lambda y: response_figures(t, y, step=False, unit="rad")
+    reg = lambda y: response_figures(t, y, step=False)
     c(
         id="doc002.task2.theta_settling_s",
         quantity="Task 2 (c): 2 % settling time of theta from theta0 = 2 deg (last |theta| > 0.02 x 2 deg)",
@@ -137,14 +137,14 @@ def reproduce(ctx) -> None:
         analytic=float(lin2["x"][np.argmax(np.abs(lin2["x"]))]),
         mujoco=float(t2.result["x_m"][np.argmax(np.abs(t2.result["x_m"]))]),
     )
-    step = lambda y: response_figures(t, y, step=True, unit="m")
+    step = lambda y: response_figures(t, y, step=True)
     c(
         id="doc002.task3.cart_peak_m",
         quantity="Task 3 (c): peak cart position for the 1.0 m set point from theta0 = 2 deg",
         unit="m",
         where="Task 3 (c)",
-        analytic=step(lin3["x"])["peak_m"],
-        mujoco=t3.summary["peak_m"],
+        analytic=step(lin3["x"])["peak"],
+        mujoco=t3.summary.peak,
     )
     c(
         id="doc002.task3.cart_settling_s",
@@ -152,7 +152,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Task 3 (c)",
         analytic=step(lin3["x"])["settling_time_s"],
-        mujoco=t3.summary["settling_time_s"],
+        mujoco=t3.summary.settling_time_s,
     )
     c(
         id="doc002.scaling.cart_settling_s",
@@ -161,7 +161,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="section 2.3.2",
         analytic=step(lin_sc["x"])["settling_time_s"],
-        mujoco=sc.summary["settling_time_s"],
+        mujoco=sc.summary.settling_time_s,
     )
     c(
         id="doc002.task1.pd_theta_settling_s",
@@ -170,7 +170,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Task 1 (c)-(d)",
         analytic=reg(lin_rl["pd"]["theta"])["settling_time_s"],
-        mujoco=pd.summary["settling_time_s"],
+        mujoco=pd.summary.settling_time_s,
     )
     ctx.progress(0.7)
     _figures(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl)
