@@ -12,22 +12,10 @@ import math
 import numpy as np
 
 from invpend_mj.analytic import LinearModel
+from invpend_mj.documents.doc000 import OMEGA_Z
 
 from .checks import DesignError
 from .law import StateFeedback
-
-OMEGA_Z = 2.0
-"""Doc 000 section 4: desired natural frequency, rad/s."""
-PRINTED: dict[str, float] = {
-    "P": -461049,
-    "D": -312133,
-    "t_r": 3.5,
-    "u_max": 50932,
-    "K": -1.2815e-5,
-    "omega0_sq": -1.90836,
-}
-"""Doc 000 section 4 and eq (22), as printed: ``repr`` gives each number's printed digits. (theta(inf) is
-printed as "9 deg 21 min", without its sign: invpend_mj.reproduce.doc000 sets it beside eq (21).)"""
 
 
 def pd_gains(K: float, omega0_sq: float, omega_z: float = OMEGA_Z) -> tuple[float, float]:

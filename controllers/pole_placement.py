@@ -6,18 +6,10 @@ import control
 import numpy as np
 
 from invpend_mj.analytic import LinearModel
+from invpend_mj.documents.doc002 import TASK2_POLES, TASK3_POLES
 
 from .checks import DesignError, check_controllable, check_poles
 from .law import StateFeedback
-
-TASK2_POLES = (-1.25 + 5j, -1.25 - 5j, -4.5396, -2.9748)
-"""Doc 002 Task 2 (b): closed-loop poles of the state feedback."""
-TASK3_POLES = (-1.25 + 5j, -1.25 - 5j, -4.5396, -4.5396, -2.9748)
-"""Doc 002 Task 3 (b): the same with a double pole at -4.5396, for the integral-augmented loop."""
-PRINTED_K = (-584.078, -236.387, -182.829, -84.5261)
-"""Doc 002 Task 2 (b), the printed k1..k4, in the document's order (theta, theta_dot, x, x_dot)."""
-DOC_ORDER = ("theta", "theta_dot", "x", "x_dot")
-"""Doc 002's state order x1..x4 (section 2.3)."""
 
 
 def place(A: np.ndarray, B: np.ndarray, poles, states: tuple[str, ...]) -> np.ndarray:

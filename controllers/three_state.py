@@ -13,14 +13,11 @@ import numpy as np
 
 from invpend_mj import units
 from invpend_mj.analytic import LinearModel
+from invpend_mj.documents.doc001 import SPEC
 
 from .checks import DesignError, check_controllable
 from .law import StateFeedback
 
-SPEC = {"z": 5.0, "omega_n": 10.0, "xi": 0.6}
-"""Doc 001 chapter VII: the chosen closed loop s / ((s + 5)(s^2 + 12 s + 100)), eq (35)."""
-PRINTED_US = {"H1": 214.2935, "H2": 27.7789, "H3": 15.8549, "C": -0.0414}
-"""Doc 001 chapter VII, printed gains in the thesis's units: H1 1/s^2, H2 1/s, H3 1/(ft s), C lbf s^2."""
 STATES = ("theta", "theta_dot", "x_dot")
 """Doc 001's states z1, z2, z3 (eq (27))."""
 

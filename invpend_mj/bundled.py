@@ -15,17 +15,8 @@ from pathlib import Path
 
 import mujoco
 
+from .documents import MODELS
 from .errors import InputError, ModelError
-
-BUNDLED: dict[str, str] = {
-    "cartpole_katupitiya": "doc 002 cart-pendulum, M = 2 kg, m = 0.1 kg point mass, l = 0.5 m, no friction",
-    "cartpole_hamidi1973": "doc 001 rig in SI: 2 lbm cart, 0.25 lbm bob, l = 8 in, 0.013 lbf s/ft friction",
-    "vectored_nozzle_aircraft": (
-        "doc 000 aircraft on a massless carriage: +-20 deg, 60 deg/s nozzle, 400/(s^2+40s+400) servo"
-    ),
-    "vectored_nozzle_aircraft_free": "doc 000 airframe, nozzle and thrust flying free in the x-z plane (Figure 1)",
-}
-"""Bundled model name -> one-line description."""
 
 MIN_TIMESTEP = 1e-9
 """Smallest physics timestep taken, s: a nanosecond resolves any of these plants a million times over."""
@@ -44,11 +35,11 @@ def model_path(model: str) -> Path:
     ModelError
         If ``model`` is neither a bundled name nor an existing file.
     """
-    if model in BUNDLED:
+    if model in MODELS:
         return Path(str(resources.files("invpend_mj.models").joinpath(f"{model}.xml")))
     path = Path(model)
     if not path.is_file():
-        raise ModelError(f"{model}: no such file, and not a bundled model (bundled: {', '.join(BUNDLED)})")
+        raise ModelError(f"{model}: no such file, and not a bundled model (bundled: {', '.join(MODELS)})")
     return path
 
 

@@ -27,8 +27,8 @@ from .progress import end_line  # noqa: E402
 def _cmd_models(args: argparse.Namespace) -> int:
     from . import bundled
 
-    width = max(map(len, bundled.BUNDLED))
-    for name, line in bundled.BUNDLED.items():
+    width = max(map(len, bundled.MODELS))
+    for name, line in bundled.MODELS.items():
         print(f"{name:<{width}}  {line}")
     return 0
 

@@ -16,18 +16,13 @@ import numpy as np
 from . import analytic, bundled, linearize
 from .controllers import DESIGNS, StateFeedback
 from .controllers.checks import DesignError
-from .controllers.pd_aircraft import PRINTED as PD_PRINTED
-from .controllers.pole_placement import DOC_ORDER, PRINTED_K
-from .controllers.three_state import PRINTED_US, from_thesis_units, law_from_gains
 from .controllers.three_state import STATES as THREE_STATES
+from .controllers.three_state import from_thesis_units, law_from_gains
 from .conventions import reorder
+from .documents import PLANTS, doc000, doc001, doc002
 from .errors import InputError
 from .extract import CartPole, find_cartpole
-from .params import DOC000, DOC001, DOC002
 from .plant import nozzle_actuator, plant_from_model
-
-DOCUMENT_PLANTS = {"vectored_nozzle_aircraft": DOC000, "cartpole_hamidi1973": DOC001, "cartpole_katupitiya": DOC002}
-"""Bundled model -> the parameters of the document it reproduces."""
 
 
 def relative_difference(printed, computed):
@@ -44,16 +39,16 @@ def printed_comparison(controller: str, law: StateFeedback, plant: analytic.Line
         g = law.gains
         return {
             "P": {
-                "printed": PD_PRINTED["P"],
+                "printed": doc000.PRINTED["P"],
                 "computed": g["P_N_per_rad"],
                 "unit": "N/rad",
-                "rel_diff": relative_difference(PD_PRINTED["P"], g["P_N_per_rad"]),
+                "rel_diff": relative_difference(doc000.PRINTED["P"], g["P_N_per_rad"]),
             },
             "D": {
-                "printed": PD_PRINTED["D"],
+                "printed": doc000.PRINTED["D"],
                 "computed": g["D_Ns_per_rad"],
                 "unit": "N s/rad",
-                "rel_diff": relative_difference(PD_PRINTED["D"], g["D_Ns_per_rad"]),
+                "rel_diff": relative_difference(doc000.PRINTED["D"], g["D_Ns_per_rad"]),
             },
         }
     if controller == "three-state":
@@ -65,9 +60,9 @@ def printed_comparison(controller: str, law: StateFeedback, plant: analytic.Line
                 "rel_diff": relative_difference(v, mine[k]),
                 "unit": {"H1": "1/s^2", "H2": "1/s", "H3": "1/(ft s)", "C": "lbf s^2"}[k],
             }
-            for k, v in PRINTED_US.items()
+            for k, v in doc001.PRINTED_GAINS.items()
         }
-        H, C = from_thesis_units(PRINTED_US)
+        H, C = from_thesis_units(doc001.PRINTED_GAINS)
         printed_law = law_from_gains(plant, H, C)
         sub = plant.subset(THREE_STATES)
         Kp = np.array([printed_law.K[plant.states.index(s)] for s in THREE_STATES])
@@ -75,18 +70,20 @@ def printed_comparison(controller: str, law: StateFeedback, plant: analytic.Line
         out["printed_closed_loop_poles"] = np.sort_complex(
             np.linalg.eigvals(sub.A - sub.B[:, [0]] @ Kp[None, :])
         ).tolist()
-        out["inconsistent"] = [k for k, v in PRINTED_US.items() if abs(relative_difference(v, mine[k])) > 1e-3]
+        out["inconsistent"] = [
+            k for k, v in doc001.PRINTED_GAINS.items() if abs(relative_difference(v, mine[k])) > 1e-3
+        ]
         return out
     if controller == "pole-placement":
-        mine = reorder(law.K, law.states, DOC_ORDER)
-        printed = np.array(PRINTED_K)
-        A, B = reorder(plant.A, plant.states, DOC_ORDER), reorder(plant.B, plant.states, DOC_ORDER)
+        mine = reorder(law.K, law.states, doc002.ORDER)
+        printed = np.array(doc002.PRINTED_K)
+        A, B = reorder(plant.A, plant.states, doc002.ORDER), reorder(plant.B, plant.states, doc002.ORDER)
         return {
             "K_doc_order": {
                 "printed": printed.tolist(),
                 "computed": mine.tolist(),
                 "rel_diff": relative_difference(printed, mine).tolist(),
-                "order": list(DOC_ORDER),
+                "order": list(doc002.ORDER),
                 "unit": "N per SI state unit",
             },
             "printed_K_poles": np.sort_complex(np.linalg.eigvals(A - B @ printed[None, :])).tolist(),
@@ -174,7 +171,7 @@ def design(
     cart = find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
     key = linearize.equilibrium_key(mj)
     mujoco_lin = linearize.cartpole(mj, cart, key=key)
-    doc = DOCUMENT_PLANTS.get(model)
+    doc = PLANTS.get(model)
     analytic_lin = analytic.state_space(doc) if doc is not None else None
     if plant == "analytic" and analytic_lin is None:
         raise InputError(f"{model}: not a document model, so there is no analytic design model; use --plant mujoco")

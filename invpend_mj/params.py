@@ -1,4 +1,4 @@
-"""Physical parameters of a cart-pendulum, and the three documents' parameter sets.
+"""Physical parameters of a cart-pendulum (the documents' sets: invpend_mj.documents).
 
 Units and signs: invpend_mj.conventions.
 """
@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from . import units
 from .errors import InputError
 
 
@@ -69,32 +68,3 @@ class PlantParams:
             "g_mps2": self.g,
             "c_Nmsprad": self.c,
         }
-
-
-DOC000 = PlantParams(M=0.0, m=15180.0, l=5.4, I=4.2138e5, b=0.0, g=9.81)
-"""Doc 000, section 1: aircraft m, I, l; the cart's mass is negligible (M = 0) and b = 0
-before eq (13); g = 9.81 m/s^2, the value for which m g equals its thrust of 148916 N."""
-
-DOC000_THRUST_N = 148916.0
-"""Doc 000, section 4: engine thrust, N."""
-DOC000_NOZZLE_LIMIT_RAD = math.radians(20.0)
-"""Doc 000, section 1: nozzle deflection limit, +-20 deg."""
-DOC000_NOZZLE_RATE_RADPS = math.radians(60.0)
-"""Doc 000, section 1: nozzle rate limit, 60 deg/s."""
-DOC000_NOZZLE_TF = ([400.0], [1.0, 40.0, 400.0])
-"""Doc 000, section 1: nozzle dynamics 400/(s^2 + 40 s + 400), numerator and denominator."""
-
-DOC001 = PlantParams(
-    M=2 * units.LBM_KG,
-    m=0.25 * units.LBM_KG,
-    l=8 * units.INCH_M,
-    I=0.0,
-    b=0.013 * units.LBF_N / units.FOOT_M,
-    g=units.G0,
-)
-"""Doc 001, chapter VII: m1 = 2 lbm, m2 = 0.25 lbm (point bob), l = 8 in, K = 0.013 lbf s/ft,
-in SI; g is standard gravity g0 = 9.80665 m/s^2 (32.17405 ft/s^2; the thesis's 32.174 changes
-H1 by 4e-7 relative)."""
-
-DOC002 = PlantParams(M=2.0, m=0.1, l=0.5, I=0.0, b=0.0, g=9.81)
-"""Doc 002, Task 1 (a): M = 2 kg, m = 0.1 kg (point mass), l = 0.5 m, g = 9.81, no friction."""

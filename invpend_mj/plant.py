@@ -28,12 +28,10 @@ import mujoco
 import numpy as np
 
 from . import bundled
+from .documents import doc000
 from .errors import InputError, ModelError
 from .extract import find_cartpole
 from .linearize import equilibrium_key
-
-FREE_FLIGHT_JOINTS = {"vectored_nozzle_aircraft_free": ("x", "pitch")}
-"""Bundled free-flying models -> (x joint, theta joint): the airframe's CG x and its pitch."""
 
 
 @dataclass(frozen=True)
@@ -209,9 +207,9 @@ def plant_from_model(
     key_name = equilibrium_key(mj)
     key = None if key_name is None else mj.key(key_name).id
     nozzle = nozzle_actuator(mj)
-    if source in FREE_FLIGHT_JOINTS and slider is None and hinge is None:
-        js, jh = (mj.joint(name).id for name in FREE_FLIGHT_JOINTS[source])
-        labels, theta_sign = FREE_FLIGHT_JOINTS[source], 1.0
+    if source == doc000.FREE_MODEL and slider is None and hinge is None:  # the airframe's CG x and its pitch
+        js, jh = (mj.joint(name).id for name in doc000.FREE_FLIGHT_JOINTS)
+        labels, theta_sign = doc000.FREE_FLIGHT_JOINTS, 1.0
         actuator, per_ctrl, force_range = None, None, None
     else:
         cart = find_cartpole(mj, str(source), slider=slider, hinge=hinge)

@@ -18,14 +18,12 @@ import numpy as np
 
 from . import __version__, analytic, design, linearize, mcaplog, metrics, record, simulate
 from .controllers import StateFeedback
+from .documents import DESIGNED_ON, PLANTS, doc000, plant_of
 from .errors import InputError
 from .extract import find_cartpole
-from .plant import FREE_FLIGHT_JOINTS, Plant, load_plant
+from .plant import Plant, load_plant
 from .simulate import RunConfig, RunResult
 from .twin import Twin
-
-DESIGNED_ON = {"vectored_nozzle_aircraft_free": "vectored_nozzle_aircraft"}
-"""Models whose law is designed on another (the free airframe flies doc 000's pendulum design)."""
 
 
 @dataclass(frozen=True)
@@ -75,7 +73,7 @@ class Outcome:
 def design_law(model: str, controller: str, options: dict) -> StateFeedback:
     """Design ``controller`` for ``model``: on its document's analytic model when it has one."""
     target = DESIGNED_ON.get(model, model)
-    plant = "analytic" if target in design.DOCUMENT_PLANTS else "mujoco"
+    plant = "analytic" if target in PLANTS else "mujoco"
     return design.design(target, controller, plant=plant, **options).law
 
 
@@ -101,7 +99,7 @@ def check_reference(law: StateFeedback, *, setpoint_m: float | None, step: float
 
 def linear_plant(plant: Plant) -> tuple[analytic.LinearModel, dict[str, np.ndarray]] | None:
     """Return the MuJoCo linearisation of a cart-pendulum plant and its push columns (None if free-flying)."""
-    if plant.source in FREE_FLIGHT_JOINTS:
+    if plant.source == doc000.FREE_MODEL:
         return None
     cart = find_cartpole(plant.model, plant.source, slider=plant.slider, hinge=plant.hinge)
     key = linearize.equilibrium_key(plant.model)
@@ -127,7 +125,7 @@ def versions() -> dict[str, str]:
 def run_metadata(scenario: Scenario, plant: Plant, law: StateFeedback) -> dict[str, str]:
     """Return the ``run`` metadata record of a scenario's log."""
     cfg = scenario.config
-    doc = design.DOCUMENT_PLANTS.get(DESIGNED_ON.get(scenario.model, scenario.model))
+    doc = plant_of(scenario.model)
     return mcaplog.string_map(
         model=str(scenario.model),
         controller=law.name,

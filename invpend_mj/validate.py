@@ -14,10 +14,8 @@ import numpy as np
 import scipy.linalg
 
 from . import analytic, bundled, linearize
+from .documents import doc000
 from .extract import find_cartpole
-from .params import DOC000, DOC000_THRUST_N
-
-FREE_FLIGHT = "vectored_nozzle_aircraft_free"
 
 
 class _Fields:
@@ -149,7 +147,7 @@ def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None 
     )
 
 
-def free_flight_report(model: str = FREE_FLIGHT) -> FreeFlightValidation:
+def free_flight_report(model: str = doc000.FREE_MODEL) -> FreeFlightValidation:
     """Linearise the free-flying airframe about hover (thrust = weight) and compare with eq (14).
 
     Input: the nozzle angle phi (rad) with the ideal nozzle; the lateral force is Z = T phi
@@ -169,8 +167,8 @@ def free_flight_report(model: str = FREE_FLIGHT) -> FreeFlightValidation:
         names=names,
         input_name="phi",
     )
-    B_Z = lin.B / DOC000_THRUST_N
-    K_pendulum, w0sq_pendulum = analytic.pendulum_gain_and_frequency(DOC000)
+    B_Z = lin.B / doc000.THRUST_N
+    K_pendulum, w0sq_pendulum = analytic.pendulum_gain_and_frequency(doc000.PARAMS)
     i = names.index("pitch_dot")
     return FreeFlightValidation(
         model=model,
@@ -190,7 +188,7 @@ def report(
     model: str, *, slider: str | None = None, hinge: str | None = None
 ) -> CartPoleValidation | FreeFlightValidation:
     """Return :func:`free_flight_report` for the bundled free-flight model, else :func:`cartpole_report`."""
-    if model == FREE_FLIGHT:
+    if model == doc000.FREE_MODEL:
         return free_flight_report(model)
     return cartpole_report(model, slider=slider, hinge=hinge)
 
@@ -208,7 +206,7 @@ def format_report(r: CartPoleValidation | FreeFlightValidation) -> str:
     lines = [f"model {r.model} ({r.file})"]
     if isinstance(r, FreeFlightValidation):
         lines += [
-            f"states {', '.join(r.states)}; input phi (rad), hover thrust {DOC000_THRUST_N:g} N",
+            f"states {', '.join(r.states)}; input phi (rad), hover thrust {doc000.THRUST_N:g} N",
             "A (MuJoCo, about hover):",
             _fmt_matrix(r.A_mujoco),
             "B per N of lateral force Z = T phi:",

@@ -19,7 +19,7 @@ from conftest import run_cli
 def test_models_lists_every_bundled_model(capsys):
     assert main(["models"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert [line.split()[0] for line in out] == list(bundled.BUNDLED)
+    assert [line.split()[0] for line in out] == list(bundled.MODELS)
 
 
 def test_validate_json_has_the_contract_keys(tmp_path):

@@ -12,7 +12,7 @@ import invpend_mj
 from invpend_mj import bundled
 
 
-@pytest.mark.parametrize("name", list(bundled.BUNDLED))
+@pytest.mark.parametrize("name", list(bundled.MODELS))
 def test_bundled_model_compiles_with_header_names_and_cameras(name):
     path = bundled.model_path(name)
     text = path.read_text()

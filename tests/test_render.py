@@ -16,7 +16,7 @@ import pytest
 
 from invpend_mj import mcaplog, record, scenario, video
 from invpend_mj.frames import FrameRenderer
-from invpend_mj.bundled import BUNDLED
+from invpend_mj.bundled import MODELS
 from invpend_mj.plant import load_plant
 from invpend_mj.signals import Reference
 from invpend_mj.simulate import RunConfig
@@ -57,7 +57,7 @@ def pendulum_pixels(plant, r, theta):
     return np.nonzero(np.isin(seg, pendulum))
 
 
-@pytest.mark.parametrize("model", list(BUNDLED))
+@pytest.mark.parametrize("model", list(MODELS))
 def test_frames_are_not_blank_and_the_pole_leans_where_theta_says(model):
     plant = load_plant(model)
     with FrameRenderer(plant, width=160, height=120, camera="side") as r:

@@ -12,7 +12,10 @@ from scipy.integrate import solve_ivp
 from invpend_mj import analytic, batch, bundled, roa, scenario, simulate, twin
 from invpend_mj.controllers import StateFeedback, pd_aircraft
 from invpend_mj.errors import InputError
-from invpend_mj.params import DOC000, DOC001, DOC002, DOC000_THRUST_N
+from invpend_mj.documents.doc000 import PARAMS as DOC000
+from invpend_mj.documents.doc000 import THRUST_N as DOC000_THRUST_N
+from invpend_mj.documents.doc001 import PARAMS as DOC001
+from invpend_mj.documents.doc002 import PARAMS as DOC002
 from invpend_mj.plant import Plant, load_plant, plant_from_model
 from invpend_mj.signals import Disturbance, Noise, Reference
 from invpend_mj.simulate import RunConfig, law_force, law_gains

@@ -7,7 +7,7 @@ report is built in a temporary folder (beside a new DIR, inside an existing one)
 place when complete. DIR must be new, empty, or hold only an earlier report, which is replaced
 whole; a folder with anything else in it is refused and left untouched.
 
-One module per document (``doc000``, ``doc001``, ``doc002``): each runs its scenarios
+Each document's ``claims`` module (``invpend_mj.documents.doc000.claims``, ...) runs its scenarios
 through a :class:`Context` and adds its claims and figures.
 """
 
@@ -173,9 +173,12 @@ def reproduce(
     ``out`` is a new folder, an empty one, or one holding only an earlier report (replaced
     whole); any other folder is refused before anything runs, and nothing in it is touched.
     """
-    from . import doc000, doc001, doc002, report
+    from importlib import import_module
 
-    modules = {"000": doc000, "001": doc001, "002": doc002}
+    from ..documents import DOCUMENTS
+    from . import report
+
+    modules = {n: import_module(".claims", doc.__name__) for n, doc in DOCUMENTS.items()}
     if only is not None and only not in modules:
         raise InputError(f"--only {only}: expected one of {', '.join(modules)}")
     given = Path(out)

@@ -8,19 +8,17 @@ import control
 import mujoco
 import numpy as np
 
-from .. import analytic, design, roa
-from ..controllers.pd_aircraft import PRINTED
-from ..metrics import response_figures
-from ..params import DOC000, DOC000_NOZZLE_LIMIT_RAD, DOC000_NOZZLE_RATE_RADPS, DOC000_THRUST_N
-from ..plant import load_plant
-from ..plots import plot_roa, time_panels
-from ..scenario import Scenario, design_law
-from ..signals import Reference
-from ..simulate import RunConfig
-from .claims import Claim
+from ... import analytic, design, roa
+from ...metrics import response_figures
+from ...plant import load_plant
+from ...plots import plot_roa, time_panels
+from ...reproduce.claims import Claim
+from ...scenario import Scenario, design_law
+from ...signals import Reference
+from ...simulate import RunConfig
+from . import FREE_MODEL, MODEL, NOZZLE_LIMIT_RAD, NOZZLE_RATE_RADPS, PARAMS, PRINTED, THRUST_N
 
 DOC, SRC = "000", "000_d482e6076fd8546b.txt"
-MODEL = "vectored_nozzle_aircraft"
 U_STEP = float(PRINTED["u_max"])  # section 4: the largest lateral force, N, applied as the step
 DURATION = 10.0
 PLUGIN_STEP_S = 0.1
@@ -37,8 +35,8 @@ def _theta_dot_row(lin: analytic.LinearModel) -> tuple[float, float]:
 
 def reproduce(ctx) -> None:
     """Add doc 000's claims, scenarios and figures to ``ctx``."""
-    lin = analytic.state_space(DOC000)
-    K_a, w0_a = analytic.pendulum_gain_and_frequency(DOC000)
+    lin = analytic.state_space(PARAMS)
+    K_a, w0_a = analytic.pendulum_gain_and_frequency(PARAMS)
     mj = design.design(MODEL, "pd-aircraft", plant="mujoco")
     K_m, w0_m = _theta_dot_row(mj.design_model)
     law = design_law(MODEL, "pd-aircraft", {})
@@ -88,7 +86,7 @@ def reproduce(ctx) -> None:
         unit="N",
         where="section 4",
         printed=repr(PRINTED["u_max"]),
-        analytic=DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD),
+        analytic=THRUST_N * math.sin(NOZZLE_LIMIT_RAD),
         mujoco=limit_plant.force_limit,
         note="mujoco: the model's thrust times the sine of its nozzle ctrlrange",
     )
@@ -103,10 +101,7 @@ def reproduce(ctx) -> None:
     )
     servo = ctx.run(DOC, "000_step_nozzle_servo", Scenario(MODEL, "pd-aircraft", config=step))
     free = ctx.run(
-        DOC,
-        "000_step_free_airframe",
-        Scenario("vectored_nozzle_aircraft_free", "pd-aircraft", nozzle="ideal", config=step),
-        with_twin=False,
+        DOC, "000_step_free_airframe", Scenario(FREE_MODEL, "pd-aircraft", nozzle="ideal", config=step), with_twin=False
     )
     ctx.progress(0.3)
     t = paper.result["t_s"]
@@ -186,10 +181,10 @@ def reproduce(ctx) -> None:
 
     ctx.progress(0.35)
     along = roa.roa_along_theta(cases, law, resolution=math.radians(0.01))
-    mg = DOC000.m * DOC000.g
+    mg = PARAMS.m * PARAMS.g
     bounds = {
-        "no_limits": math.atan(DOC000_THRUST_N / mg),
-        "position_limit": math.atan(DOC000_THRUST_N * math.sin(DOC000_NOZZLE_LIMIT_RAD) / mg),
+        "no_limits": math.atan(THRUST_N / mg),
+        "position_limit": math.atan(THRUST_N * math.sin(NOZZLE_LIMIT_RAD) / mg),
     }
     names = {
         "no_limits": "no limits (ideal nozzle)",
@@ -288,8 +283,8 @@ def _figures(ctx, t, paper, servo, free, theta_lin, force_lin, theta_inf, along,
                     "ylabel": "nozzle rate (deg/s)",
                     "lines": [(t, deg(rate), "dφ/dt", "mujoco")],
                     "hlines": [
-                        (math.degrees(DOC000_NOZZLE_RATE_RADPS), "±60°/s limit"),
-                        (-math.degrees(DOC000_NOZZLE_RATE_RADPS), ""),
+                        (math.degrees(NOZZLE_RATE_RADPS), "±60°/s limit"),
+                        (-math.degrees(NOZZLE_RATE_RADPS), ""),
                     ],
                 },
             ],

@@ -8,24 +8,20 @@ import math
 import control
 import numpy as np
 
-from .. import analytic, design
-from ..controllers.pole_placement import DOC_ORDER, PRINTED_K
-from ..controllers.root_locus import plot_root_locus
-from ..conventions import reorder
-from ..metrics import response_figures
-from ..params import DOC002
-from ..plots import time_panels
-from ..scenario import Scenario, design_law
-from ..signals import Reference
-from ..simulate import RunConfig
-from .claims import Claim
+from ... import analytic, design
+from ...controllers.root_locus import plot_root_locus
+from ...conventions import reorder
+from ...metrics import response_figures
+from ...plots import time_panels
+from ...reproduce.claims import Claim
+from ...scenario import Scenario, design_law
+from ...signals import Reference
+from ...simulate import RunConfig
+from . import MODEL, ORDER, PARAMS, PRINTED_K, TASK2_PRINTED_POLES
 
 DOC, SRC = "002", "002_48d7415e9a048277.txt"
-MODEL = "cartpole_katupitiya"
 THETA0 = math.radians(2.0)  # every task's initial condition
 DURATION = 8.0
-TASK2_PRINTED_POLES = ["-1.25+5j", "-1.25-5j", "-4.5396", "-2.9748"]
-"""Task 2 (b): the poles the printed K is said to place."""
 
 
 def _sorted(values) -> list:
@@ -43,11 +39,11 @@ def _linear(law, lin, t, *, r: float = 0.0):
 
 def reproduce(ctx) -> None:
     """Add doc 002's claims, scenarios and figures to ``ctx``."""
-    lin = analytic.state_space(DOC002)
+    lin = analytic.state_space(PARAMS)
     c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SRC} " + kw.pop("where"), **kw))
     task2 = design_law(MODEL, "pole-placement", {})
     task2_mj = design.design(MODEL, "pole-placement", plant="mujoco").law
-    A, B = reorder(lin.A, lin.states, DOC_ORDER), reorder(lin.B, lin.states, DOC_ORDER)
+    A, B = reorder(lin.A, lin.states, ORDER), reorder(lin.B, lin.states, ORDER)
     given = np.sort_complex(np.linalg.eigvals(A - B @ np.array(PRINTED_K)[None, :]))
     gives = ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" if abs(p.imag) > 1e-9 else f"{p.real:.4g}" for p in given)
     c(
@@ -57,8 +53,8 @@ def reproduce(ctx) -> None:
         unit="N per SI state unit",
         where="Task 2 (b), eq (2.18)",
         printed=[f"{k:g}" for k in PRINTED_K],
-        analytic=reorder(task2.K, task2.states, DOC_ORDER),
-        mujoco=reorder(task2_mj.K, task2_mj.states, DOC_ORDER),
+        analytic=reorder(task2.K, task2.states, ORDER),
+        mujoco=reorder(task2_mj.K, task2_mj.states, ORDER),
         note=f"the printed K places {gives}",
     )
     printed_order = [
@@ -92,8 +88,8 @@ def reproduce(ctx) -> None:
         "u = -K x + k_I xi, eqs (2.28), (2.37), placing -1.25 +- 5j, -4.5396 (double), -2.9748",
         unit="N per SI unit",
         where="Task 3 (b), eqs (2.34)-(2.38)",
-        analytic=list(reorder(task3.K, task3.states, DOC_ORDER)) + [task3.k_i],
-        mujoco=list(reorder(task3_mj.K, task3_mj.states, DOC_ORDER)) + [task3_mj.k_i],
+        analytic=list(reorder(task3.K, task3.states, ORDER)) + [task3.k_i],
+        mujoco=list(reorder(task3_mj.K, task3_mj.states, ORDER)) + [task3_mj.k_i],
     )
 
     ctx.progress(0.05)

@@ -7,23 +7,17 @@ from dataclasses import replace
 import control
 import numpy as np
 
-from .. import analytic, design, units
-from ..controllers.three_state import PRINTED_US, SPEC, from_thesis_units, law_from_gains, three_state
-from ..metrics import response_figures
-from ..params import DOC001
-from ..plots import design_charts, time_panels
-from ..scenario import Scenario, design_law
-from ..signals import Disturbance, Reference
-from ..simulate import RunConfig
-from .claims import Claim
+from ... import analytic, design, units
+from ...controllers.three_state import from_thesis_units, law_from_gains, three_state
+from ...metrics import response_figures
+from ...plots import design_charts, time_panels
+from ...reproduce.claims import Claim
+from ...scenario import Scenario, design_law
+from ...signals import Disturbance, Reference
+from ...simulate import RunConfig
+from . import MODEL, PARAMS, PRINTED_GAINS, PRINTED_TABLE1, SPEC
 
 DOC, SRC = "001", "001_2b71566d0b29e135.txt"
-MODEL = "cartpole_hamidi1973"
-PRINTED_TABLE1 = {
-    "nonlinear": {"peak_rad": "5.39e-3", "settling_s": "8.70e-1", "rise_s": "2.40e-1"},
-    "linear": {"peak_rad": "5.45e-3", "settling_s": "9.70e-1", "rise_s": "2.40e-1"},
-}
-"""Table 1 as printed: unit-step response of theta, nonlinear and linear model."""
 THESIS_SIMULATION = (
     "the thesis's responses come from its own digital simulation (method and step not "
     "given); at |theta| < 6 mrad the nonlinear terms change them by < 1e-4"
@@ -48,17 +42,17 @@ def table_figures(t: np.ndarray, theta: np.ndarray) -> dict:
 
 def reproduce(ctx) -> None:
     """Add doc 001's claims, scenarios and figures to ``ctx``."""
-    lin = analytic.state_space(DOC001)
+    lin = analytic.state_space(PARAMS)
     law = design_law(MODEL, "three-state", {})
     mj = design.design(MODEL, "three-state", plant="mujoco").law
     exact, on_mj = law.gains["thesis_units"], mj.gains["thesis_units"]
     c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SRC} " + kw.pop("where"), **kw))
-    two_k_m1 = 2 * DOC001.b / DOC001.M  # 2K/m1, 1/s in any units
-    thesis_g = three_state(analytic.state_space(replace(DOC001, g=32.174 * units.FOOT_M))).gains["thesis_units"]
+    two_k_m1 = 2 * PARAMS.b / PARAMS.M  # 2K/m1, 1/s in any units
+    thesis_g = three_state(analytic.state_space(replace(PARAMS, g=32.174 * units.FOOT_M))).gains["thesis_units"]
     units_of = {"H1": "1/s^2", "H2": "1/s", "H3": "1/(ft s)", "C": "lbf s^2"}
     for name in ("H1", "H2", "H3", "C"):
         note = (
-            f"relative difference {(PRINTED_US[name] - exact[name]) / abs(exact[name]):+.2e}; "
+            f"relative difference {(PRINTED_GAINS[name] - exact[name]) / abs(exact[name]):+.2e}; "
             f"with the thesis's g = 32.174 ft/s^2 in place of g0: {thesis_g[name]:.6g}"
         )
         if name == "H2":
@@ -72,12 +66,12 @@ def reproduce(ctx) -> None:
             "(s/((s+5)(s^2+12s+100)), C = -m1 l)",
             unit=units_of[name],
             where="eqs (36a)-(36c), chapter VII",
-            printed=repr(PRINTED_US[name]),
+            printed=repr(PRINTED_GAINS[name]),
             analytic=exact[name],
             mujoco=on_mj[name],
             note=note,
         )
-    printed_law = law_from_gains(lin, *from_thesis_units(PRINTED_US))
+    printed_law = law_from_gains(lin, *from_thesis_units(PRINTED_GAINS))
 
     ctx.progress(0.05)
     step = RunConfig(duration=DURATION, reference=Reference(1.0))

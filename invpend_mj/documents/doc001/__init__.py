@@ -1,0 +1,34 @@
+"""Document 001 (001_2b71566d0b29e135.txt), Hamidi-Hashemi (1973): a cart-pendulum stabilised by feedback
+of theta, theta_dot and the cart's velocity, designed by pole placement, simulated and built.
+
+What it says, in SI (units and signs: invpend_mj.conventions); its claims: ``claims``.
+"""
+
+from __future__ import annotations
+
+from ... import units
+from ...params import PlantParams
+
+MODEL = "cartpole_hamidi1973"
+"""The bundled model of its rig (chapter VII)."""
+MODELS = {MODEL: "doc 001 rig in SI: 2 lbm cart, 0.25 lbm bob, l = 8 in, 0.013 lbf s/ft friction"}
+
+PARAMS = PlantParams(
+    M=2 * units.LBM_KG,
+    m=0.25 * units.LBM_KG,
+    l=8 * units.INCH_M,
+    I=0.0,
+    b=0.013 * units.LBF_N / units.FOOT_M,
+    g=units.G0,
+)
+"""Chapter VII: m1 = 2 lbm, m2 = 0.25 lbm (point bob), l = 8 in, K = 0.013 lbf s/ft, in SI; g is
+standard gravity g0 = 9.80665 m/s^2 (32.17405 ft/s^2; the thesis's 32.174 changes H1 by 4e-7 relative)."""
+SPEC = {"z": 5.0, "omega_n": 10.0, "xi": 0.6}
+"""Chapter VII: the chosen closed loop s / ((s + 5)(s^2 + 12 s + 100)), eq (35)."""
+PRINTED_GAINS = {"H1": 214.2935, "H2": 27.7789, "H3": 15.8549, "C": -0.0414}
+"""Chapter VII, printed gains in the thesis's units: H1 1/s^2, H2 1/s, H3 1/(ft s), C lbf s^2."""
+PRINTED_TABLE1 = {
+    "nonlinear": {"peak_rad": "5.39e-3", "settling_s": "8.70e-1", "rise_s": "2.40e-1"},
+    "linear": {"peak_rad": "5.45e-3", "settling_s": "9.70e-1", "rise_s": "2.40e-1"},
+}
+"""Table 1 as printed: unit-step response of theta, nonlinear and linear model."""

@@ -1,0 +1,26 @@
+"""Document 002 (002_48d7415e9a048277.txt), Katupitiya: a cart-pendulum by root locus (PD, PID on theta),
+pole placement, reference scaling and integral action.
+
+What it says, in SI (units and signs: invpend_mj.conventions); its claims: ``claims``.
+"""
+
+from __future__ import annotations
+
+from ...params import PlantParams
+
+MODEL = "cartpole_katupitiya"
+"""The bundled model of its cart-pendulum (section 2.1)."""
+MODELS = {MODEL: "doc 002 cart-pendulum, M = 2 kg, m = 0.1 kg point mass, l = 0.5 m, no friction"}
+
+PARAMS = PlantParams(M=2.0, m=0.1, l=0.5, I=0.0, b=0.0, g=9.81)
+"""Task 1 (a): M = 2 kg, m = 0.1 kg (point mass), l = 0.5 m, g = 9.81, no friction."""
+ORDER = ("theta", "theta_dot", "x", "x_dot")
+"""Its state order x1..x4 (section 2.3)."""
+TASK2_POLES = (-1.25 + 5j, -1.25 - 5j, -4.5396, -2.9748)
+"""Task 2 (b): closed-loop poles of the state feedback."""
+TASK3_POLES = (-1.25 + 5j, -1.25 - 5j, -4.5396, -4.5396, -2.9748)
+"""Task 3 (b): the same with a double pole at -4.5396, for the integral-augmented loop."""
+PRINTED_K = (-584.078, -236.387, -182.829, -84.5261)
+"""Task 2 (b), the printed k1..k4, in its order (theta, theta_dot, x, x_dot)."""
+TASK2_PRINTED_POLES = ["-1.25+5j", "-1.25-5j", "-4.5396", "-2.9748"]
+"""Task 2 (b): the poles the printed K is said to place, as printed."""
