@@ -3,9 +3,9 @@
 Each simulation starts from its own initial state (and may run its own model variant, through
 ``Batch.set_models``); every control period the law is evaluated for all simulations at once
 with the same operations, in the same order, as :func:`invpend_mj.simulate.run`
-(``simulate.law_force``, ``Plant.ctrl``), so a batched run equals the one-by-one runs bit for
+(``steps.law_force``, ``Plant.ctrl``), so a batched run equals the one-by-one runs bit for
 bit. Every ``FALL_CHECK`` s (and every step of the final window) the stop rules of single runs
-(``simulate.stop_reason``) are applied to each simulation: one that falls (|theta| within 1 deg
+(``steps.stop_reason``) are applied to each simulation: one that falls (|theta| within 1 deg
 of the hinge's range), turns non-finite, or that MuJoCo reset as unstable stops stepping and
 says so; MuJoCo's warning counters, which are not among ``mujoco.batch``'s bound fields, are
 read once at the end, and a simulation whose counters rose ends as "warning" too.
@@ -28,7 +28,7 @@ from .conventions import STATES
 from .errors import InputError
 from .plant import Plant, allocate
 from .signals import Reference
-from .simulate import control_steps, law_force, law_gains, physics_steps, stop_reason
+from .steps import control_steps, law_force, law_gains, physics_steps, stop_reason
 
 FALL_CHECK = 0.01
 """How often a batch applies the stop rules, s (a stop is timed to within this)."""
@@ -43,7 +43,7 @@ class BatchResult:
     final : numpy.ndarray
         (nsim x 4) state in STATES at the end (or when it stopped).
     stop : numpy.ndarray
-        (nsim,) str: "finished", "fell", "non-finite" or "warning" (``simulate.stop_reason``).
+        (nsim,) str: "finished", "fell", "non-finite" or "warning" (``steps.stop_reason``).
     stop_time : numpy.ndarray
         (nsim,) time the stop was seen, s, within FALL_CHECK of it (nan if it finished).
     tail_max_abs_theta : numpy.ndarray

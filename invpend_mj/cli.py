@@ -170,7 +170,7 @@ def _render(plant, columns: dict, args: argparse.Namespace) -> None:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from .mcaplog import read_log
+    from .mcapread import read_log
     from .record import from_log
     from .video import plant_of_log
 

@@ -4,7 +4,7 @@ One row per physics step k, at t_k = k h: the state at t_k, the command in force
 [t_k, t_k+1), the force the actuator applied in that step, and for the nozzle its command,
 rate-limited setpoint and angle at t_k. ``invpend_mj.simulate`` fills it (through
 :class:`Recorder`) and streams it, block by block, to its sinks, ``invpend_mj.mcaplog``
-writes and reads it, ``invpend_mj.video`` draws it; ``docs/records.md`` is this table (a test
+writes it and ``invpend_mj.mcapread`` reads it, ``invpend_mj.video`` draws it; ``docs/records.md`` is this table (a test
 keeps the two in step). Units and signs: invpend_mj.conventions.
 """
 
@@ -214,5 +214,5 @@ class Recorder:
 
 
 def from_log(log) -> dict[str, object]:
-    """Return every field of every topic of a read log (``mcaplog.Log``) as one column dict (names are unique)."""
+    """Return every field of every topic of a read log (``mcapread.Log``) as one column dict (names are unique)."""
     return {name: values for fields in log.topics.values() for name, values in fields.items()}

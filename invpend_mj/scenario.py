@@ -16,7 +16,7 @@ import mcap
 import mujoco
 import numpy as np
 
-from . import __version__, analytic, design, linearize, mcaplog, metrics, record, simulate
+from . import __version__, analytic, design, linearize, mcaplog, metrics, record, simulate, steps
 from .controllers import StateFeedback
 from .documents import DESIGNED_ON, PLANTS, doc000, plant_of
 from .errors import InputError
@@ -206,7 +206,7 @@ def execute(
     linear = linear_plant(plant) if with_twin else None
     twin = None
     if linear is not None:
-        nc = simulate.control_steps(config.control_period, h)
+        nc = steps.control_steps(config.control_period, h)
         twin = Twin(linear[0], law, config, names, h, nc, linear[1], keep=keep)
     with metrics.Summary(names, h, reference_unit=law.reference_unit, force_limit=plant.force_limit) as summary:
         sinks: list[record.Sink] = [summary] + ([twin] if twin is not None else [])

@@ -31,9 +31,7 @@ from .conventions import STATES
 from .errors import InputError
 from .plant import Plant, check_initial_angle
 from .signals import Disturbance, Inputs, Noise, Reference
-
-WARNING_CHECK = 10
-"""Physics steps between looks at MuJoCo's warning counters (a reset is seen at once, by its time)."""
+from .steps import WARNING_CHECK, control_steps, law_force, law_gains, physics_steps, stop_reason, warnings
 
 BLOCK_ROWS = 4096
 """Most rows in a block (unless one control period is longer): the loop gathers a block's rows as Python
@@ -123,52 +121,6 @@ class RunResult:
         return self[self.columns[record.REFERENCE_COLUMN]]
 
 
-def control_steps(period: float | None, h: float) -> int:
-    """Return the number of physics steps per control period, or raise InputError."""
-    if period is None:
-        return 1
-    n = period / h
-    if not math.isfinite(n) or n < 0.5 or abs(n - round(n)) > 1e-9 * max(1.0, n):
-        raise InputError(f"--control-period-s {period:g}: expected a whole multiple of the physics timestep {h:g} s")
-    return round(n)
-
-
-def physics_steps(duration: float, h: float) -> int:
-    """Return the number of physics steps of ``h`` s in ``duration`` s, or raise InputError unless
-    that is a finite number of at least one."""
-    if not (math.isfinite(duration) and duration > 0):
-        raise InputError(f"--duration-s {duration}: expected a positive finite time in s")
-    steps = duration / h
-    if not math.isfinite(steps):
-        raise InputError(f"--duration-s {duration:g}: {steps:g} physics steps of {h:g} s; expected a countable number")
-    n = round(steps)
-    if n < 1:
-        raise InputError(f"--duration-s {duration:g}: expected at least one physics step ({h:g} s)")
-    return n
-
-
-def stop_reason(theta: float, t: float, fall: float, *, reset: bool, warnings: str = "") -> tuple[str, str]:
-    """Return (stop, message) for a simulation at time ``t`` (s) with ``theta`` (rad), or ("finished", "").
-
-    The one set of stop rules of single and batched runs, in this order: a non-finite state
-    ("non-finite"), |theta| not below ``fall`` ("fell"), MuJoCo's reset of an unstable
-    simulation (its time went back; "warning"), another MuJoCo warning (``warnings``, its
-    counters as text; "warning").
-    """
-    if not math.isfinite(theta):
-        return "non-finite", f"non-finite state at t = {t:g} s"
-    if not abs(theta) < fall:
-        return "fell", (
-            f"fell at t = {t:g} s: |theta| = {math.degrees(abs(theta)):.2f} deg past the limit "
-            f"{math.degrees(fall):.2f} deg"
-        )
-    if reset:
-        return "warning", f"MuJoCo reset the simulation at t = {t:g} s: {warnings or 'unstable state'}"
-    if warnings:
-        return "warning", f"MuJoCo warning by t = {t:g} s: {warnings}"
-    return "finished", ""
-
-
 def initial_data(plant: Plant, model: mujoco.MjModel, initial: Mapping[str, float]) -> mujoco.MjData:
     """Return MjData at the plant's keyframe with the named initial state set."""
     unknown = set(initial) - set(STATES)
@@ -185,24 +137,6 @@ def initial_data(plant: Plant, model: mujoco.MjModel, initial: Mapping[str, floa
     data.qvel[plant.dof_x] += initial.get("x_dot", 0.0)
     data.qvel[plant.dof_theta] += plant.theta_sign * initial.get("theta_dot", 0.0)
     return data
-
-
-def law_gains(law: StateFeedback) -> tuple[float, ...]:
-    """Return (k_x, k_theta, k_x_dot, k_theta_dot) of u = -K x in STATES order (0 if unread)."""
-    unknown = set(law.states) - set(STATES)
-    if unknown:
-        raise InputError(f"law {law.name} reads states {sorted(unknown)} that a run does not measure")
-    return tuple(float(law.K[law.states.index(s)]) if s in law.states else 0.0 for s in STATES)
-
-
-def law_force(gains, k_r, k_i, x, th, xd, thd, r, xi):
-    """Return u = k_r r + k_i xi - (k_x x + k_th th + k_xd xd + k_thd thd), floats or arrays.
-
-    One expression, summed in one order, so that a batch (arrays) and a single run (floats)
-    compute the same bits.
-    """
-    kx, kth, kxd, kthd = gains
-    return k_r * r + k_i * xi - (((kx * x + kth * th) + kxd * xd) + kthd * thd)
 
 
 def run(
@@ -315,7 +249,7 @@ def run(
                     warn = k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any()
                     if reset or warn or not abs(th_next) < fall:
                         stop, message = stop_reason(
-                            th_next, (k + 1) * h, fall, reset=reset, warnings=_warnings(data) if reset or warn else ""
+                            th_next, (k + 1) * h, fall, reset=reset, warnings=warnings(data) if reset or warn else ""
                         )
                 if stop != "finished" or k == k1 - 1:
                     with interrupts.deferred():  # a signal lands between blocks, never inside one
@@ -336,8 +270,3 @@ def run(
         stopped.sim_time = max(recorder.rows - 1, 0) * h
         raise stopped from None
     return RunResult(names, recorder.result(), stop, message, h, nc, recorder.rows)
-
-
-def _warnings(data: mujoco.MjData) -> str:
-    """Return the MuJoCo warnings raised so far, as text ("" if none)."""
-    return ", ".join(f"{mujoco.mjtWarning(i).name} x{w.number}" for i, w in enumerate(data.warning) if w.number > 0)

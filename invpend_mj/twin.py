@@ -20,7 +20,8 @@ import numpy as np
 from .analytic import LinearModel
 from .controllers import StateFeedback
 from .conventions import STATES
-from .simulate import RunConfig, law_gains
+from .simulate import RunConfig
+from .steps import law_gains
 
 BLOCK = 10_000
 """Control instants per python-control call (bounds the memory of long runs)."""

@@ -20,7 +20,7 @@ from pathlib import Path
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from invpend_mj import mcaplog
+from invpend_mj import mcapread
 from invpend_mj.cli import main
 
 from conftest import tree
@@ -111,7 +111,7 @@ def _check(argv: list[str], outputs: list[Path], folder: Path) -> tuple[int, str
         if path.suffix == ".json":
             json.loads(path.read_text())
         elif path.suffix == ".mcap":
-            assert mcaplog.read_log(path).complete
+            assert mcapread.read_log(path).complete
     return status, err
 
 

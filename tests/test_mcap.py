@@ -16,7 +16,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros1.decoder import DecoderFactory
 
-from invpend_mj import mcaplog, scenario
+from invpend_mj import mcapread, scenario
 from invpend_mj.errors import InputError
 from invpend_mj.simulate import RunConfig
 
@@ -53,7 +53,7 @@ def test_a_run_log_reads_back_with_the_mcap_reader(tmp_path):
         assert set(json.loads(meta["versions"])) >= {"invpend_mj", "mujoco", "control", "numpy"}
         (att,) = list(reader.iter_attachments())
         assert att.name == "vectored_nozzle_aircraft.xml" and b"<mujoco" in att.data
-    log = mcaplog.read_log(path)
+    log = mcapread.read_log(path)
     assert log.complete and np.array_equal(log.topics["/control"]["u_applied_N"], out.result["u_applied_N"])
 
 
@@ -79,9 +79,9 @@ def test_a_killed_run_keeps_every_flushed_second(tmp_path):
         proc.kill()
     assert not path.exists()
     with pytest.raises(InputError, match=rf"{part.name} is what a killed run left"):
-        mcaplog.read_log(path)
-    before = mcaplog.read_log(snapshot)
-    log = mcaplog.read_log(part)
+        mcapread.read_log(path)
+    before = mcapread.read_log(snapshot)
+    log = mcapread.read_log(part)
     assert not log.complete and log.metadata["run"]["controller"] == "pole-placement"
     n = len(log.topics["/state"]["t_s"])
     assert n >= len(before.topics["/state"]["t_s"]) >= 3000 and n < 2_000_000

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from invpend_mj import mcaplog
+from invpend_mj import mcapread
 from invpend_mj.batch import run_batch
 from invpend_mj.cli import main
 from invpend_mj.plant import load_plant
@@ -61,7 +61,7 @@ def test_the_force_limit_is_the_tightest_of_the_models_limits(edit, limit, katup
     assert s["force_limit_N"] == limit
     # MuJoCo's own clipping is the independent reference: the applied force sits at the limit
     # exactly when the run says the actuator saturated
-    applied = mcaplog.read_log(log).topics["/control"]["u_applied_N"]
+    applied = mcapread.read_log(log).topics["/control"]["u_applied_N"]
     assert np.abs(applied).max() <= limit * (1 + 1e-12)
     at_limit = np.count_nonzero(np.abs(applied) >= limit * (1 - 1e-12))
     assert at_limit > 0 and abs(s["saturated_time_s"] - at_limit * 1e-3) <= 2e-3

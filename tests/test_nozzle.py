@@ -7,7 +7,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from invpend_mj import bundled, mcaplog
+from invpend_mj import bundled, mcapread
 from invpend_mj.cli import main
 from invpend_mj.errors import ModelError
 from invpend_mj.documents.doc000 import NOZZLE_LIMIT_RAD as DOC000_NOZZLE_LIMIT_RAD
@@ -125,9 +125,9 @@ def test_run_and_sweep_take_the_plugin_rate_limiter(tmp_path, capsys):
     log = tmp_path / "p.mcap"
     assert main(["run", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--step-N", "50932",
                  "--duration-s", "2", "--rate-limiter", "plugin", "--quiet", "--mcap", str(log)]) == 0
-    meta = mcaplog.read_log(log).metadata["run"]
+    meta = mcapread.read_log(log).metadata["run"]
     assert meta["rate_limiter"] == "plugin"
-    xml = mcaplog.read_log(log).attachments["vectored_nozzle_aircraft.xml"].decode()
+    xml = mcapread.read_log(log).attachments["vectored_nozzle_aircraft.xml"].decode()
     assert 'plugin="mujoco.pid"' in xml  # the log replays the model it ran on
     assert main(["sweep", "roa", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--rate-limiter", "plugin",
                  "--limits", "nozzle_dynamics", "--resolution-deg", "1", "--quiet"]) == 0

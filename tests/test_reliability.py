@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from invpend_mj import mcaplog
+from invpend_mj import mcapread
 from invpend_mj.cli import main
 
 from conftest import run_cli, tree
@@ -129,7 +129,7 @@ def test_concurrent_runs_to_one_log_leave_a_complete_file(tmp_path):
     with open(path, "rb") as f:
         summary = make_reader(f).get_summary()
     assert summary is not None and summary.statistics.channel_message_counts[1] in (150_001, 200_001)
-    log = mcaplog.read_log(path)  # the whole file, complete and self-consistent
+    log = mcapread.read_log(path)  # the whole file, complete and self-consistent
     assert log.complete and len(log.topics["/state"]["t_s"]) == summary.statistics.channel_message_counts[1]
     assert [p.name for p in tmp_path.iterdir()] == ["same.mcap"]
 
@@ -169,7 +169,7 @@ def test_a_signal_during_a_logged_run_keeps_every_flushed_second(sig, status, tm
     part = Path(m.group(2))
     assert part.parent == tmp_path and part.name.startswith("run.mcap") and part.suffix == ".part"
     assert not path.exists() and [p.name for p in tmp_path.iterdir()] == [part.name]
-    log = mcaplog.read_log(part)
+    log = mcapread.read_log(part)
     t = log.topics["/state"]["t_s"]
     # every row up to the interruption, contiguous from t = 0 at h = 1 ms, the last at the time printed
     assert len(t) > 3000 and np.array_equal(t, np.arange(len(t)) * 1e-3)

@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from invpend_mj import mcaplog, record, scenario, video
+from invpend_mj import mcapread, record, scenario, video
 from invpend_mj.frames import FrameRenderer
 from invpend_mj.bundled import MODELS
 from invpend_mj.plant import load_plant
@@ -126,7 +126,7 @@ def test_frames_from_a_log_equal_frames_from_the_run_pixel_for_pixel(tmp_path):
     sc = scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft",
                            config=RunConfig(duration=1.0, reference=Reference(80000.0)))
     out = scenario.execute(sc, mcap_path=tmp_path / "a.mcap", with_twin=False)
-    log = mcaplog.read_log(tmp_path / "a.mcap")
+    log = mcapread.read_log(tmp_path / "a.mcap")
     run_columns = {c: out.result[c] for c in out.result.columns}
     times = video.frame_times(1.0, fps=10, speed=1.0)
     frames = {}
@@ -198,7 +198,7 @@ def test_a_free_flight_video_replays_every_joint(tmp_path):
     out = scenario.execute(sc, mcap_path=tmp_path / "f.mcap", with_twin=False)
     z = out.result["qpos_z"]
     assert abs(z[-1] - z[0]) > 1e-3
-    log = mcaplog.read_log(tmp_path / "f.mcap")
+    log = mcapread.read_log(tmp_path / "f.mcap")
     plant = video.plant_of_log(log)
     with FrameRenderer(plant, width=64, height=48) as r:
         r.set_qpos([log.topics["/qpos"][c][-1] for c in ("qpos_x", "qpos_z", "qpos_pitch", "qpos_nozzle")])

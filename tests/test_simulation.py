@@ -18,7 +18,8 @@ from invpend_mj.documents.doc001 import PARAMS as DOC001
 from invpend_mj.documents.doc002 import PARAMS as DOC002
 from invpend_mj.plant import Plant, load_plant, plant_from_model
 from invpend_mj.signals import Disturbance, Noise, Reference
-from invpend_mj.simulate import RunConfig, law_force, law_gains
+from invpend_mj.simulate import RunConfig
+from invpend_mj.steps import law_force, law_gains
 
 
 def cart_pendulum_ode(p, law, reference, x0, *, duration, period, force_limit):
@@ -206,7 +207,7 @@ def test_noise_is_seeded_and_has_the_asked_spread():
     a, b, c = run(1), run(1), run(2)
     assert np.array_equal(a.result.data, b.result.data) and not np.array_equal(a.result.data, c.result.data)
     # the law read the state plus the noise: u_cmd + K x (the true x) = -K n, whose spread the stds give
-    k = simulate.law_gains(a.law)  # STATES order: x, theta, x_dot, theta_dot
+    k = law_gains(a.law)  # STATES order: x, theta, x_dot, theta_dot
     true = np.column_stack([a.result[c] for c in ("x_m", "theta_rad", "x_dot_mps", "theta_dot_radps")])
     residual = a.result["u_cmd_N"] + true @ np.array(k)
     expected = math.hypot(k[0] * 2e-4, k[1] * 1e-3)  # 2001 samples: the std is known to ~3 %

@@ -10,6 +10,11 @@ import math
 
 from ...params import PlantParams
 
+DOC = "000"
+"""Its number: claim ids start doc000., figures and scenarios 000_."""
+SOURCE = "000_d482e6076fd8546b.txt"
+"""Its text's file name, which every claim's source cites."""
+
 MODEL = "vectored_nozzle_aircraft"
 """The bundled model of its pendulum (eqs (1)-(2)): the aircraft on a massless carriage."""
 FREE_MODEL = "vectored_nozzle_aircraft_free"

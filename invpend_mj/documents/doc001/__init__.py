@@ -9,6 +9,11 @@ from __future__ import annotations
 from ... import units
 from ...params import PlantParams
 
+DOC = "001"
+"""Its number: claim ids start doc001., figures and scenarios 001_."""
+SOURCE = "001_2b71566d0b29e135.txt"
+"""Its text's file name, which every claim's source cites."""
+
 MODEL = "cartpole_hamidi1973"
 """The bundled model of its rig (chapter VII)."""
 MODELS = {MODEL: "doc 001 rig in SI: 2 lbm cart, 0.25 lbm bob, l = 8 in, 0.013 lbf s/ft friction"}

@@ -8,6 +8,11 @@ from __future__ import annotations
 
 from ...params import PlantParams
 
+DOC = "002"
+"""Its number: claim ids start doc002., figures and scenarios 002_."""
+SOURCE = "002_48d7415e9a048277.txt"
+"""Its text's file name, which every claim's source cites."""
+
 MODEL = "cartpole_katupitiya"
 """The bundled model of its cart-pendulum (section 2.1)."""
 MODELS = {MODEL: "doc 002 cart-pendulum, M = 2 kg, m = 0.1 kg point mass, l = 0.5 m, no friction"}

@@ -9,17 +9,14 @@ import control
 import numpy as np
 
 from ... import analytic, design
-from ...controllers.root_locus import plot_root_locus
 from ...conventions import reorder
 from ...metrics import response_figures
-from ...plots import time_panels
 from ...reproduce.claims import Claim
 from ...scenario import Scenario, design_law
 from ...signals import Reference
 from ...simulate import RunConfig
-from . import MODEL, ORDER, PARAMS, PRINTED_K, TASK2_PRINTED_POLES
+from . import DOC, MODEL, ORDER, PARAMS, PRINTED_K, SOURCE, TASK2_PRINTED_POLES, figures
 
-DOC, SRC = "002", "002_48d7415e9a048277.txt"
 THETA0 = math.radians(2.0)  # every task's initial condition
 DURATION = 8.0
 
@@ -40,7 +37,7 @@ def _linear(law, lin, t, *, r: float = 0.0):
 def reproduce(ctx) -> None:
     """Add doc 002's claims, scenarios and figures to ``ctx``."""
     lin = analytic.state_space(PARAMS)
-    c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SRC} " + kw.pop("where"), **kw))
+    c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SOURCE} " + kw.pop("where"), **kw))
     task2 = design_law(MODEL, "pole-placement", {})
     task2_mj = design.design(MODEL, "pole-placement", plant="mujoco").law
     A, B = reorder(lin.A, lin.states, ORDER), reorder(lin.B, lin.states, ORDER)
@@ -169,109 +166,4 @@ def reproduce(ctx) -> None:
         mujoco=pd.summary.settling_time_s,
     )
     ctx.progress(0.7)
-    _figures(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl)
-
-
-def _figures(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl) -> None:
-    deg = np.degrees
-    ctx.figure(
-        DOC,
-        "002_task1_root_locus",
-        "Task 1 (b)-(c): root locus of theta/u with the PD and PID designs' "
-        "chosen poles (a PI cannot stabilise theta: its closed loop s^3 + (Kp - a) s + Ki lacks s^2).",
-        lambda p: plot_root_locus(lin, [rl["pd"], rl["pid"]], p),
-    )
-    ctx.figure(
-        DOC,
-        "002_task1_responses",
-        "Task 1 (d)-(e): theta and cart position from theta0 = 2 deg under the "
-        "root-locus PD and PID (in place of the PI, which cannot stabilise), MuJoCo and linear. Neither "
-        "law feeds back x, so the cart runs away.",
-        lambda p: time_panels(
-            p,
-            "Doc 002 Task 1: PD and PID from θ0 = 2°",
-            [
-                {
-                    "ylabel": "θ (deg)",
-                    "lines": [
-                        (t, deg(pd.result["theta_rad"]), "PD, MuJoCo (nonlinear)", "mujoco"),
-                        (t, deg(lin_rl["pd"]["theta"]), "PD, analytic (linear)", "linear"),
-                        (t, deg(pid.result["theta_rad"]), "PID, MuJoCo", "other"),
-                        (t, deg(lin_rl["pid"]["theta"]), "PID, linear", "other3"),
-                    ],
-                },
-                {
-                    "ylabel": "cart x (m)",
-                    "lines": [
-                        (t, pd.result["x_m"], "PD, MuJoCo", "mujoco"),
-                        (t, lin_rl["pd"]["x"], "PD, linear", "linear"),
-                        (t, pid.result["x_m"], "PID, MuJoCo", "other"),
-                    ],
-                },
-            ],
-        ),
-    )
-    ctx.figure(
-        DOC,
-        "002_task2_vs_task1",
-        "Task 2 (c)-(d): pole placement from theta0 = 2 deg against Task 1's PD: "
-        "the full state feedback brings the cart back too.",
-        lambda p: time_panels(
-            p,
-            "Doc 002 Task 2 vs Task 1, from θ0 = 2°",
-            [
-                {
-                    "ylabel": "θ (deg)",
-                    "lines": [
-                        (t, deg(t2.result["theta_rad"]), "Task 2, MuJoCo (nonlinear)", "mujoco"),
-                        (t, deg(lin2["theta"]), "Task 2, analytic (linear)", "linear"),
-                        (t, deg(pd.result["theta_rad"]), "Task 1 PD, MuJoCo", "other"),
-                    ],
-                },
-                {
-                    "ylabel": "cart x (m)",
-                    "lines": [
-                        (t, t2.result["x_m"], "Task 2, MuJoCo", "mujoco"),
-                        (t, lin2["x"], "Task 2, linear", "linear"),
-                        (t, pd.result["x_m"], "Task 1 PD, MuJoCo", "other"),
-                    ],
-                },
-            ],
-        ),
-    )
-    ctx.figure(
-        DOC,
-        "002_task3_vs_scaling",
-        "Task 3 (c)-(d) and section 2.3.2: the cart to a 1.0 m set point from "
-        "theta0 = 2 deg by integral action (Task 3) and by reference scaling (eq (2.26)), MuJoCo and linear.",
-        lambda p: time_panels(
-            p,
-            "Doc 002: cart to 1.0 m, integral action vs reference scaling",
-            [
-                {
-                    "ylabel": "cart x (m)",
-                    "lines": [
-                        (t, t3.result["x_m"], "Task 3 integral, MuJoCo (nonlinear)", "mujoco"),
-                        (t, lin3["x"], "Task 3 integral, analytic (linear)", "linear"),
-                        (t, sc.result["x_m"], "reference scaling, MuJoCo", "other"),
-                        (t, lin_sc["x"], "reference scaling, linear", "other3"),
-                    ],
-                    "hlines": [(1.0, "set point 1.0 m")],
-                },
-                {
-                    "ylabel": "θ (deg)",
-                    "lines": [
-                        (t, deg(t3.result["theta_rad"]), "Task 3, MuJoCo", "mujoco"),
-                        (t, deg(sc.result["theta_rad"]), "scaling, MuJoCo", "other"),
-                    ],
-                },
-                {
-                    "ylabel": "force u (N)",
-                    "lines": [
-                        (t, t3.result["u_applied_N"], "Task 3, MuJoCo", "mujoco"),
-                        (t, sc.result["u_applied_N"], "scaling, MuJoCo", "other"),
-                    ],
-                },
-            ],
-        ),
-    )
+    figures.draw(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl)
