@@ -1,4 +1,5 @@
-"""The command line's grammar: every ``invpend`` command, its options, their defaults and help (docs/cli.md).
+"""The command line's grammar: every ``invpend`` command, its options, their defaults and help (docs/cli.md),
+and reading the parsed options (the design options given, the output files checked before anything runs).
 
 Each command's parser sets ``command`` (``"run"``, ``"sweep roa"``, ...) for invpend_mj.cli to run.
 """
@@ -10,8 +11,9 @@ import math
 import re
 from typing import NoReturn
 
-from . import __version__
+from . import __version__, options
 from .errors import InputError
+from .files import STDOUT, check_distinct, check_writable
 
 
 def number(text: str) -> float:
@@ -193,3 +195,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(command="sweep roa")
     return parser
+
+
+SWITCHES = ("nozzle", "limits", "rate_limiter")
+"""The aircraft's switches (``bundled.load``), as ``run`` takes them."""
+
+
+def picked(args: argparse.Namespace, names: tuple[str, ...]) -> dict:
+    """Return the parsed options ``names`` as keyword arguments."""
+    return {n: getattr(args, n) for n in names}
+
+
+def given(args: argparse.Namespace) -> dict[str, object]:
+    """Return the design options the user gave (name -> value as given)."""
+    return {n: v for n in options.TAKEN_BY if (v := getattr(args, n, None)) is not None and v is not False}
+
+
+def check_outputs(args: argparse.Namespace, *names: str) -> None:
+    """Check the output options ``names`` before anything runs: writable, not two on one file."""
+    paths = {f"--{n}": getattr(args, n) for n in names if getattr(args, n, None)}
+    check_distinct(paths)
+    for flag, path in paths.items():
+        if not (flag == "--json" and path == STDOUT):
+            check_writable(path, flag=flag)

@@ -11,16 +11,14 @@ import math
 import os
 import sys
 
-import numpy as np
-
 # matplotlib's notes (a cache folder it made elsewhere because HOME is not writable) are not ours to
 # print; python-control imports matplotlib, so this comes before the imports below
 logging.getLogger("matplotlib").setLevel(logging.ERROR)
 
 from . import interrupts, options  # noqa: E402
-from .arguments import build_parser  # noqa: E402
+from .arguments import SWITCHES, build_parser, check_outputs, given, picked  # noqa: E402
 from .errors import InputError  # noqa: E402
-from .files import STDOUT, check_distinct, check_writable, write_json  # noqa: E402
+from .files import STDOUT, write_json  # noqa: E402
 from .progress import end_line  # noqa: E402
 
 
@@ -36,7 +34,7 @@ def _cmd_models(args: argparse.Namespace) -> int:
 def _cmd_validate(args: argparse.Namespace) -> int:
     from . import validate
 
-    _check_outputs(args, "json")
+    check_outputs(args, "json")
     report = validate.report(args.model, slider=args.slider, hinge=args.hinge)
     print(validate.format_report(report), file=_text(args))
     _write_json(args, report.to_json())
@@ -48,42 +46,19 @@ def _text(args: argparse.Namespace):
     return sys.stderr if getattr(args, "json", None) == STDOUT else sys.stdout
 
 
-def _check_outputs(args: argparse.Namespace, *names: str) -> None:
-    """Check the output options ``names`` before anything runs: writable, not two on one file."""
-    paths = {f"--{n}": getattr(args, n) for n in names if getattr(args, n, None)}
-    check_distinct(paths)
-    for flag, path in paths.items():
-        if not (flag == "--json" and path == STDOUT):
-            check_writable(path, flag=flag)
-
-
 def _write_json(args: argparse.Namespace, obj) -> None:
     if args.json:
         where = write_json(args.json, obj)
         print(f"wrote {where}", file=_text(args))
 
 
-SWITCHES = ("nozzle", "limits", "rate_limiter")
-"""The aircraft's switches (``bundled.load``), as ``run`` takes them."""
-
-
-def _picked(args: argparse.Namespace, names: tuple[str, ...]) -> dict:
-    """Return the options ``names`` as keyword arguments."""
-    return {n: getattr(args, n) for n in names}
-
-
-def _given(args: argparse.Namespace) -> dict[str, object]:
-    """Return the design options the user gave (name -> value as given)."""
-    return {n: v for n in options.TAKEN_BY if (v := getattr(args, n, None)) is not None and v is not False}
-
-
 def _cmd_design(args: argparse.Namespace) -> int:
     from . import design
 
-    _check_outputs(args, "json", "png")
+    check_outputs(args, "json", "png")
     if args.png and not args.controller.startswith("root-locus"):
         raise InputError("--png draws the root locus of root-locus-pd / root-locus-pid")
-    with options.naming(_given(args)):
+    with options.naming(given(args)):
         report = design.design(
             args.model,
             args.controller,
@@ -91,7 +66,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
             slider=args.slider,
             hinge=args.hinge,
             theta0=math.radians(args.theta0_deg),
-            **options.design_options(args.controller, _given(args)),
+            **options.design_options(args.controller, given(args)),
         )
     print(design.format_design(report), file=_text(args))
     for warning in design.warnings(report):
@@ -106,43 +81,35 @@ def _cmd_design(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from . import scenario
     from .progress import Progress
-    from .signals import Reference, parse_disturbance, parse_noise
+    from .signals import parse_disturbance, parse_noise
     from .simulate import RunConfig
 
-    _check_outputs(args, "mcap", "json", "mp4")
+    check_outputs(args, "mcap", "json", "mp4")
     if args.mp4:  # every video option checked before the run, so a bad one leaves no log behind
         from .plant import load_plant
         from .video import check_options
 
-        plant = load_plant(args.model, **_picked(args, SWITCHES))
-        check_options(plant, **_picked(args, ("fps", "speed", "width", "height", "camera")))
-    given = _given(args)
-    opts = options.design_options(args.controller, given)
-    if args.setpoint_m is not None and args.controller == "pole-placement":
-        opts["setpoint_state"] = "x"  # a cart set point: eq (2.26)'s reference scaling
-    reference = Reference(next((v for v in (args.setpoint_m, args.step_N) if v is not None), 0.0))
+        plant = load_plant(args.model, **picked(args, SWITCHES))
+        check_options(plant, **picked(args, ("fps", "speed", "width", "height", "camera")))
     config = RunConfig(
         duration=args.duration_s,
         initial={"theta": math.radians(args.theta0_deg), "x": args.x0_m},
-        reference=reference,
         control_period=args.control_period_s,
         disturbances=tuple(parse_disturbance(d) for d in args.disturbance),
         noise=parse_noise(args.noise) if args.noise else None,
         seed=args.seed,
     )
-    with options.naming(given):
-        law = scenario.design_law(args.model, args.controller, opts)
-    note = scenario.check_reference(law, setpoint_m=args.setpoint_m, step=args.step_N)
+    reference = picked(args, ("setpoint_m", "step_N"))
+    sc, note = scenario.for_run(
+        args.model, args.controller, given(args), config, **reference, timestep=args.dt_s, **picked(args, SWITCHES)
+    )
     if note:
         print(f"invpend: note: {note}", file=sys.stderr)
-    sc = scenario.Scenario(
-        args.model, args.controller, opts, **_picked(args, SWITCHES), timestep=args.dt_s, config=config, law=law
-    )
     bar = Progress(f"run {args.model}", quiet=args.quiet)
     outcome = scenario.execute(sc, mcap_path=args.mcap, progress=bar, keep=bool(args.mp4))  # the video reads it
     bar.close()
     text = _text(args)
-    print(f"{law.name} on {args.model}: {outcome.result.message}", file=text)
+    print(f"{outcome.law.name} on {args.model}: {outcome.result.message}", file=text)
     summary = outcome.summary.to_json()
     for key, value in summary.items():
         if key not in ("stop_message",):
@@ -163,22 +130,17 @@ def _render(plant, columns: dict, args: argparse.Namespace) -> None:
     if (width, height) != (args.width, args.height):
         print(f"invpend: note: rendering {width} x {height}: H.264 with yuv420p needs even sizes", file=sys.stderr)
     bar = Progress(f"render {args.mp4}", quiet=args.quiet)
-    video_options = _picked(args, ("fps", "speed", "camera", "quality"))
+    video_options = picked(args, ("fps", "speed", "camera", "quality"))
     write_mp4(plant, columns, args.mp4, width=width, height=height, **video_options, progress=bar)
     bar.close()
     print(f"wrote {args.mp4}", file=_text(args))
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
-    from .mcapread import read_log
-    from .record import from_log
-    from .video import plant_of_log
+    from .mcapread import recorded
 
-    _check_outputs(args, "mp4")
-    log = read_log(args.log)
-    if not log.topics.get("/state", {}).get("t_s", np.empty(0)).size:
-        raise InputError(f"{args.log}: no /state messages to render")
-    _render(plant_of_log(log, args.log), from_log(log), args)
+    check_outputs(args, "mp4")
+    _render(*recorded(args.log), args)
     return 0
 
 
@@ -186,10 +148,10 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     from . import roa, scenario
     from .progress import stages
 
-    _check_outputs(args, "json", "png")
+    check_outputs(args, "json", "png")
     roa.check_sweep(resolution_deg=args.resolution_deg, duration=args.duration_s, map_points=args.map)
-    with options.naming(_given(args)):
-        law = scenario.design_law(args.model, args.controller, options.design_options(args.controller, _given(args)))
+    with options.naming(given(args)):
+        law = scenario.design_law(args.model, args.controller, options.design_options(args.controller, given(args)))
     plants = roa.sweep_plants(args.model, args.limits, args.rate_limiter)
     result = roa.sweep(
         args.model,

@@ -4,8 +4,8 @@ the signal.
 :func:`handled` installs the handlers for the duration of a CLI command (and restores the
 previous ones), so every ``except BaseException`` / ``finally`` on the way out removes its
 temporary files and folders, and a run's log keeps what it had (``simulate.run``, ``McapWriter``).
-:func:`deferred` holds both signals back while a block of output is written, so a file is never
-cut inside a record; a signal that arrives meanwhile is raised when the block ends.
+:func:`deferred` holds both signals back (under :func:`handled`) while a block of output is written,
+so a file is never cut inside a record; a signal that arrives meanwhile is raised when the block ends.
 """
 
 from __future__ import annotations
@@ -32,10 +32,6 @@ class Interrupted(KeyboardInterrupt):
 def interrupted(exc: KeyboardInterrupt) -> Interrupted:
     """Return ``exc`` as an Interrupted (a plain KeyboardInterrupt is SIGINT's)."""
     return exc if isinstance(exc, Interrupted) else Interrupted()
-
-
-def _raise(signum: int, frame) -> None:
-    raise Interrupted(signum)
 
 
 def signal_of(exc: KeyboardInterrupt) -> signal.Signals:
@@ -71,11 +67,34 @@ def handled() -> Iterator[None]:
             signal.signal(s, handler)
 
 
+_holding: list[int] | None = None
+"""While a :func:`deferred` block runs: the signals that arrived in it, in order (None outside one)."""
+
+
+def _raise(signum: int, frame) -> None:
+    if _holding is not None:  # inside a deferred block: raised when it ends
+        _holding.append(signum)
+        return
+    raise Interrupted(signum)
+
+
 @contextlib.contextmanager
 def deferred() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM back inside the block; one that arrived is raised after it."""
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+    """Hold SIGINT and SIGTERM back inside the block (under :func:`handled`); one that arrived is raised
+    (as Interrupted) when the block ends.
+
+    The handler looks at the block's state rather than a signal mask: Python runs a signal's handler
+    some bytecodes after the signal came, so one that came just before the block is held too (a mask
+    would let it raise inside). Blocks nest: the outermost one holds, and raises at its end.
+    """
+    global _holding
+    if _holding is not None or threading.current_thread() is not threading.main_thread():
+        yield  # nested, or a thread that the signals never reach
+        return
+    _holding = []
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        held, _holding = _holding, None
+        if held:
+            raise Interrupted(held[0])

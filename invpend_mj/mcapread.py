@@ -1,5 +1,6 @@
-"""Reading a run's MCAP log (docs/records.md) into arrays: a complete file through its summary, the
-``.part`` a killed run left by streaming its records up to the last whole one."""
+"""Reading a run's MCAP log (docs/records.md) into arrays (a complete file through its summary, the
+``.part`` a killed run left by streaming its records up to the last whole one), and the plant it was
+recorded on (its attached MJCF and ``run`` metadata)."""
 
 from __future__ import annotations
 
@@ -8,10 +9,12 @@ from dataclasses import dataclass
 from glob import escape as glob_escape
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from .errors import InputError
 from .mcaplog import MAGIC
+from .plant import Plant
 
 
 @dataclass
@@ -123,3 +126,29 @@ def _fields(path: Path, channel, schema) -> list[str]:
             f"fields; render reads logs of invpend run --mcap"
         )
     return [f[1] for f in fields]
+
+
+def plant_of_log(log: Log, source: str | Path = "log") -> Plant:
+    """Return the plant a log (read from ``source``, named in messages) was recorded on, from its
+    attached MJCF and its ``run`` metadata."""
+    from .plant import plant_from_model
+
+    run = log.metadata.get("run")
+    xml = next((data for name, data in log.attachments.items() if name.endswith(".xml")), None)
+    if run is None or "model" not in run or xml is None:
+        raise InputError(f"{source}: no 'run' metadata or no attached MJCF; is it a log of invpend run --mcap?")
+    try:
+        model = mujoco.MjModel.from_xml_string(xml.decode(errors="replace"))
+    except Exception as exc:
+        raise InputError(f"{source}: the attached MJCF does not compile: {' '.join(str(exc).split())}") from None
+    return plant_from_model(model, run["model"], xml.decode())
+
+
+def recorded(path: str | Path) -> tuple[Plant, dict[str, np.ndarray]]:
+    """Return the plant a log at ``path`` was recorded on and its record's columns (what ``invpend render`` draws)."""
+    from .record import from_log
+
+    log = read_log(path)
+    if not log.topics.get("/state", {}).get("t_s", np.empty(0)).size:
+        raise InputError(f"{path}: no /state messages to render")
+    return plant_of_log(log, path), from_log(log)

@@ -213,6 +213,6 @@ class Recorder:
         return self.data[: self.start] if self.keep else None
 
 
-def from_log(log) -> dict[str, object]:
+def from_log(log) -> dict[str, np.ndarray]:
     """Return every field of every topic of a read log (``mcapread.Log``) as one column dict (names are unique)."""
     return {name: values for fields in log.topics.values() for name, values in fields.items()}

@@ -8,7 +8,7 @@ MuJoCo plant, optionally write the MCAP log as it runs, run the linear twin, sum
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import control
@@ -16,12 +16,13 @@ import mcap
 import mujoco
 import numpy as np
 
-from . import __version__, analytic, design, linearize, mcaplog, metrics, record, simulate, steps
+from . import __version__, analytic, design, linearize, mcaplog, metrics, options, record, simulate, steps
 from .controllers import StateFeedback
 from .documents import DESIGNED_ON, PLANTS, doc000, plant_of
 from .errors import InputError
 from .extract import find_cartpole
 from .plant import Plant, load_plant
+from .signals import Reference
 from .simulate import RunConfig, RunResult
 from .twin import Twin
 
@@ -95,6 +96,34 @@ def check_reference(law: StateFeedback, *, setpoint_m: float | None, step: float
             f"{law.reference_unit}"
         )
     return None
+
+
+def for_run(
+    model: str,
+    controller: str,
+    given: dict[str, object],
+    config: RunConfig,
+    *,
+    setpoint_m: float | None,
+    step_N: float | None,
+    timestep: float | None,
+    **switches: str,
+) -> tuple[Scenario, str | None]:
+    """Return what ``invpend run`` executes, and a note on what its reference means (or None).
+
+    ``given`` are the design options the user gave (``options.design_options``); a cart set point
+    asks pole-placement for eq (2.26)'s reference scaling; the law is designed here, and the
+    reference (``setpoint_m`` or ``step_N``, into ``config``) checked against the law's unit.
+    """
+    opts = options.design_options(controller, given)
+    if setpoint_m is not None and controller == "pole-placement":
+        opts["setpoint_state"] = "x"
+    with options.naming(given):
+        law = design_law(model, controller, opts)
+    note = check_reference(law, setpoint_m=setpoint_m, step=step_N)
+    value = next((v for v in (setpoint_m, step_N) if v is not None), 0.0)
+    config = replace(config, reference=Reference(value))
+    return Scenario(model, controller, opts, **switches, timestep=timestep, config=config, law=law), note
 
 
 def linear_plant(plant: Plant) -> tuple[analytic.LinearModel, dict[str, np.ndarray]] | None:

@@ -253,9 +253,9 @@ def run(
                         )
                 if stop != "finished" or k == k1 - 1:
                     with interrupts.deferred():  # a signal lands between blocks, never inside one
-                        recorder.add(rows, act.item(iact) if iact >= 0 else 0.0)
+                        block_rows, rows = rows, []
+                        recorder.add(block_rows, act.item(iact) if iact >= 0 else 0.0)
                         recorder.flush()
-                        rows = []
                     if stop != "finished":
                         break
             if progress is not None:

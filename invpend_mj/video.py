@@ -17,7 +17,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, cast
 
-import mujoco
 import numpy as np
 
 from . import record
@@ -270,22 +269,6 @@ class _Encoder:
         code = self._proc.wait()
         if kind is None and (code != 0 or self._error is not None):
             raise self._failure(code)
-
-
-def plant_of_log(log, source: str | Path = "log") -> Plant:
-    """Return the plant a log (read from ``source``, named in messages) was recorded on, from its
-    attached MJCF and its ``run`` metadata."""
-    from .plant import plant_from_model
-
-    run = log.metadata.get("run")
-    xml = next((data for name, data in log.attachments.items() if name.endswith(".xml")), None)
-    if run is None or "model" not in run or xml is None:
-        raise InputError(f"{source}: no 'run' metadata or no attached MJCF; is it a log of invpend run --mcap?")
-    try:
-        model = mujoco.MjModel.from_xml_string(xml.decode(errors="replace"))
-    except Exception as exc:
-        raise InputError(f"{source}: the attached MJCF does not compile: {' '.join(str(exc).split())}") from None
-    return plant_from_model(model, run["model"], xml.decode())
 
 
 def check_options(plant: Plant, *, fps: float, speed: float, width: int, height: int, camera: str) -> None:

@@ -131,7 +131,7 @@ def test_frames_from_a_log_equal_frames_from_the_run_pixel_for_pixel(tmp_path):
     times = video.frame_times(1.0, fps=10, speed=1.0)
     frames = {}
     for name, plant, columns in (("run", out.plant, run_columns),
-                                 ("log", video.plant_of_log(log), record.from_log(log))):
+                                 ("log", mcapread.plant_of_log(log), record.from_log(log))):
         track, _ = video.track_of(columns)
         s = video.sample_track(track, times)
         with FrameRenderer(plant, width=96, height=64) as r:
@@ -199,7 +199,7 @@ def test_a_free_flight_video_replays_every_joint(tmp_path):
     z = out.result["qpos_z"]
     assert abs(z[-1] - z[0]) > 1e-3
     log = mcapread.read_log(tmp_path / "f.mcap")
-    plant = video.plant_of_log(log)
+    plant = mcapread.plant_of_log(log)
     with FrameRenderer(plant, width=64, height=48) as r:
         r.set_qpos([log.topics["/qpos"][c][-1] for c in ("qpos_x", "qpos_z", "qpos_pitch", "qpos_nozzle")])
         body = plant.model.body("airframe").id  # slide joint z: its qpos is the offset from the body's place
