@@ -146,6 +146,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     from . import roa, scenario
+    from .extract import equilibrium_line
     from .progress import stages
 
     check_outputs(args, "json", "png")
@@ -165,6 +166,7 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     )
     end_line()
     text, report = _text(args), result.to_json()
+    print(equilibrium_line(result.equilibrium_offset_deg), file=text)
     for c, v in result.roa_deg.items():
         print(f"{c}: brought back from theta0 up to {v:.3f} deg (theta_dot0 = 0)", file=text)
     if result.map is not None:

@@ -1,8 +1,9 @@
 """Designs on a model, set beside its document's printed gains: what ``invpend design`` reports.
 
-For a bundled document model the design runs on the document's analytic model by default
-(``plant="analytic"``) or on the MJCF's linearisation (``plant="mujoco"``, the only choice
-for a user's MJCF); either way the closed-loop poles are reported on both models.
+The design runs on the analytic model by default (``plant="analytic"``: the document's for a
+bundled document model, for a user's MJCF the one its extracted parameters give, as ``invpend
+validate`` shows it) or on the MJCF's linearisation (``plant="mujoco"``); either way the
+closed-loop poles are reported on both models.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from .controllers.three_state import from_thesis_units, law_from_gains
 from .conventions import reorder
 from .documents import PLANTS, doc000, doc001, doc002
 from .errors import InputError
-from .extract import CartPole, find_cartpole
+from .extract import CartPole, equilibrium_line, find_cartpole
 from .plant import nozzle_actuator, plant_from_model
 
 
@@ -123,14 +124,17 @@ class Design:
     """"analytic" or "mujoco": the model the design ran on."""
     law: StateFeedback
     design_model: analytic.LinearModel
-    poles_analytic: list[complex] | None
-    """Closed-loop poles on the document's analytic model (None for a user's MJCF)."""
+    poles_analytic: list[complex]
+    """Closed-loop poles on the analytic model: the document's, or for a user's MJCF the one its
+    extracted parameters give (``invpend validate``)."""
     poles_mujoco: list[complex]
     printed: dict
     """The document's printed gains beside the computed ones, and what the printed ones give."""
     peak_force_N: float
     theta0_rad: float
     force_limit_N: float | None
+    equilibrium_offset_deg: float
+    """The upright equilibrium's hinge angle less the hinge's qpos0 (``extract.CartPole``)."""
 
     def to_json(self) -> dict:
         """Return the design as ``--json`` writes it: the law flattened to its fields."""
@@ -172,10 +176,8 @@ def design(
     key = linearize.equilibrium_key(mj)
     mujoco_lin = linearize.cartpole(mj, cart, key=key)
     doc = PLANTS.get(model)
-    analytic_lin = analytic.state_space(doc) if doc is not None else None
-    if plant == "analytic" and analytic_lin is None:
-        raise InputError(f"{model}: not a document model, so there is no analytic design model; use --plant mujoco")
-    design_model = analytic_lin if plant == "analytic" and analytic_lin is not None else mujoco_lin
+    analytic_lin = analytic.state_space(doc if doc is not None else cart.params)
+    design_model = analytic_lin if plant == "analytic" else mujoco_lin
     try:
         with np.errstate(all="ignore"):  # an overflow shows as a gain that is not finite, below
             law = DESIGNS[controller](design_model, **options)
@@ -193,12 +195,13 @@ def design(
         plant=plant,
         law=law,
         design_model=design_model,
-        poles_analytic=None if analytic_lin is None else law.closed_loop_poles(analytic_lin).tolist(),
+        poles_analytic=law.closed_loop_poles(analytic_lin).tolist(),
         poles_mujoco=law.closed_loop_poles(mujoco_lin).tolist(),
         printed=printed_comparison(controller, law, design_model) if doc is not None else {},
         peak_force_N=peak_force(law, design_model, theta0=theta0),
         theta0_rad=theta0,
         force_limit_N=force_limit(model, mj, cart),
+        equilibrium_offset_deg=math.degrees(cart.equilibrium_offset),
     )
 
 
@@ -228,8 +231,8 @@ def format_design(report: Design) -> str:
             lines.append(f"  {name} = {float(value):.7g}")
         elif isinstance(value, dict) and name == "thesis_units":
             lines.append("  thesis units: " + ", ".join(f"{k} = {v:.6g}" for k, v in value.items()))
-    if report.poles_analytic is not None:
-        lines.append(f"closed-loop poles, analytic model: {_poles(report.poles_analytic)}")
+    lines.append(equilibrium_line(report.equilibrium_offset_deg))
+    lines.append(f"closed-loop poles, analytic model: {_poles(report.poles_analytic)}")
     lines.append(f"closed-loop poles, MuJoCo linearisation: {_poles(report.poles_mujoco)}")
     for name, entry in report.printed.items():
         if isinstance(entry, dict) and "printed" in entry:

@@ -9,10 +9,15 @@ invpend_mj.conventions.
 What changes the answer is honoured or refused by name (docs/reliability.md; the actuators'
 part is invpend_mj.actuators):
 
-* joint ``ref``: qpos0 is the upright equilibrium, and x = qpos - ref, theta = sign (qpos - ref)
-  (MuJoCo's kinematics use qpos - ref); ``springref`` acts only through a stiffness, which is refused;
+* the upright equilibrium is found, not assumed at qpos0: the hinge angle where gravity's torque on
+  the pendulum vanishes with its centre of mass above the hinge (Newton on MuJoCo's bias force at
+  zero velocity, from the angle the geometry gives), so a pole tilted a little (Gymnasium's) or
+  hanging down (a swing-up task's qpos0) is balanced upright; x = qpos - ref (the slide's qpos0),
+  theta = sign (qpos - the equilibrium's hinge qpos), which is the hinge's ``ref`` when qpos0 is
+  upright (MuJoCo's kinematics use qpos - ref); ``springref`` acts only through a stiffness, which
+  is refused;
 * joint ``stiffness`` and ``frictionloss``: refused (the analytic model has neither); a joint
-  ``range`` of the slide or hinge that does not contain qpos0: refused;
+  ``range`` of the slide or hinge that does not contain the equilibrium: refused;
 * actuators whose force reaches the slide or the hinge: only force actuators (``motor``, or
   ``general`` with a fixed gain, no bias, no dynamics) are modelled; ``position``, ``velocity``,
   ``intvelocity``, ``damper``, biased or filtered ``general``, ``pid`` and ``muscle`` are
@@ -55,7 +60,9 @@ class CartPole:
     theta_sign : float
         +1 or -1: theta = theta_sign * (qpos[hinge] - ref) (hinge axis +y or -y for a +x slide).
     x_ref, theta_ref : float
-        qpos0 of the slide and the hinge (their ``ref``), m and rad: the upright equilibrium.
+        The slide's qpos0 (its ``ref``), m, and the hinge's qpos at the upright equilibrium, rad.
+    equilibrium_offset : float
+        theta_ref less the hinge's qpos0, rad: 0 when qpos0 is upright, pi for a pole that hangs there.
     params : PlantParams
         Extracted parameters; slide armature counts in M, hinge armature in I.
     actuator : str or None
@@ -77,6 +84,7 @@ class CartPole:
     theta_sign: float
     x_ref: float
     theta_ref: float
+    equilibrium_offset: float
     params: PlantParams
     actuator: str | None
     actuator_id: int | None
@@ -125,7 +133,7 @@ def find_cartpole(
     Parameters
     ----------
     model
-        Compiled model; qpos0 must be the upright equilibrium.
+        Compiled model; its pendulum may stand at any angle at qpos0 (the upright equilibrium is found).
     source
         Name or file of the model, used in error messages.
     slider, hinge
@@ -191,20 +199,14 @@ def find_cartpole(
                 f"{source}: {quoted(model, JOINT, j)} {where}: only the slide "
                 f"{s_name} and the hinge {h_name} may move the pendulum"
             )
-    for j in (js, jh):
-        _check_joint(model, j, source)
-    if np.any(model.body_gravcomp[below] != 0):
-        raise ModelError(f"{source}: gravcomp is set on a body of the cart-pendulum; remove it")
-
     r_perp, length = _arm(model, data, jh)
     if length <= _TOL:
         raise ModelError(f"{source}: hinge {h_name} carries no pendulum: its centre of mass is on the axis")
-    if np.linalg.norm(r_perp / length - up) > 1e-6:
-        angle = np.degrees(np.arccos(np.clip(r_perp @ up / length, -1, 1)))
-        raise ModelError(
-            f"{source}: the pendulum on {h_name} is {angle:.3f} deg from upright at "
-            f"qpos0; qpos0 must be the upright equilibrium (set the body's pose or ref)"
-        )
+    theta_eq = _upright(model, jh, r_perp / length, up, a_h, source)
+    for j, q in ((js, float(model.qpos0[model.jnt_qposadr[js]])), (jh, theta_eq)):
+        _check_joint(model, j, q, source)
+    if np.any(model.body_gravcomp[below] != 0):
+        raise ModelError(f"{source}: gravcomp is set on a body of the cart-pendulum; remove it")
 
     m = float(model.body_subtreemass[pole_body])
     com = data.subtree_com[pole_body]
@@ -236,7 +238,8 @@ def find_cartpole(
         int(jh),
         theta_sign,
         float(model.qpos0[model.jnt_qposadr[js]]),
-        float(model.qpos0[model.jnt_qposadr[jh]]),
+        theta_eq,
+        theta_eq - float(model.qpos0[model.jnt_qposadr[jh]]),
         params,
         None if actuator is None else label(model, ACTUATOR, actuator),
         actuator,
@@ -245,8 +248,14 @@ def find_cartpole(
     )
 
 
-def _check_joint(model: mujoco.MjModel, j: int, source: str) -> None:
-    """Refuse what the analytic model of a joint does not have: a spring, dry friction, a range off qpos0."""
+def equilibrium_line(offset_deg: float) -> str:
+    """Return the line that says where the upright equilibrium is (validate, design, run and sweep print it)."""
+    return f"upright equilibrium: hinge at {offset_deg:+.6g} deg from qpos0 (equilibrium_offset_deg)"
+
+
+def _check_joint(model: mujoco.MjModel, j: int, q0: float, source: str) -> None:
+    """Refuse what the analytic model of a joint does not have: a spring, dry friction, a range off its
+    equilibrium ``q0`` (the slide's qpos0, the hinge's upright angle)."""
     name, dof = quoted(model, JOINT, j), model.jnt_dofadr[j]
     if model.jnt_stiffness[j] != 0:
         raise ModelError(
@@ -257,7 +266,6 @@ def _check_joint(model: mujoco.MjModel, j: int, source: str) -> None:
         raise ModelError(
             f"{source}: {name} has frictionloss {model.dof_frictionloss[dof]:g}; only viscous damping is modelled"
         )
-    q0 = model.qpos0[model.jnt_qposadr[j]]
     if not abs(q0) <= MAX_REF:
         raise ModelError(
             f"{source}: {name} has ref (qpos0) {q0:g}; expected |ref| <= {MAX_REF:g}: further out, "
@@ -266,9 +274,42 @@ def _check_joint(model: mujoco.MjModel, j: int, source: str) -> None:
     lo, hi = model.jnt_range[j]
     if model.jnt_limited[j] and not lo < q0 < hi:
         raise ModelError(
-            f"{source}: {name} range [{lo:g}, {hi:g}] does not hold its qpos0 (ref) {q0:g}: "
-            f"the upright equilibrium must lie inside the joint's range"
+            f"{source}: {name} range [{lo:g}, {hi:g}] does not hold its upright equilibrium at qpos {q0:.6g}: "
+            f"the equilibrium must lie inside the joint's range"
         )
+
+
+def _upright(model: mujoco.MjModel, jh: int, arm: np.ndarray, up: np.ndarray, axis, source: str) -> float:
+    """Return the hinge's qpos at the upright equilibrium: qpos0's if the pendulum stands there, else the
+    root of gravity's torque on the hinge (MuJoCo's bias force at zero velocity) that Newton's method
+    reaches from the angle turning the hinge-to-centre-of-mass direction ``arm`` onto ``up``."""
+    adr, dof = model.jnt_qposadr[jh], model.jnt_dofadr[jh]
+    guess = float(np.arctan2(axis @ np.cross(arm, up), arm @ up))
+    if abs(guess) <= 1e-12:  # upright at qpos0, to rounding: keep qpos0's number exactly
+        return float(model.qpos0[adr])
+    data = mujoco.MjData(model)
+
+    def torque(q: float) -> float:
+        data.qpos[:] = model.qpos0
+        data.qpos[adr] = q
+        data.qvel[:] = 0
+        mujoco.mj_forward(model, data)
+        return float(data.qfrc_bias[dof])
+
+    q = float(model.qpos0[adr]) + guess
+    for _ in range(20):
+        slope = (torque(q + 1e-6) - torque(q - 1e-6)) / 2e-6
+        step = torque(q) / slope if slope else 0.0
+        q -= step
+        if abs(step) < 1e-15:
+            break
+    data.qpos[adr] = q
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    r = _arm(model, data, jh)[0]
+    if not r @ up > 0.999 * np.linalg.norm(r):
+        raise ModelError(f"{source}: no upright equilibrium of hinge {quoted(model, JOINT, jh)} found")
+    return q
 
 
 def _arm(model: mujoco.MjModel, data: mujoco.MjData, hinge: int) -> tuple[np.ndarray, float]:

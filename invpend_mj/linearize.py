@@ -1,5 +1,8 @@
 """Linearise a MuJoCo model at its upright equilibrium: continuous (A, B) and discrete (Ad, Bd).
 
+The equilibrium is the keyframe "hover" (the aircraft) or qpos0, with the pendulum's hinge at the
+upright angle ``extract.find_cartpole`` found (``CartPole.theta_ref``).
+
 Continuous time: centred finite differences of MuJoCo's forward dynamics (``mj_forward``'s
 qacc). The step is 1e-6 in every position (m or rad) and velocity (m/s or rad/s): the
 dynamics are smooth trigonometric functions of O(1) size, so the centred difference's
@@ -7,8 +10,9 @@ truncation error (h^2/6 |f'''| ~ 1e-13) and its rounding error (1e-16 |f| / h ~ 
 both far below the 1e-6 agreement asked of it. qacc is affine in an applied force, so the
 force column (a unit generalised force on the slide joint, 1 N) is exact up to rounding.
 
-Discrete time: ``mujoco.mjd_transitionFD`` for a given timestep under the model's integrator
-(MuJoCo refuses RK4 there), with its states mapped to the same names.
+Discrete time: ``mujoco.mjd_transitionFD`` for a given timestep under the model's integrator; for
+RK4, which it refuses, centred differences of one ``mj_step`` computed here (the same state and
+step); states mapped to the same names.
 Units, signs and state order: invpend_mj.conventions.
 """
 
@@ -36,10 +40,13 @@ def equilibrium_key(model: mujoco.MjModel) -> str | None:
     return "hover" if any(model.key(i).name == "hover" for i in range(model.nkey)) else None
 
 
-def _equilibrium(model: mujoco.MjModel, key: str | None) -> mujoco.MjData:
+def _equilibrium(model: mujoco.MjModel, key: str | None, cart: CartPole | None = None) -> mujoco.MjData:
+    """Return data at keyframe ``key`` (else qpos0), the cart-pendulum's pendulum upright (its ``theta_ref``)."""
     data = mujoco.MjData(model)
     if key is not None:
         mujoco.mj_resetDataKeyframe(model, data, model.key(key).id)
+    if cart is not None:
+        data.qpos[model.jnt_qposadr[cart.hinge_id]] = cart.theta_ref
     return data
 
 
@@ -61,6 +68,7 @@ def continuous(
     input_joint: int,
     input_kind: str = "force",
     key: str | None = None,
+    cart: CartPole | None = None,
     names: tuple[str, ...] = STATES,
     input_name: str = INPUT,
 ) -> LinearModel:
@@ -80,6 +88,8 @@ def continuous(
         (the aircraft's nozzle angle phi, rad, taken as following its setpoint exactly).
     key
         Keyframe to linearise at (its qpos, qvel, act and ctrl); None for qpos0 and zero ctrl.
+    cart
+        The cart-pendulum whose pendulum stands upright there (its hinge at ``theta_ref``), if any.
     names, input_name
         Names of the 2n states and of the input.
 
@@ -88,7 +98,7 @@ def continuous(
     LinearModel
         (2n x 2n) A and (2n x 1) B in the named states.
     """
-    data = _equilibrium(model, key)
+    data = _equilibrium(model, key, cart)
     dofs = _dofs(model, joints)
     n = len(dofs)
     qpos0, qvel0 = data.qpos.copy(), data.qvel.copy()
@@ -130,7 +140,7 @@ def continuous(
 def cartpole(model: mujoco.MjModel, cart: CartPole, *, key: str | None = None) -> LinearModel:
     """Return the MuJoCo linearisation of a cart-pendulum in the canonical states, input u in N."""
     return continuous(
-        model, [cart.slider_id, cart.hinge_id], [1.0, cart.theta_sign], input_joint=cart.slider_id, key=key
+        model, [cart.slider_id, cart.hinge_id], [1.0, cart.theta_sign], input_joint=cart.slider_id, key=key, cart=cart
     )
 
 
@@ -140,7 +150,7 @@ def push_column(model: mujoco.MjModel, cart: CartPole, body: int, *, key: str | 
     qacc = M^-1 J^T e_x about the equilibrium, J the Jacobian of the body's centre of mass;
     for the cart body this is the column B of u.
     """
-    data = _equilibrium(model, key)
+    data = _equilibrium(model, key, cart)
     mujoco.mj_forward(model, data)
     jacp = np.zeros((3, model.nv))
     mujoco.mj_jac(model, data, jacp, None, data.xipos[body], body)
@@ -149,6 +159,44 @@ def push_column(model: mujoco.MjModel, cart: CartPole, body: int, *, key: str | 
     )
     dofs = _dofs(model, [cart.slider_id, cart.hinge_id])
     return np.concatenate([[0.0, 0.0], qacc[dofs] * np.array([1.0, cart.theta_sign]) / (2 * FORCE_STEP)])
+
+
+def _step_differences(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+    """Return (Ad, Bd) of one ``mj_step`` from ``data``'s state by centred differences, in
+    ``mjd_transitionFD``'s state (dq for every DOF, dqvel, act) and per unit of each ctrl.
+
+    Each perturbed step starts from a fresh MjData at ``data``'s qpos, qvel, act, ctrl and time
+    (the same warm start every time); a position step is taken on the joints' manifold
+    (``mj_integratePos``) and the next positions compared on it (``mj_differentiatePos``).
+    """
+    nv, na, nu = model.nv, model.na, model.nu
+    base = mujoco.MjData(model)
+
+    def step(dx: np.ndarray, du: np.ndarray) -> np.ndarray:
+        d = mujoco.MjData(model)
+        d.qpos[:] = data.qpos
+        mujoco.mj_integratePos(model, d.qpos, dx[:nv], 1.0)
+        d.qvel[:], d.act[:] = data.qvel + dx[nv : 2 * nv], data.act + dx[2 * nv :]
+        d.ctrl[:], d.time = data.ctrl + du, data.time
+        mujoco.mj_step(model, d)
+        dq = np.zeros(nv)
+        mujoco.mj_differentiatePos(model, dq, 1.0, base.qpos, d.qpos)
+        return np.concatenate([dq, d.qvel, d.act])
+
+    nx = 2 * nv + na
+    base.qpos[:] = data.qpos
+    base.qvel[:], base.act[:], base.ctrl[:], base.time = data.qvel, data.act, data.ctrl, data.time
+    mujoco.mj_step(model, base)  # the unperturbed next state: positions are differenced against it
+    Ad, Bd = np.zeros((nx, nx)), np.zeros((nx, nu))
+    for i in range(nx):
+        e = np.zeros(nx)
+        e[i] = STEP
+        Ad[:, i] = (step(e, np.zeros(nu)) - step(-e, np.zeros(nu))) / (2 * STEP)
+    for i in range(nu):
+        e = np.zeros(nu)
+        e[i] = STEP
+        Bd[:, i] = (step(np.zeros(nx), e) - step(np.zeros(nx), -e)) / (2 * STEP)
+    return Ad, Bd
 
 
 @dataclass(frozen=True)
@@ -181,19 +229,23 @@ class DiscreteModel:
 
 
 def discrete(model: mujoco.MjModel, cart: CartPole, dt: float, *, key: str | None = None) -> DiscreteModel:
-    """Return ``mjd_transitionFD`` at the equilibrium for timestep ``dt`` (s), states named.
+    """Return the one-step transition at the equilibrium for timestep ``dt`` (s), states named
+    (``mjd_transitionFD``; for RK4, centred differences of ``mj_step``).
 
     MuJoCo's state is (dq for every DOF, dqvel for every DOF, act); the slide and hinge DOFs
     are renamed x, theta, x_dot, theta_dot with theta's sign applied.
     """
     model = copy.deepcopy(model)
     model.opt.timestep = dt
-    data = _equilibrium(model, key)
+    data = _equilibrium(model, key, cart)
     mujoco.mj_forward(model, data)
     nx = 2 * model.nv + model.na
     Ad = np.zeros((nx, nx))
     Bd = np.zeros((nx, model.nu))
-    mujoco.mjd_transitionFD(model, data, STEP, True, Ad, Bd, None, None)
+    if model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:  # which mjd_transitionFD refuses
+        Ad, Bd = _step_differences(model, data)
+    else:
+        mujoco.mjd_transitionFD(model, data, STEP, True, Ad, Bd, None, None)
     names, signs = [], np.ones(nx)
     dof_joint = {int(model.jnt_dofadr[j]): j for j in range(model.njnt)}
     rename = {cart.slider_id: "x", cart.hinge_id: "theta"}

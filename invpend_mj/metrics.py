@@ -14,7 +14,8 @@ Definitions (JSON keys carry their units; ``<u>`` is rad for theta, m for x):
   ``steady_state_<u>`` the last sample; no rise time.
 * ``max_force_N`` = max |applied force|, ``force_limit_N``, ``max_force_ratio``,
   ``saturated_time_s`` / ``rate_limited_time_s`` (time with the flag set),
-  ``fell``, ``stop``, ``stop_message``, ``duration_s`` (simulated time reached).
+  ``fell``, ``stop``, ``stop_message``, ``duration_s`` (simulated time reached),
+  ``equilibrium_offset_deg`` (the upright equilibrium's hinge angle less qpos0's, ``extract.CartPole``).
 
 :class:`Summary` is a run's sink (``invpend_mj.record.Sink``): it keeps running figures and
 spools the output's samples (8 bytes each) to an unnamed temporary file, which the figures that
@@ -56,6 +57,7 @@ class RunSummary:
     stop: str
     stop_message: str
     duration_s: float
+    equilibrium_offset_deg: float
     overshoot_pct: float | None = None
     rise_time_s: float | None = None
     linear_max_abs_diff_theta_rad: float | None = None
@@ -78,6 +80,7 @@ class RunSummary:
         for name in ("max_force_N", "force_limit_N", "max_force_ratio", "saturated_time_s", "rate_limited_time_s"):
             out[name] = getattr(self, name)
         out.update(fell=self.fell, stop=self.stop, stop_message=self.stop_message, duration_s=self.duration_s)
+        out["equilibrium_offset_deg"] = self.equilibrium_offset_deg
         for name in ("linear_max_abs_diff_theta_rad", "linear_max_abs_diff_x_m"):
             if getattr(self, name) is not None:
                 out[name] = getattr(self, name)
@@ -169,8 +172,10 @@ class Summary:
     """A run's summary, built from its record as the run streams it (``write``), finished by :meth:`finish`;
     a context manager that closes its spools."""
 
-    def __init__(self, columns: tuple[str, ...], h: float, *, reference_unit: str, force_limit: float):
-        self.h, self.force_limit, self.reference_unit = h, force_limit, reference_unit
+    def __init__(
+        self, columns: tuple[str, ...], h: float, *, reference_unit: str, force_limit: float, offset_deg: float = 0.0
+    ):
+        self.h, self.force_limit, self.reference_unit, self.offset_deg = h, force_limit, reference_unit, offset_deg
         self.at = {name: columns.index(name) for name in ("t_s", "u_applied_N", "saturated", "rate_limited")}
         self.at["r"] = record.REFERENCE_COLUMN
         time = lambda i: float(i * h)  # the record's t_s, k h
@@ -216,6 +221,7 @@ class Summary:
             stop=result.stop,
             stop_message=result.message,
             duration_s=self.t_last,
+            equilibrium_offset_deg=self.offset_deg,
             linear_max_abs_diff_theta_rad=twin_diff["theta"] if twin_diff else None,
             linear_max_abs_diff_x_m=twin_diff["x"] if twin_diff else None,
         )

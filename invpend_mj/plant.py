@@ -49,7 +49,8 @@ class Plant:
     theta_sign : float
         theta = theta_sign * (qpos[hinge] - theta_ref).
     x_ref, theta_ref : float
-        qpos0 of the two joints (their MJCF ``ref``): x = qpos[slider] - x_ref, m.
+        The slide's qpos0 (its MJCF ``ref``): x = qpos[slider] - x_ref, m; the hinge's qpos at the
+        upright equilibrium (``extract.CartPole.theta_ref``; qpos0 for the free airframe), rad.
     qpos_x, qpos_theta, dof_x, dof_theta : int
         qpos and dof addresses of the two joints.
     cart_body, pendulum_body : int
@@ -149,11 +150,18 @@ class Plant:
         return lambda u: nozzle_setpoint(u, thrust, limit, scratch)
 
     def reset(self, data: mujoco.MjData) -> None:
-        """Reset ``data`` to the equilibrium every run starts from (the keyframe, else qpos0)."""
+        """Reset ``data`` to the equilibrium every run starts from (the keyframe, else qpos0), the
+        pendulum upright (``theta_ref``)."""
         if self.key is None:
             mujoco.mj_resetData(self.model, data)
         else:
             mujoco.mj_resetDataKeyframe(self.model, data, self.key)
+        data.qpos[self.qpos_theta] = self.theta_ref
+
+    @property
+    def equilibrium_offset_deg(self) -> float:
+        """The upright equilibrium's hinge angle less the hinge's qpos0, deg (0 when qpos0 is upright)."""
+        return math.degrees(self.theta_ref - float(self.model.qpos0[self.qpos_theta]))
 
 
 def nozzle_setpoint(Z, thrust, limit, scratch: np.ndarray | None = None):
@@ -210,12 +218,14 @@ def plant_from_model(
     if source == doc000.FREE_MODEL and slider is None and hinge is None:  # the airframe's CG x and its pitch
         js, jh = (mj.joint(name).id for name in doc000.FREE_FLIGHT_JOINTS)
         labels, theta_sign = doc000.FREE_FLIGHT_JOINTS, 1.0
-        actuator, per_ctrl, force_range = None, None, None
+        actuator, per_ctrl, force_range, cart = None, None, None, None
     else:
         cart = find_cartpole(mj, str(source), slider=slider, hinge=hinge)
         js, jh, labels, theta_sign = cart.slider_id, cart.hinge_id, (cart.slider, cart.hinge), cart.theta_sign
         actuator, per_ctrl, force_range = cart.actuator_id, cart.force_per_ctrl, cart.force_range
     x_ref, theta_ref = (float(mj.qpos0[mj.jnt_qposadr[j]]) for j in (js, jh))
+    if cart is not None:
+        x_ref, theta_ref = cart.x_ref, cart.theta_ref
     lo, hi = mj.jnt_range[jh]
     theta_limit = float(min(theta_ref - lo, hi - theta_ref)) if mj.jnt_limited[jh] else math.pi
     common = dict(

@@ -151,6 +151,7 @@ class Sweep:
     roa_deg: dict[str, float]
     brackets_deg: dict[str, list[list[float]]]
     contiguous: dict[str, bool]
+    equilibrium_offset_deg: float
     map_case: str | None = None
     map: RoaMap | None = None
 
@@ -165,6 +166,7 @@ class Sweep:
             "roa_deg": self.roa_deg,
             "brackets_deg": self.brackets_deg,
             "contiguous": self.contiguous,
+            "equilibrium_offset_deg": self.equilibrium_offset_deg,
         }
         if self.map is not None:
             out["map"] = {
@@ -252,6 +254,7 @@ def sweep(
         roa_deg,
         {c: [[math.degrees(a), math.degrees(b)] for a, b in br] for c, br in along.brackets.items()},
         along.contiguous,
+        next(iter(plants.values())).equilibrium_offset_deg,
         case if grid is not None else None,
         grid,
     )

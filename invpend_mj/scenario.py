@@ -18,7 +18,7 @@ import numpy as np
 
 from . import __version__, analytic, design, linearize, mcaplog, metrics, options, record, simulate, steps
 from .controllers import StateFeedback
-from .documents import DESIGNED_ON, PLANTS, doc000, plant_of
+from .documents import DESIGNED_ON, doc000, plant_of
 from .errors import InputError
 from .extract import find_cartpole
 from .plant import Plant, load_plant
@@ -72,10 +72,9 @@ class Outcome:
 
 
 def design_law(model: str, controller: str, options: dict) -> StateFeedback:
-    """Design ``controller`` for ``model``: on its document's analytic model when it has one."""
-    target = DESIGNED_ON.get(model, model)
-    plant = "analytic" if target in PLANTS else "mujoco"
-    return design.design(target, controller, plant=plant, **options).law
+    """Design ``controller`` for ``model`` on its analytic model: its document's, or the one a user's
+    MJCF's extracted parameters give."""
+    return design.design(DESIGNED_ON.get(model, model), controller, **options).law
 
 
 def check_reference(law: StateFeedback, *, setpoint_m: float | None, step: float | None) -> str | None:
@@ -237,7 +236,13 @@ def execute(
     if linear is not None:
         nc = steps.control_steps(config.control_period, h)
         twin = Twin(linear[0], law, config, names, h, nc, linear[1], keep=keep)
-    with metrics.Summary(names, h, reference_unit=law.reference_unit, force_limit=plant.force_limit) as summary:
+    with metrics.Summary(
+        names,
+        h,
+        reference_unit=law.reference_unit,
+        force_limit=plant.force_limit,
+        offset_deg=plant.equilibrium_offset_deg,
+    ) as summary:
         sinks: list[record.Sink] = [summary] + ([twin] if twin is not None else [])
         if mcap_path is None:
             result = simulate.run(plant, law, config, sinks=sinks, keep=keep, progress=progress)

@@ -8,6 +8,7 @@ and sets its pitch dynamics beside the pendulum's eq (14) of doc 000.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -15,7 +16,7 @@ import scipy.linalg
 
 from . import analytic, bundled, linearize
 from .documents import doc000
-from .extract import find_cartpole
+from .extract import equilibrium_line, find_cartpole
 
 
 class _Fields:
@@ -41,6 +42,8 @@ class CartPoleValidation(_Fields):
     slider: str
     hinge: str
     theta_sign: float
+    equilibrium_offset_deg: float
+    """The upright equilibrium's hinge angle less the hinge's qpos0 (0 when qpos0 is upright)."""
     params: dict[str, float]
     actuator: str | None
     force_per_ctrl_N: float | None
@@ -121,6 +124,7 @@ def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None 
         slider=cart.slider,
         hinge=cart.hinge,
         theta_sign=cart.theta_sign,
+        equilibrium_offset_deg=math.degrees(cart.equilibrium_offset),
         params=cart.params.as_dict(),
         actuator=cart.actuator,
         force_per_ctrl_N=cart.force_per_ctrl,
@@ -219,7 +223,8 @@ def format_report(r: CartPoleValidation | FreeFlightValidation) -> str:
         return "\n".join(lines)
     p = r.params
     lines += [
-        f"joints: slider '{r.slider}', hinge '{r.hinge}' (theta = {r.theta_sign:+g} x qpos)",
+        f"joints: slider '{r.slider}', hinge '{r.hinge}' (theta = {r.theta_sign:+g} x (qpos - upright qpos))",
+        equilibrium_line(r.equilibrium_offset_deg),
         "parameters: " + ", ".join(f"{k} = {v:.6g}" for k, v in p.items()),
         f"force actuator: {r.actuator or 'none on the slider'}"
         + (f", {r.force_per_ctrl_N:g} N per ctrl, range {r.force_range_N} N" if r.force_range_N else ""),

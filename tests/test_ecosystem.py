@@ -1,0 +1,144 @@
+"""The ecosystem's cart-poles, as their public definitions write them (tests/data/): Gymnasium's
+InvertedPendulum-v5 (its pole tilted at qpos0, RK4) and dm_control's cart-pole (RK4); a pole that
+hangs at qpos0; each against an independent linearisation, the geometry, and expm."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import scipy.linalg
+
+from invpend_mj import linearize
+from invpend_mj.extract import find_cartpole
+
+from conftest import run_cli
+
+DATA = Path(__file__).resolve().parent / "data"
+GYM = DATA / "gymnasium_inverted_pendulum.xml"
+DMC = DATA / "dm_control_cartpole.xml"
+
+
+def hanging(tmp_path: Path) -> Path:
+    """Gymnasium's model with its pole hanging down at qpos0 (a swing-up task's start), hinge unlimited."""
+    text = GYM.read_text().replace('fromto="0 0 0 0.001 0 0.6"', 'fromto="0 0 0 0 0 -0.6"')
+    path = tmp_path / "hanging.xml"
+    path.write_text(text.replace('range="-90 90" type="hinge"', 'limited="false" type="hinge"'))
+    return path
+
+
+def independent_poles(path: Path, hinge_qpos: float) -> np.ndarray:
+    """Open-loop poles from centred differences of MuJoCo's qacc about qpos0 with the hinge at ``hinge_qpos``
+    (a second linearisation, written here: qpos perturbed directly, both DOFs are scalar joints)."""
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    q0 = m.qpos0.copy()
+    q0[m.joint("hinge").qposadr[0]] = hinge_qpos
+
+    def qacc(q, v):
+        d.qpos[:], d.qvel[:], d.ctrl[:] = q, v, 0
+        mujoco.mj_forward(m, d)
+        return d.qacc.copy()
+
+    eps, n = 1e-6, m.nv
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = eps
+        A[n:, i] = (qacc(q0 + e, np.zeros(n)) - qacc(q0 - e, np.zeros(n))) / (2 * eps)
+        A[n:, n + i] = (qacc(q0, e) - qacc(q0, -e)) / (2 * eps)
+    return np.sort_complex(np.linalg.eigvals(A))
+
+
+def validated(path: Path, tmp_path: Path) -> dict:
+    out = tmp_path / "v.json"
+    r = run_cli("validate", str(path), "--json", str(out))
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert "upright equilibrium: hinge at" in r.stdout
+    return json.loads(out.read_text())
+
+
+def poles(report_poles) -> np.ndarray:
+    return np.sort_complex(np.array([complex(*p) if isinstance(p, list) else complex(p) for p in report_poles]))
+
+
+def test_gymnasiums_tilted_pole_is_balanced_at_the_equilibrium_its_geometry_gives(tmp_path):
+    v = validated(GYM, tmp_path)
+    # the pole's only geom is a uniform capsule from (0, 0, 0) to (0.001, 0, 0.6): its centre of mass
+    # is at (0.0005, 0, 0.3); turning it upright about +y takes -atan(0.0005 / 0.3)
+    expected = -math.degrees(math.atan2(0.0005, 0.3))
+    assert v["equilibrium_offset_deg"] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+    assert abs(expected + 0.0955) < 1e-4
+    assert v["max_rel_diff_A"] <= 1e-6 and v["max_rel_diff_B"] <= 1e-6
+    np.testing.assert_allclose(poles(v["poles_mujoco"]), independent_poles(GYM, math.radians(expected)),
+                               rtol=1e-6, atol=1e-6)
+
+
+def test_a_hanging_pole_is_balanced_upright_half_a_turn_away(tmp_path):
+    path = hanging(tmp_path)
+    v = validated(path, tmp_path)
+    assert v["equilibrium_offset_deg"] == pytest.approx(180.0, abs=1e-9)
+    np.testing.assert_allclose(poles(v["poles_mujoco"]), independent_poles(path, math.pi), rtol=1e-6, atol=1e-6)
+    r = run_cli("run", str(path), "--controller", "lqr", "--theta0-deg", "2", "--duration-s", "5", "--quiet",
+                "--json", "-")
+    summary = json.loads(r.stdout)
+    assert r.returncode == 0 and not summary["fell"] and summary["equilibrium_offset_deg"] == pytest.approx(180)
+    assert abs(summary["steady_state_rad"]) < math.radians(2) / 2  # brought back toward the upright
+
+
+def test_an_upright_equilibrium_outside_the_hinges_range_is_refused(tmp_path):
+    path = hanging(tmp_path)
+    path.write_text(path.read_text().replace('limited="false" type="hinge"', 'range="-90 90" type="hinge"'))
+    r = run_cli("validate", str(path))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert str(path) in r.stderr and "does not hold its upright equilibrium" in r.stderr
+
+
+@pytest.mark.parametrize("path", [GYM, DMC], ids=["gymnasium", "dm_control"])
+def test_an_ecosystem_cartpole_designs_on_its_own_analytic_model_and_stays_up(path, tmp_path):
+    out = tmp_path / "d.json"
+    r = run_cli("design", str(path), "--controller", "lqr", "--json", str(out))
+    assert r.returncode == 0, r.stderr
+    d = json.loads(out.read_text())
+    assert d["plant"] == "analytic"
+    assert "closed-loop poles, analytic model" in r.stdout and "closed-loop poles, MuJoCo linearisation" in r.stdout
+    for key in ("poles_analytic", "poles_mujoco"):
+        assert poles(d[key]).real.max() < 0
+    r = run_cli("run", str(path), "--controller", "lqr", "--theta0-deg", "2", "--duration-s", "5", "--quiet",
+                "--json", "-")
+    summary = json.loads(r.stdout)
+    assert r.returncode == 0 and summary["stop"] == "finished" and not summary["fell"]
+
+
+def test_the_rk4_transition_is_expm_to_rk4s_order():
+    # one RK4 step of a linear system is the Taylor series of expm(A h) to h^4: the difference is
+    # (A h)^5 / 120 + O(h^6), so halving h divides it by 32
+    m = mujoco.MjModel.from_xml_path(str(DMC))
+    cart = find_cartpole(m, str(DMC))
+    A = linearize.cartpole(m, cart).A
+    diff = {}
+    for h in (0.04, 0.02):
+        dis = linearize.discrete(m, cart, h)
+        idx = [dis.states.index(s) for s in ("x", "theta", "x_dot", "theta_dot")]
+        Ad = dis.Ad[np.ix_(idx, idx)]
+        diff[h] = np.abs(Ad - scipy.linalg.expm(A * h)).max()
+        assert diff[h] <= 1.5 * np.abs(np.linalg.matrix_power(A * h, 5)).max() / 120
+    assert 25 < diff[0.04] / diff[0.02] < 40
+
+
+def test_the_step_differences_equal_mujocos_transition_where_it_has_one():
+    m = mujoco.MjModel.from_xml_path(str(DMC))
+    m.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    nx = 2 * m.nv + m.na
+    A, B = np.zeros((nx, nx)), np.zeros((nx, m.nu))
+    mujoco.mjd_transitionFD(m, d, 1e-6, True, A, B, None, None)
+    Ad, Bd = linearize._step_differences(m, d)
+    np.testing.assert_allclose(Ad, A, atol=1e-8)
+    np.testing.assert_allclose(Bd, B, atol=1e-8)
