@@ -2,7 +2,8 @@
 
 An actuator whose force reaches the slide or the hinge (any transmission: its moment at qpos0) must
 be a force actuator (``motor``, or ``general`` with a fixed gain, no bias, no dynamics); any other
-kind is refused by name, since it changes the dynamics the analytic model describes. The force
+kind is refused by name, since it changes the dynamics the analytic model describes; so is an
+actuator on the hinge's joint (the laws command a force on the cart alone). The force
 that can reach the cart is the tightest of the drive's ctrlrange (times gain and gear), its
 forcerange (times gear) and the slide joint's actuatorfrcrange.
 """
@@ -15,7 +16,7 @@ import mujoco
 import numpy as np
 
 from .errors import ModelError
-from .names import ACTUATOR, label, quoted
+from .names import ACTUATOR, JOINT, label, quoted
 
 
 def actuator_kind(model: mujoco.MjModel, i: int) -> str | None:
@@ -71,11 +72,21 @@ def slide_actuator(model: mujoco.MjModel, data: mujoco.MjData, slide: int, hinge
                 f"are modelled on the cart-pendulum (<motor>, or <general> with a fixed gain, no "
                 f"bias and no dynamics)"
             )
-    found = [
-        i
-        for i in range(model.nu)
-        if model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT and model.actuator_trnid[i, 0] == slide
-    ]
+    on_joint = {
+        j: [
+            i
+            for i in range(model.nu)
+            if model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT and model.actuator_trnid[i, 0] == j
+        ]
+        for j in (slide, hinge)
+    }
+    if on_joint[hinge]:
+        i = on_joint[hinge][0]
+        raise ModelError(
+            f"{source}: {quoted(model, ACTUATOR, i)} drives the hinge {quoted(model, JOINT, hinge)}: the "
+            f"cart-pendulum is driven by a force on the cart alone (the laws command that force); remove it"
+        )
+    found = on_joint[slide]
     if len(found) > 1:
         raise ModelError(
             f"{source}: {len(found)} actuators drive the slide "

@@ -142,3 +142,43 @@ def test_the_step_differences_equal_mujocos_transition_where_it_has_one():
     Ad, Bd = linearize._step_differences(m, d)
     np.testing.assert_allclose(Ad, A, atol=1e-8)
     np.testing.assert_allclose(Bd, B, atol=1e-8)
+
+
+def test_a_batch_from_gymnasiums_tilted_pole_starts_at_its_equilibrium_as_a_single_run_does():
+    from invpend_mj import batch, scenario, simulate
+    from invpend_mj.plant import load_plant
+    from invpend_mj.simulate import RunConfig
+
+    plant = load_plant(str(GYM))
+    law = scenario.design_law(str(GYM), "lqr", {})
+    theta0 = np.radians([1.0, -3.0, 5.0])
+    grid = batch.run_batch(plant, law, np.column_stack([np.zeros(3), theta0, np.zeros(3), np.zeros(3)]), duration=2.0)
+    for i, th in enumerate(theta0):
+        r = simulate.run(plant, law, RunConfig(duration=2.0, initial={"theta": float(th)}))
+        assert r["theta_rad"][0] == th
+        assert np.array_equal(grid.final[i], [r[c][-1] for c in ("x_m", "theta_rad", "x_dot_mps", "theta_dot_radps")])
+
+
+SIBLING = """<mujoco><worldbody>
+  <body name="cart"><joint name="slider" type="slide" axis="1 0 0"/><geom type="box" size=".1 .1 .1" mass="1"/></body>
+  <body name="pole"><joint name="hinge" type="hinge" axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0 0 .5" size=".02"/></body>
+</worldbody><actuator><motor joint="slider" ctrlrange="-1 1"/></actuator></mujoco>"""
+
+
+@pytest.mark.parametrize("edit, expected", [
+    (lambda t: t.replace('<joint axis="0 1 0" name="hinge"', '<joint axis="0 0 1" name="hinge"'), "is not perpendicular"),
+    (lambda t: SIBLING, "no hinge joint found"),
+    (lambda t: t.replace('range="-1 1" type="slide"/>', 'range="-1 1" type="slide"/><joint name="s2" type="slide" axis="0 1 0" limited="false"/>'),
+     "2 candidate slide joints"),
+    (lambda t: t.replace('<motor ctrllimited="true" ctrlrange="-3 3" gear="100" joint="slider" name="slide"/>', ""),
+     "no force actuator drives the slide"),
+    (lambda t: t.replace('name="slide"/>', 'name="slide"/><motor joint="hinge" name="torque"/>'),
+     "actuator 'torque' drives the hinge joint 'hinge'"),
+], ids=["vertical-hinge", "hinge-not-under-slider", "two-sliders", "no-actuator", "actuator-on-hinge"])
+def test_a_model_that_is_not_a_cartpole_is_one_line_exit_2_and_nothing_written(tmp_path, edit, expected):
+    path = tmp_path / "m.xml"
+    path.write_text(edit(GYM.read_text()))
+    out = tmp_path / "s.json"
+    r = run_cli("run", str(path), "--controller", "lqr", "--duration-s", "1", "--quiet", "--json", str(out))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and expected in r.stderr, r.stderr
+    assert str(path) in r.stderr and not out.exists()
