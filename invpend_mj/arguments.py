@@ -40,7 +40,9 @@ class Parser(argparse.ArgumentParser):
 
 
 def _add_video_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--camera", default="follow", help="model camera (default follow: tracks the cart or airframe)")
+    p.add_argument(
+        "--camera", default="follow", help="model camera (default follow: the model's, else one tracking the cart)"
+    )
     p.add_argument("--width", type=int, default=640, help="frame width, pixels (default 640; rounded up to even)")
     p.add_argument("--height", type=int, default=480, help="frame height, pixels (default 480; rounded up to even)")
     p.add_argument("--fps", type=number, default=30.0, help="video frames per second (default 30)")

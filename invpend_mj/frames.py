@@ -41,7 +41,8 @@ class FrameRenderer:
     width, height
         Frame size, pixels (even).
     camera
-        Name of a camera of the model ("follow" tracks the cart or airframe).
+        Name of a camera of the model; "follow" is the model's camera of that name or, in a model
+        without one (a user's), a camera that tracks the cart from the side (+x to the right).
     quality
         "fast" or "high" (module docstring).
     """
@@ -73,9 +74,7 @@ class FrameRenderer:
         if quality == "fast":
             self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
             self._scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-        self._camera = mujoco.MjvCamera()
-        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
-        self._camera.fixedcamid = model.camera(camera).id
+        self._camera = _camera(model, plant, camera)
         self._option = mujoco.MjvOption()
         self._viewport = mujoco.MjrRect(0, 0, width, height)
         self._rgb = np.empty((height, width, 3), dtype=np.uint8)
@@ -164,8 +163,25 @@ def _backend_error(exc: BaseException) -> RenderError:
     return RenderError(gl_backend.failure("cannot render off-screen", exc))
 
 
-def check_camera(model: mujoco.MjModel, camera: str) -> None:
-    """Raise InputError unless the model has a camera named ``camera``."""
+FOLLOW = "follow"
+"""The default camera: the model's own "follow" camera, else one that tracks the cart (:func:`_camera`)."""
+
+
+def _camera(model: mujoco.MjModel, plant: Plant, camera: str) -> mujoco.MjvCamera:
+    """Return the model's camera ``camera``, or for "follow" in a model without one a tracking camera on
+    the cart, level with it, looking along +y (so +x is to the right), far enough for the whole model."""
+    cam = mujoco.MjvCamera()
     names = [model.camera(i).name for i in range(model.ncam)]
-    if camera not in names:
+    if camera in names:
+        cam.type, cam.fixedcamid = mujoco.mjtCamera.mjCAMERA_FIXED, model.camera(camera).id
+        return cam
+    cam.type, cam.trackbodyid = mujoco.mjtCamera.mjCAMERA_TRACKING, plant.cart_body
+    cam.azimuth, cam.elevation, cam.distance = 90.0, -10.0, 2.0 * float(model.stat.extent)
+    return cam
+
+
+def check_camera(model: mujoco.MjModel, camera: str) -> None:
+    """Raise InputError unless the model has a camera named ``camera`` (or it is the default "follow")."""
+    names = [model.camera(i).name for i in range(model.ncam)]
+    if camera not in names and camera != FOLLOW:
         raise InputError(f"--camera {camera}: the model has no such camera (cameras: {', '.join(names) or 'none'})")

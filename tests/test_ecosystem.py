@@ -182,3 +182,21 @@ def test_a_model_that_is_not_a_cartpole_is_one_line_exit_2_and_nothing_written(t
     r = run_cli("run", str(path), "--controller", "lqr", "--duration-s", "1", "--quiet", "--json", str(out))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and expected in r.stderr, r.stderr
     assert str(path) in r.stderr and not out.exists()
+
+
+def test_a_video_of_a_model_without_a_follow_camera_tracks_its_cart(tmp_path):
+    import subprocess
+
+    import imageio_ffmpeg
+
+    video = tmp_path / "gym.mp4"
+    r = run_cli("run", str(GYM), "--controller", "lqr", "--theta0-deg", "5", "--duration-s", "1", "--quiet",
+                "--mp4", str(video), "--fps", "10")
+    assert r.returncode == 0, r.stderr
+    raw = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(video), "-f", "rawvideo",
+                          "-pix_fmt", "rgb24", "-"], capture_output=True, check=True).stdout
+    frames = np.frombuffer(raw, dtype=np.uint8).reshape(-1, 480, 640, 3)
+    assert len(frames) == 10
+    # the pole (rgba 0 0.7 0.7) is drawn: cyan pixels, with more green and blue than red
+    cyan = (frames[..., 1].astype(int) - frames[..., 0] > 60) & (frames[..., 2].astype(int) - frames[..., 0] > 60)
+    assert cyan.reshape(len(frames), -1).sum(axis=1).min() > 200
