@@ -16,6 +16,8 @@ part is invpend_mj.actuators):
   theta = sign (qpos - the equilibrium's hinge qpos), which is the hinge's ``ref`` when qpos0 is
   upright (MuJoCo's kinematics use qpos - ref); ``springref`` acts only through a stiffness, which
   is refused;
+* a contact on the cart-pendulum at the equilibrium (a cart resting on a floor): refused, naming the
+  geoms (the analytic model has no contacts; dm_control's and Gymnasium's files have none);
 * joint ``stiffness`` and ``frictionloss``: refused (the analytic model has neither); a joint
   ``range`` of the slide or hinge that does not contain the equilibrium: refused;
 * actuators whose force reaches the slide or the hinge: only force actuators (``motor``, or
@@ -207,6 +209,7 @@ def find_cartpole(
         _check_joint(model, j, q, source)
     if np.any(model.body_gravcomp[below] != 0):
         raise ModelError(f"{source}: gravcomp is set on a body of the cart-pendulum; remove it")
+    _check_contacts(model, jh, theta_eq, below, source)
 
     m = float(model.body_subtreemass[pole_body])
     com = data.subtree_com[pole_body]
@@ -277,6 +280,21 @@ def _check_joint(model: mujoco.MjModel, j: int, q0: float, source: str) -> None:
             f"{source}: {name} range [{lo:g}, {hi:g}] does not hold its upright equilibrium at qpos {q0:.6g}: "
             f"the equilibrium must lie inside the joint's range"
         )
+
+
+def _check_contacts(model: mujoco.MjModel, jh: int, theta_eq: float, bodies: list[int], source: str) -> None:
+    """Refuse a contact on the cart-pendulum at its upright equilibrium: the analytic model has none
+    (a cart resting on a floor would feel its friction)."""
+    data = mujoco.MjData(model)
+    data.qpos[model.jnt_qposadr[jh]] = theta_eq
+    mujoco.mj_forward(model, data)
+    for c in data.contact[: data.ncon]:
+        if model.geom_bodyid[c.geom1] in bodies or model.geom_bodyid[c.geom2] in bodies:
+            a, b = (quoted(model, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in (c.geom1, c.geom2))
+            raise ModelError(
+                f"{source}: {a} touches {b} at the upright equilibrium; the cart-pendulum model "
+                f'has no contacts: set contype and conaffinity to 0 on one of them, or <flag contact="disable"/>'
+            )
 
 
 def _upright(model: mujoco.MjModel, jh: int, arm: np.ndarray, up: np.ndarray, axis, source: str) -> float:

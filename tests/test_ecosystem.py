@@ -200,3 +200,17 @@ def test_a_video_of_a_model_without_a_follow_camera_tracks_its_cart(tmp_path):
     # the pole (rgba 0 0.7 0.7) is drawn: cyan pixels, with more green and blue than red
     cyan = (frames[..., 1].astype(int) - frames[..., 0] > 60) & (frames[..., 2].astype(int) - frames[..., 0] > 60)
     assert cyan.reshape(len(frames), -1).sum(axis=1).min() > 200
+
+
+def test_a_cart_resting_on_a_floor_is_refused_naming_the_contact(tmp_path):
+    # dm_control's cart-pole with its cart lowered onto the floor: with contact on, the floor's friction
+    # would act on the cart, which the cart-pendulum model does not have; with contact off (as dm_control
+    # writes it) the same cart validates
+    lowered = DMC.read_text().replace('<body name="cart" pos="0 0 1">', '<body name="cart" pos="0 0 0.04">')
+    path = tmp_path / "resting.xml"
+    path.write_text(lowered.replace('<flag contact="disable" energy="enable"/>', ""))
+    r = run_cli("validate", str(path))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "touches" in r.stderr and "geom 'floor'" in r.stderr and "geom 'cart'" in r.stderr
+    path.write_text(lowered)
+    assert run_cli("validate", str(path)).returncode == 0
