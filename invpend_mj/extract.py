@@ -140,7 +140,8 @@ def find_cartpole(
         Name or file of the model, used in error messages.
     slider, hinge
         Joint names; when omitted, the model's only slide joint, and the only hinge under
-        it whose subtree's centre of mass lies off the hinge axis (a pendulum, not a nozzle).
+        it whose subtree's centre of mass lies off the hinge axis (a pendulum, not a nozzle);
+        a cart with several such hinges (a chain, or pendulums side by side) is refused.
 
     Raises
     ------
@@ -164,6 +165,7 @@ def find_cartpole(
     ]
     if hinge is None:
         hinges = [j for j in hinges if _arm(model, data, j)[1] > _TOL]
+        _refuse_several_pendulums(model, hinges, source)
     jh = _pick(model, "hinge", hinges, hinge, "--hinge", source)
     s_name, h_name = quoted(model, JOINT, js), quoted(model, JOINT, jh)
     pole_body = model.jnt_bodyid[jh]
@@ -195,8 +197,21 @@ def find_cartpole(
     for j in range(model.njnt):
         on_chain = model.jnt_bodyid[j] in path and j not in (js, jh)
         in_pole = model.jnt_bodyid[j] in pole and j != jh
-        if on_chain or in_pole:
-            where = "inside the pendulum" if in_pole else "between the world and the pendulum"
+        # beside the pendulum on the cart: only a hinge whose load turns about its own centre of mass
+        # (doc 000's nozzle), which does not couple with the cart's motion
+        beside = (
+            model.jnt_bodyid[j] in below
+            and j not in (js, jh)
+            and not (model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and _arm(model, data, j)[1] <= _TOL)
+        )
+        if on_chain or in_pole or beside:
+            where = (
+                "inside the pendulum"
+                if in_pole
+                else "between the world and the pendulum"
+                if on_chain
+                else "moves a load on the cart beside the pendulum"
+            )
             raise ModelError(
                 f"{source}: {quoted(model, JOINT, j)} {where}: only the slide "
                 f"{s_name} and the hinge {h_name} may move the pendulum"
@@ -248,6 +263,20 @@ def find_cartpole(
         actuator,
         per_ctrl,
         force_range,
+    )
+
+
+def _refuse_several_pendulums(model: mujoco.MjModel, hinges: list[int], source: str) -> None:
+    """Refuse a cart that carries more than one pendulum, a chain (a hinge under another's body) or
+    several side by side: choosing one hinge would leave the rest free, so --hinge is no answer."""
+    if len(hinges) < 2:
+        return
+    names = ", ".join(label(model, JOINT, j) for j in hinges)
+    chain = any(model.jnt_bodyid[j] in _subtree(model, model.jnt_bodyid[k]) for j in hinges for k in hinges if k != j)
+    what = f"a chain of {len(hinges)} hinges" if chain else f"{len(hinges)} pendulums side by side"
+    raise ModelError(
+        f"{source}: the cart carries {what} ({names}); only a single pendulum on a cart is modelled "
+        f"(several links are not yet a plant here)"
     )
 
 

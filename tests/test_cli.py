@@ -57,7 +57,7 @@ TILTED = """<mujoco><worldbody><body name="c"><joint name="s" type="slide" axis=
     ("<mujoco><worldbody>", "cannot parse MJCF"),
     (NO_HINGE, "no hinge joint found"),
     (NO_SLIDE, "no slide joint found"),
-    (TWO_POLES, "2 candidate hinge joints (left, right); pass --hinge NAME"),
+    (TWO_POLES, "the cart carries 2 pendulums side by side (left, right)"),
     (TILTED, "is not horizontal"),
 ])
 def test_bad_models_give_one_line_and_exit_2(text, message, write_xml, tmp_path):
@@ -70,10 +70,21 @@ def test_bad_models_give_one_line_and_exit_2(text, message, write_xml, tmp_path)
     assert not (tmp_path / "out.json").exists()
 
 
-def test_naming_the_joints_resolves_two_candidates(write_xml):
-    path = write_xml(TWO_POLES)
-    assert main(["validate", str(path), "--hinge", "right"]) == 0
-    assert main(["validate", str(path), "--hinge", "nope"]) == 2
+TWO_CARTS = """<mujoco><worldbody>
+ <body name="c1"><joint name="s1" type="slide" axis="1 0 0"/><geom size="0.1"/>
+  <body name="p"><joint name="h" type="hinge" axis="0 1 0"/><geom size="0.05" pos="0 0 1"/></body></body>
+ <body name="c2" pos="0 1 0"><joint name="s2" type="slide" axis="1 0 0"/><geom size="0.1"/></body>
+</worldbody></mujoco>"""
+
+
+def test_naming_the_joints_resolves_two_candidates(write_xml, capsys):
+    # two carts on their own rails, one with the pendulum: the other does not touch it, so naming the
+    # slide is the answer (two pendulums on one cart are refused instead: TWO_POLES above)
+    path = write_xml(TWO_CARTS)
+    assert main(["validate", str(path)]) == 2
+    assert "2 candidate slide joints (s1, s2); pass --slider NAME" in capsys.readouterr().err
+    assert main(["validate", str(path), "--slider", "s1"]) == 0
+    assert main(["validate", str(path), "--slider", "nope"]) == 2
 
 
 def test_usage_errors_exit_2(capsys):

@@ -214,3 +214,24 @@ def test_a_cart_resting_on_a_floor_is_refused_naming_the_contact(tmp_path):
     assert "touches" in r.stderr and "geom 'floor'" in r.stderr and "geom 'cart'" in r.stderr
     path.write_text(lowered)
     assert run_cli("validate", str(path)).returncode == 0
+
+
+SIDE_BY_SIDE = """<mujoco><worldbody>
+  <body name="cart"><joint name="slider" type="slide" axis="1 0 0"/><geom type="box" size=".1 .1 .1" mass="1"/>
+    <body name="pole"><joint name="hinge" type="hinge" axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0 0 .5" size=".02"/></body>
+    <body name="pole2" pos="0 .3 0"><joint name="hinge2" type="hinge" axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0 0 .5" size=".02"/></body>
+  </body></worldbody><actuator><motor joint="slider" ctrlrange="-10 10"/></actuator></mujoco>"""
+
+
+@pytest.mark.parametrize("text, args, expected", [
+    ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), (), "a chain of 2 hinges (hinge_1, hinge_2)"),
+    ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), ("--hinge", "hinge_1"), "joint 'hinge_2' inside the pendulum"),
+    (SIDE_BY_SIDE, (), "2 pendulums side by side (hinge, hinge2)"),
+    (SIDE_BY_SIDE, ("--hinge", "hinge"), "joint 'hinge2' moves a load on the cart beside the pendulum"),
+], ids=["chain", "chain-one-hinge-chosen", "side-by-side", "side-by-side-one-chosen"])
+def test_a_cart_with_several_pendulums_is_refused_not_half_modelled(tmp_path, text, args, expected):
+    path = tmp_path / "several.xml"
+    path.write_text(text)
+    r = run_cli("validate", str(path), *args)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and expected in r.stderr, r.stderr
+    assert "pass --hinge" not in r.stderr

@@ -115,4 +115,4 @@ def test_unnamed_joints_and_actuators_work_and_are_named_by_index(katupitiya, tm
                      ('<jointvel name="theta_dot" joint="hinge"/>', ""), name="two.xml")
     capsys.readouterr()
     assert main(["validate", str(two)]) == 2
-    assert "2 candidate hinge joints (joint #1, joint #2)" in capsys.readouterr().err
+    assert "the cart carries 2 pendulums side by side (joint #1, joint #2)" in capsys.readouterr().err
