@@ -146,8 +146,8 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     from . import roa, scenario
-    from .extract import equilibrium_line
     from .progress import stages
+    from .upright import equilibrium_line
 
     check_outputs(args, "json", "png")
     roa.check_sweep(resolution_deg=args.resolution_deg, duration=args.duration_s, map_points=args.map)

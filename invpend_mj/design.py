@@ -22,8 +22,9 @@ from .controllers.three_state import from_thesis_units, law_from_gains
 from .conventions import reorder
 from .documents import PLANTS, doc000, doc001, doc002
 from .errors import InputError
-from .extract import CartPole, equilibrium_line, find_cartpole
+from .extract import CartPole, find_cartpole
 from .plant import nozzle_actuator, plant_from_model
+from .upright import equilibrium_line
 
 
 def relative_difference(printed, computed):

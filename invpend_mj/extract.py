@@ -9,13 +9,9 @@ invpend_mj.conventions.
 What changes the answer is honoured or refused by name (docs/reliability.md; the actuators'
 part is invpend_mj.actuators):
 
-* the upright equilibrium is found, not assumed at qpos0: the hinge angle where gravity's torque on
-  the pendulum vanishes with its centre of mass above the hinge (Newton on MuJoCo's bias force at
-  zero velocity, from the angle the geometry gives), so a pole tilted a little (Gymnasium's) or
-  hanging down (a swing-up task's qpos0) is balanced upright; x = qpos - ref (the slide's qpos0),
-  theta = sign (qpos - the equilibrium's hinge qpos), which is the hinge's ``ref`` when qpos0 is
-  upright (MuJoCo's kinematics use qpos - ref); ``springref`` acts only through a stiffness, which
-  is refused;
+* the upright equilibrium is found wherever qpos0 puts the pole (invpend_mj.upright): x = qpos - ref
+  (the slide's qpos0), theta = sign (qpos - the equilibrium's hinge qpos), which is the hinge's ``ref``
+  when qpos0 is upright; ``springref`` acts only through a stiffness, which is refused;
 * a contact on the cart-pendulum at the equilibrium (a cart resting on a floor): refused, naming the
   geoms (the analytic model has no contacts; dm_control's and Gymnasium's files have none);
 * joint ``stiffness`` and ``frictionloss``: refused (the analytic model has neither); a joint
@@ -39,6 +35,7 @@ from .actuators import slide_actuator
 from .errors import ModelError
 from .names import ACTUATOR, JOINT, label, quoted
 from .params import PlantParams
+from .upright import arm, check_contacts, upright
 
 _TOL = 1e-9
 MAX_REF = 1e3
@@ -164,7 +161,7 @@ def find_cartpole(
         and model.jnt_bodyid[j] != cart_body
     ]
     if hinge is None:
-        hinges = [j for j in hinges if _arm(model, data, j)[1] > _TOL]
+        hinges = [j for j in hinges if arm(model, data, j)[1] > _TOL]
         _refuse_several_pendulums(model, hinges, source)
     jh = _pick(model, "hinge", hinges, hinge, "--hinge", source)
     s_name, h_name = quoted(model, JOINT, js), quoted(model, JOINT, jh)
@@ -202,7 +199,7 @@ def find_cartpole(
         beside = (
             model.jnt_bodyid[j] in below
             and j not in (js, jh)
-            and not (model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and _arm(model, data, j)[1] <= _TOL)
+            and not (model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and arm(model, data, j)[1] <= _TOL)
         )
         if on_chain or in_pole or beside:
             where = (
@@ -216,15 +213,15 @@ def find_cartpole(
                 f"{source}: {quoted(model, JOINT, j)} {where}: only the slide "
                 f"{s_name} and the hinge {h_name} may move the pendulum"
             )
-    r_perp, length = _arm(model, data, jh)
+    r_perp, length = arm(model, data, jh)
     if length <= _TOL:
         raise ModelError(f"{source}: hinge {h_name} carries no pendulum: its centre of mass is on the axis")
-    theta_eq = _upright(model, jh, r_perp / length, up, a_h, source)
+    theta_eq = upright(model, jh, r_perp / length, up, a_h, source)
     for j, q in ((js, float(model.qpos0[model.jnt_qposadr[js]])), (jh, theta_eq)):
         _check_joint(model, j, q, source)
     if np.any(model.body_gravcomp[below] != 0):
         raise ModelError(f"{source}: gravcomp is set on a body of the cart-pendulum; remove it")
-    _check_contacts(model, jh, theta_eq, below, source)
+    check_contacts(model, jh, theta_eq, below, source)
 
     m = float(model.body_subtreemass[pole_body])
     com = data.subtree_com[pole_body]
@@ -280,11 +277,6 @@ def _refuse_several_pendulums(model: mujoco.MjModel, hinges: list[int], source: 
     )
 
 
-def equilibrium_line(offset_deg: float) -> str:
-    """Return the line that says where the upright equilibrium is (validate, design, run and sweep print it)."""
-    return f"upright equilibrium: hinge at {offset_deg:+.6g} deg from qpos0 (equilibrium_offset_deg)"
-
-
 def _check_joint(model: mujoco.MjModel, j: int, q0: float, source: str) -> None:
     """Refuse what the analytic model of a joint does not have: a spring, dry friction, a range off its
     equilibrium ``q0`` (the slide's qpos0, the hinge's upright angle)."""
@@ -309,59 +301,3 @@ def _check_joint(model: mujoco.MjModel, j: int, q0: float, source: str) -> None:
             f"{source}: {name} range [{lo:g}, {hi:g}] does not hold its upright equilibrium at qpos {q0:.6g}: "
             f"the equilibrium must lie inside the joint's range"
         )
-
-
-def _check_contacts(model: mujoco.MjModel, jh: int, theta_eq: float, bodies: list[int], source: str) -> None:
-    """Refuse a contact on the cart-pendulum at its upright equilibrium: the analytic model has none
-    (a cart resting on a floor would feel its friction)."""
-    data = mujoco.MjData(model)
-    data.qpos[model.jnt_qposadr[jh]] = theta_eq
-    mujoco.mj_forward(model, data)
-    for c in data.contact[: data.ncon]:
-        if model.geom_bodyid[c.geom1] in bodies or model.geom_bodyid[c.geom2] in bodies:
-            a, b = (quoted(model, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in (c.geom1, c.geom2))
-            raise ModelError(
-                f"{source}: {a} touches {b} at the upright equilibrium; the cart-pendulum model "
-                f'has no contacts: set contype and conaffinity to 0 on one of them, or <flag contact="disable"/>'
-            )
-
-
-def _upright(model: mujoco.MjModel, jh: int, arm: np.ndarray, up: np.ndarray, axis, source: str) -> float:
-    """Return the hinge's qpos at the upright equilibrium: qpos0's if the pendulum stands there, else the
-    root of gravity's torque on the hinge (MuJoCo's bias force at zero velocity) that Newton's method
-    reaches from the angle turning the hinge-to-centre-of-mass direction ``arm`` onto ``up``."""
-    adr, dof = model.jnt_qposadr[jh], model.jnt_dofadr[jh]
-    guess = float(np.arctan2(axis @ np.cross(arm, up), arm @ up))
-    if abs(guess) <= 1e-12:  # upright at qpos0, to rounding: keep qpos0's number exactly
-        return float(model.qpos0[adr])
-    data = mujoco.MjData(model)
-
-    def torque(q: float) -> float:
-        data.qpos[:] = model.qpos0
-        data.qpos[adr] = q
-        data.qvel[:] = 0
-        mujoco.mj_forward(model, data)
-        return float(data.qfrc_bias[dof])
-
-    q = float(model.qpos0[adr]) + guess
-    for _ in range(20):
-        slope = (torque(q + 1e-6) - torque(q - 1e-6)) / 2e-6
-        step = torque(q) / slope if slope else 0.0
-        q -= step
-        if abs(step) < 1e-15:
-            break
-    data.qpos[adr] = q
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
-    r = _arm(model, data, jh)[0]
-    if not r @ up > 0.999 * np.linalg.norm(r):
-        raise ModelError(f"{source}: no upright equilibrium of hinge {quoted(model, JOINT, jh)} found")
-    return q
-
-
-def _arm(model: mujoco.MjModel, data: mujoco.MjData, hinge: int) -> tuple[np.ndarray, float]:
-    """Return the hinge-to-COM vector perpendicular to the axis, and its length, m."""
-    a = data.xaxis[hinge] / np.linalg.norm(data.xaxis[hinge])
-    r = data.subtree_com[model.jnt_bodyid[hinge]] - data.xanchor[hinge]
-    r_perp = r - (r @ a) * a
-    return r_perp, float(np.linalg.norm(r_perp))

@@ -16,7 +16,8 @@ import scipy.linalg
 
 from . import analytic, bundled, linearize
 from .documents import doc000
-from .extract import equilibrium_line, find_cartpole
+from .extract import find_cartpole
+from .upright import equilibrium_line
 
 
 class _Fields:

@@ -1,0 +1,76 @@
+"""The upright equilibrium of a cart-pendulum: where the hinge stands when gravity's torque on the pendulum
+vanishes with its centre of mass above the hinge, wherever qpos0 puts the pole (Gymnasium's tilts it a
+little, a swing-up task's hangs it down), and that nothing touches the cart-pendulum there.
+
+``extract.find_cartpole`` calls both; runs start, and linearisations are taken, at the angle found
+(``CartPole.theta_ref``), and every command says how far it is from qpos0 (:func:`equilibrium_line`).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from .errors import ModelError
+from .names import JOINT, quoted
+
+
+def equilibrium_line(offset_deg: float) -> str:
+    """Return the line that says where the upright equilibrium is (validate, design, run and sweep print it)."""
+    return f"upright equilibrium: hinge at {offset_deg:+.6g} deg from qpos0 (equilibrium_offset_deg)"
+
+
+def check_contacts(model: mujoco.MjModel, jh: int, theta_eq: float, bodies: list[int], source: str) -> None:
+    """Refuse a contact on the cart-pendulum at its upright equilibrium: the analytic model has none
+    (a cart resting on a floor would feel its friction)."""
+    data = mujoco.MjData(model)
+    data.qpos[model.jnt_qposadr[jh]] = theta_eq
+    mujoco.mj_forward(model, data)
+    for c in data.contact[: data.ncon]:
+        if model.geom_bodyid[c.geom1] in bodies or model.geom_bodyid[c.geom2] in bodies:
+            a, b = (quoted(model, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in (c.geom1, c.geom2))
+            raise ModelError(
+                f"{source}: {a} touches {b} at the upright equilibrium; the cart-pendulum model "
+                f'has no contacts: set contype and conaffinity to 0 on one of them, or <flag contact="disable"/>'
+            )
+
+
+def upright(model: mujoco.MjModel, jh: int, direction: np.ndarray, up: np.ndarray, axis, source: str) -> float:
+    """Return the hinge's qpos at the upright equilibrium: qpos0's if the pendulum stands there, else the
+    root of gravity's torque on the hinge (MuJoCo's bias force at zero velocity) that Newton's method
+    reaches from the angle turning the hinge-to-centre-of-mass ``direction`` onto ``up``."""
+    adr, dof = model.jnt_qposadr[jh], model.jnt_dofadr[jh]
+    guess = float(np.arctan2(axis @ np.cross(direction, up), direction @ up))
+    if abs(guess) <= 1e-12:  # upright at qpos0, to rounding: keep qpos0's number exactly
+        return float(model.qpos0[adr])
+    data = mujoco.MjData(model)
+
+    def torque(q: float) -> float:
+        data.qpos[:] = model.qpos0
+        data.qpos[adr] = q
+        data.qvel[:] = 0
+        mujoco.mj_forward(model, data)
+        return float(data.qfrc_bias[dof])
+
+    q = float(model.qpos0[adr]) + guess
+    for _ in range(20):
+        slope = (torque(q + 1e-6) - torque(q - 1e-6)) / 2e-6
+        step = torque(q) / slope if slope else 0.0
+        q -= step
+        if abs(step) < 1e-15:
+            break
+    data.qpos[adr] = q
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    r = arm(model, data, jh)[0]
+    if not r @ up > 0.999 * np.linalg.norm(r):
+        raise ModelError(f"{source}: no upright equilibrium of hinge {quoted(model, JOINT, jh)} found")
+    return q
+
+
+def arm(model: mujoco.MjModel, data: mujoco.MjData, hinge: int) -> tuple[np.ndarray, float]:
+    """Return the hinge-to-COM vector perpendicular to the axis, and its length, m."""
+    a = data.xaxis[hinge] / np.linalg.norm(data.xaxis[hinge])
+    r = data.subtree_com[model.jnt_bodyid[hinge]] - data.xanchor[hinge]
+    r_perp = r - (r @ a) * a
+    return r_perp, float(np.linalg.norm(r_perp))
