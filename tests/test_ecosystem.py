@@ -235,3 +235,19 @@ def test_a_cart_with_several_pendulums_is_refused_not_half_modelled(tmp_path, te
     r = run_cli("validate", str(path), *args)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and expected in r.stderr, r.stderr
     assert "pass --hinge" not in r.stderr
+
+
+@pytest.mark.parametrize("integrator", ["Euler", "implicit", "implicitfast", "RK4"])
+def test_every_integrator_validates_designs_runs_and_sweeps_at_the_files_own_timestep(tmp_path, integrator):
+    path = tmp_path / f"{integrator}.xml"
+    path.write_text(DMC.read_text().replace('integrator="RK4"', f'integrator="{integrator}"'))
+    v = validated(path, tmp_path)
+    assert v["discrete"]["integrator"] == integrator.lower() and v["discrete"]["dt_s"] == 0.01
+    # the transition is the integrator's: within its order of the exact expm(A h) (Euler's O(h^2) per step)
+    assert v["discrete"]["max_abs_diff_vs_zoh"] < (1e-7 if integrator == "RK4" else 1e-2)
+    r = run_cli("run", str(path), "--controller", "pole-placement", "--theta0-deg", "2", "--duration-s", "3",
+                "--quiet", "--json", "-")
+    assert r.returncode == 0 and not json.loads(r.stdout)["fell"], r.stderr
+    r = run_cli("sweep", "roa", str(path), "--controller", "lqr", "--resolution-deg", "2", "--duration-s", "3",
+                "--quiet", "--json", "-")
+    assert r.returncode == 0 and "Traceback" not in r.stderr and json.loads(r.stdout)["roa_deg"], r.stderr
