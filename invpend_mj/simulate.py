@@ -6,13 +6,14 @@ Gaussian noise; pushes are ``xfrc_applied`` forces along +x at the cart's or the
 centre of mass. Units and signs: invpend_mj.conventions.
 
 The record (invpend_mj.record) has a row per physics step, k = 0..N with N h the duration;
-the last row's command and force are those the law gives at t_N (no step follows).
+the last row's command and force are those the law gives at t_N (no step follows). It goes to
+the run's sinks block by block as it is recorded, and is kept whole only if asked (``keep``).
 
-Stop conditions: |theta| within 1 deg of the hinge's range ("fell"), a non-finite state
-("non-finite"), a MuJoCo warning ("warning": its reset on an unstable acceleration at once,
-others such as a huge control within ``WARNING_CHECK`` steps); otherwise "finished".
-Interrupted by SIGINT or SIGTERM (a KeyboardInterrupt), a run hands every row recorded so far
-to its sink and re-raises with ``sim_time`` (s, the last row's time) set on the exception, so a
+Stop conditions (invpend_mj.steps): |theta| within 1 deg of the hinge's range ("fell"), a
+non-finite state ("non-finite"), a MuJoCo warning ("warning": its reset on an unstable
+acceleration at once, others such as a huge control within ``WARNING_CHECK`` steps); otherwise
+"finished". Interrupted by SIGINT or SIGTERM (a KeyboardInterrupt), a run hands every row
+recorded so far to its sinks and re-raises with ``sim_time`` (s, the last row's time) set on the exception, so a
 log keeps all of it.
 """
 
