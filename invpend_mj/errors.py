@@ -7,3 +7,7 @@ class InputError(ValueError):
 
 class ModelError(InputError):
     """An MJCF file that cannot be used as asked; the message names the file and the fix."""
+
+
+class ChainError(ModelError):
+    """A cart that carries a chain of links where a single pendulum is asked for (``validate`` takes chains)."""

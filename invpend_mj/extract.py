@@ -32,7 +32,7 @@ import mujoco
 import numpy as np
 
 from .actuators import slide_actuator
-from .errors import ModelError
+from .errors import ChainError, ModelError
 from .names import ACTUATOR, JOINT, label, quoted
 from .params import PlantParams
 from .upright import arm, check_contacts, upright
@@ -91,7 +91,7 @@ class CartPole:
     force_range: tuple[float, float] | None
 
 
-def _subtree(model: mujoco.MjModel, body: int) -> list[int]:
+def subtree(model: mujoco.MjModel, body: int) -> list[int]:
     """Return the ids of ``body`` and all its descendants."""
     out = [body]
     for b in range(body + 1, model.nbody):
@@ -152,7 +152,7 @@ def find_cartpole(
     slides = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE]
     js = _pick(model, "slide", slides, slider, "--slider", source)
     cart_body = model.jnt_bodyid[js]
-    below = _subtree(model, cart_body)
+    below = subtree(model, cart_body)
     hinges = [
         j
         for j in range(model.njnt)
@@ -190,7 +190,7 @@ def find_cartpole(
     while b != 0:
         path.append(b)
         b = model.body_parentid[b]
-    pole = _subtree(model, pole_body)
+    pole = subtree(model, pole_body)
     for j in range(model.njnt):
         on_chain = model.jnt_bodyid[j] in path and j not in (js, jh)
         in_pole = model.jnt_bodyid[j] in pole and j != jh
@@ -269,11 +269,15 @@ def _refuse_several_pendulums(model: mujoco.MjModel, hinges: list[int], source: 
     if len(hinges) < 2:
         return
     names = ", ".join(label(model, JOINT, j) for j in hinges)
-    chain = any(model.jnt_bodyid[j] in _subtree(model, model.jnt_bodyid[k]) for j in hinges for k in hinges if k != j)
-    what = f"a chain of {len(hinges)} hinges" if chain else f"{len(hinges)} pendulums side by side"
+    chain = any(model.jnt_bodyid[j] in subtree(model, model.jnt_bodyid[k]) for j in hinges for k in hinges if k != j)
+    if chain:
+        raise ChainError(
+            f"{source}: the cart carries a chain of {len(hinges)} hinges ({names}); design, run, sweep and render "
+            f"take a single pendulum on a cart (validate checks a chain's analytic model)"
+        )
     raise ModelError(
-        f"{source}: the cart carries {what} ({names}); only a single pendulum on a cart is modelled "
-        f"(several links are not yet a plant here)"
+        f"{source}: the cart carries {len(hinges)} pendulums side by side ({names}); only a single pendulum "
+        f"on a cart is modelled"
     )
 
 

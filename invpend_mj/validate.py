@@ -9,27 +9,21 @@ and sets its pitch dynamics beside the pendulum's eq (14) of doc 000.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
 
-from . import analytic, bundled, linearize
+from . import analytic, bundled, chain, linearize
+from .crosscheck import Fields, fmt_matrix, fmt_poles, max_rel_diff, sorted_poles
 from .documents import doc000
+from .errors import ChainError
 from .extract import find_cartpole
 from .upright import equilibrium_line
 
 
-class _Fields:
-    """A result whose JSON is its fields, by name (numpy arrays as lists when written)."""
-
-    def to_json(self) -> dict:
-        """Return the result as ``--json`` writes it."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}  # type: ignore[arg-type]
-
-
 @dataclass(frozen=True)
-class CartPoleValidation(_Fields):
+class CartPoleValidation(Fields):
     """A cart-pendulum's analytic linear model beside MuJoCo's (``invpend validate``).
 
     ``params``: the extracted parameters with SI keys; ``force_range_N``: what can reach the cart;
@@ -64,7 +58,7 @@ class CartPoleValidation(_Fields):
 
 
 @dataclass(frozen=True)
-class FreeFlightValidation(_Fields):
+class FreeFlightValidation(Fields):
     """The free-flying airframe linearised about hover, its pitch beside the pendulum's eq (14) of doc 000.
 
     Input: the nozzle angle phi (rad) with the ideal nozzle; ``B_per_N_mujoco`` per N of the lateral
@@ -83,27 +77,8 @@ class FreeFlightValidation(_Fields):
     eq14_pendulum: dict
 
 
-def max_rel_diff(reference: np.ndarray, other: np.ndarray) -> float:
-    """Return the largest entrywise relative difference of ``other`` from ``reference``.
-
-    Entries of ``reference`` count relative to themselves; entries that are zero, or below
-    1e-12 of the largest |entry| of ``reference`` (a 5e-324 damping), relative to that largest
-    entry: finite-difference noise on them is measured against the matrix's scale, not
-    divided by (nearly) zero.
-    """
-    reference, other = np.asarray(reference, float), np.asarray(other, float)
-    scale = np.abs(reference).max()
-    denom = np.maximum(np.abs(reference), 1e-12 * scale) if scale > 0 else np.ones_like(reference)
-    return float((np.abs(other - reference) / denom).max())
-
-
 def _tf_dict(tf) -> dict:
     return {"num": tf.num[0][0].tolist(), "den": tf.den[0][0].tolist()}
-
-
-def _sorted_poles(A: np.ndarray) -> list[complex]:
-    eig = np.linalg.eigvals(A)
-    return sorted(eig.tolist(), key=lambda z: (round(z.real, 9), z.imag))
 
 
 def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None = None) -> CartPoleValidation:
@@ -137,8 +112,8 @@ def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None 
         B_mujoco=lin.B,
         max_rel_diff_A=max_rel_diff(an.A, lin.A),
         max_rel_diff_B=max_rel_diff(an.B, lin.B),
-        poles_analytic=_sorted_poles(an.A),
-        poles_mujoco=_sorted_poles(lin.A),
+        poles_analytic=sorted_poles(an.A),
+        poles_mujoco=sorted_poles(lin.A),
         tf_theta_u=_tf_dict(analytic.tf_theta_u(cart.params)),
         tf_x_u=_tf_dict(analytic.tf_x_u(cart.params)),
         discrete={
@@ -182,7 +157,7 @@ def free_flight_report(model: str = doc000.FREE_MODEL) -> FreeFlightValidation:
         A_mujoco=lin.A,
         B_per_rad_mujoco=lin.B,
         B_per_N_mujoco=B_Z,
-        poles_mujoco=_sorted_poles(lin.A),
+        poles_mujoco=sorted_poles(lin.A),
         pitch_over_Z={"num": [float(B_Z[i, 0])], "den": [1.0, float(-lin.A[i, names.index("pitch")]), 0.0]},
         pitch_stiffness_per_s2=float(lin.A[i, names.index("pitch")]),
         eq14_pendulum={"K_rad_per_Ns2": K_pendulum, "omega0_sq_per_s2": w0sq_pendulum},
@@ -191,32 +166,32 @@ def free_flight_report(model: str = doc000.FREE_MODEL) -> FreeFlightValidation:
 
 def report(
     model: str, *, slider: str | None = None, hinge: str | None = None
-) -> CartPoleValidation | FreeFlightValidation:
-    """Return :func:`free_flight_report` for the bundled free-flight model, else :func:`cartpole_report`."""
+) -> CartPoleValidation | FreeFlightValidation | chain.ChainValidation:
+    """Return :func:`free_flight_report` for the bundled free-flight model, :func:`chain_report` for a
+    cart that carries a chain of links, else :func:`cartpole_report`."""
     if model == doc000.FREE_MODEL:
         return free_flight_report(model)
-    return cartpole_report(model, slider=slider, hinge=hinge)
+    try:
+        return cartpole_report(model, slider=slider, hinge=hinge)
+    except ChainError:
+        if slider is not None or hinge is not None:
+            raise
+        return chain.chain_report(model)
 
 
-def _fmt_matrix(M) -> str:
-    return "\n".join("    [" + "  ".join(f"{v: .6g}".rjust(13) for v in row) + " ]" for row in np.atleast_2d(M))
-
-
-def _fmt_poles(poles) -> str:
-    return ", ".join(f"{p.real:.6g}{p.imag:+.6g}j" if abs(p.imag) > 0 else f"{p.real:.6g}" for p in poles)
-
-
-def format_report(r: CartPoleValidation | FreeFlightValidation) -> str:
+def format_report(r: CartPoleValidation | FreeFlightValidation | chain.ChainValidation) -> str:
     """Return a report of :func:`report` as text for the terminal."""
     lines = [f"model {r.model} ({r.file})"]
+    if isinstance(r, chain.ChainValidation):
+        return "\n".join([*lines, *chain.report_lines(r)])
     if isinstance(r, FreeFlightValidation):
         lines += [
             f"states {', '.join(r.states)}; input phi (rad), hover thrust {doc000.THRUST_N:g} N",
             "A (MuJoCo, about hover):",
-            _fmt_matrix(r.A_mujoco),
+            fmt_matrix(r.A_mujoco),
             "B per N of lateral force Z = T phi:",
-            _fmt_matrix(np.ravel(r.B_per_N_mujoco)),
-            f"open-loop poles: {_fmt_poles(r.poles_mujoco)}",
+            fmt_matrix(np.ravel(r.B_per_N_mujoco)),
+            f"open-loop poles: {fmt_poles(r.poles_mujoco)}",
             f"pitch/Z = {r.pitch_over_Z['num'][0]:.5g} / (s^2 {-r.pitch_stiffness_per_s2:+.3g}): a double integrator",
             f"beside doc 000 eq (14), the pendulum analog: K = {r.eq14_pendulum['K_rad_per_Ns2']:.5g} "
             f"rad/(N s^2), omega0^2 = {r.eq14_pendulum['omega0_sq_per_s2']:.6g} 1/s^2",
@@ -231,14 +206,14 @@ def format_report(r: CartPoleValidation | FreeFlightValidation) -> str:
         + (f", {r.force_per_ctrl_N:g} N per ctrl, range {r.force_range_N} N" if r.force_range_N else ""),
         f"states: {', '.join(r.states)}; input u = force on the cart along +x, N",
         "A analytic:",
-        _fmt_matrix(r.A_analytic),
+        fmt_matrix(r.A_analytic),
         "A MuJoCo:",
-        _fmt_matrix(r.A_mujoco),
+        fmt_matrix(r.A_mujoco),
         "B analytic: " + "  ".join(f"{v:.6g}" for v in np.ravel(r.B_analytic)),
         "B MuJoCo:   " + "  ".join(f"{v:.6g}" for v in np.ravel(r.B_mujoco)),
         f"max relative difference: A {r.max_rel_diff_A:.2e}, B {r.max_rel_diff_B:.2e}",
-        f"open-loop poles analytic: {_fmt_poles(r.poles_analytic)}",
-        f"open-loop poles MuJoCo:   {_fmt_poles(r.poles_mujoco)}",
+        f"open-loop poles analytic: {fmt_poles(r.poles_analytic)}",
+        f"open-loop poles MuJoCo:   {fmt_poles(r.poles_mujoco)}",
         "theta/u = " + _fmt_tf(r.tf_theta_u),
         "x/u     = " + _fmt_tf(r.tf_x_u),
         f"discrete ({r.discrete['integrator']}, h = {r.discrete['dt_s']:g} s): "

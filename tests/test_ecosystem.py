@@ -224,15 +224,17 @@ SIDE_BY_SIDE = """<mujoco><worldbody>
 
 
 @pytest.mark.parametrize("text, args, expected", [
-    ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), (), "a chain of 2 hinges (hinge_1, hinge_2)"),
-    ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), ("--hinge", "hinge_1"), "joint 'hinge_2' inside the pendulum"),
-    (SIDE_BY_SIDE, (), "2 pendulums side by side (hinge, hinge2)"),
-    (SIDE_BY_SIDE, ("--hinge", "hinge"), "joint 'hinge2' moves a load on the cart beside the pendulum"),
+    ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), ("run", "--controller", "lqr"),
+     "a chain of 2 hinges (hinge_1, hinge_2); design, run, sweep and render take a single pendulum"),
+    ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), ("validate", "--hinge", "hinge_1"),
+     "joint 'hinge_2' inside the pendulum"),
+    (SIDE_BY_SIDE, ("validate",), "2 pendulums side by side (hinge, hinge2)"),
+    (SIDE_BY_SIDE, ("validate", "--hinge", "hinge"), "joint 'hinge2' moves a load on the cart beside the pendulum"),
 ], ids=["chain", "chain-one-hinge-chosen", "side-by-side", "side-by-side-one-chosen"])
 def test_a_cart_with_several_pendulums_is_refused_not_half_modelled(tmp_path, text, args, expected):
     path = tmp_path / "several.xml"
     path.write_text(text)
-    r = run_cli("validate", str(path), *args)
+    r = run_cli(args[0], str(path), *args[1:])
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and expected in r.stderr, r.stderr
     assert "pass --hinge" not in r.stderr
 
@@ -251,3 +253,59 @@ def test_every_integrator_validates_designs_runs_and_sweeps_at_the_files_own_tim
     r = run_cli("sweep", "roa", str(path), "--controller", "lqr", "--resolution-deg", "2", "--duration-s", "3",
                 "--quiet", "--json", "-")
     assert r.returncode == 0 and "Traceback" not in r.stderr and json.loads(r.stdout)["roa_deg"], r.stderr
+
+
+def chain_poles(path: Path) -> np.ndarray:
+    """Open-loop poles from centred differences of MuJoCo's qacc about qpos0 (all DOFs scalar joints)."""
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+
+    def qacc(q, v):
+        d.qpos[:], d.qvel[:], d.ctrl[:] = q, v, 0
+        mujoco.mj_forward(m, d)
+        return d.qacc.copy()
+
+    eps, n, q0 = 1e-6, m.nv, m.qpos0.copy()
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = eps
+        A[n:, i] = (qacc(q0 + e, np.zeros(n)) - qacc(q0 - e, np.zeros(n))) / (2 * eps)
+        A[n:, n + i] = (qacc(q0, e) - qacc(q0, -e)) / (2 * eps)
+    return np.sort_complex(np.linalg.eigvals(A))
+
+
+@pytest.mark.parametrize("name, links", [("dm_control_cartpole_two_poles", 2), ("dm_control_cartpole_three_poles", 3),
+                                         ("gymnasium_inverted_double_pendulum", 2)])
+def test_a_chain_of_links_validates_its_lagrangian_model_against_mujoco(tmp_path, name, links):
+    path = DATA / f"{name}.xml"
+    v = validated_chain(path, tmp_path)
+    assert len(v["params"]["links"]) == links and len(v["states"]) == 2 * (links + 1)
+    assert v["max_rel_diff_A"] <= 1e-6 and v["max_rel_diff_B"] <= 1e-6 and v["controllable"]
+    np.testing.assert_allclose(poles(v["poles_analytic"]), chain_poles(path), rtol=1e-6, atol=1e-6)
+    m = mujoco.MjModel.from_xml_path(str(path))
+    # Gymnasium's gravity leans 1e-5 m/s^2 along the rail: the whole machine's weight component, held by the cart
+    assert v["gravity_along_rail_mps2"] == pytest.approx(m.opt.gravity[0], abs=1e-15)
+    assert v["holding_force_N"] == pytest.approx(-m.body_subtreemass[m.body("cart").id] * m.opt.gravity[0], rel=1e-12,
+                                                 abs=1e-15)
+    r = run_cli("run", str(path), "--controller", "lqr", "--quiet")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "validate checks a chain" in r.stderr
+
+
+def test_a_single_pendulums_chain_model_is_the_documents_model():
+    from invpend_mj import analytic, chain
+
+    m = mujoco.MjModel.from_xml_path(str(DMC))
+    one = chain.state_space(chain.find_chain(m, str(DMC)))
+    single = analytic.state_space(find_cartpole(m, str(DMC)).params)
+    np.testing.assert_allclose(one.A, single.A, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(one.B, single.B, rtol=1e-12, atol=1e-12)
+
+
+def validated_chain(path: Path, tmp_path: Path) -> dict:
+    out = tmp_path / "v.json"
+    r = run_cli("validate", str(path), "--json", str(out))
+    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
+    assert "a chain of" in r.stdout
+    return json.loads(out.read_text())

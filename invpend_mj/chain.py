@@ -1,0 +1,300 @@
+"""A chain of N >= 1 pendulum links on a cart: finding it in an MJCF, its links' parameters, and its
+analytic linear model about upright, derived here from the Lagrangian for general N.
+
+Coordinates: x the cart along the slide axis; theta_k the k-th hinge's angle relative to the link
+below it (MuJoCo's own qpos, less its upright value), positive toward +x, so theta_1 is the first
+link's absolute angle and phi_k = theta_1 + ... + theta_k the k-th link's. State order
+(x, theta_1 .. theta_N, x_dot, theta_1_dot .. theta_N_dot); input u, the force on the cart, N.
+
+Link k (the rigid bodies between hinge k and hinge k+1): mass m_k, centre of mass c_k from its hinge,
+inertia I_k about its centre of mass about the hinge axis, length L_k to the next hinge, hinge
+damping d_k and armature a_k. About upright, with a_ik = L_k (k < i), c_k (k = i), 0 (k > i):
+
+    kinetic energy   T = 1/2 M_c x'^2 + sum_i 1/2 m_i (x' + sum_k a_ik phi_k')^2 + 1/2 I_i phi_i'^2
+                         + 1/2 sum_k a_k theta_k'^2
+    potential        V = sum_i m_i g (sum_k a_ik cos phi_k)     (second order: -1/2 g sum_k s_k phi_k^2,
+                                                                 s_k = sum_i m_i a_ik)
+    dissipation      F = 1/2 b x'^2 + 1/2 sum_k d_k theta_k'^2
+
+so M q'' + D q' + K q = e_x u in q = (x, phi), mapped to (x, theta) by phi = S theta (S lower
+triangular ones). For N = 1 it is invpend_mj.analytic's model (doc 000 eqs (7)-(8)).
+Links must be straight and upright at qpos0: each link's centre of mass and the next hinge on the
+vertical through its hinge. Units and signs: invpend_mj.conventions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from . import bundled, linearize
+from .analytic import LinearModel
+from .crosscheck import Fields, fmt_matrix, fmt_poles, max_rel_diff, sorted_poles
+from .errors import ModelError
+from .extract import subtree
+from .names import JOINT, label, quoted
+
+_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Link:
+    """One link of the chain, SI units (module docstring)."""
+
+    m: float
+    c: float
+    I: float
+    L: float
+    damping: float
+    armature: float
+
+    def as_dict(self) -> dict[str, float]:
+        return {
+            "m_kg": self.m,
+            "c_m": self.c,
+            "I_kgm2": self.I,
+            "L_m": self.L,
+            "damping_Nmsprad": self.damping,
+            "armature_kgm2": self.armature,
+        }
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A chain of links on a cart: its joints (labels and ids, theta's sign per hinge) and parameters.
+
+    ``M`` is the mass moving with the cart alone (its slide armature included), ``b`` the slide's damping,
+    ``g`` gravity's magnitude and ``g_along`` its component along the rail (+x), m/s^2 (Gymnasium's double
+    pendulum has 1e-5: the cart is then held at rest by a force, and qacc being affine in the force, A
+    and B about that state are those about qpos0).
+    """
+
+    source: str
+    slider: str
+    hinges: tuple[str, ...]
+    slider_id: int
+    hinge_ids: tuple[int, ...]
+    signs: tuple[float, ...]
+    M: float
+    b: float
+    g: float
+    g_along: float
+    links: tuple[Link, ...]
+
+    @property
+    def holding_force(self) -> float:
+        """Return the force on the cart, N along +x, that holds the chain at rest upright against g_along."""
+        return -(self.M + sum(link.m for link in self.links)) * self.g_along
+
+    @property
+    def states(self) -> tuple[str, ...]:
+        n = len(self.links)
+        angles = tuple(f"theta_{k + 1}" for k in range(n))
+        return ("x", *angles, "x_dot", *(f"{a}_dot" for a in angles))
+
+
+def find_chain(model: mujoco.MjModel, source: str) -> Chain:
+    """Find the cart (the only slide joint) and the chain of hinges under it, and extract the links.
+
+    Raises ModelError naming the file and what makes it no chain: not one slide, hinges not in one
+    line of bodies, axes not parallel and horizontal across the track, links not straight upright.
+    """
+    slides = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE]
+    if len(slides) != 1:
+        raise ModelError(f"{source}: {len(slides)} slide joints; a chain on a cart needs exactly one")
+    js = slides[0]
+    cart = int(model.jnt_bodyid[js])
+    hinges = [
+        j
+        for j in range(model.njnt)
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE and model.jnt_bodyid[j] in subtree(model, cart)[1:]
+    ]
+    hinges.sort(key=lambda j: len(subtree(model, int(model.jnt_bodyid[j]))), reverse=True)
+    for below, above in zip(hinges, hinges[1:]):
+        if model.jnt_bodyid[above] not in subtree(model, int(model.jnt_bodyid[below]))[1:]:
+            raise ModelError(
+                f"{source}: {quoted(model, JOINT, above)} is not on the chain above {quoted(model, JOINT, below)}: "
+                f"the hinges under the cart must form one line of links"
+            )
+    if not hinges:
+        raise ModelError(f"{source}: no hinge under the slide {quoted(model, JOINT, js)}")
+    others = [j for j in range(model.njnt) if j != js and j not in hinges]
+    if others:
+        raise ModelError(f"{source}: {quoted(model, JOINT, others[0])} is neither the cart's slide nor a link's hinge")
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    g = model.opt.gravity
+    up = -g / np.linalg.norm(g)
+    a_s = data.xaxis[js] / np.linalg.norm(data.xaxis[js])
+    links, signs = [], []
+    for k, j in enumerate(hinges):
+        axis = data.xaxis[j] / np.linalg.norm(data.xaxis[j])
+        if abs(axis @ a_s) > _TOL or abs(axis @ up) > _TOL:
+            raise ModelError(f"{source}: {quoted(model, JOINT, j)} axis is not horizontal across the track")
+        body = int(model.jnt_bodyid[j])
+        nxt = int(model.jnt_bodyid[hinges[k + 1]]) if k + 1 < len(hinges) else None
+        bodies = [b for b in subtree(model, body) if nxt is None or b not in subtree(model, nxt)]
+        m = float(model.body_mass[bodies].sum())
+        com = (model.body_mass[bodies][:, None] * data.xipos[bodies]).sum(axis=0) / m
+        anchor = data.xanchor[j]
+        tip = data.xanchor[hinges[k + 1]] if nxt is not None else anchor
+        for what, point in (("centre of mass", com), ("next hinge", tip)):
+            r = point - anchor
+            r = r - (r @ axis) * axis
+            if np.linalg.norm(r - (r @ up) * up) > 1e-6 * max(1.0, float(np.linalg.norm(r))) or r @ up < -_TOL:
+                raise ModelError(
+                    f"{source}: link {k + 1} ({quoted(model, JOINT, j)}): its {what} is not straight above its "
+                    f"hinge at qpos0; a chain's links must stand straight upright there"
+                )
+        inertia = 0.0
+        for b in bodies:
+            d = data.xipos[b] - com
+            d_perp = d - (d @ axis) * axis
+            R = data.ximat[b].reshape(3, 3)
+            inertia += model.body_mass[b] * d_perp @ d_perp + axis @ R @ np.diag(model.body_inertia[b]) @ R.T @ axis
+        dof = int(model.jnt_dofadr[j])
+        links.append(
+            Link(
+                m=m,
+                c=float((com - anchor) @ up),
+                I=float(inertia),
+                L=float((tip - anchor) @ up),
+                damping=float(model.dof_damping[dof]),
+                armature=float(model.dof_armature[dof]),
+            )
+        )
+        signs.append(float(np.sign(np.cross(axis, up) @ a_s)))
+    sdof = int(model.jnt_dofadr[js])
+    return Chain(
+        source=source,
+        slider=label(model, JOINT, js),
+        hinges=tuple(label(model, JOINT, j) for j in hinges),
+        slider_id=int(js),
+        hinge_ids=tuple(int(j) for j in hinges),
+        signs=tuple(signs),
+        M=float(model.body_subtreemass[cart] - sum(link.m for link in links) + model.dof_armature[sdof]),
+        b=float(model.dof_damping[sdof]),
+        g=float(np.linalg.norm(g)),
+        g_along=float(g @ a_s),
+        links=tuple(links),
+    )
+
+
+def state_space(chain: Chain) -> LinearModel:
+    """Return the chain's analytic linear model about upright (module docstring), in ``chain.states``."""
+    links, n = chain.links, len(chain.links)
+    a = np.zeros((n, n))  # a[i, k]: the lever of phi_k on link i's centre of mass
+    for i, link in enumerate(links):
+        for k in range(i):
+            a[i, k] = links[k].L
+        a[i, i] = link.c
+    m = np.array([link.m for link in links])
+    M = np.zeros((n + 1, n + 1))  # in q = (x, phi)
+    M[0, 0] = chain.M + m.sum()
+    M[0, 1:] = M[1:, 0] = m @ a
+    M[1:, 1:] = a.T @ (m[:, None] * a) + np.diag([link.I for link in links])
+    K = np.zeros((n + 1, n + 1))
+    K[1:, 1:] = np.diag(-chain.g * (m @ a))
+    T = np.eye(n + 1)
+    T[1:, 1:] = np.tril(np.ones((n, n)))  # phi = S theta
+    Mt = T.T @ M @ T + np.diag([0.0, *(link.armature for link in links)])
+    Kt = T.T @ K @ T
+    Dt = np.diag([chain.b, *(link.damping for link in links)])
+    Minv = np.linalg.inv(Mt)
+    A = np.zeros((2 * n + 2, 2 * n + 2))
+    A[: n + 1, n + 1 :] = np.eye(n + 1)
+    A[n + 1 :, : n + 1] = -Minv @ Kt
+    A[n + 1 :, n + 1 :] = -Minv @ Dt
+    B = np.zeros((2 * n + 2, 1))
+    B[n + 1 :, 0] = Minv[:, 0]
+    return LinearModel(A, B, chain.states)
+
+
+@dataclass(frozen=True)
+class ChainValidation(Fields):
+    """A chain of links on a cart: its analytic linear model (invpend_mj.chain) beside MuJoCo's."""
+
+    model: str
+    file: str
+    slider: str
+    hinges: list[str]
+    theta_signs: list[float]
+    params: dict
+    states: list[str]
+    A_analytic: np.ndarray
+    A_mujoco: np.ndarray
+    B_analytic: np.ndarray
+    B_mujoco: np.ndarray
+    max_rel_diff_A: float
+    max_rel_diff_B: float
+    poles_analytic: list[complex]
+    poles_mujoco: list[complex]
+    controllable: bool
+    gravity_along_rail_mps2: float
+    holding_force_N: float
+
+
+def chain_report(model: str) -> ChainValidation:
+    """Return the analytic-vs-MuJoCo comparison of a chain of links on a cart (:class:`ChainValidation`)."""
+    path = bundled.model_path(model)
+    mj = bundled.load_model(model)
+    c = find_chain(mj, str(path))
+    an = state_space(c)
+    lin = linearize.continuous(
+        mj, [c.slider_id, *c.hinge_ids], [1.0, *c.signs], input_joint=c.slider_id, names=c.states
+    )
+    ctrb = np.hstack([np.linalg.matrix_power(an.A, k) @ an.B for k in range(len(an.states))])
+    return ChainValidation(
+        model=model,
+        file=str(path),
+        slider=c.slider,
+        hinges=list(c.hinges),
+        theta_signs=list(c.signs),
+        params={"M_kg": c.M, "b_Nspm": c.b, "g_mps2": c.g, "links": [link.as_dict() for link in c.links]},
+        states=list(an.states),
+        A_analytic=an.A,
+        A_mujoco=lin.A,
+        B_analytic=an.B,
+        B_mujoco=lin.B,
+        max_rel_diff_A=max_rel_diff(an.A, lin.A),
+        max_rel_diff_B=max_rel_diff(an.B, lin.B),
+        poles_analytic=sorted_poles(an.A),
+        poles_mujoco=sorted_poles(lin.A),
+        controllable=bool(np.linalg.matrix_rank(ctrb) == len(an.states)),
+        gravity_along_rail_mps2=c.g_along,
+        holding_force_N=c.holding_force,
+    )
+
+
+def report_lines(r: ChainValidation) -> list[str]:
+    """Return a chain's validation as lines of text (after the model's line)."""
+    links = r.params["links"]
+    return [
+        f"a chain of {len(links)} links on the cart: slider '{r.slider}', hinges "
+        + ", ".join(
+            f"'{h}' (theta_{k + 1} = {s:+g} x qpos, relative to the link below)"
+            for k, (h, s) in enumerate(zip(r.hinges, r.theta_signs))
+        ),
+        "cart: " + ", ".join(f"{n} = {r.params[n]:.6g}" for n in ("M_kg", "b_Nspm", "g_mps2")),
+        *(f"link {k + 1}: " + ", ".join(f"{n} = {v:.6g}" for n, v in link.items()) for k, link in enumerate(links)),
+        f"states: {', '.join(r.states)}; input u = force on the cart along +x, N",
+        "A analytic:",
+        fmt_matrix(r.A_analytic),
+        "A MuJoCo:",
+        fmt_matrix(r.A_mujoco),
+        f"max relative difference: A {r.max_rel_diff_A:.2e}, B {r.max_rel_diff_B:.2e}",
+        f"open-loop poles analytic: {fmt_poles(r.poles_analytic)}",
+        f"open-loop poles MuJoCo:   {fmt_poles(r.poles_mujoco)}",
+        f"controllable from the cart's force: {'yes' if r.controllable else 'no'}",
+        *(
+            [
+                f"gravity has {r.gravity_along_rail_mps2:g} m/s^2 along the rail: the chain is linearised at rest "
+                f"upright, held there by {r.holding_force_N:.6g} N on the cart (the force does not change A and B)"
+            ]
+            if r.gravity_along_rail_mps2
+            else []
+        ),
+    ]

@@ -1,0 +1,43 @@
+"""What the cross-checks of analytic against MuJoCo models share (``invpend validate``): results whose JSON
+is their fields, the relative difference of two matrices, poles sorted, matrices and poles as text."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+import numpy as np
+
+
+class Fields:
+    """A result whose JSON is its fields, by name (numpy arrays as lists when written)."""
+
+    def to_json(self) -> dict:
+        """Return the result as ``--json`` writes it."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}  # type: ignore[arg-type]
+
+
+def max_rel_diff(reference: np.ndarray, other: np.ndarray) -> float:
+    """Return the largest entrywise relative difference of ``other`` from ``reference``.
+
+    Entries of ``reference`` count relative to themselves; entries that are zero, or below
+    1e-12 of the largest |entry| of ``reference`` (a 5e-324 damping), relative to that largest
+    entry: finite-difference noise on them is measured against the matrix's scale, not
+    divided by (nearly) zero.
+    """
+    reference, other = np.asarray(reference, float), np.asarray(other, float)
+    scale = np.abs(reference).max()
+    denom = np.maximum(np.abs(reference), 1e-12 * scale) if scale > 0 else np.ones_like(reference)
+    return float((np.abs(other - reference) / denom).max())
+
+
+def sorted_poles(A: np.ndarray) -> list[complex]:
+    eig = np.linalg.eigvals(A)
+    return sorted(eig.tolist(), key=lambda z: (round(z.real, 9), z.imag))
+
+
+def fmt_matrix(M) -> str:
+    return "\n".join("    [" + "  ".join(f"{v: .6g}".rjust(13) for v in row) + " ]" for row in np.atleast_2d(M))
+
+
+def fmt_poles(poles) -> str:
+    return ", ".join(f"{p.real:.6g}{p.imag:+.6g}j" if abs(p.imag) > 0 else f"{p.real:.6g}" for p in poles)
