@@ -31,9 +31,9 @@ import numpy as np
 
 from . import bundled, linearize
 from .analytic import LinearModel
-from .crosscheck import Fields, fmt_matrix, fmt_poles, max_rel_diff, sorted_poles
+from .crosscheck import Comparison, comparison, fmt_matrix, fmt_poles
 from .errors import ModelError
-from .extract import subtree
+from .extract import inertia_about, subtree
 from .names import JOINT, label, quoted
 
 _TOL = 1e-9
@@ -149,12 +149,7 @@ def find_chain(model: mujoco.MjModel, source: str) -> Chain:
                     f"{source}: link {k + 1} ({quoted(model, JOINT, j)}): its {what} is not straight above its "
                     f"hinge at qpos0; a chain's links must stand straight upright there"
                 )
-        inertia = 0.0
-        for b in bodies:
-            d = data.xipos[b] - com
-            d_perp = d - (d @ axis) * axis
-            R = data.ximat[b].reshape(3, 3)
-            inertia += model.body_mass[b] * d_perp @ d_perp + axis @ R @ np.diag(model.body_inertia[b]) @ R.T @ axis
+        inertia = inertia_about(model, data, bodies, com, axis)
         dof = int(model.jnt_dofadr[j])
         links.append(
             Link(
@@ -214,7 +209,7 @@ def state_space(chain: Chain) -> LinearModel:
 
 
 @dataclass(frozen=True)
-class ChainValidation(Fields):
+class ChainValidation(Comparison):
     """A chain of links on a cart: its analytic linear model (invpend_mj.chain) beside MuJoCo's."""
 
     model: str
@@ -223,15 +218,6 @@ class ChainValidation(Fields):
     hinges: list[str]
     theta_signs: list[float]
     params: dict
-    states: list[str]
-    A_analytic: np.ndarray
-    A_mujoco: np.ndarray
-    B_analytic: np.ndarray
-    B_mujoco: np.ndarray
-    max_rel_diff_A: float
-    max_rel_diff_B: float
-    poles_analytic: list[complex]
-    poles_mujoco: list[complex]
     controllable: bool
     gravity_along_rail_mps2: float
     holding_force_N: float
@@ -254,15 +240,7 @@ def chain_report(model: str) -> ChainValidation:
         hinges=list(c.hinges),
         theta_signs=list(c.signs),
         params={"M_kg": c.M, "b_Nspm": c.b, "g_mps2": c.g, "links": [link.as_dict() for link in c.links]},
-        states=list(an.states),
-        A_analytic=an.A,
-        A_mujoco=lin.A,
-        B_analytic=an.B,
-        B_mujoco=lin.B,
-        max_rel_diff_A=max_rel_diff(an.A, lin.A),
-        max_rel_diff_B=max_rel_diff(an.B, lin.B),
-        poles_analytic=sorted_poles(an.A),
-        poles_mujoco=sorted_poles(lin.A),
+        **comparison(an, lin),
         controllable=bool(np.linalg.matrix_rank(ctrb) == len(an.states)),
         gravity_along_rail_mps2=c.g_along,
         holding_force_N=c.holding_force,

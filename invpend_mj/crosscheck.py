@@ -1,9 +1,10 @@
 """What the cross-checks of analytic against MuJoCo models share (``invpend validate``): results whose JSON
-is their fields, the relative difference of two matrices, poles sorted, matrices and poles as text."""
+is their fields, the comparison of two linear models, the relative difference of two matrices, poles
+sorted, matrices and poles as text."""
 
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -41,3 +42,34 @@ def fmt_matrix(M) -> str:
 
 def fmt_poles(poles) -> str:
     return ", ".join(f"{p.real:.6g}{p.imag:+.6g}j" if abs(p.imag) > 0 else f"{p.real:.6g}" for p in poles)
+
+
+@dataclass(frozen=True)
+class Comparison(Fields):
+    """An analytic linear model beside MuJoCo's: both (A, B) in the named states, their largest relative
+    differences (:func:`max_rel_diff`) and both sets of open-loop poles."""
+
+    states: list[str]
+    A_analytic: np.ndarray
+    A_mujoco: np.ndarray
+    B_analytic: np.ndarray
+    B_mujoco: np.ndarray
+    max_rel_diff_A: float
+    max_rel_diff_B: float
+    poles_analytic: list[complex]
+    poles_mujoco: list[complex]
+
+
+def comparison(an, lin) -> dict:
+    """Return the :class:`Comparison` fields of an analytic model ``an`` and MuJoCo's ``lin`` (LinearModels)."""
+    return dict(
+        states=list(an.states),
+        A_analytic=an.A,
+        A_mujoco=lin.A,
+        B_analytic=an.B,
+        B_mujoco=lin.B,
+        max_rel_diff_A=max_rel_diff(an.A, lin.A),
+        max_rel_diff_B=max_rel_diff(an.B, lin.B),
+        poles_analytic=sorted_poles(an.A),
+        poles_mujoco=sorted_poles(lin.A),
+    )

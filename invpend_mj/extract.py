@@ -225,13 +225,7 @@ def find_cartpole(
 
     m = float(model.body_subtreemass[pole_body])
     com = data.subtree_com[pole_body]
-    inertia = 0.0
-    for k in pole:
-        d = data.xipos[k] - com
-        d_perp = d - (d @ a_h) * a_h
-        R = data.ximat[k].reshape(3, 3)
-        inertia += model.body_mass[k] * d_perp @ d_perp + a_h @ R @ np.diag(model.body_inertia[k]) @ R.T @ a_h
-    inertia += model.dof_armature[model.jnt_dofadr[jh]]
+    inertia = inertia_about(model, data, pole, com, a_h) + model.dof_armature[model.jnt_dofadr[jh]]
     M = float(model.body_subtreemass[cart_body] - m + model.dof_armature[model.jnt_dofadr[js]])
 
     params = PlantParams(
@@ -279,6 +273,17 @@ def _refuse_several_pendulums(model: mujoco.MjModel, hinges: list[int], source: 
         f"{source}: the cart carries {len(hinges)} pendulums side by side ({names}); only a single pendulum "
         f"on a cart is modelled"
     )
+
+
+def inertia_about(model: mujoco.MjModel, data: mujoco.MjData, bodies, point: np.ndarray, axis: np.ndarray) -> float:
+    """Return the moment of inertia of ``bodies`` about the line through ``point`` along the unit ``axis``, kg m^2."""
+    inertia = 0.0
+    for k in bodies:
+        d = data.xipos[k] - point
+        d_perp = d - (d @ axis) * axis
+        R = data.ximat[k].reshape(3, 3)
+        inertia += model.body_mass[k] * d_perp @ d_perp + axis @ R @ np.diag(model.body_inertia[k]) @ R.T @ axis
+    return float(inertia)
 
 
 def _check_joint(model: mujoco.MjModel, j: int, q0: float, source: str) -> None:

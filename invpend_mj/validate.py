@@ -15,7 +15,7 @@ import numpy as np
 import scipy.linalg
 
 from . import analytic, bundled, chain, linearize
-from .crosscheck import Fields, fmt_matrix, fmt_poles, max_rel_diff, sorted_poles
+from .crosscheck import Comparison, Fields, comparison, fmt_matrix, fmt_poles, sorted_poles
 from .documents import doc000
 from .errors import ChainError
 from .extract import find_cartpole
@@ -23,7 +23,7 @@ from .upright import equilibrium_line
 
 
 @dataclass(frozen=True)
-class CartPoleValidation(Fields):
+class CartPoleValidation(Comparison):
     """A cart-pendulum's analytic linear model beside MuJoCo's (``invpend validate``).
 
     ``params``: the extracted parameters with SI keys; ``force_range_N``: what can reach the cart;
@@ -43,15 +43,6 @@ class CartPoleValidation(Fields):
     actuator: str | None
     force_per_ctrl_N: float | None
     force_range_N: tuple[float, float] | None
-    states: list[str]
-    A_analytic: np.ndarray
-    A_mujoco: np.ndarray
-    B_analytic: np.ndarray
-    B_mujoco: np.ndarray
-    max_rel_diff_A: float
-    max_rel_diff_B: float
-    poles_analytic: list[complex]
-    poles_mujoco: list[complex]
     tf_theta_u: dict
     tf_x_u: dict
     discrete: dict
@@ -105,15 +96,7 @@ def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None 
         actuator=cart.actuator,
         force_per_ctrl_N=cart.force_per_ctrl,
         force_range_N=cart.force_range,
-        states=list(an.states),
-        A_analytic=an.A,
-        A_mujoco=lin.A,
-        B_analytic=an.B,
-        B_mujoco=lin.B,
-        max_rel_diff_A=max_rel_diff(an.A, lin.A),
-        max_rel_diff_B=max_rel_diff(an.B, lin.B),
-        poles_analytic=sorted_poles(an.A),
-        poles_mujoco=sorted_poles(lin.A),
+        **comparison(an, lin),
         tf_theta_u=_tf_dict(analytic.tf_theta_u(cart.params)),
         tf_x_u=_tf_dict(analytic.tf_x_u(cart.params)),
         discrete={

@@ -31,13 +31,15 @@ def hanging(tmp_path: Path) -> Path:
     return path
 
 
-def independent_poles(path: Path, hinge_qpos: float) -> np.ndarray:
-    """Open-loop poles from centred differences of MuJoCo's qacc about qpos0 with the hinge at ``hinge_qpos``
-    (a second linearisation, written here: qpos perturbed directly, both DOFs are scalar joints)."""
+def independent_poles(path: Path, hinge_qpos: float | None = None) -> np.ndarray:
+    """Open-loop poles from centred differences of MuJoCo's qacc about qpos0, the joint "hinge" at
+    ``hinge_qpos`` if given (a second linearisation, written here: qpos perturbed directly, every DOF
+    a scalar joint)."""
     m = mujoco.MjModel.from_xml_path(str(path))
     d = mujoco.MjData(m)
     q0 = m.qpos0.copy()
-    q0[m.joint("hinge").qposadr[0]] = hinge_qpos
+    if hinge_qpos is not None:
+        q0[m.joint("hinge").qposadr[0]] = hinge_qpos
 
     def qacc(q, v):
         d.qpos[:], d.qvel[:], d.ctrl[:] = q, v, 0
@@ -55,11 +57,12 @@ def independent_poles(path: Path, hinge_qpos: float) -> np.ndarray:
     return np.sort_complex(np.linalg.eigvals(A))
 
 
-def validated(path: Path, tmp_path: Path) -> dict:
+def validated(path: Path, tmp_path: Path, says: str = "upright equilibrium: hinge at") -> dict:
+    """Return ``invpend validate``'s JSON of ``path``, having checked it exits 0 and its text ``says``."""
     out = tmp_path / "v.json"
     r = run_cli("validate", str(path), "--json", str(out))
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
-    assert "upright equilibrium: hinge at" in r.stdout
+    assert says in r.stdout
     return json.loads(out.read_text())
 
 
@@ -255,35 +258,14 @@ def test_every_integrator_validates_designs_runs_and_sweeps_at_the_files_own_tim
     assert r.returncode == 0 and "Traceback" not in r.stderr and json.loads(r.stdout)["roa_deg"], r.stderr
 
 
-def chain_poles(path: Path) -> np.ndarray:
-    """Open-loop poles from centred differences of MuJoCo's qacc about qpos0 (all DOFs scalar joints)."""
-    m = mujoco.MjModel.from_xml_path(str(path))
-    d = mujoco.MjData(m)
-
-    def qacc(q, v):
-        d.qpos[:], d.qvel[:], d.ctrl[:] = q, v, 0
-        mujoco.mj_forward(m, d)
-        return d.qacc.copy()
-
-    eps, n, q0 = 1e-6, m.nv, m.qpos0.copy()
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    for i in range(n):
-        e = np.zeros(n)
-        e[i] = eps
-        A[n:, i] = (qacc(q0 + e, np.zeros(n)) - qacc(q0 - e, np.zeros(n))) / (2 * eps)
-        A[n:, n + i] = (qacc(q0, e) - qacc(q0, -e)) / (2 * eps)
-    return np.sort_complex(np.linalg.eigvals(A))
-
-
 @pytest.mark.parametrize("name, links", [("dm_control_cartpole_two_poles", 2), ("dm_control_cartpole_three_poles", 3),
                                          ("gymnasium_inverted_double_pendulum", 2)])
 def test_a_chain_of_links_validates_its_lagrangian_model_against_mujoco(tmp_path, name, links):
     path = DATA / f"{name}.xml"
-    v = validated_chain(path, tmp_path)
+    v = validated(path, tmp_path, says="a chain of")
     assert len(v["params"]["links"]) == links and len(v["states"]) == 2 * (links + 1)
     assert v["max_rel_diff_A"] <= 1e-6 and v["max_rel_diff_B"] <= 1e-6 and v["controllable"]
-    np.testing.assert_allclose(poles(v["poles_analytic"]), chain_poles(path), rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(poles(v["poles_analytic"]), independent_poles(path), rtol=1e-6, atol=1e-6)
     m = mujoco.MjModel.from_xml_path(str(path))
     # Gymnasium's gravity leans 1e-5 m/s^2 along the rail: the whole machine's weight component, held by the cart
     assert v["gravity_along_rail_mps2"] == pytest.approx(m.opt.gravity[0], abs=1e-15)
@@ -302,10 +284,3 @@ def test_a_single_pendulums_chain_model_is_the_documents_model():
     np.testing.assert_allclose(one.A, single.A, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(one.B, single.B, rtol=1e-12, atol=1e-12)
 
-
-def validated_chain(path: Path, tmp_path: Path) -> dict:
-    out = tmp_path / "v.json"
-    r = run_cli("validate", str(path), "--json", str(out))
-    assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
-    assert "a chain of" in r.stdout
-    return json.loads(out.read_text())
