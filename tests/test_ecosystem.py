@@ -284,3 +284,17 @@ def test_a_single_pendulums_chain_model_is_the_documents_model():
     np.testing.assert_allclose(one.A, single.A, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(one.B, single.B, rtol=1e-12, atol=1e-12)
 
+
+
+def test_an_include_is_resolved_beside_the_model_and_a_missing_one_is_named(tmp_path):
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "options.xml").write_text('<mujoco><option timestep="0.002"/></mujoco>')
+    main = tmp_path / "main.xml"
+    main.write_text(DMC.read_text().replace('<option timestep="0.01" integrator="RK4">', '<include file="parts/options.xml"/>'
+                                            '<option integrator="RK4">'))
+    v = validated(main, tmp_path)  # run_cli works in another folder than the model's
+    assert v["discrete"]["dt_s"] == 0.002
+    (tmp_path / "parts" / "options.xml").unlink()
+    r = run_cli("validate", str(main))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert str(main) in r.stderr and "parts/options.xml" in r.stderr
