@@ -114,7 +114,7 @@ def run_batch(
     qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
     ix, ith, vx, vth, sgn = p0.qpos_x, p0.qpos_theta, p0.dof_x, p0.dof_theta, p0.theta_sign
     thr = p0.theta_ref
-    qpos[:, ith] = thr  # the pendulum upright (Plant.reset), wherever qpos0 puts it
+    qpos[:] = p0.upright_qpos  # as Plant.reset: the pendulum upright, wherever qpos0 puts it
     qpos[:, ix] += initial[:, 0]
     qpos[:, ith] += sgn * initial[:, 1]
     qvel[:, vx] += initial[:, 2]

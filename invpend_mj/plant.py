@@ -156,7 +156,14 @@ class Plant:
             mujoco.mj_resetData(self.model, data)
         else:
             mujoco.mj_resetDataKeyframe(self.model, data, self.key)
-        data.qpos[self.qpos_theta] = self.theta_ref
+        data.qpos[:] = self.upright_qpos
+
+    @property
+    def upright_qpos(self) -> np.ndarray:
+        """Return the qpos every run starts from: the keyframe's (else qpos0), the hinge at ``theta_ref``."""
+        qpos = (self.model.qpos0 if self.key is None else self.model.key_qpos[self.key]).copy()
+        qpos[self.qpos_theta] = self.theta_ref
+        return qpos
 
     @property
     def equilibrium_offset_deg(self) -> float:
