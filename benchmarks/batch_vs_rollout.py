@@ -59,7 +59,7 @@ for model, controller in [("cartpole_katupitiya", "pole-placement"), ("vectored_
             t = time.perf_counter()
             final, _ = r.rollout(m, datas, states, ctrl)
             opened.append(NSIM * nstep / (time.perf_counter() - t))
-    replayed = final[:, -1, 1:1 + m.nq][:, plant.qpos_theta] * plant.theta_sign  # time, then qpos
+    replayed = final[:, -1, 1:1 + m.nq][:, plant.qpos_thetas[0]] * plant.theta_signs[0]  # time, then qpos
     c, o = statistics.median(closed), statistics.median(opened)
     print(f"{model}: batch closed loop {c:.3g} steps/s, rollout open loop {o:.3g} steps/s, "
           f"ratio {c / o:.2f} (need >= 0.8); {NSIM} sims, {THREADS} threads, median of {TRIALS}; "

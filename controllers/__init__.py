@@ -24,8 +24,11 @@ DESIGNS: dict[str, Callable[..., StateFeedback]] = {
     "lqr": lqr,
 }
 """Controller name -> design function (plant, **options) -> StateFeedback."""
+CHAIN_DESIGNS = ("lqr", "pole-placement", "pole-placement-integral")
+"""The designs that take any cart's linear model, a chain of links too (the others are one pendulum's)."""
 
 __all__ = [
+    "CHAIN_DESIGNS",
     "DESIGNS",
     "StateFeedback",
     "lqr",

@@ -10,15 +10,20 @@ from invpend_mj.analytic import LinearModel
 from .checks import DesignError, check_controllable
 from .law import StateFeedback
 
-DEFAULT_Q = {"x": 1.0, "theta": 10.0, "x_dot": 0.1, "theta_dot": 0.1}
-"""Default state weights (per SI unit squared)."""
+
+def default_q(states: tuple[str, ...]) -> dict[str, float]:
+    """Return the default state weights (per SI unit squared): 1 on x, 10 on each angle (theta, or a chain's
+    theta_k), 0.1 on each velocity."""
+    return {s: 0.1 if s.endswith("_dot") else 1.0 if s == "x" else 10.0 for s in states}
+
+
 DEFAULT_R = 0.01
 """Default input weight, 1/N^2."""
 
 
 def lqr(plant: LinearModel, *, q: dict[str, float] | None = None, r: float = DEFAULT_R) -> StateFeedback:
     """Return K minimising the integral of x'Qx + r u^2 (Q = diag(q) by state name); apply u = -K x."""
-    q = dict(DEFAULT_Q if q is None else q)
+    q = dict(default_q(plant.states) if q is None else q)
     unknown = set(q) - set(plant.states)
     if unknown:
         raise DesignError(f"LQR weights for unknown states {sorted(unknown)}; states: {list(plant.states)}")

@@ -55,13 +55,14 @@ def _moments(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     return dense
 
 
-def slide_actuator(model: mujoco.MjModel, data: mujoco.MjData, slide: int, hinge: int, source: str):
+def slide_actuator(model: mujoco.MjModel, data: mujoco.MjData, slide: int, hinges: list[int], source: str):
     """Return (id, N per ctrl, force range) of the one force actuator on the slide (None, None, None if none).
 
     Refuses, by name, an actuator that is not a force actuator and whose force reaches the
-    slide or the hinge (it would change the dynamics the analytic model describes).
+    slide or a hinge (the pendulum's, or a chain's), since it would change the dynamics the analytic
+    model describes; and an actuator on a hinge's joint.
     """
-    dofs = [model.jnt_dofadr[slide], model.jnt_dofadr[hinge]]
+    dofs = [model.jnt_dofadr[slide], *(model.jnt_dofadr[j] for j in hinges)]
     moments = _moments(model, data)
     for i in range(model.nu):
         kind = actuator_kind(model, i)
@@ -78,9 +79,11 @@ def slide_actuator(model: mujoco.MjModel, data: mujoco.MjData, slide: int, hinge
             for i in range(model.nu)
             if model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT and model.actuator_trnid[i, 0] == j
         ]
-        for j in (slide, hinge)
+        for j in (slide, *hinges)
     }
-    if on_joint[hinge]:
+    for hinge in hinges:
+        if not on_joint[hinge]:
+            continue
         i = on_joint[hinge][0]
         raise ModelError(
             f"{source}: {quoted(model, ACTUATOR, i)} drives the hinge {quoted(model, JOINT, hinge)}: the "

@@ -24,7 +24,6 @@ import numpy as np
 from mujoco import batch
 
 from .controllers import StateFeedback
-from .conventions import STATES
 from .errors import InputError
 from .plant import Plant, allocate
 from .signals import Reference
@@ -41,13 +40,14 @@ class BatchResult:
     Attributes
     ----------
     final : numpy.ndarray
-        (nsim x 4) state in STATES at the end (or when it stopped).
+        (nsim x n) state in the plant's ``state_names`` at the end (or when it stopped).
     stop : numpy.ndarray
         (nsim,) str: "finished", "fell", "non-finite" or "warning" (``steps.stop_reason``).
     stop_time : numpy.ndarray
         (nsim,) time the stop was seen, s, within FALL_CHECK of it (nan if it finished).
     tail_max_abs_theta : numpy.ndarray
-        (nsim,) max |theta| over the last ``tail`` s of the run, rad (inf if it stopped).
+        (nsim,) max |theta| (a chain's: of every link's angle) over the last ``tail`` s of the run, rad (inf
+        if it stopped).
     steps : int
         Physics steps per simulation.
     """
@@ -87,7 +87,7 @@ def run_batch(
         One law for all simulations, or one per simulation (a grid of gains; each law's
         integral state, if any, must be the same state).
     initial
-        (nsim x 4) initial states in STATES order, SI units, added to the keyframe's.
+        (nsim x n) initial states in the plant's ``state_names`` order, SI units, added to the keyframe's.
     duration, reference, control_period
         As for :class:`invpend_mj.simulate.RunConfig`.
     tail
@@ -99,9 +99,10 @@ def run_batch(
     p0 = plants[0]
     initial = np.atleast_2d(np.asarray(initial, dtype=float))
     nsim = len(initial)
-    if nsim == 0 or initial.shape[1] != len(STATES):
+    states = p0.state_names
+    if nsim == 0 or initial.shape[1] != len(states):
         raise InputError(
-            f"initial states of shape {initial.shape}: expected (nsim >= 1) x {len(STATES)} ({', '.join(STATES)})"
+            f"initial states of shape {initial.shape}: expected (nsim >= 1) x {len(states)} ({', '.join(states)})"
         )
     model = p0.model
     h = model.opt.timestep
@@ -112,14 +113,15 @@ def run_batch(
         b.set_models([p.model for p in plants])
     b.reset(keyframe=p0.key) if p0.key is not None else b.reset()
     qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
-    ix, ith, vx, vth, sgn = p0.qpos_x, p0.qpos_theta, p0.dof_x, p0.dof_theta, p0.theta_sign
-    thr = p0.theta_ref
+    nh = len(p0.hinges)
+    ith, sgn, thr = list(p0.qpos_thetas), np.array(p0.theta_signs), np.array(p0.theta_refs)
     qpos[:] = p0.upright_qpos  # as Plant.reset: the pendulum upright, wherever qpos0 puts it
-    qpos[:, ix] += initial[:, 0]
-    qpos[:, ith] += sgn * initial[:, 1]
-    qvel[:, vx] += initial[:, 2]
-    qvel[:, vth] += sgn * initial[:, 3]
-    if len({p.drive for p in plants}) > 1 or len({(p.actuator, p.qpos_x, p.qpos_theta) for p in plants}) > 1:
+    qpos[:, p0.qpos_x] += initial[:, 0]
+    qvel[:, p0.dof_x] += initial[:, nh + 1]
+    for k, (iq, iv) in enumerate(zip(p0.qpos_thetas, p0.dof_thetas)):
+        qpos[:, iq] += sgn[k] * initial[:, 1 + k]
+        qvel[:, iv] += sgn[k] * initial[:, nh + 2 + k]
+    if len({p.drive for p in plants}) > 1 or len({(p.actuator, p.qpos_x, p.qpos_thetas) for p in plants}) > 1:
         raise InputError("a batch's model variants must share their drive and addresses")
     # each simulation allocates its force with its own plant's numbers (thrust, gear, nozzle limit)
     per_ctrl, thrust, limit = (
@@ -131,15 +133,16 @@ def run_batch(
     k_r: float | np.ndarray
     k_i: float | np.ndarray
     if len(laws) > 1:  # per-simulation gains: the same expression, elementwise
-        gains = tuple(np.array(k) for k in zip(*(law_gains(lw) for lw in laws)))
+        gains = tuple(np.array(k) for k in zip(*(law_gains(lw, states) for lw in laws)))
         k_r, k_i = np.array([lw.k_r for lw in laws], dtype=float), np.array([lw.k_i for lw in laws], dtype=float)
     else:
-        gains, k_r, k_i = law_gains(laws[0]), float(laws[0].k_r), float(laws[0].k_i)
+        gains, k_r, k_i = law_gains(laws[0], states), float(laws[0].k_r), float(laws[0].k_i)
+    force = law_force(gains, k_r, k_i)
     integral = {lw.integral_of for lw in laws}
     if len(integral) > 1:
         raise ValueError(f"laws integrate different states {sorted(map(str, integral))}; one batch needs one")
     integral_of = integral.pop()
-    i_int = STATES.index(integral_of) if integral_of else 0
+    i_int = states.index(integral_of) if integral_of else 0
     tc = nc * h
     r_control = reference(np.arange(n // nc + 1) * tc)
     xi = np.zeros(nsim)
@@ -155,10 +158,10 @@ def run_batch(
     j = 0
     for k in range(n):
         if k % nc == 0:
-            x, th, xd, thd = p0.states(qpos, qvel)
+            state = p0.states(qpos, qvel)
             r = r_control[j]
-            u = law_force(gains, k_r, k_i, x, th, xd, thd, r, xi)
-            xi += tc * (r - (x, th, xd, thd)[i_int])
+            u = force(state, r, xi)
+            xi += tc * (r - state[i_int])
             ctrl[:, p0.actuator] = allocate(u, p0.drive, per_ctrl, thrust, limit)
             j += 1
         if all_active:
@@ -167,12 +170,14 @@ def run_batch(
             b.step(active)
         in_tail = k + 1 >= tail_start
         if in_tail or (k + 1) % check_every == 0:
-            th_abs = np.abs(qpos[:, ith] - thr)
+            angles = sgn * (qpos[:, ith] - thr)  # (nsim x links)
+            th_abs = np.abs(angles[:, 0]) if nh == 1 else np.abs(angles).max(axis=1)  # max keeps a nan
             reset = sim_time < (k + 0.5) * h
             newly = active & (~(th_abs < fall) | reset)
             if newly.any():
                 for i in np.flatnonzero(newly):
-                    stop[i] = stop_reason(sgn * (qpos[i, ith] - thr), (k + 1) * h, fall, reset=bool(reset[i]))[0]
+                    worst = angles[i, int(np.argmax(np.where(np.isnan(angles[i]), np.inf, np.abs(angles[i]))))]
+                    stop[i] = stop_reason(worst, (k + 1) * h, fall, reset=bool(reset[i]))[0]
                 stop_time[newly] = (k + 1) * h
                 active &= ~newly
                 all_active = False

@@ -30,11 +30,13 @@ import mujoco
 import numpy as np
 
 from . import bundled, linearize
+from .actuators import slide_actuator
 from .analytic import LinearModel
 from .crosscheck import Comparison, comparison, fmt_matrix, fmt_poles
 from .errors import ModelError
-from .extract import inertia_about, subtree
+from .extract import check_joint, inertia_about, subtree
 from .names import JOINT, label, quoted
+from .upright import check_contacts
 
 _TOL = 1e-9
 
@@ -65,6 +67,8 @@ class Link:
 class Chain:
     """A chain of links on a cart: its joints (labels and ids, theta's sign per hinge) and parameters.
 
+    ``x_ref`` and ``theta_refs`` are the joints' qpos0 (upright), ``actuator_id``, ``force_per_ctrl`` and
+    ``force_range`` the cart's force actuator as for a single pendulum (``extract.CartPole``).
     ``M`` is the mass moving with the cart alone (its slide armature included), ``b`` the slide's damping,
     ``g`` gravity's magnitude and ``g_along`` its component along the rail (+x), m/s^2 (Gymnasium's double
     pendulum has 1e-5: the cart is then held at rest by a force, and qacc being affine in the force, A
@@ -82,11 +86,21 @@ class Chain:
     g: float
     g_along: float
     links: tuple[Link, ...]
+    x_ref: float
+    theta_refs: tuple[float, ...]
+    actuator_id: int | None
+    force_per_ctrl: float | None
+    force_range: tuple[float, float] | None
 
     @property
     def holding_force(self) -> float:
         """Return the force on the cart, N along +x, that holds the chain at rest upright against g_along."""
         return -(self.M + sum(link.m for link in self.links)) * self.g_along
+
+    @property
+    def joints(self) -> list[int]:
+        """The joint ids of the states' coordinates: the slide, then the hinges from the cart up."""
+        return [self.slider_id, *self.hinge_ids]
 
     @property
     def states(self) -> tuple[str, ...]:
@@ -99,7 +113,9 @@ def find_chain(model: mujoco.MjModel, source: str) -> Chain:
     """Find the cart (the only slide joint) and the chain of hinges under it, and extract the links.
 
     Raises ModelError naming the file and what makes it no chain: not one slide, hinges not in one
-    line of bodies, axes not parallel and horizontal across the track, links not straight upright.
+    line of bodies, axes not parallel and horizontal across the track, links not straight upright; and
+    what the analytic model lacks, as for a single pendulum (``extract.check_joint``, contacts,
+    gravcomp, an actuator that is no force actuator or drives a hinge).
     """
     slides = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE]
     if len(slides) != 1:
@@ -162,6 +178,13 @@ def find_chain(model: mujoco.MjModel, source: str) -> Chain:
             )
         )
         signs.append(float(np.sign(np.cross(axis, up) @ a_s)))
+    for j in (js, *hinges):
+        check_joint(model, j, float(model.qpos0[model.jnt_qposadr[j]]), source)
+    carried = subtree(model, cart)
+    if np.any(model.body_gravcomp[carried] != 0):
+        raise ModelError(f"{source}: gravcomp is set on a body of the cart and its chain; remove it")
+    check_contacts(model, hinges[0], float(model.qpos0[model.jnt_qposadr[hinges[0]]]), carried, source)
+    actuator, per_ctrl, force_range = slide_actuator(model, data, js, hinges, source)
     sdof = int(model.jnt_dofadr[js])
     return Chain(
         source=source,
@@ -175,6 +198,11 @@ def find_chain(model: mujoco.MjModel, source: str) -> Chain:
         g=float(np.linalg.norm(g)),
         g_along=float(g @ a_s),
         links=tuple(links),
+        x_ref=float(model.qpos0[model.jnt_qposadr[js]]),
+        theta_refs=tuple(float(model.qpos0[model.jnt_qposadr[j]]) for j in hinges),
+        actuator_id=actuator,
+        force_per_ctrl=per_ctrl,
+        force_range=force_range,
     )
 
 
@@ -208,6 +236,13 @@ def state_space(chain: Chain) -> LinearModel:
     return LinearModel(A, B, chain.states)
 
 
+def linearised(model: mujoco.MjModel, chain: Chain) -> LinearModel:
+    """Return MuJoCo's linearisation of the chain about upright (``linearize.continuous``), in ``chain.states``."""
+    return linearize.continuous(
+        model, chain.joints, [1.0, *chain.signs], input_joint=chain.slider_id, names=chain.states
+    )
+
+
 @dataclass(frozen=True)
 class ChainValidation(Comparison):
     """A chain of links on a cart: its analytic linear model (invpend_mj.chain) beside MuJoCo's."""
@@ -229,9 +264,7 @@ def chain_report(model: str) -> ChainValidation:
     mj = bundled.load_model(model)
     c = find_chain(mj, str(path))
     an = state_space(c)
-    lin = linearize.continuous(
-        mj, [c.slider_id, *c.hinge_ids], [1.0, *c.signs], input_joint=c.slider_id, names=c.states
-    )
+    lin = linearised(mj, c)
     ctrb = np.hstack([np.linalg.matrix_power(an.A, k) @ an.B for k in range(len(an.states))])
     return ChainValidation(
         model=model,

@@ -80,20 +80,20 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from . import scenario
+    from .plant import load_plant
     from .progress import Progress
     from .signals import parse_disturbance, parse_noise
     from .simulate import RunConfig
 
     check_outputs(args, "mcap", "json", "mp4")
+    plant = load_plant(args.model, **picked(args, SWITCHES))
     if args.mp4:  # every video option checked before the run, so a bad one leaves no log behind
-        from .plant import load_plant
         from .video import check_options
 
-        plant = load_plant(args.model, **picked(args, SWITCHES))
         check_options(plant, **picked(args, ("fps", "speed", "width", "height", "camera")))
     config = RunConfig(
         duration=args.duration_s,
-        initial={"theta": math.radians(args.theta0_deg), "x": args.x0_m},
+        initial={plant.angle: math.radians(args.theta0_deg), "x": args.x0_m},  # a chain's: link 1, the rest straight
         control_period=args.control_period_s,
         disturbances=tuple(parse_disturbance(d) for d in args.disturbance),
         noise=parse_noise(args.noise) if args.noise else None,

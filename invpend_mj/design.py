@@ -14,14 +14,14 @@ from dataclasses import dataclass, fields
 import control
 import numpy as np
 
-from . import analytic, bundled, linearize
-from .controllers import DESIGNS, StateFeedback
+from . import analytic, bundled, chain, linearize
+from .controllers import CHAIN_DESIGNS, DESIGNS, StateFeedback
 from .controllers.checks import DesignError
 from .controllers.three_state import STATES as THREE_STATES
 from .controllers.three_state import from_thesis_units, law_from_gains
 from .conventions import reorder
 from .documents import PLANTS, doc000, doc001, doc002
-from .errors import InputError
+from .errors import ChainError, InputError
 from .extract import CartPole, find_cartpole
 from .plant import nozzle_actuator, plant_from_model
 from .upright import equilibrium_line
@@ -102,11 +102,31 @@ def force_limit(model: str, mj, cart: CartPole) -> float | None:
     return limit if math.isfinite(limit) else None
 
 
+def chain_models(model: str, mj, controller: str, options: dict):
+    """Return (analytic, MuJoCo) linear models and the force limit (N, or None) of a chain of links on a cart,
+    or raise InputError for a law that exists only for a single pendulum (or a default it cannot take)."""
+    links = chain.find_chain(mj, str(bundled.model_path(model)))
+    if controller not in CHAIN_DESIGNS:
+        raise InputError(
+            f"--controller {controller}: a law for a single pendulum; a chain of {len(links.links)} links "
+            f"takes {', '.join(CHAIN_DESIGNS)}"
+        )
+    if controller.startswith("pole-placement") and "poles" not in options:
+        extra = 1 if controller == "pole-placement-integral" else 0
+        raise InputError(
+            f"--controller {controller} on a chain of {len(links.links)} links: give its "
+            f"{len(links.states) + extra} closed-loop poles with --poles (the documents' poles are for one pendulum)"
+        )
+    lo, hi = links.force_range or (-math.inf, math.inf)
+    limit = min(-lo, hi)
+    return chain.state_space(links), chain.linearised(mj, links), limit if math.isfinite(limit) else None
+
+
 def peak_force(law: StateFeedback, plant: analytic.LinearModel, *, theta0: float, duration: float = 10.0) -> float:
     """Return max |u| of the linear closed loop from theta(0) = theta0 (rad), r = 0, over ``duration`` s."""
     sys = law.closed_loop(plant)
     x0 = np.zeros(sys.nstates)
-    x0[plant.states.index("theta")] = theta0
+    x0[1] = theta0  # the pendulum's theta, a chain's first link's (invpend_mj.conventions)
     t = np.linspace(0.0, duration, 2001)
     with np.errstate(over="ignore", invalid="ignore"):  # a loop that diverges asks for an infinite force
         resp = control.initial_response(sys, T=t, X0=x0)
@@ -173,11 +193,18 @@ def design(
     if plant not in ("analytic", "mujoco"):
         raise InputError(f"--plant {plant}: expected analytic or mujoco")
     mj = bundled.load_model(model)
-    cart = find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
-    key = linearize.equilibrium_key(mj)
-    mujoco_lin = linearize.cartpole(mj, cart, key=key)
     doc = PLANTS.get(model)
-    analytic_lin = analytic.state_space(doc if doc is not None else cart.params)
+    try:
+        cart = find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
+    except ChainError:
+        if slider is not None or hinge is not None:
+            raise
+        analytic_lin, mujoco_lin, limit = chain_models(model, mj, controller, options)
+        offset = 0.0  # a chain stands upright at qpos0 (invpend_mj.chain)
+    else:
+        mujoco_lin = linearize.cartpole(mj, cart, key=linearize.equilibrium_key(mj))
+        analytic_lin = analytic.state_space(doc if doc is not None else cart.params)
+        limit, offset = force_limit(model, mj, cart), math.degrees(cart.equilibrium_offset)
     design_model = analytic_lin if plant == "analytic" else mujoco_lin
     try:
         with np.errstate(all="ignore"):  # an overflow shows as a gain that is not finite, below
@@ -201,8 +228,8 @@ def design(
         printed=printed_comparison(controller, law, design_model) if doc is not None else {},
         peak_force_N=peak_force(law, design_model, theta0=theta0),
         theta0_rad=theta0,
-        force_limit_N=force_limit(model, mj, cart),
-        equilibrium_offset_deg=math.degrees(cart.equilibrium_offset),
+        force_limit_N=limit,
+        equilibrium_offset_deg=offset,
     )
 
 

@@ -10,4 +10,5 @@ class ModelError(InputError):
 
 
 class ChainError(ModelError):
-    """A cart that carries a chain of links where a single pendulum is asked for (``validate`` takes chains)."""
+    """A cart that carries a chain of links where a single pendulum's joints are looked for (the chain is then
+    taken whole: ``chain.find_chain``)."""

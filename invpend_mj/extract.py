@@ -218,7 +218,7 @@ def find_cartpole(
         raise ModelError(f"{source}: hinge {h_name} carries no pendulum: its centre of mass is on the axis")
     theta_eq = upright(model, jh, r_perp / length, up, a_h, source)
     for j, q in ((js, float(model.qpos0[model.jnt_qposadr[js]])), (jh, theta_eq)):
-        _check_joint(model, j, q, source)
+        check_joint(model, j, q, source)
     if np.any(model.body_gravcomp[below] != 0):
         raise ModelError(f"{source}: gravcomp is set on a body of the cart-pendulum; remove it")
     check_contacts(model, jh, theta_eq, below, source)
@@ -238,7 +238,7 @@ def find_cartpole(
         c=float(model.dof_damping[model.jnt_dofadr[jh]]),
     )
     theta_sign = float(np.sign(np.cross(a_h, up) @ a_s))
-    actuator, per_ctrl, force_range = slide_actuator(model, data, js, jh, source)
+    actuator, per_ctrl, force_range = slide_actuator(model, data, js, [jh], source)
     return CartPole(
         source,
         label(model, JOINT, js),
@@ -266,8 +266,8 @@ def _refuse_several_pendulums(model: mujoco.MjModel, hinges: list[int], source: 
     chain = any(model.jnt_bodyid[j] in subtree(model, model.jnt_bodyid[k]) for j in hinges for k in hinges if k != j)
     if chain:
         raise ChainError(
-            f"{source}: the cart carries a chain of {len(hinges)} hinges ({names}); design, run, sweep and render "
-            f"take a single pendulum on a cart (validate checks a chain's analytic model)"
+            f"{source}: the cart carries a chain of {len(hinges)} hinges ({names}); a chain is modelled whole "
+            f"(invpend_mj.chain): leave out --slider and --hinge"
         )
     raise ModelError(
         f"{source}: the cart carries {len(hinges)} pendulums side by side ({names}); only a single pendulum "
@@ -286,7 +286,7 @@ def inertia_about(model: mujoco.MjModel, data: mujoco.MjData, bodies, point: np.
     return float(inertia)
 
 
-def _check_joint(model: mujoco.MjModel, j: int, q0: float, source: str) -> None:
+def check_joint(model: mujoco.MjModel, j: int, q0: float, source: str) -> None:
     """Refuse what the analytic model of a joint does not have: a spring, dry friction, a range off its
     equilibrium ``q0`` (the slide's qpos0, the hinge's upright angle)."""
     name, dof = quoted(model, JOINT, j), model.jnt_dofadr[j]

@@ -13,12 +13,14 @@ GL; ``high`` keeps MuJoCo's full effects. The aircraft's nozzle and plume can be
 from __future__ import annotations
 
 import copy
+import math
 
 import mujoco
 import numpy as np
 
 from . import gl_backend
 from .errors import InputError
+from .extract import subtree
 from .plant import Plant
 
 QUALITIES = ("fast", "high")
@@ -169,14 +171,26 @@ FOLLOW = "follow"
 
 def _camera(model: mujoco.MjModel, plant: Plant, camera: str) -> mujoco.MjvCamera:
     """Return the model's camera ``camera``, or for "follow" in a model without one a tracking camera on
-    the cart, level with it, looking along +y (so +x is to the right), far enough for the whole model."""
+    the cart (it looks at the centre of mass of the cart and what it carries), level with it, looking along
+    +y (so +x is to the right), from where the cart and its pendulum (or chain) upright fill the view's height
+    with a margin."""
     cam = mujoco.MjvCamera()
     names = [model.camera(i).name for i in range(model.ncam)]
     if camera in names:
         cam.type, cam.fixedcamid = mujoco.mjtCamera.mjCAMERA_FIXED, model.camera(camera).id
         return cam
+    data = mujoco.MjData(model)
+    data.qpos[:] = plant.upright_qpos
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    carried = [g for g in range(model.ngeom) if model.geom_bodyid[g] in subtree(model, plant.cart_body)]
+    reach = float(model.stat.extent)  # the farthest a carried geom reaches from where the camera looks
+    if carried:
+        r, com = model.geom_rbound[carried][:, None], data.subtree_com[plant.cart_body]
+        reach = float(np.abs(np.vstack([data.geom_xpos[carried] + r, data.geom_xpos[carried] - r]) - com).max())
+    size = 1.2 * reach / math.tan(math.radians(model.vis.global_.fovy) / 2)
     cam.type, cam.trackbodyid = mujoco.mjtCamera.mjCAMERA_TRACKING, plant.cart_body
-    cam.azimuth, cam.elevation, cam.distance = 90.0, -10.0, 2.0 * float(model.stat.extent)
+    cam.azimuth, cam.elevation, cam.distance = 90.0, -10.0, size
     return cam
 
 

@@ -144,8 +144,17 @@ def cartpole(model: mujoco.MjModel, cart: CartPole, *, key: str | None = None) -
     )
 
 
-def push_column(model: mujoco.MjModel, cart: CartPole, body: int, *, key: str | None = None) -> np.ndarray:
-    """Return the (4,) input column, in STATES, of a horizontal force (N, +x) at ``body``'s centre of mass.
+def push_column(
+    model: mujoco.MjModel,
+    joints: list[int],
+    signs: list[float],
+    body: int,
+    *,
+    key: str | None = None,
+    cart: CartPole | None = None,
+) -> np.ndarray:
+    """Return the (2n,) input column, in the states of ``joints`` and ``signs`` (as :func:`continuous`), of a
+    horizontal force (N, +x) at ``body``'s centre of mass, about the equilibrium (``key``, ``cart``).
 
     qacc = M^-1 J^T e_x about the equilibrium, J the Jacobian of the body's centre of mass;
     for the cart body this is the column B of u.
@@ -157,8 +166,8 @@ def push_column(model: mujoco.MjModel, cart: CartPole, body: int, *, key: str | 
     qacc = _qacc(model, data, data.qpos.copy(), data.qvel.copy(), FORCE_STEP * jacp[0]) - _qacc(
         model, data, data.qpos.copy(), data.qvel.copy(), -FORCE_STEP * jacp[0]
     )
-    dofs = _dofs(model, [cart.slider_id, cart.hinge_id])
-    return np.concatenate([[0.0, 0.0], qacc[dofs] * np.array([1.0, cart.theta_sign]) / (2 * FORCE_STEP)])
+    dofs = _dofs(model, joints)
+    return np.concatenate([np.zeros(len(dofs)), qacc[dofs] * np.array(signs) / (2 * FORCE_STEP)])
 
 
 def _step_differences(model: mujoco.MjModel, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:

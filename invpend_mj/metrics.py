@@ -177,9 +177,9 @@ class Summary:
     ):
         self.h, self.force_limit, self.reference_unit, self.offset_deg = h, force_limit, reference_unit, offset_deg
         self.at = {name: columns.index(name) for name in ("t_s", "u_applied_N", "saturated", "rate_limited")}
-        self.at["r"] = record.REFERENCE_COLUMN
+        self.at["r"] = record.reference_index(columns)
         time = lambda i: float(i * h)  # the record's t_s, k h
-        self.outputs = {"theta": (columns.index("theta_rad"), Signal(time))}
+        self.outputs = {"theta": (2, Signal(time))}  # the pendulum's theta, a chain's first link's: after t_s, x_m
         if reference_unit == "m":  # a cart set point: x is the output if the reference is stepped
             self.outputs["x"] = (columns.index("x_m"), Signal(time))
         self.stepped, self.max_force, self.saturated, self.rate_limited = False, 0.0, 0, 0

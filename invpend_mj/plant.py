@@ -22,14 +22,18 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from . import bundled
+from .chain import find_chain
+from .conventions import STATES
 from .documents import doc000
-from .errors import InputError, ModelError
+from .errors import ChainError, InputError, ModelError
 from .extract import find_cartpole
 from .linearize import equilibrium_key
 
@@ -44,17 +48,23 @@ class Plant:
         Model name or file, for messages.
     model : mujoco.MjModel
         The compiled model.
-    slider, hinge : str
-        Labels of the joints of x and theta (a name, or "joint #i" for an unnamed one).
-    theta_sign : float
-        theta = theta_sign * (qpos[hinge] - theta_ref).
-    x_ref, theta_ref : float
-        The slide's qpos0 (its MJCF ``ref``): x = qpos[slider] - x_ref, m; the hinge's qpos at the
-        upright equilibrium (``extract.CartPole.theta_ref``; qpos0 for the free airframe), rad.
-    qpos_x, qpos_theta, dof_x, dof_theta : int
-        qpos and dof addresses of the two joints.
+    slider : str
+        Label of the joint of x (a name, or "joint #i" for an unnamed one).
+    hinges : tuple of str
+        Labels of the hinges of theta: the pendulum's, or a chain's from the cart up (invpend_mj.chain).
+    theta_signs : tuple of float
+        theta_k = theta_signs[k] * (qpos[hinge k] - theta_refs[k]).
+    x_ref : float
+        The slide's qpos0 (its MJCF ``ref``): x = qpos[slider] - x_ref, m.
+    theta_refs : tuple of float
+        Each hinge's qpos at the upright equilibrium (``extract.CartPole.theta_ref``; qpos0 for a
+        chain and for the free airframe), rad.
+    qpos_x, dof_x : int
+        qpos and dof addresses of the slide.
+    qpos_thetas, dof_thetas : tuple of int
+        qpos and dof addresses of the hinges.
     cart_body, pendulum_body : int
-        Body ids of the cart and of the pendulum (the hinge's body).
+        Body ids of the cart and of the pendulum (the top link's for a chain): where the pushes act.
     key : int or None
         Keyframe id every run starts from (the aircraft's "hover": thrust = weight).
     drive : str
@@ -74,8 +84,8 @@ class Plant:
     slewmax : float
         Nozzle drive: the engine-side setpoint rate limit, rad/s (0: none).
     theta_limit : float
-        The hinge's range from the upright, rad (the nearer end; pi if unlimited); a run stops
-        as "fell" within 1 deg of it.
+        The hinges' range from the upright, rad (the nearest end of any; pi if unlimited); a run
+        stops as "fell" within 1 deg of it.
     xml : str
         MJCF text of the compiled model, switches applied (attached to every log).
     """
@@ -83,14 +93,14 @@ class Plant:
     source: str
     model: mujoco.MjModel
     slider: str
-    hinge: str
-    theta_sign: float
+    hinges: tuple[str, ...]
+    theta_signs: tuple[float, ...]
     x_ref: float
-    theta_ref: float
+    theta_refs: tuple[float, ...]
     qpos_x: int
-    qpos_theta: int
+    qpos_thetas: tuple[int, ...]
     dof_x: int
-    dof_theta: int
+    dof_thetas: tuple[int, ...]
     cart_body: int
     pendulum_body: int
     key: int | None
@@ -103,6 +113,19 @@ class Plant:
     slewmax: float
     theta_limit: float
     xml: str
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """The states a run reads, in order (invpend_mj.conventions): STATES, or a chain's."""
+        if len(self.hinges) == 1:
+            return STATES
+        angles = tuple(f"theta_{k + 1}" for k in range(len(self.hinges)))
+        return ("x", *angles, "x_dot", *(f"{a}_dot" for a in angles))
+
+    @property
+    def angle(self) -> str:
+        """The name of the first (or only) link's angle: "theta", or a chain's "theta_1"."""
+        return self.state_names[1]
 
     @property
     def force_limit(self) -> float:
@@ -120,21 +143,37 @@ class Plant:
         return self.theta_limit - math.radians(1.0)
 
     def states(self, qpos, qvel) -> tuple:
-        """Return (x, theta, x_dot, theta_dot) of qpos and qvel rows (1-D for MjData, 2-D for a batch)."""
-        sgn = self.theta_sign
-        if np.ndim(qpos) == 1:
-            return (
-                qpos[self.qpos_x] - self.x_ref,
-                sgn * (qpos[self.qpos_theta] - self.theta_ref),
-                qvel[self.dof_x],
-                sgn * qvel[self.dof_theta],
-            )
+        """Return the states (``state_names``) of qpos and qvel rows (1-D for MjData, 2-D for a batch)."""
+        q, v = (qpos, qvel) if np.ndim(qpos) == 1 else (qpos.T, qvel.T)
+        hinges = tuple(zip(self.qpos_thetas, self.dof_thetas, self.theta_signs, self.theta_refs))
         return (
-            qpos[:, self.qpos_x] - self.x_ref,
-            sgn * (qpos[:, self.qpos_theta] - self.theta_ref),
-            qvel[:, self.dof_x],
-            sgn * qvel[:, self.dof_theta],
+            q[self.qpos_x] - self.x_ref,
+            *(sgn * (q[i] - ref) for i, _, sgn, ref in hinges),
+            v[self.dof_x],
+            *(sgn * v[d] for _, d, sgn, _ in hinges),
         )
+
+    def reader(self) -> Callable[[list, list], tuple]:
+        """Return states(q, v) of qpos and qvel as lists (a run's loop): the numbers of :meth:`states`."""
+        ix, vx, xr = self.qpos_x, self.dof_x, self.x_ref
+        if len(self.hinges) == 1:  # the single pendulum's loop, as fast as written out
+            (ith,), (vth,), (sgn,), (thr,) = self.qpos_thetas, self.dof_thetas, self.theta_signs, self.theta_refs
+            return lambda q, v: (q[ix] - xr, sgn * (q[ith] - thr), v[vx], sgn * v[vth])
+        return lambda q, v: self.states(q, v)
+
+    def angles_after(self) -> Callable[[np.ndarray], float]:
+        """Return f(qpos array) -> the angle a stop rule tests (``steps.stop_reason``): the pendulum's theta,
+        or a chain's link angle of largest magnitude (nan if any is not finite), rad."""
+        if len(self.hinges) == 1:
+            (ith,), (sgn,), (thr,) = self.qpos_thetas, self.theta_signs, self.theta_refs
+            return lambda qpos: sgn * (qpos.item(ith) - thr)
+        hinges = tuple(zip(self.qpos_thetas, self.theta_signs, self.theta_refs))
+
+        def worst(qpos: np.ndarray) -> float:
+            a = [sgn * (qpos.item(i) - ref) for i, sgn, ref in hinges]
+            return next((v for v in a if not math.isfinite(v)), max(a, key=abs))
+
+        return worst
 
     def ctrl(self, u):
         """Return the actuator control for force ``u`` (N along +x; float or array): :func:`allocate`."""
@@ -151,7 +190,7 @@ class Plant:
 
     def reset(self, data: mujoco.MjData) -> None:
         """Reset ``data`` to the equilibrium every run starts from (the keyframe, else qpos0), the
-        pendulum upright (``theta_ref``)."""
+        pendulum upright (``theta_refs``)."""
         if self.key is None:
             mujoco.mj_resetData(self.model, data)
         else:
@@ -160,15 +199,16 @@ class Plant:
 
     @property
     def upright_qpos(self) -> np.ndarray:
-        """Return the qpos every run starts from: the keyframe's (else qpos0), the hinge at ``theta_ref``."""
+        """Return the qpos every run starts from: the keyframe's (else qpos0), the hinges at ``theta_refs``."""
         qpos = (self.model.qpos0 if self.key is None else self.model.key_qpos[self.key]).copy()
-        qpos[self.qpos_theta] = self.theta_ref
+        qpos[list(self.qpos_thetas)] = self.theta_refs
         return qpos
 
     @property
     def equilibrium_offset_deg(self) -> float:
-        """The upright equilibrium's hinge angle less the hinge's qpos0, deg (0 when qpos0 is upright)."""
-        return math.degrees(self.theta_ref - float(self.model.qpos0[self.qpos_theta]))
+        """The upright equilibrium's hinge angle less the hinge's qpos0, deg (0 when qpos0 is upright, as a
+        chain's must be)."""
+        return math.degrees(self.theta_refs[0] - float(self.model.qpos0[self.qpos_thetas[0]]))
 
 
 def nozzle_setpoint(Z, thrust, limit, scratch: np.ndarray | None = None):
@@ -218,39 +258,34 @@ def load_plant(
 def plant_from_model(
     mj: mujoco.MjModel, source: str, xml: str, *, slider: str | None = None, hinge: str | None = None
 ) -> Plant:
-    """Return the Plant of a compiled model and its MJCF text (see :func:`load_plant`)."""
+    """Return the Plant of a compiled model and its MJCF text (see :func:`load_plant`): a single pendulum
+    on a cart (``extract.find_cartpole``), or a chain of links on a cart (``chain.find_chain``)."""
     key_name = equilibrium_key(mj)
     key = None if key_name is None else mj.key(key_name).id
     nozzle = nozzle_actuator(mj)
-    if source == doc000.FREE_MODEL and slider is None and hinge is None:  # the airframe's CG x and its pitch
-        js, jh = (mj.joint(name).id for name in doc000.FREE_FLIGHT_JOINTS)
-        labels, theta_sign = doc000.FREE_FLIGHT_JOINTS, 1.0
-        actuator, per_ctrl, force_range, cart = None, None, None, None
-    else:
-        cart = find_cartpole(mj, str(source), slider=slider, hinge=hinge)
-        js, jh, labels, theta_sign = cart.slider_id, cart.hinge_id, (cart.slider, cart.hinge), cart.theta_sign
-        actuator, per_ctrl, force_range = cart.actuator_id, cart.force_per_ctrl, cart.force_range
-    x_ref, theta_ref = (float(mj.qpos0[mj.jnt_qposadr[j]]) for j in (js, jh))
-    if cart is not None:
-        x_ref, theta_ref = cart.x_ref, cart.theta_ref
-    lo, hi = mj.jnt_range[jh]
-    theta_limit = float(min(theta_ref - lo, hi - theta_ref)) if mj.jnt_limited[jh] else math.pi
+    c = _coordinates(mj, str(source), slider, hinge)
+    js, hinge_ids, theta_refs = c.slider_id, c.hinge_ids, c.theta_refs
+    slider_label, actuator, per_ctrl, force_range = c.slider, c.actuator_id, c.force_per_ctrl, c.force_range
+    limits = [
+        float(min(ref - mj.jnt_range[j][0], mj.jnt_range[j][1] - ref)) if mj.jnt_limited[j] else math.pi
+        for j, ref in zip(hinge_ids, theta_refs)
+    ]
     common = dict(
         source=str(source),
         model=mj,
-        slider=labels[0],
-        hinge=labels[1],
-        theta_sign=theta_sign,
-        x_ref=x_ref,
-        theta_ref=theta_ref,
+        slider=slider_label,
+        hinges=tuple(c.hinges),
+        theta_signs=tuple(c.signs),
+        x_ref=c.x_ref,
+        theta_refs=tuple(theta_refs),
         qpos_x=int(mj.jnt_qposadr[js]),
-        qpos_theta=int(mj.jnt_qposadr[jh]),
+        qpos_thetas=tuple(int(mj.jnt_qposadr[j]) for j in hinge_ids),
         dof_x=int(mj.jnt_dofadr[js]),
-        dof_theta=int(mj.jnt_dofadr[jh]),
+        dof_thetas=tuple(int(mj.jnt_dofadr[j]) for j in hinge_ids),
         cart_body=int(mj.jnt_bodyid[js]),
-        pendulum_body=int(mj.jnt_bodyid[jh]),
+        pendulum_body=int(mj.jnt_bodyid[hinge_ids[-1]]),
         key=key,
-        theta_limit=theta_limit,
+        theta_limit=min(limits),
         xml=xml,
     )
     if nozzle is not None:
@@ -269,8 +304,8 @@ def plant_from_model(
         )
     if actuator is None:
         raise ModelError(
-            f"{source}: no force actuator drives the slide joint '{labels[0]}'; a closed-loop "
-            f'run needs one (a <motor joint="{labels[0]}"/> with a ctrlrange)'
+            f"{source}: no force actuator drives the slide joint '{slider_label}'; a closed-loop "
+            f'run needs one (a <motor joint="{slider_label}"/> with a ctrlrange)'
         )
     return Plant(
         **common,
@@ -284,13 +319,51 @@ def plant_from_model(
     )
 
 
-def check_initial_angle(plant: Plant, theta0: float) -> None:
-    """Raise InputError if |theta0| (rad) is at or past the angle where a run counts as fallen."""
+class _Coordinates(NamedTuple):
+    slider_id: int
+    hinge_ids: tuple[int, ...]
+    slider: str
+    hinges: tuple[str, ...]
+    signs: tuple[float, ...]
+    x_ref: float
+    theta_refs: tuple[float, ...]
+    actuator_id: int | None
+    force_per_ctrl: float | None
+    force_range: tuple[float, float] | None
+
+
+def _coordinates(mj: mujoco.MjModel, source: str, slider: str | None, hinge: str | None) -> _Coordinates:
+    """Return the joints of x and theta, their references and the cart's actuator: the free airframe's CG x
+    and pitch (doc 000), a single pendulum on a cart, or a chain of links on a cart."""
+    if source == doc000.FREE_MODEL and slider is None and hinge is None:
+        js, jh = (mj.joint(name).id for name in doc000.FREE_FLIGHT_JOINTS)
+        x_ref, theta_ref = (float(mj.qpos0[mj.jnt_qposadr[j]]) for j in (js, jh))
+        labels = doc000.FREE_FLIGHT_JOINTS
+        return _Coordinates(js, (jh,), labels[0], (labels[1],), (1.0,), x_ref, (theta_ref,), None, None, None)
+    try:
+        cart = find_cartpole(mj, source, slider=slider, hinge=hinge)
+    except ChainError:
+        if slider is not None or hinge is not None:
+            raise
+        c = find_chain(mj, source)
+        return _Coordinates(
+            c.slider_id, c.hinge_ids, c.slider, c.hinges, c.signs, c.x_ref, c.theta_refs,
+            c.actuator_id, c.force_per_ctrl, c.force_range,
+        )  # fmt: skip
+    return _Coordinates(
+        cart.slider_id, (cart.hinge_id,), cart.slider, (cart.hinge,), (cart.theta_sign,), cart.x_ref,
+        (cart.theta_ref,), cart.actuator_id, cart.force_per_ctrl, cart.force_range,
+    )  # fmt: skip
+
+
+def check_initial_angle(plant: Plant, theta0: float, k: int = 0) -> None:
+    """Raise InputError if |theta0| (rad), link ``k``'s initial angle, is at or past the angle where a run
+    counts as fallen."""
     if not math.isfinite(theta0) or abs(theta0) >= plant.fall_limit:
         raise InputError(
             f"initial angle {math.degrees(theta0):g} deg: expected |theta0| < "
             f"{math.degrees(plant.fall_limit):g} deg ({plant.source}: hinge "
-            f"'{plant.hinge}' range +-{math.degrees(plant.theta_limit):g} deg less 1 deg)"
+            f"'{plant.hinges[k]}' range +-{math.degrees(plant.theta_limit):g} deg less 1 deg)"
         )
 
 

@@ -52,15 +52,17 @@ def plot_roa(report: dict, path: str | Path) -> None:
     if has_map:
         m = report["map"]
         ax = axes[1]
-        th, w = np.asarray(m["theta0_deg"]), np.asarray(m["theta_dot0_degps"])
+        ka, kb = m["axes"]
+        th, w = np.asarray(m[ka]), np.asarray(m[kb])
         ax.pcolormesh(th, w, np.asarray(m["brought_back"]), cmap="RdYlGn", vmin=0, vmax=1, shading="nearest")
         ax.plot([], [], "s", color="green", label="brought back")
         ax.plot([], [], "s", color="firebrick", label="not brought back")
         roa = report["roa_deg"].get(m["case"])
         if roa is not None:
             ax.plot([-roa, roa], [0, 0], "k|", ms=14, mew=2, label=f"±{roa:.2f}° along θ0")
-        ax.set_xlabel("initial angle θ0 (deg)")
-        ax.set_ylabel("initial rate θ̇0 (deg/s)")
+        chain = kb != "theta_dot0_degps"
+        ax.set_xlabel("initial angle of link 1, θ1(0) (deg)" if chain else "initial angle θ0 (deg)")
+        ax.set_ylabel("initial angle of link 2 relative to link 1, θ2(0) (deg)" if chain else "initial rate θ̇0 (deg/s)")
         ax.set_title(f"case {m['case']}: {len(th)} x {len(w)} grid", fontsize=9)
         ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()

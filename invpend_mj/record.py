@@ -17,6 +17,7 @@ from typing import NamedTuple, Protocol
 import mujoco
 import numpy as np
 
+from .conventions import STATES
 from .errors import InputError
 from .plant import Plant
 from .signals import Block
@@ -41,6 +42,13 @@ STATE = (
     Column("x_dot_mps", "m/s", "cart velocity", "/state"),
     Column("theta_dot_radps", "rad/s", "pendulum angular velocity", "/state"),
 )
+LINKS = (
+    Column(
+        "theta_<k>_rad", "rad", "a chain's link k angle relative to the link below (theta_1 from upright)", "/state"
+    ),
+    Column("theta_<k>_dot_radps", "rad/s", "a chain's link k angular velocity relative to the link below", "/state"),
+)
+"""A chain's columns in place of theta_rad and theta_dot_radps (k = 1..N; invpend_mj.conventions)."""
 REFERENCE = Column(
     "r_<unit>",
     "the law's",
@@ -74,14 +82,20 @@ QPOS = Column(
     "/qpos",
 )
 
-STATE_COLUMNS = tuple(c.name for c in STATE[1:])
+
+def state_column(name: str) -> str:
+    """Return the record column of a state (invpend_mj.conventions): its name and SI unit, ``x_m``, ``theta_2_rad``."""
+    if name.endswith("_dot"):
+        return f"{name}_{'mps' if name == 'x_dot' else 'radps'}"
+    return f"{name}_{'m' if name == 'x' else 'rad'}"
+
+
+STATE_COLUMNS = tuple(state_column(s) for s in STATES)
 """The canonical states' columns, in STATES order."""
 NOZZLE_COLUMNS = tuple(c.name for c in NOZZLE)
 REFERENCE_SUFFIX = {"m": "m", "N": "N", "rad": "rad", "1/s^2": "per_s2"}
 """A law's reference unit -> the suffix of its record column ``r_<suffix>``."""
-REFERENCE_COLUMN = len(STATE)
-"""Index of the reference column ``r_<unit>`` in the record (after t_s and the states)."""
-TABLE = (*STATE, REFERENCE, *CONTROL, INTEGRAL, *DISTURBANCE, *NOZZLE, QPOS)
+TABLE = (*STATE, *LINKS, REFERENCE, *CONTROL, INTEGRAL, *DISTURBANCE, *NOZZLE, QPOS)
 """Every column, in record order (the nozzle's only on the aircraft)."""
 
 
@@ -101,21 +115,32 @@ def qpos_columns(model: mujoco.MjModel) -> tuple[str, ...]:
     return tuple(out)
 
 
-def columns(model: mujoco.MjModel, *, nozzle: bool, reference_unit: str) -> tuple[str, ...]:
-    """Return the record's column names, in order, for a model (with a nozzle or not) and a law's reference unit."""
+def reference_index(columns: Sequence[str]) -> int:
+    """Return the index of the reference column ``r_<unit>`` in a record's columns (after t_s and the states)."""
+    return next(i for i, name in enumerate(columns) if name.startswith("r_"))
+
+
+def columns(
+    model: mujoco.MjModel, *, nozzle: bool, reference_unit: str, states: tuple[str, ...] = STATES
+) -> tuple[str, ...]:
+    """Return the record's column names, in order, for a model (with a nozzle or not), its states and a law's
+    reference unit."""
     middle = (
         reference_column(reference_unit),
         *(c.name for c in CONTROL),
         INTEGRAL.name,
         *(c.name for c in DISTURBANCE),
     )
-    return ("t_s", *STATE_COLUMNS, *middle, *(NOZZLE_COLUMNS if nozzle else ()), *qpos_columns(model))
+    state = tuple(map(state_column, states))
+    return ("t_s", *state, *middle, *(NOZZLE_COLUMNS if nozzle else ()), *qpos_columns(model))
 
 
-def topics(model: mujoco.MjModel, *, nozzle: bool, reference_unit: str, pushed: bool) -> dict[str, tuple[str, ...]]:
+def topics(
+    model: mujoco.MjModel, *, nozzle: bool, reference_unit: str, pushed: bool, states: tuple[str, ...] = STATES
+) -> dict[str, tuple[str, ...]]:
     """Return the MCAP topics of a run's log and the columns each carries (``/disturbance`` only if ``pushed``)."""
     out = {
-        "/state": ("t_s", *STATE_COLUMNS),
+        "/state": ("t_s", *map(state_column, states)),
         "/control": (*(c.name for c in CONTROL), *(NOZZLE_COLUMNS if nozzle else ())),
         "/reference": (reference_column(reference_unit), INTEGRAL.name),
     }
@@ -175,11 +200,11 @@ class Recorder:
         out = self.data[self.start : self.start + len(rows)]
         col = {name: out[:, i] for i, name in enumerate(self.names)}
         col["t_s"][:] = k * self.h
-        for i, name in enumerate(STATE_COLUMNS):
-            col[name][:] = raw[:, i]
-        col[self.names[REFERENCE_COLUMN]][:] = self.inputs.r[k // self.nc - self.k0 // self.nc]
-        u = raw[:, 4]
-        col["u_cmd_N"][:], col["u_applied_N"][:], col["xi"][:] = u, raw[:, 5], raw[:, 6]
+        n = len(self.plant.state_names)
+        out[:, 1 : n + 1] = raw[:, :n]
+        col[self.names[n + 1]][:] = self.inputs.r[k // self.nc - self.k0 // self.nc]
+        u = raw[:, n]
+        col["u_cmd_N"][:], col["u_applied_N"][:], col["xi"][:] = u, raw[:, n + 1], raw[:, n + 2]
         lo, hi = self.plant.force_range
         col["saturated"][:] = (u < lo) | (u > hi)
         push = self.inputs.push
@@ -187,9 +212,9 @@ class Recorder:
             col[f"disturbance_{target}_N"][:] = push[target][k - self.k0] if push is not None else 0.0
         if self.plant.drive == "nozzle":
             cmd = self.plant.ctrl(u)
-            col["nozzle_cmd_rad"][:], col["nozzle_setpoint_rad"][:] = cmd, raw[:, 7]
-            col["nozzle_angle_rad"][:] = raw[:, 8]
-            after = np.append(raw[1:, 7], act_after)  # the setpoint each step reached
+            col["nozzle_cmd_rad"][:], col["nozzle_setpoint_rad"][:] = cmd, raw[:, n + 3]
+            col["nozzle_angle_rad"][:] = raw[:, n + 4]
+            after = np.append(raw[1:, n + 3], act_after)  # the setpoint each step reached
             col["rate_limited"][:] = (np.abs(after - cmd) > 1e-12) & (self.plant.slewmax > 0)
         else:
             col["rate_limited"][:] = 0.0

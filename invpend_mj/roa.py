@@ -81,7 +81,8 @@ def roa_along_theta(
         grids = {c: np.linspace(*brackets[c][-1], points + 2)[1:-1] for c in names}
         case_of = [c for c in names for _ in grids[c]]
         theta0 = np.concatenate([grids[c] for c in names])
-        X0 = np.column_stack([np.zeros_like(theta0), theta0, np.zeros_like(theta0), np.zeros_like(theta0)])
+        X0 = np.zeros((len(theta0), len(plants[names[0]].state_names)))
+        X0[:, 1] = theta0  # the pendulum's theta, a chain's first link's; the other links straight
         ok = brought_back(run_batch([plants[c] for c in case_of], law, X0, duration=duration))
         for c in names:
             mask = np.array([cc == c for cc in case_of])
@@ -100,33 +101,51 @@ def roa_along_theta(
 
 @dataclass
 class RoaMap:
-    """A (theta0, theta_dot0) grid and which points were brought back."""
+    """A grid of two initial states (``axes``: theta0 and theta_dot0, a chain's theta_1 and theta_2; SI units)
+    and which points were brought back."""
 
-    theta0: np.ndarray
-    theta_dot0: np.ndarray
-    ok: np.ndarray  # (len(theta_dot0) x len(theta0)) bool
+    a: np.ndarray
+    b: np.ndarray
+    ok: np.ndarray  # (len(b) x len(a)) bool
+    axes: tuple[str, str] = ("theta", "theta_dot")
+
+
+def map_axes(plant: Plant) -> tuple[str, str]:
+    """Return the two initial states a map spans: (theta, theta_dot), or a chain's first two link angles."""
+    names = plant.state_names
+    return (names[1], names[3]) if len(plant.hinges) == 1 else (names[1], names[2])
+
+
+def axis_key(name: str) -> str:
+    """Return the JSON key of a map axis, in degrees: theta0_deg, theta_dot0_degps, theta_1_0_deg."""
+    base = f"{name}0" if name in ("theta", "theta_dot") else f"{name}_0"
+    return base + ("_degps" if name.endswith("_dot") else "_deg")
 
 
 def roa_map(
     plant: Plant,
     law: StateFeedback,
-    theta0: np.ndarray,
-    theta_dot0: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
     *,
     duration: float = DURATION,
     progress: Callable[[float], None] | None = None,
 ) -> RoaMap:
-    """Classify the grid theta0 (rad) x theta_dot0 (rad/s), symmetric about 0, using its odd symmetry."""
-    T, W = np.meshgrid(theta0, theta_dot0)
+    """Classify the grid ``a`` x ``b`` of the plant's ``map_axes`` (rad, rad/s), symmetric about 0, using its
+    odd symmetry (the other states 0)."""
+    axes = map_axes(plant)
+    T, W = np.meshgrid(a, b)
     half = (T > 0) | ((T == 0) & (W >= 0))
-    X0 = np.column_stack([np.zeros(half.sum()), T[half], np.zeros(half.sum()), W[half]])
+    names = plant.state_names
+    X0 = np.zeros((int(half.sum()), len(names)))
+    X0[:, names.index(axes[0])], X0[:, names.index(axes[1])] = T[half], W[half]
     ok_half = brought_back(run_batch(plant, law, X0, duration=duration, progress=progress))
     ok = np.zeros(T.shape, dtype=bool)
     ok[half] = ok_half
     mirror = ~half
     # (theta0, theta_dot0) -> (-theta0, -theta_dot0): index reversal on a grid symmetric about 0
     ok[mirror] = ok[::-1, ::-1][mirror]
-    return RoaMap(np.asarray(theta0), np.asarray(theta_dot0), ok)
+    return RoaMap(np.asarray(a), np.asarray(b), ok, axes)
 
 
 MAX_MAP = 1001
@@ -135,7 +154,8 @@ MIN_RESOLUTION_DEG, MAX_RESOLUTION_DEG = 1e-6, 10.0
 """Resolution along theta0: finer than 1e-6 deg is past the float resolution of the brackets' ends;
 coarser than 10 deg says nothing of a range of at most 89 deg."""
 MAP_SPAN = (1.6, 2.6)
-"""A map spans +-1.6 x the largest theta0 brought back, and +-2.6 x that in deg/s of theta_dot0."""
+"""A map spans +-1.6 x the largest theta0 brought back, and +-2.6 x that in deg/s of theta_dot0 (a chain's
+map +-1.6 x of both link angles)."""
 CRITERION = "not fallen and |theta| <= 1 deg over the last 1 s"
 
 
@@ -169,10 +189,12 @@ class Sweep:
             "equilibrium_offset_deg": self.equilibrium_offset_deg,
         }
         if self.map is not None:
+            axes = self.map.axes
             out["map"] = {
                 "case": self.map_case,
-                "theta0_deg": np.degrees(self.map.theta0),
-                "theta_dot0_degps": np.degrees(self.map.theta_dot0),
+                "axes": [axis_key(a) for a in axes],
+                axis_key(axes[0]): np.degrees(self.map.a),
+                axis_key(axes[1]): np.degrees(self.map.b),
                 "brought_back": self.map.ok.astype(int),
                 "fraction": float(self.map.ok.mean()),
             }
@@ -241,8 +263,9 @@ def sweep(
     grid = None
     if map_points is not None:
         reach = max(roa_deg.values())
+        span = MAP_SPAN[1] if map_axes(plants[case])[1].endswith("_dot") else MAP_SPAN[0]
         th = np.radians(np.linspace(-MAP_SPAN[0] * reach, MAP_SPAN[0] * reach, map_points))
-        w = np.radians(np.linspace(-MAP_SPAN[1] * reach, MAP_SPAN[1] * reach, map_points))
+        w = np.radians(np.linspace(-span * reach, span * reach, map_points))
         grid = roa_map(
             plants[case], law, th, w, duration=duration, progress=progress(f"map {case}") if progress else None
         )

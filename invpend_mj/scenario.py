@@ -16,7 +16,7 @@ import mcap
 import mujoco
 import numpy as np
 
-from . import __version__, analytic, design, linearize, mcaplog, metrics, options, record, simulate, steps
+from . import __version__, analytic, chain, design, linearize, mcaplog, metrics, options, record, simulate, steps
 from .controllers import StateFeedback
 from .documents import DESIGNED_ON, doc000, plant_of
 from .errors import InputError
@@ -126,15 +126,22 @@ def for_run(
 
 
 def linear_plant(plant: Plant) -> tuple[analytic.LinearModel, dict[str, np.ndarray]] | None:
-    """Return the MuJoCo linearisation of a cart-pendulum plant and its push columns (None if free-flying)."""
+    """Return the MuJoCo linearisation of a cart-pendulum (or chain) plant and its push columns (None if
+    free-flying)."""
     if plant.source == doc000.FREE_MODEL:
         return None
-    cart = find_cartpole(plant.model, plant.source, slider=plant.slider, hinge=plant.hinge)
-    key = linearize.equilibrium_key(plant.model)
-    lin = linearize.cartpole(plant.model, cart, key=key)
+    mj, key = plant.model, linearize.equilibrium_key(plant.model)
+    if len(plant.hinges) == 1:
+        cart = find_cartpole(mj, plant.source, slider=plant.slider, hinge=plant.hinges[0])
+        joints, signs = [cart.slider_id, cart.hinge_id], [1.0, cart.theta_sign]
+        lin = linearize.cartpole(mj, cart, key=key)
+    else:
+        links = chain.find_chain(mj, plant.source)
+        joints, signs, cart = links.joints, [1.0, *links.signs], None
+        lin = chain.linearised(mj, links)
     pushes = {
-        "cart": linearize.push_column(plant.model, cart, plant.cart_body, key=key),
-        "pendulum": linearize.push_column(plant.model, cart, plant.pendulum_body, key=key),
+        target: linearize.push_column(mj, joints, signs, body, key=key, cart=cart)
+        for target, body in (("cart", plant.cart_body), ("pendulum", plant.pendulum_body))
     }
     return lin, pushes
 
@@ -200,6 +207,7 @@ def open_log(path: str | Path, scenario: Scenario, plant: Plant, law: StateFeedb
             nozzle=plant.drive == "nozzle",
             reference_unit=law.reference_unit,
             pushed=bool(scenario.config.disturbances),
+            states=plant.state_names,
         ),
         metadata={"run": run_metadata(scenario, plant, law)},
         attachments=[(f"{Path(plant.source).stem}.xml", "application/xml", plant.xml.encode())],

@@ -75,16 +75,20 @@ class Noise:
 
     std: dict[str, float] = field(default_factory=dict)
 
-    def vector(self) -> np.ndarray:
-        """Return the (4,) std in the canonical state order."""
-        return np.array([self.std.get(s, 0.0) for s in STATES])
+    def vector(self, states: tuple[str, ...] = STATES) -> np.ndarray:
+        """Return the std of each of ``states`` (a plant's ``state_names``), or raise InputError naming a
+        noisy state that is not among them."""
+        unknown = [name for name in self.std if name not in states]
+        if unknown:
+            raise InputError(f"--noise: unknown state {unknown[0]!r} (states: {', '.join(states)})")
+        return np.array([self.std.get(s, 0.0) for s in states])
 
-    def stream(self, seed: int) -> Callable[[int], np.ndarray]:
-        """Return a draw of the next m samples, (m x 4) in STATES order, from a generator seeded by ``seed``:
+    def stream(self, seed: int, states: tuple[str, ...] = STATES) -> Callable[[int], np.ndarray]:
+        """Return a draw of the next m samples, (m x len(states)), from a generator seeded by ``seed``:
         consecutive draws give the same numbers however they are split, so a run and its linear twin,
         each drawing block by block, read the same noise."""
-        rng, std = np.random.default_rng(seed), self.vector()
-        return lambda m: rng.normal(size=(m, 4)) * std
+        rng, std = np.random.default_rng(seed), self.vector(states)
+        return lambda m: rng.normal(size=(m, len(std))) * std
 
 
 @dataclass(frozen=True)
@@ -101,9 +105,11 @@ class Block:
 class Inputs:
     """What a run is given, block by block (so that its memory does not grow with its duration)."""
 
-    def __init__(self, reference: Reference, disturbances: tuple[Disturbance, ...], noise, seed: int, h, nc):
+    def __init__(
+        self, reference: Reference, disturbances: tuple[Disturbance, ...], noise, seed: int, h, nc, states=STATES
+    ):
         self.reference, self.disturbances, self.h, self.nc = reference, disturbances, h, nc
-        self.draw = noise.stream(seed) if noise is not None else None
+        self.draw = noise.stream(seed, states) if noise is not None else None
 
     def block(self, k0: int, k1: int) -> Block:
         """Return the inputs of steps k0..k1-1 (blocks asked for in order, k0 a whole number of control periods)."""
@@ -142,11 +148,10 @@ def parse_disturbance(text: str) -> Disturbance:
 
 
 def parse_noise(text: str) -> Noise:
-    """Parse ``STATE=STD,...`` (e.g. "theta=0.001,x=0.0005"), std in the state's SI unit, each state once."""
+    """Parse ``STATE=STD,...`` (e.g. "theta=0.001,x=0.0005"), std in the state's SI unit, each state once
+    (the states are the plant's: :meth:`Noise.vector` names one that is not)."""
     std = pairs("--noise", text, example="theta=0.001,x=0.0005")
     for name, value in std.items():
-        if name not in STATES:
-            raise InputError(f"--noise {text!r}: unknown state {name!r} (states: {', '.join(STATES)})")
         if value > MAX_NOISE:
             raise InputError(f"--noise {text!r}: std of {name} {value:g} is past {MAX_NOISE:g}")
     return Noise(std)

@@ -22,13 +22,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from operator import add
 
 import mujoco
 import numpy as np
 
 from . import interrupts, record
 from .controllers import StateFeedback
-from .conventions import STATES
 from .errors import InputError
 from .plant import Plant, check_initial_angle
 from .signals import Disturbance, Inputs, Noise, Reference
@@ -41,7 +41,9 @@ tuples, then the record turns them into an array and hands it to the sinks; so t
 
 def columns(plant: Plant, law: StateFeedback) -> tuple[str, ...]:
     """Return the record's column names for this plant and law (invpend_mj.record)."""
-    return record.columns(plant.model, nozzle=plant.drive == "nozzle", reference_unit=law.reference_unit)
+    return record.columns(
+        plant.model, nozzle=plant.drive == "nozzle", reference_unit=law.reference_unit, states=plant.state_names
+    )
 
 
 @dataclass(frozen=True)
@@ -53,7 +55,7 @@ class RunConfig:
     duration : float
         Simulated time, s.
     initial : Mapping[str, float]
-        Initial state by name (STATES; SI units), the rest 0.
+        Initial state by name (the plant's ``state_names``; SI units), the rest 0.
     reference : Reference
         r(t), held over each control period.
     control_period : float or None
@@ -119,24 +121,28 @@ class RunResult:
     @property
     def reference(self) -> np.ndarray:
         """Return the reference r the law was given at each row, in the law's reference unit."""
-        return self[self.columns[record.REFERENCE_COLUMN]]
+        return self[self.columns[record.reference_index(self.columns)]]
 
 
 def initial_data(plant: Plant, model: mujoco.MjModel, initial: Mapping[str, float]) -> mujoco.MjData:
-    """Return MjData at the plant's keyframe with the named initial state set."""
-    unknown = set(initial) - set(STATES)
+    """Return MjData at the plant's keyframe with the named initial state (``plant.state_names``) set."""
+    names = plant.state_names
+    unknown = set(initial) - set(names)
     if unknown:
-        raise InputError(f"initial state {sorted(unknown)}: unknown (states: {', '.join(STATES)})")
+        raise InputError(f"initial state {sorted(unknown)}: unknown (states: {', '.join(names)})")
     for name, value in initial.items():
         if not math.isfinite(value):
             raise InputError(f"initial {name} = {value}: expected a finite number")
-    check_initial_angle(plant, initial.get("theta", 0.0))
+    n = len(plant.hinges)
+    for k, angle in enumerate(names[1 : n + 1]):
+        check_initial_angle(plant, initial.get(angle, 0.0), k)
     data = mujoco.MjData(model)
     plant.reset(data)
     data.qpos[plant.qpos_x] += initial.get("x", 0.0)
-    data.qpos[plant.qpos_theta] += plant.theta_sign * initial.get("theta", 0.0)
     data.qvel[plant.dof_x] += initial.get("x_dot", 0.0)
-    data.qvel[plant.dof_theta] += plant.theta_sign * initial.get("theta_dot", 0.0)
+    for k, (iq, iv, sgn) in enumerate(zip(plant.qpos_thetas, plant.dof_thetas, plant.theta_signs)):
+        data.qpos[iq] += sgn * initial.get(names[1 + k], 0.0)
+        data.qvel[iv] += sgn * initial.get(names[n + 2 + k], 0.0)
     return data
 
 
@@ -182,15 +188,15 @@ def run(
     block = nc * max(1, min(round(flush_every / h), BLOCK_ROWS) // nc)  # whole control periods
     if keep:
         record.check_memory(n + 1, len(names), config.duration)
-    inputs = Inputs(config.reference, config.disturbances, config.noise, config.seed, h, nc)
-    gains, k_r, k_i = law_gains(law), float(law.k_r), float(law.k_i)
-    i_int = STATES.index(law.integral_of) if law.integral_of else 0
+    states = plant.state_names
+    inputs = Inputs(config.reference, config.disturbances, config.noise, config.seed, h, nc, states)
+    force = law_force(law_gains(law, states), float(law.k_r), float(law.k_i))
+    i_int = states.index(law.integral_of) if law.integral_of else 0
     tc = nc * h
 
     qpos, qvel, ctrl, qfrc = data.qpos, data.qvel, data.ctrl, data.qfrc_actuator
     xfrc, act = data.xfrc_applied, data.act
-    ix, ith, vx, vth, sgn = plant.qpos_x, plant.qpos_theta, plant.dof_x, plant.dof_theta, plant.theta_sign
-    xr, thr = plant.x_ref, plant.theta_ref
+    read, angle_after, vx = plant.reader(), plant.angles_after(), plant.dof_x
     cart_body, pend_body, ia = plant.cart_body, plant.pendulum_body, plant.actuator
     nozzle = plant.drive == "nozzle"
     iact = int(model.actuator_actadr[ia]) if nozzle and model.actuator_actnum[ia] else -1
@@ -212,15 +218,11 @@ def run(
             j = 0
             for k in range(k0, k1):
                 q, v = qpos.tolist(), qvel.tolist()
-                x, th, xd, thd = q[ix] - xr, sgn * (q[ith] - thr), v[vx], sgn * v[vth]
+                state = read(q, v)
                 if k % nc == 0:
                     r = r_block.item(j)
-                    if noise is not None:
-                        e0, e1, e2, e3 = noise[j].tolist()
-                        meas = (x + e0, th + e1, xd + e2, thd + e3)
-                    else:
-                        meas = (x, th, xd, thd)
-                    u = law_force(gains, k_r, k_i, *meas, r, xi)
+                    meas = state if noise is None else tuple(map(add, state, noise[j].tolist()))
+                    u = force(meas, r, xi)
                     xi_now = xi
                     xi += tc * (r - meas[i_int])
                     c = allocate(u)
@@ -237,15 +239,12 @@ def run(
                 else:
                     forward(model, data)
                 rows.append(
-                    (
-                        (x, th, xd, thd, u, qfrc.item(vx), xi_now, setpoint, angle)
-                        if nozzle
-                        else (x, th, xd, thd, u, qfrc.item(vx), xi_now)
-                    )
+                    state
+                    + ((u, qfrc.item(vx), xi_now, setpoint, angle) if nozzle else (u, qfrc.item(vx), xi_now))
                     + tuple(q)
                 )
                 if k < n:
-                    th_next = sgn * (qpos.item(ith) - thr)
+                    th_next = angle_after(qpos)
                     reset = data.time < (k + 0.5) * h
                     warn = k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any()
                     if reset or warn or not abs(th_next) < fall:

@@ -7,6 +7,7 @@ force (one expression summed in one order, so that both compute the same bits), 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import mujoco
 
@@ -64,22 +65,33 @@ def stop_reason(theta: float, t: float, fall: float, *, reset: bool, warnings: s
     return "finished", ""
 
 
-def law_gains(law: StateFeedback) -> tuple[float, ...]:
-    """Return (k_x, k_theta, k_x_dot, k_theta_dot) of u = -K x in STATES order (0 if unread)."""
-    unknown = set(law.states) - set(STATES)
+def law_gains(law: StateFeedback, names: tuple[str, ...] = STATES) -> tuple[float, ...]:
+    """Return the gains of u = -K x in the plant's state order ``names`` (0 for a state the law does not read)."""
+    unknown = set(law.states) - set(names)
     if unknown:
-        raise InputError(f"law {law.name} reads states {sorted(unknown)} that a run does not measure")
-    return tuple(float(law.K[law.states.index(s)]) if s in law.states else 0.0 for s in STATES)
+        raise InputError(
+            f"law {law.name} reads states {sorted(unknown)} that a run does not measure (states: {', '.join(names)})"
+        )
+    return tuple(float(law.K[law.states.index(s)]) if s in law.states else 0.0 for s in names)
 
 
-def law_force(gains, k_r, k_i, x, th, xd, thd, r, xi):
-    """Return u = k_r r + k_i xi - (k_x x + k_th th + k_xd xd + k_thd thd), floats or arrays.
+def law_force(gains, k_r, k_i) -> Callable:
+    """Return force(s, r, xi) = k_r r + k_i xi - (((k_0 s_0 + k_1 s_1) + k_2 s_2) + ...), floats or arrays.
 
-    One expression, summed in one order, so that a batch (arrays) and a single run (floats)
-    compute the same bits.
+    One expression, summed left to right in the state order, so that a batch (arrays) and a single run
+    (floats) compute the same bits; written out for four states (the single pendulum's loop is timed).
     """
-    kx, kth, kxd, kthd = gains
-    return k_r * r + k_i * xi - (((kx * x + kth * th) + kxd * xd) + kthd * thd)
+    if len(gains) == 4:
+        k0, k1, k2, k3 = gains
+        return lambda s, r, xi: k_r * r + k_i * xi - (((k0 * s[0] + k1 * s[1]) + k2 * s[2]) + k3 * s[3])
+
+    def force(s, r, xi):
+        total = gains[0] * s[0]
+        for k, v in zip(gains[1:], s[1:]):
+            total = total + k * v
+        return k_r * r + k_i * xi - total
+
+    return force
 
 
 def warnings(data: mujoco.MjData) -> str:

@@ -17,9 +17,9 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from . import record
 from .analytic import LinearModel
 from .controllers import StateFeedback
-from .conventions import STATES
 from .simulate import RunConfig
 from .steps import law_gains
 
@@ -33,13 +33,13 @@ class Twin:
     Parameters
     ----------
     lin
-        Linear plant in STATES with input u (N along +x on the cart).
+        Linear plant in the run's states (the plant's ``state_names``) with input u (N along +x on the cart).
     law, config
         The run's law and configuration (initial state, noise and its seed).
     columns, h, nc
         The record's column names, the physics timestep (s) and the physics steps per control period.
     push_columns
-        "cart" / "pendulum" -> the (4,) input column of a horizontal force (N) there.
+        "cart" / "pendulum" -> the (n,) input column of a horizontal force (N) there.
     keep
         Hold the twin's whole response (:meth:`response`); else only the differences.
     """
@@ -56,28 +56,31 @@ class Twin:
         *,
         keep: bool = False,
     ):
-        tc = h * nc
-        K = np.array(law_gains(law))
+        tc, states = h * nc, lin.states
+        n = self.n = len(states)
+        K = np.array(law_gains(law, states))
         B = lin.B[:, [0]]
         Bp = np.column_stack([push_columns["cart"], push_columns["pendulum"]])
-        plant = control.c2d(control.ss(lin.A, np.hstack([B, Bp]), np.eye(4), np.zeros((4, 3))), tc, "zoh")
+        plant = control.c2d(control.ss(lin.A, np.hstack([B, Bp]), np.eye(n), np.zeros((n, 3))), tc, "zoh")
         Phi, Gu, Gp = plant.A, plant.B[:, [0]], plant.B[:, 1:]
-        c = np.zeros((1, 4))
+        c = np.zeros((1, n))
         if law.integral_of:
-            c[0, STATES.index(law.integral_of)] = 1.0
-        # z = (x, xi); inputs w = (r, push_cart, push_pendulum, noise x4)
+            c[0, states.index(law.integral_of)] = 1.0
+        # z = (x, xi); inputs w = (r, push_cart, push_pendulum, noise x n)
         A = np.block([[Phi - Gu @ K[None, :], Gu * law.k_i], [-tc * c, np.ones((1, 1))]])
         Bw = np.block([[Gu * law.k_r, Gp, -Gu @ K[None, :]], [np.full((1, 1), tc), np.zeros((1, 2)), -tc * c]])
-        self.C = np.block([[np.eye(4), np.zeros((4, 1))], [-K[None, :], np.full((1, 1), law.k_i)]])
-        self.D = np.zeros((5, 7))
-        self.D[4, 0], self.D[4, 3:] = law.k_r, -K
+        self.C = np.block([[np.eye(n), np.zeros((n, 1))], [-K[None, :], np.full((1, 1), law.k_i)]])
+        self.D = np.zeros((n + 1, n + 3))
+        self.D[n, 0], self.D[n, 3:] = law.k_r, -K
         self.sys = control.ss(A, Bw, self.C, self.D, dt=tc)
-        self.nc, self.reference = nc, config.reference
-        self.draw = config.noise.stream(config.seed) if config.noise is not None else None
-        self.at = {name: columns.index(name) for name in ("t_s", "x_m", "theta_rad")}
+        self.nc, self.reference, self.states = nc, config.reference, states
+        self.draw = config.noise.stream(config.seed, states) if config.noise is not None else None
+        self.angles = n // 2 - 1  # the pendulum's theta, or a chain's link angles: outputs 1 .. angles
+        self.at = {"t_s": columns.index("t_s")}
         self.at.update({t: columns.index(f"disturbance_{t}_N") for t in ("cart", "pendulum")})
-        self.z = np.array([config.initial.get(s, 0.0) for s in STATES] + [0.0])
-        self.pending: list[np.ndarray] = []  # (7 + 3) x m: inputs w, then t, MuJoCo's x and theta
+        self.state_at = [columns.index(record.state_column(s)) for s in states[: 1 + self.angles]]
+        self.z = np.array([config.initial.get(s, 0.0) for s in states] + [0.0])
+        self.pending: list[np.ndarray] = []  # (n + 3) + 1 + (1 + angles) x m: inputs w, then t, MuJoCo's x and angles
         self.carry: np.ndarray | None = None  # the last instant stepped: the next call starts there
         self.max_abs_diff = {"theta": 0.0, "x": 0.0}
         self.kept: list[np.ndarray] | None = [] if keep else None
@@ -87,15 +90,17 @@ class Twin:
         nc, at = self.nc, self.at
         rows = block[::nc]
         m = len(rows)
-        w = np.zeros((10, m))
+        nw = self.n + 3
+        w = np.zeros((nw + 2 + self.angles, m))
         w[0] = self.reference(rows[:, at["t_s"]])
         for i, target in enumerate(("cart", "pendulum")):
             force = np.zeros(m * nc)
             force[: len(block)] = block[:, at[target]]
             w[1 + i] = force.reshape(m, nc).mean(axis=1)
         if self.draw is not None:
-            w[3:7] = self.draw(m).T
-        w[7], w[8], w[9] = rows[:, at["t_s"]], rows[:, at["x_m"]], rows[:, at["theta_rad"]]
+            w[3:nw] = self.draw(m).T
+        w[nw] = rows[:, at["t_s"]]
+        w[nw + 1 :] = rows[:, self.state_at].T
         self.pending.append(w)
         if sum(p.shape[1] for p in self.pending) >= BLOCK:
             self._step()
@@ -109,25 +114,28 @@ class Twin:
             return
         w = np.hstack(([self.carry[:, None]] if self.carry is not None else []) + self.pending)
         self.pending = []
+        nw = self.n + 3
         if w.shape[1] == 1:  # the run's only instant
-            out = (self.C @ self.z + self.D @ w[:7, 0])[:, None]
+            out = (self.C @ self.z + self.D @ w[:nw, 0])[:, None]
         else:
             with np.errstate(over="ignore", invalid="ignore"):  # a sampled loop that diverges is a result
-                resp = control.forced_response(self.sys, U=w[:7], X0=self.z)  # T: 0, dt, 2 dt, ...
+                resp = control.forced_response(self.sys, U=w[:nw], X0=self.z)  # T: 0, dt, 2 dt, ...
             out, self.z = resp.outputs, resp.states[:, -1]
         if self.carry is not None:  # its output was counted with the call before
             out, w = out[:, 1:], w[:, 1:]
         self.carry = w[:, -1]
-        for i, name in enumerate(("x", "theta")):  # np.maximum: a diverged twin's nan or inf stays
-            self.max_abs_diff[name] = float(np.maximum(self.max_abs_diff[name], np.abs(out[i] - w[8 + i]).max()))
+        diff = np.abs(out[: 1 + self.angles] - w[nw + 1 :])  # np.maximum: a diverged twin's nan or inf stays
+        self.max_abs_diff["x"] = float(np.maximum(self.max_abs_diff["x"], diff[0].max()))
+        self.max_abs_diff["theta"] = float(np.maximum(self.max_abs_diff["theta"], diff[1:].max()))
         if self.kept is not None:
-            self.kept.append(np.vstack([w[7:8], out]))
+            self.kept.append(np.vstack([w[nw : nw + 1], out]))
 
     def response(self) -> dict[str, np.ndarray]:
-        """Return the twin's t (s), states (STATES names) and u (N) at the control instants (if kept)."""
+        """Return the twin's t (s), states (the plant's names) and u (N) at the control instants (if kept)."""
         if self.kept is None:
             raise ValueError("this twin kept only its differences (keep=False)")
-        out = np.hstack(self.kept) if self.kept else np.zeros((6, 0))
-        response = {"t": out[0], "u": out[5]}
-        response.update({s: out[1 + i] for i, s in enumerate(STATES)})
+        n = self.n
+        out = np.hstack(self.kept) if self.kept else np.zeros((n + 2, 0))
+        response = {"t": out[0], "u": out[n + 1]}
+        response.update({s: out[1 + i] for i, s in enumerate(self.states)})
         return response

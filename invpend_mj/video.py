@@ -4,7 +4,7 @@ Frames are drawn from recorded states (a run's record or its MCAP log), never du
 simulation: each frame sets the recorded qpos of every joint at its simulation time (linear
 interpolation between the 1 ms samples; flags from the sample in force), so a video neither
 slows nor changes a run, and a log and the run it came from give the same pixels. On the
-frame: time, theta, the force (or nozzle angle and setpoint) and the reference, drawn with
+frame: time, theta (every link's, for a chain), the force (or nozzle angle and setpoint) and the reference, drawn with
 MuJoCo's own font (``mjr_overlay``).
 """
 
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 from collections.abc import Callable
 from pathlib import Path
@@ -35,7 +36,14 @@ TRACK_COLUMNS = (
     "nozzle_angle_rad",
     "nozzle_setpoint_rad",
 )
-"""Record columns a video reads besides qpos (the nozzle ones only for the aircraft)."""
+"""Record columns a video reads besides qpos and a chain's link angles (the nozzle ones only for the aircraft)."""
+ANGLE = re.compile(r"theta(_[0-9]+)?_rad")
+"""The record's angle columns: theta_rad, or a chain's theta_<k>_rad (every one is in the overlay)."""
+
+
+def angle_columns(track: dict[str, np.ndarray]) -> list[str]:
+    """Return the angle columns of a track, in the record's order."""
+    return [c for c in track if ANGLE.fullmatch(c)]
 
 
 def even_size(width: int, height: int) -> tuple[int, int]:
@@ -79,7 +87,7 @@ def sample_track(track: dict[str, np.ndarray], times: np.ndarray) -> dict[str, n
     held = np.clip(np.searchsorted(t, times, side="right") - 1, 0, len(t) - 1)
     out = {"t_s": np.asarray(times, dtype=float)}
     for name, values in track.items():
-        if name in ("x_m", "theta_rad", "nozzle_angle_rad") or name.startswith("qpos_"):
+        if name in ("x_m", "nozzle_angle_rad") or name.startswith("qpos_") or ANGLE.fullmatch(name):
             out[name] = np.interp(times, t, values)
         elif name != "t_s":
             out[name] = values[held]
@@ -90,8 +98,9 @@ def overlay_text(
     plant: Plant, s: dict[str, np.ndarray], i: int, reference: tuple[str, np.ndarray] | None
 ) -> tuple[str, str]:
     """Return the (labels, values) overlay of frame ``i``."""
-    labels = ["time", "theta"]
-    values = [f"{s['t_s'][i]:6.2f} s", f"{math.degrees(s['theta_rad'][i]):+7.2f} deg"]
+    angles = angle_columns(s)
+    labels = ["time", *(c.removesuffix("_rad") for c in angles)]
+    values = [f"{s['t_s'][i]:6.2f} s", *(f"{math.degrees(s[c][i]):+7.2f} deg" for c in angles)]
     if plant.drive == "nozzle":
         labels += ["nozzle", "lateral force"]
         values += [
@@ -113,7 +122,9 @@ def overlay_text(
 
 def track_of(columns: dict[str, np.ndarray]) -> tuple[dict[str, np.ndarray], tuple[str, np.ndarray] | None]:
     """Return the video's track (TRACK_COLUMNS present) and the reference column (unit, values) of a record."""
-    track = {c: np.asarray(columns[c]) for c in columns if c in TRACK_COLUMNS or c.startswith("qpos_")}
+    track = {
+        c: np.asarray(columns[c]) for c in columns if c in TRACK_COLUMNS or c.startswith("qpos_") or ANGLE.fullmatch(c)
+    }
     ref = next(((c[2:], np.asarray(columns[c])) for c in columns if c.startswith("r_")), None)
     return track, ref
 

@@ -8,6 +8,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+import mujoco
+import numpy as np
 import pytest
 
 
@@ -62,3 +64,21 @@ def tree(folder: Path) -> dict[str, tuple[int, bytes | str]]:
             body = b""
         out[str(path.relative_to(folder))] = (st.st_mode, body)
     return out
+
+
+def segmentation(r) -> np.ndarray:
+    """Return the (height x width) id of the geom a FrameRenderer sees at each pixel (-1: background), by
+    MuJoCo's segmentation rendering of its scene."""
+    flags = r._scene.flags
+    flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 1
+    try:
+        rgb = r.render().astype(np.int64)
+    finally:
+        flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 0
+    segid = rgb[..., 0] + (rgb[..., 1] << 8) + (rgb[..., 2] << 16) - 1
+    geoms = -np.ones(r._scene.ngeom + 1, dtype=np.int64)
+    for i in range(r._scene.ngeom):
+        g = r._scene.geoms[i]
+        if g.objtype == mujoco.mjtObj.mjOBJ_GEOM:
+            geoms[g.segid] = g.objid
+    return np.where(segid >= 0, geoms[np.clip(segid, 0, len(geoms) - 1)], -1)

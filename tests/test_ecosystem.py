@@ -13,10 +13,12 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from invpend_mj import linearize
+import control
+
+from invpend_mj import linearize, mcapread, record
 from invpend_mj.extract import find_cartpole
 
-from conftest import run_cli
+from conftest import run_cli, segmentation
 
 DATA = Path(__file__).resolve().parent / "data"
 GYM = DATA / "gymnasium_inverted_pendulum.xml"
@@ -227,13 +229,17 @@ SIDE_BY_SIDE = """<mujoco><worldbody>
 
 
 @pytest.mark.parametrize("text, args, expected", [
-    ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), ("run", "--controller", "lqr"),
-     "a chain of 2 hinges (hinge_1, hinge_2); design, run, sweep and render take a single pendulum"),
+    ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), ("run", "--controller", "three-state"),
+     "--controller three-state: a law for a single pendulum; a chain of 2 links takes lqr, pole-placement, "
+     "pole-placement-integral"),
+    ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), ("design", "--controller", "lqr", "--slider", "slider"),
+     "a chain of 2 hinges (hinge_1, hinge_2); a chain is modelled whole (invpend_mj.chain): leave out --slider"),
     ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), ("validate", "--hinge", "hinge_1"),
      "joint 'hinge_2' inside the pendulum"),
     (SIDE_BY_SIDE, ("validate",), "2 pendulums side by side (hinge, hinge2)"),
     (SIDE_BY_SIDE, ("validate", "--hinge", "hinge"), "joint 'hinge2' moves a load on the cart beside the pendulum"),
-], ids=["chain", "chain-one-hinge-chosen", "side-by-side", "side-by-side-one-chosen"])
+], ids=["chain-single-pendulum-law", "chain-slider-named", "chain-one-hinge-chosen", "side-by-side",
+        "side-by-side-one-chosen"])
 def test_a_cart_with_several_pendulums_is_refused_not_half_modelled(tmp_path, text, args, expected):
     path = tmp_path / "several.xml"
     path.write_text(text)
@@ -271,8 +277,136 @@ def test_a_chain_of_links_validates_its_lagrangian_model_against_mujoco(tmp_path
     assert v["gravity_along_rail_mps2"] == pytest.approx(m.opt.gravity[0], abs=1e-15)
     assert v["holding_force_N"] == pytest.approx(-m.body_subtreemass[m.body("cart").id] * m.opt.gravity[0], rel=1e-12,
                                                  abs=1e-15)
-    r = run_cli("run", str(path), "--controller", "lqr", "--quiet")
-    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "validate checks a chain" in r.stderr
+
+
+def independent_ab(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Return (A, B) of the model in MuJoCo's own (qpos, qvel) about qpos0 by centred differences written here,
+    B per newton on the slide (the chains' hinges turn about +y: theta_k is qpos, the slide is x)."""
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    n = m.nv
+
+    def qacc(q, v, f):
+        d.qpos[:], d.qvel[:], d.qfrc_applied[:] = q, v, f
+        mujoco.mj_forward(m, d)
+        return d.qacc.copy()
+
+    A, B, eps, zero = np.zeros((2 * n, 2 * n)), np.zeros((2 * n, 1)), 1e-6, np.zeros(n)
+    A[:n, n:] = np.eye(n)
+    for i in range(n):
+        e = np.eye(n)[i] * eps
+        A[n:, i] = (qacc(m.qpos0 + e, zero, zero) - qacc(m.qpos0 - e, zero, zero)) / (2 * eps)
+        A[n:, n + i] = (qacc(m.qpos0, e, zero) - qacc(m.qpos0, -e, zero)) / (2 * eps)
+    slide = np.eye(n)[m.joint("slider").dofadr[0]]
+    B[n:, 0] = (qacc(m.qpos0, zero, slide) - qacc(m.qpos0, zero, -slide)) / 2
+    return A, B
+
+
+CHAINS = ["dm_control_cartpole_two_poles", "dm_control_cartpole_three_poles", "gymnasium_inverted_double_pendulum"]
+
+
+@pytest.mark.parametrize("name", CHAINS)
+def test_a_chain_designs_by_lqr_runs_from_2_deg_and_logs_every_link(tmp_path, name):
+    path = DATA / f"{name}.xml"
+    r = run_cli("design", str(path), "--controller", "lqr", "--json", str(tmp_path / "d.json"))
+    assert r.returncode == 0, r.stderr
+    d = json.loads((tmp_path / "d.json").read_text())
+    n = len(d["states"]) // 2 - 1
+    assert d["states"][: n + 1] == ["x", *(f"theta_{k + 1}" for k in range(n))]
+    # the same weights on an independent linearisation give the same gains (python-control's LQR)
+    A, B = independent_ab(path)
+    q = np.diag([d["gains"]["q"][s] for s in d["states"]])
+    K = control.lqr(A, B, q, np.array([[d["gains"]["r"]]]))[0][0]
+    np.testing.assert_allclose(d["K"], K, rtol=1e-5)
+    assert max(complex(*p).real if isinstance(p, list) else p for p in d["poles_mujoco"]) < 0
+    log = tmp_path / "run.mcap"
+    r = run_cli("run", str(path), "--controller", "lqr", "--theta0-deg", "2", "--duration-s", "5", "--quiet",
+                "--mcap", str(log), "--json", "-")
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    assert not summary["fell"] and summary["stop"] == "finished"
+    state = mcapread.read_log(log).topics["/state"]
+    qpos = mcapread.read_log(log).topics["/qpos"]
+    m = mujoco.MjModel.from_xml_path(str(path))
+    hinges = [m.joint(j).name for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+    assert len(hinges) == n
+    for k, hinge in enumerate(hinges):  # each link's angle is its hinge's qpos (upright at 0, +y axis)
+        np.testing.assert_array_equal(state[f"theta_{k + 1}_rad"], qpos[f"qpos_{hinge}"])
+    assert state["theta_1_rad"][0] == pytest.approx(math.radians(2), rel=1e-12)
+    assert np.abs(state["theta_1_rad"][-1]) < math.radians(0.5)
+
+
+def test_pole_placement_places_a_chains_poles_and_the_documents_poles_are_refused_for_it(tmp_path):
+    path = DATA / "dm_control_cartpole_two_poles.xml"
+    wanted = [-2, -3, -4, -5, -6, -7]
+    r = run_cli("design", str(path), "--controller", "pole-placement", "--poles", ",".join(map(str, wanted)),
+                "--json", "-")
+    assert r.returncode == 0, r.stderr
+    K = np.array(json.loads(r.stdout)["K"])
+    A, B = independent_ab(path)
+    np.testing.assert_allclose(np.sort(np.linalg.eigvals(A - B @ K[None, :]).real), sorted(wanted), rtol=1e-5)
+    r = run_cli("design", str(path), "--controller", "pole-placement")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "give its 6 closed-loop poles" in r.stderr
+
+
+def test_a_chains_noise_names_its_links_and_a_pendulums_name_is_refused(tmp_path):
+    path = DATA / "dm_control_cartpole_two_poles.xml"
+    ok = run_cli("run", str(path), "--controller", "lqr", "--duration-s", "1", "--noise", "theta_2=1e-4", "--quiet")
+    assert ok.returncode == 0, ok.stderr
+    out = tmp_path / "x.mcap"
+    bad = run_cli("run", str(path), "--controller", "lqr", "--noise", "theta=1e-4", "--mcap", str(out), "--quiet")
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert "unknown state 'theta' (states: x, theta_1, theta_2, x_dot, theta_1_dot, theta_2_dot)" in bad.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_double_pendulums_region_of_attraction_maps_both_link_angles(tmp_path):
+    path = DATA / "gymnasium_inverted_double_pendulum.xml"
+    r = run_cli("sweep", "roa", str(path), "--controller", "lqr", "--resolution-deg", "0.5", "--duration-s", "5",
+                "--map", "5", "--quiet", "--json", "-", "--png", str(tmp_path / "roa.png"))
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    reach = s["roa_deg"]["force_limit"]
+    assert 0 < reach < 89 and s["map"]["axes"] == ["theta_1_0_deg", "theta_2_0_deg"]
+    ok = np.array(s["map"]["brought_back"])
+    assert ok.shape == (5, 5) and ok[2, 2] == 1 and (tmp_path / "roa.png").stat().st_size > 10_000
+    # the map is odd-symmetric and its centre row is the sweep along theta_1: brought back inside the reach
+    assert np.array_equal(ok, ok[::-1, ::-1])
+    th1 = np.array(s["map"]["theta_1_0_deg"])
+    assert all(ok[2, i] == (abs(t) <= reach) for i, t in enumerate(th1) if abs(abs(t) - reach) > 0.5)
+
+
+def test_a_video_of_a_double_pendulum_draws_both_links(tmp_path):
+    import subprocess
+
+    import imageio_ffmpeg
+
+    from invpend_mj.frames import FrameRenderer
+
+    log, video = tmp_path / "dp.mcap", tmp_path / "dp.mp4"
+    r = run_cli("run", str(DATA / "gymnasium_inverted_double_pendulum.xml"), "--controller", "lqr", "--theta0-deg",
+                "8", "--duration-s", "1", "--quiet", "--mcap", str(log), "--mp4", str(video), "--fps", "10")
+    assert r.returncode == 0, r.stderr
+    raw = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(video), "-f", "rawvideo",
+                          "-pix_fmt", "rgb24", "-"], capture_output=True, check=True).stdout
+    first = np.frombuffer(raw, dtype=np.uint8).reshape(-1, 480, 640, 3)[0].astype(int)
+    # where MuJoCo's segmentation of the recorded first pose puts each link, the video shows the pole's cyan
+    plant, columns = mcapread.recorded(log)
+    renderer = FrameRenderer(plant, width=640, height=480)
+    try:
+        qpos = [columns[c][0] for c in record.qpos_columns(plant.model)]
+        renderer.set_qpos(np.array(qpos))
+        seg = segmentation(renderer)
+    finally:
+        renderer.close()
+    m, rows = plant.model, []
+    cyan = (first[..., 1] - first[..., 0] > 60) & (first[..., 2] - first[..., 0] > 60)
+    for hinge in ("hinge", "hinge2"):
+        body = m.jnt_bodyid[m.joint(hinge).id]
+        mask = np.isin(seg, [g for g in range(m.ngeom) if m.geom_bodyid[g] == body])
+        assert mask.sum() > 300 and cyan[mask].mean() > 0.6, hinge  # shading and H.264's chroma blur the rest
+        rows.append(np.nonzero(mask)[0].mean())
+    assert rows[1] < rows[0] and cyan[~np.isin(seg, list(range(m.ngeom)))].mean() < 0.01  # link 2 above link 1
 
 
 def test_a_single_pendulums_chain_model_is_the_documents_model():

@@ -13,40 +13,21 @@ import imageio_ffmpeg
 import mujoco
 import numpy as np
 import pytest
+from conftest import run_cli, segmentation
 
 from invpend_mj import mcapread, record, scenario, video
-from invpend_mj.frames import FrameRenderer
 from invpend_mj.bundled import MODELS
+from invpend_mj.frames import FrameRenderer
 from invpend_mj.plant import load_plant
 from invpend_mj.signals import Reference
 from invpend_mj.simulate import RunConfig
-
-from conftest import run_cli
 
 
 def pose(r, plant, theta: float) -> None:
     """Pose the renderer's model at the equilibrium with the pendulum at ``theta`` (rad)."""
     qpos = plant.model.qpos0.copy() if plant.key is None else plant.model.key_qpos[plant.key].copy()
-    qpos[plant.qpos_theta] += plant.theta_sign * theta
+    qpos[plant.qpos_thetas[0]] += plant.theta_signs[0] * theta
     r.set_qpos(qpos)
-
-
-def segmentation(r) -> np.ndarray:
-    """Return the (height x width) id of the geom a FrameRenderer sees at each pixel (-1: background), by
-    MuJoCo's segmentation rendering of its scene."""
-    flags = r._scene.flags
-    flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 1
-    try:
-        rgb = r.render().astype(np.int64)
-    finally:
-        flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 0
-    segid = rgb[..., 0] + (rgb[..., 1] << 8) + (rgb[..., 2] << 16) - 1
-    geoms = -np.ones(r._scene.ngeom + 1, dtype=np.int64)
-    for i in range(r._scene.ngeom):
-        g = r._scene.geoms[i]
-        if g.objtype == mujoco.mjtObj.mjOBJ_GEOM:
-            geoms[g.segid] = g.objid
-    return np.where(segid >= 0, geoms[np.clip(segid, 0, len(geoms) - 1)], -1)
 
 
 def pendulum_pixels(plant, r, theta):

@@ -11,11 +11,11 @@ from scipy.integrate import solve_ivp
 
 from invpend_mj import analytic, batch, bundled, roa, scenario, simulate, twin
 from invpend_mj.controllers import StateFeedback, pd_aircraft
-from invpend_mj.errors import InputError
 from invpend_mj.documents.doc000 import PARAMS as DOC000
 from invpend_mj.documents.doc000 import THRUST_N as DOC000_THRUST_N
 from invpend_mj.documents.doc001 import PARAMS as DOC001
 from invpend_mj.documents.doc002 import PARAMS as DOC002
+from invpend_mj.errors import InputError
 from invpend_mj.plant import Plant, load_plant, plant_from_model
 from invpend_mj.signals import Disturbance, Noise, Reference
 from invpend_mj.simulate import RunConfig
@@ -31,9 +31,9 @@ def cart_pendulum_ode(p, law, reference, x0, *, duration, period, force_limit):
         mass = np.array([[p.M + p.m, p.m * p.l * math.cos(th)], [p.m * p.l * math.cos(th), p.m * p.l ** 2 + p.I]])
         rhs = np.array([u - p.b * xd + p.m * p.l * thd ** 2 * math.sin(th), p.m * p.g * p.l * math.sin(th) - p.c * thd])
         return [xd, thd, *np.linalg.solve(mass, rhs)]
-    gains, s, out = law_gains(law), np.array(x0, float), [np.array(x0, float)]
+    force, s, out = law_force(law_gains(law), law.k_r, law.k_i), np.array(x0, float), [np.array(x0, float)]
     for k in range(round(duration / period)):
-        u = law_force(gains, law.k_r, law.k_i, *s, float(reference(np.array(k * period))), 0.0)
+        u = force(s, float(reference(np.array(k * period))), 0.0)
         u = min(max(u, -force_limit), force_limit)
         s = solve_ivp(f, (k * period, (k + 1) * period), s, args=(u,), rtol=1e-10, atol=1e-12).y[:, -1]
         out.append(s)

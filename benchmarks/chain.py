@@ -1,0 +1,43 @@
+"""A three-link chain on a cart (dm_control's three_poles, at its own RK4 timestep) run closed loop with MCAP
+logging, against real time and against a bare Python loop of mj_step on the same model.
+
+Prints the ratio the issue bounds (issue 12: the three-link chain runs >= 100x faster than real time with MCAP
+logging), median of 5 trials of a 60 s run, the design not timed. Run: python benchmarks/chain.py
+"""
+
+import math
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+
+from invpend_mj import scenario, simulate
+from invpend_mj.simulate import RunConfig
+
+TRIALS = 5
+MODEL = str(Path(__file__).resolve().parents[1] / "tests" / "data" / "dm_control_cartpole_three_poles.xml")
+CONFIG = RunConfig(duration=60.0, initial={"theta_1": math.radians(2)})
+
+with tempfile.TemporaryDirectory() as tmp:
+    sc = scenario.Scenario(MODEL, "lqr", config=CONFIG)
+    out = scenario.execute(sc, with_twin=False)  # warm-up, and the plant and law (design is not timed)
+    plant, law, m = out.plant, out.law, out.plant.model
+    assert out.result.stop == "finished", out.result.message
+    n = round(CONFIG.duration / m.opt.timestep)
+    bare, logged = [], []
+    for i in range(TRIALS):
+        d = mujoco.MjData(m)
+        t = time.perf_counter()
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+        bare.append(time.perf_counter() - t)
+        t = time.perf_counter()  # the writer's setup (metadata, attachment) and close count too
+        with scenario.open_log(Path(tmp) / f"chain{i}.mcap", sc, plant, law) as w:
+            simulate.run(plant, law, CONFIG, sinks=[w], keep=False)
+        logged.append(time.perf_counter() - t)
+    b, lg = statistics.median(bare), statistics.median(logged)
+    print(f"three-link chain ({m.opt.timestep:g} s, {mujoco.mjtIntegrator(m.opt.integrator).name}): "
+          f"{CONFIG.duration:g} s simulated; bare mj_step loop {b * 1e3:.1f} ms, run + MCAP {lg * 1e3:.1f} ms; "
+          f"real time / logged run {CONFIG.duration / lg:.0f}x (need >= 100), logged/bare {lg / b:.2f}")
