@@ -39,7 +39,11 @@ def plot_roa(report: dict, path: str | Path) -> None:
         ax.text(max(v, bounds.get(c, v)), bar.get_y() + bar.get_height() / 2, label, va="center")
     if bounds:
         ax.legend(loc="lower right", fontsize=8)
-    ax.set_xlabel("largest initial angle θ0 brought back (deg), θ̇0 = 0")
+    ax.set_xlabel(
+        "largest initial angle θ0 brought back (deg), θ̇0 = 0"
+        if report.get("links", 1) == 1
+        else "largest initial angle of link 1, θ1(0), brought back (deg); the other links straight, at rest"
+    )
     ax.set_title(
         f"{report['controller']} on {report['model']}: region of attraction\n"
         f"(|θ| ≤ 1° over the last second of {report['duration_s']:g} s; resolution "
@@ -60,7 +64,7 @@ def plot_roa(report: dict, path: str | Path) -> None:
         roa = report["roa_deg"].get(m["case"])
         if roa is not None:
             ax.plot([-roa, roa], [0, 0], "k|", ms=14, mew=2, label=f"±{roa:.2f}° along θ0")
-        chain = kb != "theta_dot0_degps"
+        chain = report.get("links", 1) > 1
         ax.set_xlabel("initial angle of link 1, θ1(0) (deg)" if chain else "initial angle θ0 (deg)")
         ax.set_ylabel("initial angle of link 2 relative to link 1, θ2(0) (deg)" if chain else "initial rate θ̇0 (deg/s)")
         ax.set_title(f"case {m['case']}: {len(th)} x {len(w)} grid", fontsize=9)

@@ -14,6 +14,10 @@ speaks of the "small range of regulated angles"; these numbers quantify it).
   (the law is linear, the limits symmetric), so only the half grid theta0 > 0 (and the
   theta0 = 0 line with theta_dot0 >= 0) is simulated and mirrored.
 
+A chain of links on a cart (invpend_mj.chain) is swept the same way along theta_1 (the other links
+straight, every link within 1 deg for the criterion), and its map spans (theta_1, theta_2)
+(:func:`map_axes`).
+
 Doc 000's four limit cases (``CASES``) are model variants of the aircraft (``bundled.load_spec``):
 no limits (ideal nozzle, +-90 deg, no rate limit), the +-20 deg limit, plus the 60 deg/s rate
 limit (the paper's simulation), plus the nozzle servo's dynamics.
@@ -172,6 +176,7 @@ class Sweep:
     brackets_deg: dict[str, list[list[float]]]
     contiguous: dict[str, bool]
     equilibrium_offset_deg: float
+    links: int = 1
     map_case: str | None = None
     map: RoaMap | None = None
 
@@ -187,6 +192,7 @@ class Sweep:
             "brackets_deg": self.brackets_deg,
             "contiguous": self.contiguous,
             "equilibrium_offset_deg": self.equilibrium_offset_deg,
+            "links": self.links,
         }
         if self.map is not None:
             axes = self.map.axes
@@ -278,6 +284,7 @@ def sweep(
         {c: [[math.degrees(a), math.degrees(b)] for a, b in br] for c, br in along.brackets.items()},
         along.contiguous,
         next(iter(plants.values())).equilibrium_offset_deg,
+        len(next(iter(plants.values())).hinges),
         case if grid is not None else None,
         grid,
     )

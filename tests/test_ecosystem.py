@@ -432,3 +432,23 @@ def test_an_include_is_resolved_beside_the_model_and_a_missing_one_is_named(tmp_
     r = run_cli("validate", str(main))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert str(main) in r.stderr and "parts/options.xml" in r.stderr
+
+
+def test_a_batch_of_a_chain_equals_its_single_runs_bit_for_bit():
+    from invpend_mj import batch, scenario, simulate
+    from invpend_mj.plant import load_plant
+    from invpend_mj.simulate import RunConfig
+
+    path = str(DATA / "dm_control_cartpole_three_poles.xml")
+    plant, law = load_plant(path), scenario.design_law(path, "lqr", {})
+    X0 = np.zeros((3, 8))
+    X0[0, 1], X0[1, 2], X0[2, 3], X0[2, 7] = 0.05, -0.04, 0.005, 0.02  # theta_1; theta_2; theta_3 and its rate
+    X0[1, 1] = 1.2  # far enough to fall
+    got = batch.run_batch(plant, law, X0, duration=2.0)
+    for i, x0 in enumerate(X0):
+        r = simulate.run(plant, law, RunConfig(duration=2.0, initial=dict(zip(plant.state_names, x0))))
+        assert got.stop[i] == r.stop
+        if r.stop == "finished":
+            last = [r[record.state_column(s)][-1] for s in plant.state_names]
+            assert np.array_equal(got.final[i], last)
+    assert list(got.stop) == ["finished", "fell", "finished"]  # both ends of the stop rules are exercised
