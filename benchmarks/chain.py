@@ -18,7 +18,7 @@ from invpend_mj.simulate import RunConfig
 
 TRIALS = 5
 MODEL = str(Path(__file__).resolve().parents[1] / "tests" / "data" / "dm_control_cartpole_three_poles.xml")
-CONFIG = RunConfig(duration=60.0, initial={"theta_1": math.radians(2)})
+CONFIG = RunConfig(duration=60.0, initial={"theta1": math.radians(2)})
 
 with tempfile.TemporaryDirectory() as tmp:
     sc = scenario.Scenario(MODEL, "lqr", config=CONFIG)

@@ -2,9 +2,9 @@
 analytic linear model about upright, derived here from the Lagrangian for general N.
 
 Coordinates: x the cart along the slide axis; theta_k the k-th hinge's angle relative to the link
-below it (MuJoCo's own qpos, less its upright value), positive toward +x, so theta_1 is the first
-link's absolute angle and phi_k = theta_1 + ... + theta_k the k-th link's. State order
-(x, theta_1 .. theta_N, x_dot, theta_1_dot .. theta_N_dot); input u, the force on the cart, N.
+below it (MuJoCo's own qpos, less its upright value), positive toward +x, so theta1 is the first
+link's absolute angle and phi_k = theta1 + ... + theta_k the k-th link's. State order
+(x, theta1 .. thetaN, x_dot, theta1_dot .. thetaN_dot); input u, the force on the cart, N.
 
 Link k (the rigid bodies between hinge k and hinge k+1): mass m_k, centre of mass c_k from its hinge,
 inertia I_k about its centre of mass about the hinge axis, length L_k to the next hinge, hinge
@@ -105,7 +105,7 @@ class Chain:
     @property
     def states(self) -> tuple[str, ...]:
         n = len(self.links)
-        angles = tuple(f"theta_{k + 1}" for k in range(n))
+        angles = tuple(f"theta{k + 1}" for k in range(n))
         return ("x", *angles, "x_dot", *(f"{a}_dot" for a in angles))
 
 
@@ -286,7 +286,7 @@ def report_lines(r: ChainValidation) -> list[str]:
     return [
         f"a chain of {len(links)} links on the cart: slider '{r.slider}', hinges "
         + ", ".join(
-            f"'{h}' (theta_{k + 1} = {s:+g} x qpos, relative to the link below)"
+            f"'{h}' (theta{k + 1} = {s:+g} x qpos, relative to the link below)"
             for k, (h, s) in enumerate(zip(r.hinges, r.theta_signs))
         ),
         "cart: " + ", ".join(f"{n} = {r.params[n]:.6g}" for n in ("M_kg", "b_Nspm", "g_mps2")),

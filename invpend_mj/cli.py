@@ -168,7 +168,7 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     text, report = _text(args), result.to_json()
     print(equilibrium_line(result.equilibrium_offset_deg), file=text)
     for c, v in result.roa_deg.items():
-        angle = "theta0" if result.links == 1 else "theta_1(0), the other links straight,"
+        angle = "theta0" if result.links == 1 else "theta1(0), the other links straight,"
         print(f"{c}: brought back from {angle} up to {v:.3f} deg (at rest)", file=text)
     if result.map is not None:
         print(

@@ -119,12 +119,12 @@ class Plant:
         """The states a run reads, in order (invpend_mj.conventions): STATES, or a chain's."""
         if len(self.hinges) == 1:
             return STATES
-        angles = tuple(f"theta_{k + 1}" for k in range(len(self.hinges)))
+        angles = tuple(f"theta{k + 1}" for k in range(len(self.hinges)))
         return ("x", *angles, "x_dot", *(f"{a}_dot" for a in angles))
 
     @property
     def angle(self) -> str:
-        """The name of the first (or only) link's angle: "theta", or a chain's "theta_1"."""
+        """The name of the first (or only) link's angle: "theta", or a chain's "theta1"."""
         return self.state_names[1]
 
     @property

@@ -43,10 +43,8 @@ STATE = (
     Column("theta_dot_radps", "rad/s", "pendulum angular velocity", "/state"),
 )
 LINKS = (
-    Column(
-        "theta_<k>_rad", "rad", "a chain's link k angle relative to the link below (theta_1 from upright)", "/state"
-    ),
-    Column("theta_<k>_dot_radps", "rad/s", "a chain's link k angular velocity relative to the link below", "/state"),
+    Column("theta<k>_rad", "rad", "a chain's link k angle relative to the link below (theta1 from upright)", "/state"),
+    Column("theta<k>_dot_radps", "rad/s", "a chain's link k angular velocity relative to the link below", "/state"),
 )
 """A chain's columns in place of theta_rad and theta_dot_radps (k = 1..N; invpend_mj.conventions)."""
 REFERENCE = Column(
@@ -84,7 +82,7 @@ QPOS = Column(
 
 
 def state_column(name: str) -> str:
-    """Return the record column of a state (invpend_mj.conventions): its name and SI unit, ``x_m``, ``theta_2_rad``."""
+    """Return the record column of a state (invpend_mj.conventions): its name and SI unit, ``x_m``, ``theta2_rad``."""
     if name.endswith("_dot"):
         return f"{name}_{'mps' if name == 'x_dot' else 'radps'}"
     return f"{name}_{'m' if name == 'x' else 'rad'}"

@@ -14,8 +14,8 @@ speaks of the "small range of regulated angles"; these numbers quantify it).
   (the law is linear, the limits symmetric), so only the half grid theta0 > 0 (and the
   theta0 = 0 line with theta_dot0 >= 0) is simulated and mirrored.
 
-A chain of links on a cart (invpend_mj.chain) is swept the same way along theta_1 (the other links
-straight, every link within 1 deg for the criterion), and its map spans (theta_1, theta_2)
+A chain of links on a cart (invpend_mj.chain) is swept the same way along theta1 (the other links
+straight, every link within 1 deg for the criterion), and its map spans (theta1, theta2)
 (:func:`map_axes`).
 
 Doc 000's four limit cases (``CASES``) are model variants of the aircraft (``bundled.load_spec``):
@@ -105,7 +105,7 @@ def roa_along_theta(
 
 @dataclass
 class RoaMap:
-    """A grid of two initial states (``axes``: theta0 and theta_dot0, a chain's theta_1 and theta_2; SI units)
+    """A grid of two initial states (``axes``: theta0 and theta_dot0, a chain's theta1 and theta2; SI units)
     and which points were brought back."""
 
     a: np.ndarray
@@ -121,7 +121,7 @@ def map_axes(plant: Plant) -> tuple[str, str]:
 
 
 def axis_key(name: str) -> str:
-    """Return the JSON key of a map axis, in degrees: theta0_deg, theta_dot0_degps, theta_1_0_deg."""
+    """Return the JSON key of a map axis, in degrees: theta0_deg, theta_dot0_degps, theta1_0_deg."""
     base = f"{name}0" if name in ("theta", "theta_dot") else f"{name}_0"
     return base + ("_degps" if name.endswith("_dot") else "_deg")
 

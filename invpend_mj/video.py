@@ -37,8 +37,8 @@ TRACK_COLUMNS = (
     "nozzle_setpoint_rad",
 )
 """Record columns a video reads besides qpos and a chain's link angles (the nozzle ones only for the aircraft)."""
-ANGLE = re.compile(r"theta(_[0-9]+)?_rad")
-"""The record's angle columns: theta_rad, or a chain's theta_<k>_rad (every one is in the overlay)."""
+ANGLE = re.compile(r"theta([0-9]+)?_rad")
+"""The record's angle columns: theta_rad, or a chain's theta<k>_rad (every one is in the overlay)."""
 
 
 def angle_columns(track: dict[str, np.ndarray]) -> list[str]:

@@ -312,7 +312,7 @@ def test_a_chain_designs_by_lqr_runs_from_2_deg_and_logs_every_link(tmp_path, na
     assert r.returncode == 0, r.stderr
     d = json.loads((tmp_path / "d.json").read_text())
     n = len(d["states"]) // 2 - 1
-    assert d["states"][: n + 1] == ["x", *(f"theta_{k + 1}" for k in range(n))]
+    assert d["states"][: n + 1] == ["x", *(f"theta{k + 1}" for k in range(n))]
     # the same weights on an independent linearisation give the same gains (python-control's LQR)
     A, B = independent_ab(path)
     q = np.diag([d["gains"]["q"][s] for s in d["states"]])
@@ -331,9 +331,9 @@ def test_a_chain_designs_by_lqr_runs_from_2_deg_and_logs_every_link(tmp_path, na
     hinges = [m.joint(j).name for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
     assert len(hinges) == n
     for k, hinge in enumerate(hinges):  # each link's angle is its hinge's qpos (upright at 0, +y axis)
-        np.testing.assert_array_equal(state[f"theta_{k + 1}_rad"], qpos[f"qpos_{hinge}"])
-    assert state["theta_1_rad"][0] == pytest.approx(math.radians(2), rel=1e-12)
-    assert np.abs(state["theta_1_rad"][-1]) < math.radians(0.5)
+        np.testing.assert_array_equal(state[f"theta{k + 1}_rad"], qpos[f"qpos_{hinge}"])
+    assert state["theta1_rad"][0] == pytest.approx(math.radians(2), rel=1e-12)
+    assert np.abs(state["theta1_rad"][-1]) < math.radians(0.5)
 
 
 def test_pole_placement_places_a_chains_poles_and_the_documents_poles_are_refused_for_it(tmp_path):
@@ -351,12 +351,12 @@ def test_pole_placement_places_a_chains_poles_and_the_documents_poles_are_refuse
 
 def test_a_chains_noise_names_its_links_and_a_pendulums_name_is_refused(tmp_path):
     path = DATA / "dm_control_cartpole_two_poles.xml"
-    ok = run_cli("run", str(path), "--controller", "lqr", "--duration-s", "1", "--noise", "theta_2=1e-4", "--quiet")
+    ok = run_cli("run", str(path), "--controller", "lqr", "--duration-s", "1", "--noise", "theta2=1e-4", "--quiet")
     assert ok.returncode == 0, ok.stderr
     out = tmp_path / "x.mcap"
     bad = run_cli("run", str(path), "--controller", "lqr", "--noise", "theta=1e-4", "--mcap", str(out), "--quiet")
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
-    assert "unknown state 'theta' (states: x, theta_1, theta_2, x_dot, theta_1_dot, theta_2_dot)" in bad.stderr
+    assert "unknown state 'theta' (states: x, theta1, theta2, x_dot, theta1_dot, theta2_dot)" in bad.stderr
     assert list(tmp_path.iterdir()) == []
 
 
@@ -367,12 +367,12 @@ def test_a_double_pendulums_region_of_attraction_maps_both_link_angles(tmp_path)
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
     reach = s["roa_deg"]["force_limit"]
-    assert 0 < reach < 89 and s["map"]["axes"] == ["theta_1_0_deg", "theta_2_0_deg"]
+    assert 0 < reach < 89 and s["map"]["axes"] == ["theta1_0_deg", "theta2_0_deg"]
     ok = np.array(s["map"]["brought_back"])
     assert ok.shape == (5, 5) and ok[2, 2] == 1 and (tmp_path / "roa.png").stat().st_size > 10_000
-    # the map is odd-symmetric and its centre row is the sweep along theta_1: brought back inside the reach
+    # the map is odd-symmetric and its centre row is the sweep along theta1: brought back inside the reach
     assert np.array_equal(ok, ok[::-1, ::-1])
-    th1 = np.array(s["map"]["theta_1_0_deg"])
+    th1 = np.array(s["map"]["theta1_0_deg"])
     assert all(ok[2, i] == (abs(t) <= reach) for i, t in enumerate(th1) if abs(abs(t) - reach) > 0.5)
 
 
@@ -442,7 +442,7 @@ def test_a_batch_of_a_chain_equals_its_single_runs_bit_for_bit():
     path = str(DATA / "dm_control_cartpole_three_poles.xml")
     plant, law = load_plant(path), scenario.design_law(path, "lqr", {})
     X0 = np.zeros((3, 8))
-    X0[0, 1], X0[1, 2], X0[2, 3], X0[2, 7] = 0.05, -0.04, 0.005, 0.02  # theta_1; theta_2; theta_3 and its rate
+    X0[0, 1], X0[1, 2], X0[2, 3], X0[2, 7] = 0.05, -0.04, 0.005, 0.02  # theta1; theta2; theta3 and its rate
     X0[1, 1] = 1.2  # far enough to fall
     got = batch.run_batch(plant, law, X0, duration=2.0)
     for i, x0 in enumerate(X0):
