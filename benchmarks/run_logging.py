@@ -2,8 +2,9 @@
 
 The run is ``simulate.run`` on a plant and law made beforehand (the design is not part of it).
 
-Prints the ratios the issue bounds (issue 4: logged run <= 4x the bare loop; logging adds
-<= 50 %), medians of 5 trials, for each bundled document model. Run: python benchmarks/run_logging.py
+Prints the ratios the issues bound (issue 4: logged run <= 4x the bare loop; logging adds
+<= 50 %; issue 13: the carts' RK4 default costs <= 2x the implicitfast default they had, logged run
+against logged run), medians of 5 trials, for each bundled document model. Run: python benchmarks/run_logging.py
 """
 
 import math
@@ -46,3 +47,15 @@ with tempfile.TemporaryDirectory() as tmp:
         b, p, lg = (statistics.median(v) for v in (bare, plain, logged))
         print(f"{model}: bare mj_step loop {b * 1e3:.1f} ms, run {p * 1e3:.1f} ms, run + MCAP {lg * 1e3:.1f} ms; "
               f"logged/bare {lg / b:.2f} (need <= 4), logging adds {100 * (lg / p - 1):.0f} % (need <= 50 %)")
+        if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:  # against the earlier default, same run and log
+            m.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+            earlier = []
+            for i in range(TRIALS):
+                t = time.perf_counter()
+                with scenario.open_log(Path(tmp) / f"{model}{i}.mcap", sc, plant, law) as w:
+                    simulate.run(plant, law, config, sinks=[w])
+                earlier.append(time.perf_counter() - t)
+            m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
+            e = statistics.median(earlier)
+            print(f"  {model}: RK4 default run + MCAP {lg * 1e3:.1f} ms vs implicitfast (the earlier default) "
+                  f"{e * 1e3:.1f} ms: {lg / e:.2f}x (need <= 2)")

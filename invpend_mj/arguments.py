@@ -159,6 +159,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mcap", metavar="FILE", help="write the run's MCAP log")
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
     p.add_argument("--mp4", metavar="FILE", help="render the run to an MP4 video (from its record)")
+    p.add_argument(
+        "--error-estimate",
+        action="store_true",
+        help="also run at a quarter of the step and report theta's discretisation error (error_est_theta_rad)",
+    )
     _add_video_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(command="run")

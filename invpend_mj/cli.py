@@ -106,7 +106,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if note:
         print(f"invpend: note: {note}", file=sys.stderr)
     bar = Progress(f"run {args.model}", quiet=args.quiet)
-    outcome = scenario.execute(sc, mcap_path=args.mcap, progress=bar, keep=bool(args.mp4))  # the video reads it
+    outcome = scenario.execute(
+        sc, mcap_path=args.mcap, progress=bar, keep=bool(args.mp4), error_estimate=args.error_estimate
+    )  # kept for the video, which reads it
     bar.close()
     text = _text(args)
     print(f"{outcome.law.name} on {args.model}: {outcome.result.message}", file=text)

@@ -15,7 +15,8 @@ Definitions (JSON keys carry their units; ``<u>`` is rad for theta, m for x):
 * ``max_force_N`` = max |applied force|, ``force_limit_N``, ``max_force_ratio``,
   ``saturated_time_s`` / ``rate_limited_time_s`` (time with the flag set),
   ``fell``, ``stop``, ``stop_message``, ``duration_s`` (simulated time reached),
-  ``equilibrium_offset_deg`` (the upright equilibrium's hinge angle less qpos0's, ``extract.CartPole``).
+  ``equilibrium_offset_deg`` (the upright equilibrium's hinge angle less qpos0's, ``extract.CartPole``),
+  ``error_est_theta_rad`` when asked (``--error-estimate``: theta's discretisation error, invpend_mj.convergence).
 
 :class:`Summary` is a run's sink (``invpend_mj.record.Sink``): it keeps running figures and
 spools the output's samples (8 bytes each) to an unnamed temporary file, which the figures that
@@ -62,6 +63,7 @@ class RunSummary:
     rise_time_s: float | None = None
     linear_max_abs_diff_theta_rad: float | None = None
     linear_max_abs_diff_x_m: float | None = None
+    error_est_theta_rad: float | None = None
 
     @property
     def fell(self) -> bool:
@@ -81,7 +83,7 @@ class RunSummary:
             out[name] = getattr(self, name)
         out.update(fell=self.fell, stop=self.stop, stop_message=self.stop_message, duration_s=self.duration_s)
         out["equilibrium_offset_deg"] = self.equilibrium_offset_deg
-        for name in ("linear_max_abs_diff_theta_rad", "linear_max_abs_diff_x_m"):
+        for name in ("linear_max_abs_diff_theta_rad", "linear_max_abs_diff_x_m", "error_est_theta_rad"):
             if getattr(self, name) is not None:
                 out[name] = getattr(self, name)
         return out
@@ -203,8 +205,11 @@ class Summary:
         for column, signal in self.outputs.values():
             signal.add(block[:, column])
 
-    def finish(self, result: RunResult, twin_diff: dict[str, float] | None = None) -> RunSummary:
-        """Return the summary of the run that ended as ``result`` (``twin_diff``: the linear twin's differences)."""
+    def finish(
+        self, result: RunResult, twin_diff: dict[str, float] | None = None, error_est: float | None = None
+    ) -> RunSummary:
+        """Return the summary of the run that ended as ``result`` (``twin_diff``: the linear twin's differences;
+        ``error_est``: theta's discretisation error estimate, invpend_mj.convergence)."""
         output = "x" if self.reference_unit == "m" and self.stepped else "theta"
         signal = self.outputs[output][1]
         figures = signal.figures(step=self.stepped)
@@ -224,4 +229,5 @@ class Summary:
             equilibrium_offset_deg=self.offset_deg,
             linear_max_abs_diff_theta_rad=twin_diff["theta"] if twin_diff else None,
             linear_max_abs_diff_x_m=twin_diff["x"] if twin_diff else None,
+            error_est_theta_rad=error_est,
         )

@@ -16,7 +16,20 @@ import mcap
 import mujoco
 import numpy as np
 
-from . import __version__, analytic, chain, design, linearize, mcaplog, metrics, options, record, simulate, steps
+from . import (
+    __version__,
+    analytic,
+    chain,
+    convergence,
+    design,
+    linearize,
+    mcaplog,
+    metrics,
+    options,
+    record,
+    simulate,
+    steps,
+)
 from .controllers import StateFeedback
 from .documents import DESIGNED_ON, doc000, plant_of
 from .errors import InputError
@@ -221,18 +234,24 @@ def execute(
     progress: Callable[[float], None] | None = None,
     with_twin: bool = True,
     keep: bool = True,
+    error_estimate: bool = False,
 ) -> Outcome:
     """Design, run, log (if ``mcap_path``), run the linear twin, summarise; streamed, and kept if ``keep``
-    (else the outcome's record and twin hold no samples, and memory does not grow with the duration)."""
+    (else the outcome's record and twin hold no samples, and memory does not grow with the duration).
+    ``error_estimate``: first run the scenario at h / 4 (its law held over the same control period) and give
+    theta's discretisation error estimate (invpend_mj.convergence) in the summary."""
     law = scenario.law or design_law(scenario.model, scenario.controller, scenario.options)
-    plant = load_plant(
-        scenario.model,
-        nozzle=scenario.nozzle,
-        limits=scenario.limits,
-        timestep=scenario.timestep,
-        rate_limiter=scenario.rate_limiter,
-    )
+    switches = dict(nozzle=scenario.nozzle, limits=scenario.limits, rate_limiter=scenario.rate_limiter)
+    plant = load_plant(scenario.model, timestep=scenario.timestep, **switches)
     config = scenario.config
+    estimate = None
+    if error_estimate:
+        h = plant.model.opt.timestep
+        finer = load_plant(scenario.model, timestep=h / convergence.FINER, **switches)
+        trace = convergence.Trace(2, convergence.FINER)  # theta: after t_s and x_m (invpend_mj.record)
+        held = replace(config, control_period=config.control_period or h)  # the law as the run holds it
+        simulate.run(finer, law, held, sinks=[trace], keep=False)
+        estimate = convergence.Difference(2, trace.array())
     if config.reference.value != 0 and law.k_r == 0 and law.k_i == 0:
         raise InputError(
             f"{law.name}: this law has no reference input (k_r = 0); for a cart set "
@@ -251,7 +270,7 @@ def execute(
         force_limit=plant.force_limit,
         offset_deg=plant.equilibrium_offset_deg,
     ) as summary:
-        sinks: list[record.Sink] = [summary] + ([twin] if twin is not None else [])
+        sinks: list[record.Sink] = [summary] + ([twin] if twin is not None else []) + ([estimate] if estimate else [])
         if mcap_path is None:
             result = simulate.run(plant, law, config, sinks=sinks, keep=keep, progress=progress)
         else:
@@ -259,5 +278,8 @@ def execute(
                 result = simulate.run(plant, law, config, sinks=[writer, *sinks], keep=keep, progress=progress)
         if twin is not None:
             twin.finish()
-        figures = summary.finish(result, twin.max_abs_diff if twin is not None else None)
+        error_est = None
+        if estimate is not None:
+            error_est = convergence.run_estimate(estimate.max, convergence.order(plant.model))
+        figures = summary.finish(result, twin.max_abs_diff if twin is not None else None, error_est)
     return Outcome(plant, law, result, twin.response() if twin is not None and keep else None, figures)

@@ -21,12 +21,13 @@
   N; the thesis gives no number (its relay "limits the voltage across the motor"); 10 N is
   about 1.3 times the force its design asks for from 0.2 rad. Hinge range +-pi/2.
 
-  Integrator implicitfast (the cart damping is integrated implicitly), timestep 1 ms: see
-  README "Models" for why.
+  Integrator RK4, timestep 1 ms, contacts off (no geom collides): see docs/models.md for why.
 -->
 <mujoco model="cartpole_hamidi1973">
   <compiler angle="radian" inertiafromgeom="false"/>
-  <option timestep="0.001" integrator="implicitfast" gravity="0 0 -9.80665"/>
+  <option timestep="0.001" integrator="RK4" gravity="0 0 -9.80665">
+    <flag contact="disable"/>
+  </option>
 
   <default>
     <geom contype="0" conaffinity="0"/>

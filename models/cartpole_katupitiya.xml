@@ -15,11 +15,13 @@
   document gives no limit; 100 N is five times the largest force of its Task 2 design
   from 2 degrees). Hinge range +-pi/2: the rod lies on the cart deck.
 
-  Integrator implicitfast, timestep 1 ms: see README "Models" for why.
+  Integrator RK4, timestep 1 ms, contacts off (no geom collides): see docs/models.md for why.
 -->
 <mujoco model="cartpole_katupitiya">
   <compiler angle="radian" inertiafromgeom="false"/>
-  <option timestep="0.001" integrator="implicitfast" gravity="0 0 -9.81"/>
+  <option timestep="0.001" integrator="RK4" gravity="0 0 -9.81">
+    <flag contact="disable"/>
+  </option>
 
   <default>
     <geom contype="0" conaffinity="0"/>

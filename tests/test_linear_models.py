@@ -1,6 +1,7 @@
 """Analytic linear models against MuJoCo's linearisation and against the documents' numbers."""
 
 import control
+import mujoco
 import numpy as np
 import pytest
 import scipy.linalg
@@ -80,18 +81,23 @@ def test_doc001_open_loop_tf_from_the_si_model():
     assert num[1] / den[0] * units.LBF_N == pytest.approx(num_us, rel=2e-5)
 
 
-def test_discrete_transition_is_the_zoh_to_first_order():
-    model = bundled.load_model("cartpole_katupitiya")
+@pytest.mark.parametrize("integrator", ["implicitfast", "RK4"])
+def test_discrete_transition_is_the_zoh_to_the_integrators_order(integrator):
+    model = bundled.load_model("cartpole_katupitiya")  # RK4, its default; implicitfast as the earlier default
+    model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
     cart = extract.find_cartpole(model, "k")
     an = analytic.state_space(cart.params)
     for h in (1e-3, 1e-4):
         dis = linearize.discrete(model, cart, h)
         idx = [dis.states.index(s) for s in an.states]
-        err = np.abs(dis.Ad[np.ix_(idx, idx)] - scipy.linalg.expm(an.A * h)).max()
-        # Semi-implicit Euler's one-step error is (A h)^2 / 2 ~ |A|^2 h^2 / 2, |A| ~ 20.6.
-        assert err < 20.6**2 * h**2 / 2 * 1.1
         Bd = dis.Bd[idx, dis.inputs.index("force")]
-        assert_allclose(Bd[2:], an.B[2:, 0] * h, rtol=1e-6)  # velocity rows: B h
+        zoh = scipy.linalg.expm(np.block([[an.A, an.B[:, [0]]], [np.zeros((1, 5))]]) * h)  # exact (Ad, Bd)
+        err = np.abs(dis.Ad[np.ix_(idx, idx)] - zoh[:4, :4]).max()
+        if integrator == "RK4":  # RK4's one-step error ~ (|A| h)^5 / 120, below the differences' ~1e-10
+            assert err < 1e-9 and np.abs(Bd - zoh[:4, 4]).max() < 1e-9
+        else:  # semi-implicit Euler's one-step error is (A h)^2 / 2 ~ |A|^2 h^2 / 2, |A| ~ 20.6
+            assert err < 20.6**2 * h**2 / 2 * 1.1
+            assert_allclose(Bd[2:], an.B[2:, 0] * h, rtol=1e-6)  # velocity rows: B h
 
 
 FOREIGN = {

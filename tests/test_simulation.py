@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from invpend_mj import analytic, batch, bundled, roa, scenario, simulate, twin
+from invpend_mj import analytic, batch, bundled, mcapread, roa, scenario, simulate, twin
 from invpend_mj.controllers import StateFeedback, pd_aircraft
 from invpend_mj.documents.doc000 import PARAMS as DOC000
 from invpend_mj.documents.doc000 import THRUST_N as DOC000_THRUST_N
@@ -20,6 +20,8 @@ from invpend_mj.plant import Plant, load_plant, plant_from_model
 from invpend_mj.signals import Disturbance, Noise, Reference
 from invpend_mj.simulate import RunConfig
 from invpend_mj.steps import law_force, law_gains
+
+from conftest import run_cli
 
 
 def cart_pendulum_ode(p, law, reference, x0, *, duration, period, force_limit):
@@ -258,3 +260,39 @@ def test_a_batch_stops_as_a_single_run_does_and_a_reset_is_not_brought_back():
              for x0 in X0]
     assert list(got.stop) == [r.stop for r in alone] == ["warning", "fell", "finished"]
     assert list(roa.brought_back(got)) == [False, False, True]
+
+
+def _sampled_exact(model: str, params, config: RunConfig, out) -> np.ndarray:
+    """theta of the documents' equations with the run's law held over each 1 ms step, by solve_ivp (rtol 1e-10)."""
+    x0 = [config.initial.get(s, 0.0) for s in ("x", "theta", "x_dot", "theta_dot")]
+    return cart_pendulum_ode(params, out.law, config.reference, x0, duration=config.duration, period=1e-3,
+                             force_limit=out.plant.force_limit)[:, 1]
+
+
+@pytest.mark.parametrize("model, controller, args, params", [
+    ("cartpole_katupitiya", "pole-placement", ["--theta0-deg", "2"], DOC002),
+    ("cartpole_hamidi1973", "three-state", ["--step-N", "1"], DOC001),
+])
+def test_a_default_run_is_within_1e_5_rad_of_the_exact_solution(tmp_path, model, controller, args, params):
+    log = tmp_path / "run.mcap"
+    r = run_cli("run", model, "--controller", controller, *args, "--duration-s", "10", "--quiet", "--mcap", str(log))
+    assert r.returncode == 0, r.stderr
+    theta = mcapread.read_log(log).topics["/state"]["theta_rad"]
+    config = RunConfig(duration=10.0, initial={"theta": math.radians(2)} if "--theta0-deg" in args else {},
+                       reference=Reference(1.0 if "--step-N" in args else 0.0))
+    out = scenario.execute(scenario.Scenario(model, controller, config=config), with_twin=False)
+    assert np.abs(theta - _sampled_exact(model, params, config, out)).max() < 1e-5
+
+
+def test_a_runs_error_estimate_is_its_error_against_the_exact_solution(tmp_path):
+    # doc 002's model with the Euler-family integrator the bundled models had before RK4: its error is
+    # first order, ~1e-4 rad here, and the estimate must say so (within a factor of 1.5 of the true error)
+    text = bundled.model_path("cartpole_katupitiya").read_text().replace('integrator="RK4"',
+                                                                                'integrator="implicitfast"')
+    path = tmp_path / "implicitfast.xml"
+    path.write_text(text)
+    config = RunConfig(duration=10.0, initial={"theta": math.radians(2)})
+    out = scenario.execute(scenario.Scenario(str(path), "pole-placement", config=config), with_twin=False,
+                           error_estimate=True)
+    err = np.abs(out.result["theta_rad"] - _sampled_exact(str(path), DOC002, config, out)).max()
+    assert 1e-5 < err and err / 1.5 < out.summary.error_est_theta_rad < 1.5 * err

@@ -1,0 +1,73 @@
+"""Discretisation error estimates (Richardson): how far a MuJoCo number is from its h -> 0 limit.
+
+A run's error depends on its physics step h through the integrator (first order for Euler,
+implicit and implicitfast; fourth for RK4: :func:`order`) and, where the law is applied at every
+physics step as a stand-in for a continuous law, through its sample-and-hold (first order).
+
+* A run (``invpend run --error-estimate``, ``scenario.execute(error_estimate=True)``) is what it
+  says: its law held over its control period (``--control-period-s``, default the model's step,
+  a digital controller at that rate). The run is repeated at h/4 with that control period, and
+  ``error_est_theta_rad`` = max over the run's instants of |theta_h - theta_h/4| 4^p / (4^p - 1),
+  p the integrator's order: the Richardson estimate of the run's own error in theta.
+* A document's number (``invpend reproduce``) is about the document's continuous law: the
+  scenario is run at h, 2h and 4h with the law at every step, so the hold is refined too (first
+  order); :func:`extrapolate` removes the first-order term twice (v1 = 2 v_2h - v_4h,
+  v2 = 2 v_h - v_2h, v = (4 v2 - v1) / 3) and estimates what is left as |v2 - v1| / 3; a number
+  read off the sample grid (a time) is quantised by it, and its estimate is at least the
+  extrapolation's worst-case quantisation, 4 h.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+FINER = 4
+"""A run's error estimate reruns it at h / FINER."""
+
+
+def order(model: mujoco.MjModel) -> int:
+    """Return the order p in h of the model's integrator: 4 for RK4, 1 for the Euler family."""
+    return 4 if model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 else 1
+
+
+class Trace:
+    """A run's sink (``record.Sink``) that keeps one column every ``stride`` rows (the finer run of an estimate)."""
+
+    def __init__(self, column: int, stride: int):
+        self.column, self.stride, self.seen = column, stride, 0
+        self.values: list[np.ndarray] = []
+
+    def write(self, block: np.ndarray) -> None:
+        first = (-self.seen) % self.stride
+        self.values.append(block[first :: self.stride, self.column].copy())
+        self.seen += len(block)
+
+    def array(self) -> np.ndarray:
+        return np.concatenate(self.values) if self.values else np.zeros(0)
+
+
+class Difference:
+    """A run's sink that keeps max |column - reference| over the rows both have (the coarser run of an estimate)."""
+
+    def __init__(self, column: int, reference: np.ndarray):
+        self.column, self.reference, self.seen, self.max = column, reference, 0, 0.0
+
+    def write(self, block: np.ndarray) -> None:
+        ref = self.reference[self.seen : self.seen + len(block)]
+        if len(ref):  # np.maximum: a non-finite difference stays
+            self.max = float(np.maximum(self.max, np.abs(block[: len(ref), self.column] - ref).max()))
+        self.seen += len(block)
+
+
+def run_estimate(difference: float, p: int) -> float:
+    """Return the Richardson estimate of the coarser run's error from its max difference to the run at h/FINER."""
+    return difference * FINER**p / (FINER**p - 1)
+
+
+def extrapolate(v_h, v_2h, v_4h, *, h: float, time: bool = False) -> tuple[float, float]:
+    """Return (the h -> 0 value, its error estimate) of a number computed at steps h, 2h, 4h (module docstring);
+    ``time``: a number read off the sample grid (its estimate at least 4 h)."""
+    v1, v2 = 2 * v_2h - v_4h, 2 * v_h - v_2h
+    value, est = (4 * v2 - v1) / 3, abs(v2 - v1) / 3
+    return float(value), float(max(est, 4 * h) if time else est)
