@@ -12,9 +12,12 @@ physics step as a stand-in for a continuous law, through its sample-and-hold (fi
 * A document's number (``invpend reproduce``) is about the document's continuous law: the
   scenario is run at h, 2h and 4h with the law at every step, so the hold is refined too (first
   order); :func:`extrapolate` removes the first-order term twice (v1 = 2 v_2h - v_4h,
-  v2 = 2 v_h - v_2h, v = (4 v2 - v1) / 3) and estimates what is left as |v2 - v1| / 3; a number
-  read off the sample grid (a time) is quantised by it, and its estimate is at least the
-  extrapolation's worst-case quantisation, 4 h.
+  v2 = 2 v_h - v_2h, v = (4 v2 - v1) / 3) and estimates what is left as |v2 - v1|, three times
+  the formal |v2 - v1| / 3. What reading a number off the samples adds is not smooth in h, and is
+  bounded instead: a time is quantised by the grid (the extrapolation's worst case is 4 h); a
+  sampled peak (:func:`sampled_peak`) is low by at most y'' h^2 / 8, which is at most a quarter of
+  its larger drop to a neighbouring sample, b, so the extrapolation's share is at most
+  max(2 b_2h, (8 b_h + b_4h) / 3).
 """
 
 from __future__ import annotations
@@ -65,9 +68,21 @@ def run_estimate(difference: float, p: int) -> float:
     return difference * FINER**p / (FINER**p - 1)
 
 
+def sampled_peak(y: np.ndarray) -> tuple[float, float]:
+    """Return the sample of largest |y| (signed) and the bound b on how much the true peak exceeds it
+    (module docstring): a quarter of its larger drop to a neighbouring sample."""
+    i = int(np.argmax(np.abs(y)))
+    drops = [abs(y[i]) - abs(y[j]) for j in (i - 1, i + 1) if 0 <= j < len(y)]
+    return float(y[i]), max(drops, default=0.0) / 4
+
+
 def extrapolate(v_h, v_2h, v_4h, *, h: float, time: bool = False) -> tuple[float, float]:
-    """Return (the h -> 0 value, its error estimate) of a number computed at steps h, 2h, 4h (module docstring);
-    ``time``: a number read off the sample grid (its estimate at least 4 h)."""
-    v1, v2 = 2 * v_2h - v_4h, 2 * v_h - v_2h
-    value, est = (4 * v2 - v1) / 3, abs(v2 - v1) / 3
+    """Return (the h -> 0 value, its error estimate) of a number computed at steps h, 2h, 4h (module docstring).
+
+    Each value is a number, or a sampled peak's (value, bound) (:func:`sampled_peak`); ``time``: a number read
+    off the sample grid (its estimate at least 4 h).
+    """
+    (a, qa), (b, qb), (c, qc) = (v if isinstance(v, tuple) else (v, 0.0) for v in (v_h, v_2h, v_4h))
+    v1, v2 = 2 * b - c, 2 * a - b
+    value, est = (4 * v2 - v1) / 3, max(abs(v2 - v1), 2 * qb, (8 * qa + qc) / 3)
     return float(value), float(max(est, 4 * h) if time else est)

@@ -18,10 +18,10 @@ import os
 import shutil
 import tempfile
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from .. import interrupts, scenario
+from .. import convergence, interrupts, scenario
 from ..errors import InputError
 from ..files import naming, temporary_beside, to_jsonable
 from ..progress import Progress
@@ -35,6 +35,12 @@ TITLES = {
 }
 
 
+STEP = 2.5e-4
+"""The physics step of a document's converged run, s (unless the run names a finer one): the run reported
+(logged, drawn); it is repeated at 2 and 4 times its step for its numbers' discretisation error
+(invpend_mj.convergence)."""
+
+
 @dataclass
 class Context:
     """Where a reproduction writes, and what it has gathered so far."""
@@ -46,13 +52,30 @@ class Context:
     figures: dict[str, list[tuple[str, str]]] = field(default_factory=dict)
     videos: dict[str, list[tuple[str, str]]] = field(default_factory=dict)
     logs: list[str] = field(default_factory=list)
+    coarser: dict[int, tuple[float, scenario.Outcome, scenario.Outcome, scenario.Outcome]] = field(default_factory=dict)
 
     def run(
-        self, doc: str, name: str, sc: scenario.Scenario, *, video: str | None = None, with_twin: bool = True
+        self,
+        doc: str,
+        name: str,
+        sc: scenario.Scenario,
+        *,
+        video: str | None = None,
+        with_twin: bool = True,
+        step: float | None = STEP,
     ) -> scenario.Outcome:
-        """Execute a scenario, logging it to ``logs/NAME.mcap``; render ``videos/NAME.mp4`` if ``video`` (a caption)."""
+        """Execute a scenario, logging it to ``logs/NAME.mcap``; render ``videos/NAME.mp4`` if ``video`` (a caption).
+
+        ``step``: the document's continuous law, run at this step with the law at every step, and again at 2
+        and 4 times it for :meth:`mujoco`'s estimates; None: the scenario as given (its model's step).
+        """
         path = self.out / "logs" / f"{name}.mcap"
+        if step is not None:
+            sc = replace(sc, timestep=step, config=replace(sc.config, control_period=None))
         outcome = scenario.execute(sc, mcap_path=path, with_twin=with_twin)
+        if step is not None:
+            two, four = (scenario.execute(replace(sc, timestep=k * step), with_twin=False) for k in (2, 4))
+            self.coarser[id(outcome)] = (step, outcome, two, four)
         self.logs.append(f"logs/{name}.mcap")
         if video is not None and self.video:
             from ..video import write_mp4
@@ -61,6 +84,14 @@ class Context:
             write_mp4(outcome.plant, columns, self.out / "videos" / f"{name}.mp4")
             self.videos.setdefault(doc, []).append((f"videos/{name}.mp4", video))
         return outcome
+
+    def mujoco(self, run: scenario.Outcome, value: Callable[[scenario.Outcome], float], *, time: bool = False) -> dict:
+        """Return a claim's ``mujoco`` and ``mujoco_error_est``: ``value`` of a converged run, extrapolated to
+        h -> 0 from the run and its repeats at 2 and 4 times its step (``convergence.extrapolate``; ``time``: a number
+        read off the sample grid)."""
+        h, fine, two, four = self.coarser[id(run)]
+        v, est = convergence.extrapolate(value(fine), value(two), value(four), h=h, time=time)
+        return {"mujoco": v, "mujoco_error_est": est}
 
     def figure(self, doc: str, name: str, caption: str, draw: Callable[[Path], None]) -> None:
         """Draw ``figures/NAME.png`` with ``draw(path)`` and file it under ``doc`` with its caption."""
@@ -218,8 +249,10 @@ def reproduce(
             shutil.rmtree(work, ignore_errors=True)
         name = str(exc.filename or out)
         raise naming(exc, Path(name.replace(str(work), str(given)) if work is not None else given)) from None
-    except BaseException:
+    except BaseException as exc:
         if work is not None:
             shutil.rmtree(work, ignore_errors=True)
+        if isinstance(exc, interrupts.Interrupted):  # a run's partial log was in the build folder, gone with it
+            exc.partial = exc.sim_time = None
         raise
     return given

@@ -42,6 +42,7 @@ class Claim:
     printed: object = None  # str (as printed), list of str, or None
     analytic: object = None
     mujoco: object = None
+    mujoco_error_est: float | None = None  # the discretisation error of ``mujoco`` (invpend_mj.convergence)
     reference: str = "analytic"  # which computed value the printed one is judged against
     atol: float = 0.0
     excuse: str | None = None  # the document's approximate method, if it names one
@@ -63,6 +64,8 @@ class Claim:
             "mujoco": _plain(self.mujoco),
             "verdict": self.verdict,
         }
+        if self.mujoco_error_est is not None:
+            out["mujoco_error_est"] = self.mujoco_error_est
         if self.reason:
             out["reason"] = self.reason
         if self.note:

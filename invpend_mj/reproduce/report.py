@@ -16,6 +16,12 @@ VERDICT_MARK = {
 }
 
 
+def _measured(r: dict) -> str:
+    """Return a claim's MuJoCo value as shown, with its discretisation error estimate where it has one."""
+    est = r.get("mujoco_error_est")
+    return _value(r["mujoco"]) + (f" ± {est:.2g}" if est is not None else "")
+
+
 def _value(v) -> str:
     if v is None:
         return "—"
@@ -64,7 +70,7 @@ def markdown(ctx) -> str:
             q = r["quantity"].replace("|", "/")
             out.append(
                 f"| `{r['id']}` | {q} | {r['unit']} | {_value(r['printed'])} | {_value(r['analytic'])} | "
-                f"{_value(r['mujoco'])} | {VERDICT_MARK[r['verdict']]} | {r['source'].split(' ', 1)[-1]} |"
+                f"{_measured(r)} | {VERDICT_MARK[r['verdict']]} | {r['source'].split(' ', 1)[-1]} |"
             )
         flagged = [r for r in _rows(ctx, doc) if r["verdict"] in ("misprint", "approximation")]
         if flagged:
@@ -107,7 +113,7 @@ def html_report(ctx, folder: Path) -> str:
             parts.append(
                 f"<tr class='{r['verdict']}'><td><code>{e(r['id'])}</code></td><td>{e(r['quantity'])}</td>"
                 f"<td>{e(r['unit'])}</td><td>{e(_value(r['printed']))}</td><td>{e(_value(r['analytic']))}</td>"
-                f"<td>{e(_value(r['mujoco']))}</td><td>{e(r['verdict'])}</td>"
+                f"<td>{e(_measured(r))}</td><td>{e(r['verdict'])}</td>"
                 f"<td>{e(r['source'].split(' ', 1)[-1])}</td></tr>"
             )
         parts.append("</table>")

@@ -115,7 +115,7 @@ def reproduce(ctx) -> None:
         printed="9.35",
         atol=1 / 120 - 0.005,
         analytic=math.degrees(theta_inf),
-        mujoco=math.degrees(paper.result["theta_rad"][-1]),
+        **ctx.mujoco(paper, lambda o: math.degrees(o.result["theta_rad"][-1])),
         note="printed as 9 deg 21 min without its sign: eq (21) gives -l U/(I omega_z^2) < 0 "
         f"({math.degrees(theta_inf):.4f} deg = -9 deg {60 * (abs(math.degrees(theta_inf)) - 9):.1f} min); "
         "the magnitude agrees. mujoco: theta at 10 s, the paper's setting (sin theta makes it larger)",
@@ -127,7 +127,7 @@ def reproduce(ctx) -> None:
         where="formula after eq (21), section 4",
         printed=repr(PRINTED["t_r"]),
         analytic=lin_fig["settling_time_s"],
-        mujoco=paper.summary.settling_time_s,
+        **ctx.mujoco(paper, lambda o: o.summary.settling_time_s, time=True),
         atol=1e-3,
         excuse="the document's t_r = 7/omega_z is its own approximate formula; the double pole at -2 settles "
         "to 2 % at (1 + 2 t) exp(-2 t) = 0.02",
@@ -138,7 +138,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Figure 4",
         analytic=lin_fig["settling_time_s"],
-        mujoco=paper.summary.settling_time_s,
+        **ctx.mujoco(paper, lambda o: o.summary.settling_time_s, time=True),
     )
     peak_lin = float(np.abs(linear.outputs[-1]).max())
     c(
@@ -148,7 +148,7 @@ def reproduce(ctx) -> None:
         unit="N",
         where="Figure 5",
         analytic=peak_lin,
-        mujoco=paper.summary.max_force_N,
+        **ctx.mujoco(paper, lambda o: o.summary.max_force_N),
         note=f"limit {limit_plant.force_limit:.6g} N; MuJoCo respects it: "
         f"{paper.summary.max_force_N <= limit_plant.force_limit * (1 + 1e-3)} (within the nozzle "
         f"joint limit's softness, 1e-3); the linear loop asks exactly U = 50932 N at t = 0",
@@ -157,8 +157,8 @@ def reproduce(ctx) -> None:
     # the rate limiter's two forms fed the same nozzle commands (the closed loop's, U stepped after t = 0,
     # since the plugin does not slew while t <= 0)
     late = RunConfig(duration=3.0, reference=Reference(U_STEP, t0=PLUGIN_STEP_S))
-    commands = ctx.run(
-        DOC, "000_step_rate_limiter", Scenario(MODEL, "pd-aircraft", config=late), with_twin=False
+    commands = ctx.run(  # replayed at the model's step: the scenario as given
+        DOC, "000_step_rate_limiter", Scenario(MODEL, "pd-aircraft", config=late), with_twin=False, step=None
     ).result["nozzle_cmd_rad"]
     native, plugin = (_replay_nozzle(load_plant(MODEL, rate_limiter=form), commands) for form in ("native", "plugin"))
     for i, (what, bound) in enumerate(

@@ -9,6 +9,7 @@ import numpy as np
 
 from ... import analytic, design, units
 from ...controllers.three_state import from_thesis_units, law_from_gains, three_state
+from ...convergence import sampled_peak
 from ...metrics import response_figures
 from ...reproduce.claims import Claim
 from ...scenario import Scenario, design_law
@@ -21,6 +22,8 @@ THESIS_SIMULATION = (
     "given); at |theta| < 6 mrad the nonlinear terms change them by < 1e-4"
 )
 DURATION = 3.0
+TABLE1_STEP = 2.5e-5
+"""The physics step of Table 1's runs, s (its times' estimates, 4 steps, are a tenth of their printed 1 ms)."""
 
 
 def table_figures(t: np.ndarray, theta: np.ndarray) -> dict:
@@ -36,6 +39,12 @@ def table_figures(t: np.ndarray, theta: np.ndarray) -> dict:
         "time_to_peak_s": f["time_to_peak_s"],
         "rise_10_90_s": rise,
     }
+
+
+def _abs_peak(y: np.ndarray) -> tuple[float, float]:
+    """Return max |y| and its sampling bound (``convergence.sampled_peak``)."""
+    value, bound = sampled_peak(y)
+    return abs(value), bound
 
 
 def reproduce(ctx) -> None:
@@ -73,10 +82,15 @@ def reproduce(ctx) -> None:
 
     ctx.progress(0.05)
     step = RunConfig(duration=DURATION, reference=Reference(1.0))
-    runs = {
-        "exact": ctx.run(DOC, "001_table1_step_exact_gains", Scenario(MODEL, "three-state", config=step)),
+    runs = {  # at TABLE1_STEP: Table 1's times are printed to 1 ms, their estimates (4 steps) within a tenth of it
+        "exact": ctx.run(
+            DOC, "001_table1_step_exact_gains", Scenario(MODEL, "three-state", config=step), step=TABLE1_STEP
+        ),
         "printed": ctx.run(
-            DOC, "001_table1_step_printed_gains", Scenario(MODEL, "three-state", config=step, law=printed_law)
+            DOC,
+            "001_table1_step_printed_gains",
+            Scenario(MODEL, "three-state", config=step, law=printed_law),
+            step=TABLE1_STEP,
         ),
     }
     t = runs["exact"].result["t_s"]
@@ -90,7 +104,7 @@ def reproduce(ctx) -> None:
     }
     for gains, prefix in (("exact", "doc001.table1"), ("printed", "doc001.table1_printed_gains")):
         for model in ("linear", "nonlinear"):
-            f, fl, fn = figs[gains][model], figs[gains]["linear"], figs[gains]["nonlinear"]
+            f, fl = figs[gains][model], figs[gains]["linear"]
             for key, value_key, what in (
                 ("peak_rad", "peak_rad", "maximum peak of theta"),
                 ("settling_s", "settling_s", "2 % settling time of theta (last |theta| > 0.02 x its peak)"),
@@ -120,7 +134,13 @@ def reproduce(ctx) -> None:
                     where="Table 1",
                     printed=PRINTED_TABLE1[model][key],
                     analytic=fl[value_key],
-                    mujoco=fn[value_key],
+                    **ctx.mujoco(
+                        runs[gains],
+                        (lambda o: sampled_peak(o.result["theta_rad"]))
+                        if key == "peak_rad"
+                        else lambda o, k=value_key: table_figures(o.result["t_s"], o.result["theta_rad"])[k],
+                        time=key != "peak_rad",
+                    ),
                     reference="analytic" if model == "linear" else "mujoco",
                     atol=0.0 if key == "peak_rad" else 1e-3,  # times: one 1 ms sample
                     excuse=THESIS_SIMULATION,
@@ -144,7 +164,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Figure 9",
         analytic=settle(zl["theta"]),
-        mujoco=zero.summary.settling_time_s,
+        **ctx.mujoco(zero, lambda o: o.summary.settling_time_s, time=True),
     )
     c(
         id="doc001.zero_input.max_cart_ft",
@@ -152,7 +172,7 @@ def reproduce(ctx) -> None:
         unit="ft",
         where="Figure 9",
         analytic=float(np.abs(zl["x"]).max()) / units.FOOT_M,
-        mujoco=float(np.abs(zero.result["x_m"]).max()) / units.FOOT_M,
+        **ctx.mujoco(zero, lambda o: float(np.abs(o.result["x_m"]).max()) / units.FOOT_M),
     )
 
     ctx.progress(0.4)
@@ -166,7 +186,6 @@ def reproduce(ctx) -> None:
             Scenario(MODEL, "three-state", config=RunConfig(duration=DURATION, disturbances=(push,))),
             video=caption if target == "pendulum" else None,
         )
-        s = pushes[target].summary
         c(
             id=f"doc001.push_{target}.peak_rad",
             quantity=f"the rig's push test: largest |theta| after a {size} N s "
@@ -175,7 +194,7 @@ def reproduce(ctx) -> None:
             unit="rad",
             where="chapter VII (the built rig)",
             analytic=float(np.abs(pushes[target].twin["theta"]).max()),
-            mujoco=abs(s.peak),
+            **ctx.mujoco(pushes[target], lambda o: _abs_peak(o.result["theta_rad"])),
         )
 
     ctx.progress(0.55)

@@ -10,6 +10,7 @@ import numpy as np
 
 from ... import analytic, design
 from ...conventions import reorder
+from ...convergence import sampled_peak
 from ...metrics import response_figures
 from ...reproduce.claims import Claim
 from ...scenario import Scenario, design_law
@@ -32,6 +33,11 @@ def _linear(law, lin, t, *, r: float = 0.0):
     x0[lin.states.index("theta")] = THETA0
     resp = control.forced_response(sys, T=t, U=np.full(len(t), r), X0=x0)
     return {s: resp.outputs[i] for i, s in enumerate(list(lin.states) + ["u"])}
+
+
+def _settling(t: np.ndarray, theta: np.ndarray) -> float:
+    """Return the 2 % settling time of a regulation of theta (s): the last |theta| > 0.02 max |theta|."""
+    return response_figures(t, theta, step=False)["settling_time_s"]
 
 
 def reproduce(ctx) -> None:
@@ -120,7 +126,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Task 2 (c)",
         analytic=reg(lin2["theta"])["settling_time_s"],
-        mujoco=reg(t2.result["theta_rad"])["settling_time_s"],
+        **ctx.mujoco(t2, lambda o: _settling(o.result["t_s"], o.result["theta_rad"]), time=True),
     )
     c(
         id="doc002.task2.cart_peak_m",
@@ -128,7 +134,7 @@ def reproduce(ctx) -> None:
         unit="m",
         where="Task 2 (c)",
         analytic=float(lin2["x"][np.argmax(np.abs(lin2["x"]))]),
-        mujoco=float(t2.result["x_m"][np.argmax(np.abs(t2.result["x_m"]))]),
+        **ctx.mujoco(t2, lambda o: sampled_peak(o.result["x_m"])),
     )
     step = lambda y: response_figures(t, y, step=True)
     c(
@@ -137,7 +143,7 @@ def reproduce(ctx) -> None:
         unit="m",
         where="Task 3 (c)",
         analytic=step(lin3["x"])["peak"],
-        mujoco=t3.summary.peak,
+        **ctx.mujoco(t3, lambda o: sampled_peak(o.result["x_m"])),  # the step's peak, as the summary's
     )
     c(
         id="doc002.task3.cart_settling_s",
@@ -145,7 +151,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Task 3 (c)",
         analytic=step(lin3["x"])["settling_time_s"],
-        mujoco=t3.summary.settling_time_s,
+        **ctx.mujoco(t3, lambda o: o.summary.settling_time_s, time=True),
     )
     c(
         id="doc002.scaling.cart_settling_s",
@@ -154,7 +160,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="section 2.3.2",
         analytic=step(lin_sc["x"])["settling_time_s"],
-        mujoco=sc.summary.settling_time_s,
+        **ctx.mujoco(sc, lambda o: o.summary.settling_time_s, time=True),
     )
     c(
         id="doc002.task1.pd_theta_settling_s",
@@ -163,7 +169,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Task 1 (c)-(d)",
         analytic=reg(lin_rl["pd"]["theta"])["settling_time_s"],
-        mujoco=pd.summary.settling_time_s,
+        **ctx.mujoco(pd, lambda o: o.summary.settling_time_s, time=True),
     )
     ctx.progress(0.7)
     figures.draw(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl)
