@@ -202,3 +202,19 @@ def test_the_mujoco_numbers_cover_the_exact_solution_of_the_documents_equations(
         c = claims[cid]
         assert abs(c["mujoco"] - exact) <= c["mujoco_error_est"], (cid, c["mujoco"], c["mujoco_error_est"], exact)
         assert c["mujoco_error_est"] <= 2e-3 * abs(c["mujoco"]), cid
+
+
+@pytest.mark.parametrize("printed, computed, severity", [
+    ("9.35", -9.3491734, "sign-only"),  # doc 000's theta(inf): the magnitude agrees
+    ("214.2935", 214.29371, "last-digit"),  # doc 001's H1: agrees to 214.294
+    ("27.7789", 27.360317, "significant"),  # doc 001's H2: 1.5 % off
+    ("-584.078", -97.736811, "wrong"),
+])
+def test_a_misprint_is_graded_with_one_plain_sentence_and_its_printed_digits_kept(printed, computed, severity):
+    c = Claim("x", "q", "u", "s", printed=printed, analytic=computed)
+    assert c.verdict == "misprint" and c.severity == severity
+    sentence = {"sign-only": "sign dropped; the magnitude agrees", "last-digit": "a slip in the last printed digit",
+                "significant": "a significant slip (within 10 %)", "wrong": "a wrong value"}[severity]
+    assert c.reason.startswith(sentence + ": printed " + printed)
+    assert c.as_json()["printed_text"] == printed and c.as_json()["severity"] == severity
+    assert Claim("x", "q", "u", "s", printed="2.40e-1", analytic=0.24).as_json()["printed_text"] == "2.40e-1"

@@ -9,7 +9,12 @@ A claim's verdict (docs/results.md) is decided from the numbers, never typed in:
 * ``approximation``: it does not, and the document says it used an approximate method
   (a formula such as t_r = 7/omega_z, or its own numerical integration); ``reason`` says how far.
 * ``misprint``: it does not, and nothing in the document excuses it: ``reason`` says by how
-  much and, where known, what the printed value really gives.
+  much and, where known, what the printed value really gives; ``severity`` grades it:
+  ``sign-only`` (the magnitude agrees), ``last-digit`` (it agrees to one printed digit fewer: off by at
+  most half a unit of the digit before its last), ``significant`` (off by at most 10 %), ``wrong``
+  (further off, or a different count of values).
+
+``printed_text`` keeps the printed value's digits exactly as given (results.json's ``printed`` is its number).
 """
 
 from __future__ import annotations
@@ -49,9 +54,10 @@ class Claim:
     note: str = ""
     verdict: str = field(init=False, default="")
     reason: str = field(init=False, default="")
+    severity: str = field(init=False, default="")
 
     def __post_init__(self) -> None:
-        self.verdict, self.reason = judge(self)
+        self.verdict, self.reason, self.severity = judge(self)
 
     def as_json(self) -> dict:
         """Return the claim as results.json writes it (printed values as numbers)."""
@@ -60,6 +66,7 @@ class Claim:
             "unit": self.unit,
             "source": self.source,
             "printed": _number(self.printed),
+            "printed_text": self.printed,
             "analytic": _plain(self.analytic),
             "mujoco": _plain(self.mujoco),
             "verdict": self.verdict,
@@ -68,26 +75,28 @@ class Claim:
             out["mujoco_error_est"] = self.mujoco_error_est
         if self.reason:
             out["reason"] = self.reason
+        if self.severity:
+            out["severity"] = self.severity
         if self.note:
             out["note"] = self.note
         return out
 
 
-def judge(c: Claim) -> tuple[str, str]:
-    """Return (verdict, reason) of a claim (module docstring)."""
+def judge(c: Claim) -> tuple[str, str, str]:
+    """Return (verdict, reason, severity) of a claim (module docstring; severity only for a misprint)."""
     if c.printed is None:
-        return "not-printed", ""
+        return "not-printed", "", ""
     value = c.analytic if c.reference == "analytic" else c.mujoco
     printed = c.printed if isinstance(c.printed, list) else [c.printed]
     computed = np.atleast_1d(np.asarray(value, dtype=complex))
     if len(printed) != len(computed):
-        return "misprint", f"printed {len(printed)} values, computed {len(computed)}"
+        return "misprint", f"printed {len(printed)} values, computed {len(computed)}", "wrong"
     parsed = [parse_printed(str(s)) for s in printed]
     p = np.array([v for v, _ in parsed])
     tol = np.array([t for _, t in parsed]) + c.atol
     diff = np.abs(p - computed)
     if np.all(diff <= tol * (1 + 1e-9)):
-        return "agrees", ""
+        return "agrees", "", ""
     worst = int(np.argmax(diff - tol))
     rel = diff[worst] / max(abs(computed[worst]), 1e-300)
     what = (
@@ -95,8 +104,20 @@ def judge(c: Claim) -> tuple[str, str]:
         f"({100 * rel:.3g} % off, more than its rounding)"
     )
     if c.excuse:
-        return "approximation", f"{what}; {c.excuse}"
-    return "misprint", what + (f"; {c.note}" if c.note else "")
+        return "approximation", f"{what}; {c.excuse}", ""
+    severity, sentence = grade(p[worst], computed[worst], tol[worst], parsed[worst][1])
+    return "misprint", f"{sentence}: {what}" + (f"; {c.note}" if c.note else ""), severity
+
+
+def grade(printed: complex, computed: complex, tol: float, rounding_: float) -> tuple[str, str]:
+    """Return a misprint's severity (module docstring) and the plain sentence that says it."""
+    if abs(abs(printed) - abs(computed)) <= tol * (1 + 1e-9):
+        return "sign-only", "sign dropped; the magnitude agrees"
+    if abs(printed - computed) <= 10 * rounding_ + (tol - rounding_):  # agrees to one digit fewer
+        return "last-digit", "a slip in the last printed digit"
+    if abs(printed - computed) <= 0.1 * abs(computed):
+        return "significant", "a significant slip (within 10 %)"
+    return "wrong", "a wrong value"
 
 
 def parse_printed(text: str) -> tuple[complex, float]:

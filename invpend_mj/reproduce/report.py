@@ -16,6 +16,19 @@ VERDICT_MARK = {
 }
 
 
+def _kind(r: dict) -> str:
+    """Return a flagged claim's verdict, with a misprint's severity."""
+    return f"{r['verdict']}, {r['severity']}" if r.get("severity") else r["verdict"]
+
+
+def _printed(r: dict) -> str:
+    """Return a claim's printed value as the document prints its digits."""
+    text = r.get("printed_text")
+    if text is None:
+        return "—"
+    return ", ".join(text) if isinstance(text, list) else str(text)
+
+
 def _measured(r: dict) -> str:
     """Return a claim's MuJoCo value as shown, with its discretisation error estimate where it has one."""
     est = r.get("mujoco_error_est")
@@ -53,8 +66,10 @@ def markdown(ctx) -> str:
         "",
         "Each claim: the document's printed value, the value from the equations (analytic: exact design or "
         "linear model) and the value measured on the MuJoCo model, with the verdict computed from them "
-        "(`agrees` within the printed rounding; `misprint`; `approximation`: the document's own approximate "
-        "method; `not printed`). `results.json` holds the same with full precision.",
+        "(`agrees` within the printed rounding; `misprint`, graded sign-only, last-digit, significant or wrong; "
+        "`approximation`: the document's own approximate method; `not printed`). A MuJoCo value from a "
+        "simulation is its h -> 0 limit ± its discretisation error estimate. `results.json` holds the same "
+        "with full precision.",
         "",
     ]
     for doc in sorted(ctx.claims):
@@ -69,13 +84,13 @@ def markdown(ctx) -> str:
         for r in _rows(ctx, doc):
             q = r["quantity"].replace("|", "/")
             out.append(
-                f"| `{r['id']}` | {q} | {r['unit']} | {_value(r['printed'])} | {_value(r['analytic'])} | "
+                f"| `{r['id']}` | {q} | {r['unit']} | {_printed(r)} | {_value(r['analytic'])} | "
                 f"{_measured(r)} | {VERDICT_MARK[r['verdict']]} | {r['source'].split(' ', 1)[-1]} |"
             )
         flagged = [r for r in _rows(ctx, doc) if r["verdict"] in ("misprint", "approximation")]
         if flagged:
             out += ["", "### Misprints and approximations", ""]
-            out += [f"- `{r['id']}` ({r['verdict']}): {r['reason']}" for r in flagged]
+            out += [f"- `{r['id']}` ({_kind(r)}): {r['reason']}" for r in flagged]
         notes = [r for r in _rows(ctx, doc) if r.get("note") and r["verdict"] not in ("misprint",)]
         if notes:
             out += ["", "### Notes", ""] + [f"- `{r['id']}`: {r['note']}" for r in notes]
@@ -112,7 +127,7 @@ def html_report(ctx, folder: Path) -> str:
         for r in _rows(ctx, doc):
             parts.append(
                 f"<tr class='{r['verdict']}'><td><code>{e(r['id'])}</code></td><td>{e(r['quantity'])}</td>"
-                f"<td>{e(r['unit'])}</td><td>{e(_value(r['printed']))}</td><td>{e(_value(r['analytic']))}</td>"
+                f"<td>{e(r['unit'])}</td><td>{e(_printed(r))}</td><td>{e(_value(r['analytic']))}</td>"
                 f"<td>{e(_measured(r))}</td><td>{e(r['verdict'])}</td>"
                 f"<td>{e(r['source'].split(' ', 1)[-1])}</td></tr>"
             )
@@ -120,7 +135,7 @@ def html_report(ctx, folder: Path) -> str:
         flagged = [r for r in _rows(ctx, doc) if r["verdict"] in ("misprint", "approximation")]
         if flagged:
             parts.append("<h3>Misprints and approximations</h3><ul>")
-            parts += [f"<li><code>{e(r['id'])}</code> ({e(r['verdict'])}): {e(r['reason'])}</li>" for r in flagged]
+            parts += [f"<li><code>{e(r['id'])}</code> ({e(_kind(r))}): {e(r['reason'])}</li>" for r in flagged]
             parts.append("</ul>")
         for path, caption in ctx.figures.get(doc, []):
             data = base64.b64encode((folder / path).read_bytes()).decode()
