@@ -218,3 +218,31 @@ def test_a_misprint_is_graded_with_one_plain_sentence_and_its_printed_digits_kep
     assert c.reason.startswith(sentence + ": printed " + printed)
     assert c.as_json()["printed_text"] == printed and c.as_json()["severity"] == severity
     assert Claim("x", "q", "u", "s", printed="2.40e-1", analytic=0.24).as_json()["printed_text"] == "2.40e-1"
+
+
+def test_each_feedback_removed_in_turn_is_unstable_as_its_poles_say(report):
+    """Doc 001: 'complete instability resulted when any one of the feedback variable was eliminated'. The poles
+    come from the linearised equations written here (point bob: M x'' = u - b x' - m g theta, M l theta'' =
+    (M + m) g theta - (u - b x')) with the thesis-unit gains of results.json."""
+    claims = json.loads((report / "results.json").read_text())["claims"]
+    M, m, l, b, g = 2 * units.LBM_KG, 0.25 * units.LBM_KG, 8 * units.INCH_M, 0.013 * units.LBF_N / units.FOOT_M, units.G0
+    A = np.array([[0, 1, 0], [(M + m) * g / (M * l), 0, b / (M * l)], [-m * g / M, 0, -b / M]])  # theta, theta', x'
+    B = np.array([[0], [-1 / (M * l)], [1 / M]])
+    H = np.array([claims["doc001.H1"]["analytic"], claims["doc001.H2"]["analytic"],
+                  claims["doc001.H3"]["analytic"] / units.FOOT_M])
+    C = claims["doc001.C"]["analytic"] * units.LBF_N
+    for k, name in enumerate(("H1", "H2", "H3")):
+        cut = H.copy()
+        cut[k] = 0.0
+        pole = np.linalg.eigvals(A - B @ (C * cut)[None, :]).real.max()
+        c = claims[f"doc001.feedback_removed.{name}.max_real_pole_per_s"]
+        assert pole > 0 and c["analytic"] == pytest.approx(pole, rel=1e-6) and c["mujoco"] == pytest.approx(pole, rel=1e-6)
+        if pole > 1.0:  # falls within the run
+            assert 0 < claims[f"doc001.feedback_removed.{name}.fall_s"]["mujoco"] < 10 / pole
+        else:  # only slowly unstable: said so, and MuJoCo's cart speed grows at the pole's rate
+            growth = claims[f"doc001.feedback_removed.{name}.cart_speed_growth_per_s"]
+            assert growth["mujoco"] == pytest.approx(pole, rel=1e-4) and "only slowly unstable" in growth["note"]
+    assert {"H1", "H2"} == {n for n in ("H1", "H2", "H3") if f"doc001.feedback_removed.{n}.fall_s" in claims}
+    assert abs(claims["doc001.table1.nonlinear_vs_linear.peak_rel"]["mujoco"]) < 1e-4  # "insignificant"
+    for target in ("pendulum", "cart"):
+        assert claims[f"doc001.push_{target}.largest_survived_Ns"]["mujoco"] > 0.05

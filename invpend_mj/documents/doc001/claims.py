@@ -7,15 +7,16 @@ from dataclasses import replace
 import control
 import numpy as np
 
-from ... import analytic, design, units
+from ... import analytic, bundled, design, linearize, units
 from ...controllers.three_state import from_thesis_units, law_from_gains, three_state
 from ...convergence import sampled_peak
+from ...extract import find_cartpole
 from ...metrics import response_figures
 from ...reproduce.claims import Claim
 from ...scenario import Scenario, design_law
 from ...signals import Disturbance, Reference
 from ...simulate import RunConfig
-from . import DOC, MODEL, PARAMS, PRINTED_GAINS, PRINTED_TABLE1, SOURCE, figures
+from . import DOC, MODEL, PARAMS, PRINTED_GAINS, PRINTED_TABLE1, SOURCE, figures, sentences
 
 THESIS_SIMULATION = (
     "the thesis's responses come from its own digital simulation (method and step not "
@@ -39,6 +40,12 @@ def table_figures(t: np.ndarray, theta: np.ndarray) -> dict:
         "time_to_peak_s": f["time_to_peak_s"],
         "rise_10_90_s": rise,
     }
+
+
+def _model_and_cart():
+    """Return the bundled model and its cart-pendulum (for MuJoCo's linearisation)."""
+    mj = bundled.load_model(MODEL)
+    return mj, find_cartpole(mj, MODEL)
 
 
 def _abs_peak(y: np.ndarray) -> tuple[float, float]:
@@ -197,5 +204,8 @@ def reproduce(ctx) -> None:
             **ctx.mujoco(pushes[target], lambda o: _abs_peak(o.result["theta_rad"])),
         )
 
+    ctx.progress(0.5)
+    mujoco_lin = linearize.cartpole(*_model_and_cart())
+    sentences.reproduce(ctx, law, lin, mujoco_lin, runs["exact"], figs["exact"]["linear"]["peak_rad"])
     ctx.progress(0.55)
     figures.draw(ctx, law, lin, t, runs, linear, figs, zero, zl, pushes)

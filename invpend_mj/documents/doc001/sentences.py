@@ -1,0 +1,150 @@
+"""Document 001's checkable sentences beyond its numbers (chapter VII), each a claim measured on MuJoCo.
+
+* "As expected, complete instability resulted when any one of the feedback variable was eliminated":
+  each of H1, H2, H3 set to 0 in turn (the others as designed): the closed loop's largest real pole
+  on the analytic model and on MuJoCo's linearisation, and how the MuJoCo loop fails from 0.01 rad:
+  the time it falls, or, for a loop only slowly unstable, the growth rate of the cart's speed.
+* "System stability was maintained in the presence of external noise in the form of lateral forces
+  applied to the pendulum mass as well as lateral forces applied to the cart": the largest impulse
+  (over 10 ms) on the bob and on the cart the MuJoCo loop survives with its 10 N force limit.
+* "The results obtained from the responses of the linear and nonlinear models, shown in Table 1,
+  are so close, that the difference is insignificant": the nonlinear peak against the linear one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...controllers.three_state import STATES, law_from_gains
+from ...convergence import sampled_peak
+from ...reproduce.claims import Claim
+from ...roa import TOLERANCE
+from ...scenario import Scenario, execute
+from ...signals import Disturbance
+from ...simulate import RunConfig
+from . import DOC, MODEL, PRINTED_TABLE1, SOURCE
+
+FAIL_THETA0 = 0.01
+"""Initial angle of the runs with a feedback removed, rad."""
+FAIL_DURATION = 20.0
+PUSH_AT, PUSH_DURATION, PUSH_RESOLUTION = 0.5, 3.0, 1e-4
+"""The push test: an impulse at 0.5 s, survived if the loop is within 1 deg over the last second of 3 s; N s."""
+
+
+def max_real_pole(lin, law) -> float:
+    """Return the largest real part of the closed-loop poles on (theta, theta_dot, x_dot) (x feeds nothing back)."""
+    sub = lin.subset(STATES)
+    K = np.array([law.K[law.states.index(s)] for s in STATES])
+    return float(np.linalg.eigvals(sub.A - sub.B[:, [0]] @ K[None, :]).real.max())
+
+
+def survives(law, target: str, size: float) -> bool:
+    """Return whether the MuJoCo loop is back within 1 deg over the last second after an impulse of ``size`` N s."""
+    push = Disturbance("impulse", target, size, PUSH_AT)
+    out = execute(
+        Scenario(MODEL, "three-state", config=RunConfig(duration=PUSH_DURATION, disturbances=(push,)), law=law),
+        with_twin=False,
+    )
+    last = out.result["t_s"] >= PUSH_DURATION - 1.0
+    return out.result.stop == "finished" and bool(np.abs(out.result["theta_rad"][last]).max() <= TOLERANCE)
+
+
+def largest_push(law, target: str) -> float:
+    """Return the largest impulse (N s) survived, to PUSH_RESOLUTION: doubled until one is not, then bisected."""
+    lo, hi = 0.0, 0.01
+    while survives(law, target, hi):
+        lo, hi = hi, 2 * hi
+    while hi - lo > PUSH_RESOLUTION:
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if survives(law, target, mid) else (lo, mid)
+    return lo
+
+
+def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None:
+    """Add the sentences' claims: ``law`` as designed, ``lin`` / ``mujoco_lin`` the analytic model and MuJoCo's
+    linearisation, ``table1_run`` Table 1's converged run with the exact gains and ``linear_peak`` its linear
+    model's peak, rad."""
+    c = lambda where="chapter VII", **kw: ctx.claim(DOC, Claim(source=f"{SOURCE} {where}", **kw))
+    H = np.array([law.gains[k] for k in ("H1_per_s2", "H2_per_s", "H3_per_ms")])
+    for k, name in enumerate(("H1", "H2", "H3")):
+        removed = H.copy()
+        removed[k] = 0.0
+        cut = law_from_gains(lin, removed, law.gains["C_Ns2"], name=f"three-state-without-{name}")
+        pole = max_real_pole(lin, cut)
+        c(
+            id=f"doc001.feedback_removed.{name}.max_real_pole_per_s",
+            quantity=f"with {name} = 0 (the other gains as designed): the largest real part of the closed-loop "
+            "poles ('complete instability resulted when any one of the feedback variable was eliminated')",
+            unit="1/s",
+            analytic=pole,
+            mujoco=max_real_pole(mujoco_lin, cut),
+            note=("unstable" if pole > 0 else "stable") + (f": e-folding time {1 / pole:.3g} s" if pole > 0 else ""),
+        )
+        run = ctx.run(
+            DOC,
+            f"001_without_{name}",
+            Scenario(
+                MODEL, "three-state", law=cut, config=RunConfig(duration=FAIL_DURATION, initial={"theta": FAIL_THETA0})
+            ),
+            with_twin=False,
+        )
+        if run.result.stop == "fell":
+            c(
+                id=f"doc001.feedback_removed.{name}.fall_s",
+                quantity=f"with {name} = 0, from theta0 = {FAIL_THETA0:g} rad: the time the MuJoCo loop falls "
+                "(|theta| within 1 deg of the hinge's range)",
+                unit="s",
+                **ctx.mujoco(run, lambda o: o.result["t_s"][-1], time=True),
+                note="complete instability: the pendulum falls",
+            )
+            continue
+        t, v = run.result["t_s"], run.result["x_dot_mps"]
+        late, early = FAIL_DURATION, FAIL_DURATION / 2
+        c(
+            id=f"doc001.feedback_removed.{name}.cart_speed_growth_per_s",
+            quantity=f"with {name} = 0, from theta0 = {FAIL_THETA0:g} rad: growth rate of the cart's speed, "
+            f"ln(|x_dot({late:g} s)| / |x_dot({early:g} s)|) / {late - early:g} s",
+            unit="1/s",
+            analytic=pole,
+            **ctx.mujoco(run, lambda o, a=early, b=late: _growth(o.result["t_s"], o.result["x_dot_mps"], a, b)),
+            note=f"only slowly unstable: the pendulum stays up for the {FAIL_DURATION:g} s run "
+            f"(|theta| <= {np.abs(run.result['theta_rad'][t >= 1.0]).max():.2g} rad after 1 s) while the cart "
+            f"runs away ever faster (|x_dot| = {abs(v[-1]):.3g} m/s at {FAIL_DURATION:g} s); the sentence holds "
+            f"only on a time scale of {1 / pole:.3g} s, the unstable pole's e-folding time",
+        )
+
+    for target in ("pendulum", "cart"):
+        c(
+            id=f"doc001.push_{target}.largest_survived_Ns",
+            quantity=f"the largest impulse (over 10 ms at {PUSH_AT:g} s) on the "
+            f"{'bob' if target == 'pendulum' else 'cart'} after which the loop is back within 1 deg over the "
+            f"last second of {PUSH_DURATION:g} s ('system stability was maintained in the presence of "
+            f"external noise in the form of lateral forces'); resolution {PUSH_RESOLUTION:g} N s",
+            unit="N s",
+            mujoco=largest_push(law, target),
+            note="with the model's 10 N force limit (the thesis gives none); the rig's pushes are not quantified",
+        )
+
+    printed = {m: float(PRINTED_TABLE1[m]["peak_rad"]) for m in ("linear", "nonlinear")}
+    peak = ctx.mujoco(table1_run, lambda o: sampled_peak(o.result["theta_rad"]))
+    c(
+        where="Table 1 and the text before it",
+        id="doc001.table1.nonlinear_vs_linear.peak_rel",
+        quantity="Table 1, exact gains: (nonlinear - linear) / linear peak of theta ('so close, that the difference "
+        "is insignificant'); nonlinear: MuJoCo's converged peak, linear: the analytic model's",
+        unit="1",
+        mujoco=(peak["mujoco"] - linear_peak) / linear_peak,
+        mujoco_error_est=peak["mujoco_error_est"] / linear_peak,
+        note="insignificant indeed; Table 1's own peaks "
+        f"({PRINTED_TABLE1['nonlinear']['peak_rad']} and {PRINTED_TABLE1['linear']['peak_rad']} rad) differ by "
+        f"{100 * (printed['nonlinear'] - printed['linear']) / printed['linear']:+.2g} %, which is the thesis's own "
+        "simulation, not the nonlinearity",
+    )
+
+
+def _growth(t: np.ndarray, v: np.ndarray, early: float, late: float) -> float:
+    """Return ln(|v(late)| / |v(early)|) / (late - early), 1/s (v at the samples nearest those times)."""
+    i, j = (int(np.argmin(np.abs(t - x))) for x in (early, late))
+    return math.log(abs(v[j]) / abs(v[i])) / (t[j] - t[i])
