@@ -246,3 +246,33 @@ def test_each_feedback_removed_in_turn_is_unstable_as_its_poles_say(report):
     assert abs(claims["doc001.table1.nonlinear_vs_linear.peak_rel"]["mujoco"]) < 1e-4  # "insignificant"
     for target in ("pendulum", "cart"):
         assert claims[f"doc001.push_{target}.largest_survived_Ns"]["mujoco"] > 0.05
+
+
+def test_doc000s_linear_vs_nonlinear_difference_is_the_rigid_bodys_alone(report):
+    """Doc 000 eqs (5)-(6) (massless carriage, the lateral force the PD's u = U - P theta - D theta_dot, no
+    limit reached) and their linearisation, both by solve_ivp (rtol 1e-10): MuJoCo's converged largest
+    difference +- its estimate holds the exact one, and the limits' effect is most of the paper's 0.8 deg."""
+    import math
+
+    from scipy.integrate import solve_ivp
+
+    from invpend_mj.documents.doc000 import PARAMS as p
+
+    claims = json.loads((report / "results.json").read_text())["claims"]
+    P, D, U = claims["doc000.P"]["analytic"], claims["doc000.D"]["analytic"], 50932.0
+
+    def f(t, s, nonlinear):
+        x, th, xd, thd = s
+        u = U - P * th - D * thd  # the PD of eq (20) on theta (P, D < 0 as printed), U the step
+        c, sn = (math.cos(th), math.sin(th)) if nonlinear else (1.0, th)
+        mass = np.array([[p.M + p.m, p.m * p.l * c], [p.m * p.l * c, p.m * p.l ** 2 + p.I]])
+        rhs = np.array([u - p.b * xd + (p.m * p.l * thd ** 2 * sn if nonlinear else 0.0), p.m * p.g * p.l * sn - p.c * thd])
+        return [xd, thd, *np.linalg.solve(mass, rhs)]
+
+    t = np.linspace(0, 10, 1_000_001)
+    theta = [solve_ivp(f, (0, 10), [0, 0, 0, 0], t_eval=t, args=(nl,), rtol=1e-10, atol=1e-13, method="DOP853").y[1]
+             for nl in (True, False)]
+    exact = math.degrees(np.abs(theta[0] - theta[1]).max())
+    c = claims["doc000.linear_vs_nonlinear.max_abs_diff_deg"]
+    assert abs(c["mujoco"] - exact) <= c["mujoco_error_est"] <= 1e-3 * exact, (c, exact)
+    assert claims["doc000.limits_effect.max_abs_diff_deg"]["mujoco"] > 10 * exact

@@ -85,12 +85,18 @@ class Context:
             self.videos.setdefault(doc, []).append((f"videos/{name}.mp4", video))
         return outcome
 
-    def mujoco(self, run: scenario.Outcome, value: Callable[[scenario.Outcome], float], *, time: bool = False) -> dict:
-        """Return a claim's ``mujoco`` and ``mujoco_error_est``: ``value`` of a converged run, extrapolated to
-        h -> 0 from the run and its repeats at 2 and 4 times its step (``convergence.extrapolate``; ``time``: a number
-        read off the sample grid)."""
-        h, fine, two, four = self.coarser[id(run)]
-        v, est = convergence.extrapolate(value(fine), value(two), value(four), h=h, time=time)
+    def mujoco(self, run, value: Callable[..., object], *, time: bool = False) -> dict:
+        """Return a claim's ``mujoco`` and ``mujoco_error_est``: ``value`` of a converged run (or of a tuple of
+        converged runs of one step, given as as many arguments), extrapolated to h -> 0 from the run and its
+        repeats at 2 and 4 times its step (``convergence.extrapolate``; ``time``: a number read off the sample
+        grid)."""
+        runs = run if isinstance(run, tuple) else (run,)
+        levels = [self.coarser[id(r)] for r in runs]
+        h = levels[0][0]
+        if any(lv[0] != h for lv in levels):
+            raise ValueError("the runs of one number must share their step")
+        v_h, v_2h, v_4h = (value(*(lv[i] for lv in levels)) for i in (1, 2, 3))
+        v, est = convergence.extrapolate(v_h, v_2h, v_4h, h=h, time=time)
         return {"mujoco": v, "mujoco_error_est": est}
 
     def figure(self, doc: str, name: str, caption: str, draw: Callable[[Path], None]) -> None:

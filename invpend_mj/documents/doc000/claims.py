@@ -97,6 +97,9 @@ def reproduce(ctx) -> None:
         Scenario(MODEL, "pd-aircraft", nozzle="ideal", config=step),
         video="Doc 000, U = 50932 N step, the paper's setting (ideal nozzle, +-20 deg, 60 deg/s)",
     )
+    unlimited = ctx.run(
+        DOC, "000_step_no_limits", Scenario(MODEL, "pd-aircraft", nozzle="ideal", limits="none", config=step)
+    )
     servo = ctx.run(DOC, "000_step_nozzle_servo", Scenario(MODEL, "pd-aircraft", config=step))
     free = ctx.run(
         DOC, "000_step_free_airframe", Scenario(FREE_MODEL, "pd-aircraft", nozzle="ideal", config=step), with_twin=False
@@ -139,6 +142,29 @@ def reproduce(ctx) -> None:
         where="Figure 4",
         analytic=lin_fig["settling_time_s"],
         **ctx.mujoco(paper, lambda o: o.summary.settling_time_s, time=True),
+    )
+    c(
+        id="doc000.linear_vs_nonlinear.max_abs_diff_deg",
+        quantity="largest |theta_nonlinear - theta_linear| for the step, both without nozzle limits (ideal "
+        "nozzle): the rigid body's nonlinearity alone ('the differences between linear and nonlinear model are "
+        "small')",
+        unit="deg",
+        where="section 5 and Figure 6",
+        **ctx.mujoco(unlimited, lambda o: float(np.degrees(np.abs(o.result["theta_rad"] - _linear_theta(o))).max())),
+        note="small against theta(inf) (9.35 deg): the sentence holds for the model; what the limits add is "
+        "doc000.limits_effect.max_abs_diff_deg",
+    )
+    c(
+        id="doc000.limits_effect.max_abs_diff_deg",
+        quantity="largest |theta_limited - theta_unlimited| for the step on MuJoCo: the +-20 deg and 60 deg/s "
+        "limits' own effect (the paper's setting against no limits, ideal nozzle both)",
+        unit="deg",
+        where="section 5 and Figure 6",
+        **ctx.mujoco(
+            (paper, unlimited),
+            lambda a, b: float(np.degrees(np.abs(a.result["theta_rad"] - b.result["theta_rad"])).max()),
+        ),
+        note="most of the 0.8 deg that Figure 6 shows between the paper's limited run and the linear model",
     )
     peak_lin = float(np.abs(linear.outputs[-1]).max())
     c(
@@ -206,8 +232,27 @@ def reproduce(ctx) -> None:
         )
     ctx.progress(0.8)
     figures.draw(
-        ctx, t, paper, servo, free, theta_lin, linear.outputs[-1], theta_inf, along, bounds, limit_plant.force_limit
+        ctx,
+        t,
+        paper,
+        unlimited,
+        servo,
+        free,
+        theta_lin,
+        linear.outputs[-1],
+        theta_inf,
+        along,
+        bounds,
+        limit_plant.force_limit,
     )
+
+
+def _linear_theta(run) -> np.ndarray:
+    """Return theta of the linear loop (the analytic model, eq (22) with the PD) for the step, at a run's instants."""
+    law, lin = run.law, analytic.state_space(PARAMS)
+    t = run.result["t_s"]
+    response = control.forced_response(law.closed_loop(lin), T=t, U=np.full(len(t), U_STEP))
+    return response.outputs[lin.states.index("theta")]
 
 
 def _replay_nozzle(plant, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -10,7 +10,7 @@ from ...plots import plot_roa, time_panels
 from . import DOC, MODEL, NOZZLE_RATE_RADPS
 
 
-def draw(ctx, t, paper, servo, free, theta_lin, force_lin, theta_inf, along, bounds, force_limit) -> None:
+def draw(ctx, t, paper, unlimited, servo, free, theta_lin, force_lin, theta_inf, along, bounds, force_limit) -> None:
     deg = np.degrees
     r = paper.result
     ctx.figure(
@@ -75,25 +75,50 @@ def draw(ctx, t, paper, servo, free, theta_lin, force_lin, theta_inf, along, bou
             ],
         ),
     )
+    n = unlimited.result
     ctx.figure(
         DOC,
         "000_fig6_linear_vs_nonlinear",
-        "Figure 6: the linear model (eq (22) with the PD) against "
-        "MuJoCo's nonlinear rigid-body model (eqs (5)-(6)), and their difference.",
+        "Figure 6, like with like: the linear model (eq (22) with the PD) against MuJoCo's nonlinear rigid-body "
+        "model (eqs (5)-(6)) with no nozzle limits either (ideal nozzle), and their difference: the rigid body's "
+        "nonlinearity alone.",
         lambda p: time_panels(
             p,
-            "Doc 000 Figure 6: linear vs nonlinear",
+            "Doc 000 Figure 6: linear vs nonlinear, neither limited",
             [
                 {
                     "ylabel": "θ (deg)",
                     "lines": [
-                        (t, deg(r["theta_rad"]), "MuJoCo (nonlinear)", "mujoco"),
+                        (t, deg(n["theta_rad"]), "MuJoCo, no limits (nonlinear)", "mujoco"),
                         (t, deg(theta_lin), "analytic (linear)", "linear"),
                     ],
                 },
                 {
                     "ylabel": "difference (deg)",
-                    "lines": [(t, deg(r["theta_rad"] - theta_lin), "MuJoCo − linear", "other")],
+                    "lines": [(t, deg(n["theta_rad"] - theta_lin), "MuJoCo (no limits) − linear", "other")],
+                },
+            ],
+        ),
+    )
+    ctx.figure(
+        DOC,
+        "000_limits_effect",
+        "The nozzle limits' own effect: MuJoCo in the paper's setting (ideal nozzle, ±20°, 60°/s) against MuJoCo "
+        "with no limits, for the same step; the difference is what the limits add to Figure 6's.",
+        lambda p: time_panels(
+            p,
+            "Doc 000: the effect of the nozzle limits",
+            [
+                {
+                    "ylabel": "θ (deg)",
+                    "lines": [
+                        (t, deg(r["theta_rad"]), "MuJoCo, ±20° and 60°/s", "mujoco"),
+                        (t, deg(n["theta_rad"]), "MuJoCo, no limits", "other"),
+                    ],
+                },
+                {
+                    "ylabel": "difference (deg)",
+                    "lines": [(t, deg(r["theta_rad"] - n["theta_rad"]), "limited − unlimited", "other2")],
                 },
             ],
         ),
