@@ -152,8 +152,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--limits",
         default="position_rate",
-        choices=["position_rate", "position", "none"],
-        help="aircraft nozzle limits (default position_rate: +-20 deg, 60 deg/s)",
+        choices=["position_rate", "position", "none", "force"],
+        help="aircraft nozzle limits (default position_rate: +-20 deg, 60 deg/s; none: the nozzle angle unbounded; "
+        "force: the lateral force applied directly, unbounded)",
     )
     _add_rate_limiter(p)
     p.add_argument("--mcap", metavar="FILE", help="write the run's MCAP log")
@@ -189,7 +190,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_design_options(p)
     p.add_argument(
         "--limits",
-        help="aircraft: comma-separated cases (default all: no_limits, position_limit, "
+        help="aircraft: comma-separated cases (default all: force_unbounded, no_limits, position_limit, "
         "position_rate_limit, nozzle_dynamics)",
     )
     _add_rate_limiter(p)

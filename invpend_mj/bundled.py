@@ -23,7 +23,7 @@ MIN_TIMESTEP = 1e-9
 NOZZLE_MODES = ("servo", "ideal")
 IDEAL_BETA = 1e3
 """Ideal nozzle: implicit damping per step, kv h / J (see :func:`load_spec`)."""
-NOZZLE_LIMITS = ("position_rate", "position", "none")
+NOZZLE_LIMITS = ("position_rate", "position", "none", "force")
 RATE_LIMITERS = ("native", "plugin")
 
 
@@ -66,7 +66,10 @@ def load_spec(
         "position_rate" (the file as written: +-20 deg and 60 deg/s), "position" (+-20 deg;
         slewmax raised to the whole setpoint range per step, so the rate limit cannot bind
         while the activation state stays), "none" (also the setpoint range and joint range
-        widened to +-90 deg; the lateral force is then bounded only by the thrust).
+        widened to +-90 deg; the lateral force is then bounded only by the thrust), "force" (the
+        nozzle and thrust actuators replaced by an unbounded motor on the carriage's slide,
+        "lateral_force": the lateral force Z is the input, as doc 000's pendulum model, eqs
+        (5)-(6), takes it; the slide carries the weight, as it does the thrust's vertical part).
     timestep
         Physics timestep, s, in place of the file's (None: keep it); the ideal nozzle and
         the "position"/"none" slew are set for it.
@@ -85,6 +88,9 @@ def load_spec(
         spec.option.timestep = timestep
     if limits not in NOZZLE_LIMITS:
         raise ModelError(f"limits = {limits!r}: expected one of {', '.join(NOZZLE_LIMITS)}")
+    if limits == "force":
+        _lateral_force(spec, path)
+        return spec
     if limits != "position_rate":
         actuator = _nozzle_actuator(spec, path)
         if limits == "none":
@@ -101,6 +107,17 @@ def load_spec(
         actuator.biasprm[1], actuator.biasprm[2] = -kv / h, -kv
         actuator.actearly = True
     return spec
+
+
+def _lateral_force(spec: mujoco.MjSpec, path: Path) -> None:
+    """Replace the aircraft's nozzle and thrust by an unbounded motor on its carriage's slide (``limits="force"``)."""
+    _nozzle_actuator(spec, path)  # refuses a model without the nozzle
+    for actuator in list(spec.actuators):
+        spec.delete(actuator)
+    slide = next(j for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_SLIDE)
+    spec.add_actuator(name="lateral_force", target=slide.name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    for key in spec.keys:
+        key.ctrl = [0.0]
 
 
 def _check_finite(path: Path) -> None:

@@ -18,9 +18,10 @@ A chain of links on a cart (invpend_mj.chain) is swept the same way along theta1
 straight, every link within 1 deg for the criterion), and its map spans (theta1, theta2)
 (:func:`map_axes`).
 
-Doc 000's four limit cases (``CASES``) are model variants of the aircraft (``bundled.load_spec``):
-no limits (ideal nozzle, +-90 deg, no rate limit), the +-20 deg limit, plus the 60 deg/s rate
-limit (the paper's simulation), plus the nozzle servo's dynamics.
+Doc 000's five limit cases (``CASES``) are model variants of the aircraft (``bundled.load_spec``):
+the lateral force unbounded, no nozzle limits (ideal nozzle, +-90 deg, no rate limit), the +-20 deg
+limit, plus the 60 deg/s rate limit (the paper's simulation), plus the nozzle servo's dynamics. The
+cases that share a drive run in one batch.
 """
 
 from __future__ import annotations
@@ -37,12 +38,17 @@ from .errors import InputError
 from .plant import Plant, load_plant
 
 CASES: dict[str, dict[str, str]] = {
+    "force_unbounded": {"nozzle": "ideal", "limits": "force"},
     "no_limits": {"nozzle": "ideal", "limits": "none"},
     "position_limit": {"nozzle": "ideal", "limits": "position"},
     "position_rate_limit": {"nozzle": "ideal", "limits": "position_rate"},
     "nozzle_dynamics": {"nozzle": "servo", "limits": "position_rate"},
 }
-"""Doc 000's region-of-attraction cases -> the aircraft variant (``load_plant`` switches)."""
+"""Doc 000's region-of-attraction cases -> the aircraft variant (``load_plant`` switches). "No limits" has two
+readings: the lateral force Z unbounded (the document's pendulum model takes Z as its input: any angle below
+90 deg can be held) and the nozzle angle unbounded (|Z| <= T: static bound atan(T / (m g)))."""
+PAPER_CASE = "position_rate_limit"
+"""The paper's own simulation setting (+-20 deg, 60 deg/s): the aircraft's default map."""
 
 DURATION = 20.0
 TOLERANCE = math.radians(1.0)
@@ -84,10 +90,13 @@ def roa_along_theta(
             break
         grids = {c: np.linspace(*brackets[c][-1], points + 2)[1:-1] for c in names}
         case_of = [c for c in names for _ in grids[c]]
-        theta0 = np.concatenate([grids[c] for c in names])
-        X0 = np.zeros((len(theta0), len(plants[names[0]].state_names)))
-        X0[:, 1] = theta0  # the pendulum's theta, a chain's first link's; the other links straight
-        ok = brought_back(run_batch([plants[c] for c in case_of], law, X0, duration=duration))
+        ok = np.zeros(len(case_of), dtype=bool)
+        for group in _batches(plants):  # the cases of one drive (and so of one actuator layout) share a batch
+            rows = [i for i, cc in enumerate(case_of) if cc in group]
+            theta0 = np.concatenate([grids[c] for c in group])
+            X0 = np.zeros((len(theta0), len(plants[group[0]].state_names)))
+            X0[:, 1] = theta0  # the pendulum's theta, a chain's first link's; the other links straight
+            ok[rows] = brought_back(run_batch([plants[case_of[i]] for i in rows], law, X0, duration=duration))
         for c in names:
             mask = np.array([cc == c for cc in case_of])
             lo, hi = brackets[c][-1]
@@ -101,6 +110,14 @@ def roa_along_theta(
         if progress is not None:
             progress(min(1.0, (level + 1) / levels))
     return AlongTheta({c: brackets[c][-1][0] for c in names}, brackets, resolution, contiguous)
+
+
+def _batches(plants: dict[str, Plant]) -> list[list[str]]:
+    """Return the cases grouped by drive and actuator count, in order: each group runs as one batch."""
+    groups: dict[tuple, list[str]] = {}
+    for case, plant in plants.items():
+        groups.setdefault((plant.drive, plant.model.nu), []).append(case)
+    return list(groups.values())
 
 
 @dataclass
@@ -250,12 +267,12 @@ def sweep(
     progress: Callable[[str], Callable[[float], None]] | None = None,
 ) -> Sweep:
     """Run a sweep: the largest theta0 per case (:func:`roa_along_theta`), and a ``map_points``-square map of
-    ``map_case`` (default the third case, the paper's setting for the aircraft) if asked.
+    ``map_case`` (default the paper's setting for the aircraft, PAPER_CASE; the last case otherwise) if asked.
 
     ``progress(label)`` returns the progress callback of each stage.
     """
     check_sweep(resolution_deg=resolution_deg, duration=duration, map_points=map_points)
-    case = list(plants)[min(2, len(plants) - 1)] if map_case is None else map_case
+    case = (PAPER_CASE if PAPER_CASE in plants else list(plants)[-1]) if map_case is None else map_case
     if map_points is not None and case not in plants:
         raise InputError(f"--map-case {case}: not among the swept cases ({', '.join(plants)})")
     along = roa_along_theta(

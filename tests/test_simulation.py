@@ -88,8 +88,8 @@ def test_batched_runs_equal_one_by_one_runs_bit_for_bit(model, controller):
 
 def test_batch_of_model_variants_equals_each_variant_alone():
     law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
-    plants = roa.sweep_plants()
-    X0 = np.tile([0.0, math.radians(14), 0.0, 0.0], (4, 1))
+    plants = {c: p for c, p in roa.sweep_plants().items() if p.drive == "nozzle"}  # one actuator layout
+    X0 = np.tile([0.0, math.radians(14), 0.0, 0.0], (len(plants), 1))
     mixed = batch.run_batch(list(plants.values()), law, X0, duration=2.0)
     for i, p in enumerate(plants.values()):
         alone = batch.run_batch(p, law, X0[:1], duration=2.0)
@@ -140,8 +140,9 @@ def test_region_of_attraction_converges_below_the_static_bounds():
     pos_bound = math.atan(DOC000_THRUST_N * math.sin(math.radians(20)) / mg)  # 18.88 deg
     assert no_limit_bound - math.radians(0.5) < res.roa["no_limits"] <= no_limit_bound
     assert pos_bound - math.radians(0.5) < res.roa["position_limit"] <= pos_bound
-    # each added limit shrinks the region
-    assert res.roa["no_limits"] > res.roa["position_limit"] > res.roa["position_rate_limit"] > res.roa["nozzle_dynamics"]
+    # each added limit shrinks the region; with Z unbounded (no static bound below 90 deg) it reaches past 45 deg
+    assert res.roa["force_unbounded"] > res.roa["no_limits"] > res.roa["position_limit"] > res.roa["position_rate_limit"] > res.roa["nozzle_dynamics"]
+    assert res.roa["force_unbounded"] > no_limit_bound + math.radians(10)
     # refined 5x (0.02 deg, a different grid sequence), each result stays inside the coarse final bracket
     fine = roa.roa_along_theta(roa.sweep_plants(), law, resolution=math.radians(0.02))
     for case, brackets in res.brackets.items():

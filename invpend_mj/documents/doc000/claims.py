@@ -207,11 +207,13 @@ def reproduce(ctx) -> None:
     along = roa.roa_along_theta(cases, law, resolution=math.radians(0.01))
     mg = PARAMS.m * PARAMS.g
     bounds = {
+        "force_unbounded": math.pi / 2,
         "no_limits": math.atan(THRUST_N / mg),
         "position_limit": math.atan(THRUST_N * math.sin(NOZZLE_LIMIT_RAD) / mg),
     }
     names = {
-        "no_limits": "no limits (ideal nozzle)",
+        "force_unbounded": "no limits, read as the lateral force Z unbounded (the pendulum model's input, eqs (5)-(6))",
+        "no_limits": "no limits, read as the nozzle angle unbounded (ideal nozzle, |Z| <= T)",
         "position_limit": "the +-20 deg limit (ideal nozzle)",
         "position_rate_limit": "+-20 deg and 60 deg/s (the paper's simulation)",
         "nozzle_dynamics": "+-20 deg, 60 deg/s and the 400/(s^2+40s+400) servo",
@@ -226,7 +228,12 @@ def reproduce(ctx) -> None:
             analytic=math.degrees(bounds[case]) if case in bounds else None,
             mujoco=math.degrees(value),
             note="analytic: the static bound atan(Z_max/(m g)), the largest angle at which the largest "
-            "lateral force can hold the pendulum"
+            "lateral force can hold the pendulum (90 deg for an unbounded Z)"
+            + (
+                f"; the hinge's range stops the search at {math.degrees(cases[case].fall_limit):g} deg"
+                if case == "force_unbounded"
+                else ""
+            )
             if case in bounds
             else "",
         )
