@@ -256,6 +256,10 @@ class ChainValidation(Comparison):
     controllable: bool
     gravity_along_rail_mps2: float
     holding_force_N: float
+    equilibrium_offset_deg: list[float]
+    """Per hinge: 0, since a chain stands upright at qpos0 (module docstring)."""
+    integrator: str
+    timestep_s: float
 
 
 def chain_report(model: str) -> ChainValidation:
@@ -277,6 +281,9 @@ def chain_report(model: str) -> ChainValidation:
         controllable=bool(np.linalg.matrix_rank(ctrb) == len(an.states)),
         gravity_along_rail_mps2=c.g_along,
         holding_force_N=c.holding_force,
+        equilibrium_offset_deg=[0.0] * len(c.links),
+        integrator=linearize.integrator_name(mj),
+        timestep_s=float(mj.opt.timestep),
     )
 
 

@@ -154,8 +154,11 @@ class Design:
     peak_force_N: float
     theta0_rad: float
     force_limit_N: float | None
-    equilibrium_offset_deg: float
-    """The upright equilibrium's hinge angle less the hinge's qpos0 (``extract.CartPole``)."""
+    equilibrium_offset_deg: float | list[float]
+    """The upright equilibrium's hinge angle less the hinge's qpos0 (``extract.CartPole``); per hinge for a chain."""
+    integrator: str
+    timestep_s: float
+    """The model's integrator and physics step, as its runs use them."""
 
     def to_json(self) -> dict:
         """Return the design as ``--json`` writes it: the law flattened to its fields."""
@@ -194,13 +197,14 @@ def design(
         raise InputError(f"--plant {plant}: expected analytic or mujoco")
     mj = bundled.load_model(model)
     doc = PLANTS.get(model)
+    offset: float | list[float]
     try:
         cart = find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
     except ChainError:
         if slider is not None or hinge is not None:
             raise
         analytic_lin, mujoco_lin, limit = chain_models(model, mj, controller, options)
-        offset = 0.0  # a chain stands upright at qpos0 (invpend_mj.chain)
+        offset = [0.0] * (len(analytic_lin.states) // 2 - 1)  # a chain stands upright at qpos0 (invpend_mj.chain)
     else:
         mujoco_lin = linearize.cartpole(mj, cart, key=linearize.equilibrium_key(mj))
         analytic_lin = analytic.state_space(doc if doc is not None else cart.params)
@@ -230,6 +234,8 @@ def design(
         theta0_rad=theta0,
         force_limit_N=limit,
         equilibrium_offset_deg=offset,
+        integrator=linearize.integrator_name(mj),
+        timestep_s=float(mj.opt.timestep),
     )
 
 

@@ -35,6 +35,11 @@ FORCE_STEP = 1.0
 """Finite-difference step for the force on the cart, N (qacc is affine in it)."""
 
 
+def integrator_name(model: mujoco.MjModel) -> str:
+    """Return the model's integrator as MJCF writes it, lower case: euler, implicit, implicitfast, rk4."""
+    return mujoco.mjtIntegrator(model.opt.integrator).name.removeprefix("mjINT_").lower()
+
+
 def equilibrium_key(model: mujoco.MjModel) -> str | None:
     """Return "hover" if the model has that keyframe (the aircraft's thrust = weight), else None."""
     return "hover" if any(model.key(i).name == "hover" for i in range(model.nkey)) else None
@@ -268,12 +273,11 @@ def discrete(model: mujoco.MjModel, cart: CartPole, dt: float, *, key: str | Non
         f"act:{label(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i)}" for i in range(model.nu) if model.actuator_actnum[i]
     ]
     S = np.diag(signs)
-    integrator = mujoco.mjtIntegrator(model.opt.integrator).name.removeprefix("mjINT_").lower()
     return DiscreteModel(
         S @ Ad @ S,
         S @ Bd,
         tuple(names),
         tuple(label(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(model.nu)),
         dt,
-        integrator,
+        integrator_name(model),
     )

@@ -15,7 +15,8 @@ Definitions (JSON keys carry their units; ``<u>`` is rad for theta, m for x):
 * ``max_force_N`` = max |applied force|, ``force_limit_N``, ``max_force_ratio``,
   ``saturated_time_s`` / ``rate_limited_time_s`` (time with the flag set),
   ``fell``, ``stop``, ``stop_message``, ``duration_s`` (simulated time reached),
-  ``equilibrium_offset_deg`` (the upright equilibrium's hinge angle less qpos0's, ``extract.CartPole``),
+  ``equilibrium_offset_deg`` (the upright equilibrium's hinge angle less qpos0's, ``extract.CartPole``; per
+  hinge for a chain), ``integrator`` and ``timestep_s`` (the model's, as the run used them),
   ``error_est_theta_rad`` when asked (``--error-estimate``: theta's discretisation error, invpend_mj.convergence).
 
 :class:`Summary` is a run's sink (``invpend_mj.record.Sink``): it keeps running figures and
@@ -58,7 +59,9 @@ class RunSummary:
     stop: str
     stop_message: str
     duration_s: float
-    equilibrium_offset_deg: float
+    equilibrium_offset_deg: float | list[float]
+    integrator: str
+    timestep_s: float
     overshoot_pct: float | None = None
     rise_time_s: float | None = None
     linear_max_abs_diff_theta_rad: float | None = None
@@ -83,6 +86,7 @@ class RunSummary:
             out[name] = getattr(self, name)
         out.update(fell=self.fell, stop=self.stop, stop_message=self.stop_message, duration_s=self.duration_s)
         out["equilibrium_offset_deg"] = self.equilibrium_offset_deg
+        out.update(integrator=self.integrator, timestep_s=self.timestep_s)
         for name in ("linear_max_abs_diff_theta_rad", "linear_max_abs_diff_x_m", "error_est_theta_rad"):
             if getattr(self, name) is not None:
                 out[name] = getattr(self, name)
@@ -175,9 +179,17 @@ class Summary:
     a context manager that closes its spools."""
 
     def __init__(
-        self, columns: tuple[str, ...], h: float, *, reference_unit: str, force_limit: float, offset_deg: float = 0.0
+        self,
+        columns: tuple[str, ...],
+        h: float,
+        *,
+        reference_unit: str,
+        force_limit: float,
+        offset_deg: float | list[float] = 0.0,
+        integrator: str = "",
     ):
         self.h, self.force_limit, self.reference_unit, self.offset_deg = h, force_limit, reference_unit, offset_deg
+        self.integrator = integrator
         self.at = {name: columns.index(name) for name in ("t_s", "u_applied_N", "saturated", "rate_limited")}
         self.at["r"] = record.reference_index(columns)
         time = lambda i: float(i * h)  # the record's t_s, k h
@@ -227,6 +239,8 @@ class Summary:
             stop_message=result.message,
             duration_s=self.t_last,
             equilibrium_offset_deg=self.offset_deg,
+            integrator=self.integrator,
+            timestep_s=self.h,
             linear_max_abs_diff_theta_rad=twin_diff["theta"] if twin_diff else None,
             linear_max_abs_diff_x_m=twin_diff["x"] if twin_diff else None,
             error_est_theta_rad=error_est,

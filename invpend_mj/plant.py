@@ -205,10 +205,11 @@ class Plant:
         return qpos
 
     @property
-    def equilibrium_offset_deg(self) -> float:
-        """The upright equilibrium's hinge angle less the hinge's qpos0, deg (0 when qpos0 is upright, as a
-        chain's must be)."""
-        return math.degrees(self.theta_refs[0] - float(self.model.qpos0[self.qpos_thetas[0]]))
+    def equilibrium_offset_deg(self) -> float | list[float]:
+        """The upright equilibrium's hinge angle less the hinge's qpos0, deg (0 when qpos0 is upright); a list,
+        one per hinge, for a chain (zeros: a chain stands upright at qpos0)."""
+        offsets = [math.degrees(r - float(self.model.qpos0[i])) for r, i in zip(self.theta_refs, self.qpos_thetas)]
+        return offsets[0] if len(offsets) == 1 else offsets
 
 
 def nozzle_setpoint(Z, thrust, limit, scratch: np.ndarray | None = None):

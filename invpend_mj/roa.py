@@ -192,7 +192,7 @@ class Sweep:
     roa_deg: dict[str, float]
     brackets_deg: dict[str, list[list[float]]]
     contiguous: dict[str, bool]
-    equilibrium_offset_deg: float
+    equilibrium_offset_deg: float | list[float]
     links: int = 1
     map_case: str | None = None
     map: RoaMap | None = None

@@ -269,6 +269,7 @@ def execute(
         reference_unit=law.reference_unit,
         force_limit=plant.force_limit,
         offset_deg=plant.equilibrium_offset_deg,
+        integrator=linearize.integrator_name(plant.model),
     ) as summary:
         sinks: list[record.Sink] = [summary] + ([twin] if twin is not None else []) + ([estimate] if estimate else [])
         if mcap_path is None:

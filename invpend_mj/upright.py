@@ -15,8 +15,12 @@ from .errors import ModelError
 from .names import JOINT, quoted
 
 
-def equilibrium_line(offset_deg: float) -> str:
-    """Return the line that says where the upright equilibrium is (validate, design, run and sweep print it)."""
+def equilibrium_line(offset_deg: float | list[float]) -> str:
+    """Return the line that says where the upright equilibrium is (validate, design, run and sweep print it):
+    the hinge's offset from qpos0, or each hinge's for a chain, deg."""
+    if isinstance(offset_deg, list):
+        shown = ", ".join(f"{v:+.6g}" for v in offset_deg)
+        return f"upright equilibrium: hinges at {shown} deg from qpos0 (equilibrium_offset_deg)"
     return f"upright equilibrium: hinge at {offset_deg:+.6g} deg from qpos0 (equilibrium_offset_deg)"
 
 

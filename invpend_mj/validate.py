@@ -46,6 +46,8 @@ class CartPoleValidation(Comparison):
     tf_theta_u: dict
     tf_x_u: dict
     discrete: dict
+    integrator: str
+    timestep_s: float
 
 
 @dataclass(frozen=True)
@@ -107,6 +109,8 @@ def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None 
             "Ad_zoh_analytic": zoh,
             "max_abs_diff_vs_zoh": float(np.abs(Ad - zoh).max()),
         },
+        integrator=linearize.integrator_name(mj),
+        timestep_s=h,
     )
 
 

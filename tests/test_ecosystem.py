@@ -452,3 +452,17 @@ def test_a_batch_of_a_chain_equals_its_single_runs_bit_for_bit():
             last = [r[record.state_column(s)][-1] for s in plant.state_names]
             assert np.array_equal(got.final[i], last)
     assert list(got.stop) == ["finished", "fell", "finished"]  # both ends of the stop rules are exercised
+
+
+@pytest.mark.parametrize("path, offset", [(GYM, -math.degrees(math.atan2(0.0005, 0.3))),
+                                          (DATA / "dm_control_cartpole_two_poles.xml", [0.0, 0.0])])
+def test_validate_design_and_run_say_the_integrator_step_and_each_hinges_offset(tmp_path, path, offset):
+    m = mujoco.MjModel.from_xml_path(str(path))
+    integrator = {mujoco.mjtIntegrator.mjINT_RK4: "rk4", mujoco.mjtIntegrator.mjINT_EULER: "euler"}[m.opt.integrator]
+    for args in (("validate",), ("design", "--controller", "lqr"), ("run", "--controller", "lqr", "--duration-s",
+                                                                    "0.5", "--quiet")):
+        r = run_cli(args[0], str(path), *args[1:], "--json", "-")
+        assert r.returncode == 0, r.stderr
+        out = json.loads(r.stdout)
+        assert out["integrator"] == integrator and out["timestep_s"] == m.opt.timestep, args
+        assert out["equilibrium_offset_deg"] == pytest.approx(offset, rel=1e-9, abs=1e-12), args
