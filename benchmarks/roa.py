@@ -1,6 +1,6 @@
-"""Region of attraction of doc 000's PD: four limit cases along theta0 at 0.01 deg, and a 101 x 101 map of case (iii).
+"""Region of attraction of doc 000's PD: the limit cases (roa.CASES: the four of issue 4 and force_unbounded) along theta0 at 0.01 deg, and a 101 x 101 map of case (iii).
 
-Issue 4: the four cases in under 10 s and the map in under 120 s on 2 cores. As the
+Issue 4: the cases in under 10 s and the map in under 120 s on 2 cores. As the
 baseline, the same number of simulated steps as the search used, run open-loop by
 mujoco.rollout in the same process; prints wall times, the budgets and the ratios.
 Run: python benchmarks/roa.py [--skip-map]
@@ -42,7 +42,7 @@ along = roa.roa_along_theta(plants, law, resolution=math.radians(0.01))
 wall = time.perf_counter() - t
 levels = len(next(iter(along.brackets.values()))) - 1
 base = rollout_seconds(4 * 10 * levels, 20000)
-print(f"ROA along theta0, 4 cases, 0.01 deg: {wall:.1f} s (need < 10 s); open-loop rollout of the same "
+print(f"ROA along theta0, {len(plants)} cases, 0.01 deg: {wall:.1f} s (need < 10 s); open-loop rollout of the same "
       f"{4 * 10 * levels} x 20 s: {base:.1f} s, ratio {wall / base:.2f}")
 for case, value in along.roa.items():
     print(f"  {case}: {math.degrees(value):.3f} deg")
