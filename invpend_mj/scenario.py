@@ -7,6 +7,7 @@ MuJoCo plant, optionally write the MCAP log as it runs, run the linear twin, sum
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -157,6 +158,25 @@ def linear_plant(plant: Plant) -> tuple[analytic.LinearModel, dict[str, np.ndarr
         for target, body in (("cart", plant.cart_body), ("pendulum", plant.pendulum_body))
     }
     return lin, pushes
+
+
+def effects(scenario: Scenario, plant: Plant) -> str:
+    """Return what a scenario's MuJoCo run includes beyond the linear model, in words: the rigid body's
+    nonlinearity, and the actuator's limits and dynamics as the plant has them."""
+    parts = ["rigid-body nonlinearity"]
+    if plant.drive == "force":
+        limit = plant.force_limit
+        parts.append(f"the +-{limit:g} N force limit" if math.isfinite(limit) else "no force limit")
+    else:
+        parts.append(
+            {
+                "position_rate": "the +-20 deg nozzle limit and its 60 deg/s rate limit",
+                "position": "the +-20 deg nozzle limit",
+                "none": "|Z| <= T (the nozzle angle unbounded)",
+            }[scenario.limits]
+        )
+        parts.append("the 400/(s^2+40s+400) nozzle servo" if scenario.nozzle == "servo" else "an ideal nozzle")
+    return "; ".join(parts)
 
 
 def versions() -> dict[str, str]:

@@ -276,3 +276,13 @@ def test_doc000s_linear_vs_nonlinear_difference_is_the_rigid_bodys_alone(report)
     c = claims["doc000.linear_vs_nonlinear.max_abs_diff_deg"]
     assert abs(c["mujoco"] - exact) <= c["mujoco_error_est"] <= 1e-3 * exact, (c, exact)
     assert claims["doc000.limits_effect.max_abs_diff_deg"]["mujoco"] > 10 * exact
+
+
+def test_each_simulated_claim_says_what_its_run_includes(report):
+    claims = json.loads((report / "results.json").read_text())["claims"]
+    simulated = {cid: c for cid, c in claims.items() if "mujoco_error_est" in c}
+    assert len(simulated) >= 25 and all(c["mujoco_includes"].startswith("rigid-body nonlinearity") for c in
+                                        simulated.values())
+    assert "+-10 N force limit" in claims["doc001.table1.nonlinear.peak_rad"]["mujoco_includes"]  # the model's
+    assert "60 deg/s" in claims["doc000.t_r_s"]["mujoco_includes"]  # the paper's setting
+    assert "60 deg/s" not in claims["doc000.linear_vs_nonlinear.max_abs_diff_deg"]["mujoco_includes"]

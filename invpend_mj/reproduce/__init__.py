@@ -53,6 +53,7 @@ class Context:
     videos: dict[str, list[tuple[str, str]]] = field(default_factory=dict)
     logs: list[str] = field(default_factory=list)
     coarser: dict[int, tuple[float, scenario.Outcome, scenario.Outcome, scenario.Outcome]] = field(default_factory=dict)
+    includes: dict[int, str] = field(default_factory=dict)
 
     def run(
         self,
@@ -76,6 +77,7 @@ class Context:
         if step is not None:
             two, four = (scenario.execute(replace(sc, timestep=k * step), with_twin=False) for k in (2, 4))
             self.coarser[id(outcome)] = (step, outcome, two, four)
+            self.includes[id(outcome)] = scenario.effects(sc, outcome.plant)
         self.logs.append(f"logs/{name}.mcap")
         if video is not None and self.video:
             from ..video import write_mp4
@@ -86,10 +88,13 @@ class Context:
         return outcome
 
     def mujoco(self, run, value: Callable[..., object], *, time: bool = False) -> dict:
-        """Return a claim's ``mujoco`` and ``mujoco_error_est``: ``value`` of a converged run (or of a tuple of
-        converged runs of one step, given as as many arguments), extrapolated to h -> 0 from the run and its
-        repeats at 2 and 4 times its step (``convergence.extrapolate``; ``time``: a number read off the sample
-        grid)."""
+        """Return a claim's ``mujoco``, ``mujoco_error_est`` and ``mujoco_includes``.
+
+        ``value`` of a converged run (or of a tuple of converged runs of one step, given as as many arguments),
+        extrapolated to h -> 0 from the run and its repeats at 2 and 4 times its step
+        (``convergence.extrapolate``; ``time``: a number read off the sample grid); what the runs include
+        beyond the linear model (``scenario.effects``).
+        """
         runs = run if isinstance(run, tuple) else (run,)
         levels = [self.coarser[id(r)] for r in runs]
         h = levels[0][0]
@@ -97,7 +102,8 @@ class Context:
             raise ValueError("the runs of one number must share their step")
         v_h, v_2h, v_4h = (value(*(lv[i] for lv in levels)) for i in (1, 2, 3))
         v, est = convergence.extrapolate(v_h, v_2h, v_4h, h=h, time=time)
-        return {"mujoco": v, "mujoco_error_est": est}
+        includes = " | ".join(dict.fromkeys(self.includes[id(r)] for r in runs))
+        return {"mujoco": v, "mujoco_error_est": est, "mujoco_includes": includes}
 
     def figure(self, doc: str, name: str, caption: str, draw: Callable[[Path], None]) -> None:
         """Draw ``figures/NAME.png`` with ``draw(path)`` and file it under ``doc`` with its caption."""

@@ -48,6 +48,7 @@ class Claim:
     analytic: object = None
     mujoco: object = None
     mujoco_error_est: float | None = None  # the discretisation error of ``mujoco`` (invpend_mj.convergence)
+    mujoco_includes: str | None = None  # what the MuJoCo run includes beyond the linear model (scenario.effects)
     reference: str = "analytic"  # which computed value the printed one is judged against
     atol: float = 0.0
     excuse: str | None = None  # the document's approximate method, if it names one
@@ -73,6 +74,8 @@ class Claim:
         }
         if self.mujoco_error_est is not None:
             out["mujoco_error_est"] = self.mujoco_error_est
+        if self.mujoco_includes is not None:
+            out["mujoco_includes"] = self.mujoco_includes
         if self.reason:
             out["reason"] = self.reason
         if self.severity:

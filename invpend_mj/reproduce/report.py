@@ -31,8 +31,10 @@ def _printed(r: dict) -> str:
 
 def _measured(r: dict) -> str:
     """Return a claim's MuJoCo value as shown, with its discretisation error estimate where it has one."""
-    est = r.get("mujoco_error_est")
-    return _value(r["mujoco"]) + (f" ± {est:.2g}" if est is not None else "")
+    est, includes = r.get("mujoco_error_est"), r.get("mujoco_includes")
+    return (
+        _value(r["mujoco"]) + (f" ± {est:.2g}" if est is not None else "") + (f" (with {includes})" if includes else "")
+    )
 
 
 def _value(v) -> str:

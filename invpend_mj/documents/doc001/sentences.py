@@ -137,6 +137,7 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
         unit="1",
         mujoco=(peak["mujoco"] - linear_peak) / linear_peak,
         mujoco_error_est=peak["mujoco_error_est"] / linear_peak,
+        mujoco_includes=peak["mujoco_includes"],
         note="insignificant indeed; Table 1's own peaks "
         f"({PRINTED_TABLE1['nonlinear']['peak_rad']} and {PRINTED_TABLE1['linear']['peak_rad']} rad) differ by "
         f"{100 * (printed['nonlinear'] - printed['linear']) / printed['linear']:+.2g} %, which is the thesis's own "
