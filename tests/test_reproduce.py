@@ -286,3 +286,14 @@ def test_each_simulated_claim_says_what_its_run_includes(report):
     assert "+-10 N force limit" in claims["doc001.table1.nonlinear.peak_rad"]["mujoco_includes"]  # the model's
     assert "60 deg/s" in claims["doc000.t_r_s"]["mujoco_includes"]  # the paper's setting
     assert "60 deg/s" not in claims["doc000.linear_vs_nonlinear.max_abs_diff_deg"]["mujoco_includes"]
+
+
+def test_the_sentences_no_claim_checks_are_listed_with_their_reason(report):
+    from invpend_mj.documents import DOCUMENTS
+
+    md, html = (report / "report.md").read_text(), (report / "report.html").read_text()
+    for doc in DOCUMENTS.values():
+        assert doc.UNCHECKED
+        for where, sentence, why in doc.UNCHECKED:
+            assert f'- {where}: "{sentence}": {why}' in md
+            assert sentence.split(" ...")[0].split("'")[0][:40] in html

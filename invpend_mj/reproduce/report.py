@@ -16,6 +16,13 @@ VERDICT_MARK = {
 }
 
 
+def _unchecked(doc: str) -> tuple[tuple[str, str, str], ...]:
+    """Return a document's sentences that no claim checks: (where, the sentence, why)."""
+    from ..documents import DOCUMENTS as PACKAGES
+
+    return PACKAGES[doc].UNCHECKED
+
+
 def _kind(r: dict) -> str:
     """Return a flagged claim's verdict, with a misprint's severity."""
     return f"{r['verdict']}, {r['severity']}" if r.get("severity") else r["verdict"]
@@ -93,6 +100,9 @@ def markdown(ctx) -> str:
         if flagged:
             out += ["", "### Misprints and approximations", ""]
             out += [f"- `{r['id']}` ({_kind(r)}): {r['reason']}" for r in flagged]
+        out += ["", "### Statements not checked", ""] + [
+            f'- {where}: "{sentence}": {why}' for where, sentence, why in _unchecked(doc)
+        ]
         notes = [r for r in _rows(ctx, doc) if r.get("note") and r["verdict"] not in ("misprint",)]
         if notes:
             out += ["", "### Notes", ""] + [f"- `{r['id']}`: {r['note']}" for r in notes]
@@ -139,6 +149,11 @@ def html_report(ctx, folder: Path) -> str:
             parts.append("<h3>Misprints and approximations</h3><ul>")
             parts += [f"<li><code>{e(r['id'])}</code> ({e(_kind(r))}): {e(r['reason'])}</li>" for r in flagged]
             parts.append("</ul>")
+        parts.append("<h3>Statements not checked</h3><ul>")
+        parts += [
+            f"<li>{e(where)}: &ldquo;{e(sentence)}&rdquo;: {e(why)}</li>" for where, sentence, why in _unchecked(doc)
+        ]
+        parts.append("</ul>")
         for path, caption in ctx.figures.get(doc, []):
             data = base64.b64encode((folder / path).read_bytes()).decode()
             parts.append(

@@ -49,3 +49,20 @@ PRINTED: dict[str, float] = {
 }
 """Section 4 and eq (22), as printed: ``repr`` gives each number's printed digits. (theta(inf) is
 printed as "9 deg 21 min", without its sign: ``claims`` sets it beside eq (21).)"""
+
+UNCHECKED = (
+    (
+        "section 3",
+        "It is possible to replace this system by other system with the same ratio between the "
+        "parameters ... The outputs parameter of this system will be same",
+        "not checked yet: a model scaled with the same K and omega0^2 would test it",
+    ),
+    ("section 3", "This system is expected to utilize for practical control system testing.", "a plan, not a result"),
+    (
+        "section 5",
+        "The advantage of this system is relatively simply structure. Design of this system and PD "
+        "coefficients calculation is also not complicated",
+        "a judgement: nothing to measure",
+    ),
+)
+"""Its sentences that no claim checks: (where, the sentence, why)."""

@@ -37,3 +37,19 @@ PRINTED_TABLE1 = {
     "linear": {"peak_rad": "5.45e-3", "settling_s": "9.70e-1", "rise_s": "2.40e-1"},
 }
 """Table 1 as printed: unit-step response of theta, nonlinear and linear model."""
+
+UNCHECKED = (
+    (
+        "chapter VII",
+        "Some gear chatter was experienced, but this chatter produced insignificant effect on the system.",
+        "the rig's gear train (its backlash) is not modelled",
+    ),
+    (
+        "chapter VI",
+        "The computer runs indicate that the closed loop transfer function chosen would provide the "
+        "proper system behavior.",
+        "'proper' has no measure beyond Table 1 and Figures 7-9, which are claims",
+    ),
+    ("chapter I", "The inverted pendulum system ... has many practical applications.", "a judgement"),
+)
+"""Its sentences that no claim checks: (where, the sentence, why)."""

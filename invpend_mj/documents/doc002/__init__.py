@@ -29,3 +29,19 @@ PRINTED_K = (-584.078, -236.387, -182.829, -84.5261)
 """Task 2 (b), the printed k1..k4, in its order (theta, theta_dot, x, x_dot)."""
 TASK2_PRINTED_POLES = ["-1.25+5j", "-1.25-5j", "-4.5396", "-2.9748"]
 """Task 2 (b): the poles the printed K is said to place, as printed."""
+
+UNCHECKED = (
+    (
+        "section 2.1",
+        "the pendulum is not expected to deviate very much from zero and the pendulum velocities "
+        "can also be considered small",
+        "not checked yet: the assumption behind eqs (2.8)-(2.9); the tasks start from 2 deg",
+    ),
+    (
+        "section 2.3.1",
+        "we will assume that a state estimator can be designed so that all states can be estimates "
+        "and hence can be fed back",
+        "every law here reads MuJoCo's exact state; an estimator in the loop is future work (an open issue)",
+    ),
+)
+"""Its sentences that no claim checks: (where, the sentence, why)."""
