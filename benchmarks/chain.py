@@ -8,12 +8,13 @@ logging), median of 5 trials of a 60 s run, the design not timed. Run: python be
 import math
 import statistics
 import tempfile
-import time
 from pathlib import Path
 
 import mujoco
 
-from invpend_mj import scenario, simulate
+from baseline import bare_steps, logged_run
+
+from invpend_mj import scenario
 from invpend_mj.simulate import RunConfig
 
 TRIALS = 5
@@ -26,17 +27,8 @@ with tempfile.TemporaryDirectory() as tmp:
     plant, law, m = out.plant, out.law, out.plant.model
     assert out.result.stop == "finished", out.result.message
     n = round(CONFIG.duration / m.opt.timestep)
-    bare, logged = [], []
-    for i in range(TRIALS):
-        d = mujoco.MjData(m)
-        t = time.perf_counter()
-        for _ in range(n):
-            mujoco.mj_step(m, d)
-        bare.append(time.perf_counter() - t)
-        t = time.perf_counter()  # the writer's setup (metadata, attachment) and close count too
-        with scenario.open_log(Path(tmp) / f"chain{i}.mcap", sc, plant, law) as w:
-            simulate.run(plant, law, CONFIG, sinks=[w], keep=False)
-        logged.append(time.perf_counter() - t)
+    bare = [bare_steps(m, n) for _ in range(TRIALS)]
+    logged = [logged_run(Path(tmp) / f"chain{i}.mcap", sc, plant, law, CONFIG, keep=False) for i in range(TRIALS)]
     b, lg = statistics.median(bare), statistics.median(logged)
     print(f"three-link chain ({m.opt.timestep:g} s, {mujoco.mjtIntegrator(m.opt.integrator).name}): "
           f"{CONFIG.duration:g} s simulated; bare mj_step loop {b * 1e3:.1f} ms, run + MCAP {lg * 1e3:.1f} ms; "

@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import mujoco
+from baseline import bare_steps, logged_run
 
 from invpend_mj import scenario, simulate
 from invpend_mj.signals import Reference
@@ -32,29 +33,17 @@ with tempfile.TemporaryDirectory() as tmp:
         n = round(config.duration / m.opt.timestep)
         bare, plain, logged = [], [], []
         for i in range(TRIALS):
-            d = mujoco.MjData(m)
-            t = time.perf_counter()
-            for _ in range(n):
-                mujoco.mj_step(m, d)
-            bare.append(time.perf_counter() - t)
+            bare.append(bare_steps(m, n))
             t = time.perf_counter()
             simulate.run(plant, law, config)
             plain.append(time.perf_counter() - t)
-            t = time.perf_counter()  # the writer's setup (metadata, attachment) and close count too
-            with scenario.open_log(Path(tmp) / f"{model}{i}.mcap", sc, plant, law) as w:
-                simulate.run(plant, law, config, sinks=[w])
-            logged.append(time.perf_counter() - t)
+            logged.append(logged_run(Path(tmp) / f"{model}{i}.mcap", sc, plant, law, config))
         b, p, lg = (statistics.median(v) for v in (bare, plain, logged))
         print(f"{model}: bare mj_step loop {b * 1e3:.1f} ms, run {p * 1e3:.1f} ms, run + MCAP {lg * 1e3:.1f} ms; "
               f"logged/bare {lg / b:.2f} (need <= 4), logging adds {100 * (lg / p - 1):.0f} % (need <= 50 %)")
         if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:  # against the earlier default, same run and log
             m.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-            earlier = []
-            for i in range(TRIALS):
-                t = time.perf_counter()
-                with scenario.open_log(Path(tmp) / f"{model}{i}.mcap", sc, plant, law) as w:
-                    simulate.run(plant, law, config, sinks=[w])
-                earlier.append(time.perf_counter() - t)
+            earlier = [logged_run(Path(tmp) / f"{model}{i}.mcap", sc, plant, law, config) for i in range(TRIALS)]
             m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
             e = statistics.median(earlier)
             print(f"  {model}: RK4 default run + MCAP {lg * 1e3:.1f} ms vs implicitfast (the earlier default) "
