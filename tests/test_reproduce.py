@@ -297,3 +297,22 @@ def test_the_sentences_no_claim_checks_are_listed_with_their_reason(report):
         for where, sentence, why in doc.UNCHECKED:
             assert f'- {where}: "{sentence}": {why}' in md
             assert sentence.split(" ...")[0].split("'")[0][:40] in html
+
+
+def test_the_report_scrolls_its_tables_and_says_how_to_open_the_logs(report):
+    from invpend_mj import mcapread, record
+    from invpend_mj.reproduce.report import LOGS_HOWTO
+
+    html, md = (report / "report.html").read_text(), (report / "report.md").read_text()
+    assert "<meta name='viewport' content='width=device-width, initial-scale=1'>" in html
+    assert html.count("<table>") == html.count("<div class='scroll'><table>") >= 4  # each table in its own box
+    import html as markup
+
+    for line in LOGS_HOWTO:
+        assert line in md and markup.escape(line) in html
+    for c in record.TABLE:
+        assert f"| `{c.name}` | {c.unit} | {c.topic} |" in md
+    # the Python line does what it says on a log of the report
+    log = next((report / "logs").glob("001_table1_step_exact_gains.mcap"))
+    theta = mcapread.read_log(log).topics["/state"]["theta_rad"]
+    assert len(theta) > 1000 and abs(theta).max() == pytest.approx(0.00545, rel=2e-3)

@@ -6,6 +6,7 @@ import base64
 import html
 from pathlib import Path
 
+from .. import record
 from . import DOCUMENTS, TITLES
 
 VERDICT_MARK = {
@@ -14,6 +15,15 @@ VERDICT_MARK = {
     "approximation": "approximation",
     "not-printed": "not printed",
 }
+
+
+LOGS_HOWTO = (
+    "One MCAP file per scenario run, a message per physics step (log time = simulation time), flat numeric "
+    "fields by topic as the table below says.",
+    "In Foxglove: open the file (Open local file), add a Plot panel and pick a field, e.g. /state.theta_rad.",
+    "From Python: invpend_mj.mcapread.read_log(PATH).topics['/state']['theta_rad'] is theta at every step, rad.",
+)
+"""How to open the logs (report.md and report.html say the same)."""
 
 
 def _unchecked(doc: str) -> tuple[tuple[str, str, str], ...]:
@@ -112,8 +122,9 @@ def markdown(ctx) -> str:
         for path, caption in ctx.videos.get(doc, []):
             out += [f"- video: [{path}]({path}): {caption}"]
         out.append("")
-    out += ["## Logs", "", "One MCAP file per scenario run (Foxglove-plottable):", ""]
-    out += [f"- [{p}]({p})" for p in ctx.logs]
+    out += ["## Logs", "", *LOGS_HOWTO, "", "| field | unit | topic | meaning |", "|---|---|---|---|"]
+    out += [f"| `{c.name}` | {c.unit} | {c.topic} | {c.meaning} |" for c in record.TABLE]
+    out += ["", *(f"- [{p}]({p})" for p in ctx.logs)]
     return "\n".join(out) + "\n"
 
 
@@ -121,11 +132,13 @@ def html_report(ctx, folder: Path) -> str:
     """Return the report as one HTML page with its figures embedded (videos linked)."""
     e = html.escape
     parts = [
-        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>invpend-mj report</title><style>",
+        "<!DOCTYPE html><html><head><meta charset='utf-8'>"
+        "<meta name='viewport' content='width=device-width, initial-scale=1'><title>invpend-mj report</title><style>",
         "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
         "table{border-collapse:collapse;font-size:13px;width:100%}td,th{border:1px solid #ccc;padding:3px 6px;"
         "vertical-align:top}th{background:#f0f0f0}.misprint{background:#fde2e2}.approximation{background:#fff4d6}"
-        ".agrees{background:#e3f6e3}figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:13px;color:#444}",
+        ".agrees{background:#e3f6e3}figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:13px;color:#444}"
+        ".scroll{overflow-x:auto}td.num{white-space:nowrap}",
         "</style></head><body><h1>invpend-mj: the documents reproduced on MuJoCo</h1>",
         "<p>Printed value, the value from the equations (analytic) and the value measured on the MuJoCo model; "
         "the verdict is computed from them. Full precision in <code>results.json</code>.</p>",
@@ -133,17 +146,17 @@ def html_report(ctx, folder: Path) -> str:
     for doc in sorted(ctx.claims):
         parts.append(f"<h2>{e(doc)}: {e(TITLES[doc])}</h2><p>Source: <code>{e(DOCUMENTS[doc])}</code></p>")
         parts.append(
-            "<table><tr><th>claim</th><th>quantity</th><th>unit</th><th>printed</th><th>analytic</th>"
-            "<th>MuJoCo</th><th>verdict</th><th>source</th></tr>"
+            "<div class='scroll'><table><tr><th>claim</th><th>quantity</th><th>unit</th><th>printed</th>"
+            "<th>analytic</th><th>MuJoCo</th><th>verdict</th><th>source</th></tr>"
         )
         for r in _rows(ctx, doc):
             parts.append(
                 f"<tr class='{r['verdict']}'><td><code>{e(r['id'])}</code></td><td>{e(r['quantity'])}</td>"
-                f"<td>{e(r['unit'])}</td><td>{e(_printed(r))}</td><td>{e(_value(r['analytic']))}</td>"
-                f"<td>{e(_measured(r))}</td><td>{e(r['verdict'])}</td>"
+                f"<td>{e(r['unit'])}</td><td class='num'>{e(_printed(r))}</td>"
+                f"<td class='num'>{e(_value(r['analytic']))}</td><td>{e(_measured(r))}</td><td>{e(r['verdict'])}</td>"
                 f"<td>{e(r['source'].split(' ', 1)[-1])}</td></tr>"
             )
-        parts.append("</table>")
+        parts.append("</table></div>")
         flagged = [r for r in _rows(ctx, doc) if r["verdict"] in ("misprint", "approximation")]
         if flagged:
             parts.append("<h3>Misprints and approximations</h3><ul>")
@@ -162,6 +175,15 @@ def html_report(ctx, folder: Path) -> str:
             )
         for path, caption in ctx.videos.get(doc, []):
             parts.append(f"<p>Video: <a href='{e(path)}'>{e(path)}</a>: {e(caption)}</p>")
-    parts.append("<h2>Logs</h2><ul>" + "".join(f"<li><a href='{e(p)}'>{e(p)}</a></li>" for p in ctx.logs) + "</ul>")
+    parts.append("<h2>Logs</h2>" + "".join(f"<p>{e(line)}</p>" for line in LOGS_HOWTO))
+    parts.append(
+        "<div class='scroll'><table><tr><th>field</th><th>unit</th><th>topic</th><th>meaning</th></tr>"
+        + "".join(
+            f"<tr><td><code>{e(c.name)}</code></td><td>{e(c.unit)}</td><td>{e(c.topic)}</td><td>{e(c.meaning)}</td></tr>"
+            for c in record.TABLE
+        )
+        + "</table></div>"
+    )
+    parts.append("<ul>" + "".join(f"<li><a href='{e(p)}'>{e(p)}</a></li>" for p in ctx.logs) + "</ul>")
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
