@@ -159,7 +159,14 @@ class Plant:
         if len(self.hinges) == 1:  # the single pendulum's loop, as fast as written out
             (ith,), (vth,), (sgn,), (thr,) = self.qpos_thetas, self.dof_thetas, self.theta_signs, self.theta_refs
             return lambda q, v: (q[ix] - xr, sgn * (q[ith] - thr), v[vx], sgn * v[vth])
-        return lambda q, v: self.states(q, v)
+        angles = tuple(zip(self.qpos_thetas, self.theta_signs, self.theta_refs))  # resolved once, not per step
+        rates = tuple(zip(self.dof_thetas, self.theta_signs))
+        return lambda q, v: (
+            q[ix] - xr,
+            *(sgn * (q[i] - ref) for i, sgn, ref in angles),
+            v[vx],
+            *(sgn * v[d] for d, sgn in rates),
+        )
 
     def angles_after(self) -> Callable[[np.ndarray], float]:
         """Return f(qpos array) -> the angle a stop rule tests (``steps.stop_reason``): the pendulum's theta,
