@@ -95,41 +95,81 @@ def pi_closed_loop_polynomial(plant: LinearModel, Kp: float, Ki: float) -> np.nd
     return np.array([1.0, 0.0, b * Kp - a, b * Ki])
 
 
-def plot_root_locus(plant: LinearModel, laws: list[StateFeedback], path) -> None:
-    """Write a PNG of the root loci of the PD and PID loops with the chosen poles marked."""
-    import matplotlib
+NAMES = {"root-locus-pd": "PD", "root-locus-pid": "PID"}
+"""The laws' names in words, for legends."""
+VIEW = (25.0, 15.0)
+"""The root locus figure's frame: |real part| and |imaginary part| up to these, 1/s."""
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def _branches(
+    denominator: np.ndarray, numerator: np.ndarray, gains: np.ndarray, view: tuple[float, float], step: float = 0.05
+) -> np.ndarray:
+    """Return the roots of denominator + k numerator for each gain k as continuous branches: column j is one root
+    followed from gain to gain (each gain's roots matched to the previous gain's by the ordering that moves them
+    least), with gains added between any two whose roots move more than ``step`` (1/s) inside the ``view``
+    (|real| and |imaginary| part bounds, 1/s), where a branch speeds up (leaving the real axis, near a zero)."""
+    ks = np.asarray(gains, dtype=float)
+    for _ in range(20):  # each pass halves the steps that are still too wide
+        ordered = _ordered(np.array([np.roots(denominator + k * numerator) for k in ks]))
+        seen = (np.abs(ordered.real) <= view[0]) & (np.abs(ordered.imag) <= view[1])
+        moves = np.abs(np.diff(ordered, axis=0)) * (seen[1:] | seen[:-1])
+        wide = moves.max(axis=1) > step
+        if not wide.any():
+            break
+        ks = np.sort(np.concatenate([ks, (ks[:-1][wide] + ks[1:][wide]) / 2]))
+    return ordered
+
+
+def _ordered(roots: np.ndarray) -> np.ndarray:
+    """Return ``roots`` (one row of n roots per gain) with each row reordered to follow the row before it."""
+    from itertools import permutations
+
+    perms = np.array(list(permutations(range(roots.shape[1]))))
+    # cost[i, p]: how far the roots of row i + 1 in order p are from those of row i (as it came)
+    cost = np.abs(roots[1:][:, perms] - roots[:-1][:, None, :]).sum(axis=2)
+    best = perms[np.argmin(cost, axis=1)]
+    order, out = np.arange(roots.shape[1]), [roots[0]]
+    for i, rel in enumerate(best):  # row i is shown in ``order``; row i + 1 follows it in rel[order]
+        order = rel[order]
+        out.append(roots[i + 1][order])
+    return np.array(out)
+
+
+def root_locus_figure(plant: LinearModel, laws: list[StateFeedback]):
+    """Return a Figure of the root loci of the PD and PID loops: continuous branches as the loop gain k grows
+    from 0 (the chosen gains at k = 1), open-loop poles ×, zeros ○, the chosen closed-loop poles ■."""
+    from matplotlib.figure import Figure
 
     a, b = _plant(plant)
-    fig, ax = plt.subplots(figsize=(7, 5), dpi=120)
-    gains = np.concatenate([np.linspace(0, 1, 400), np.logspace(0, 1.5, 300)])
+    fig = Figure(figsize=(8, 5.6), dpi=110)
+    ax = fig.subplots()
+    gains = np.concatenate([[0.0], np.logspace(-4, 2, 600)])
     colors = {"root-locus-pd": "tab:blue", "root-locus-pid": "tab:green"}
-    for law in laws:
-        g = law.gains
-        Kd, Kp = g["Kd_Ns_per_rad"], g["Kp_N_per_rad"]
-        Ki = g.get("Ki_N_per_rads", 0.0)
-        locus = []
-        for k in gains:  # scale all gains together: the locus of the chosen controller's shape
-            poly = [1.0, b * k * Kd, b * k * Kp - a] if Ki == 0 else [1.0, b * k * Kd, b * k * Kp - a, b * k * Ki]
-            locus.append(np.roots(poly))
-        for branch in np.array(locus).T:
-            ax.plot(branch.real, branch.imag, ".", ms=1.5, color=colors[law.name])
-        ax.plot([], [], "-", color=colors[law.name], label=f"{law.name} locus (gain x k, k >= 0)")
+    for n, law in enumerate(laws):
+        g, color, name = law.gains, colors[law.name], NAMES[law.name]
+        big = 1.4 ** (len(laws) - 1 - n)  # the first law's markers larger: where the loops share a pole, both show
+        Kd, Kp, Ki = g["Kd_Ns_per_rad"], g["Kp_N_per_rad"], g.get("Ki_N_per_rads", 0.0)
+        # L(s) = k b (Kd s + Kp) / (s^2 - a) for the PD; k b (Kd s^2 + Kp s + Ki) / (s (s^2 - a)) for the PID
+        numerator = np.array([Kd, Kp]) if Ki == 0 else np.array([Kd, Kp, Ki])
+        denominator = np.array([1.0, 0.0, -a]) if Ki == 0 else np.array([1.0, 0.0, -a, 0.0])
+        pad = np.concatenate([np.zeros(len(denominator) - len(numerator)), numerator])
+        for k, branch in enumerate(_branches(denominator, b * pad, gains, VIEW).T):
+            label = f"{name} locus (gains × k, k ≥ 0)" if k == 0 else None
+            ax.plot(branch.real, branch.imag, "-", lw=1.6, color=color, label=label)
+        poles, zeros = np.roots(denominator), np.roots(numerator)
+        ax.plot(poles.real, poles.imag, "x", ms=10 * big, mew=2.2, color=color, label=f"{name} open-loop poles")
+        ax.plot(zeros.real, zeros.imag, "o", ms=9 * big, mew=2, mfc="none", color=color, label=f"{name} zeros")
         p = np.array(law.poles)
         p = p[np.abs(p) > 1e-9]
-        ax.plot(p.real, p.imag, "x", ms=10, mew=2, color=colors[law.name], label=f"{law.name} chosen poles")
-    ax.plot([-np.sqrt(a), np.sqrt(a)], [0, 0], "ko", mfc="none", ms=8, label="open-loop poles ±√a")
-    ax.set_xlim(-25, 10)  # the chosen poles and the imaginary axis; far branches run off-frame
-    ax.set_ylim(-15, 15)
+        ax.plot(p.real, p.imag, "s", ms=7 * big, color=color, mec="k", label=f"{name} chosen closed-loop poles (k = 1)")
+    ax.set_xlim(-VIEW[0], 10)  # the chosen poles and the imaginary axis; far branches run off-frame
+    ax.set_ylim(-VIEW[1], VIEW[1])
     ax.axvline(0, color="0.5", lw=0.8)
     ax.axhline(0, color="0.5", lw=0.8)
     ax.set_xlabel("real part (1/s)")
     ax.set_ylabel("imaginary part (rad/s)")
-    ax.set_title("Doc 002 Task 1: root locus of theta/u = -1/(M l) / (s^2 - (M+m) g/(M l))")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title("Doc 002 Task 1: root locus of θ/u = −(1/(M l)) / (s² − (M+m) g/(M l))", fontsize=11)
+    ax.legend(loc="upper left", fontsize=8.5)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, format="png")
-    plt.close(fig)
+    return fig

@@ -180,9 +180,10 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     _write_json(args, report)
     if args.png:
         from .files import write_atomic
-        from .plots import plot_roa
+        from .plots import roa_figure, save
+        from .roa import CASE_LABELS
 
-        write_atomic(args.png, lambda tmp: plot_roa(report, tmp))
+        write_atomic(args.png, lambda tmp: save(roa_figure(report, CASE_LABELS), tmp))
         print(f"wrote {args.png}", file=text)
     return 0
 

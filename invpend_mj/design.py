@@ -319,9 +319,10 @@ def warnings(report: Design) -> list[str]:
 def draw_root_locus(report: Design, path) -> None:
     """Write the root locus PNG of a root-locus design's model, with doc 002 Task 1's PD and PID poles marked."""
     from .controllers import root_locus_pd, root_locus_pid
-    from .controllers.root_locus import plot_root_locus
+    from .controllers.root_locus import root_locus_figure
     from .files import write_atomic
+    from .plots import save
 
     lin = report.design_model
     laws = [root_locus_pd(lin), root_locus_pid(lin)]
-    write_atomic(path, lambda tmp: plot_root_locus(lin, laws, tmp))
+    write_atomic(path, lambda tmp: save(root_locus_figure(lin, laws), tmp))

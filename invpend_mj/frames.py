@@ -7,13 +7,17 @@ one thread). GL backend: ``MUJOCO_GL``, egl unless the user chose one (invpend_m
 on a CPU-only machine that is Mesa's software EGL, with a GPU its EGL. Profiles: ``fast``
 (default) turns off shadows, reflections and multisampling, about ten times faster on software
 GL; ``high`` keeps MuJoCo's full effects. The aircraft's nozzle and plume can be coloured
-(orange while rate-limited, red while the command is saturated).
+(orange while rate-limited, red while the command is saturated); a cart set point is drawn as a green post
+on the rail and a push as a magenta arrow at the body pushed. The text overlay is drawn in DejaVu Sans Mono
+(matplotlib's bundled font, by Pillow): θ, ±, ° and aligned decimals, legible at 640 x 480.
 """
 
 from __future__ import annotations
 
 import copy
 import math
+from dataclasses import dataclass
+from functools import lru_cache
 
 import mujoco
 import numpy as np
@@ -26,6 +30,18 @@ from .plant import Plant
 QUALITIES = ("fast", "high")
 RATE_LIMITED_RGBA = (1.0, 0.55, 0.0, 1.0)
 SATURATED_RGBA = (0.9, 0.1, 0.1, 1.0)
+SET_POINT_RGBA = (0.1, 0.75, 0.2, 0.85)
+PUSH_RGBA = (0.95, 0.1, 0.85, 1.0)
+
+
+@dataclass(frozen=True)
+class Marks:
+    """What a frame shows besides the model: a cart set point (m, along x) and a push (the body pushed, and the
+    push's sign along x), each None when absent."""
+
+    set_point_m: float | None = None
+    push_body: int | None = None
+    push_sign: float = 1.0
 
 
 class RenderError(InputError):
@@ -47,9 +63,21 @@ class FrameRenderer:
         without one (a user's), a camera that tracks the cart from the side (+x to the right).
     quality
         "fast" or "high" (module docstring).
+    span
+        With the default camera, (x_min, x_max) the cart travels, m: a fixed wide camera framing all of it in
+        place of the one that follows the cart (so that a move to a set point shows).
     """
 
-    def __init__(self, plant: Plant, *, width: int, height: int, camera: str = "follow", quality: str = "fast"):
+    def __init__(
+        self,
+        plant: Plant,
+        *,
+        width: int,
+        height: int,
+        camera: str = "follow",
+        quality: str = "fast",
+        span: tuple[float, float] | None = None,
+    ):
         if quality not in QUALITIES:
             raise InputError(f"--quality {quality}: expected one of {', '.join(QUALITIES)}")
         check_camera(plant.model, camera)
@@ -76,10 +104,15 @@ class FrameRenderer:
         if quality == "fast":
             self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
             self._scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-        self._camera = _camera(model, plant, camera)
+        self._camera = (
+            _camera(model, plant, camera)
+            if span is None or camera != FOLLOW
+            else _wide(model, plant, span, width / height)
+        )
         self._option = mujoco.MjvOption()
         self._viewport = mujoco.MjrRect(0, 0, width, height)
         self._rgb = np.empty((height, width, 3), dtype=np.uint8)
+        self._reach = carried_reach(model, plant)[1]
         nozzle_body = model.jnt_bodyid[model.actuator_trnid[plant.actuator, 0]] if plant.drive == "nozzle" else -1
         self._nozzle_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == nozzle_body]
         self._nozzle_rgba = model.geom_rgba[self._nozzle_geoms].copy()
@@ -89,26 +122,61 @@ class FrameRenderer:
         self.data.qpos[:] = qpos
         mujoco.mj_forward(self.model, self.data)
 
-    def render(self, *, overlay: tuple[str, str] = ("", ""), limit: str | None = None) -> np.ndarray:
+    def render(
+        self, *, overlay: tuple[str, str] = ("", ""), limit: str | None = None, marks: Marks | None = None
+    ) -> np.ndarray:
         """Return the (height x width x 3) uint8 frame of the current pose; ``limit`` "saturated" or
-        "rate_limited" colours the nozzle."""
+        "rate_limited" colours the nozzle; ``marks`` adds the set point and the push; ``overlay`` is the
+        (labels, values) text, one line each, drawn at the top left."""
         rgba = {"saturated": SATURATED_RGBA, "rate_limited": RATE_LIMITED_RGBA}.get(limit or "")
         self.model.geom_rgba[self._nozzle_geoms] = self._nozzle_rgba if rgba is None else rgba
         mujoco.mjv_updateScene(
             self.model, self.data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene
         )
+        if marks is not None:
+            self._add_marks(marks)
         mujoco.mjr_render(self._viewport, self._scene, self._context)
-        if overlay[0]:
-            mujoco.mjr_overlay(
-                mujoco.mjtFont.mjFONT_NORMAL,
-                mujoco.mjtGridPos.mjGRID_TOPLEFT,
-                self._viewport,
-                overlay[0],
-                overlay[1],
-                self._context,
-            )
         mujoco.mjr_readPixels(self._rgb, None, self._viewport, self._context)
-        return np.flipud(self._rgb).copy()  # a fresh array: the buffer is drawn again next frame
+        frame = np.flipud(self._rgb).copy()  # a fresh array: the buffer is drawn again next frame
+        if overlay[0]:
+            _draw_text(frame, *overlay)
+        return frame
+
+    def _add_marks(self, marks: Marks) -> None:
+        """Add the set point's post and the push's arrow to the scene (as decor geoms, after the model's)."""
+        cart = self.data.xpos[self.plant.cart_body]
+        height = 1.5 * self._reach  # about the height of the cart and its upright pendulum
+        if self._scene.ngeom + 2 > self._scene.maxgeom:
+            return
+        if marks.set_point_m is not None:
+            pos = np.array([marks.set_point_m, cart[1], cart[2] + height / 2])
+            self._decor(
+                mujoco.mjtGeom.mjGEOM_BOX, [height / 60, height / 60, height / 2], pos, np.eye(3), SET_POINT_RGBA
+            )
+        if marks.push_body is not None:
+            tip = self.data.xipos[marks.push_body]
+            length = height / 3
+            axis = np.array([marks.push_sign, 0.0, 0.0])
+            # an arrow geom points along its z axis: rotate z onto the push's direction
+            z, x = axis, np.array([0.0, 0.0, 1.0])
+            mat = np.column_stack([x, np.cross(z, x), z])
+            self._decor(
+                mujoco.mjtGeom.mjGEOM_ARROW, [length / 7, length / 7, length], tip - length * axis, mat, PUSH_RGBA
+            )
+
+    def _decor(self, kind, size, pos, mat, rgba) -> None:
+        geom = self._scene.geoms[self._scene.ngeom]
+        mujoco.mjv_initGeom(
+            geom,
+            kind,
+            np.asarray(size, float),
+            np.asarray(pos, float),
+            np.asarray(mat, float).ravel(),
+            np.asarray(rgba, np.float32),
+        )
+        geom.category = mujoco.mjtCatBit.mjCAT_DECOR
+        geom.objtype, geom.objid, geom.dataid, geom.segid = mujoco.mjtObj.mjOBJ_UNKNOWN, -1, -1, -1
+        self._scene.ngeom += 1
 
     def close(self) -> None:
         """Free the rendering context and the GL context (again: nothing happens)."""
@@ -179,19 +247,69 @@ def _camera(model: mujoco.MjModel, plant: Plant, camera: str) -> mujoco.MjvCamer
     if camera in names:
         cam.type, cam.fixedcamid = mujoco.mjtCamera.mjCAMERA_FIXED, model.camera(camera).id
         return cam
-    data = mujoco.MjData(model)
-    data.qpos[:] = plant.upright_qpos
-    mujoco.mj_kinematics(model, data)
-    mujoco.mj_comPos(model, data)
-    carried = [g for g in range(model.ngeom) if model.geom_bodyid[g] in subtree(model, plant.cart_body)]
-    reach = float(model.stat.extent)  # the farthest a carried geom reaches from where the camera looks
-    if carried:
-        r, com = model.geom_rbound[carried][:, None], data.subtree_com[plant.cart_body]
-        reach = float(np.abs(np.vstack([data.geom_xpos[carried] + r, data.geom_xpos[carried] - r]) - com).max())
+    reach = carried_reach(model, plant)[1]
     size = 1.2 * reach / math.tan(math.radians(model.vis.global_.fovy) / 2)
     cam.type, cam.trackbodyid = mujoco.mjtCamera.mjCAMERA_TRACKING, plant.cart_body
     cam.azimuth, cam.elevation, cam.distance = 90.0, -10.0, size
     return cam
+
+
+def carried_reach(model: mujoco.MjModel, plant: Plant) -> tuple[np.ndarray, float]:
+    """Return the centre of mass of the cart and all it carries, upright, and the farthest any of their geoms
+    reaches from it, m (the model's extent when the cart carries no geom)."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = plant.upright_qpos
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_comPos(model, data)
+    com = data.subtree_com[plant.cart_body].copy()
+    carried = [g for g in range(model.ngeom) if model.geom_bodyid[g] in subtree(model, plant.cart_body)]
+    if not carried:
+        return com, float(model.stat.extent)
+    r = model.geom_rbound[carried][:, None]
+    return com, float(np.abs(np.vstack([data.geom_xpos[carried] + r, data.geom_xpos[carried] - r]) - com).max())
+
+
+def _wide(model: mujoco.MjModel, plant: Plant, span: tuple[float, float], aspect: float) -> mujoco.MjvCamera:
+    """Return a fixed camera from the side (+x to the right) that frames the cart and what it carries over
+    the whole ``span`` of x it travels (m), with a margin."""
+    com, reach = carried_reach(model, plant)
+    lo, hi = min(span) - reach, max(span) + reach
+    half_fovy = math.radians(model.vis.global_.fovy) / 2
+    half_width = 1.15 * max((hi - lo) / 2, reach)
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = [(lo + hi) / 2, com[1], com[2]]
+    cam.azimuth, cam.elevation = 90.0, -10.0
+    cam.distance = max(half_width / (math.tan(half_fovy) * aspect), 1.15 * reach / math.tan(half_fovy))
+    return cam
+
+
+@lru_cache(maxsize=8)
+def _font(size: int):
+    from matplotlib import font_manager
+    from PIL import ImageFont
+
+    return ImageFont.truetype(font_manager.findfont("DejaVu Sans Mono"), size)
+
+
+def _draw_text(frame: np.ndarray, labels: str, values: str) -> None:
+    """Draw the overlay's labels and values (one line each) at the frame's top left, white on a dark box."""
+    from PIL import Image, ImageDraw
+
+    font = _font(max(10, frame.shape[0] // 32))
+    image = Image.fromarray(frame)
+    draw = ImageDraw.Draw(image, "RGBA")
+    gap = font.size // 2
+    label_w = max(draw.textlength(x, font=font) for x in labels.splitlines())
+    value_w = max(draw.textlength(x, font=font) for x in values.splitlines())
+    line = int(font.size * 1.3)
+    rows = max(len(labels.splitlines()), len(values.splitlines()))
+    draw.rectangle((0, 0, label_w + value_w + 4 * gap, rows * line + 2 * gap), fill=(0, 0, 0, 150))
+    for k, (label, value) in enumerate(zip(labels.splitlines(), values.splitlines())):
+        y = gap + k * line
+        draw.text((gap, y), label, font=font, fill=(255, 255, 255))
+        draw.text((2 * gap + label_w + gap, y), value, font=font, fill=(255, 255, 255))
+    frame[:] = np.asarray(image)
 
 
 def check_camera(model: mujoco.MjModel, camera: str) -> None:

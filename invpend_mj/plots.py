@@ -1,34 +1,53 @@
-"""PNG figures of runs and sweeps (matplotlib, Agg): labelled axes with units, legends, document values marked."""
+"""PNG figures of runs and sweeps (matplotlib, Agg): labelled axes with units, legends in words, document values marked.
+
+Each function builds a ``matplotlib.figure.Figure`` (no pyplot state, nothing to close) and :func:`save` writes
+it. Sizes are chosen for the report's column (at most 1100 px wide, shown at about 770-1070 px), so that ticks
+and legends stay readable where the figure is displayed.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
+
+MAX_WIDTH_PX = 1100
+"""The widest figure: the report's column, so that no figure is scaled down much where it is shown."""
 
 
-def _pyplot():
+def save(fig: Figure, path: str | Path) -> None:
+    """Write ``fig`` as a PNG (white background: it reads the same on a dark page)."""
+    fig.savefig(path, format="png", facecolor="white")
+
+
+def svg(fig: Figure) -> bytes:
+    """Return ``fig`` as SVG (report.html's figures: sharp at any zoom and on paper): text as paths, so no font
+    is needed to show it; no date and fixed ids, so the same figure gives the same bytes."""
+    import io
+
     import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    out = io.BytesIO()
+    with matplotlib.rc_context({"svg.fonttype": "path", "svg.hashsalt": "invpend-mj"}):
+        fig.savefig(out, format="svg", facecolor="white", metadata={"Date": None})
+    return out.getvalue()
 
-    return plt
 
-
-def plot_roa(report: dict, path: str | Path) -> None:
+def roa_figure(report: dict, labels: dict[str, str] | None = None) -> Figure:
     """Plot a region-of-attraction report (``invpend sweep roa``): bars along theta0, and its map if any.
 
-    An optional ``bounds_deg`` (case -> deg) is drawn as markers on the bars (doc 000's static bounds).
+    ``labels``: the cases' names in words (default the case keys). An optional ``bounds_deg`` (case -> deg) is
+    drawn as markers on the bars (doc 000's static bounds).
     """
-    plt = _pyplot()
+    labels = labels or {}
     has_map = "map" in report
-    fig, axes = plt.subplots(1, 2 if has_map else 1, figsize=(12 if has_map else 7, 4.8), dpi=120)
-    axes = np.atleast_1d(axes)
+    fig = Figure(figsize=(10 if has_map else 7.5, 4.8), dpi=105)
+    axes = fig.subplots(1, 2 if has_map else 1, squeeze=False)[0]
     ax = axes[0]
     cases = list(report["roa_deg"])
     values = [report["roa_deg"][c] for c in cases]
-    bars = ax.barh(cases, values, color="tab:blue")
+    bars = ax.barh([labels.get(c, c) for c in cases], values, color="tab:blue")
     bounds = report.get("bounds_deg", {})  # optional: an analytic upper bound per case
     label_bound: str | None = "static bound atan(Z_max/(m g))"
     for i, (c, bar, v) in enumerate(zip(cases, bars, values)):
@@ -36,9 +55,9 @@ def plot_roa(report: dict, path: str | Path) -> None:
             ax.plot([bounds[c]], [i], "kD", ms=6, label=label_bound)
             label_bound = None  # one legend entry
         label = f"  {v:.2f}°" + (f" (bound {bounds[c]:.2f}°)" if c in bounds else "")
-        ax.text(max(v, bounds.get(c, v)), bar.get_y() + bar.get_height() / 2, label, va="center")
+        ax.text(max(v, bounds.get(c, v)), bar.get_y() + bar.get_height() / 2, label, va="center", fontsize=9)
     if bounds:
-        ax.legend(loc="lower right", fontsize=8)
+        ax.legend(loc="lower right", fontsize=9)
     ax.set_xlabel(
         "largest initial angle θ0 brought back (deg), θ̇0 = 0"
         if report.get("links", 1) == 1
@@ -48,7 +67,7 @@ def plot_roa(report: dict, path: str | Path) -> None:
         f"{report['controller']} on {report['model']}: region of attraction\n"
         f"(|θ| ≤ 1° over the last second of {report['duration_s']:g} s; resolution "
         f"{report['resolution_deg']:g}°)",
-        fontsize=9,
+        fontsize=10,
     )
     ax.set_xlim(0, max(values + list(bounds.values())) * 1.6 if bounds else max(values) * 1.25)
     ax.invert_yaxis()
@@ -67,11 +86,10 @@ def plot_roa(report: dict, path: str | Path) -> None:
         chain = report.get("links", 1) > 1
         ax.set_xlabel("initial angle of link 1, θ1(0) (deg)" if chain else "initial angle θ0 (deg)")
         ax.set_ylabel("initial angle of link 2 relative to link 1, θ2(0) (deg)" if chain else "initial rate θ̇0 (deg/s)")
-        ax.set_title(f"case {m['case']}: {len(th)} x {len(w)} grid", fontsize=9)
-        ax.legend(loc="upper right", fontsize=8)
+        ax.set_title(f"{labels.get(m['case'], m['case'])}: {len(th)} × {len(w)} grid", fontsize=10)
+        ax.legend(loc="upper right", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, format="png")
-    plt.close(fig)
+    return fig
 
 
 STYLE = {
@@ -82,61 +100,79 @@ STYLE = {
     "other3": dict(color="tab:brown", lw=1.2, ls="-."),
 }
 """Line styles by role: MuJoCo (nonlinear) solid blue, analytic (linear) dashed orange, comparisons others."""
+MARKERS = ("D", "s", "^", "v", "o", "P")
+"""A document's printed points, one marker shape each in the order given (black, open)."""
 
 
-def time_panels(path: str | Path, title: str, panels: list[dict], *, xlabel: str = "time (s)") -> None:
+def time_panels(title: str, panels: list[dict], *, xlabel: str = "time (s)") -> Figure:
     """Plot stacked panels sharing the time axis.
 
     Each panel: ``ylabel``; ``lines``: (t, y, label, role) with role a key of STYLE;
     optional ``hlines``: (value, label) drawn dashed grey (limits, a document's value);
-    optional ``marks``: (t, y, label) drawn as black markers (a document's printed point).
+    optional ``marks``: (t, y, label) a document's printed points, each its own black marker (MARKERS);
+    optional ``inset``: ((t0, t1), (y0, y1)) a magnified view of that box, where curves overlap;
+    optional ``right``: (label, forward, inverse) a second y axis in another unit (forward maps the left's).
     """
-    plt = _pyplot()
-    fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.6 * len(panels) + 0.6), dpi=110, sharex=True, squeeze=False)
+    fig = Figure(figsize=(9, 2.7 * len(panels) + 0.7), dpi=110)
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)
     for ax, panel in zip(axes[:, 0], panels):
-        for t, y, label, role in panel["lines"]:
-            ax.plot(t, y, label=label, **STYLE[role])
+        targets = [ax]
+        if "inset" in panel:
+            (t0, t1), (y0, y1) = panel["inset"]
+            inset = ax.inset_axes((0.3, 0.22, 0.32, 0.7))
+            inset.set_xlim(t0, t1)
+            inset.set_ylim(y0, y1)
+            inset.tick_params(labelsize=8)
+            inset.grid(alpha=0.3)
+            ax.indicate_inset_zoom(inset, edgecolor="0.3")
+            targets.append(inset)
+        for target in targets:
+            for t, y, label, role in panel["lines"]:
+                target.plot(t, y, label=label if target is ax else None, **STYLE[role])
+            for k, (t, y, label) in enumerate(panel.get("marks", [])):
+                marker = MARKERS[k % len(MARKERS)]
+                shown = label if target is ax else None
+                target.plot([t], [y], marker, color="k", mfc="none", mew=1.6, ms=8, label=shown)
         for value, label in panel.get("hlines", []):
             ax.axhline(value, color="0.35", ls=(0, (4, 3)), lw=1.0, label=label if label else None)
-        for t, y, label in panel.get("marks", []):
-            ax.plot([t], [y], "kD", ms=6, label=label)
+        if "right" in panel:
+            label, forward, inverse = panel["right"]
+            ax.secondary_yaxis("right", functions=(forward, inverse)).set_ylabel(label)
         ax.set_ylabel(panel["ylabel"])
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc=panel.get("legend", "best"))
+        ax.legend(fontsize=9, loc=panel.get("legend", "best"))
     axes[-1, 0].set_xlabel(xlabel)
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle(title, fontsize=11)
     fig.tight_layout()
-    fig.savefig(path, format="png")
-    plt.close(fig)
+    return fig
 
 
-def design_charts(path: str | Path, charts: dict, chosen: dict, title: str) -> None:
-    """Plot doc 001 Figure 6: peak and 2 % settling time vs omega_n, one curve per xi, one column per z.
+def design_charts(charts: dict, chosen: dict, title: str, quantity: str) -> Figure:
+    """Plot one of doc 001's Figure 6 charts against omega_n, one curve per xi, one panel per z (3 x 2 grid).
 
-    ``charts[z][xi]`` = (omega_n array, peak array, settling array); ``chosen`` = dict(z, omega_n,
-    xi, peak, settling) is marked.
+    ``charts[z][xi]`` = (omega_n array, peak array, settling array); ``quantity`` "peak" or "settling";
+    ``chosen`` = dict(z, omega_n, xi, peak, settling) is marked.
     """
-    plt = _pyplot()
+    column = {"peak": 1, "settling": 2}[quantity]
+    ylabel = {"peak": "peak of θ for a unit step (rad)", "settling": "2 % settling time (s)"}[quantity]
     zs = list(charts)
-    fig, axes = plt.subplots(2, len(zs), figsize=(2.6 * len(zs), 5.6), dpi=110, sharex=True)
-    for j, z in enumerate(zs):
-        for xi, (w, peak, settle) in charts[z].items():
-            axes[0, j].plot(w, peak, lw=1.2, label=f"ξ = {xi:g}")
-            axes[1, j].plot(w, settle, lw=1.2, label=f"ξ = {xi:g}")
-        axes[0, j].set_title(f"z = {z:g}", fontsize=9)
+    fig = Figure(figsize=(10, 6.4), dpi=110)
+    axes = fig.subplots(2, (len(zs) + 1) // 2, sharex=True, squeeze=False).ravel()
+    for ax, z in zip(axes, zs):
+        for xi, curves in charts[z].items():
+            ax.plot(curves[0], curves[column], lw=1.4, label=f"ξ = {xi:g}")
         if z == chosen["z"]:
-            axes[0, j].plot([chosen["omega_n"]], [chosen["peak"]], "kD", ms=7, label="chosen (ω_n 10, ξ 0.6)")
-            axes[1, j].plot([chosen["omega_n"]], [chosen["settling"]], "kD", ms=7, label="chosen")
-        for ax in axes[:, j]:
-            ax.grid(alpha=0.3)
-        axes[1, j].set_xlabel("ω_n (rad/s)")
-        axes[1, j].set_yscale("log")
-        axes[0, j].set_yscale("log")
-    axes[0, 0].set_ylabel("peak of θ for a unit step (rad)")
-    axes[1, 0].set_ylabel("2 % settling time (s)")
-    axes[0, 0].legend(fontsize=6)
-    axes[0, zs.index(chosen["z"])].legend(fontsize=6)
-    fig.suptitle(title, fontsize=10)
+            label = f"chosen: ω_n = {chosen['omega_n']:g} rad/s, ξ = {chosen['xi']:g}"
+            ax.plot([chosen["omega_n"]], [chosen[quantity]], "kD", ms=8, label=label)
+            ax.legend(fontsize=9)
+        ax.set_title(f"z = {z:g} (1/s)", fontsize=10)
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3, which="both")
+    for ax in axes[len(zs) - (len(zs) + 1) // 2 :]:
+        ax.set_xlabel("ω_n (rad/s)")
+    for ax in axes[:: (len(zs) + 1) // 2]:
+        ax.set_ylabel(ylabel)
+    axes[0].legend(fontsize=9)
+    fig.suptitle(title, fontsize=11)
     fig.tight_layout()
-    fig.savefig(path, format="png")
-    plt.close(fig)
+    return fig

@@ -47,6 +47,14 @@ CASES: dict[str, dict[str, str]] = {
 """Doc 000's region-of-attraction cases -> the aircraft variant (``load_plant`` switches). "No limits" has two
 readings: the lateral force Z unbounded (the document's pendulum model takes Z as its input: any angle below
 90 deg can be held) and the nozzle angle unbounded (|Z| <= T: static bound atan(T / (m g)))."""
+CASE_LABELS = {
+    "force_unbounded": "no limits: force Z unbounded",
+    "no_limits": "no limits: nozzle angle unbounded",
+    "position_limit": "±20° nozzle limit",
+    "position_rate_limit": "±20° and 60°/s (the paper's)",
+    "nozzle_dynamics": "±20°, 60°/s and the nozzle servo",
+}
+"""The cases in words, for figures."""
 PAPER_CASE = "position_rate_limit"
 """The paper's own simulation setting (+-20 deg, 60 deg/s): the aircraft's default map."""
 

@@ -4,8 +4,10 @@ Frames are drawn from recorded states (a run's record or its MCAP log), never du
 simulation: each frame sets the recorded qpos of every joint at its simulation time (linear
 interpolation between the 1 ms samples; flags from the sample in force), so a video neither
 slows nor changes a run, and a log and the run it came from give the same pixels. On the
-frame: time, theta (every link's, for a chain), the force (or nozzle angle and setpoint) and the reference, drawn with
-MuJoCo's own font (``mjr_overlay``).
+frame: time, theta (every link's, for a chain), the cart's x, the force (or nozzle angle) and the reference, and
+for PUSH_SHOWN_S after a push what it was (invpend_mj.frames draws the text, the set point's post and the push's
+arrow). A run to a cart set point is filmed by a fixed wide camera that frames the whole travel, unless a
+camera is named.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import math
 import os
 import re
 import signal
+import struct
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, cast
@@ -23,7 +26,7 @@ import numpy as np
 from . import record
 from .errors import InputError
 from .files import write_atomic
-from .frames import FrameRenderer, check_camera, probe
+from .frames import FrameRenderer, Marks, check_camera, probe
 from .plant import Plant
 
 TRACK_COLUMNS = (
@@ -35,8 +38,13 @@ TRACK_COLUMNS = (
     "rate_limited",
     "nozzle_angle_rad",
     "nozzle_setpoint_rad",
+    "disturbance_cart_N",
+    "disturbance_pendulum_N",
 )
-"""Record columns a video reads besides qpos and a chain's link angles (the nozzle ones only for the aircraft)."""
+"""Record columns a video reads besides qpos and a chain's link angles (the nozzle ones only for the aircraft,
+the pushes only for a run with one)."""
+PUSH_SHOWN_S = 0.6
+"""How long a push stays on the frame after it starts, s (a 10 ms push would fall between frames)."""
 ANGLE = re.compile(r"theta([0-9]+)?_rad")
 """The record's angle columns: theta_rad, or a chain's theta<k>_rad (every one is in the overlay)."""
 
@@ -95,29 +103,48 @@ def sample_track(track: dict[str, np.ndarray], times: np.ndarray) -> dict[str, n
 
 
 def overlay_text(
-    plant: Plant, s: dict[str, np.ndarray], i: int, reference: tuple[str, np.ndarray] | None
+    plant: Plant, s: dict[str, np.ndarray], i: int, reference: tuple[str, np.ndarray] | None, push: str = ""
 ) -> tuple[str, str]:
-    """Return the (labels, values) overlay of frame ``i``."""
+    """Return the (labels, values) overlay of frame ``i``; ``push`` says the push on the frame, if any."""
     angles = angle_columns(s)
-    labels = ["time", *(c.removesuffix("_rad") for c in angles)]
-    values = [f"{s['t_s'][i]:6.2f} s", *(f"{math.degrees(s[c][i]):+7.2f} deg" for c in angles)]
+    labels = ["time", *(c.removesuffix("_rad").replace("theta", "θ") for c in angles), "cart x"]
+    values = [f"{s['t_s'][i]:6.2f} s", *(f"{math.degrees(s[c][i]):+7.2f}°" for c in angles), f"{s['x_m'][i]:+7.3f} m"]
     if plant.drive == "nozzle":
-        labels += ["nozzle", "lateral force"]
+        labels += ["nozzle φ", "lateral force"]
         values += [
-            f"{math.degrees(s['nozzle_angle_rad'][i]):+6.1f} deg (limit +-{math.degrees(plant.nozzle_limit):.0f})",
+            f"{math.degrees(s['nozzle_angle_rad'][i]):+6.1f}° (limit ±{math.degrees(plant.nozzle_limit):.0f}°)",
             f"{s['u_applied_N'][i]:+9.0f} N",
         ]
     else:
         labels.append("force")
-        values.append(f"{s['u_applied_N'][i]:+8.2f} N (limit +-{plant.force_limit:g})")
+        values.append(f"{s['u_applied_N'][i]:+8.2f} N (limit ±{plant.force_limit:g} N)")
     if reference is not None:
-        labels.append("reference")
-        values.append(f"{reference[1][i]:+.4g} {reference[0]}")
+        unit = reference[0].replace("per_", "1/").replace("s2", "s²")
+        labels.append("set point" if unit == "m" else "reference")
+        values.append(f"{reference[1][i]:+.4g} {unit}")
     state = "SATURATED" if s["saturated"][i] else ("RATE-LIMITED" if s["rate_limited"][i] else "")
     if state:
         labels.append("limit")
         values.append(state)
+    if push:
+        labels.append("push")
+        values.append(push)
     return "\n".join(labels), "\n".join(values)
+
+
+def pushes(track: dict[str, np.ndarray]) -> list[tuple[float, str, float]]:
+    """Return the pushes of a track: (start time s, target, impulse N s) of each run of non-zero force."""
+    t = track["t_s"]
+    out = []
+    for target in ("cart", "pendulum"):
+        force = track.get(f"disturbance_{target}_N")
+        if force is None:
+            continue
+        on = np.flatnonzero(force)
+        for run in np.split(on, np.flatnonzero(np.diff(on) > 1) + 1) if len(on) else []:
+            dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+            out.append((float(t[run[0]]), target, float(force[run].sum()) * dt))
+    return sorted(out)
 
 
 def track_of(columns: dict[str, np.ndarray]) -> tuple[dict[str, np.ndarray], tuple[str, np.ndarray] | None]:
@@ -161,15 +188,35 @@ def write_mp4(
         raise InputError(f"record: no {missing[0]} column; a video replays the recorded qpos of every joint")
     qpos = np.column_stack([s[n] for n in names])
 
+    moves = reference is not None and reference[0] == "m" and bool(np.any(reference[1]))
+    set_point = reference[1] if moves and reference is not None else None  # a cart set point other than 0
+    span = None
+    if set_point is not None:  # a move to a set point: a fixed camera that frames start, travel and goal
+        span = (
+            min(float(track["x_m"].min()), float(set_point.min())),
+            max(float(track["x_m"].max()), float(set_point.max())),
+        )
+    bodies = {"cart": plant.cart_body, "pendulum": plant.pendulum_body}
+    shown = pushes(track)
+
     def encode(tmp: Path) -> None:
         with (
-            FrameRenderer(plant, width=width, height=height, camera=camera, quality=quality) as r,
+            FrameRenderer(plant, width=width, height=height, camera=camera, quality=quality, span=span) as r,
             _Encoder(tmp, width=width, height=height, fps=fps) as encoder,
         ):
             for i in range(len(times)):
                 r.set_qpos(qpos[i])
                 limit = "saturated" if s["saturated"][i] else ("rate_limited" if s["rate_limited"][i] else None)
-                encoder.put(r.render(overlay=overlay_text(plant, s, i, reference), limit=limit).tobytes())
+                now = [p for p in shown if p[0] <= times[i] < p[0] + PUSH_SHOWN_S]
+                push = now[-1] if now else None
+                marks = Marks(
+                    set_point_m=None if set_point is None else float(set_point[i]),
+                    push_body=None if push is None else bodies[push[1]],
+                    push_sign=1.0 if push is None or push[2] >= 0 else -1.0,
+                )
+                text = "" if push is None else f"{push[2]:+.3g} N s on the {'bob' if push[1] == 'pendulum' else 'cart'}"
+                frame = r.render(overlay=overlay_text(plant, s, i, reference, text), limit=limit, marks=marks)
+                encoder.put(frame.tobytes())
                 if progress is not None:
                     progress((i + 1) / len(times))
 
@@ -278,8 +325,48 @@ class _Encoder:
         except OSError:
             pass
         code = self._proc.wait()
-        if kind is None and (code != 0 or self._error is not None):
-            raise self._failure(code)
+        try:
+            if kind is None and (code != 0 or self._error is not None):
+                raise self._failure(code)
+        finally:
+            self._stderr_pipe.close()
+
+
+def poster_png(path: str | Path, t: float) -> bytes:
+    """Return the frame of the MP4 at ``path`` shown at ``t`` s, as PNG bytes (decoded by imageio-ffmpeg's ffmpeg)."""
+    import subprocess
+
+    import imageio_ffmpeg
+
+    cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-ss", f"{t:.3f}", "-i", str(path)]
+    cmd += ["-frames:v", "1", "-c:v", "png", "-f", "image2pipe", "-"]
+    done = subprocess.run(cmd, capture_output=True, check=False)
+    if done.returncode != 0 or not done.stdout:
+        why = done.stderr.decode(errors="replace").strip() or "no frame"
+        raise OSError(None, f"ffmpeg could not decode a frame at {t:g} s: {why}", str(path))
+    return done.stdout
+
+
+def mp4_duration_s(path: str | Path) -> float:
+    """Return an MP4's duration, s, from its movie header (moov/mvhd: duration over timescale)."""
+    data = Path(path).read_bytes()
+
+    def boxes(lo: int, hi: int):
+        while lo + 8 <= hi:
+            size, kind = struct.unpack(">I4s", data[lo : lo + 8])
+            head = 8
+            if size == 1:
+                size, head = struct.unpack(">Q", data[lo + 8 : lo + 16])[0], 16
+            yield kind, lo + head, lo + (size or hi - lo)
+            lo += size or hi - lo
+
+    moov = next((b, e) for k, b, e in boxes(0, len(data)) if k == b"moov")
+    start = next(b for k, b, _ in boxes(*moov) if k == b"mvhd")
+    if data[start] == 1:  # version 1: 64-bit times
+        scale, length = struct.unpack(">IQ", data[start + 20 : start + 32])
+    else:
+        scale, length = struct.unpack(">II", data[start + 12 : start + 20])
+    return length / scale
 
 
 def check_options(plant: Plant, *, fps: float, speed: float, width: int, height: int, camera: str) -> None:

@@ -24,6 +24,16 @@ def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
                           text=True, cwd=cwd or tempfile.gettempdir(), env=env, timeout=300)
 
 
+@pytest.fixture(scope="session")
+def report(tmp_path_factory):
+    """The whole ``invpend reproduce`` (videos too) into a new folder, run once for every test that reads it."""
+    out = tmp_path_factory.mktemp("rep") / "report"
+    r = run_cli("reproduce", "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert str(out) in r.stdout
+    return out
+
+
 @pytest.fixture
 def write_xml(tmp_path):
     """Write an MJCF text to a file in tmp_path and return its path."""

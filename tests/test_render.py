@@ -200,3 +200,59 @@ def test_a_frame_renderer_closes_twice_and_gives_fresh_frames():
     r.close()  # a second close does nothing
     with FrameRenderer(plant, width=64, height=48) as again:  # the context is free again for a new one
         assert again.render().shape == (48, 64, 3)
+
+
+def _frame(path, t):
+    """Return the RGB frame an MP4 shows at t s, decoded from the file."""
+    import imageio.v3 as iio
+
+    return iio.imread(video.poster_png(path, t))
+
+
+def _columns(frame, mask):
+    """Return the mean column of the pixels where ``mask(r, g, b)`` holds, and how many there are."""
+    r, g, b = (frame[..., k].astype(int) for k in range(3))
+    cols = np.nonzero(mask(r, g, b))[1]
+    return (float(cols.mean()) if len(cols) else float("nan")), len(cols)
+
+
+CART_BLUE = lambda r, g, b: (b > 140) & (b > r + 60) & (b > g + 30)  # noqa: E731  the carts' rgba 0.2 0.45 0.8
+POST_GREEN = lambda r, g, b: (g > 140) & (g > r + 60) & (g > b + 60)  # noqa: E731
+PUSH_MAGENTA = lambda r, g, b: (r > 90) & (b > 80) & (g < 0.5 * r) & (g < 0.5 * b)  # noqa: E731
+
+
+def test_a_move_to_a_set_point_is_filmed_from_a_fixed_camera_with_the_set_point_marked(tmp_path):
+    mp4 = tmp_path / "move.mp4"
+    r = run_cli("run", "cartpole_katupitiya", "--controller", "pole-placement-integral", "--setpoint-m", "1",
+                "--theta0-deg", "2", "--duration-s", "5", "--mp4", str(mp4), "--width", "320", "--height", "240",
+                "--quiet")
+    assert r.returncode == 0, r.stderr
+    start, end = _frame(mp4, 0.0), _frame(mp4, 4.9)
+    (c0, n0), (c1, n1) = _columns(start, CART_BLUE), _columns(end, CART_BLUE)
+    assert n0 > 50 and n1 > 50
+    # a following camera keeps the cart where it is; the fixed one sees it travel 1 m to the right, in view
+    assert 0 < c0 < c1 < 320 and c1 - c0 > 0.25 * 320
+    post, n = _columns(end, POST_GREEN)
+    assert n > 20 and abs(post - c1) < 0.1 * 320  # the cart has arrived at its set point's post
+    assert 0.25 * 320 < post - c0  # and the post stood there from the start
+    assert _columns(start, POST_GREEN)[1] > 20
+
+
+def test_a_push_is_drawn_while_it_acts_and_a_while_after(tmp_path):
+    mp4 = tmp_path / "push.mp4"
+    r = run_cli("run", "cartpole_hamidi1973", "--controller", "three-state", "--disturbance",
+                "impulse:pendulum:0.01:0.5", "--duration-s", "1.5", "--mp4", str(mp4), "--quiet")
+    assert r.returncode == 0, r.stderr
+    before, during, after = (_columns(_frame(mp4, t), PUSH_MAGENTA)[1] for t in (0.3, 0.6, 1.3))
+    assert before == 0 and after == 0 and during > 30
+    assert video.PUSH_SHOWN_S < 1.3 - 0.5
+
+
+def test_the_overlay_says_x_the_limit_with_plus_minus_and_a_push_in_words():
+    plant = load_plant("cartpole_katupitiya")
+    s = {"t_s": np.array([1.5]), "theta_rad": np.array([0.01]), "x_m": np.array([0.25]),
+         "u_applied_N": np.array([-3.0]), "saturated": np.array([False]), "rate_limited": np.array([False])}
+    labels, values = video.overlay_text(plant, s, 0, ("m", np.array([1.0])), "+0.01 N s on the bob")
+    assert labels.splitlines() == ["time", "θ", "cart x", "force", "set point", "push"]
+    assert values.splitlines() == ["  1.50 s", "  +0.57°", " +0.250 m", "   -3.00 N (limit ±100 N)", "+1 m",
+                                   "+0.01 N s on the bob"]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import resource
+import re
 import subprocess
 import sys
 
@@ -27,15 +28,6 @@ doc002.task3.cart_peak_m doc002.task3.cart_settling_s doc000.rate_limiter_plugin
 doc000.rate_limiter_plugin.angle""".split()
 
 
-@pytest.fixture(scope="module")
-def report(tmp_path_factory):
-    out = tmp_path_factory.mktemp("rep") / "report"
-    r = run_cli("reproduce", "--out", str(out), "--no-video", "--quiet")
-    assert r.returncode == 0, r.stderr
-    assert str(out) in r.stdout
-    return out
-
-
 def test_results_json_has_every_claim_in_the_schema(report):
     res = json.loads((report / "results.json").read_text())
     assert res["schema"] == "invpend-mj/results/2"
@@ -50,8 +42,10 @@ def test_results_json_has_every_claim_in_the_schema(report):
         text = (report / name).read_text()
         assert "doc001.H2" in text and "misprint" in text
     html = (report / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == len(list((report / "figures").glob("*.png"))) >= 12
-    assert len(list((report / "logs").glob("*.mcap"))) >= 12 and not (report / "videos").exists()
+    # every figure embedded, and every video's poster frame
+    assert html.count("<img alt=") == len(list((report / "figures").glob("*.png"))) >= 12
+    assert html.count("poster='data:image/png;base64,") == 3
+    assert len(list((report / "logs").glob("*.mcap"))) >= 12 and len(list((report / "videos").glob("*.mp4"))) == 3
 
 
 def test_the_plugin_rate_limiter_follows_the_native_one(report):
@@ -131,10 +125,10 @@ def test_a_write_the_disk_refuses_names_the_file_in_dir_and_leaves_nothing(tmp_p
 
 def test_verdicts_follow_the_rounding_of_the_printed_digits():
     assert rounding("-461049") == 0.5 and rounding("5.39e-3") == pytest.approx(5e-6)
-    assert Claim("x", "q", "u", "s", printed="-461049", analytic=-461049.13).verdict == "agrees"
-    assert Claim("x", "q", "u", "s", printed="-461049", analytic=-461049.6).verdict == "misprint"
-    assert Claim("x", "q", "u", "s", printed="3.5", analytic=2.92, excuse="formula").verdict == "approximation"
-    assert Claim("x", "q", "u", "s", analytic=1.0).verdict == "not-printed"
+    assert Claim("x", "a label", "q", "u", "s", "a quote", printed="-461049", analytic=-461049.13).verdict == "agrees"
+    assert Claim("x", "a label", "q", "u", "s", "a quote", printed="-461049", analytic=-461049.6).verdict == "misprint"
+    assert Claim("x", "a label", "q", "u", "s", "a quote", printed="3.5", analytic=2.92, excuse="formula").verdict == "approximation"
+    assert Claim("x", "a label", "q", "u", "s", "a quote", analytic=1.0).verdict == "not-printed"
 
 
 def _continuous_loop(p, law, x0, *, r: float, duration: float, force_limit: float) -> tuple[np.ndarray, np.ndarray]:
@@ -211,13 +205,13 @@ def test_the_mujoco_numbers_cover_the_exact_solution_of_the_documents_equations(
     ("-584.078", -97.736811, "wrong"),
 ])
 def test_a_misprint_is_graded_with_one_plain_sentence_and_its_printed_digits_kept(printed, computed, severity):
-    c = Claim("x", "q", "u", "s", printed=printed, analytic=computed)
+    c = Claim("x", "a label", "q", "u", "s", "a quote", printed=printed, analytic=computed)
     assert c.verdict == "misprint" and c.severity == severity
     sentence = {"sign-only": "sign dropped; the magnitude agrees", "last-digit": "a slip in the last printed digit",
                 "significant": "a significant slip (within 10 %)", "wrong": "a wrong value"}[severity]
     assert c.reason.startswith(sentence + ": printed " + printed)
     assert c.as_json()["printed_text"] == printed and c.as_json()["severity"] == severity
-    assert Claim("x", "q", "u", "s", printed="2.40e-1", analytic=0.24).as_json()["printed_text"] == "2.40e-1"
+    assert Claim("x", "a label", "q", "u", "s", "a quote", printed="2.40e-1", analytic=0.24).as_json()["printed_text"] == "2.40e-1"
 
 
 def test_each_feedback_removed_in_turn_is_unstable_as_its_poles_say(report):
@@ -290,12 +284,13 @@ def test_each_simulated_claim_says_what_its_run_includes(report):
 
 def test_the_sentences_no_claim_checks_are_listed_with_their_reason(report):
     from invpend_mj.documents import DOCUMENTS
+    from invpend_mj.reproduce.typeset import maths
 
     md, html = (report / "report.md").read_text(), (report / "report.html").read_text()
     for doc in DOCUMENTS.values():
         assert doc.UNCHECKED
         for where, sentence, why in doc.UNCHECKED:
-            assert f'- {where}: "{sentence}": {why}' in md
+            assert f'- {where}: "{sentence}": {maths(why)}' in md  # the reason's maths typeset
             assert sentence.split(" ...")[0].split("'")[0][:40] in html
 
 
@@ -305,7 +300,7 @@ def test_the_report_scrolls_its_tables_and_says_how_to_open_the_logs(report):
 
     html, md = (report / "report.html").read_text(), (report / "report.md").read_text()
     assert "<meta name='viewport' content='width=device-width, initial-scale=1'>" in html
-    assert html.count("<table>") == html.count("<div class='scroll'><table>") >= 4  # each table in its own box
+    assert html.count("<table") == html.count("<div class='scroll'><table") >= 5  # each table in its own box
     import html as markup
 
     for line in LOGS_HOWTO:
@@ -316,3 +311,64 @@ def test_the_report_scrolls_its_tables_and_says_how_to_open_the_logs(report):
     log = next((report / "logs").glob("001_table1_step_exact_gains.mcap"))
     theta = mcapread.read_log(log).topics["/state"]["theta_rad"]
     assert len(theta) > 1000 and abs(theta).max() == pytest.approx(0.00545, rel=2e-3)
+
+
+ASCII_MATHS = re.compile(r"\btheta|\bomega|\+-|\^2|_dot\b|\bxi\b")
+"""The code's ASCII maths, which the report's prose shows as symbols (θ, ω, ±, ², θ̇, ξ)."""
+
+
+def test_the_report_has_its_title_summary_contents_and_claims_alike_in_both_formats(report):
+    import html as markup
+
+    import mujoco
+
+    md, page = (report / "report.md").read_text(), (report / "report.html").read_text()
+    claims = json.loads((report / "results.json").read_text())["claims"]
+    for text in (md, page):
+        assert f"MuJoCo {mujoco.__version__}" in text
+    for doc in ("000", "001", "002"):  # the summary, counted here from results.json
+        mine = [c for cid, c in claims.items() if cid.startswith(f"doc{doc}.")]
+        verdicts = [c["verdict"] for c in mine]
+        counts = [len(mine), verdicts.count("agrees")]
+        row = next(line for line in md.splitlines() if line.startswith(f"| [{doc}: "))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert [int(cells[1]), int(cells[2])] == counts
+        assert int(cells[4]) == verdicts.count("approximation") and int(cells[5]) == verdicts.count("not-printed")
+        severities = [c["severity"] for c in mine if c["verdict"] == "misprint"]
+        assert sum(int(n) for n in re.findall(r"(\d+) [a-z-]+", cells[3])) == len(severities)
+        assert f"<a href='#doc{doc}'>" in page and f"id='doc{doc}'" in page and f"id='doc{doc}-claims'" in page
+    for png in (report / "figures").glob("*.png"):
+        assert f"id='fig-{png.stem}'" in page and f"(#fig-{png.stem})" in md
+    for cid, c in claims.items():  # a label and the document's words beside each claim, in both
+        assert c["label"] and c["quote"], cid
+        assert markup.escape(c["quote"]) in page and c["quote"] in md, cid
+        for link in c.get("logs", []) + ([c["figure"]] if "figure" in c else []):
+            assert (report / link).is_file(), (cid, link)
+    from invpend_mj.reproduce.report import LEGEND, READING
+
+    for name, meaning in LEGEND:
+        assert f"**{name}**: {meaning}" in md and f"<b>{markup.escape(name)}</b>: {markup.escape(meaning)}" in page
+    for line in READING:
+        assert line in md and markup.escape(line) in page
+    # the notes, misprints and approximations of report.md are report.html's, line for line
+    lists = [line[2:] for line in md.splitlines() if line.startswith("- ") and "(doc0" in line]
+    assert len(lists) > 30 and all(f"<li>{markup.escape(x)}</li>" in page for x in lists)
+    # prose typeset: claim rows, lists and captions carry no ASCII maths (ids and file names aside)
+    prose = [line for line in md.splitlines() if line.startswith(("| **", "- ", "*"))]
+    prose = [re.sub(r"`[^`]*`|\(doc0[^)]*\)|\[[^\]]*\]\([^)]*\)|logs/\S+", "", line) for line in prose]
+    assert not [line for line in prose if ASCII_MATHS.search(line)][:3]
+
+
+@pytest.mark.parametrize("ascii_text, shown", [
+    ("theta_dot0 = 0, |theta| <= 1 deg", "θ̇₀ = 0, |θ| ≤ 1°"),
+    ("K/(s^2 + omega0^2), omega_z = 2 rad/s", "K/(s² + ω₀²), ω_z = 2 rad/s"),
+    ("+-20 deg and 60 deg/s", "±20° and 60°/s"),
+    ("printed 5.39e-3, last |theta| > 0.02 x its peak", "printed 5.39×10⁻³, last |θ| > 0.02 × its peak"),
+    ("poles -1.25-5j and theta(inf)", "poles −1.25 − 5j and θ(∞)"),
+    ("x_dot(10 s), phi, zeta 0.7, xi = 0.6; maximum, the three-state law", "ẋ(10 s), φ, ζ 0.7, ξ = 0.6; maximum, the three-state law"),
+])
+def test_the_reports_prose_shows_its_maths_as_symbols(ascii_text, shown):
+    from invpend_mj.reproduce.typeset import maths, number
+
+    assert maths(ascii_text) == shown
+    assert number(-1.2815e-05) == "−1.2815×10⁻⁵" and number(-461049.13) == "−461049"

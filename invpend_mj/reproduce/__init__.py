@@ -20,12 +20,18 @@ import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .. import convergence, interrupts, scenario
+import numpy as np
+
+from .. import convergence, interrupts, plots, scenario
 from ..errors import InputError
 from ..files import naming, temporary_beside, to_jsonable
 from ..progress import Progress
 from .claims import Claim
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 DOCUMENTS = {"000": "000_d482e6076fd8546b.txt", "001": "001_2b71566d0b29e135.txt", "002": "002_48d7415e9a048277.txt"}
 TITLES = {
@@ -41,6 +47,28 @@ STEP = 2.5e-4
 (invpend_mj.convergence)."""
 
 
+@dataclass(frozen=True)
+class Drawn:
+    """A figure of the report: its PNG (``figures/NAME.png``, for report.md), caption and SVG (for report.html)."""
+
+    path: str
+    caption: str
+    svg: bytes
+
+
+@dataclass(frozen=True)
+class Video:
+    """A scenario's video, ``videos/NAME.mp4``: its caption, and the time of the frame that is its poster, s."""
+
+    name: str
+    caption: str
+    poster_s: float
+
+    @property
+    def path(self) -> str:
+        return f"videos/{self.name}.mp4"
+
+
 @dataclass
 class Context:
     """Where a reproduction writes, and what it has gathered so far."""
@@ -49,11 +77,12 @@ class Context:
     video: bool
     progress: Callable[[float], None]
     claims: dict[str, list[Claim]] = field(default_factory=dict)
-    figures: dict[str, list[tuple[str, str]]] = field(default_factory=dict)
-    videos: dict[str, list[tuple[str, str]]] = field(default_factory=dict)
+    figures: dict[str, list[Drawn]] = field(default_factory=dict)
+    videos: dict[str, list[Video]] = field(default_factory=dict)
     logs: list[str] = field(default_factory=list)
     coarser: dict[int, tuple[float, scenario.Outcome, scenario.Outcome, scenario.Outcome]] = field(default_factory=dict)
     includes: dict[int, str] = field(default_factory=dict)
+    names: dict[int, str] = field(default_factory=dict)
 
     def run(
         self,
@@ -79,16 +108,20 @@ class Context:
             self.coarser[id(outcome)] = (step, outcome, two, four)
             self.includes[id(outcome)] = scenario.effects(sc, outcome.plant)
         self.logs.append(f"logs/{name}.mcap")
+        self.names[id(outcome)] = name
         if video is not None and self.video:
             from ..video import write_mp4
 
             columns = {c: outcome.result[c] for c in outcome.result.columns}
             write_mp4(outcome.plant, columns, self.out / "videos" / f"{name}.mp4")
-            self.videos.setdefault(doc, []).append((f"videos/{name}.mp4", video))
+            t, theta = outcome.result["t_s"], outcome.result["theta_rad"]
+            # its poster: the frame of the largest angle (a frame before the last: the video ends on its last frame)
+            poster = min(float(t[int(np.argmax(np.abs(theta)))]), float(t[-1]) - 0.1)
+            self.videos.setdefault(doc, []).append(Video(name, video, poster))
         return outcome
 
     def mujoco(self, run, value: Callable[..., object], *, time: bool = False) -> dict:
-        """Return a claim's ``mujoco``, ``mujoco_error_est`` and ``mujoco_includes``.
+        """Return a claim's ``mujoco``, ``mujoco_error_est``, ``mujoco_includes`` and ``runs``.
 
         ``value`` of a converged run (or of a tuple of converged runs of one step, given as as many arguments),
         extrapolated to h -> 0 from the run and its repeats at 2 and 4 times its step
@@ -103,16 +136,28 @@ class Context:
         v_h, v_2h, v_4h = (value(*(lv[i] for lv in levels)) for i in (1, 2, 3))
         v, est = convergence.extrapolate(v_h, v_2h, v_4h, h=h, time=time)
         includes = " | ".join(dict.fromkeys(self.includes[id(r)] for r in runs))
-        return {"mujoco": v, "mujoco_error_est": est, "mujoco_includes": includes}
+        names = tuple(self.names[id(r)] for r in runs)
+        return {"mujoco": v, "mujoco_error_est": est, "mujoco_includes": includes, "runs": names}
 
-    def figure(self, doc: str, name: str, caption: str, draw: Callable[[Path], None]) -> None:
-        """Draw ``figures/NAME.png`` with ``draw(path)`` and file it under ``doc`` with its caption."""
-        draw(self.out / "figures" / f"{name}.png")
-        self.figures.setdefault(doc, []).append((f"figures/{name}.png", caption))
+    def figure(self, doc: str, name: str, caption: str, build: Callable[[], Figure]) -> None:
+        """Write ``figures/NAME.png``, the Figure ``build()`` returns, and file it under ``doc`` with its caption
+        and its SVG (what report.html shows)."""
+        fig = build()
+        plots.save(fig, self.out / "figures" / f"{name}.png")
+        self.figures.setdefault(doc, []).append(Drawn(f"figures/{name}.png", caption, plots.svg(fig)))
 
     def claim(self, doc: str, claim: Claim) -> Claim:
         self.claims.setdefault(doc, []).append(claim)
         return claim
+
+    def claimer(self, doc: str, source: str, quotes: dict[str, str]) -> Callable[..., Claim]:
+        """Return ``c(where=..., **fields)``, which files a claim of document ``doc``: its source is the
+        document's file ``source`` at ``where``, its quote ``quotes[where]`` (the document's own words)."""
+
+        def c(*, where: str, **kw) -> Claim:
+            return self.claim(doc, Claim(source=f"{source} {where}", quote=quotes[where], **kw))
+
+        return c
 
 
 def results(ctx: Context) -> dict:

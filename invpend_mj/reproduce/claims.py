@@ -41,9 +41,11 @@ class Claim:
     """One row of results.json's ``claims`` (values in ``unit``; arrays as lists)."""
 
     id: str
+    label: str  # a short human name for the report (the id stays the key)
     quantity: str
     unit: str
     source: str
+    quote: str  # the document's own words that the claim checks (at ``source``)
     printed: object = None  # str (as printed), list of str, or None
     analytic: object = None
     mujoco: object = None
@@ -53,6 +55,8 @@ class Claim:
     atol: float = 0.0
     excuse: str | None = None  # the document's approximate method, if it names one
     note: str = ""
+    runs: tuple[str, ...] = ()  # the scenarios behind ``mujoco`` (logs/NAME.mcap)
+    figure: str | None = None  # the figure that shows it (figures/NAME.png)
     verdict: str = field(init=False, default="")
     reason: str = field(init=False, default="")
     severity: str = field(init=False, default="")
@@ -63,9 +67,11 @@ class Claim:
     def as_json(self) -> dict:
         """Return the claim as results.json writes it (printed values as numbers)."""
         out = {
+            "label": self.label,
             "quantity": self.quantity,
             "unit": self.unit,
             "source": self.source,
+            "quote": self.quote,
             "printed": _number(self.printed),
             "printed_text": self.printed,
             "analytic": _plain(self.analytic),
@@ -82,6 +88,10 @@ class Claim:
             out["severity"] = self.severity
         if self.note:
             out["note"] = self.note
+        if self.runs:
+            out["logs"] = [f"logs/{name}.mcap" for name in self.runs]
+        if self.figure:
+            out["figure"] = f"figures/{self.figure}.png"
         return out
 
 

@@ -1,21 +1,53 @@
-"""report.md and a self-contained report.html from a reproduction's claims, figures and videos."""
+"""report.md and a self-contained report.html from a reproduction's claims, figures and videos.
+
+Both say the same, from the same pieces (:func:`_document`): a title block with the versions, a summary
+box of the verdicts, the legend, a table of contents, then per document its claims (a short label, the
+document's own words, the values with their units, the verdict, and links to the figure, video and log
+behind each), its misprints and approximations, notes, the sentences no claim checks, its figures and its
+videos; last, how to open the logs. Prose is typeset (invpend_mj.reproduce.typeset); ids and file names
+are not. report.md links the PNGs; report.html embeds the same figures as SVG (sharp at any zoom and in
+print, no script or font fetched; hover values would need a plotting library's script in the page, and the
+numbers a reader needs are in the tables) and the videos' posters, and plays ``videos/*.mp4`` in place.
+"""
 
 from __future__ import annotations
 
 import base64
 import html
+import re
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .. import record
-from . import DOCUMENTS, TITLES
+from .. import record, scenario
+from .claims import Claim
+from .typeset import maths, number
 
-VERDICT_MARK = {
-    "agrees": "agrees",
-    "misprint": "**misprint**",
-    "approximation": "approximation",
-    "not-printed": "not printed",
-}
+if TYPE_CHECKING:
+    from . import Video
 
+TITLE = "invpend-mj: the documents reproduced on MuJoCo"
+
+LEGEND = (
+    ("agrees", "the printed value equals the computed one to its own rounding (half a unit in its last digit)"),
+    (
+        "misprint",
+        "it does not, and nothing in the document excuses it; graded sign-only (the magnitude agrees), "
+        "last-digit (it agrees to one printed digit fewer), significant (within 10 %) or wrong (further off)",
+    ),
+    ("approximation", "it does not, and the document says it used an approximate method of its own"),
+    ("not printed", "the document prints no value; the computed values stand on their own"),
+)
+"""The verdicts (docs/results.md), as both reports explain them."""
+
+READING = (
+    "Printed: the document's digits exactly as printed. Equations: the exact design or the linear model. "
+    "MuJoCo: measured on the bundled MJCF model; a number from a simulation is its limit as the step h → 0, "
+    "± its discretisation error estimate (the run repeated at 2 and 4 times its step), and says which effects "
+    "its run includes.",
+    "results.json holds the same numbers with full precision; a claim's id (small, under its label) is its key there.",
+)
+"""How to read a claim's row (both reports)."""
 
 LOGS_HOWTO = (
     "One MCAP file per scenario run, a message per physics step (log time = simulation time), flat numeric "
@@ -25,157 +57,339 @@ LOGS_HOWTO = (
 )
 """How to open the logs (report.md and report.html say the same)."""
 
-
-def _unchecked(doc: str) -> tuple[tuple[str, str, str], ...]:
-    """Return a document's sentences that no claim checks: (where, the sentence, why)."""
-    from ..documents import DOCUMENTS as PACKAGES
-
-    return PACKAGES[doc].UNCHECKED
+VERDICT = {"agrees": "agrees", "misprint": "misprint", "approximation": "approximation", "not-printed": "not printed"}
 
 
-def _kind(r: dict) -> str:
-    """Return a flagged claim's verdict, with a misprint's severity."""
-    return f"{r['verdict']}, {r['severity']}" if r.get("severity") else r["verdict"]
+@dataclass(frozen=True)
+class Row:
+    """One claim as both reports show it (prose typeset; links as (text, href))."""
+
+    id: str
+    label: str
+    quantity: str
+    quote: str
+    where: str
+    printed: str
+    analytic: str
+    mujoco: str
+    includes: str
+    verdict: str
+    kind: str  # the verdict class: agrees, misprint, approximation, not-printed
+    links: tuple[tuple[str, str], ...]
 
 
-def _printed(r: dict) -> str:
-    """Return a claim's printed value as the document prints its digits."""
-    text = r.get("printed_text")
-    if text is None:
-        return "—"
-    return ", ".join(text) if isinstance(text, list) else str(text)
+@dataclass(frozen=True)
+class Document:
+    """One document's part of the report."""
 
+    number: str
+    title: str
+    source: str
+    rows: tuple[Row, ...]
+    misprints: tuple[str, ...]  # one line each
+    approximations: tuple[tuple[str, tuple[str, ...]], ...]  # (the document's method, one line per claim)
+    notes: tuple[str, ...]
+    unchecked: tuple[str, ...]
+    figures: tuple[tuple[str, str, str, bytes], ...]  # (anchor, PNG path, caption, SVG)
+    videos: tuple[tuple[str, Video], ...]  # (anchor, the video)
 
-def _measured(r: dict) -> str:
-    """Return a claim's MuJoCo value as shown, with its discretisation error estimate where it has one."""
-    est, includes = r.get("mujoco_error_est"), r.get("mujoco_includes")
-    return (
-        _value(r["mujoco"]) + (f" ± {est:.2g}" if est is not None else "") + (f" (with {includes})" if includes else "")
-    )
+    @property
+    def anchor(self) -> str:
+        return f"doc{self.number}"
 
+    @property
+    def short(self) -> str:
+        """Its number and authors (the title up to its colon)."""
+        return f"{self.number}: {self.title.split(':')[0]}"
 
-def _value(v) -> str:
-    if v is None:
-        return "—"
-    if isinstance(v, bool):
-        return str(v)
-    if isinstance(v, list):
-        if v and isinstance(v[0], list):  # complex as [re, im]
-            return ", ".join(f"{a:.5g}{b:+.4g}j" if b else f"{a:.5g}" for a, b in v)
-        return "(" + ", ".join(_value(x) for x in v) + ")"
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    return str(v)
-
-
-def _rows(ctx, doc: str) -> list[dict]:
-    return [dict(id=c.id, **c.as_json()) for c in ctx.claims.get(doc, [])]
+    def summary(self) -> dict[str, object]:
+        """Return the summary box's numbers: claims, agree, misprints by severity, approximations, not printed."""
+        kinds = [r.kind for r in self.rows]
+        severities = [r.verdict.split(", ")[1] for r in self.rows if r.kind == "misprint"]
+        return {
+            "claims": len(kinds),
+            "agree": kinds.count("agrees"),
+            "misprints": ", ".join(f"{severities.count(s)} {s}" for s in dict.fromkeys(severities)) or "none",
+            "approximations": kinds.count("approximation"),
+            "not printed": kinds.count("not-printed"),
+        }
 
 
 def write(ctx, folder: Path) -> None:
     """Write report.md and report.html into ``folder``."""
-    (folder / "report.md").write_text(markdown(ctx))
-    (folder / "report.html").write_text(html_report(ctx, folder))
+    docs = [_document(ctx, doc) for doc in sorted(ctx.claims)]
+    (folder / "report.md").write_text(markdown(docs, ctx.logs))
+    (folder / "report.html").write_text(html_report(docs, ctx.logs, folder))
 
 
-def markdown(ctx) -> str:
+def _document(ctx, doc: str) -> Document:
+    """Return a document's part of the report from the claims, figures and videos ``ctx`` gathered."""
+    from ..documents import DOCUMENTS as PACKAGES
+    from . import DOCUMENTS, TITLES
+
+    figures = {Path(f.path).stem: f for f in ctx.figures.get(doc, [])}
+    videos = {v.name: v for docs in ctx.videos.values() for v in docs}
+    claims: list[Claim] = ctx.claims.get(doc, [])
+    rows = tuple(_row(c, figures, videos) for c in claims)
+    misprints = tuple(
+        f"{maths(c.label)} ({c.id}), {c.severity}: {maths(c.reason)}" for c in claims if c.verdict == "misprint"
+    )
+    methods: dict[str, list[str]] = {}
+    for c in claims:
+        if c.verdict == "approximation" and c.excuse:
+            what = c.reason.removesuffix(f"; {c.excuse}")
+            methods.setdefault(maths(c.excuse), []).append(f"{maths(c.label)} ({c.id}): {maths(what)}")
+    notes = tuple(f"{maths(c.label)} ({c.id}): {maths(c.note)}" for c in claims if c.note and c.verdict != "misprint")
+    unchecked = tuple(f'{where}: "{sentence}": {maths(why)}' for where, sentence, why in PACKAGES[doc].UNCHECKED)
+    return Document(
+        number=doc,
+        title=TITLES[doc],
+        source=DOCUMENTS[doc],
+        rows=rows,
+        misprints=misprints,
+        approximations=tuple((m, tuple(lines)) for m, lines in methods.items()),
+        notes=notes,
+        unchecked=unchecked,
+        figures=tuple((f"fig-{stem}", f.path, maths(f.caption), f.svg) for stem, f in figures.items()),
+        videos=tuple((f"video-{v.name}", v) for v in ctx.videos.get(doc, [])),
+    )
+
+
+def _row(c: Claim, figures: dict, videos: dict) -> Row:
+    unit = maths(c.unit)
+    links: list[tuple[str, str]] = []
+    if c.figure in figures:
+        links.append(("figure", f"#fig-{c.figure}"))
+    links += [("video", f"#video-{name}") for name in c.runs if name in videos]
+    links += [("log", f"logs/{name}.mcap") for name in c.runs]
+    est = f" ± {number(c.mujoco_error_est, 2)}" if c.mujoco_error_est is not None else ""
+    printed = (
+        None if c.printed is None else [str(p) for p in (c.printed if isinstance(c.printed, list) else [c.printed])]
+    )
+    digits = max([6] + [_digits(p) + 2 for p in printed or []])  # enough to show how a printed value is off
+    return Row(
+        id=c.id,
+        label=maths(c.label),
+        quantity=maths(c.quantity),
+        quote=c.quote,
+        where=c.source.split(" ", 1)[-1],
+        printed="—" if printed is None else _with_unit(", ".join(maths(p) for p in printed), unit),
+        analytic=_with_unit(_value(c.analytic, digits), unit),
+        mujoco=_with_unit(_value(c.mujoco, digits) + est, unit) if c.mujoco is not None else "—",
+        includes=maths(c.mujoco_includes or ""),
+        verdict=VERDICT[c.verdict] + (f", {c.severity}" if c.severity else ""),
+        kind=c.verdict,
+        links=tuple(links),
+    )
+
+
+def _with_unit(value: str, unit: str) -> str:
+    return value if value == "—" or unit == "1" else f"{value} {unit}"
+
+
+def _digits(printed: str) -> int:
+    """Return how many significant digits a printed number has ("214.2935" -> 7, "5.39e-3" -> 3, "-1.25+5j" -> 3)."""
+    mantissas = re.findall(r"[0-9.]+(?=e|[-+j]|$)", printed.replace("−", "-"))
+    return max((len(m.replace(".", "").lstrip("0")) for m in mantissas), default=1)
+
+
+def _value(v, digits: int = 6) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, complex):
+        if not v.imag:
+            return number(v.real, digits - 1)
+        return f"{number(v.real, digits - 1)} {'+' if v.imag >= 0 else '−'} {number(abs(v.imag), digits - 2)}j"
+    if isinstance(v, (list, tuple)) or hasattr(v, "tolist"):
+        items = v.tolist() if hasattr(v, "tolist") else v
+        if not isinstance(items, list):
+            return _value(items, digits)
+        return "(" + ", ".join(_value(x, digits) for x in items) + ")"
+    if isinstance(v, float):
+        return number(v, digits)
+    return str(v)
+
+
+def _figure_title(caption: str) -> str:
+    """Return a figure's title for the contents: its caption up to the first colon or full stop."""
+    head = re.split(r": |\. ", caption, maxsplit=1)[0]
+    return head if len(head) <= 80 else head[:77].rstrip() + "…"
+
+
+def _versions() -> str:
+    v = scenario.versions()
+    return f"invpend-mj {v['invpend_mj']} · MuJoCo {v['mujoco']} · python-control {v['control']} · NumPy {v['numpy']}"
+
+
+SUMMARY_HEAD = ("document", "claims", "agree", "misprints", "approximations", "not printed")
+
+
+# --- Markdown ------------------------------------------------------------------------------------------------
+
+
+def markdown(docs: list[Document], logs: list[str]) -> str:
     """Return the report as Markdown (figures and videos linked)."""
-    out = [
-        "# invpend-mj: the documents reproduced on MuJoCo",
-        "",
-        "Each claim: the document's printed value, the value from the equations (analytic: exact design or "
-        "linear model) and the value measured on the MuJoCo model, with the verdict computed from them "
-        "(`agrees` within the printed rounding; `misprint`, graded sign-only, last-digit, significant or wrong; "
-        "`approximation`: the document's own approximate method; `not printed`). A MuJoCo value from a "
-        "simulation is its h -> 0 limit ± its discretisation error estimate. `results.json` holds the same "
-        "with full precision.",
-        "",
-    ]
-    for doc in sorted(ctx.claims):
-        out += [
-            f"## {doc}: {TITLES[doc]}",
-            "",
-            f"Source: `{DOCUMENTS[doc]}`",
-            "",
-            "| claim | quantity | unit | printed | analytic | MuJoCo | verdict | source |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        for r in _rows(ctx, doc):
-            q = r["quantity"].replace("|", "/")
+    cell = lambda text: text.replace("|", "\\|")
+    out = [f"# {TITLE}", "", _versions(), "", "## Summary", ""]
+    out += ["| " + " | ".join(SUMMARY_HEAD) + " |", "|" + "---|" * len(SUMMARY_HEAD)]
+    for d in docs:
+        s = d.summary()
+        out.append(f"| [{d.short}](#{d.anchor}) | " + " | ".join(str(s[k]) for k in SUMMARY_HEAD[1:]) + " |")
+    out += ["", "Verdicts:", ""] + [f"- **{name}**: {meaning}" for name, meaning in LEGEND]
+    out += ["", *READING, "", "## Contents", ""]
+    for d in docs:
+        out.append(f"- [{d.number}: {d.title}](#{d.anchor})")
+        out.append(f"  - [claims](#{d.anchor}-claims)")
+        out += [f"  - [{_figure_title(caption)}](#{anchor})" for anchor, _, caption, _ in d.figures]
+        out += [f"  - [video: {maths(v.caption)}](#{anchor})" for anchor, v in d.videos]
+    out += ["- [logs](#logs)", ""]
+    for d in docs:
+        out += [f'<a id="{d.anchor}"></a>', "", f"## {d.number}: {d.title}", "", f"Source: `{d.source}`", ""]
+        out += [f'<a id="{d.anchor}-claims"></a>', "", "### Claims", ""]
+        out += ["| claim | printed | equations | MuJoCo | verdict | behind it |", "|---|---|---|---|---|---|"]
+        for r in d.rows:
+            first = f"**{r.label}**: {r.quantity}<br>“{r.quote}” ({r.where})<br>`{r.id}`"
+            mj = r.mujoco + (f"<br>with {r.includes}" if r.includes else "")
+            links = ", ".join(f"[{text}]({href})" for text, href in r.links) or "—"
             out.append(
-                f"| `{r['id']}` | {q} | {r['unit']} | {_printed(r)} | {_value(r['analytic'])} | "
-                f"{_measured(r)} | {VERDICT_MARK[r['verdict']]} | {r['source'].split(' ', 1)[-1]} |"
+                "| " + " | ".join(cell(x) for x in (first, r.printed, r.analytic, mj, r.verdict)) + f" | {links} |"
             )
-        flagged = [r for r in _rows(ctx, doc) if r["verdict"] in ("misprint", "approximation")]
-        if flagged:
-            out += ["", "### Misprints and approximations", ""]
-            out += [f"- `{r['id']}` ({_kind(r)}): {r['reason']}" for r in flagged]
-        out += ["", "### Statements not checked", ""] + [
-            f'- {where}: "{sentence}": {why}' for where, sentence, why in _unchecked(doc)
-        ]
-        notes = [r for r in _rows(ctx, doc) if r.get("note") and r["verdict"] not in ("misprint",)]
-        if notes:
-            out += ["", "### Notes", ""] + [f"- `{r['id']}`: {r['note']}" for r in notes]
+        out += _md_list("Misprints", d.misprints)
+        if d.approximations:
+            out += ["", "### Approximations"]
+        for method, lines in d.approximations:
+            out += ["", f"The document's own method: {method}.", "", *(f"- {line}" for line in lines)]
+        out += _md_list("Notes", d.notes) + _md_list("Statements not checked", d.unchecked)
         out += ["", "### Figures", ""]
-        for path, caption in ctx.figures.get(doc, []):
-            out += [f"![{Path(path).stem}]({path})", "", f"*{caption}*", ""]
-        for path, caption in ctx.videos.get(doc, []):
-            out += [f"- video: [{path}]({path}): {caption}"]
+        for anchor, path, caption, _ in d.figures:
+            out += [f'<a id="{anchor}"></a>', "", f"![{Path(path).stem}]({path})", "", f"*{caption}*", ""]
+        for anchor, v in d.videos:
+            out += [f'<a id="{anchor}"></a>', "", f"- video: [{v.path}]({v.path}): {maths(v.caption)}"]
         out.append("")
-    out += ["## Logs", "", *LOGS_HOWTO, "", "| field | unit | topic | meaning |", "|---|---|---|---|"]
-    out += [f"| `{c.name}` | {c.unit} | {c.topic} | {c.meaning} |" for c in record.TABLE]
-    out += ["", *(f"- [{p}]({p})" for p in ctx.logs)]
+    out += ['<a id="logs"></a>', "", "## Logs", "", *LOGS_HOWTO, "", "| field | unit | topic | meaning |"]
+    out += ["|---|---|---|---|"] + [f"| `{c.name}` | {c.unit} | {c.topic} | {c.meaning} |" for c in record.TABLE]
+    out += ["", *(f"- [{p}]({p})" for p in logs)]
     return "\n".join(out) + "\n"
 
 
-def html_report(ctx, folder: Path) -> str:
-    """Return the report as one HTML page with its figures embedded (videos linked)."""
+def _md_list(title: str, lines: tuple[str, ...]) -> list[str]:
+    return ["", f"### {title}", "", *(f"- {line}" for line in lines)] if lines else []
+
+
+# --- HTML ----------------------------------------------------------------------------------------------------
+
+STYLE = """
+:root{color-scheme:light dark;--fg:#1d1d1f;--bg:#fff;--muted:#555;--line:#d0d0d0;--head:#f2f2f2;
+--agrees:#e3f6e3;--misprint:#fde2e2;--approximation:#fff4d6;--link:#0b57d0}
+@media (prefers-color-scheme:dark){:root{--fg:#e6e6e6;--bg:#17181a;--muted:#aaa;--line:#444;--head:#26282b;
+--agrees:#1f3a24;--misprint:#4a2326;--approximation:#463a1c;--link:#8ab4f8}}
+body{font:16px/1.5 system-ui,-apple-system,"Segoe UI",Roboto,"DejaVu Sans",sans-serif;max-width:1100px;
+margin:0 auto;padding:1em;color:var(--fg);background:var(--bg);overflow-wrap:break-word}
+a{color:var(--link)}h1{font-size:1.7em;margin-bottom:.2em}h2{border-bottom:1px solid var(--line);margin-top:2em}
+.versions{color:var(--muted);margin-top:0}
+.box{border:1px solid var(--line);border-radius:6px;padding:.5em 1em;margin:1em 0;background:var(--head)}
+.scroll{overflow-x:auto;max-width:100%}
+table{border-collapse:collapse;font-size:14px;width:100%}
+td,th{border:1px solid var(--line);padding:4px 6px;vertical-align:top;text-align:left}th{background:var(--head)}
+td.num{font-variant-numeric:tabular-nums}.n{white-space:nowrap}
+tr.misprint td.verdict{background:var(--misprint)}tr.approximation td.verdict{background:var(--approximation)}
+tr.agrees td.verdict{background:var(--agrees)}td.verdict{min-width:6.5em}
+.label{font-weight:600}.quantity{font-size:13px}.quote{font-style:italic;font-size:13px;color:var(--muted)}
+.id,.includes{font-size:11px;color:var(--muted)}.id{font-family:ui-monospace,monospace;word-break:break-all}
+figure{margin:1.5em 0}figure img{max-width:100%;height:auto;background:#fff;border-radius:4px}
+figcaption{font-size:14px;color:var(--muted)}video{max-width:100%;height:auto;background:#000}
+@media (max-width:700px){table.claims,table.claims tbody,table.claims tr,table.claims td{display:block;width:auto}
+table.claims tr:first-child{display:none}table.claims tr{border:1px solid var(--line);margin:.6em 0}
+table.claims td{border:none;border-top:1px solid var(--line)}
+table.claims td[data-h]::before{content:attr(data-h) ": ";font-weight:600}}
+@media print{body{max-width:none;font-size:11pt}nav.toc,video{display:none}.scroll{overflow:visible}
+section.document{break-before:page}tr,figure{break-inside:avoid}a{color:inherit;text-decoration:none}}
+"""
+"""The page's one stylesheet: light and dark, tables that scroll in their box (cards on a phone), print."""
+
+
+def html_report(docs: list[Document], logs: list[str], folder: Path) -> str:
+    """Return the report as one HTML page with its figures and video posters embedded (videos played in place)."""
+    from ..video import mp4_duration_s, poster_png
+
     e = html.escape
     parts = [
-        "<!DOCTYPE html><html><head><meta charset='utf-8'>"
-        "<meta name='viewport' content='width=device-width, initial-scale=1'><title>invpend-mj report</title><style>",
-        "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
-        "table{border-collapse:collapse;font-size:13px;width:100%}td,th{border:1px solid #ccc;padding:3px 6px;"
-        "vertical-align:top}th{background:#f0f0f0}.misprint{background:#fde2e2}.approximation{background:#fff4d6}"
-        ".agrees{background:#e3f6e3}figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:13px;color:#444}"
-        ".scroll{overflow-x:auto}td.num{white-space:nowrap}",
-        "</style></head><body><h1>invpend-mj: the documents reproduced on MuJoCo</h1>",
-        "<p>Printed value, the value from the equations (analytic) and the value measured on the MuJoCo model; "
-        "the verdict is computed from them. Full precision in <code>results.json</code>.</p>",
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+        "<meta name='viewport' content='width=device-width, initial-scale=1'><link rel='icon' href='data:,'>"
+        f"<title>{e(TITLE)}</title><style>{STYLE}</style></head><body>",
+        f"<header><h1>{e(TITLE)}</h1><p class='versions'>{e(_versions())}</p></header>",
+        "<section class='box' id='summary'><h2 style='margin-top:0;border:0'>Summary</h2><div class='scroll'><table>"
+        + "<tr>"
+        + "".join(f"<th>{e(h)}</th>" for h in SUMMARY_HEAD)
+        + "</tr>",
     ]
-    for doc in sorted(ctx.claims):
-        parts.append(f"<h2>{e(doc)}: {e(TITLES[doc])}</h2><p>Source: <code>{e(DOCUMENTS[doc])}</code></p>")
+    for d in docs:
+        s = d.summary()
         parts.append(
-            "<div class='scroll'><table><tr><th>claim</th><th>quantity</th><th>unit</th><th>printed</th>"
-            "<th>analytic</th><th>MuJoCo</th><th>verdict</th><th>source</th></tr>"
+            f"<tr><td><a href='#{d.anchor}'>{e(d.short)}</a></td>"
+            + "".join(f"<td>{e(str(s[k]))}</td>" for k in SUMMARY_HEAD[1:])
+            + "</tr>"
         )
-        for r in _rows(ctx, doc):
+    parts.append("</table></div><p>Verdicts:</p><ul>")
+    parts += [f"<li><b>{e(name)}</b>: {e(meaning)}</li>" for name, meaning in LEGEND]
+    parts.append("</ul>" + "".join(f"<p>{e(p)}</p>" for p in READING) + "</section>")
+    parts.append("<nav class='toc' id='contents'><h2>Contents</h2><ul>")
+    for d in docs:
+        sub = [f"<li><a href='#{d.anchor}-claims'>claims</a></li>"]
+        sub += [f"<li><a href='#{a}'>{e(_figure_title(c))}</a></li>" for a, _, c, _ in d.figures]
+        sub += [f"<li><a href='#{a}'>video: {e(maths(v.caption))}</a></li>" for a, v in d.videos]
+        parts.append(f"<li><a href='#{d.anchor}'>{e(d.number)}: {e(d.title)}</a><ul>{''.join(sub)}</ul></li>")
+    parts.append("<li><a href='#logs'>logs</a></li></ul></nav>")
+    for d in docs:
+        parts.append(
+            f"<section class='document' id='{d.anchor}'><h2>{e(d.number)}: {e(d.title)}</h2>"
+            f"<p>Source: <code>{e(d.source)}</code></p><h3 id='{d.anchor}-claims'>Claims</h3>"
+            "<div class='scroll'><table class='claims'><tr><th>claim</th><th>printed</th><th>equations</th>"
+            "<th>MuJoCo</th><th>verdict</th><th>behind it</th></tr>"
+        )
+        for r in d.rows:
+            links = ", ".join(f"<a href='{e(href)}'>{e(text)}</a>" for text, href in r.links) or "—"
             parts.append(
-                f"<tr class='{r['verdict']}'><td><code>{e(r['id'])}</code></td><td>{e(r['quantity'])}</td>"
-                f"<td>{e(r['unit'])}</td><td class='num'>{e(_printed(r))}</td>"
-                f"<td class='num'>{e(_value(r['analytic']))}</td><td>{e(_measured(r))}</td><td>{e(r['verdict'])}</td>"
-                f"<td>{e(r['source'].split(' ', 1)[-1])}</td></tr>"
+                f"<tr class='{r.kind}' id='claim-{e(r.id)}'><td><div class='label'>{e(r.label)}</div>"
+                f"<div class='quantity'>{e(r.quantity)}</div>"
+                f"<div class='quote'>&ldquo;{e(r.quote)}&rdquo; ({e(r.where)})</div>"
+                f"<div class='id'>{e(r.id)}</div></td>"
+                f"<td class='num' data-h='printed'>{_numbers(r.printed)}</td>"
+                f"<td class='num' data-h='equations'>{_numbers(r.analytic)}</td>"
+                f"<td class='num' data-h='MuJoCo'>{_numbers(r.mujoco)}"
+                + (f"<div class='includes'>with {e(r.includes)}</div>" if r.includes else "")
+                + f"</td><td class='verdict' data-h='verdict'>{e(r.verdict)}</td>"
+                f"<td data-h='behind it'>{links}</td></tr>"
             )
         parts.append("</table></div>")
-        flagged = [r for r in _rows(ctx, doc) if r["verdict"] in ("misprint", "approximation")]
-        if flagged:
-            parts.append("<h3>Misprints and approximations</h3><ul>")
-            parts += [f"<li><code>{e(r['id'])}</code> ({e(_kind(r))}): {e(r['reason'])}</li>" for r in flagged]
-            parts.append("</ul>")
-        parts.append("<h3>Statements not checked</h3><ul>")
-        parts += [
-            f"<li>{e(where)}: &ldquo;{e(sentence)}&rdquo;: {e(why)}</li>" for where, sentence, why in _unchecked(doc)
-        ]
-        parts.append("</ul>")
-        for path, caption in ctx.figures.get(doc, []):
-            data = base64.b64encode((folder / path).read_bytes()).decode()
+        parts += _html_list("Misprints", d.misprints)
+        if d.approximations:
+            parts.append("<h3>Approximations</h3>")
+        for method, lines in d.approximations:
+            parts.append(f"<p>The document's own method: {e(method)}.</p>")
+            parts += _html_list(None, lines)
+        parts += _html_list("Notes", d.notes) + _html_list("Statements not checked", d.unchecked)
+        parts.append("<h3>Figures</h3>")
+        for anchor, _, caption, drawing in d.figures:
+            data = base64.b64encode(drawing).decode()
             parts.append(
-                f"<figure><img alt='{e(Path(path).stem)}' src='data:image/png;base64,{data}'>"
+                f"<figure id='{anchor}'><img alt='{e(_figure_title(caption))}' src='data:image/svg+xml;base64,{data}'>"
                 f"<figcaption>{e(caption)}</figcaption></figure>"
             )
-        for path, caption in ctx.videos.get(doc, []):
-            parts.append(f"<p>Video: <a href='{e(path)}'>{e(path)}</a>: {e(caption)}</p>")
-    parts.append("<h2>Logs</h2>" + "".join(f"<p>{e(line)}</p>" for line in LOGS_HOWTO))
+        for anchor, v in d.videos:
+            mp4 = folder / v.path
+            poster = base64.b64encode(poster_png(mp4, v.poster_s)).decode()
+            seconds = mp4_duration_s(mp4)
+            parts.append(
+                f"<figure id='{anchor}'><video controls preload='metadata' width='640' height='480' "
+                f"poster='data:image/png;base64,{poster}' src='{e(v.path)}'></video>"
+                f"<figcaption>{e(maths(v.caption))} ({seconds:.1f} s; <a href='{e(v.path)}'>{e(v.path)}</a>)"
+                "</figcaption></figure>"
+            )
+        parts.append("</section>")
+    parts.append("<section id='logs'><h2>Logs</h2>" + "".join(f"<p>{e(line)}</p>" for line in LOGS_HOWTO))
     parts.append(
         "<div class='scroll'><table><tr><th>field</th><th>unit</th><th>topic</th><th>meaning</th></tr>"
         + "".join(
@@ -184,6 +398,18 @@ def html_report(ctx, folder: Path) -> str:
         )
         + "</table></div>"
     )
-    parts.append("<ul>" + "".join(f"<li><a href='{e(p)}'>{e(p)}</a></li>" for p in ctx.logs) + "</ul>")
+    parts.append("<ul>" + "".join(f"<li><a href='{e(p)}'>{e(p)}</a></li>" for p in logs) + "</ul></section>")
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
+
+
+def _numbers(text: str) -> str:
+    """Return a value cell's text as HTML: each number (with its sign, error and unit) kept on one line."""
+    return ", ".join(f"<span class='n'>{html.escape(part)}</span>" for part in text.split(", "))
+
+
+def _html_list(title: str | None, lines: tuple[str, ...]) -> list[str]:
+    if not lines:
+        return []
+    e = html.escape
+    return [(f"<h3>{e(title)}</h3>" if title else "") + "<ul>" + "".join(f"<li>{e(x)}</li>" for x in lines) + "</ul>"]

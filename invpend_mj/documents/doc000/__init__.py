@@ -66,3 +66,28 @@ UNCHECKED = (
     ),
 )
 """Its sentences that no claim checks: (where, the sentence, why)."""
+
+QUOTES = {
+    "eq (22)": "Substitute these values into equation (14). Transfer function has following form: "
+    "θ(s)/U(s) = −1.2815·10⁻⁵ / (s² − 1.90836) (22)",
+    "eq (20), section 4": "Apply equation (20) to calculate parameters P and D of the regulator. State that desired "
+    "value of natural frequency is 2 rad/sec. Calculated parameters P, D are: P = −461049, D = −312133",
+    "section 4": "Assume that engines of aircraft produce thrust 148916 N and deflection of the vectored nozzle is "
+    "limited to ± 20 deg, so maximum value of thrust to control the aircraft is 50932 N",
+    "eq (21), section 4": "Apply equation (21) for angle θ calculation in t → ∞: θ(s) = −l/(I ω_z²) U(s) = "
+    "5.4·50932 / (4.2138·10⁵·2²) ≈ 9°21′",
+    "formula after eq (21), section 4": "For approximate calculation of time of regulation t_r of 2nd order system "
+    "utilize formula: t_r = 7/ω_z … t_r = 7/2 = 3.5 sec",
+    "Figure 4": "Time response on the input step function is on Figure 4.",
+    "section 5 (linear vs nonlinear)": "The differences between linear and nonlinear model are small, final results "
+    "correspond to the calculation and the comparison between these models is shown on Figure 6.",
+    "Figure 6": "Comparison between linear model described by transfer function (22) and nonlinear model "
+    "represented by equations (5), (6) is on the Figure 6.",
+    "Figure 5": "Figure 5 depicts force in the input to the pendulum. You can see that limited value has not been "
+    "exceeded.",
+    "section 1 (nozzle limits and servo)": "Angle and rate of deflection is limited and nozzle dynamic is described "
+    "by following 2nd order transfer function: 400 / (s² + 40s + 400)",
+    "section 5 (range of regulated angles)": "Disadvantage is relatively small range of regulated angles and the "
+    "fact, that out of this range the motion of the pendulum becomes uncontrolled.",
+}
+"""Its own words at each place a claim cites (``reproduce.Context.claimer``), maths typeset."""

@@ -11,11 +11,10 @@ import numpy as np
 from ... import analytic, design, roa
 from ...metrics import response_figures
 from ...plant import load_plant
-from ...reproduce.claims import Claim
 from ...scenario import Scenario, design_law
 from ...signals import Reference
 from ...simulate import RunConfig
-from . import DOC, FREE_MODEL, MODEL, NOZZLE_LIMIT_RAD, PARAMS, PRINTED, SOURCE, THRUST_N, figures
+from . import DOC, FREE_MODEL, MODEL, NOZZLE_LIMIT_RAD, PARAMS, PRINTED, QUOTES, SOURCE, THRUST_N, figures
 
 U_STEP = float(PRINTED["u_max"])  # section 4: the largest lateral force, N, applied as the step
 DURATION = 10.0
@@ -39,9 +38,10 @@ def reproduce(ctx) -> None:
     K_m, w0_m = _theta_dot_row(mj.design_model)
     law = design_law(MODEL, "pd-aircraft", {})
     g, gm = law.gains, mj.law.gains
-    c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SOURCE} " + kw.pop("where"), **kw))
+    c = ctx.claimer(DOC, SOURCE, QUOTES)
     c(
         id="doc000.K",
+        label="Pendulum gain K",
         quantity="gain K of theta/U = K/(s^2 + omega0^2), eq (22) (= -l/I, eq (15))",
         unit="rad/(N s^2)",
         where="eq (22)",
@@ -51,6 +51,7 @@ def reproduce(ctx) -> None:
     )
     c(
         id="doc000.omega0_sq",
+        label="Open-loop ω0²",
         quantity="omega0^2 of eq (22) (= -g m l/I, eq (15))",
         unit="1/s^2",
         where="eq (22)",
@@ -60,6 +61,7 @@ def reproduce(ctx) -> None:
     )
     c(
         id="doc000.P",
+        label="PD gain P",
         quantity="proportional gain P of eq (20), omega_z = 2 rad/s",
         unit="N/rad",
         where="eq (20), section 4",
@@ -69,6 +71,7 @@ def reproduce(ctx) -> None:
     )
     c(
         id="doc000.D",
+        label="PD gain D",
         quantity="derivative gain D of eq (20), omega_z = 2 rad/s",
         unit="N s/rad",
         where="eq (20), section 4",
@@ -80,6 +83,7 @@ def reproduce(ctx) -> None:
     limit_plant = cases["position_rate_limit"]
     c(
         id="doc000.u_max_N",
+        label="Largest lateral force",
         quantity="largest lateral force, T sin(20 deg) with T = 148916 N",
         unit="N",
         where="section 4",
@@ -112,6 +116,8 @@ def reproduce(ctx) -> None:
     theta_inf = g["theta_ss_rad_per_N"] * U_STEP
     c(
         id="doc000.theta_ss_deg",
+        label="Final angle θ(∞) of the step",
+        figure="000_fig4_theta",
         quantity="theta(inf) for the step U = 50932 N, eq (21)",
         unit="deg",
         where="eq (21), section 4",
@@ -125,6 +131,8 @@ def reproduce(ctx) -> None:
     )
     c(
         id="doc000.t_r_s",
+        label="Time of regulation t_r",
+        figure="000_fig4_theta",
         quantity="time of regulation of theta for the step (analytic and mujoco: 2 % settling time)",
         unit="s",
         where="formula after eq (21), section 4",
@@ -137,6 +145,8 @@ def reproduce(ctx) -> None:
     )
     c(
         id="doc000.settling_2pct_s",
+        label="2 % settling time of the step",
+        figure="000_fig4_theta",
         quantity="2 % settling time of theta for the step: last time |theta - theta_inf| > 0.02 |theta_inf|",
         unit="s",
         where="Figure 4",
@@ -145,21 +155,25 @@ def reproduce(ctx) -> None:
     )
     c(
         id="doc000.linear_vs_nonlinear.max_abs_diff_deg",
+        label="Linear vs nonlinear model, no limits",
+        figure="000_fig6_linear_vs_nonlinear",
         quantity="largest |theta_nonlinear - theta_linear| for the step, both without nozzle limits (ideal "
         "nozzle): the rigid body's nonlinearity alone ('the differences between linear and nonlinear model are "
         "small')",
         unit="deg",
-        where="section 5 and Figure 6",
+        where="section 5 (linear vs nonlinear)",
         **ctx.mujoco(unlimited, lambda o: float(np.degrees(np.abs(o.result["theta_rad"] - _linear_theta(o))).max())),
         note="small against theta(inf) (9.35 deg): the sentence holds for the model; what the limits add is "
         "doc000.limits_effect.max_abs_diff_deg",
     )
     c(
         id="doc000.limits_effect.max_abs_diff_deg",
+        label="What the nozzle limits change",
+        figure="000_limits_effect",
         quantity="largest |theta_limited - theta_unlimited| for the step on MuJoCo: the +-20 deg and 60 deg/s "
         "limits' own effect (the paper's setting against no limits, ideal nozzle both)",
         unit="deg",
-        where="section 5 and Figure 6",
+        where="Figure 6",
         **ctx.mujoco(
             (paper, unlimited),
             lambda a, b: float(np.degrees(np.abs(a.result["theta_rad"] - b.result["theta_rad"])).max()),
@@ -169,6 +183,8 @@ def reproduce(ctx) -> None:
     peak_lin = float(np.abs(linear.outputs[-1]).max())
     c(
         id="doc000.force_limit_respected",
+        label="Force limit respected",
+        figure="000_fig5_force_nozzle",
         quantity="largest |lateral force| in the step, against the 50932 N limit "
         "(Figure 5: 'limited value has not been exceeded')",
         unit="N",
@@ -193,6 +209,7 @@ def reproduce(ctx) -> None:
         diff = float(np.abs(plugin[i] - native[i]).max())
         c(
             id=f"doc000.rate_limiter_plugin.{('setpoint', 'angle')[i]}",
+            label=f"Rate limiter: plugin vs native, {('setpoint', 'nozzle angle')[i]}",
             unit="rad",
             quantity=f"largest |difference| of the {what}, the mujoco.pid plugin against MuJoCo's native pid element "
             f"(the models' default), fed the nozzle commands of the servo step U = 50932 N at "
@@ -218,13 +235,22 @@ def reproduce(ctx) -> None:
         "position_rate_limit": "+-20 deg and 60 deg/s (the paper's simulation)",
         "nozzle_dynamics": "+-20 deg, 60 deg/s and the 400/(s^2+40s+400) servo",
     }
+    short = {
+        "force_unbounded": "Z unbounded",
+        "no_limits": "nozzle angle unbounded",
+        "position_limit": "±20° limit",
+        "position_rate_limit": "±20°, 60°/s (the paper's)",
+        "nozzle_dynamics": "with the nozzle servo",
+    }
     for case, value in along.roa.items():
         c(
             id=f"doc000.roa_deg.{case}",
+            label=f"Region of attraction: {short[case]}",
+            figure="000_roa",
             quantity=f"largest theta0 (theta_dot0 = 0) brought back to |theta| <= 1 deg "
             f"over the last second of 20 s, {names[case]}; resolution 0.01 deg",
             unit="deg",
-            where="section 5 ('relatively small range of regulated angles')",
+            where="section 5 (range of regulated angles)",
             analytic=math.degrees(bounds[case]) if case in bounds else None,
             mujoco=math.degrees(value),
             note="analytic: the static bound atan(Z_max/(m g)), the largest angle at which the largest "

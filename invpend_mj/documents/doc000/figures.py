@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-from ...plots import plot_roa, time_panels
+from ... import roa
+from ...plots import roa_figure, time_panels
 from . import DOC, MODEL, NOZZLE_RATE_RADPS
 
 
@@ -19,8 +20,7 @@ def draw(ctx, t, paper, unlimited, servo, free, theta_lin, force_lin, theta_inf,
         "Figure 4: theta for the step U = 50932 N. MuJoCo (nonlinear) in the paper's "
         "setting (ideal nozzle, +-20 deg, 60 deg/s) and with the nozzle servo, the analytic linear loop "
         "(eq (19)); dashed: theta(inf) of eq (21); marker: the printed 9 deg 21 min, sign restored.",
-        lambda p: time_panels(
-            p,
+        lambda: time_panels(
             "Doc 000 Figure 4: θ for U = 50932 N",
             [
                 {
@@ -43,8 +43,7 @@ def draw(ctx, t, paper, unlimited, servo, free, theta_lin, force_lin, theta_inf,
         "Figure 5: the lateral force T sin(phi) on the pendulum with its "
         "+-50932 N limit, the nozzle angle against +-20 deg and its rate against +-60 deg/s (MuJoCo, the "
         "paper's setting); dashed: the linear loop's force, which has no nozzle limits.",
-        lambda p: time_panels(
-            p,
+        lambda: time_panels(
             "Doc 000 Figure 5: force and nozzle",
             [
                 {
@@ -82,8 +81,7 @@ def draw(ctx, t, paper, unlimited, servo, free, theta_lin, force_lin, theta_inf,
         "Figure 6, like with like: the linear model (eq (22) with the PD) against MuJoCo's nonlinear rigid-body "
         "model (eqs (5)-(6)) with no nozzle limits either (ideal nozzle), and their difference: the rigid body's "
         "nonlinearity alone.",
-        lambda p: time_panels(
-            p,
+        lambda: time_panels(
             "Doc 000 Figure 6: linear vs nonlinear, neither limited",
             [
                 {
@@ -105,8 +103,7 @@ def draw(ctx, t, paper, unlimited, servo, free, theta_lin, force_lin, theta_inf,
         "000_limits_effect",
         "The nozzle limits' own effect: MuJoCo in the paper's setting (ideal nozzle, ±20°, 60°/s) against MuJoCo "
         "with no limits, for the same step; the difference is what the limits add to Figure 6's.",
-        lambda p: time_panels(
-            p,
+        lambda: time_panels(
             "Doc 000: the effect of the nozzle limits",
             [
                 {
@@ -129,8 +126,7 @@ def draw(ctx, t, paper, unlimited, servo, free, theta_lin, force_lin, theta_inf,
         "Figure 1: the pendulum analog (airframe on a massless carriage) "
         "against the free-flying airframe with the same m, I, l, nozzle and PD, for the same step: the "
         "free airframe's pitch has no gravity term (a double integrator about hover, see README).",
-        lambda p: time_panels(
-            p,
+        lambda: time_panels(
             "Doc 000 Figure 1: pendulum analog vs free-flying airframe",
             [
                 {
@@ -163,5 +159,5 @@ def draw(ctx, t, paper, unlimited, servo, free, theta_lin, force_lin, theta_inf,
         "conclusion's 'relatively small range of regulated angles', quantified (batched MuJoCo runs); diamonds: "
         "the static bound atan(Z_max/(m g)) of the first two cases, the largest angle the largest lateral "
         "force can hold.",
-        lambda p: plot_roa(report, p),
+        lambda: roa_figure(report, roa.CASE_LABELS),
     )

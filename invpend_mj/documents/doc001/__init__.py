@@ -40,12 +40,12 @@ PRINTED_TABLE1 = {
 
 UNCHECKED = (
     (
-        "chapter VII",
+        "chapter VIII",
         "Some gear chatter was experienced, but this chatter produced insignificant effect on the system.",
         "the rig's gear train (its backlash) is not modelled",
     ),
     (
-        "chapter VI",
+        "chapter VII",
         "The computer runs indicate that the closed loop transfer function chosen would provide the "
         "proper system behavior.",
         "'proper' has no measure beyond Table 1 and Figures 7-9, which are claims",
@@ -53,3 +53,18 @@ UNCHECKED = (
     ("chapter I", "The inverted pendulum system ... has many practical applications.", "a judgement"),
 )
 """Its sentences that no claim checks: (where, the sentence, why)."""
+
+QUOTES = {
+    "eqs (36a)-(36c), chapter VII": "Therefore, H₁ = 214.2935, H₂ = 27.7789, H₃ = 15.8549, C₂ = −.0414",
+    "Table 1": "Results of Unit-Step Response for θ: maximum peak (radian) 5.39×10⁻³ nonlinear, 5.45×10⁻³ linear; "
+    "settling time (sec) 8.70×10⁻¹, 9.70×10⁻¹; rise time (sec) 2.40×10⁻¹, 2.40×10⁻¹",
+    "Table 1 and the text before it": "The results obtained from the responses of the linear and nonlinear models, "
+    "shown in Table 1, are so close, that the difference is insignificant.",
+    "Figure 9": "In addition, the zero input response of the system for an initial angular position of .2 radians "
+    "is shown in Figure 9.",
+    "chapter VIII (pushes)": "System stability was maintained in the presence of external noise in the form of "
+    "lateral forces applied to the pendulum mass as well as lateral forces applied to the cart.",
+    "chapter VIII (feedback removed)": "As expected, complete instability resulted when any one of the feedback "
+    "variable was eliminated.",
+}
+"""Its own words at each place a claim cites (``reproduce.Context.claimer``), maths typeset."""

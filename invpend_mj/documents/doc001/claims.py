@@ -12,11 +12,10 @@ from ...controllers.three_state import from_thesis_units, law_from_gains, three_
 from ...convergence import sampled_peak
 from ...extract import find_cartpole
 from ...metrics import response_figures
-from ...reproduce.claims import Claim
 from ...scenario import Scenario, design_law
 from ...signals import Disturbance, Reference
 from ...simulate import RunConfig
-from . import DOC, MODEL, PARAMS, PRINTED_GAINS, PRINTED_TABLE1, SOURCE, figures, sentences
+from . import DOC, MODEL, PARAMS, PRINTED_GAINS, PRINTED_TABLE1, QUOTES, SOURCE, figures, sentences
 
 THESIS_SIMULATION = (
     "the thesis's responses come from its own digital simulation (method and step not "
@@ -54,13 +53,17 @@ def _abs_peak(y: np.ndarray) -> tuple[float, float]:
     return abs(value), bound
 
 
+SHORT = {"peak_rad": "peak", "settling_s": "settling time", "rise_s": "rise time"}
+"""Table 1's rows by their short names."""
+
+
 def reproduce(ctx) -> None:
     """Add doc 001's claims, scenarios and figures to ``ctx``."""
     lin = analytic.state_space(PARAMS)
     law = design_law(MODEL, "three-state", {})
     mj = design.design(MODEL, "three-state", plant="mujoco").law
     exact, on_mj = law.gains["thesis_units"], mj.gains["thesis_units"]
-    c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SOURCE} " + kw.pop("where"), **kw))
+    c = ctx.claimer(DOC, SOURCE, QUOTES)
     two_k_m1 = 2 * PARAMS.b / PARAMS.M  # 2K/m1, 1/s in any units
     thesis_g = three_state(analytic.state_space(replace(PARAMS, g=32.174 * units.FOOT_M))).gains["thesis_units"]
     units_of = {"H1": "1/s^2", "H2": "1/s", "H3": "1/(ft s)", "C": "lbf s^2"}
@@ -76,6 +79,7 @@ def reproduce(ctx) -> None:
             )
         c(
             id=f"doc001.{name}",
+            label=f"Feedback constant {name}",
             quantity=f"feedback constant {name} of eqs (36a)-(36c) in the thesis's units "
             "(s/((s+5)(s^2+12s+100)), C = -m1 l)",
             unit=units_of[name],
@@ -135,6 +139,8 @@ def reproduce(ctx) -> None:
                     )
                 c(
                     id=f"{prefix}.{model}.{key}",
+                    label=f"Table 1, {model} model, {gains} gains: {SHORT[key]}",
+                    figure="001_fig7a_8_unit_step",
                     quantity=f"{what}, unit step of r, {model} model, "
                     f"{'exact' if gains == 'exact' else 'the printed'} gains",
                     unit=key.split("_")[-1],
@@ -166,6 +172,8 @@ def reproduce(ctx) -> None:
     settle = lambda th: response_figures(tz, th, step=False)["settling_time_s"]
     c(
         id="doc001.zero_input.settling_s",
+        label="Zero-input response: settling time",
+        figure="001_fig9_zero_input",
         quantity="zero-input response from theta0 = 0.2 rad: 2 % settling "
         "time of theta (last |theta| > 0.02 x 0.2 rad)",
         unit="s",
@@ -175,6 +183,8 @@ def reproduce(ctx) -> None:
     )
     c(
         id="doc001.zero_input.max_cart_ft",
+        label="Zero-input response: largest cart excursion",
+        figure="001_fig9_zero_input",
         quantity="zero-input response from theta0 = 0.2 rad: largest |x| of the cart",
         unit="ft",
         where="Figure 9",
@@ -195,11 +205,13 @@ def reproduce(ctx) -> None:
         )
         c(
             id=f"doc001.push_{target}.peak_rad",
+            label=f"Push test: largest angle after a push on the {'bob' if target == 'pendulum' else 'cart'}",
+            figure="001_push_test",
             quantity=f"the rig's push test: largest |theta| after a {size} N s "
             f"impulse on the {'bob' if target == 'pendulum' else 'cart'} (over 10 ms at 0.5 s); recovered: "
             f"|theta| at {DURATION:g} s = {abs(pushes[target].result['theta_rad'][-1]):.2e} rad",
             unit="rad",
-            where="chapter VII (the built rig)",
+            where="chapter VIII (pushes)",
             analytic=float(np.abs(pushes[target].twin["theta"]).max()),
             **ctx.mujoco(pushes[target], lambda o: _abs_peak(o.result["theta_rad"])),
         )

@@ -1,4 +1,4 @@
-"""Document 001's checkable sentences beyond its numbers (chapter VII), each a claim measured on MuJoCo.
+"""Document 001's checkable sentences beyond its numbers (chapter VIII; Table 1's in chapter VII), each a claim.
 
 * "As expected, complete instability resulted when any one of the feedback variable was eliminated":
   each of H1, H2, H3 set to 0 in turn (the others as designed): the closed loop's largest real pole
@@ -19,12 +19,11 @@ import numpy as np
 
 from ...controllers.three_state import STATES, law_from_gains
 from ...convergence import sampled_peak
-from ...reproduce.claims import Claim
 from ...roa import TOLERANCE
 from ...scenario import Scenario, execute
 from ...signals import Disturbance
 from ...simulate import RunConfig
-from . import DOC, MODEL, PRINTED_TABLE1, SOURCE
+from . import DOC, MODEL, PRINTED_TABLE1, QUOTES, SOURCE
 
 FAIL_THETA0 = 0.01
 """Initial angle of the runs with a feedback removed, rad."""
@@ -66,7 +65,7 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
     """Add the sentences' claims: ``law`` as designed, ``lin`` / ``mujoco_lin`` the analytic model and MuJoCo's
     linearisation, ``table1_run`` Table 1's converged run with the exact gains and ``linear_peak`` its linear
     model's peak, rad."""
-    c = lambda where="chapter VII", **kw: ctx.claim(DOC, Claim(source=f"{SOURCE} {where}", **kw))
+    c = ctx.claimer(DOC, SOURCE, QUOTES)
     H = np.array([law.gains[k] for k in ("H1_per_s2", "H2_per_s", "H3_per_ms")])
     for k, name in enumerate(("H1", "H2", "H3")):
         removed = H.copy()
@@ -75,6 +74,8 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
         pole = max_real_pole(lin, cut)
         c(
             id=f"doc001.feedback_removed.{name}.max_real_pole_per_s",
+            label=f"Without {name}: fastest closed-loop pole",
+            where="chapter VIII (feedback removed)",
             quantity=f"with {name} = 0 (the other gains as designed): the largest real part of the closed-loop "
             "poles ('complete instability resulted when any one of the feedback variable was eliminated')",
             unit="1/s",
@@ -93,6 +94,8 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
         if run.result.stop == "fell":
             c(
                 id=f"doc001.feedback_removed.{name}.fall_s",
+                label=f"Without {name}: time to fall",
+                where="chapter VIII (feedback removed)",
                 quantity=f"with {name} = 0, from theta0 = {FAIL_THETA0:g} rad: the time the MuJoCo loop falls "
                 "(|theta| within 1 deg of the hinge's range)",
                 unit="s",
@@ -104,6 +107,8 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
         late, early = FAIL_DURATION, FAIL_DURATION / 2
         c(
             id=f"doc001.feedback_removed.{name}.cart_speed_growth_per_s",
+            label=f"Without {name}: growth of the cart's speed",
+            where="chapter VIII (feedback removed)",
             quantity=f"with {name} = 0, from theta0 = {FAIL_THETA0:g} rad: growth rate of the cart's speed, "
             f"ln(|x_dot({late:g} s)| / |x_dot({early:g} s)|) / {late - early:g} s",
             unit="1/s",
@@ -118,6 +123,9 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
     for target in ("pendulum", "cart"):
         c(
             id=f"doc001.push_{target}.largest_survived_Ns",
+            label=f"Largest push survived, on the {'bob' if target == 'pendulum' else 'cart'}",
+            where="chapter VIII (pushes)",
+            figure="001_push_test",
             quantity=f"the largest impulse (over 10 ms at {PUSH_AT:g} s) on the "
             f"{'bob' if target == 'pendulum' else 'cart'} after which the loop is back within 1 deg over the "
             f"last second of {PUSH_DURATION:g} s ('system stability was maintained in the presence of "
@@ -132,6 +140,8 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
     c(
         where="Table 1 and the text before it",
         id="doc001.table1.nonlinear_vs_linear.peak_rel",
+        label="Table 1: nonlinear vs linear peak",
+        figure="001_fig7a_8_unit_step",
         quantity="Table 1, exact gains: (nonlinear - linear) / linear peak of theta ('so close, that the difference "
         "is insignificant'); nonlinear: MuJoCo's converged peak, linear: the analytic model's",
         unit="1",

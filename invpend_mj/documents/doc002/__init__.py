@@ -45,3 +45,28 @@ UNCHECKED = (
     ),
 )
 """Its sentences that no claim checks: (where, the sentence, why)."""
+
+_TASK2_B = (
+    "(b). Design a state feedback controller that will place the closed loop poles at −1.25 ± j5.0, −4.5396 and "
+    "−2.9748. k1 = −584.078, k2 = −236.387, k3 = −182.829, k4 = −84.5261"
+)
+QUOTES = {
+    "Task 2 (b), eq (2.18)": _TASK2_B,
+    "Task 2 (b)": _TASK2_B,
+    "eq (2.26)": "Therefore, the value that must be fed into the summing point is, K x_f + u_f and x_f and u_f are "
+    "found from, (2.26)",
+    "Task 3 (b), eqs (2.34)-(2.38)": "(b). Design a state feedback controller that will place the closed loop poles "
+    "at −1.25 ± j5.0, double pole at −4.5396 and a single pole at −2.9748.",
+    "Task 2 (c)": "(c). Implement the controller and plot the response of θ for a desired value of 0 degrees. Assume "
+    "an initial condition of 2 degrees for the pendulum and x=0 for the cart with all velocities zero. Also plot "
+    "the response of cart position.",
+    "Task 3 (c)": "(c). Implement the controller and plot the response of θ for a desired value of 0 degrees and a "
+    "cart position of 1.0 m. Assume an initial condition of 2 degrees for the pendulum and x=0 for the cart with "
+    "all velocities zero. Also plot the response of the cart.",
+    "section 2.3.2": "This approach re-scales the input to the summing point to suit the set point. However this "
+    "approach cannot cater for disturbances acting on the cart position.",
+    "Task 1 (c)-(d)": "(c). Design a controller that will give stable θ response. (d). Plot the response of θ for "
+    "a desired value of 0 degrees. Assume an initial condition of 2 degrees for the pendulum and x=0 for the cart "
+    "with all velocities zero.",
+}
+"""Its own words at each place a claim cites (``reproduce.Context.claimer``), maths typeset."""

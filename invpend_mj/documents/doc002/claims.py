@@ -12,11 +12,10 @@ from ... import analytic, design
 from ...conventions import reorder
 from ...convergence import sampled_peak
 from ...metrics import response_figures
-from ...reproduce.claims import Claim
 from ...scenario import Scenario, design_law
 from ...signals import Reference
 from ...simulate import RunConfig
-from . import DOC, MODEL, ORDER, PARAMS, PRINTED_K, SOURCE, TASK2_PRINTED_POLES, figures
+from . import DOC, MODEL, ORDER, PARAMS, PRINTED_K, QUOTES, SOURCE, TASK2_PRINTED_POLES, figures
 
 THETA0 = math.radians(2.0)  # every task's initial condition
 DURATION = 8.0
@@ -43,7 +42,7 @@ def _settling(t: np.ndarray, theta: np.ndarray) -> float:
 def reproduce(ctx) -> None:
     """Add doc 002's claims, scenarios and figures to ``ctx``."""
     lin = analytic.state_space(PARAMS)
-    c = lambda **kw: ctx.claim(DOC, Claim(source=f"{SOURCE} " + kw.pop("where"), **kw))
+    c = ctx.claimer(DOC, SOURCE, QUOTES)
     task2 = design_law(MODEL, "pole-placement", {})
     task2_mj = design.design(MODEL, "pole-placement", plant="mujoco").law
     A, B = reorder(lin.A, lin.states, ORDER), reorder(lin.B, lin.states, ORDER)
@@ -51,6 +50,7 @@ def reproduce(ctx) -> None:
     gives = ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" if abs(p.imag) > 1e-9 else f"{p.real:.4g}" for p in given)
     c(
         id="doc002.K",
+        label="Task 2 gains K",
         quantity="state feedback K of Task 2 (b), u = -K x, in the document's order "
         "(theta, theta_dot, x, x_dot), placing -1.25 +- 5j, -4.5396, -2.9748",
         unit="N per SI state unit",
@@ -66,6 +66,7 @@ def reproduce(ctx) -> None:
     ]
     c(
         id="doc002.printed_K_poles",
+        label="Poles the printed K places",
         quantity="closed-loop poles that the printed K places (eig(A - B K)), against the poles Task 2 (b) asks for",
         unit="1/s",
         where="Task 2 (b)",
@@ -77,6 +78,8 @@ def reproduce(ctx) -> None:
     scaled_mj = design.design(MODEL, "pole-placement", plant="mujoco", setpoint_state="x").law
     c(
         id="doc002.reference_scale",
+        label="Reference scale for a cart set point",
+        figure="002_task3_vs_scaling",
         quantity="reference scale K x_f + u_f of eq (2.26) for a cart set point",
         unit="N/m",
         where="eq (2.26)",
@@ -87,6 +90,7 @@ def reproduce(ctx) -> None:
     task3_mj = design.design(MODEL, "pole-placement-integral", plant="mujoco").law
     c(
         id="doc002.K_integral",
+        label="Task 3 gains with integral action",
         quantity="Task 3 gains (k1..k4 in the document's order, then k_I) of "
         "u = -K x + k_I xi, eqs (2.28), (2.37), placing -1.25 +- 5j, -4.5396 (double), -2.9748",
         unit="N per SI unit",
@@ -122,6 +126,8 @@ def reproduce(ctx) -> None:
     reg = lambda y: response_figures(t, y, step=False)
     c(
         id="doc002.task2.theta_settling_s",
+        label="Task 2: settling time of θ",
+        figure="002_task2_vs_task1",
         quantity="Task 2 (c): 2 % settling time of theta from theta0 = 2 deg (last |theta| > 0.02 x 2 deg)",
         unit="s",
         where="Task 2 (c)",
@@ -130,6 +136,8 @@ def reproduce(ctx) -> None:
     )
     c(
         id="doc002.task2.cart_peak_m",
+        label="Task 2: largest cart excursion",
+        figure="002_task2_vs_task1",
         quantity="Task 2 (c): largest cart excursion x (signed) from theta0 = 2 deg",
         unit="m",
         where="Task 2 (c)",
@@ -139,6 +147,8 @@ def reproduce(ctx) -> None:
     step = lambda y: response_figures(t, y, step=True)
     c(
         id="doc002.task3.cart_peak_m",
+        label="Task 3: peak cart position",
+        figure="002_task3_vs_scaling",
         quantity="Task 3 (c): peak cart position for the 1.0 m set point from theta0 = 2 deg",
         unit="m",
         where="Task 3 (c)",
@@ -147,6 +157,8 @@ def reproduce(ctx) -> None:
     )
     c(
         id="doc002.task3.cart_settling_s",
+        label="Task 3: cart settling time",
+        figure="002_task3_vs_scaling",
         quantity="Task 3 (c): 2 % settling time of the cart to 1.0 m (last |x - x_final| > 0.02 |x_final|)",
         unit="s",
         where="Task 3 (c)",
@@ -155,6 +167,8 @@ def reproduce(ctx) -> None:
     )
     c(
         id="doc002.scaling.cart_settling_s",
+        label="Reference scaling: cart settling time",
+        figure="002_task3_vs_scaling",
         quantity="reference scaling (eq (2.26)) to a 1.0 m set point from "
         "theta0 = 2 deg: 2 % settling time of the cart",
         unit="s",
@@ -164,6 +178,8 @@ def reproduce(ctx) -> None:
     )
     c(
         id="doc002.task1.pd_theta_settling_s",
+        label="Task 1 PD: settling time of θ",
+        figure="002_task1_responses",
         quantity="Task 1 (d): root-locus PD (zeta 0.7, omega_n 8 rad/s) from "
         "theta0 = 2 deg: 2 % settling time of theta",
         unit="s",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...controllers.root_locus import plot_root_locus
+from ...controllers.root_locus import root_locus_figure
 from ...plots import time_panels
 from . import DOC
 
@@ -16,7 +16,7 @@ def draw(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl) -> No
         "002_task1_root_locus",
         "Task 1 (b)-(c): root locus of theta/u with the PD and PID designs' "
         "chosen poles (a PI cannot stabilise theta: its closed loop s^3 + (Kp - a) s + Ki lacks s^2).",
-        lambda p: plot_root_locus(lin, [rl["pd"], rl["pid"]], p),
+        lambda: root_locus_figure(lin, [rl["pd"], rl["pid"]]),
     )
     ctx.figure(
         DOC,
@@ -24,8 +24,7 @@ def draw(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl) -> No
         "Task 1 (d)-(e): theta and cart position from theta0 = 2 deg under the "
         "root-locus PD and PID (in place of the PI, which cannot stabilise), MuJoCo and linear. Neither "
         "law feeds back x, so the cart runs away.",
-        lambda p: time_panels(
-            p,
+        lambda: time_panels(
             "Doc 002 Task 1: PD and PID from θ0 = 2°",
             [
                 {
@@ -53,8 +52,7 @@ def draw(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl) -> No
         "002_task2_vs_task1",
         "Task 2 (c)-(d): pole placement from theta0 = 2 deg against Task 1's PD: "
         "the full state feedback brings the cart back too.",
-        lambda p: time_panels(
-            p,
+        lambda: time_panels(
             "Doc 002 Task 2 vs Task 1, from θ0 = 2°",
             [
                 {
@@ -76,13 +74,16 @@ def draw(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl) -> No
             ],
         ),
     )
+    big = {k: float(np.abs(deg(run.result["theta_rad"])).max()) for k, run in (("task3", t3), ("scaling", sc))}
     ctx.figure(
         DOC,
         "002_task3_vs_scaling",
         "Task 3 (c)-(d) and section 2.3.2: the cart to a 1.0 m set point from "
-        "theta0 = 2 deg by integral action (Task 3) and by reference scaling (eq (2.26)), MuJoCo and linear.",
-        lambda p: time_panels(
-            p,
+        "theta0 = 2 deg by integral action (Task 3) and by reference scaling (eq (2.26)), MuJoCo and linear. "
+        f"The 1 m move swings theta to {big['task3']:.0f} deg (Task 3) and {big['scaling']:.0f} deg (scaling): "
+        f"outside the small angles of eqs (2.8)-(2.9), where sin theta = theta is {_off(big['scaling'])}; "
+        "this is why MuJoCo's nonlinear cart parts from the linear one.",
+        lambda: time_panels(
             "Doc 002: cart to 1.0 m, integral action vs reference scaling",
             [
                 {
@@ -112,3 +113,9 @@ def draw(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl) -> No
             ],
         ),
     )
+
+
+def _off(angle_deg: float) -> str:
+    """Return how far the small-angle forms are off at ``angle_deg``: sin(theta)/theta and cos(theta) against 1."""
+    th = np.radians(angle_deg)
+    return f"{100 * (1 - np.sin(th) / th):.1f} % off and cos theta = 1 is {100 * (1 - np.cos(th)):.0f} % off"
