@@ -1,4 +1,5 @@
-"""Region of attraction of doc 000's PD: the limit cases (roa.CASES: the four of issue 4 and force_unbounded) along theta0 at 0.01 deg, and a 101 x 101 map of case (iii).
+"""Region of attraction of doc 000's PD: the limit cases (roa.CASES: the four of issue 4 and force_unbounded) along
+theta0 at 0.01 deg, and a 101 x 101 map of case (iii), by brute force and following the boundary.
 
 Issue 4: the cases in under 10 s and the map in under 120 s on 2 cores. As the
 baseline, the same number of simulated steps as the search used, run open-loop by
@@ -49,10 +50,17 @@ for case, value in along.roa.items():
 if "--skip-map" not in sys.argv:
     th = np.radians(np.linspace(-25, 25, 101))
     w = np.radians(np.linspace(-40, 40, 101))
+    plant = plants["position_rate_limit"]
     t = time.perf_counter()
-    grid = roa.roa_map(plants["position_rate_limit"], law, th, w)
+    brute = roa.roa_map(plant, law, th, w, exhaustive=True)
+    wall_brute = time.perf_counter() - t
+    t = time.perf_counter()
+    grid = roa.roa_map(plant, law, th, w)
     wall = time.perf_counter() - t
     base = rollout_seconds(5151, 20000)
-    print(f"ROA map, case position_rate_limit, 101 x 101: {wall:.1f} s (need < 120 s), {100 * grid.ok.mean():.1f} % "
-          f"brought back; open-loop rollout of the 5151 simulated (half, by symmetry) x 20 s: {base:.1f} s, "
-          f"ratio {wall / base:.2f}")
+    same = bool(np.array_equal(grid.ok, brute.ok))
+    print(f"ROA map, case position_rate_limit, 101 x 101, {100 * grid.ok.mean():.1f} % brought back:")
+    print(f"  brute force (--exhaustive, 5151 runs by symmetry): {wall_brute:.1f} s; open-loop rollout of the same "
+          f"5151 x 20 s: {base:.1f} s, ratio {wall_brute / base:.2f}")
+    print(f"  following the boundary: {wall:.1f} s, {wall_brute / wall:.2f}x faster than the brute force "
+          f"(issue 15 asks 7x, under 10 s); equal to it point by point: {same}")

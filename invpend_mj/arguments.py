@@ -198,6 +198,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration-s", type=number, default=20.0, help="run length, s (default 20)")
     p.add_argument("--map", type=int, metavar="N", help="also classify an N x N (theta0, theta_dot0) grid")
     p.add_argument("--map-case", help="case of the map (default position_rate_limit)")
+    p.add_argument(
+        "--exhaustive",
+        action="store_true",
+        help="run every point of the map (default: refine only where the answer changes; the same map)",
+    )
     p.add_argument("--json", metavar="FILE", help="write the result as JSON")
     p.add_argument("--png", metavar="FILE", help="plot the result as PNG")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -164,6 +164,7 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
         duration=args.duration_s,
         map_points=args.map,
         map_case=args.map_case,
+        exhaustive=args.exhaustive,
         progress=stages(args.model, quiet=args.quiet),
     )
     end_line()

@@ -158,23 +158,92 @@ def roa_map(
     b: np.ndarray,
     *,
     duration: float = DURATION,
+    exhaustive: bool = False,
     progress: Callable[[float], None] | None = None,
 ) -> RoaMap:
     """Classify the grid ``a`` x ``b`` of the plant's ``map_axes`` (rad, rad/s), symmetric about 0, using its
-    odd symmetry (the other states 0)."""
+    odd symmetry (the other states 0).
+
+    ``exhaustive``: run every point (half of them, by the symmetry). Otherwise the map follows the boundary:
+    a coarse grid (a stride of a power of two, at least 8 cells a side) is run first; a cell whose four corners
+    agree, and whose eight neighbours' corners agree too, takes its corners' answer for every point inside it;
+    the others are refined to half the stride, and so on down to the requested grid, where every point left is
+    run. The answer is the brute force's wherever no island of the other answer is smaller than a cell of the
+    level that filled it and clear of its neighbours' corners (tests and ``benchmarks/roa.py`` compare the two).
+    """
     axes = map_axes(plant)
-    T, W = np.meshgrid(a, b)
-    half = (T > 0) | ((T == 0) & (W >= 0))
     names = plant.state_names
-    X0 = np.zeros((int(half.sum()), len(names)))
-    X0[:, names.index(axes[0])], X0[:, names.index(axes[1])] = T[half], W[half]
-    ok_half = brought_back(run_batch(plant, law, X0, duration=duration, progress=progress))
-    ok = np.zeros(T.shape, dtype=bool)
-    ok[half] = ok_half
-    mirror = ~half
-    # (theta0, theta_dot0) -> (-theta0, -theta_dot0): index reversal on a grid symmetric about 0
-    ok[mirror] = ok[::-1, ::-1][mirror]
-    return RoaMap(np.asarray(a), np.asarray(b), ok, axes)
+    na, nb = len(a), len(b)
+    known = np.full((nb, na), -1, dtype=np.int8)  # -1 not known yet, else 0 / 1
+    done = [0]  # points run so far
+    total = (na * nb + 1) // 2
+
+    def run(points: np.ndarray) -> None:
+        """Run the unknown (row, column) ``points``, each pair of mirror images once (the lower index), and record
+        the answer for both (over an inferred one: a run is the answer)."""
+        i, j = points[:, 0], points[:, 1]
+        unknown = known[i, j] < 0
+        i, j = i[unknown], j[unknown]
+        mirror_first = (nb - 1 - i) * na + (na - 1 - j) < i * na + j
+        i, j = np.where(mirror_first, nb - 1 - i, i), np.where(mirror_first, na - 1 - j, j)
+        flat = np.unique(i * na + j)
+        if not len(flat):
+            return
+        i, j = flat // na, flat % na
+        X0 = np.zeros((len(flat), len(names)))
+        X0[:, names.index(axes[0])], X0[:, names.index(axes[1])] = a[j], b[i]
+
+        def bar(f: float) -> None:
+            if progress is not None:
+                progress(min(1.0, (done[0] + f * len(flat)) / total))
+
+        ok = brought_back(run_batch(plant, law, X0, duration=duration, progress=bar if progress else None))
+        known[i, j] = ok
+        known[nb - 1 - i, na - 1 - j] = ok
+        done[0] += len(flat)
+
+    if exhaustive:
+        rows, cols = np.meshgrid(np.arange(nb), np.arange(na), indexing="ij")
+        run(np.column_stack([rows.ravel(), cols.ravel()]))
+        return RoaMap(np.asarray(a), np.asarray(b), known.astype(bool), axes)
+    stride = 1
+    while (min(na, nb) - 1) // (2 * stride) >= 8:
+        stride *= 2
+    ia, ib = _grid_indices(na, stride), _grid_indices(nb, stride)
+    run(_product(ib, ia))
+    while True:
+        corners = known[np.ix_(ib, ia)]
+        mixed = (corners[:-1, :-1] != corners[1:, :-1]) | (corners[:-1, :-1] != corners[:-1, 1:])
+        mixed |= corners[:-1, :-1] != corners[1:, 1:]
+        near = mixed.copy()  # a mixed cell and its eight neighbours are refined
+        near[1:, :] |= mixed[:-1, :]
+        near[:-1, :] |= mixed[1:, :]
+        wide = near.copy()
+        wide[:, 1:] |= near[:, :-1]
+        wide[:, :-1] |= near[:, 1:]
+        for ci, cj in zip(*np.nonzero(~wide)):
+            block = known[ib[ci] : ib[ci + 1] + 1, ia[cj] : ia[cj + 1] + 1]
+            block[block < 0] = corners[ci, cj]
+        if stride == 1:
+            break
+        stride //= 2
+        ia, ib = _grid_indices(na, stride), _grid_indices(nb, stride)
+        run(_product(ib, ia))
+    if progress is not None:
+        progress(1.0)
+    assert (known >= 0).all(), "a point of the map was left unclassified"
+    return RoaMap(np.asarray(a), np.asarray(b), known.astype(bool), axes)
+
+
+def _grid_indices(n: int, stride: int) -> np.ndarray:
+    """Return the indices 0, stride, 2 stride, ... of a side of n points, and its last, n - 1."""
+    return np.unique(np.append(np.arange(0, n, stride), n - 1))
+
+
+def _product(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Return every (row, column) pair of two index arrays, as an (n x 2) array."""
+    r, c = np.meshgrid(rows, cols, indexing="ij")
+    return np.column_stack([r.ravel(), c.ravel()])
 
 
 MAX_MAP = 1001
@@ -272,12 +341,14 @@ def sweep(
     duration: float = DURATION,
     map_points: int | None = None,
     map_case: str | None = None,
+    exhaustive: bool = False,
     progress: Callable[[str], Callable[[float], None]] | None = None,
 ) -> Sweep:
     """Run a sweep: the largest theta0 per case (:func:`roa_along_theta`), and a ``map_points``-square map of
     ``map_case`` (default the paper's setting for the aircraft, PAPER_CASE; the last case otherwise) if asked.
 
-    ``progress(label)`` returns the progress callback of each stage.
+    ``exhaustive``: the map runs every point (:func:`roa_map`). ``progress(label)`` returns the progress callback
+    of each stage.
     """
     check_sweep(resolution_deg=resolution_deg, duration=duration, map_points=map_points)
     case = (PAPER_CASE if PAPER_CASE in plants else list(plants)[-1]) if map_case is None else map_case
@@ -298,7 +369,13 @@ def sweep(
         th = np.radians(np.linspace(-MAP_SPAN[0] * reach, MAP_SPAN[0] * reach, map_points))
         w = np.radians(np.linspace(-span * reach, span * reach, map_points))
         grid = roa_map(
-            plants[case], law, th, w, duration=duration, progress=progress(f"map {case}") if progress else None
+            plants[case],
+            law,
+            th,
+            w,
+            duration=duration,
+            exhaustive=exhaustive,
+            progress=progress(f"map {case}") if progress else None,
         )
     return Sweep(
         model,

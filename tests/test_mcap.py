@@ -91,7 +91,9 @@ def test_a_killed_run_keeps_every_flushed_second(tmp_path):
     assert len(log.topics["/control"]["u_cmd_N"]) == n
 
 
-def test_bad_input_gives_one_line_exit_2_and_no_file(tmp_path):
+def test_bad_input_gives_one_line_exit_2_and_no_file(tmp_path, capsys):
+    from invpend_mj.cli import main
+
     out = tmp_path / "x.mcap"
     cases = [
         (["--controller", "nope"], "--controller"),
@@ -108,13 +110,14 @@ def test_bad_input_gives_one_line_exit_2_and_no_file(tmp_path):
         (["--controller", "lqr", "--mp4", str(tmp_path / "x.mp4"), "--camera", "nope"], "--camera nope"),
         (["--controller", "lqr", "--mp4", str(tmp_path / "x.mp4"), "--fps", "500"], "--fps 500: expected 1 to 240"),
     ]
-    for args, expected in cases:
-        r = run_cli("run", "cartpole_katupitiya", *args, "--mcap", str(out), "--json", str(tmp_path / "s.json"))
-        assert r.returncode == 2, (args, r.stderr)
-        assert expected in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    for args, expected in cases:  # in this process (a subprocess each is the same code, 3 s of imports slower)
+        code = main(["run", "cartpole_katupitiya", *args, "--mcap", str(out), "--json", str(tmp_path / "s.json")])
+        err = capsys.readouterr().err
+        assert code == 2, (args, err)
+        assert expected in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
         assert list(tmp_path.iterdir()) == []
     r = run_cli("run", "cartpole_katupitiya", "--controller", "lqr", "--mcap", str(tmp_path / "no" / "x.mcap"))
-    assert r.returncode == 2 and "does not exist" in r.stderr
+    assert r.returncode == 2 and "does not exist" in r.stderr  # and as a user runs it
 
 
 def test_run_and_sweep_commands_write_their_json(tmp_path):

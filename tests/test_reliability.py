@@ -43,11 +43,13 @@ def test_reproduce_into_the_current_folder_and_again_over_its_own_report(tmp_pat
     here.mkdir()
     first = run_cli("reproduce", "--no-video", "--only", "002", "--quiet", "--out", ".", cwd=here)
     assert first.returncode == 0, first.stderr
-    assert json.loads((here / "results.json").read_text())["schema"].startswith("invpend-mj/results/")
+    results = (here / "results.json").read_bytes()
+    assert json.loads(results)["schema"].startswith("invpend-mj/results/")
     (here / "figures" / "stale.png").write_bytes(b"from an earlier report")
     again = run_cli("reproduce", "--no-video", "--only", "002", "--quiet", "--out", ".", cwd=here)
     assert again.returncode == 0, again.stderr
     assert not (here / "figures" / "stale.png").exists()  # an earlier report is replaced whole
+    assert (here / "results.json").read_bytes() == results  # and a second run gives the same results, byte for byte
     assert sorted(p.name for p in here.iterdir()) == ["figures", "logs", "report.html", "report.md", "results.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["here"]  # no temporary folder left beside it
 

@@ -98,15 +98,6 @@ def test_printed_k_verdict_follows_independent_pole_placement(report):
     np.testing.assert_allclose([complex(*p) for p in res["doc002.printed_K_poles"]["analytic"]], got, rtol=1e-6)
 
 
-def test_a_second_run_gives_identical_results(tmp_path):
-    texts = []
-    for name in ("a", "b"):
-        r = run_cli("reproduce", "--only", "002", "--out", str(tmp_path / name), "--no-video", "--quiet")
-        assert r.returncode == 0, r.stderr
-        texts.append((tmp_path / name / "results.json").read_bytes())
-    assert texts[0] == texts[1]
-
-
 def test_bad_output_folder_is_one_line_and_leaves_nothing(tmp_path):
     r = run_cli("reproduce", "--out", str(tmp_path / "missing" / "rep"), "--no-video", "--quiet")
     assert r.returncode == 2 and "does not exist" in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -297,3 +297,16 @@ def test_a_runs_error_estimate_is_its_error_against_the_exact_solution(tmp_path)
                            error_estimate=True)
     err = np.abs(out.result["theta_rad"] - _sampled_exact(str(path), DOC002, config, out)).max()
     assert 1e-5 < err and err / 1.5 < out.summary.error_est_theta_rad < 1.5 * err
+
+
+def test_a_map_that_follows_the_boundary_equals_the_brute_force_point_by_point():
+    # case (iii), the paper's setting: a 41 x 41 map refines from a stride of 4 (a 10-cell grid) to 1;
+    # benchmarks/roa.py compares the two on the 101 x 101 map
+    law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+    plant = roa.sweep_plants()["position_rate_limit"]
+    th, w = np.radians(np.linspace(-25, 25, 41)), np.radians(np.linspace(-40, 40, 41))
+    # runs of 8 s, not 20 (the same for both: the criterion is the last second's)
+    brute = roa.roa_map(plant, law, th, w, duration=8.0, exhaustive=True)  # every point run (odd symmetry: above)
+    fast = roa.roa_map(plant, law, th, w, duration=8.0)
+    assert np.array_equal(fast.ok, brute.ok)
+    assert 0.2 < fast.ok.mean() < 0.8  # a boundary to follow
