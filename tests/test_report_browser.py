@@ -94,7 +94,8 @@ def test_the_report_reads_in_a_real_chromium_over_http_and_as_a_file(report, tmp
     server = _Server(report)
     try:
         with _browser() as p:
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+            # root in CI: no sandbox; a container's small /dev/shm: Chromium's shared memory in /tmp
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-dev-shm-usage"])
             try:
                 page = browser.new_page(viewport={"width": 800, "height": 1000})
                 asked = _check_page(page, report, server.url)
