@@ -104,15 +104,15 @@ class FrameRenderer:
         if quality == "fast":
             self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
             self._scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        com, self._reach = carried_reach(model, plant)
         self._camera = (
-            _camera(model, plant, camera)
+            _camera(model, plant, camera, self._reach)
             if span is None or camera != FOLLOW
-            else _wide(model, plant, span, width / height)
+            else _wide(model, com, self._reach, span, width / height)
         )
         self._option = mujoco.MjvOption()
         self._viewport = mujoco.MjrRect(0, 0, width, height)
         self._rgb = np.empty((height, width, 3), dtype=np.uint8)
-        self._reach = carried_reach(model, plant)[1]
         nozzle_body = model.jnt_bodyid[model.actuator_trnid[plant.actuator, 0]] if plant.drive == "nozzle" else -1
         self._nozzle_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == nozzle_body]
         self._nozzle_rgba = model.geom_rgba[self._nozzle_geoms].copy()
@@ -237,7 +237,7 @@ FOLLOW = "follow"
 """The default camera: the model's own "follow" camera, else one that tracks the cart (:func:`_camera`)."""
 
 
-def _camera(model: mujoco.MjModel, plant: Plant, camera: str) -> mujoco.MjvCamera:
+def _camera(model: mujoco.MjModel, plant: Plant, camera: str, reach: float) -> mujoco.MjvCamera:
     """Return the model's camera ``camera``, or for "follow" in a model without one a tracking camera on
     the cart (it looks at the centre of mass of the cart and what it carries), level with it, looking along
     +y (so +x is to the right), from where the cart and its pendulum (or chain) upright fill the view's height
@@ -247,7 +247,6 @@ def _camera(model: mujoco.MjModel, plant: Plant, camera: str) -> mujoco.MjvCamer
     if camera in names:
         cam.type, cam.fixedcamid = mujoco.mjtCamera.mjCAMERA_FIXED, model.camera(camera).id
         return cam
-    reach = carried_reach(model, plant)[1]
     size = 1.2 * reach / math.tan(math.radians(model.vis.global_.fovy) / 2)
     cam.type, cam.trackbodyid = mujoco.mjtCamera.mjCAMERA_TRACKING, plant.cart_body
     cam.azimuth, cam.elevation, cam.distance = 90.0, -10.0, size
@@ -269,10 +268,11 @@ def carried_reach(model: mujoco.MjModel, plant: Plant) -> tuple[np.ndarray, floa
     return com, float(np.abs(np.vstack([data.geom_xpos[carried] + r, data.geom_xpos[carried] - r]) - com).max())
 
 
-def _wide(model: mujoco.MjModel, plant: Plant, span: tuple[float, float], aspect: float) -> mujoco.MjvCamera:
-    """Return a fixed camera from the side (+x to the right) that frames the cart and what it carries over
-    the whole ``span`` of x it travels (m), with a margin."""
-    com, reach = carried_reach(model, plant)
+def _wide(
+    model: mujoco.MjModel, com: np.ndarray, reach: float, span: tuple[float, float], aspect: float
+) -> mujoco.MjvCamera:
+    """Return a fixed camera from the side (+x to the right) that frames the cart and what it carries (centre
+    ``com``, reach ``reach``: :func:`carried_reach`) over the whole ``span`` of x it travels (m), with a margin."""
     lo, hi = min(span) - reach, max(span) + reach
     half_fovy = math.radians(model.vis.global_.fovy) / 2
     half_width = 1.15 * max((hi - lo) / 2, reach)
@@ -299,13 +299,14 @@ def _draw_text(frame: np.ndarray, labels: str, values: str) -> None:
     font = _font(max(10, frame.shape[0] // 32))
     image = Image.fromarray(frame)
     draw = ImageDraw.Draw(image, "RGBA")
-    gap = font.size // 2
-    label_w = max(draw.textlength(x, font=font) for x in labels.splitlines())
-    value_w = max(draw.textlength(x, font=font) for x in values.splitlines())
-    line = int(font.size * 1.3)
-    rows = max(len(labels.splitlines()), len(values.splitlines()))
-    draw.rectangle((0, 0, label_w + value_w + 4 * gap, rows * line + 2 * gap), fill=(0, 0, 0, 150))
-    for k, (label, value) in enumerate(zip(labels.splitlines(), values.splitlines())):
+    gap, line = font.size // 2, int(font.size * 1.3)
+    left, right = labels.splitlines(), values.splitlines()
+    label_w = max(draw.textlength(x, font=font) for x in left)
+    value_w = max(draw.textlength(x, font=font) for x in right)
+    draw.rectangle(
+        (0, 0, label_w + value_w + 4 * gap, max(len(left), len(right)) * line + 2 * gap), fill=(0, 0, 0, 150)
+    )
+    for k, (label, value) in enumerate(zip(left, right)):
         y = gap + k * line
         draw.text((gap, y), label, font=font, fill=(255, 255, 255))
         draw.text((2 * gap + label_w + gap, y), value, font=font, fill=(255, 255, 255))

@@ -193,18 +193,14 @@ def roa_map(
         X0 = np.zeros((len(flat), len(names)))
         X0[:, names.index(axes[0])], X0[:, names.index(axes[1])] = a[j], b[i]
 
-        def bar(f: float) -> None:
-            if progress is not None:
-                progress(min(1.0, (done[0] + f * len(flat)) / total))
-
-        ok = brought_back(run_batch(plant, law, X0, duration=duration, progress=bar if progress else None))
+        bar = None if progress is None else lambda f: progress(min(1.0, (done[0] + f * len(flat)) / total))
+        ok = brought_back(run_batch(plant, law, X0, duration=duration, progress=bar))
         known[i, j] = ok
         known[nb - 1 - i, na - 1 - j] = ok
         done[0] += len(flat)
 
     if exhaustive:
-        rows, cols = np.meshgrid(np.arange(nb), np.arange(na), indexing="ij")
-        run(np.column_stack([rows.ravel(), cols.ravel()]))
+        run(_product(np.arange(nb), np.arange(na)))
         return RoaMap(np.asarray(a), np.asarray(b), known.astype(bool), axes)
     stride = 1
     while (min(na, nb) - 1) // (2 * stride) >= 8:

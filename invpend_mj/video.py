@@ -135,6 +135,7 @@ def overlay_text(
 def pushes(track: dict[str, np.ndarray]) -> list[tuple[float, str, float]]:
     """Return the pushes of a track: (start time s, target, impulse N s) of each run of non-zero force."""
     t = track["t_s"]
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
     out = []
     for target in ("cart", "pendulum"):
         force = track.get(f"disturbance_{target}_N")
@@ -142,7 +143,6 @@ def pushes(track: dict[str, np.ndarray]) -> list[tuple[float, str, float]]:
             continue
         on = np.flatnonzero(force)
         for run in np.split(on, np.flatnonzero(np.diff(on) > 1) + 1) if len(on) else []:
-            dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
             out.append((float(t[run[0]]), target, float(force[run].sum()) * dt))
     return sorted(out)
 
@@ -188,8 +188,8 @@ def write_mp4(
         raise InputError(f"record: no {missing[0]} column; a video replays the recorded qpos of every joint")
     qpos = np.column_stack([s[n] for n in names])
 
-    moves = reference is not None and reference[0] == "m" and bool(np.any(reference[1]))
-    set_point = reference[1] if moves and reference is not None else None  # a cart set point other than 0
+    # a cart set point other than 0
+    set_point = reference[1] if reference is not None and reference[0] == "m" and reference[1].any() else None
     span = None
     if set_point is not None:  # a move to a set point: a fixed camera that frames start, travel and goal
         span = (

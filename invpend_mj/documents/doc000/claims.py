@@ -235,17 +235,10 @@ def reproduce(ctx) -> None:
         "position_rate_limit": "+-20 deg and 60 deg/s (the paper's simulation)",
         "nozzle_dynamics": "+-20 deg, 60 deg/s and the 400/(s^2+40s+400) servo",
     }
-    short = {
-        "force_unbounded": "Z unbounded",
-        "no_limits": "nozzle angle unbounded",
-        "position_limit": "±20° limit",
-        "position_rate_limit": "±20°, 60°/s (the paper's)",
-        "nozzle_dynamics": "with the nozzle servo",
-    }
     for case, value in along.roa.items():
         c(
             id=f"doc000.roa_deg.{case}",
-            label=f"Region of attraction: {short[case]}",
+            label=f"Region of attraction: {roa.CASE_LABELS[case]}",
             figure="000_roa",
             quantity=f"largest theta0 (theta_dot0 = 0) brought back to |theta| <= 1 deg "
             f"over the last second of 20 s, {names[case]}; resolution 0.01 deg",
