@@ -7,7 +7,8 @@ with the same operations, in the same order, as :func:`invpend_mj.simulate.run`
 bit. Every ``FALL_CHECK`` s (and every step of the final window) the stop rules of single runs
 (``steps.stop_reason``) are applied to each simulation: one that falls (|theta| within 1 deg
 of the hinge's range), turns non-finite, or that MuJoCo reset as unstable stops stepping and
-says so; MuJoCo's warning counters, which are not among ``mujoco.batch``'s bound fields, are
+says so; a caller's ``decide`` may end a run earlier still with a proven answer (invpend_mj.certify: "back",
+"lost"); MuJoCo's warning counters, which are not among ``mujoco.batch``'s bound fields, are
 read once at the end, and a simulation whose counters rose ends as "warning" too.
 No noise or pushes here: a batch sweeps initial states, models or gains.
 """
@@ -42,7 +43,8 @@ class BatchResult:
     final : numpy.ndarray
         (nsim x n) state in the plant's ``state_names`` at the end (or when it stopped).
     stop : numpy.ndarray
-        (nsim,) str: "finished", "fell", "non-finite" or "warning" (``steps.stop_reason``).
+        (nsim,) str: "finished", "fell", "non-finite" or "warning" (``steps.stop_reason``), or a decision of
+        ``decide``: "back" (proven brought back) or "lost" (proven not).
     stop_time : numpy.ndarray
         (nsim,) time the stop was seen, s, within FALL_CHECK of it (nan if it finished).
     tail_max_abs_theta : numpy.ndarray
@@ -74,6 +76,7 @@ def run_batch(
     control_period: float | None = None,
     tail: float = 1.0,
     nthread: int | None = None,
+    decide: Callable[..., np.ndarray] | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> BatchResult:
     """Run ``law`` from each row of ``initial`` and return every simulation's outcome.
@@ -94,6 +97,10 @@ def run_batch(
         Length of the final window over which ``tail_max_abs_theta`` is taken, s.
     nthread
         Threads of the batch (default: the CPUs of this machine).
+    decide
+        decide(state, qpos, qvel, act, ctrl, t) -> (nsim,) int, called every FALL_CHECK s with the states
+        (``state_names``) and the batch's arrays: 1 ends the run as "back", -1 as "lost" (a certificate's
+        decisions, invpend_mj.certify.Decider).
     """
     plants = list(plant) if isinstance(plant, Sequence) else [plant]
     p0 = plants[0]
@@ -113,6 +120,7 @@ def run_batch(
         b.set_models([p.model for p in plants])
     b.reset(keyframe=p0.key) if p0.key is not None else b.reset()
     qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+    act = b.bind("act") if model.na else None
     nh = len(p0.hinges)
     ith, sgn, thr = list(p0.qpos_thetas), np.array(p0.theta_signs), np.array(p0.theta_refs)
     qpos[:] = p0.upright_qpos  # as Plant.reset: the pendulum upright, wherever qpos0 puts it
@@ -183,12 +191,20 @@ def run_batch(
                 all_active = False
                 if not active.any():
                     break
+            if decide is not None and (k + 1) % check_every == 0 and active.any():
+                verdict = decide(p0.states(qpos, qvel), qpos, qvel, act, ctrl, (k + 1) * h)
+                for label, newly in (("back", active & (verdict > 0)), ("lost", active & (verdict < 0))):
+                    stop[newly], stop_time[newly] = label, (k + 1) * h
+                    active &= ~newly
+                all_active = bool(active.all())
+                if not active.any():
+                    break
             if in_tail:
                 np.maximum(tail_max, th_abs, out=tail_max)
         if progress is not None and (k + 1) % 1000 == 0:
             progress((k + 1) / n)
     data = mujoco.MjData(model)  # MuJoCo's warning counters, looked at once at the end: those that rose stop it
-    for i in np.flatnonzero(stop == "finished"):
+    for i in np.flatnonzero((stop == "finished") | (stop == "back")):
         b.get_data(int(i), data)
         if data.warning.number.any():
             stop[i], stop_time[i] = "warning", n * h

@@ -172,7 +172,13 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     print(equilibrium_line(result.equilibrium_offset_deg), file=text)
     for c, v in result.roa_deg.items():
         angle = "theta0" if result.links == 1 else "theta1(0), the other links straight,"
-        print(f"{c}: brought back from {angle} up to {v:.3f} deg (at rest)", file=text)
+        cert = report["certificate"][c]
+        proven = (
+            f"; certified up to {cert['theta0_deg']:.3f} deg ({100 * cert['fraction_of_sampled']:.0f} %)"
+            if "theta0_deg" in cert
+            else f"; {cert['none']}"
+        )
+        print(f"{c}: brought back from {angle} up to {v:.3f} deg (at rest){proven}", file=text)
     if result.map is not None:
         print(
             f"map of {result.map_case}: {args.map} x {args.map}, {100 * result.map.ok.mean():.1f} % brought back",

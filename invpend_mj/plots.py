@@ -38,7 +38,9 @@ def roa_figure(report: dict, labels: dict[str, str] | None = None) -> Figure:
     """Plot a region-of-attraction report (``invpend sweep roa``): bars along theta0, and its map if any.
 
     ``labels``: the cases' names in words (default the case keys). An optional ``bounds_deg`` (case -> deg) is
-    drawn as markers on the bars (doc 000's static bounds).
+    drawn as markers on the bars (doc 000's static bounds); an optional ``certificate`` (case -> its JSON,
+    ``roa.certificate_json``) as a darker inner bar, the certified reach, and the map's
+    ``certified_boundary_deg`` as the certified region's outline.
     """
     labels = labels or {}
     has_map = "map" in report
@@ -47,7 +49,16 @@ def roa_figure(report: dict, labels: dict[str, str] | None = None) -> Figure:
     ax = axes[0]
     cases = list(report["roa_deg"])
     values = [report["roa_deg"][c] for c in cases]
-    bars = ax.barh([labels.get(c, c) for c in cases], values, color="tab:blue")
+    bars = ax.barh([labels.get(c, c) for c in cases], values, color="tab:blue", label="sampled (MuJoCo runs)")
+    certified = {c: j["theta0_deg"] for c, j in report.get("certificate", {}).items() if "theta0_deg" in j}
+    if certified:
+        ax.barh(
+            [labels.get(c, c) for c in cases],
+            [certified.get(c, 0.0) for c in cases],
+            height=0.4,
+            color="navy",
+            label="certified (Lyapunov, limits included)",
+        )
     bounds = report.get("bounds_deg", {})  # optional: an analytic upper bound per case
     label_bound: str | None = "static bound atan(Z_max/(m g))"
     for i, (c, bar, v) in enumerate(zip(cases, bars, values)):
@@ -55,8 +66,9 @@ def roa_figure(report: dict, labels: dict[str, str] | None = None) -> Figure:
             ax.plot([bounds[c]], [i], "kD", ms=6, label=label_bound)
             label_bound = None  # one legend entry
         label = f"  {v:.2f}°" + (f" (bound {bounds[c]:.2f}°)" if c in bounds else "")
+        label += f", certified {certified[c]:.2f}°" if c in certified else ""
         ax.text(max(v, bounds.get(c, v)), bar.get_y() + bar.get_height() / 2, label, va="center", fontsize=9)
-    if bounds:
+    if bounds or certified:
         ax.legend(loc="lower right", fontsize=9)
     ax.set_xlabel(
         "largest initial angle θ0 brought back (deg), θ̇0 = 0"
@@ -69,7 +81,7 @@ def roa_figure(report: dict, labels: dict[str, str] | None = None) -> Figure:
         f"{report['resolution_deg']:g}°)",
         fontsize=10,
     )
-    ax.set_xlim(0, max(values + list(bounds.values())) * 1.6 if bounds else max(values) * 1.25)
+    ax.set_xlim(0, max(values + list(bounds.values())) * (1.6 if bounds else 1.25) * (1.3 if certified else 1.0))
     ax.invert_yaxis()
     ax.grid(axis="x", alpha=0.3)
     if has_map:
@@ -80,6 +92,9 @@ def roa_figure(report: dict, labels: dict[str, str] | None = None) -> Figure:
         ax.pcolormesh(th, w, np.asarray(m["brought_back"]), cmap="RdYlGn", vmin=0, vmax=1, shading="nearest")
         ax.plot([], [], "s", color="green", label="brought back")
         ax.plot([], [], "s", color="firebrick", label="not brought back")
+        if "certified_boundary_deg" in m:
+            edge = np.asarray(m["certified_boundary_deg"])
+            ax.plot(edge[:, 0], edge[:, 1], color="navy", lw=2, label="certified region (edge)")
         roa = report["roa_deg"].get(m["case"])
         if roa is not None:
             ax.plot([-roa, roa], [0, 0], "k|", ms=14, mew=2, label=f"±{roa:.2f}° along θ0")

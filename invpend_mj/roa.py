@@ -32,7 +32,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import certify
 from .batch import run_batch
+from .certify import Certificate, NoCertificate
 from .controllers import StateFeedback
 from .errors import InputError
 from .plant import Plant, load_plant
@@ -64,8 +66,9 @@ TOLERANCE = math.radians(1.0)
 
 def brought_back(result, tolerance: float = TOLERANCE) -> np.ndarray:
     """Return which simulations of a BatchResult ran to the end and stayed within ``tolerance`` rad over
-    their last second (one that fell, turned non-finite or was reset by MuJoCo is not brought back)."""
-    return (result.stop == "finished") & (result.tail_max_abs_theta <= tolerance)
+    their last second, or were proven to (stop "back", invpend_mj.certify); one that fell, turned non-finite,
+    was reset by MuJoCo or was proven lost is not brought back."""
+    return ((result.stop == "finished") & (result.tail_max_abs_theta <= tolerance)) | (result.stop == "back")
 
 
 @dataclass
@@ -85,14 +88,20 @@ def roa_along_theta(
     resolution: float = math.radians(0.01),
     points: int = 10,
     duration: float = DURATION,
+    certificates: dict[str, Certificate | str] | None = None,
+    exhaustive: bool = False,
     progress: Callable[[float], None] | None = None,
 ) -> AlongTheta:
-    """Find the largest theta0 (rad) each case brings back, to ``resolution`` rad (all cases in one batch)."""
+    """Find the largest theta0 (rad) each case brings back, to ``resolution`` rad (all cases in one batch).
+
+    ``certificates`` (:func:`certify_cases`): a bracket starts at [0, the lost bound] where there is one (else
+    the fall limit), and runs end at their certified decisions unless ``exhaustive`` (every run to the end:
+    the brute force, the same brackets)."""
     names = list(plants)
-    upper = min(p.fall_limit for p in plants.values())
-    brackets = {c: [(0.0, upper)] for c in names}
+    upper = {c: min(plants[c].fall_limit, _lost_bound((certificates or {}).get(c))) for c in names}
+    brackets = {c: [(0.0, upper[c])] for c in names}
     contiguous = {c: True for c in names}
-    levels = max(1, math.ceil(math.log(upper / resolution) / math.log(points + 1)))
+    levels = max(1, math.ceil(math.log(max(upper.values()) / resolution) / math.log(points + 1)))
     for level in range(levels + 2):
         if all(b[-1][1] - b[-1][0] <= resolution for b in brackets.values()):
             break
@@ -104,7 +113,9 @@ def roa_along_theta(
             theta0 = np.concatenate([grids[c] for c in group])
             X0 = np.zeros((len(theta0), len(plants[group[0]].state_names)))
             X0[:, 1] = theta0  # the pendulum's theta, a chain's first link's; the other links straight
-            ok[rows] = brought_back(run_batch([plants[case_of[i]] for i in rows], law, X0, duration=duration))
+            row_plants = [plants[case_of[i]] for i in rows]
+            decide = None if exhaustive else _decider([case_of[i] for i in rows], row_plants, certificates, duration)
+            ok[rows] = brought_back(run_batch(row_plants, law, X0, duration=duration, decide=decide))
         for c in names:
             mask = np.array([cc == c for cc in case_of])
             lo, hi = brackets[c][-1]
@@ -118,6 +129,30 @@ def roa_along_theta(
         if progress is not None:
             progress(min(1.0, (level + 1) / levels))
     return AlongTheta({c: brackets[c][-1][0] for c in names}, brackets, resolution, contiguous)
+
+
+def certify_cases(plants: dict[str, Plant], law: StateFeedback) -> dict[str, Certificate | str]:
+    """Return each case's certificate (invpend_mj.certify), or the reason it has none."""
+    out: dict[str, Certificate | str] = {}
+    for case, plant in plants.items():
+        try:
+            out[case] = certify.certify(plant, law)
+        except NoCertificate as e:
+            out[case] = str(e)
+    return out
+
+
+def _lost_bound(cert: Certificate | str | None) -> float:
+    """Return a certificate's lost bound theta_L (at rest past it a run is lost), rad; inf if none."""
+    return cert.lost.theta if isinstance(cert, Certificate) else math.inf
+
+
+def _decider(cases: list[str], plants: list[Plant], certificates: dict[str, Certificate | str] | None, duration: float):
+    """Return the ``decide`` of a batch running ``cases`` on ``plants`` (None: no certificates, the brute force)."""
+    if certificates is None:
+        return None
+    found = [certificates[c] for c in cases]
+    return certify.decider([c if isinstance(c, Certificate) else None for c in found], plants, duration)
 
 
 def _batches(plants: dict[str, Plant]) -> list[list[str]]:
@@ -159,12 +194,14 @@ def roa_map(
     *,
     duration: float = DURATION,
     exhaustive: bool = False,
+    certificate: Certificate | str | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> RoaMap:
     """Classify the grid ``a`` x ``b`` of the plant's ``map_axes`` (rad, rad/s), symmetric about 0, using its
     odd symmetry (the other states 0).
 
-    ``exhaustive``: run every point (half of them, by the symmetry). Otherwise the map follows the boundary:
+    ``certificate`` (:func:`certify_cases`; not with ``exhaustive``): runs end at their certified decisions.
+    ``exhaustive``: run every point (half of them, by the symmetry) to the end. Otherwise the map follows the boundary:
     a coarse grid (a stride of a power of two, at least 8 cells a side) is run first; a cell whose four corners
     agree, and whose eight neighbours' corners agree too, takes its corners' answer for every point inside it;
     the others are refined to half the stride, and so on down to the requested grid, where every point left is
@@ -177,6 +214,11 @@ def roa_map(
     known = np.full((nb, na), -1, dtype=np.int8)  # -1 not known yet, else 0 / 1
     done = [0]  # points run so far
     total = (na * nb + 1) // 2
+    decide = (
+        None
+        if exhaustive or not isinstance(certificate, Certificate)
+        else certify.Decider(certificate, plant, duration)
+    )
 
     def run(points: np.ndarray) -> None:
         """Run the unknown (row, column) ``points``, each pair of mirror images once (the lower index), and record
@@ -194,7 +236,7 @@ def roa_map(
         X0[:, names.index(axes[0])], X0[:, names.index(axes[1])] = a[j], b[i]
 
         bar = None if progress is None else lambda f: progress(min(1.0, (done[0] + f * len(flat)) / total))
-        ok = brought_back(run_batch(plant, law, X0, duration=duration, progress=bar))
+        ok = brought_back(run_batch(plant, law, X0, duration=duration, decide=decide, progress=bar))
         known[i, j] = ok
         known[nb - 1 - i, na - 1 - j] = ok
         done[0] += len(flat)
@@ -269,6 +311,7 @@ class Sweep:
     links: int = 1
     map_case: str | None = None
     map: RoaMap | None = None
+    certificates: dict[str, dict] | None = None
 
     def to_json(self) -> dict:
         """Return the sweep as ``--json`` writes it (degrees, the map's points brought back as 0/1)."""
@@ -286,7 +329,7 @@ class Sweep:
         }
         if self.map is not None:
             axes = self.map.axes
-            out["map"] = {
+            grid = {
                 "case": self.map_case,
                 "axes": [axis_key(a) for a in axes],
                 axis_key(axes[0]): np.degrees(self.map.a),
@@ -294,7 +337,35 @@ class Sweep:
                 "brought_back": self.map.ok.astype(int),
                 "fraction": float(self.map.ok.mean()),
             }
+            cert = (self.certificates or {}).get(self.map_case or "", {})
+            if "boundary_deg" in cert:
+                grid["certified_boundary_deg"] = cert["boundary_deg"]
+            out["map"] = grid
+        if self.certificates is not None:
+            out["certificate"] = {
+                c: {k: v for k, v in j.items() if k != "boundary_deg"} for c, j in self.certificates.items()
+            }
         return out
+
+
+def certificate_json(cert: Certificate | str, sampled: float) -> dict:
+    """Return a case's certificate as the JSON reports it (degrees): its reach along theta0 (the other states 0:
+    the nozzle at its command, at rest) beside the sampled one ``sampled`` (rad), its states, decay rates,
+    the time bound from its edge, the lost bound; its boundary in the (theta0, theta_dot0) plane; or why none."""
+    if isinstance(cert, str):
+        return {"none": cert}
+    extent = cert.extent("theta")
+    angles = np.linspace(0, 2 * np.pi, 73)
+    radius = cert.slice_radius("theta", "theta_dot", angles)
+    return {
+        "theta0_deg": math.degrees(extent),
+        "fraction_of_sampled": extent / sampled if sampled > 0 else None,
+        "states": list(cert.loop.states),
+        "decay_per_s": [float(cert.decay.min()), float(cert.decay.max())],
+        "time_from_edge_s": float(cert.time_to_criterion(cert.levels[0])),
+        "theta_lost_deg": math.degrees(cert.lost.theta) if math.isfinite(cert.lost.theta) else None,
+        "boundary_deg": np.degrees(np.column_stack([radius * np.cos(angles), radius * np.sin(angles)])).tolist(),
+    }
 
 
 def sweep_plants(
@@ -343,18 +414,23 @@ def sweep(
     """Run a sweep: the largest theta0 per case (:func:`roa_along_theta`), and a ``map_points``-square map of
     ``map_case`` (default the paper's setting for the aircraft, PAPER_CASE; the last case otherwise) if asked.
 
-    ``exhaustive``: the map runs every point (:func:`roa_map`). ``progress(label)`` returns the progress callback
-    of each stage.
+    Each case's certificate (:func:`certify_cases`) ends runs at their certified decisions and is reported
+    (:func:`certificate_json`); ``exhaustive``: every run goes to the end and the map runs every point (the
+    brute force: the same answers, the same certificate reported). ``progress(label)`` returns the progress
+    callback of each stage.
     """
     check_sweep(resolution_deg=resolution_deg, duration=duration, map_points=map_points)
     case = (PAPER_CASE if PAPER_CASE in plants else list(plants)[-1]) if map_case is None else map_case
     if map_points is not None and case not in plants:
         raise InputError(f"--map-case {case}: not among the swept cases ({', '.join(plants)})")
+    certificates = certify_cases(plants, law)
     along = roa_along_theta(
         plants,
         law,
         resolution=math.radians(resolution_deg),
         duration=duration,
+        certificates=certificates,
+        exhaustive=exhaustive,
         progress=progress("roa") if progress else None,
     )
     roa_deg = {c: math.degrees(v) for c, v in along.roa.items()}
@@ -371,6 +447,7 @@ def sweep(
             w,
             duration=duration,
             exhaustive=exhaustive,
+            certificate=certificates[case],
             progress=progress(f"map {case}") if progress else None,
         )
     return Sweep(
@@ -385,4 +462,5 @@ def sweep(
         len(next(iter(plants.values())).hinges),
         case if grid is not None else None,
         grid,
+        {c: certificate_json(cert, along.roa[c]) for c, cert in certificates.items()},
     )

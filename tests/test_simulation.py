@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from invpend_mj import analytic, batch, bundled, mcapread, roa, scenario, simulate, twin
+from invpend_mj import analytic, batch, bundled, certify, mcapread, roa, scenario, simulate, twin
 from invpend_mj.controllers import StateFeedback, pd_aircraft
 from invpend_mj.documents.doc000 import PARAMS as DOC000
 from invpend_mj.documents.doc000 import THRUST_N as DOC000_THRUST_N
@@ -128,7 +128,9 @@ def test_a_batch_of_variants_with_their_own_thrust_or_gear_equals_each_run_alone
 
 def test_region_of_attraction_converges_below_the_static_bounds():
     law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
-    res = roa.roa_along_theta(roa.sweep_plants(), law, resolution=math.radians(0.1))
+    plants = roa.sweep_plants()
+    certificates = roa.certify_cases(plants, law)  # runs end at their certified decisions (tests/test_certificate.py)
+    res = roa.roa_along_theta(plants, law, resolution=math.radians(0.1), certificates=certificates)
     mg = DOC000.m * DOC000.g
     for case, brackets in res.brackets.items():
         for (lo, hi), (lo2, hi2) in zip(brackets, brackets[1:]):
@@ -144,7 +146,7 @@ def test_region_of_attraction_converges_below_the_static_bounds():
     assert res.roa["force_unbounded"] > res.roa["no_limits"] > res.roa["position_limit"] > res.roa["position_rate_limit"] > res.roa["nozzle_dynamics"]
     assert res.roa["force_unbounded"] > no_limit_bound + math.radians(10)
     # refined 5x (0.02 deg, a different grid sequence), each result stays inside the coarse final bracket
-    fine = roa.roa_along_theta(roa.sweep_plants(), law, resolution=math.radians(0.02))
+    fine = roa.roa_along_theta(plants, law, resolution=math.radians(0.02), certificates=certificates)
     for case, brackets in res.brackets.items():
         lo, hi = brackets[-1]
         assert lo <= fine.roa[case] < hi and fine.brackets[case][-1][1] - fine.brackets[case][-1][0] <= math.radians(0.02)
@@ -300,13 +302,13 @@ def test_a_runs_error_estimate_is_its_error_against_the_exact_solution(tmp_path)
 
 
 def test_a_map_that_follows_the_boundary_equals_the_brute_force_point_by_point():
-    # case (iii), the paper's setting: a 41 x 41 map refines from a stride of 4 (a 10-cell grid) to 1;
-    # benchmarks/roa.py compares the two on the 101 x 101 map
+    # case (iii), the paper's setting: a 41 x 41 map refines from a stride of 4 (a 10-cell grid) to 1, its runs
+    # ending at their certified decisions; benchmarks/roa.py compares the two on the 101 x 101 map
     law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
     plant = roa.sweep_plants()["position_rate_limit"]
     th, w = np.radians(np.linspace(-25, 25, 41)), np.radians(np.linspace(-40, 40, 41))
     # runs of 8 s, not 20 (the same for both: the criterion is the last second's)
     brute = roa.roa_map(plant, law, th, w, duration=8.0, exhaustive=True)  # every point run (odd symmetry: above)
-    fast = roa.roa_map(plant, law, th, w, duration=8.0)
+    fast = roa.roa_map(plant, law, th, w, duration=8.0, certificate=certify.certify(plant, law))
     assert np.array_equal(fast.ok, brute.ok)
     assert 0.2 < fast.ok.mean() < 0.8  # a boundary to follow

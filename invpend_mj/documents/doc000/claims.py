@@ -221,7 +221,9 @@ def reproduce(ctx) -> None:
         )
 
     ctx.progress(0.35)
-    along = roa.roa_along_theta(cases, law, resolution=math.radians(0.01))
+    certificates = roa.certify_cases(cases, law)
+    along = roa.roa_along_theta(cases, law, resolution=math.radians(0.01), certificates=certificates)
+    certified = {case: roa.certificate_json(cert, along.roa[case]) for case, cert in certificates.items()}
     mg = PARAMS.m * PARAMS.g
     bounds = {
         "force_unbounded": math.pi / 2,
@@ -246,15 +248,19 @@ def reproduce(ctx) -> None:
             where="section 5 (range of regulated angles)",
             analytic=math.degrees(bounds[case]) if case in bounds else None,
             mujoco=math.degrees(value),
-            note="analytic: the static bound atan(Z_max/(m g)), the largest angle at which the largest "
-            "lateral force can hold the pendulum (90 deg for an unbounded Z)"
-            + (
-                f"; the hinge's range stops the search at {math.degrees(cases[case].fall_limit):g} deg"
-                if case == "force_unbounded"
+            note=(
+                "analytic: the static bound atan(Z_max/(m g)), the largest angle at which the largest "
+                "lateral force can hold the pendulum (90 deg for an unbounded Z)"
+                + (
+                    f"; the hinge's range stops the search at {math.degrees(cases[case].fall_limit):g} deg"
+                    if case == "force_unbounded"
+                    else ""
+                )
+                + ". "
+                if case in bounds
                 else ""
             )
-            if case in bounds
-            else "",
+            + _certified_words(certified[case]),
         )
     ctx.progress(0.8)
     figures.draw(
@@ -270,6 +276,19 @@ def reproduce(ctx) -> None:
         along,
         bounds,
         limit_plant.force_limit,
+        certified,
+    )
+
+
+def _certified_words(cert: dict) -> str:
+    """Return a claim's note on its case's certificate (roa.certificate_json): the certified reach beside the
+    sampled one, or why there is none."""
+    if "none" in cert:
+        return f"Certificate: none ({cert['none']})."
+    return (
+        f"Certified inner bound (a Lyapunov level set on which the limits hold and V decays, docs/certificate.md): "
+        f"theta0 up to {cert['theta0_deg']:.3f} deg with the nozzle at its command, "
+        f"{100 * cert['fraction_of_sampled']:.0f} % of the sampled reach; the runs stop at their certified decisions."
     )
 
 

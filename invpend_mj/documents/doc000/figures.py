@@ -11,7 +11,9 @@ from ...plots import roa_figure, time_panels
 from . import DOC, MODEL, NOZZLE_RATE_RADPS
 
 
-def draw(ctx, t, paper, unlimited, servo, free, theta_lin, force_lin, theta_inf, along, bounds, force_limit) -> None:
+def draw(
+    ctx, t, paper, unlimited, servo, free, theta_lin, force_lin, theta_inf, along, bounds, force_limit, certified
+) -> None:
     deg = np.degrees
     r = paper.result
     ctx.figure(
@@ -151,6 +153,7 @@ def draw(ctx, t, paper, unlimited, servo, free, theta_lin, force_lin, theta_inf,
         "resolution_deg": 0.01,
         "roa_deg": {k: math.degrees(v) for k, v in along.roa.items()},
         "bounds_deg": {k: math.degrees(v) for k, v in bounds.items()},
+        "certificate": certified,
     }
     ctx.figure(
         DOC,
@@ -158,6 +161,6 @@ def draw(ctx, t, paper, unlimited, servo, free, theta_lin, force_lin, theta_inf,
         "Region of attraction along theta0 (theta_dot0 = 0) for the four limit cases: the "
         "conclusion's 'relatively small range of regulated angles', quantified (batched MuJoCo runs); diamonds: "
         "the static bound atan(Z_max/(m g)) of the first two cases, the largest angle the largest lateral "
-        "force can hold.",
+        "force can hold; dark inner bars: the certified reach (docs/certificate.md).",
         lambda: roa_figure(report, roa.CASE_LABELS),
     )

@@ -1,0 +1,232 @@
+"""The region-of-attraction certificate (invpend_mj.certify, docs/certificate.md) against independent values:
+interval enclosures against sampled values and finite differences, the certificate's equations against MuJoCo's
+accelerations, its linearisation against the analytic model, its inequalities recomputed (scipy's optimiser for
+the largest command on the set), the braking curve against its differential equation, and its decisions against
+full runs."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.optimize
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from invpend_mj import analytic, certify, roa, scenario
+from invpend_mj.batch import run_batch
+from invpend_mj.intervals import Interval, Jet, asin, cos, sin
+from invpend_mj.plant import load_plant, nozzle_setpoint
+
+AIRCRAFT_LAW = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+CASES = ("force_unbounded", "position_limit", "position_rate_limit", "nozzle_dynamics")  # doc 000's four
+CART = ("cartpole_katupitiya", "lqr")
+GYMNASIUM = str(Path(__file__).parent / "data" / "gymnasium_inverted_pendulum.xml")  # a slide with a range, friction
+
+
+def _subjects():
+    """(name, plant, law): doc 000's four limit cases and a cart-pendulum design."""
+    plants = roa.sweep_plants()
+    out = [(c, plants[c], AIRCRAFT_LAW) for c in CASES]
+    out.append(("cart", load_plant(CART[0]), scenario.design_law(*CART, {})))
+    return out
+
+
+SUBJECTS = _subjects()
+EQUATIONS = [*SUBJECTS, ("gymnasium", load_plant(GYMNASIUM), scenario.design_law(GYMNASIUM, "lqr", {}))]
+CERTIFICATES = {name: certify.certify(plant, law) for name, plant, law in EQUATIONS}
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(-2.0, 2.0), st.floats(0.0, 0.5), st.floats(-0.9, 0.9), st.floats(0.0, 0.05), st.floats(0.0, 1.0),
+    st.floats(0.0, 1.0),
+)
+def test_intervals_enclose_values_and_derivatives(x0, xw, y0, yw, fx, fy):
+    def f(x, y, sin_, cos_, asin_):
+        return sin_(x) * y / (2.0 + cos_(x)) + asin_(y) * x
+
+    xi = Jet.variable(Interval(x0 - xw, x0 + xw), 0, 2)
+    yi = Jet.variable(Interval(y0 - yw, y0 + yw), 1, 2)
+    box = f(xi, yi, sin, cos, asin)
+    x, y = x0 - xw + 2 * xw * fx, y0 - yw + 2 * yw * fy  # a point of the box
+    value = f(x, y, math.sin, math.cos, math.asin)
+    eps = 1e-6
+    dx = (f(x + eps, y, math.sin, math.cos, math.asin) - f(x - eps, y, math.sin, math.cos, math.asin)) / (2 * eps)
+    dy = (f(x, y + eps, math.sin, math.cos, math.asin) - f(x, y - eps, math.sin, math.cos, math.asin)) / (2 * eps)
+    for v, enclosure in ((value, box.value), (dx, box.d[0]), (dy, box.d[1])):
+        assert enclosure.lo - 1e-7 <= v <= enclosure.hi + 1e-7
+
+
+def _points(cert: certify.Certificate, n: int, rng, on_edge: bool = False) -> np.ndarray:
+    """Return n random states of the certified set (on its edge V = rho_0 if ``on_edge``)."""
+    d = rng.normal(size=(n, len(cert.loop.states)))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    r = np.ones(n) if on_edge else rng.uniform(0, 1, n) ** (1 / len(cert.loop.states))
+    chol = np.linalg.cholesky(cert.P)  # P = L L': z = sqrt(rho) r L^-T d has z' P z = rho r^2
+    return math.sqrt(cert.levels[0]) * r[:, None] * np.linalg.solve(chol.T, d.T).T
+
+
+def _mujoco_rates(plant, loop: certify.Loop, z: np.ndarray) -> np.ndarray:
+    """Return z' of the loop's states at z from MuJoCo's own dynamics (mj_forward), the law's command applied
+    through the plant's actuator as a run applies it."""
+    m = plant.model
+    d = mujoco.MjData(m)
+    plant.reset(d)
+    s = dict(zip(loop.states, z))
+    x, th, v, om = (s.get(name, 0.0) for name in ("x", "theta", "x_dot", "theta_dot"))
+    sgn = plant.theta_signs[0]
+    d.qpos[plant.qpos_x] += x
+    d.qvel[plant.dof_x] += v
+    d.qpos[plant.qpos_thetas[0]] += sgn * th
+    d.qvel[plant.dof_thetas[0]] += sgn * om
+    u = -sum(k * val for k, val in zip(loop.gains.values(), (x, th, v, om)))
+    iphi = None
+    if plant.drive == "force":
+        d.ctrl[plant.actuator] = np.clip(u, *plant.force_range) / plant.force_per_ctrl
+    else:
+        setpoint = nozzle_setpoint(float(u), plant.thrust, plant.nozzle_limit)
+        d.ctrl[plant.actuator] = setpoint
+        d.act[m.actuator_actadr[plant.actuator]] = setpoint  # the rate limiter caught up
+        joint = m.actuator_trnid[plant.actuator, 0]
+        iphi, dphi = m.jnt_qposadr[joint], m.jnt_dofadr[joint]
+        d.qpos[iphi] = s.get("phi", setpoint)  # the ideal nozzle sits at its setpoint
+        d.qvel[dphi] = s.get("phi_dot", 0.0)
+    mujoco.mj_forward(m, d)
+    rate = {
+        "x": d.qvel[plant.dof_x],
+        "theta": sgn * d.qvel[plant.dof_thetas[0]],
+        "x_dot": d.qacc[plant.dof_x],
+        "theta_dot": sgn * d.qacc[plant.dof_thetas[0]],
+    }
+    if iphi is not None:
+        rate.update(phi=d.qvel[dphi], phi_dot=d.qacc[dphi])
+    return np.array([rate[name] for name in loop.states])
+
+
+@pytest.mark.parametrize("name", [s[0] for s in EQUATIONS])
+def test_the_certificates_equations_are_mujocos(name):
+    cert = CERTIFICATES[name]
+    plant = next(p for n, p, _ in EQUATIONS if n == name)
+    loop = cert.loop
+    for z in _points(cert, 20, np.random.default_rng(3)):
+        n = len(z)
+        jets = [Jet(Interval.of(v), tuple(Interval.of(0.0) for _ in range(n))) for v in z]
+        u = -float(loop.k @ z)
+        limit = loop.force_limit
+        force = Jet(Interval.of(float(np.clip(u, -limit, limit))), tuple(Interval.of(0.0) for _ in range(n)))
+        ours = np.array([r.value.lo for r in loop.rates(jets, force)])
+        assert ours == pytest.approx(_mujoco_rates(plant, loop, z), rel=1e-6, abs=1e-9)
+
+
+def test_the_linearisation_is_the_analytic_models():
+    cert = CERTIFICATES["cart"]
+    a, _ = cert.loop.jacobian(np.zeros(4), 0.0)
+    lin = analytic.state_space(cert.loop.params)
+    k = np.array([cert.loop.gains[s] for s in ("x", "theta", "x_dot", "theta_dot")])
+    assert cert.loop.states == ("x", "theta", "x_dot", "theta_dot")
+    assert a == pytest.approx(lin.A - lin.B @ k[None, :], rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", [s[0] for s in EQUATIONS])
+def test_the_certified_set_keeps_its_inequalities(name):
+    cert = CERTIFICATES[name]
+    plant = next(p for n, p, _ in EQUATIONS if n == name)
+    loop, p, rho = cert.loop, cert.P, cert.levels[0]
+    k = loop.k
+    # the largest command on the set, by scipy's optimiser, against the closed form the certificate uses
+    scale = np.sqrt(rho / np.diag(p))  # the optimiser works on z / scale
+    best = scipy.optimize.minimize(
+        lambda y: -(k @ (y * scale)) / abs(k @ scale),
+        np.full(len(k), 0.1),
+        constraints=[{"type": "ineq", "fun": lambda y: 1.0 - (y * scale) @ p @ (y * scale) / rho}],
+        tol=1e-12,
+    )
+    z = best.x * scale
+    z *= math.sqrt(rho / (z @ p @ z))  # onto the edge
+    u_radius = math.sqrt(rho * k @ np.linalg.inv(p) @ k)
+    assert k @ z == pytest.approx(u_radius, rel=1e-5)
+    assert certify.SATURATION * u_radius <= certify.MARGIN * loop.force_limit
+    # the vertex inequalities, recomputed with scipy's generalised eigensolver
+    radii = np.sqrt(rho * np.diag(np.linalg.inv(p)))
+    lo, hi = loop.jacobian(radii, u_radius)
+    worst = max(scipy.linalg.eigh(v.T @ p + p @ v, p, eigvals_only=True).max() for v in certify._vertices(lo, hi))
+    assert worst <= -2 * cert.decay[0] / certify.MARGIN * (1 - 1e-9)
+    # MuJoCo's z' at points of the set: inside [lo, hi] z, V decaying at the certified rate, the setpoint's
+    # rate within the slew limit
+    rng = np.random.default_rng(5)
+    for z in np.vstack([_points(cert, 30, rng), _points(cert, 300, rng, on_edge=True)]):
+        rate = _mujoco_rates(plant, loop, z)
+        lower = np.minimum(lo * z, hi * z).sum(axis=1)
+        upper = np.maximum(lo * z, hi * z).sum(axis=1)
+        scale = 1e-9 * np.abs(rate).max()
+        assert np.all(lower - scale <= rate) and np.all(rate <= upper + scale)
+        assert 2 * z @ p @ rate <= -2 * cert.decay[0] * (z @ p @ z)
+        if loop.kind != "force" and math.isfinite(loop.slewmax):
+            u, u_dot = -(k @ z), -(k @ rate)
+            setpoint_rate = u_dot / math.sqrt(loop.thrust**2 - u**2) if abs(u) < loop.force_limit else 0.0
+            assert abs(setpoint_rate) <= certify.MARGIN * loop.slewmax
+    if "x" in loop.states:
+        assert radii[loop.states.index("x")] <= certify.MARGIN * loop.slide_reach
+
+
+def test_the_braking_curve_solves_its_equation_and_a_run_above_it_is_lost():
+    cert = CERTIFICATES["position_limit"]
+    lost, pp = cert.lost, cert.loop.params
+    force = (1 + 1e-3) * cert.loop.force_limit
+    assert math.tan(lost.theta) == pytest.approx(force / ((pp.M + pp.m) * pp.g), rel=1e-12)
+    th, e = lost.angles, lost.energy / certify.LOST_MARGIN
+    s, c = np.sin(th), np.cos(th)
+    ml = pp.m * pp.l
+    det = (pp.M + pp.m) * (pp.I + ml * pp.l) - (ml * c) ** 2
+    a = ((pp.M + pp.m) * ml * pp.g * s - ml * c * force) / det
+    b = 2 * ml * ml * s * c / det
+    assert e[-1] == 0.0 and np.all(np.diff(e) < 0)
+    assert np.gradient(e, th)[1:-1] == pytest.approx((a - b * e)[1:-1], rel=1e-4, abs=1e-7)
+    # MuJoCo: 1 % above the curve at a third of theta_L the run falls; the decision says lost there at once
+    plant = roa.sweep_plants(limits="position_limit")["position_limit"]
+    i = len(th) // 3
+    w = math.sqrt(2 * lost.energy[i]) * 1.01
+    out = run_batch(plant, AIRCRAFT_LAW, np.array([[0.0, th[i], 0.0, w]]), duration=20.0)
+    assert not roa.brought_back(out)[0]
+    assert lost(np.array([th[i] + 1e-4]), np.array([w]))[0]
+
+
+def _samples(name: str, plant, law, cert, n: int, duration: float, rng) -> np.ndarray:
+    """Return n initial states: three quarters over the region's surroundings, a quarter within 0.05 deg of the
+    boundary along theta0 (located by the decided search, to 0.02 deg), at rest, either sign."""
+    along = roa.roa_along_theta(
+        {name: plant}, law, resolution=math.radians(0.02), duration=duration, certificates={name: cert}
+    )
+    edge = along.roa[name]
+    X0 = np.zeros((n, 4))
+    wide = n - n // 4
+    X0[:wide, 1] = rng.uniform(-1.3, 1.3, wide) * edge
+    X0[:wide, 3] = rng.uniform(-1.5, 1.5, wide) * edge
+    near = n // 4
+    X0[wide:, 1] = rng.choice([-1, 1], near) * (edge + rng.uniform(-1, 1, near) * math.radians(0.05))
+    return X0
+
+
+@pytest.mark.parametrize("name", [s[0] for s in SUBJECTS])
+def test_decisions_equal_full_runs_on_random_states(name):
+    # runs of 8 s (the criterion is the last second's, the decisions' time bound counts to 7 s); benchmarks/roa.py
+    # repeats this with 2000 samples per case at the full 20 s
+    plant, law = next((p, lw) for n, p, lw in SUBJECTS if n == name)
+    cert = CERTIFICATES[name]
+    X0 = _samples(name, plant, law, cert, 160, 8.0, np.random.default_rng(11))
+    full = roa.brought_back(run_batch(plant, law, X0, duration=8.0))
+    decided = run_batch(plant, law, X0, duration=8.0, decide=certify.Decider(cert, plant, 8.0))
+    assert np.array_equal(roa.brought_back(decided), full)
+    assert (decided.stop == "back").mean() > 0.2 and 0.1 < full.mean() < 0.9
+    assert np.nanmean(np.where(np.isnan(decided.stop_time), 8.0, decided.stop_time)) < 4.0  # they end early
+
+
+def test_no_certificate_says_why():
+    law = scenario.design_law("cartpole_katupitiya", "pole-placement-integral", {})
+    with pytest.raises(certify.NoCertificate, match="integral"):
+        certify.certify(load_plant("cartpole_katupitiya"), law)
