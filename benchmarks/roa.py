@@ -1,10 +1,14 @@
-"""Region of attraction of doc 000's PD: the limit cases (roa.CASES: the four of issue 4 and force_unbounded) along
-theta0 at 0.01 deg, and a 101 x 101 map of case (iii), by brute force and following the boundary.
+"""Region of attraction of doc 000's PD, brute force against certified decisions (issue 15), in the same run:
 
-Issue 4: the cases in under 10 s and the map in under 120 s on 2 cores. As the
-baseline, the same number of simulated steps as the search used, run open-loop by
-mujoco.rollout in the same process; prints wall times, the budgets and the ratios.
-Run: python benchmarks/roa.py [--skip-map]
+* the five limit cases (roa.CASES) along theta0 at 0.01 deg: every run to the end (--exhaustive) against runs
+  that end at their certified decisions (docs/certificate.md); issue 15 asks 1 s (its brute force: 4.3 s);
+* the 101 x 101 map of case (iii): every point to the end against the map that follows the boundary with
+  decisions; issue 15 asks 7x, under 10 s; the two equal point by point;
+* the 1001 x 1001 map with decisions (issue 15: under 5 minutes), against the brute force's time scaled from
+  the 101 x 101 map (100x the points);
+* as the ceiling of the brute force (issue 4), the same number of 20 s runs open-loop by mujoco.rollout.
+
+Run: python benchmarks/roa.py [--skip-map] [--skip-1001]
 """
 
 import math
@@ -39,28 +43,48 @@ def rollout_seconds(nsim: int, nstep: int) -> float:
 
 
 t = time.perf_counter()
-along = roa.roa_along_theta(plants, law, resolution=math.radians(0.01))
+certificates = roa.certify_cases(plants, law)
+wall_cert = time.perf_counter() - t
+t = time.perf_counter()
+brute = roa.roa_along_theta(plants, law, resolution=math.radians(0.01), certificates=certificates, exhaustive=True)
+wall_brute = time.perf_counter() - t
+t = time.perf_counter()
+fast = roa.roa_along_theta(plants, law, resolution=math.radians(0.01), certificates=certificates)
 wall = time.perf_counter() - t
-levels = len(next(iter(along.brackets.values()))) - 1
-base = rollout_seconds(4 * 10 * levels, 20000)
-print(f"ROA along theta0, {len(plants)} cases, 0.01 deg: {wall:.1f} s (need < 10 s); open-loop rollout of the same "
-      f"{4 * 10 * levels} x 20 s: {base:.1f} s, ratio {wall / base:.2f}")
-for case, value in along.roa.items():
-    print(f"  {case}: {math.degrees(value):.3f} deg")
+runs = sum(10 * (len(b) - 1) for b in brute.brackets.values())
+base = rollout_seconds(runs, 20000)
+print(f"certificates of the {len(plants)} cases: {wall_cert:.2f} s")
+print(f"ROA along theta0, {len(plants)} cases, 0.01 deg:")
+print(f"  brute force (every run 20 s): {wall_brute:.1f} s; open-loop rollout of the same {runs} x 20 s: {base:.1f} s, "
+      f"ratio {wall_brute / base:.2f}")
+print(f"  certified decisions: {wall:.2f} s (+ {wall_cert:.2f} s of certificates), {wall_brute / wall:.2f}x faster "
+      f"(issue 15 asks 1 s where its brute force took 4.3 s: 4.3x); the same brackets: {fast.brackets == brute.brackets}")
+for case, value in fast.roa.items():
+    cert = certificates[case]
+    reach = f"certified {math.degrees(cert.extent('theta')):.3f} deg" if not isinstance(cert, str) else cert
+    print(f"  {case}: {math.degrees(value):.3f} deg; {reach}")
 if "--skip-map" not in sys.argv:
     th = np.radians(np.linspace(-25, 25, 101))
     w = np.radians(np.linspace(-40, 40, 101))
-    plant = plants["position_rate_limit"]
+    case = "position_rate_limit"
+    plant, cert = plants[case], certificates[case]
     t = time.perf_counter()
-    brute = roa.roa_map(plant, law, th, w, exhaustive=True)
+    full = roa.roa_map(plant, law, th, w, exhaustive=True)
     wall_brute = time.perf_counter() - t
     t = time.perf_counter()
-    grid = roa.roa_map(plant, law, th, w)
+    grid = roa.roa_map(plant, law, th, w, certificate=cert)
     wall = time.perf_counter() - t
     base = rollout_seconds(5151, 20000)
-    same = bool(np.array_equal(grid.ok, brute.ok))
-    print(f"ROA map, case position_rate_limit, 101 x 101, {100 * grid.ok.mean():.1f} % brought back:")
+    print(f"ROA map, case {case}, 101 x 101, {100 * grid.ok.mean():.1f} % brought back:")
     print(f"  brute force (--exhaustive, 5151 runs by symmetry): {wall_brute:.1f} s; open-loop rollout of the same "
           f"5151 x 20 s: {base:.1f} s, ratio {wall_brute / base:.2f}")
-    print(f"  following the boundary: {wall:.1f} s, {wall_brute / wall:.2f}x faster than the brute force "
-          f"(issue 15 asks 7x, under 10 s); equal to it point by point: {same}")
+    print(f"  following the boundary, certified decisions: {wall:.2f} s, {wall_brute / wall:.1f}x faster (issue 15 "
+          f"asks 7x, under 10 s); equal to the brute force point by point: {np.array_equal(grid.ok, full.ok)}")
+    if "--skip-1001" not in sys.argv:
+        th, w = np.radians(np.linspace(-25, 25, 1001)), np.radians(np.linspace(-40, 40, 1001))
+        t = time.perf_counter()
+        big = roa.roa_map(plant, law, th, w, certificate=cert)
+        wall = time.perf_counter() - t
+        print(f"ROA map 1001 x 1001: {wall:.1f} s (issue 15 asks under 300 s), {100 * big.ok.mean():.1f} % brought "
+              f"back; the brute force scaled from 101 x 101 (100x the points): {100 * wall_brute:.0f} s, "
+              f"{100 * wall_brute / wall:.0f}x")

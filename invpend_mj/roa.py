@@ -284,6 +284,47 @@ def _product(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
     return np.column_stack([r.ravel(), c.ravel()])
 
 
+@dataclass(frozen=True)
+class DecisionCheck:
+    """Decisions against full runs on random initial states (:func:`check_decisions`)."""
+
+    initial: np.ndarray  # (n x states) the initial states
+    full: np.ndarray  # brought back by full runs
+    decided: np.ndarray  # brought back with the runs ending at their decisions
+    stop: np.ndarray  # the decided runs' stops ("back", "lost", "fell", "finished", ...)
+    mean_stop_s: float  # the decided runs' mean length
+    edge: float  # the boundary along theta0 the near samples lie about, rad
+
+    @property
+    def mismatches(self) -> int:
+        return int((self.full != self.decided).sum())
+
+
+def check_decisions(
+    plant: Plant, law: StateFeedback, certificate: Certificate, n: int, duration: float, seed: int
+) -> DecisionCheck:
+    """Run n random initial states (at rest but for theta and theta_dot) to the end and with decisions.
+
+    Three quarters lie over the region's surroundings (|theta0| <= 1.3 x the boundary along theta0,
+    |theta_dot0| <= 1.5 x it per second), a quarter within 0.05 deg of that boundary, theta_dot0 = 0, either sign;
+    the boundary is found first by the decided search to 0.02 deg."""
+    rng = np.random.default_rng(seed)
+    along = roa_along_theta(
+        {"case": plant}, law, resolution=math.radians(0.02), duration=duration, certificates={"case": certificate}
+    )
+    edge = along.roa["case"]
+    x0 = np.zeros((n, len(plant.state_names)))
+    near = n // 4
+    wide = n - near
+    x0[:wide, 1] = rng.uniform(-1.3, 1.3, wide) * edge
+    x0[:wide, 3] = rng.uniform(-1.5, 1.5, wide) * edge
+    x0[wide:, 1] = rng.choice([-1, 1], near) * (edge + rng.uniform(-1, 1, near) * math.radians(0.05))
+    full = brought_back(run_batch(plant, law, x0, duration=duration))
+    decided = run_batch(plant, law, x0, duration=duration, decide=certify.Decider(certificate, plant, duration))
+    length = float(np.where(np.isnan(decided.stop_time), duration, decided.stop_time).mean())
+    return DecisionCheck(x0, full, brought_back(decided), decided.stop, length, edge)
+
+
 MAX_MAP = 1001
 """Largest map side: 1001 x 1001 is about 2 h of 20 s runs on 2 cores (101 x 101: 75 s)."""
 MIN_RESOLUTION_DEG, MAX_RESOLUTION_DEG = 1e-6, 10.0

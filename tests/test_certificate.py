@@ -196,34 +196,15 @@ def test_the_braking_curve_solves_its_equation_and_a_run_above_it_is_lost():
     assert lost(np.array([th[i] + 1e-4]), np.array([w]))[0]
 
 
-def _samples(name: str, plant, law, cert, n: int, duration: float, rng) -> np.ndarray:
-    """Return n initial states: three quarters over the region's surroundings, a quarter within 0.05 deg of the
-    boundary along theta0 (located by the decided search, to 0.02 deg), at rest, either sign."""
-    along = roa.roa_along_theta(
-        {name: plant}, law, resolution=math.radians(0.02), duration=duration, certificates={name: cert}
-    )
-    edge = along.roa[name]
-    X0 = np.zeros((n, 4))
-    wide = n - n // 4
-    X0[:wide, 1] = rng.uniform(-1.3, 1.3, wide) * edge
-    X0[:wide, 3] = rng.uniform(-1.5, 1.5, wide) * edge
-    near = n // 4
-    X0[wide:, 1] = rng.choice([-1, 1], near) * (edge + rng.uniform(-1, 1, near) * math.radians(0.05))
-    return X0
-
-
 @pytest.mark.parametrize("name", [s[0] for s in SUBJECTS])
 def test_decisions_equal_full_runs_on_random_states(name):
-    # runs of 8 s (the criterion is the last second's, the decisions' time bound counts to 7 s); benchmarks/roa.py
-    # repeats this with 2000 samples per case at the full 20 s
+    # 160 runs of 8 s (the criterion is the last second's, the decisions' time bound counts to 7 s), a quarter
+    # within 0.05 deg of the boundary; benchmarks/roa_decisions.py repeats this with 2000 per case at the full 20 s
     plant, law = next((p, lw) for n, p, lw in SUBJECTS if n == name)
-    cert = CERTIFICATES[name]
-    X0 = _samples(name, plant, law, cert, 160, 8.0, np.random.default_rng(11))
-    full = roa.brought_back(run_batch(plant, law, X0, duration=8.0))
-    decided = run_batch(plant, law, X0, duration=8.0, decide=certify.Decider(cert, plant, 8.0))
-    assert np.array_equal(roa.brought_back(decided), full)
-    assert (decided.stop == "back").mean() > 0.2 and 0.1 < full.mean() < 0.9
-    assert np.nanmean(np.where(np.isnan(decided.stop_time), 8.0, decided.stop_time)) < 4.0  # they end early
+    check = roa.check_decisions(plant, law, CERTIFICATES[name], 160, 8.0, seed=11)
+    assert check.mismatches == 0
+    assert (check.stop == "back").mean() > 0.2 and 0.1 < check.full.mean() < 0.9
+    assert check.mean_stop_s < 4.0  # they end early
 
 
 def test_no_certificate_says_why():

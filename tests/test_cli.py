@@ -109,6 +109,20 @@ def test_sweep_bad_input_is_one_line_before_any_run(args, expected, capsys, tmp_
     assert len(err) == 1 and expected in err[0] and not out.exists()
 
 
+def test_sweep_exhaustive_gives_the_same_json_as_the_certified_decisions(tmp_path, capsys):
+    # every run to the end and every map point run, against runs ending at their certified decisions and a map
+    # that follows the boundary: the same answers (docs/certificate.md), the same certificate reported
+    args = ["sweep", "roa", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--limits",
+            "position_limit,nozzle_dynamics", "--resolution-deg", "0.5", "--duration-s", "6", "--map", "17", "--quiet"]
+    assert main([*args, "--json", str(tmp_path / "fast.json")]) == 0
+    assert main([*args, "--exhaustive", "--json", str(tmp_path / "brute.json")]) == 0
+    fast, brute = (json.loads((tmp_path / f).read_text()) for f in ("fast.json", "brute.json"))
+    assert fast == brute
+    cert = fast["certificate"]["position_limit"]
+    assert 0 < cert["theta0_deg"] < fast["roa_deg"]["position_limit"] and cert["theta_lost_deg"] > 18.8
+    assert len(fast["map"]["certified_boundary_deg"]) > 10 and "certified up to" in capsys.readouterr().out
+
+
 def test_output_files_get_the_users_umask_not_a_private_mode(tmp_path):
     old = os.umask(0o022)
     try:
