@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import subprocess
 import sys
@@ -22,6 +24,20 @@ def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONWARNINGS="error")
     return subprocess.run([sys.executable, "-m", "invpend_mj", *args], capture_output=True,
                           text=True, cwd=cwd or tempfile.gettempdir(), env=env, timeout=300)
+
+
+def in_process(*args: str) -> subprocess.CompletedProcess:
+    """Run ``invpend ARGS`` through ``main`` in this process and return what :func:`run_cli` returns: for tests
+    whose subject is a command's answer, not the process (no interpreter start, no imports again)."""
+    from invpend_mj.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as e:  # argparse's own exits
+            code = e.code if isinstance(e.code, int) else 2
+    return subprocess.CompletedProcess(list(args), code, out.getvalue(), err.getvalue())
 
 
 @pytest.fixture(scope="session")

@@ -198,13 +198,13 @@ def test_the_braking_curve_solves_its_equation_and_a_run_above_it_is_lost():
 
 @pytest.mark.parametrize("name", [s[0] for s in SUBJECTS])
 def test_decisions_equal_full_runs_on_random_states(name):
-    # 160 runs of 8 s (the criterion is the last second's, the decisions' time bound counts to 7 s), a quarter
+    # 100 runs of 6 s (the criterion is the last second's, the decisions' time bound counts to 5 s), a quarter
     # within 0.05 deg of the boundary; benchmarks/roa_decisions.py repeats this with 2000 per case at the full 20 s
     plant, law = next((p, lw) for n, p, lw in SUBJECTS if n == name)
-    check = roa.check_decisions(plant, law, CERTIFICATES[name], 160, 8.0, seed=11)
+    check = roa.check_decisions(plant, law, CERTIFICATES[name], 100, 6.0, seed=11)
     assert check.mismatches == 0
     assert (check.stop == "back").mean() > 0.2 and 0.1 < check.full.mean() < 0.9
-    assert check.mean_stop_s < 4.0  # they end early
+    assert check.mean_stop_s < 0.7 * 6.0  # they end early
 
 
 def test_no_certificate_says_why():

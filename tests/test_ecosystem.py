@@ -18,7 +18,7 @@ import control
 from invpend_mj import linearize, mcapread, record
 from invpend_mj.extract import find_cartpole
 
-from conftest import run_cli, segmentation
+from conftest import in_process, segmentation
 
 DATA = Path(__file__).resolve().parent / "data"
 GYM = DATA / "gymnasium_inverted_pendulum.xml"
@@ -62,7 +62,7 @@ def independent_poles(path: Path, hinge_qpos: float | None = None) -> np.ndarray
 def validated(path: Path, tmp_path: Path, says: str = "upright equilibrium: hinge at") -> dict:
     """Return ``invpend validate``'s JSON of ``path``, having checked it exits 0 and its text ``says``."""
     out = tmp_path / "v.json"
-    r = run_cli("validate", str(path), "--json", str(out))
+    r = in_process("validate", str(path), "--json", str(out))
     assert r.returncode == 0 and "Traceback" not in r.stderr, r.stderr
     assert says in r.stdout
     return json.loads(out.read_text())
@@ -89,7 +89,7 @@ def test_a_hanging_pole_is_balanced_upright_half_a_turn_away(tmp_path):
     v = validated(path, tmp_path)
     assert v["equilibrium_offset_deg"] == pytest.approx(180.0, abs=1e-9)
     np.testing.assert_allclose(poles(v["poles_mujoco"]), independent_poles(path, math.pi), rtol=1e-6, atol=1e-6)
-    r = run_cli("run", str(path), "--controller", "lqr", "--theta0-deg", "2", "--duration-s", "5", "--quiet",
+    r = in_process("run", str(path), "--controller", "lqr", "--theta0-deg", "2", "--duration-s", "5", "--quiet",
                 "--json", "-")
     summary = json.loads(r.stdout)
     assert r.returncode == 0 and not summary["fell"] and summary["equilibrium_offset_deg"] == pytest.approx(180)
@@ -99,7 +99,7 @@ def test_a_hanging_pole_is_balanced_upright_half_a_turn_away(tmp_path):
 def test_an_upright_equilibrium_outside_the_hinges_range_is_refused(tmp_path):
     path = hanging(tmp_path)
     path.write_text(path.read_text().replace('limited="false" type="hinge"', 'range="-90 90" type="hinge"'))
-    r = run_cli("validate", str(path))
+    r = in_process("validate", str(path))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert str(path) in r.stderr and "does not hold its upright equilibrium" in r.stderr
 
@@ -107,14 +107,14 @@ def test_an_upright_equilibrium_outside_the_hinges_range_is_refused(tmp_path):
 @pytest.mark.parametrize("path", [GYM, DMC], ids=["gymnasium", "dm_control"])
 def test_an_ecosystem_cartpole_designs_on_its_own_analytic_model_and_stays_up(path, tmp_path):
     out = tmp_path / "d.json"
-    r = run_cli("design", str(path), "--controller", "lqr", "--json", str(out))
+    r = in_process("design", str(path), "--controller", "lqr", "--json", str(out))
     assert r.returncode == 0, r.stderr
     d = json.loads(out.read_text())
     assert d["plant"] == "analytic"
     assert "closed-loop poles, analytic model" in r.stdout and "closed-loop poles, MuJoCo linearisation" in r.stdout
     for key in ("poles_analytic", "poles_mujoco"):
         assert poles(d[key]).real.max() < 0
-    r = run_cli("run", str(path), "--controller", "lqr", "--theta0-deg", "2", "--duration-s", "5", "--quiet",
+    r = in_process("run", str(path), "--controller", "lqr", "--theta0-deg", "2", "--duration-s", "5", "--quiet",
                 "--json", "-")
     summary = json.loads(r.stdout)
     assert r.returncode == 0 and summary["stop"] == "finished" and not summary["fell"]
@@ -184,7 +184,7 @@ def test_a_model_that_is_not_a_cartpole_is_one_line_exit_2_and_nothing_written(t
     path = tmp_path / "m.xml"
     path.write_text(edit(GYM.read_text()))
     out = tmp_path / "s.json"
-    r = run_cli("run", str(path), "--controller", "lqr", "--duration-s", "1", "--quiet", "--json", str(out))
+    r = in_process("run", str(path), "--controller", "lqr", "--duration-s", "1", "--quiet", "--json", str(out))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and expected in r.stderr, r.stderr
     assert str(path) in r.stderr and not out.exists()
 
@@ -195,7 +195,7 @@ def test_a_video_of_a_model_without_a_follow_camera_tracks_its_cart(tmp_path):
     import imageio_ffmpeg
 
     video = tmp_path / "gym.mp4"
-    r = run_cli("run", str(GYM), "--controller", "lqr", "--theta0-deg", "5", "--duration-s", "1", "--quiet",
+    r = in_process("run", str(GYM), "--controller", "lqr", "--theta0-deg", "5", "--duration-s", "1", "--quiet",
                 "--mp4", str(video), "--fps", "10")
     assert r.returncode == 0, r.stderr
     raw = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(video), "-f", "rawvideo",
@@ -214,11 +214,11 @@ def test_a_cart_resting_on_a_floor_is_refused_naming_the_contact(tmp_path):
     lowered = DMC.read_text().replace('<body name="cart" pos="0 0 1">', '<body name="cart" pos="0 0 0.04">')
     path = tmp_path / "resting.xml"
     path.write_text(lowered.replace('<flag contact="disable" energy="enable"/>', ""))
-    r = run_cli("validate", str(path))
+    r = in_process("validate", str(path))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert "touches" in r.stderr and "geom 'floor'" in r.stderr and "geom 'cart'" in r.stderr
     path.write_text(lowered)
-    assert run_cli("validate", str(path)).returncode == 0
+    assert in_process("validate", str(path)).returncode == 0
 
 
 SIDE_BY_SIDE = """<mujoco><worldbody>
@@ -243,7 +243,7 @@ SIDE_BY_SIDE = """<mujoco><worldbody>
 def test_a_cart_with_several_pendulums_is_refused_not_half_modelled(tmp_path, text, args, expected):
     path = tmp_path / "several.xml"
     path.write_text(text)
-    r = run_cli(args[0], str(path), *args[1:])
+    r = in_process(args[0], str(path), *args[1:])
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and expected in r.stderr, r.stderr
     assert "pass --hinge" not in r.stderr
 
@@ -256,10 +256,10 @@ def test_every_integrator_validates_designs_runs_and_sweeps_at_the_files_own_tim
     assert v["discrete"]["integrator"] == integrator.lower() and v["discrete"]["dt_s"] == 0.01
     # the transition is the integrator's: within its order of the exact expm(A h) (Euler's O(h^2) per step)
     assert v["discrete"]["max_abs_diff_vs_zoh"] < (1e-7 if integrator == "RK4" else 1e-2)
-    r = run_cli("run", str(path), "--controller", "pole-placement", "--theta0-deg", "2", "--duration-s", "3",
+    r = in_process("run", str(path), "--controller", "pole-placement", "--theta0-deg", "2", "--duration-s", "3",
                 "--quiet", "--json", "-")
     assert r.returncode == 0 and not json.loads(r.stdout)["fell"], r.stderr
-    r = run_cli("sweep", "roa", str(path), "--controller", "lqr", "--resolution-deg", "2", "--duration-s", "3",
+    r = in_process("sweep", "roa", str(path), "--controller", "lqr", "--resolution-deg", "2", "--duration-s", "3",
                 "--quiet", "--json", "-")
     assert r.returncode == 0 and "Traceback" not in r.stderr and json.loads(r.stdout)["roa_deg"], r.stderr
 
@@ -308,7 +308,7 @@ CHAINS = ["dm_control_cartpole_two_poles", "dm_control_cartpole_three_poles", "g
 @pytest.mark.parametrize("name", CHAINS)
 def test_a_chain_designs_by_lqr_runs_from_2_deg_and_logs_every_link(tmp_path, name):
     path = DATA / f"{name}.xml"
-    r = run_cli("design", str(path), "--controller", "lqr", "--json", str(tmp_path / "d.json"))
+    r = in_process("design", str(path), "--controller", "lqr", "--json", str(tmp_path / "d.json"))
     assert r.returncode == 0, r.stderr
     d = json.loads((tmp_path / "d.json").read_text())
     n = len(d["states"]) // 2 - 1
@@ -320,7 +320,7 @@ def test_a_chain_designs_by_lqr_runs_from_2_deg_and_logs_every_link(tmp_path, na
     np.testing.assert_allclose(d["K"], K, rtol=1e-5)
     assert max(complex(*p).real if isinstance(p, list) else p for p in d["poles_mujoco"]) < 0
     log = tmp_path / "run.mcap"
-    r = run_cli("run", str(path), "--controller", "lqr", "--theta0-deg", "2", "--duration-s", "5", "--quiet",
+    r = in_process("run", str(path), "--controller", "lqr", "--theta0-deg", "2", "--duration-s", "5", "--quiet",
                 "--mcap", str(log), "--json", "-")
     assert r.returncode == 0, r.stderr
     summary = json.loads(r.stdout)
@@ -339,22 +339,22 @@ def test_a_chain_designs_by_lqr_runs_from_2_deg_and_logs_every_link(tmp_path, na
 def test_pole_placement_places_a_chains_poles_and_the_documents_poles_are_refused_for_it(tmp_path):
     path = DATA / "dm_control_cartpole_two_poles.xml"
     wanted = [-2, -3, -4, -5, -6, -7]
-    r = run_cli("design", str(path), "--controller", "pole-placement", "--poles", ",".join(map(str, wanted)),
+    r = in_process("design", str(path), "--controller", "pole-placement", "--poles", ",".join(map(str, wanted)),
                 "--json", "-")
     assert r.returncode == 0, r.stderr
     K = np.array(json.loads(r.stdout)["K"])
     A, B = independent_ab(path)
     np.testing.assert_allclose(np.sort(np.linalg.eigvals(A - B @ K[None, :]).real), sorted(wanted), rtol=1e-5)
-    r = run_cli("design", str(path), "--controller", "pole-placement")
+    r = in_process("design", str(path), "--controller", "pole-placement")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "give its 6 closed-loop poles" in r.stderr
 
 
 def test_a_chains_noise_names_its_links_and_a_pendulums_name_is_refused(tmp_path):
     path = DATA / "dm_control_cartpole_two_poles.xml"
-    ok = run_cli("run", str(path), "--controller", "lqr", "--duration-s", "1", "--noise", "theta2=1e-4", "--quiet")
+    ok = in_process("run", str(path), "--controller", "lqr", "--duration-s", "1", "--noise", "theta2=1e-4", "--quiet")
     assert ok.returncode == 0, ok.stderr
     out = tmp_path / "x.mcap"
-    bad = run_cli("run", str(path), "--controller", "lqr", "--noise", "theta=1e-4", "--mcap", str(out), "--quiet")
+    bad = in_process("run", str(path), "--controller", "lqr", "--noise", "theta=1e-4", "--mcap", str(out), "--quiet")
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
     assert "unknown state 'theta' (states: x, theta1, theta2, x_dot, theta1_dot, theta2_dot)" in bad.stderr
     assert list(tmp_path.iterdir()) == []
@@ -362,7 +362,7 @@ def test_a_chains_noise_names_its_links_and_a_pendulums_name_is_refused(tmp_path
 
 def test_a_double_pendulums_region_of_attraction_maps_both_link_angles(tmp_path):
     path = DATA / "gymnasium_inverted_double_pendulum.xml"
-    r = run_cli("sweep", "roa", str(path), "--controller", "lqr", "--resolution-deg", "0.5", "--duration-s", "5",
+    r = in_process("sweep", "roa", str(path), "--controller", "lqr", "--resolution-deg", "0.5", "--duration-s", "5",
                 "--map", "5", "--quiet", "--json", "-", "--png", str(tmp_path / "roa.png"))
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
@@ -384,7 +384,7 @@ def test_a_video_of_a_double_pendulum_draws_both_links(tmp_path):
     from invpend_mj.frames import FrameRenderer
 
     log, video = tmp_path / "dp.mcap", tmp_path / "dp.mp4"
-    r = run_cli("run", str(DATA / "gymnasium_inverted_double_pendulum.xml"), "--controller", "lqr", "--theta0-deg",
+    r = in_process("run", str(DATA / "gymnasium_inverted_double_pendulum.xml"), "--controller", "lqr", "--theta0-deg",
                 "8", "--duration-s", "1", "--quiet", "--mcap", str(log), "--mp4", str(video), "--fps", "10")
     assert r.returncode == 0, r.stderr
     raw = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-v", "error", "-i", str(video), "-f", "rawvideo",
@@ -429,7 +429,7 @@ def test_an_include_is_resolved_beside_the_model_and_a_missing_one_is_named(tmp_
     v = validated(main, tmp_path)  # run_cli works in another folder than the model's
     assert v["discrete"]["dt_s"] == 0.002
     (tmp_path / "parts" / "options.xml").unlink()
-    r = run_cli("validate", str(main))
+    r = in_process("validate", str(main))
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert str(main) in r.stderr and "parts/options.xml" in r.stderr
 
@@ -461,7 +461,7 @@ def test_validate_design_and_run_say_the_integrator_step_and_each_hinges_offset(
     integrator = {mujoco.mjtIntegrator.mjINT_RK4: "rk4", mujoco.mjtIntegrator.mjINT_EULER: "euler"}[m.opt.integrator]
     for args in (("validate",), ("design", "--controller", "lqr"), ("run", "--controller", "lqr", "--duration-s",
                                                                     "0.5", "--quiet")):
-        r = run_cli(args[0], str(path), *args[1:], "--json", "-")
+        r = in_process(args[0], str(path), *args[1:], "--json", "-")
         assert r.returncode == 0, r.stderr
         out = json.loads(r.stdout)
         assert out["integrator"] == integrator and out["timestep_s"] == m.opt.timestep, args

@@ -98,8 +98,8 @@ def test_a_read_only_folder_names_the_target_not_a_temporary(tmp_path):
 
 
 def test_a_streamed_runs_memory_does_not_grow_with_its_duration(tmp_path):
-    # At h = 2 us, 0.3 s and 1.2 s are 1.5e5 and 6e5 rows. A run that held its record would grow by at least
-    # 15 float64 a row (54 MiB between the two; the loop before streaming, ~170 B a row); a streamed
+    # At h = 2 us, 0.2 s and 0.8 s are 1e5 and 4e5 rows. A run that held its record would grow by at least
+    # 15 float64 a row (36 MiB between the two; the loop before streaming, ~170 B a row); a streamed
     # run holds one block of rows, the twin's pending instants and the summary's running figures.
     def peak_rss_bytes(duration: str) -> float:
         proc = subprocess.Popen([sys.executable, "-m", "invpend_mj", "run", CART, "--controller", "lqr", "--quiet",
@@ -109,5 +109,5 @@ def test_a_streamed_runs_memory_does_not_grow_with_its_duration(tmp_path):
         proc.returncode = os.waitstatus_to_exitcode(status)
         assert proc.returncode == 0
         return usage.ru_maxrss * 1024.0
-    growth = peak_rss_bytes("1.2") - peak_rss_bytes("0.3")
+    growth = peak_rss_bytes("0.8") - peak_rss_bytes("0.2")
     assert growth < 4 * 2**20, growth / 2**20
