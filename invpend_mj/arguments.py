@@ -201,8 +201,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--exhaustive",
         action="store_true",
-        help="run every point of the map (default: refine only where the answer changes; the same map)",
+        help="every run to the end and every point of the map (default: runs end at their certified decisions, "
+        "the map refines only where the answer changes; the same answers)",
     )
+    p.add_argument("--cluster", metavar="local:N", help="run on a Dask LocalCluster of N single-threaded workers")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster of this scheduler (tcp://HOST:PORT)")
     p.add_argument("--json", metavar="FILE", help="write the result as JSON")
     p.add_argument("--png", metavar="FILE", help="plot the result as PNG")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -58,7 +58,7 @@ LADDER = 0.8
 """Ratio of successive levels of the ladder."""
 SATURATION = 0.25
 """Inside the region the force may saturate, down to this fraction of the command (sat(u) / u)."""
-LOST_GRID = 20001
+LOST_GRID = 4001
 """Points of the braking curve's grid from 0 to theta_L."""
 LOST_MARGIN = 1.001
 """The braking curve is raised by this factor (room for its quadrature and for the physics step)."""

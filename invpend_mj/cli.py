@@ -148,6 +148,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     from . import roa, scenario
+    from .backends import backend
     from .progress import stages
     from .upright import equilibrium_line
 
@@ -156,17 +157,22 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     with options.naming(given(args)):
         law = scenario.design_law(args.model, args.controller, options.design_options(args.controller, given(args)))
     plants = roa.sweep_plants(args.model, args.limits, args.rate_limiter)
-    result = roa.sweep(
-        args.model,
-        plants,
-        law,
-        resolution_deg=args.resolution_deg,
-        duration=args.duration_s,
-        map_points=args.map,
-        map_case=args.map_case,
-        exhaustive=args.exhaustive,
-        progress=stages(args.model, quiet=args.quiet),
-    )
+    runner = backend(args.cluster, args.scheduler)
+    try:
+        result = roa.sweep(
+            args.model,
+            plants,
+            law,
+            resolution_deg=args.resolution_deg,
+            duration=args.duration_s,
+            map_points=args.map,
+            map_case=args.map_case,
+            exhaustive=args.exhaustive,
+            backend=runner,
+            progress=stages(args.model, quiet=args.quiet),
+        )
+    finally:
+        runner.close()
     end_line()
     text, report = _text(args), result.to_json()
     print(equilibrium_line(result.equilibrium_offset_deg), file=text)

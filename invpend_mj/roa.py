@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import certify
+from .backends import LOCAL, Dask, Local
 from .batch import run_batch
 from .certify import Certificate, NoCertificate
 from .controllers import StateFeedback
@@ -90,13 +91,14 @@ def roa_along_theta(
     duration: float = DURATION,
     certificates: dict[str, Certificate | str] | None = None,
     exhaustive: bool = False,
+    backend: Local | Dask = LOCAL,
     progress: Callable[[float], None] | None = None,
 ) -> AlongTheta:
     """Find the largest theta0 (rad) each case brings back, to ``resolution`` rad (all cases in one batch).
 
     ``certificates`` (:func:`certify_cases`): a bracket starts at [0, the lost bound] where there is one (else
     the fall limit), and runs end at their certified decisions unless ``exhaustive`` (every run to the end:
-    the brute force, the same brackets)."""
+    the brute force, the same brackets). ``backend`` (invpend_mj.backends) runs the batches."""
     names = list(plants)
     upper = {c: min(plants[c].fall_limit, _lost_bound((certificates or {}).get(c))) for c in names}
     brackets = {c: [(0.0, upper[c])] for c in names}
@@ -114,8 +116,8 @@ def roa_along_theta(
             X0 = np.zeros((len(theta0), len(plants[group[0]].state_names)))
             X0[:, 1] = theta0  # the pendulum's theta, a chain's first link's; the other links straight
             row_plants = [plants[case_of[i]] for i in rows]
-            decide = None if exhaustive else _decider([case_of[i] for i in rows], row_plants, certificates, duration)
-            ok[rows] = brought_back(run_batch(row_plants, law, X0, duration=duration, decide=decide))
+            proofs = None if exhaustive else _row_certificates([case_of[i] for i in rows], certificates)
+            ok[rows] = backend.classify(classify, row_plants, law, X0, duration, proofs)
         for c in names:
             mask = np.array([cc == c for cc in case_of])
             lo, hi = brackets[c][-1]
@@ -147,12 +149,30 @@ def _lost_bound(cert: Certificate | str | None) -> float:
     return cert.lost.theta if isinstance(cert, Certificate) else math.inf
 
 
-def _decider(cases: list[str], plants: list[Plant], certificates: dict[str, Certificate | str] | None, duration: float):
-    """Return the ``decide`` of a batch running ``cases`` on ``plants`` (None: no certificates, the brute force)."""
+def _row_certificates(cases: list[str], certificates: dict[str, Certificate | str] | None) -> list | None:
+    """Return the certificate of each row's case (None where it has none; None for all: the brute force)."""
     if certificates is None:
         return None
-    found = [certificates[c] for c in cases]
-    return certify.decider([c if isinstance(c, Certificate) else None for c in found], plants, duration)
+    return [c if isinstance(c, Certificate) else None for c in (certificates[case] for case in cases)]
+
+
+def classify(
+    plants: list[Plant],
+    law: StateFeedback,
+    x0: np.ndarray,
+    duration: float,
+    certificates: list[Certificate | None] | None,
+    nthread: int | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> np.ndarray:
+    """Return which runs from the rows of ``x0`` are brought back: the unit of work of a backend.
+
+    ``plants``: one per row, or one for all; ``certificates``: one per row (None: no decisions for it), or None:
+    every run to the end."""
+    rows = plants if len(plants) == len(x0) else plants * len(x0)
+    decide = None if certificates is None else certify.decider(certificates, rows, duration)
+    one = plants if len(plants) > 1 else plants[0]
+    return brought_back(run_batch(one, law, x0, duration=duration, decide=decide, nthread=nthread, progress=progress))
 
 
 def _batches(plants: dict[str, Plant]) -> list[list[str]]:
@@ -195,6 +215,7 @@ def roa_map(
     duration: float = DURATION,
     exhaustive: bool = False,
     certificate: Certificate | str | None = None,
+    backend: Local | Dask = LOCAL,
     progress: Callable[[float], None] | None = None,
 ) -> RoaMap:
     """Classify the grid ``a`` x ``b`` of the plant's ``map_axes`` (rad, rad/s), symmetric about 0, using its
@@ -214,11 +235,6 @@ def roa_map(
     known = np.full((nb, na), -1, dtype=np.int8)  # -1 not known yet, else 0 / 1
     done = [0]  # points run so far
     total = (na * nb + 1) // 2
-    decide = (
-        None
-        if exhaustive or not isinstance(certificate, Certificate)
-        else certify.Decider(certificate, plant, duration)
-    )
 
     def run(points: np.ndarray) -> None:
         """Run the unknown (row, column) ``points``, each pair of mirror images once (the lower index), and record
@@ -236,7 +252,8 @@ def roa_map(
         X0[:, names.index(axes[0])], X0[:, names.index(axes[1])] = a[j], b[i]
 
         bar = None if progress is None else lambda f: progress(min(1.0, (done[0] + f * len(flat)) / total))
-        ok = brought_back(run_batch(plant, law, X0, duration=duration, decide=decide, progress=bar))
+        proofs = None if exhaustive or not isinstance(certificate, Certificate) else [certificate] * len(flat)
+        ok = backend.classify(classify, [plant], law, X0, duration, proofs, progress=bar)
         known[i, j] = ok
         known[nb - 1 - i, na - 1 - j] = ok
         done[0] += len(flat)
@@ -450,6 +467,7 @@ def sweep(
     map_points: int | None = None,
     map_case: str | None = None,
     exhaustive: bool = False,
+    backend: Local | Dask = LOCAL,
     progress: Callable[[str], Callable[[float], None]] | None = None,
 ) -> Sweep:
     """Run a sweep: the largest theta0 per case (:func:`roa_along_theta`), and a ``map_points``-square map of
@@ -457,8 +475,8 @@ def sweep(
 
     Each case's certificate (:func:`certify_cases`) ends runs at their certified decisions and is reported
     (:func:`certificate_json`); ``exhaustive``: every run goes to the end and the map runs every point (the
-    brute force: the same answers, the same certificate reported). ``progress(label)`` returns the progress
-    callback of each stage.
+    brute force: the same answers, the same certificate reported). ``backend`` (invpend_mj.backends) runs the
+    batches. ``progress(label)`` returns the progress callback of each stage.
     """
     check_sweep(resolution_deg=resolution_deg, duration=duration, map_points=map_points)
     case = (PAPER_CASE if PAPER_CASE in plants else list(plants)[-1]) if map_case is None else map_case
@@ -472,6 +490,7 @@ def sweep(
         duration=duration,
         certificates=certificates,
         exhaustive=exhaustive,
+        backend=backend,
         progress=progress("roa") if progress else None,
     )
     roa_deg = {c: math.degrees(v) for c, v in along.roa.items()}
@@ -489,6 +508,7 @@ def sweep(
             duration=duration,
             exhaustive=exhaustive,
             certificate=certificates[case],
+            backend=backend,
             progress=progress(f"map {case}") if progress else None,
         )
     return Sweep(
