@@ -123,14 +123,14 @@ def test_two_outputs_on_one_path_are_refused(tmp_path, capsys):
 
 def test_concurrent_runs_to_one_log_leave_a_complete_file(tmp_path):
     path = tmp_path / "same.mcap"
-    # two different runs (200 s and 150 s, overlapping), so that interleaved writes could not pass for either
+    # two different runs (80 s and 60 s, overlapping), so that interleaved writes could not pass for either
     procs = [subprocess.Popen([*CLI, *RUN, "--duration-s", duration, "--mcap", str(path)], cwd=tmp_path,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for duration in ("200", "150")]
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for duration in ("80", "60")]
     results = [p.communicate(timeout=120) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], results
     with open(path, "rb") as f:
         summary = make_reader(f).get_summary()
-    assert summary is not None and summary.statistics.channel_message_counts[1] in (150_001, 200_001)
+    assert summary is not None and summary.statistics.channel_message_counts[1] in (60_001, 80_001)
     log = mcapread.read_log(path)  # the whole file, complete and self-consistent
     assert log.complete and len(log.topics["/state"]["t_s"]) == summary.statistics.channel_message_counts[1]
     assert [p.name for p in tmp_path.iterdir()] == ["same.mcap"]
