@@ -52,9 +52,12 @@ def main() -> None:
     shard_runs = max(64, runs // (4 * workers))
     shard_work = shard_runs * round(roa.DURATION / plant.model.opt.timestep) / per_worker
     print(f"  a shard of {shard_runs} runs: {shard_work:.1f} s of work against {1e3 * shard_s:.1f} ms of overhead")
-    print("  N workers (the measured per-worker rate, shards of 64+ runs, this overhead): steps/s")
+    print(f"  N workers on a batch of {runs} runs (the measured per-worker rate and overhead, the backend's shards): steps/s")
     for n in (1, 2, 4, 8, 16, 32, 64, 100):
-        print(f"    {n:3d}: {n * per_worker * shard_work / (shard_work + shard_s):.3g}")
+        size = max(64, -(-runs // (4 * n)))
+        work = size * round(roa.DURATION / plant.model.opt.timestep) / per_worker
+        busy = min(n, -(-runs // size))  # workers with a shard to run
+        print(f"    {n:3d}: {busy * per_worker * work / (work + shard_s):.3g}")
 
 
 if __name__ == "__main__":  # the cluster's worker processes import this file again
