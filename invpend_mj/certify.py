@@ -80,7 +80,8 @@ class Loop:
     params: PlantParams
     gains: dict[str, float]  # u = -sum(gains[s] * s) over the plant's x, theta, x_dot, theta_dot
     states: tuple[str, ...]  # the states kept, among x, theta, x_dot, theta_dot, phi, phi_dot
-    force_limit: float  # |u| the limits allow (cart force, or T sin(nozzle limit)); inf if none
+    force_limit: float  # |u| the limits allow either way (cart force, or T sin(nozzle limit)); inf if none
+    force_peak: float  # the largest |force| either way (the lost set's F_max)
     thrust: float = 0.0
     servo: tuple[float, float, float] = (0.0, 0.0, 1.0)  # kp, kv, J
     slewmax: float = math.inf
@@ -164,7 +165,8 @@ def loop_of(plant: Plant, law: StateFeedback) -> Loop:
     keep_v = keep_x or gains.get("x_dot", 0.0) != 0 or params.b != 0
     states = tuple(s for s, kept in (("x", keep_x), ("theta", True), ("x_dot", keep_v), ("theta_dot", True)) if kept)
     if plant.drive == "force":
-        return Loop("force", params, gains, states, max(abs(f) for f in plant.force_range), slide_reach=reach)
+        ends = [abs(f) for f in plant.force_range]  # a range may reach farther one way than the other
+        return Loop("force", params, gains, states, min(ends), max(ends), slide_reach=reach)
     i = plant.actuator
     joint = model.actuator_trnid[i, 0]
     kp, kv = -model.actuator_biasprm[i, 1], -model.actuator_biasprm[i, 2]
@@ -184,12 +186,13 @@ def loop_of(plant: Plant, law: StateFeedback) -> Loop:
     )
     limit = plant.thrust * math.sin(min(plant.nozzle_limit, math.pi / 2))
     if actearly and kp * h * h / inertia >= 1.0:  # the ideal nozzle: at its setpoint within the step
-        return Loop("ideal", params, gains, states, limit, **common)  # type: ignore[arg-type]
+        return Loop("ideal", params, gains, states, limit, limit, **common)  # type: ignore[arg-type]
     return Loop(
         "servo",
         params,
         gains,
         (*states, "phi", "phi_dot"),
+        limit,
         limit,
         servo=(kp, kv, inertia),
         **common,  # type: ignore[arg-type]
@@ -370,9 +373,9 @@ def lost_set(loop: Loop) -> Lost:
     raised by LOST_MARGIN.
     """
     p = loop.params
-    if p.b != 0 or p.c != 0 or not math.isfinite(loop.force_limit) or math.isfinite(loop.slide_reach):
+    if p.b != 0 or p.c != 0 or not math.isfinite(loop.force_peak) or math.isfinite(loop.slide_reach):
         return NO_LOST
-    force = (1 + 1e-3) * loop.force_limit  # the nozzle's soft joint limit may overshoot a little
+    force = (1 + 1e-3) * loop.force_peak  # the nozzle's soft joint limit may overshoot a little
     if loop.kind != "force":
         force = min(force, loop.thrust)
     theta_l = math.atan(force / ((p.M + p.m) * p.g))

@@ -207,6 +207,17 @@ def test_decisions_equal_full_runs_on_random_states(name):
     assert check.mean_stop_s < 0.7 * 6.0  # they end early
 
 
+def test_a_force_range_longer_one_way_saturates_the_certificate_at_its_shorter_end(tmp_path):
+    text = load_plant(CART[0]).xml
+    path = tmp_path / "lopsided.xml"
+    path.write_text(text.replace('ctrlrange="-100 100"', 'ctrlrange="-40 100"'))
+    loop = certify.loop_of(load_plant(str(path)), scenario.design_law(str(path), "lqr", {}))
+    assert (loop.force_limit, loop.force_peak) == (40.0, 100.0)
+    lost = certify.lost_set(loop)
+    pp = loop.params
+    assert math.tan(lost.theta) == pytest.approx(1.001 * 100.0 / ((pp.M + pp.m) * pp.g), rel=1e-12)
+
+
 def test_no_certificate_says_why():
     law = scenario.design_law("cartpole_katupitiya", "pole-placement-integral", {})
     with pytest.raises(certify.NoCertificate, match="integral"):
