@@ -125,16 +125,16 @@ class Loop:
         inside the box |z_i| <= radii_i on which the command u = -k z stays within +-u_radius (radii 0: the
         linearisation, lo = hi).
 
-        The force is the command saturated at MARGIN of the limit, sat(u) (the real limit lies beyond, so
-        sat_real(u) / u is no smaller): along the ray its slope is 1, then 0 past the limit, so its mean is
-        sat(u) / u, in [beta, 1] with beta = min(1, limit / u_radius). The force's Jet carries that interval
+        The force is the command saturated, sat(u): along the ray its slope is 1, then 0 past the limit, so its
+        mean is sat(u) / u, in [beta, 1] with beta = min(1, MARGIN limit / u_radius) (the limit taken at MARGIN:
+        a smaller beta), and its value within +-min(u_radius, the largest force). The force's Jet carries that interval
         times -k as its derivative; it enters every derivative once, as a factor, so each mean stays inside
         the product of the intervals."""
         n = len(self.states)
         z = [Jet.variable(Interval(-r, r), i, n) for i, r in enumerate(radii)]
         limit = MARGIN * self.force_limit
         beta = Interval(min(1.0, limit / u_radius) if u_radius > 0 else 1.0, 1.0)
-        reach = min(u_radius, limit)
+        reach = min(u_radius, self.force_peak)  # the force itself reaches the real limit
         u = Jet(Interval(-reach, reach), tuple(beta * -k for k in self.k))
         rows = self.rates(z, u)
         lo = np.array([[d.lo for d in r.d] for r in rows])
@@ -181,7 +181,8 @@ def loop_of(plant: Plant, law: StateFeedback) -> Loop:
     common = dict(
         slide_reach=reach,
         thrust=plant.thrust,
-        slewmax=plant.slewmax if plant.slewmax > 0 else math.inf,
+        # a limiter that may cross the whole setpoint range in one step never binds
+        slewmax=plant.slewmax if 0 < plant.slewmax * h < 2 * plant.nozzle_limit * (1 - 1e-9) else math.inf,
         nozzle_range=float(np.abs(model.jnt_range[joint]).min()) if model.jnt_limited[joint] else math.inf,
     )
     limit = plant.thrust * math.sin(min(plant.nozzle_limit, math.pi / 2))
@@ -302,7 +303,7 @@ def _ladder(plant: Plant, loop: Loop, p: np.ndarray) -> Certificate:
         u_rate = math.sqrt(rho * float(np.einsum("vi,ij,vj->v", ka, pinv, ka).max()))  # max |u'| = |k A(z) z|
         if loop.kind != "force" and math.isfinite(loop.slewmax):
             # the setpoint asin(sat(u)/T) moves at most at |u'| / (T cos(asin(sat(u)/T)))
-            reach = min(u_radius, MARGIN * loop.force_limit)
+            reach = min(u_radius, loop.force_peak)
             slope = 1.0 / (loop.thrust * math.sqrt(1.0 - (reach / loop.thrust) ** 2))
             if slope * u_rate > MARGIN * loop.slewmax:
                 return 0.0
