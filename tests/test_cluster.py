@@ -92,3 +92,15 @@ def test_an_unreachable_scheduler_is_one_line_exit_2_within_10_s():
                    "tcp://127.0.0.1:9")
     assert time.monotonic() - start < 10
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--scheduler tcp://127.0.0.1:9: cannot reach it" in r.stderr
+
+
+def test_without_dask_the_cluster_flags_say_what_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)  # as if the cluster extra were not installed
+    for flag, value in (("--cluster", "local:2"), ("--scheduler", "tcp://127.0.0.1:8786")):
+        r = in_process("sweep", "roa", "cartpole_katupitiya", "--controller", "lqr", "--quiet", flag, value)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1 and 'pip install "invpend-mj[cluster]"' in r.stderr
+
+
+def test_a_cluster_that_is_not_local_n_is_one_line():
+    r = in_process("sweep", "roa", "cartpole_katupitiya", "--controller", "lqr", "--quiet", "--cluster", "local:0")
+    assert r.returncode == 2 and "--cluster local:0: expected local:N with N >= 1 worker processes" in r.stderr
