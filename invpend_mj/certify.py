@@ -37,6 +37,7 @@ import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import mujoco
 import numpy as np
@@ -224,16 +225,21 @@ class Certificate:
     decay: np.ndarray
     lost: Lost
 
+    @cached_property
+    def _from_level(self) -> np.ndarray:
+        """The time bound from each level rho_i down to rho_N, s (computed once: decisions ask every 10 ms)."""
+        rho, alpha = self.levels, self.decay
+        steps = np.log(rho[:-1] / rho[1:]) / (2 * alpha[:-1])
+        return np.concatenate([np.cumsum(steps[::-1])[::-1], [0.0]])
+
     def time_to_criterion(self, v: np.ndarray) -> np.ndarray:
         """Return a bound on the time from V = ``v`` to the innermost level, s (inf outside the region)."""
         rho, alpha = self.levels, self.decay
-        steps = np.log(rho[:-1] / rho[1:]) / (2 * alpha[:-1])
-        below = np.concatenate([np.cumsum(steps[::-1])[::-1], [0.0]])  # from rho_i to rho_N
         v = np.asarray(v, dtype=float)
         i = np.clip(np.searchsorted(-rho, -v) - 1, 0, len(rho) - 1)  # rho_{i+1} < v <= rho_i
-        t = np.log(np.maximum(v, rho[-1]) / rho[np.minimum(i + 1, len(rho) - 1)]) / (2 * alpha[i])
-        t = np.where(v <= rho[-1], 0.0, t + below[np.minimum(i + 1, len(rho) - 1)])
-        return np.where(v <= rho[0], t, np.inf)
+        below = np.minimum(i + 1, len(rho) - 1)
+        t = np.log(np.maximum(v, rho[-1]) / rho[below]) / (2 * alpha[i]) + self._from_level[below]
+        return np.where(v <= rho[0], np.where(v <= rho[-1], 0.0, t), np.inf)
 
     def extent(self, state: str) -> float:
         """Return the largest |z_state| with the other states 0 inside the region (rad, rad/s or m)."""
