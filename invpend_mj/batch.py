@@ -10,7 +10,11 @@ of the hinge's range), turns non-finite, or that MuJoCo reset as unstable stops 
 says so; a caller's ``decide`` may end a run earlier still with a proven answer (invpend_mj.certify: "back",
 "lost"); MuJoCo's warning counters, which are not among ``mujoco.batch``'s bound fields, are
 read once at the end, and a simulation whose counters rose ends as "warning" too.
-No noise or pushes here: a batch sweeps initial states, models or gains.
+Each simulation may carry measurement noise of its own seed (the numbers ``signals.Noise.stream`` gives a single
+run of that seed). With ``summarise`` the batch also keeps each run's theta at every step and its force use, checks
+the stop rules every step, as a single run does, and ends with each run's summary (``metrics.RunSummary``'s
+figures, the same numbers ``invpend run`` reports). No pushes here: a batch sweeps initial states, models, gains
+and noise seeds.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import mujoco
 import numpy as np
 from mujoco import batch
 
+from . import metrics
 from .controllers import StateFeedback
 from .errors import InputError
 from .plant import Plant, allocate
@@ -31,7 +36,24 @@ from .signals import Reference
 from .steps import control_steps, law_force, law_gains, physics_steps, stop_reason
 
 FALL_CHECK = 0.01
-"""How often a batch applies the stop rules, s (a stop is timed to within this)."""
+"""How often a batch applies the stop rules, s (a stop is timed to within this; every step with ``summarise``)."""
+NOISE_BLOCK = 1024
+"""Control instants of noise drawn at a time for each simulation."""
+SUMMARY = (
+    "stop",
+    "fell",
+    "peak_rad",
+    "time_to_peak_s",
+    "settling_time_s",
+    "steady_state_rad",
+    "max_force_N",
+    "force_limit_N",
+    "max_force_ratio",
+    "saturated_time_s",
+    "rate_limited_time_s",
+    "duration_s",
+)
+"""The figures of a run's summary a batch gives (``summarise``): ``invpend run``'s JSON keys of a regulation."""
 
 
 @dataclass
@@ -52,6 +74,8 @@ class BatchResult:
         if it stopped).
     steps : int
         Physics steps per simulation.
+    summaries : list of dict or None
+        With ``summarise``: each run's summary (SUMMARY's keys), else None.
     """
 
     final: np.ndarray
@@ -59,6 +83,7 @@ class BatchResult:
     stop_time: np.ndarray
     tail_max_abs_theta: np.ndarray
     steps: int
+    summaries: list[dict] | None = None
 
     @property
     def fell(self) -> np.ndarray:
@@ -77,6 +102,9 @@ def run_batch(
     tail: float = 1.0,
     nthread: int | None = None,
     decide: Callable[..., np.ndarray] | None = None,
+    noise: np.ndarray | None = None,
+    seeds: Sequence[int] | None = None,
+    summarise: bool = False,
     progress: Callable[[float], None] | None = None,
 ) -> BatchResult:
     """Run ``law`` from each row of ``initial`` and return every simulation's outcome.
@@ -101,6 +129,11 @@ def run_batch(
         decide(state, qpos, qvel, act, ctrl, t) -> (nsim,) int, called every FALL_CHECK s with the states
         (``state_names``) and the batch's arrays: 1 ends the run as "back", -1 as "lost" (a certificate's
         decisions, invpend_mj.certify.Decider).
+    noise, seeds
+        Measurement noise on the states the law reads: its std per state (``state_names``, SI units), and each
+        simulation's seed (``signals.Noise``; None: no noise).
+    summarise
+        Keep each run's summary (``BatchResult.summaries``).
     """
     plants = list(plant) if isinstance(plant, Sequence) else [plant]
     p0 = plants[0]
@@ -153,6 +186,13 @@ def run_batch(
     i_int = states.index(integral_of) if integral_of else 0
     tc = nc * h
     r_control = reference(np.arange(n // nc + 1) * tc)
+    draws = None
+    if noise is not None:
+        if seeds is None or len(seeds) != nsim:
+            raise ValueError("noise needs one seed per simulation")
+        streams = [np.random.default_rng(int(seed)) for seed in seeds]
+        std = np.asarray(noise, dtype=float)
+    trace = Trace(plants, nsim, n, force_range=[p.force_range for p in plants]) if summarise else None
     xi = np.zeros(nsim)
     active = np.ones(nsim, dtype=bool)
     stop = np.full(nsim, "finished", dtype=object)
@@ -161,21 +201,29 @@ def run_batch(
     tail_max = np.zeros(nsim)
     tail_start = n - round(tail / h)
     fall = p0.fall_limit
-    check_every = max(1, round(FALL_CHECK / h))
+    check_every = 1 if summarise else max(1, round(FALL_CHECK / h))
     all_active = True
     j = 0
     for k in range(n):
         if k % nc == 0:
             state = p0.states(qpos, qvel)
+            if noise is not None:
+                if j % NOISE_BLOCK == 0:
+                    draws = np.stack([s.normal(size=(NOISE_BLOCK, len(std))) * std for s in streams])
+                state = tuple(v + draws[:, j % NOISE_BLOCK, m] for m, v in enumerate(state))
             r = r_control[j]
             u = force(state, r, xi)
             xi += tc * (r - state[i_int])
             ctrl[:, p0.actuator] = allocate(u, p0.drive, per_ctrl, thrust, limit)
             j += 1
+        if trace is not None:
+            trace.before(k, sgn[0] * (qpos[:, ith[0]] - thr[0]), u, active)
         if all_active:
             b.step()
         else:
             b.step(active)
+        if trace is not None:
+            trace.after(b, ctrl, act)
         in_tail = k + 1 >= tail_start
         if in_tail or (k + 1) % check_every == 0:
             angles = sgn * (qpos[:, ith] - thr)  # (nsim x links)
@@ -187,6 +235,8 @@ def run_batch(
                     worst = angles[i, int(np.argmax(np.where(np.isnan(angles[i]), np.inf, np.abs(angles[i]))))]
                     stop[i] = stop_reason(worst, (k + 1) * h, fall, reset=bool(reset[i]))[0]
                 stop_time[newly] = (k + 1) * h
+                if trace is not None:
+                    trace.count[newly] = k + 1
                 active &= ~newly
                 all_active = False
                 if not active.any():
@@ -208,6 +258,91 @@ def run_batch(
         b.get_data(int(i), data)
         if data.warning.number.any():
             stop[i], stop_time[i] = "warning", n * h
+    summaries = None
+    if trace is not None:  # the last sample, as a single run records it: the law at t = n h, then mj_forward
+        if n % nc == 0:
+            state = p0.states(qpos, qvel)
+            if noise is not None:
+                if j % NOISE_BLOCK == 0:
+                    draws = np.stack([s.normal(size=(NOISE_BLOCK, len(std))) * std for s in streams])
+                state = tuple(v + draws[:, j % NOISE_BLOCK, m] for m, v in enumerate(state))
+            u = force(state, r_control[j], xi)
+            ctrl[:, p0.actuator] = allocate(u, p0.drive, per_ctrl, thrust, limit)
+        summaries = trace.finish(b, sgn[0] * (qpos[:, ith[0]] - thr[0]), u, ctrl, act, stop, h)
     tail_max[stop != "finished"] = math.inf
     final = np.column_stack(p0.states(qpos, qvel))
-    return BatchResult(final, stop.astype(str), stop_time, tail_max, n)
+    return BatchResult(final, stop.astype(str), stop_time, tail_max, n, summaries)
+
+
+class Trace:
+    """What a batch keeps of each run for its summary (``run_batch(summarise=True)``): theta at every sample
+    (the first link's for a chain), the largest applied force, the samples saturated and rate-limited; the same
+    samples a single run records (``record.Recorder``): the state before each step with the force of that step,
+    up to the step after which a stop rule holds, and at the end the state after the last step."""
+
+    def __init__(self, plants: list[Plant], nsim: int, n: int, *, force_range):
+        self.plants = plants if len(plants) > 1 else plants * nsim
+        self.theta = np.empty((n + 1, nsim))
+        self.count = np.full(nsim, n + 1)
+        self.max_force, self.saturated, self.rate_limited = np.zeros(nsim), np.zeros(nsim, int), np.zeros(nsim, int)
+        lo, hi = np.array(force_range).T
+        self.lo, self.hi = (lo, hi) if len(plants) > 1 else (lo[0], hi[0])
+        p0 = plants[0]
+        self.dof_x, self.ia = p0.dof_x, p0.actuator
+        self.nozzle = p0.drive == "nozzle" and p0.model.actuator_actnum[p0.actuator] > 0
+        self.iact = int(p0.model.actuator_actadr[p0.actuator]) if self.nozzle else -1
+        self.slewing = np.array([p.slewmax > 0 for p in self.plants])
+        self.k, self.was_active = 0, np.ones(nsim, dtype=bool)
+
+    def before(self, k: int, theta: np.ndarray, u, active: np.ndarray) -> None:
+        """Sample k: theta before the step, the law's force u held over it."""
+        self.k, self.was_active = k, active.copy()
+        self.theta[k] = theta
+        self.saturated += self.was_active & ((u < self.lo) | (u > self.hi))
+
+    def after(self, b, ctrl: np.ndarray, act) -> None:
+        """The step's applied force, and whether the rate limit held the nozzle's setpoint back over it."""
+        applied = np.abs(b.bind("qfrc_actuator")[:, self.dof_x])
+        np.maximum(self.max_force, applied, out=self.max_force, where=self.was_active)
+        if self.nozzle:
+            held = (np.abs(act[:, self.iact] - ctrl[:, self.ia]) > 1e-12) & self.slewing
+            self.rate_limited += self.was_active & held
+
+    def finish(self, b, theta: np.ndarray, u, ctrl: np.ndarray, act, stop: np.ndarray, h: float) -> list[dict]:
+        """Add the last sample of each run that went to the end and return every run's summary."""
+        n = len(self.theta) - 1
+        ended = self.count == n + 1
+        self.theta[n] = theta
+        self.saturated += ended & ((u < self.lo) | (u > self.hi))
+        data = mujoco.MjData(self.plants[0].model)
+        for i in np.flatnonzero(ended):
+            model = self.plants[i].model
+            if data.model is not model:
+                data = mujoco.MjData(model)
+            b.get_data(int(i), data)
+            mujoco.mj_forward(model, data)
+            self.max_force[i] = np.maximum(self.max_force[i], abs(data.qfrc_actuator[self.dof_x]))
+            if self.nozzle and self.slewing[i] and abs(act[i, self.iact] - ctrl[i, self.ia]) > 1e-12:
+                self.rate_limited[i] += 1
+        out = []
+        for i, plant in enumerate(self.plants):
+            m = int(self.count[i])
+            fig = metrics.response_figures(np.arange(m) * h, self.theta[:m, i], step=False)
+            limit = plant.force_limit
+            out.append(
+                {
+                    "stop": str(stop[i]),
+                    "fell": bool(stop[i] == "fell"),
+                    "peak_rad": fig["peak"],
+                    "time_to_peak_s": fig["time_to_peak_s"],
+                    "settling_time_s": fig["settling_time_s"],
+                    "steady_state_rad": fig["steady_state"],
+                    "max_force_N": float(self.max_force[i]),
+                    "force_limit_N": limit,
+                    "max_force_ratio": float(self.max_force[i]) / limit if math.isfinite(limit) else 0.0,
+                    "saturated_time_s": float(self.saturated[i] * h),
+                    "rate_limited_time_s": float(self.rate_limited[i] * h),
+                    "duration_s": float((m - 1) * h),
+                }
+            )
+        return out
