@@ -27,13 +27,13 @@ def main() -> None:
     steps = runs * round(roa.DURATION / plant.model.opt.timestep)
 
     t = time.perf_counter()
-    local = LOCAL.classify(roa.classify, [plant], law, x0, roa.DURATION, None)
+    local = roa.classify_on(LOCAL, [plant], law, x0, roa.DURATION, None)
     wall_local = time.perf_counter() - t
     dask = backend(f"local:{workers}", None)
     try:
-        dask.classify(roa.classify, [plant], law, x0[:workers], 0.01, None)  # the workers import and warm up
+        roa.classify_on(dask, [plant], law, x0[:workers], 0.01, None)  # the workers import and warm up
         t = time.perf_counter()
-        remote = dask.classify(roa.classify, [plant], law, x0, roa.DURATION, None)
+        remote = roa.classify_on(dask, [plant], law, x0, roa.DURATION, None)
         wall_dask = time.perf_counter() - t
         futures = [dask.client.submit(roa.classify, [plant], law, x0[:1], 0.001, None, nthread=1, pure=False)
                    for _ in range(200)]

@@ -1,11 +1,11 @@
 """Where a sweep's runs go: this machine's threads (``mujoco.batch``, the default) or a Dask cluster.
 
-A backend classifies initial states: it takes the rows of one batch (a plant per row, the law, the initial states,
-the duration and the certificates of invpend_mj.certify, or None for the brute force) and returns which rows are
-brought back (``roa.classify``, the unit of work). The local backend makes it one ``mujoco.batch`` call on every
-thread; the Dask backend cuts the rows into shards, each a ``mujoco.batch`` call on one single-threaded worker,
-and puts the answers back in order. A simulation's answer does not depend on the batch it runs in nor on the
-thread count (``mujoco.batch`` is deterministic), so a cluster's answer equals the local one bit for bit.
+A backend runs a sweep's shards: each a task of rows (``roa.classify``: which initial states are brought back;
+``grid.run_shard``: the summaries of a grid's points), a ``mujoco.batch`` call. The local backend runs them one
+after another on every thread of this machine; the Dask backend sends each to a single-threaded worker and hands
+the answers back as they come (``map``), the caller putting them in order. A simulation's answer does not depend
+on the batch it runs in nor on the thread count (``mujoco.batch`` is deterministic), so a cluster's answer equals
+the local one bit for bit.
 
 ``--cluster local:N`` starts a LocalCluster of N single-threaded worker processes on this machine;
 ``--scheduler tcp://HOST:PORT`` joins a running cluster (docs/cluster.md). Dask is the optional extra
@@ -18,8 +18,6 @@ import logging
 import math
 from collections.abc import Callable
 
-import numpy as np
-
 from .errors import InputError
 
 SHARD_ROWS = 64
@@ -28,18 +26,28 @@ CONNECT_TIMEOUT_S = 4.0
 """How long joining a scheduler may take before it is reported unreachable."""
 INSTALL = 'the cluster backends need Dask: pip install "invpend-mj[cluster]" (or ".[cluster]" in the repository)'
 
-Classify = Callable[..., np.ndarray]
+Work = Callable[..., object]
+
+
+def shards(n: int, size: int) -> list[slice]:
+    """Return rows 0..n-1 cut into consecutive slices of at most ``size`` rows."""
+    return [slice(start, min(n, start + size)) for start in range(0, n, size)]
 
 
 class Local:
-    """This machine's threads: one ``mujoco.batch`` call per batch of rows."""
+    """This machine's threads: each shard a ``mujoco.batch`` call on every thread, one after another."""
 
     name = "local"
 
-    def classify(
-        self, work: Classify, plants: list, law, x0: np.ndarray, duration: float, certificates, progress=None
-    ) -> np.ndarray:
-        return work(plants, law, x0, duration, certificates, progress=progress)
+    def shard_size(self, rows: int, most: int | None = None) -> int:
+        """Rows of a shard of a batch of ``rows`` (at most ``most``): all of them, one call on every thread."""
+        return max(1, min(rows, most or rows))
+
+    def map(self, work: Work, tasks: list[tuple], progress: Callable[[float], None] | None = None):
+        """Yield (index, work(*task)) for each task, in order; ``progress`` hears the fraction done within each."""
+        for i, task in enumerate(tasks):
+            within = None if progress is None else lambda f, i=i: progress((i + f) / len(tasks))
+            yield i, work(*task, nthread=None, progress=within)
 
     def close(self) -> None:
         pass
@@ -49,41 +57,29 @@ LOCAL = Local()
 
 
 class Dask:
-    """A Dask cluster: the rows in shards, one ``mujoco.batch`` call each on a single-threaded worker."""
+    """A Dask cluster: each shard a ``mujoco.batch`` call on a single-threaded worker."""
 
     def __init__(self, client, cluster=None) -> None:
         self.client, self.cluster = client, cluster
         self.name = f"dask {client.scheduler.address}"
 
-    def classify(
-        self, work: Classify, plants: list, law, x0: np.ndarray, duration: float, certificates, progress=None
-    ) -> np.ndarray:
-        """Run the rows in shards on the workers (one thread each) and return their answers in order; ``progress``
-        hears each finished shard."""
+    def shard_size(self, rows: int, most: int | None = None) -> int:
+        """Rows of a shard: about four shards a worker, to even out their ends, and at least SHARD_ROWS (at most
+        ``most``)."""
         workers = max(1, len(self.client.scheduler_info()["workers"]))
-        n = len(x0)
-        size = max(SHARD_ROWS, math.ceil(n / (4 * workers)))  # about four shards a worker, to even out their ends
-        futures = []
-        for start in range(0, n, size):
-            rows = slice(start, min(n, start + size))
-            futures.append(
-                self.client.submit(
-                    work,
-                    plants[rows] if len(plants) > 1 else plants,
-                    law,
-                    x0[rows],
-                    duration,
-                    None if certificates is None else certificates[rows],
-                    nthread=1,
-                    pure=False,
-                )
-            )
-        if progress is not None:
-            from dask.distributed import as_completed
+        size = max(SHARD_ROWS, math.ceil(rows / (4 * workers)))
+        return max(1, min(size, most or size))
 
-            for done, _ in enumerate(as_completed(futures), 1):
-                progress(done / len(futures))
-        return np.concatenate(self.client.gather(futures))
+    def map(self, work: Work, tasks: list[tuple], progress: Callable[[float], None] | None = None):
+        """Yield (index, work(*task)) for each task as the workers (one thread each) finish them; a task whose
+        worker died is run again elsewhere (Dask's scheduler); ``progress`` hears each finished task."""
+        from dask.distributed import as_completed
+
+        futures = {self.client.submit(work, *task, nthread=1, pure=False): i for i, task in enumerate(tasks)}
+        for done, future in enumerate(as_completed(futures), 1):
+            yield futures[future], future.result()
+            if progress is not None:
+                progress(done / len(tasks))
 
     def close(self) -> None:
         self.client.close()

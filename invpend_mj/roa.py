@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import certify
-from .backends import LOCAL, Dask, Local
+from .backends import LOCAL, Dask, Local, shards
 from .batch import run_batch
 from .certify import Certificate, NoCertificate
 from .controllers import StateFeedback
@@ -117,7 +117,7 @@ def roa_along_theta(
             X0[:, 1] = theta0  # the pendulum's theta, a chain's first link's; the other links straight
             row_plants = [plants[case_of[i]] for i in rows]
             proofs = None if exhaustive else _row_certificates([case_of[i] for i in rows], certificates)
-            ok[rows] = backend.classify(classify, row_plants, law, X0, duration, proofs)
+            ok[rows] = classify_on(backend, row_plants, law, X0, duration, proofs)
         for c in names:
             mask = np.array([cc == c for cc in case_of])
             lo, hi = brackets[c][-1]
@@ -173,6 +173,30 @@ def classify(
     decide = None if certificates is None else certify.decider(certificates, rows, duration)
     one = plants if len(plants) > 1 else plants[0]
     return brought_back(run_batch(one, law, x0, duration=duration, decide=decide, nthread=nthread, progress=progress))
+
+
+def classify_on(
+    backend: Local | Dask,
+    plants: list[Plant],
+    law: StateFeedback,
+    x0: np.ndarray,
+    duration: float,
+    certificates: list | None,
+    progress: Callable[[float], None] | None = None,
+) -> np.ndarray:
+    """Return :func:`classify` of the rows of ``x0``, run in the backend's shards."""
+    tasks = [
+        (
+            plants[rows] if len(plants) > 1 else plants,
+            law,
+            x0[rows],
+            duration,
+            None if certificates is None else certificates[rows],
+        )
+        for rows in shards(len(x0), backend.shard_size(len(x0)))
+    ]
+    answers = dict(backend.map(classify, tasks, progress))
+    return np.concatenate([answers[i] for i in range(len(tasks))])
 
 
 def _batches(plants: dict[str, Plant]) -> list[list[str]]:
@@ -253,7 +277,7 @@ def roa_map(
 
         bar = None if progress is None else lambda f: progress(min(1.0, (done[0] + f * len(flat)) / total))
         proofs = None if exhaustive or not isinstance(certificate, Certificate) else [certificate] * len(flat)
-        ok = backend.classify(classify, [plant], law, X0, duration, proofs, progress=bar)
+        ok = classify_on(backend, [plant], law, X0, duration, proofs, progress=bar)
         known[i, j] = ok
         known[nb - 1 - i, na - 1 - j] = ok
         done[0] += len(flat)
