@@ -210,6 +210,46 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--png", metavar="FILE", help="plot the result as PNG")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(command="sweep roa")
+
+    p = sweeps.add_parser("grid", help="a closed-loop run at every combination of varied names, as a Parquet table")
+    _add_model_and_controller(p)
+    _add_design_options(p)
+    p.add_argument(
+        "--vary",
+        action="append",
+        required=True,
+        metavar="NAME=LO:HI:N",
+        help="a varied name and its values: LO:HI:N evenly spaced, or V1,V2,... (poles: sets separated by ';'); "
+        "repeatable; the names: initial states (theta0_deg, theta_dot0_degps, x0_m), the model's parameters "
+        "(M_kg, m_kg, l_m, b_Nspm; the aircraft's thrust_N, nozzle_limit_deg, nozzle_rate_degps, "
+        "servo_omega_radps), the law's design options (omega_z, r, q_theta, poles, ...), seed (with --noise)",
+    )
+    p.add_argument("--theta0-deg", type=number, default=0.0, help="initial angle where not varied, deg (default 0)")
+    p.add_argument(
+        "--theta-dot0-degps", type=number, default=0.0, help="initial rate where not varied, deg/s (default 0)"
+    )
+    p.add_argument("--x0-m", type=number, default=0.0, help="initial cart position where not varied, m (default 0)")
+    p.add_argument("--duration-s", type=number, default=10.0, help="run length, s (default 10)")
+    p.add_argument("--noise", metavar="STATE=STD,...", help="measurement noise std per state, SI units")
+    p.add_argument("--seed", type=int, default=0, help="noise seed where not varied, >= 0 (default 0)")
+    p.add_argument(
+        "--nozzle", default="servo", choices=["servo", "ideal"], help="aircraft nozzle: servo (default) or ideal"
+    )
+    p.add_argument(
+        "--limits",
+        default="position_rate",
+        choices=["position_rate", "position", "none", "force"],
+        help="aircraft nozzle limits, as for run (default position_rate)",
+    )
+    p.add_argument("--cluster", metavar="local:N", help="run on a Dask LocalCluster of N single-threaded workers")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    p.add_argument(
+        "--resume", action="store_true", help="finish an interrupted sweep from its checkpoint (OUT.checkpoint)"
+    )
+    p.add_argument("--out", metavar="FILE", required=True, help="the table, Parquet (e.g. sweep.parquet)")
+    p.add_argument("--png", metavar="FILE", help="plot it as PNG (one or two varied names)")
+    p.add_argument("--quiet", action="store_true", help="no progress")
+    p.set_defaults(command="sweep grid")
     return parser
 
 

@@ -201,6 +201,64 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep_grid(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from . import grid
+    from .backends import backend
+    from .signals import parse_noise
+
+    check_outputs(args, "out", "png")
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        raise InputError('sweep grid writes its table with pyarrow: pip install "invpend-mj[cluster]"') from None
+    given_options = given(args)
+    options.design_options(args.controller, given_options)  # a fixed option the design does not take: refused here
+    definition = grid.Definition(
+        model=args.model,
+        controller=args.controller,
+        given=given_options,
+        nozzle=args.nozzle,
+        limits=args.limits,
+        initial={"theta0_deg": args.theta0_deg, "theta_dot0_degps": args.theta_dot0_degps, "x0_m": args.x0_m},
+        duration=args.duration_s,
+        noise=parse_noise(args.noise).std if args.noise else {},
+        seed=args.seed,
+    )
+    grid.check_definition(definition)
+    from .plant import load_plant
+
+    valid = grid.valid_names(load_plant(args.model, nozzle=args.nozzle, limits=args.limits), definition)
+    axes = tuple(grid.parse_vary(v, valid) for v in args.vary)
+    if len({a.name for a in axes}) < len(axes):
+        raise InputError("--vary: each name once")
+    if args.png and len(axes) > 2:
+        raise InputError(f"--png: the figure shows one or two varied names, not {len(axes)}")
+    from dataclasses import replace
+
+    definition = replace(definition, axes=axes)
+    runner = backend(args.cluster, args.scheduler)
+    try:
+        result = grid.sweep(definition, Path(args.out), backend=runner, resume=args.resume, quiet=args.quiet)
+    finally:
+        runner.close()
+    columns = result.columns()
+    stops = columns["stop"]
+    counts = ", ".join(f"{stops.count(s)} {s}" for s in sorted(set(stops)))
+    print(f"{len(stops)} points on {result.backend}: {counts}")
+    print(f"wrote {args.out}")
+    if args.png:
+        from .files import write_atomic
+        from .plots import grid_figure, save
+
+        title = f"{args.controller} on {args.model}, {args.duration_s:g} s runs"
+        figure = grid_figure(columns, [a.name for a in axes], title)
+        write_atomic(args.png, lambda tmp: save(figure, tmp))
+        print(f"wrote {args.png}")
+    return 0
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     import time
 
@@ -223,6 +281,7 @@ COMMANDS = {
     "render": _cmd_render,
     "reproduce": _cmd_reproduce,
     "sweep roa": _cmd_sweep_roa,
+    "sweep grid": _cmd_sweep_grid,
 }
 """Command (``arguments.build_parser``'s ``command``) -> the function that runs it."""
 

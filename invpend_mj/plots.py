@@ -191,3 +191,76 @@ def design_charts(charts: dict, chosen: dict, title: str, quantity: str) -> Figu
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     return fig
+
+
+GRID_LABELS = {
+    "theta0_deg": "initial angle theta0 (deg)",
+    "theta_dot0_degps": "initial rate theta_dot0 (deg/s)",
+    "x0_m": "initial cart position x0 (m)",
+    "M_kg": "cart mass M (kg)",
+    "m_kg": "pendulum mass m (kg)",
+    "l_m": "pivot to centre of mass l (m)",
+    "b_Nspm": "cart friction b (N s/m)",
+    "thrust_N": "thrust T (N)",
+    "nozzle_limit_deg": "nozzle limit (deg)",
+    "nozzle_rate_degps": "nozzle rate limit (deg/s)",
+    "servo_omega_radps": "nozzle servo frequency (rad/s)",
+    "omega_z": "design frequency omega_z (rad/s)",
+    "seed": "noise seed",
+}
+"""A grid's varied names in words, with units (others are shown by name)."""
+
+
+def grid_figure(columns: dict[str, list], varied: list[str], title: str) -> Figure:
+    """Plot a grid sweep's table (``grid.Grid.columns``) over one varied name (settling time and peak |theta| as
+    lines, the runs that fell marked) or two (a heatmap of the settling time, fallen and invalid points marked)."""
+    settling = np.array([np.nan if v is None else v for v in columns["settling_time_s"]], dtype=float)
+    stop = np.array(columns["stop"], dtype=object)
+    fell = stop == "fell"
+    failed = stop != "finished"
+    label = lambda name: GRID_LABELS.get(name, name)
+    if len(varied) == 1:
+        fig = Figure(figsize=(7.5, 5.2), dpi=105)
+        top, bottom = fig.subplots(2, 1, sharex=True)
+        x = np.array(columns[varied[0]], dtype=float)
+        peak = np.array([np.nan if v is None else abs(v) for v in columns["peak_rad"]], dtype=float)
+        ok = ~failed
+        top.plot(x[ok], settling[ok], "o-", color="tab:blue", label="settling time (2 % of the peak)")
+        bottom.plot(x[ok], np.degrees(peak[ok]), "o-", color="tab:green", label="peak |theta|")
+        for ax in (top, bottom):
+            if fell.any():
+                ax.axvline(x[fell][0], color="tab:red", lw=0.8, ls="--")
+            ax.grid(alpha=0.3)
+        if fell.any():
+            top.plot(x[fell], np.zeros(fell.sum()), "x", color="tab:red", label="fell (no settling time)")
+        top.set_ylabel("settling time (s)")
+        bottom.set_ylabel("peak |theta| (deg)")
+        bottom.set_xlabel(label(varied[0]))
+        top.legend(loc="best", fontsize=8)
+        bottom.legend(loc="best", fontsize=8)
+        top.set_title(title, fontsize=10)
+        fig.tight_layout()
+        return fig
+    fig = Figure(figsize=(7.5, 5.6), dpi=105)
+    ax = fig.subplots()
+    a = sorted(set(columns[varied[0]]), key=float)
+    b = sorted(set(columns[varied[1]]), key=float)
+    grid = np.full((len(a), len(b)), np.nan)
+    lost = np.zeros((len(a), len(b)), dtype=bool)
+    for i, (u, v) in enumerate(zip(columns[varied[0]], columns[varied[1]])):
+        grid[a.index(u), b.index(v)] = settling[i]
+        lost[a.index(u), b.index(v)] = failed[i]
+    image = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis", interpolation="nearest")
+    fig.colorbar(image, ax=ax, label="settling time (s), 2 % of the peak")
+    for axis, values in ((ax.xaxis, b), (ax.yaxis, a)):  # a cell per value, labelled with it
+        shown = range(0, len(values), max(1, len(values) // 8))
+        axis.set_ticks(list(shown), [f"{float(values[k]):.4g}" for k in shown])
+    jj, ii = np.meshgrid(np.arange(len(b)), np.arange(len(a)))
+    if lost.any():
+        ax.plot(jj[lost], ii[lost], "x", color="tab:red", ms=6, label="fell or did not finish")
+        ax.legend(loc="upper right", fontsize=8)
+    ax.set_xlabel(label(varied[1]))
+    ax.set_ylabel(label(varied[0]))
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,432 @@
+"""A grid sweep (``invpend sweep grid``): a closed-loop run at every combination of the varied names, each
+summarised as ``invpend run`` summarises it, in a Parquet table with the sweep's definition in its metadata.
+
+Varied names (``--vary NAME=LO:HI:N`` or ``NAME=V1,V2,...``): initial states (``INITIAL``), a model's parameters
+(invpend_mj.variants, each variant compiled once), the law's design options by their flag names (``omega_z``,
+``r``, ``q_theta``, ...; ``poles`` takes sets of poles separated by ``;``) and the noise ``seed`` (with
+``--noise``). The law is designed as ``run`` designs it, on the document's analytic model (a user's model: its
+MJCF's parameters), with the point's design options; a model parameter changes the plant the law runs on, not
+the design (a robustness study). Points are numbered in the order of the ``--vary`` flags, the last varying
+fastest.
+
+The runs go in shards (``run_shard``, a ``mujoco.batch`` call each) to a backend (invpend_mj.backends). Each
+finished shard is kept in a checkpoint folder beside the output (``OUT.checkpoint``); an interrupted sweep
+(Ctrl-C, SIGTERM) leaves it, ``--resume`` runs only the points it lacks and writes the same table, and the
+folder goes once the table is written. A point whose model variant or design cannot be made is a row with its
+reason in ``error`` (stop "invalid") and no figures.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import files, interrupts, options, scenario, variants
+from .backends import LOCAL, Dask, Local, shards
+from .batch import SUMMARY, run_batch
+from .controllers import StateFeedback
+from .errors import InputError
+from .plant import Plant, load_plant
+
+SCHEMA = "invpend-mj/grid/1"
+"""The table's metadata schema (key ``invpend-mj`` of the Parquet file's metadata, JSON)."""
+INITIAL = {"theta0_deg": ("theta", math.pi / 180), "theta_dot0_degps": ("theta_dot", math.pi / 180), "x0_m": ("x", 1.0)}
+"""Initial-state names -> (state, SI per unit)."""
+DESIGN = ("omega_z", "z", "omega_n", "xi", "r", "poles")
+"""Design options a grid varies (each where ``options.TAKEN_BY`` says the controller takes it), and ``q_STATE``."""
+SHARD_MOST = 256
+"""Most points of a shard."""
+SHARD_BYTES = 64 * 2**20
+"""Most memory of a shard's theta samples (it keeps theta at every step of its runs: 256 x 20 s at 1 ms: 41 MB)."""
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One varied name and its values (floats; ``seed`` ints; ``poles`` text)."""
+
+    name: str
+    values: tuple
+
+
+def parse_vary(text: str, valid: tuple[str, ...]) -> Axis:
+    """Parse ``NAME=LO:HI:N`` (N evenly spaced values from LO to HI) or ``NAME=V1,V2,...`` (``poles``: pole sets
+    separated by ``;``)."""
+    name, eq, spec = text.partition("=")
+    name = name.strip()
+    if not eq or not spec:
+        raise InputError(f"--vary {text!r}: expected NAME=LO:HI:N or NAME=V1,V2,...")
+    if name not in valid:
+        raise InputError(f"--vary {name}: not a name this sweep varies; valid: {', '.join(valid)}")
+    if name == "poles":
+        sets = tuple(s.strip() for s in spec.split(";"))
+        if any(not s for s in sets):
+            raise InputError(f"--vary {text!r}: expected pole sets separated by ';', like poles=-1,-2,-3,-4;-2,-3,-4,-5")
+        return Axis(name, sets)
+    if spec.count(":") == 2:
+        lo, hi, count = spec.split(":")
+        try:
+            a, b, n = float(lo), float(hi), int(count)
+        except ValueError:
+            raise InputError(f"--vary {text!r}: expected LO:HI:N with numbers LO, HI and a whole N") from None
+        if not (math.isfinite(a) and math.isfinite(b)) or n < 1 or b < a or (n == 1 and b != a) or (n > 1 and b == a):
+            raise InputError(f"--vary {text!r}: expected LO <= HI, finite, and N >= 1 values (N = 1 only for LO = HI)")
+        values = tuple(float(v) for v in np.linspace(a, b, n))
+    else:
+        try:
+            values = tuple(float(v) for v in spec.split(","))
+        except ValueError:
+            raise InputError(f"--vary {text!r}: expected numbers separated by commas") from None
+        if not all(map(math.isfinite, values)) or len(set(values)) != len(values):
+            raise InputError(f"--vary {text!r}: expected distinct finite numbers")
+    if name == "seed":
+        if any(v != int(v) or v < 0 for v in values):
+            raise InputError(f"--vary {text!r}: seeds are whole numbers >= 0")
+        values = tuple(int(v) for v in values)
+    return Axis(name, values)
+
+
+@dataclass(frozen=True)
+class Definition:
+    """What a grid sweep runs: the model and its switches, the law and its fixed design options, the initial
+    state, run length and noise the points share, and the axes."""
+
+    model: str
+    controller: str
+    given: dict = field(default_factory=dict)
+    nozzle: str = "servo"
+    limits: str = "position_rate"
+    initial: dict = field(default_factory=dict)
+    duration: float = 10.0
+    noise: dict = field(default_factory=dict)
+    seed: int = 0
+    axes: tuple[Axis, ...] = ()
+
+    def to_json(self) -> dict:
+        return {
+            "model": self.model,
+            "controller": self.controller,
+            "design_options": dict(self.given),
+            "nozzle": self.nozzle,
+            "limits": self.limits,
+            "initial": dict(self.initial),
+            "duration_s": self.duration,
+            "noise_std": dict(self.noise),
+            "seed": self.seed,
+            "vary": {a.name: list(a.values) for a in self.axes},
+        }
+
+    def points(self) -> list[dict]:
+        """Every point, name -> value, in order (the last axis fastest)."""
+        names = [a.name for a in self.axes]
+        return [dict(zip(names, combo)) for combo in itertools.product(*(a.values for a in self.axes))]
+
+
+def check_definition(definition: Definition) -> None:
+    """Raise InputError unless the definition's run length and seed are in range."""
+    if not (math.isfinite(definition.duration) and definition.duration > 0):
+        raise InputError(f"--duration-s {definition.duration:g}: expected a finite run length > 0 s")
+    if definition.seed < 0:
+        raise InputError(f"--seed {definition.seed}: expected an integer >= 0")
+
+
+def shard_most(duration: float, h: float) -> int:
+    """Return the most points of a shard of runs of ``duration`` s at step ``h`` (SHARD_MOST, SHARD_BYTES)."""
+    return max(1, min(SHARD_MOST, SHARD_BYTES // (8 * (round(duration / h) + 1))))
+
+
+def valid_names(plant: Plant, definition: Definition) -> tuple[str, ...]:
+    """Return the names a grid of ``definition`` may vary on ``plant``."""
+    design = tuple(n for n in DESIGN if definition.controller in options.TAKEN_BY[n])
+    if definition.controller in options.TAKEN_BY["q"]:
+        design += tuple(f"q_{s}" for s in plant.state_names)
+    seed = ("seed",) if definition.noise else ()
+    model = variants.names(plant, nozzle=definition.nozzle, limits=definition.limits)
+    return tuple(INITIAL) + model + design + seed
+
+
+def _design(definition: Definition, point: dict) -> dict[str, object]:
+    """Return the design options (as a user gives them) of a point: the fixed ones with the point's."""
+    given = dict(definition.given)
+    q = options.pairs("--q", str(given["q"]), example="x=1,theta=10") if "q" in given else {}
+    for name, value in point.items():
+        if name.startswith("q_"):
+            q[name[2:]] = value
+        elif name in DESIGN:
+            given[name] = value
+    if q:
+        given["q"] = ",".join(f"{k}={v!r}" for k, v in q.items())
+    return given
+
+
+@dataclass
+class Prepared:
+    """A grid's points made ready: the plant, law, initial state and seed of each, or why it cannot run."""
+
+    points: list[dict]
+    plants: list[Plant | None]
+    laws: list[StateFeedback | None]
+    x0: np.ndarray
+    seeds: list[int]
+    errors: list[str | None]
+    nominal: Plant
+
+
+def prepare(definition: Definition) -> Prepared:
+    """Make every point's plant (each model variant compiled once) and law (each design once); a point that
+    cannot be made gets its reason. Raise InputError if no point can run."""
+    nominal = load_plant(definition.model, nozzle=definition.nozzle, limits=definition.limits)
+    points = definition.points()
+    made_plants: dict[tuple, Plant | str] = {}
+    made_laws: dict[tuple, StateFeedback | str] = {}
+    states = nominal.state_names
+    x0 = np.zeros((len(points), len(states)))
+    column = {n: states.index(s.replace("theta", nominal.angle)) for n, (s, _) in INITIAL.items()}  # a chain: link 1
+    for name, value in definition.initial.items():
+        x0[:, column[name]] = value * INITIAL[name][1]
+    plants, laws, errors, seeds = [], [], [], []
+    for i, point in enumerate(points):
+        edits = tuple((n, v) for n, v in point.items() if n in variants.PARAMETERS)
+        if edits not in made_plants:
+            try:
+                made_plants[edits] = (
+                    variants.variant(
+                        definition.model, nominal, dict(edits), nozzle=definition.nozzle, limits=definition.limits
+                    )
+                    if edits
+                    else nominal
+                )
+            except InputError as exc:
+                made_plants[edits] = f"{', '.join(f'{n} = {v:g}' for n, v in edits)}: {exc}"
+        given = _design(definition, point)
+        key = tuple(sorted(given.items()))
+        if key not in made_laws:
+            try:
+                with options.naming(given):
+                    made_laws[key] = scenario.design_law(
+                        definition.model, definition.controller, options.design_options(definition.controller, given)
+                    )
+            except InputError as exc:
+                made_laws[key] = str(exc)
+        plant, law = made_plants[edits], made_laws[key]
+        for name, value in point.items():
+            if name in INITIAL:
+                x0[i, column[name]] = value * INITIAL[name][1]
+        error = next((e for e in (plant, law) if isinstance(e, str)), None)
+        plants.append(None if error else plant)
+        laws.append(None if error else law)
+        errors.append(error)
+        seeds.append(int(point.get("seed", definition.seed)))
+    if all(errors):
+        raise InputError(f"every point of the sweep is invalid; the first: {errors[0]}")
+    return Prepared(points, plants, laws, x0, seeds, errors, nominal)
+
+
+def run_shard(
+    plants: list[Plant],
+    laws: list[StateFeedback],
+    x0: np.ndarray,
+    duration: float,
+    noise: np.ndarray | None,
+    seeds: list[int],
+    nthread: int | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> list[dict]:
+    """Return the summaries of the runs from the rows of ``x0``, each on its plant with its law (the unit of
+    work of a backend)."""
+    one_plant = plants if len({id(p) for p in plants}) > 1 else plants[0]
+    one_law = laws if len({id(lw) for lw in laws}) > 1 else laws[0]
+    result = run_batch(
+        one_plant,
+        one_law,
+        x0,
+        duration=duration,
+        noise=noise,
+        seeds=seeds if noise is not None else None,
+        summarise=True,
+        nthread=nthread,
+        progress=progress,
+    )
+    assert result.summaries is not None
+    return result.summaries
+
+
+class Checkpoint:
+    """The finished shards of a sweep, kept beside its output (``OUT.checkpoint``): the definition and one JSON
+    file per shard, each written whole (files.write_atomic)."""
+
+    def __init__(self, out: Path, definition: dict, *, resume: bool):
+        self.folder = out.with_name(out.name + ".checkpoint")
+        self.definition = definition
+        self.rows: dict[int, dict] = {}
+        exists = self.folder.exists()
+        if exists and not resume:
+            raise InputError(f"{self.folder}: an interrupted sweep's checkpoint; --resume finishes it (or remove it)")
+        if resume and not exists:
+            raise InputError(f"--resume: no checkpoint {self.folder} to resume")
+        if resume:
+            kept = json.loads((self.folder / "definition.json").read_text())
+            if kept != definition:
+                raise InputError(f"--resume: {self.folder} holds another sweep ({_difference(kept, definition)})")
+            for path in sorted(self.folder.glob("shard-*.json")):
+                shard = json.loads(path.read_text())
+                self.rows.update(zip(shard["points"], shard["rows"]))
+        else:
+            self.folder.mkdir()
+            files.write_json(self.folder / "definition.json", definition)
+
+    def keep(self, points: list[int], rows: list[dict]) -> None:
+        with interrupts.deferred():
+            files.write_json(self.folder / f"shard-{points[0]:09d}.json", {"points": points, "rows": rows})
+            self.rows.update(zip(points, rows))
+
+    def remove(self) -> None:
+        """Remove the checkpoint's files (this sweep's own) and its folder."""
+        for path in self.folder.glob("shard-*.json"):
+            path.unlink()
+        (self.folder / "definition.json").unlink()
+        self.folder.rmdir()
+
+
+def _difference(kept: dict, now: dict) -> str:
+    key = next(k for k in sorted(set(kept) | set(now)) if kept.get(k) != now.get(k))
+    return f"{key}: {kept.get(key)!r} there, {now.get(key)!r} now"
+
+
+@dataclass
+class Grid:
+    """A finished grid sweep: its definition, points and rows (the table's columns)."""
+
+    definition: Definition
+    points: list[dict]
+    rows: list[dict]
+    errors: list[str | None]
+    backend: str
+
+    def columns(self) -> dict[str, list]:
+        """Return the table's columns: ``point``, each varied name, ``error`` and the summary's figures."""
+        out: dict[str, list] = {"point": list(range(len(self.points)))}
+        for axis in self.definition.axes:
+            out[axis.name] = [p[axis.name] for p in self.points]
+        out["error"] = list(self.errors)
+        for key in SUMMARY:
+            out[key] = [row.get(key) for row in self.rows]
+        return out
+
+    def metadata(self) -> dict:
+        return {"schema": SCHEMA, "definition": self.definition.to_json(), "versions": versions()}
+
+
+def versions() -> dict[str, str]:
+    import pyarrow
+
+    return {**scenario.versions(), "pyarrow": pyarrow.__version__}
+
+
+def sweep(
+    definition: Definition,
+    out: Path,
+    *,
+    backend: Local | Dask = LOCAL,
+    resume: bool = False,
+    quiet: bool = False,
+) -> Grid:
+    """Run every point of ``definition`` on ``backend`` and write the table to ``out`` (Parquet); finished shards
+    are kept in a checkpoint beside it until the table is written (module docstring)."""
+    prepared = prepare(definition)
+    n = len(prepared.points)
+    checkpoint = Checkpoint(out, definition.to_json(), resume=resume)
+    todo = [i for i in range(n) if prepared.errors[i] is None and i not in checkpoint.rows]
+    noise = None
+    if definition.noise:
+        from .signals import Noise
+
+        noise = Noise(definition.noise).vector(prepared.nominal.state_names)
+    tasks, index = [], []
+    most = shard_most(definition.duration, prepared.nominal.model.opt.timestep)
+    for rows in shards(len(todo), backend.shard_size(len(todo), most)) if todo else []:
+        ids = todo[rows]
+        index.append(ids)
+        tasks.append(
+            (
+                [prepared.plants[i] for i in ids],
+                [prepared.laws[i] for i in ids],
+                prepared.x0[ids],
+                definition.duration,
+                noise,
+                [prepared.seeds[i] for i in ids],
+            )
+        )
+    report = Report(len(todo), n - len(todo), quiet=quiet)
+    try:
+        for k, summaries in backend.map(run_shard, tasks):
+            checkpoint.keep(index[k], summaries)
+            report.shard(len(index[k]))
+    except KeyboardInterrupt:
+        report.close()
+        print(
+            f"invpend: {len(checkpoint.rows)} of {n} points kept in {checkpoint.folder}; --resume finishes the sweep",
+            file=sys.stderr,
+        )
+        raise
+    report.close()
+    empty = dict.fromkeys(SUMMARY) | {"stop": "invalid"}
+    rows = [checkpoint.rows[i] if prepared.errors[i] is None else empty for i in range(n)]
+    grid = Grid(definition, prepared.points, rows, prepared.errors, backend.name)
+    write_table(grid, out)
+    checkpoint.remove()
+    return grid
+
+
+class Report:
+    """Progress over shards on stderr: points done, their rate and the time left (silent if ``quiet``)."""
+
+    def __init__(self, todo: int, done_before: int, *, quiet: bool):
+        self.todo, self.before, self.done, self.quiet = todo, done_before, 0, quiet
+        self.start = time.monotonic()
+        self.drawn = False
+
+    def shard(self, points: int) -> None:
+        self.done += points
+        if self.quiet:
+            return
+        elapsed = time.monotonic() - self.start
+        rate = self.done / elapsed if elapsed > 0 else math.inf
+        left = (self.todo - self.done) / rate if rate > 0 else math.inf
+        total = self.todo + self.before
+        sys.stderr.write(
+            f"\rsweep grid: {self.done + self.before}/{total} points, {rate:.3g} points/s, {left:.0f} s left   "
+        )
+        sys.stderr.flush()
+        self.drawn = True
+
+    def close(self) -> None:
+        if self.drawn:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+            self.drawn = False
+
+
+def write_table(grid: Grid, out: Path) -> None:
+    """Write the grid's table to ``out`` as Parquet, whole or not at all, its metadata under ``invpend-mj``."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.table(grid.columns())
+    table = table.replace_schema_metadata({"invpend-mj": json.dumps(files.to_jsonable(grid.metadata()))})
+    files.write_atomic(out, lambda tmp: pq.write_table(table, tmp))
+
+
+def read_table(path: str | Path):
+    """Return a grid table (a pyarrow Table) and its metadata (dict)."""
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    return table, json.loads(table.schema.metadata[b"invpend-mj"])
