@@ -186,7 +186,7 @@ def run_batch(
     i_int = states.index(integral_of) if integral_of else 0
     tc = nc * h
     r_control = reference(np.arange(n // nc + 1) * tc)
-    draws = None
+    draws = np.empty((0, 0, 0))
     if noise is not None:
         if seeds is None or len(seeds) != nsim:
             raise ValueError("noise needs one seed per simulation")
@@ -218,6 +218,8 @@ def run_batch(
             j += 1
         if trace is not None:
             trace.before(k, sgn[0] * (qpos[:, ith[0]] - thr[0]), u, active)
+            if k == 0:
+                trace.before_first(b)
         if all_active:
             b.step()
         else:
@@ -293,6 +295,8 @@ class Trace:
         self.iact = int(p0.model.actuator_actadr[p0.actuator]) if self.nozzle else -1
         self.slewing = np.array([p.slewmax > 0 for p in self.plants])
         self.k, self.was_active = 0, np.ones(nsim, dtype=bool)
+        self.first = np.zeros(nsim)
+        self.data: mujoco.MjData | None = None
 
     def before(self, k: int, theta: np.ndarray, u, active: np.ndarray) -> None:
         """Sample k: theta before the step, the law's force u held over it."""
@@ -300,9 +304,24 @@ class Trace:
         self.theta[k] = theta
         self.saturated += self.was_active & ((u < self.lo) | (u > self.hi))
 
+    def before_first(self, b) -> None:
+        """The first step's applied force, from each simulation's state and ctrl (``mujoco.batch`` leaves
+        ``qfrc_actuator`` at 0 after the first step of a reset batch, measured with mujoco 4.1.0 on every
+        integrator; from the second step on it holds the step's force, as ``mj_step`` leaves it)."""
+        self.first = np.array([abs(self._forward(b, i)) for i in range(len(self.plants))])
+
+    def _forward(self, b, i: int) -> float:
+        """Return simulation ``i``'s actuator force on the slide at its present state and ctrl (``mj_forward``)."""
+        model = self.plants[i].model
+        if self.data is None or self.data.model is not model:
+            self.data = mujoco.MjData(model)
+        b.get_data(int(i), self.data)
+        mujoco.mj_forward(model, self.data)
+        return float(self.data.qfrc_actuator[self.dof_x])
+
     def after(self, b, ctrl: np.ndarray, act) -> None:
         """The step's applied force, and whether the rate limit held the nozzle's setpoint back over it."""
-        applied = np.abs(b.bind("qfrc_actuator")[:, self.dof_x])
+        applied = self.first if self.k == 0 else np.abs(b.bind("qfrc_actuator")[:, self.dof_x])
         np.maximum(self.max_force, applied, out=self.max_force, where=self.was_active)
         if self.nozzle:
             held = (np.abs(act[:, self.iact] - ctrl[:, self.ia]) > 1e-12) & self.slewing
@@ -314,14 +333,8 @@ class Trace:
         ended = self.count == n + 1
         self.theta[n] = theta
         self.saturated += ended & ((u < self.lo) | (u > self.hi))
-        data = mujoco.MjData(self.plants[0].model)
-        for i in np.flatnonzero(ended):
-            model = self.plants[i].model
-            if data.model is not model:
-                data = mujoco.MjData(model)
-            b.get_data(int(i), data)
-            mujoco.mj_forward(model, data)
-            self.max_force[i] = np.maximum(self.max_force[i], abs(data.qfrc_actuator[self.dof_x]))
+        for i in map(int, np.flatnonzero(ended)):
+            self.max_force[i] = np.maximum(self.max_force[i], abs(self._forward(b, i)))
             if self.nozzle and self.slewing[i] and abs(act[i, self.iact] - ctrl[i, self.ia]) > 1e-12:
                 self.rate_limited[i] += 1
         out = []

@@ -33,6 +33,7 @@ from . import files, interrupts, options, scenario, variants
 from .backends import LOCAL, Dask, Local, shards
 from .batch import SUMMARY, run_batch
 from .controllers import StateFeedback
+from .controllers.lqr import default_q
 from .errors import InputError
 from .plant import Plant, load_plant
 
@@ -63,12 +64,16 @@ def parse_vary(text: str, valid: tuple[str, ...]) -> Axis:
     name = name.strip()
     if not eq or not spec:
         raise InputError(f"--vary {text!r}: expected NAME=LO:HI:N or NAME=V1,V2,...")
+    if name == "seed" and name not in valid:
+        raise InputError("--vary seed: a seed draws the measurement noise; give --noise STATE=STD,...")
     if name not in valid:
         raise InputError(f"--vary {name}: not a name this sweep varies; valid: {', '.join(valid)}")
     if name == "poles":
         sets = tuple(s.strip() for s in spec.split(";"))
         if any(not s for s in sets):
-            raise InputError(f"--vary {text!r}: expected pole sets separated by ';', like poles=-1,-2,-3,-4;-2,-3,-4,-5")
+            raise InputError(
+                f"--vary {text!r}: expected pole sets separated by ';', like poles=-1,-2,-3,-4;-2,-3,-4,-5"
+            )
         return Axis(name, sets)
     if spec.count(":") == 2:
         lo, hi, count = spec.split(":")
@@ -152,17 +157,17 @@ def valid_names(plant: Plant, definition: Definition) -> tuple[str, ...]:
     return tuple(INITIAL) + model + design + seed
 
 
-def _design(definition: Definition, point: dict) -> dict[str, object]:
-    """Return the design options (as a user gives them) of a point: the fixed ones with the point's."""
+def _design(definition: Definition, point: dict, states: tuple[str, ...]) -> dict[str, object]:
+    """Return the design options (as a user gives them) of a point: the fixed ones with the point's (a varied LQR
+    weight replaces its own in ``--q``'s weights, else in the default ones)."""
     given = dict(definition.given)
-    q = options.pairs("--q", str(given["q"]), example="x=1,theta=10") if "q" in given else {}
     for name, value in point.items():
-        if name.startswith("q_"):
-            q[name[2:]] = value
-        elif name in DESIGN:
+        if name in DESIGN:
             given[name] = value
-    if q:
-        given["q"] = ",".join(f"{k}={v!r}" for k, v in q.items())
+    varied = {name[2:]: value for name, value in point.items() if name.startswith("q_")}
+    if varied:
+        q = options.pairs("--q", str(given["q"]), example="x=1,theta=10") if "q" in given else default_q(states)
+        given["q"] = ",".join(f"{k}={v!r}" for k, v in (q | varied).items())
     return given
 
 
@@ -204,8 +209,8 @@ def prepare(definition: Definition) -> Prepared:
                     else nominal
                 )
             except InputError as exc:
-                made_plants[edits] = f"{', '.join(f'{n} = {v:g}' for n, v in edits)}: {exc}"
-        given = _design(definition, point)
+                made_plants[edits] = str(exc)
+        given = _design(definition, point, states)
         key = tuple(sorted(given.items()))
         if key not in made_laws:
             try:
@@ -220,8 +225,8 @@ def prepare(definition: Definition) -> Prepared:
             if name in INITIAL:
                 x0[i, column[name]] = value * INITIAL[name][1]
         error = next((e for e in (plant, law) if isinstance(e, str)), None)
-        plants.append(None if error else plant)
-        laws.append(None if error else law)
+        plants.append(plant if isinstance(plant, Plant) and error is None else None)
+        laws.append(law if isinstance(law, StateFeedback) and error is None else None)
         errors.append(error)
         seeds.append(int(point.get("seed", definition.seed)))
     if all(errors):
@@ -260,7 +265,7 @@ def run_shard(
 
 class Checkpoint:
     """The finished shards of a sweep, kept beside its output (``OUT.checkpoint``): the definition and one JSON
-    file per shard, each written whole (files.write_atomic)."""
+    file per shard (floats exactly, nan as NaN), each written whole (files.write_atomic)."""
 
     def __init__(self, out: Path, definition: dict, *, resume: bool):
         self.folder = out.with_name(out.name + ".checkpoint")
@@ -284,7 +289,8 @@ class Checkpoint:
 
     def keep(self, points: list[int], rows: list[dict]) -> None:
         with interrupts.deferred():
-            files.write_json(self.folder / f"shard-{points[0]:09d}.json", {"points": points, "rows": rows})
+            text = json.dumps({"points": points, "rows": rows})  # NaN kept as NaN: the rows read back are the same
+            files.write_atomic(self.folder / f"shard-{points[0]:09d}.json", lambda tmp: _write_text(tmp, text))
             self.rows.update(zip(points, rows))
 
     def remove(self) -> None:
@@ -295,9 +301,22 @@ class Checkpoint:
         self.folder.rmdir()
 
 
+def _write_text(path: Path, text: str) -> None:
+    path.write_text(text)
+
+
 def _difference(kept: dict, now: dict) -> str:
+    """Name the first entry where two definitions differ (inside ``vary``: the varied name)."""
     key = next(k for k in sorted(set(kept) | set(now)) if kept.get(k) != now.get(k))
-    return f"{key}: {kept.get(key)!r} there, {now.get(key)!r} now"
+    there, here = kept.get(key), now.get(key)
+    if isinstance(there, dict) and isinstance(here, dict):
+        return f"{key} {_difference(there, here)}"
+    return f"{key}: {_short(there)} there, {_short(here)} now"
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else f"{text[:57]}..."
 
 
 @dataclass
@@ -331,12 +350,7 @@ def versions() -> dict[str, str]:
 
 
 def sweep(
-    definition: Definition,
-    out: Path,
-    *,
-    backend: Local | Dask = LOCAL,
-    resume: bool = False,
-    quiet: bool = False,
+    definition: Definition, out: Path, *, backend: Local | Dask = LOCAL, resume: bool = False, quiet: bool = False
 ) -> Grid:
     """Run every point of ``definition`` on ``backend`` and write the table to ``out`` (Parquet); finished shards
     are kept in a checkpoint beside it until the table is written (module docstring)."""
@@ -378,8 +392,8 @@ def sweep(
         raise
     report.close()
     empty = dict.fromkeys(SUMMARY) | {"stop": "invalid"}
-    rows = [checkpoint.rows[i] if prepared.errors[i] is None else empty for i in range(n)]
-    grid = Grid(definition, prepared.points, rows, prepared.errors, backend.name)
+    table = [checkpoint.rows[i] if prepared.errors[i] is None else empty for i in range(n)]
+    grid = Grid(definition, prepared.points, table, prepared.errors, backend.name)
     write_table(grid, out)
     checkpoint.remove()
     return grid

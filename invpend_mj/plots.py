@@ -218,7 +218,7 @@ def grid_figure(columns: dict[str, list], varied: list[str], title: str) -> Figu
     stop = np.array(columns["stop"], dtype=object)
     fell = stop == "fell"
     failed = stop != "finished"
-    label = lambda name: GRID_LABELS.get(name, name)
+    label = lambda name: str(GRID_LABELS.get(name, name))
     if len(varied) == 1:
         fig = Figure(figsize=(7.5, 5.2), dpi=105)
         top, bottom = fig.subplots(2, 1, sharex=True)

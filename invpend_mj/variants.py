@@ -40,13 +40,12 @@ NOZZLE = ("thrust_N", "nozzle_limit_deg", "nozzle_rate_degps", "servo_omega_radp
 PARAMETERS = CART + NOZZLE
 
 
-
 def names(plant: Plant, *, nozzle: str, limits: str) -> tuple[str, ...]:
     """Return the parameters a sweep may vary on ``plant`` loaded with the aircraft switches ``nozzle``, ``limits``
     (a chain: none; the nozzle's only where its limits and servo are there to vary)."""
     if len(plant.hinges) > 1:
         return ()
-    out = CART
+    out: tuple[str, ...] = CART
     if plant.drive == "nozzle":
         out += ("thrust_N",)
         out += ("nozzle_limit_deg",) if limits in ("position_rate", "position") else ()

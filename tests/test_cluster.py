@@ -66,6 +66,20 @@ def test_a_sweep_on_a_cluster_equals_the_local_one_byte_for_byte(cluster, local,
     assert json.loads(local)["map"]["fraction"] > 0.1
 
 
+GRID = ["sweep", "grid", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--duration-s", "3",
+        "--vary", "theta0_deg=0:16:10", "--vary", "servo_omega_radps=10:30:13", "--quiet"]  # 130 points, 13 plants
+
+
+def test_a_grid_on_a_cluster_equals_the_local_table_byte_for_byte(cluster, tmp_path):
+    address, _ = cluster
+    here, there = tmp_path / "here.parquet", tmp_path / "there.parquet"
+    assert in_process(*GRID, "--out", str(here)).returncode == 0
+    r = in_process(*GRID, "--scheduler", address, "--out", str(there))
+    assert r.returncode == 0, r.stderr
+    assert f"130 points on dask {address}" in r.stdout
+    assert there.read_bytes() == here.read_bytes()
+
+
 def test_a_worker_killed_mid_sweep_has_its_shards_rerun_and_the_answer_is_the_same(cluster, local, tmp_path):
     address, workers = cluster
     remote = tmp_path / "remote.json"

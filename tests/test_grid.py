@@ -1,0 +1,186 @@
+"""``invpend sweep grid`` (invpend_mj.grid, invpend_mj.variants): each point's summary equals ``invpend run``'s
+for the same settings, model edits give the parameters they name (checked on MuJoCo's compiled model and the
+extracted parameters against the formulas), the Parquet table opens in pandas with its definition, an
+interrupted sweep resumes to the same bytes, and bad input is one line."""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from conftest import in_process
+from invpend_mj import extract, variants
+from invpend_mj.batch import SUMMARY
+from invpend_mj.plant import load_plant
+
+AIRCRAFT = ["vectored_nozzle_aircraft", "--controller", "pd-aircraft"]
+
+
+def run_summary(*args: str, tmp_path) -> dict:
+    out = tmp_path / "run.json"
+    r = in_process("run", *args, "--json", str(out), "--quiet")
+    assert r.returncode in (0, 1), r.stderr
+    return json.loads(out.read_text())
+
+
+def table(path) -> pd.DataFrame:
+    return pd.read_parquet(path)
+
+
+def same(a, b) -> bool:
+    """Equal, a JSON null taken as the nan it stands for (a settling time of a run that fell)."""
+    nan = lambda v: v is None or (isinstance(v, float) and math.isnan(v))
+    return a == b or (nan(a) and nan(b))
+
+
+def test_each_point_is_the_run_that_invpend_run_reports(tmp_path):
+    out = tmp_path / "g.parquet"
+    r = in_process("sweep", "grid", *AIRCRAFT, "--duration-s", "6", "--vary", "theta0_deg=3,15",
+                   "--vary", "omega_z=1.5,3", "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    rows = table(out)
+    assert list(rows["theta0_deg"]) == [3, 3, 15, 15] and list(rows["omega_z"]) == [1.5, 3, 1.5, 3]
+    assert set(rows["stop"]) == {"finished", "fell"}  # both kinds of run compared
+    for _, row in rows.iterrows():
+        ran = run_summary(*AIRCRAFT, "--duration-s", "6", "--theta0-deg", f"{row.theta0_deg!r}",
+                          "--omega-z", f"{row.omega_z!r}", tmp_path=tmp_path)
+        for key in SUMMARY:
+            assert same(row[key], ran[key]), (key, row[key], ran[key])
+
+
+def test_noise_seeds_are_the_runs_of_those_seeds(tmp_path):
+    out = tmp_path / "n.parquet"
+    model = ["cartpole_katupitiya", "--controller", "lqr", "--duration-s", "3", "--theta0-deg", "4"]
+    r = in_process("sweep", "grid", *model, "--noise", "theta=0.003,x=0.001", "--vary", "seed=0,7", "--out",
+                   str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    rows = table(out)
+    assert rows["settling_time_s"][0] != rows["settling_time_s"][1]  # the seeds draw different noise
+    for _, row in rows.iterrows():
+        ran = run_summary(*model, "--noise", "theta=0.003,x=0.001", "--seed", str(row.seed), tmp_path=tmp_path)
+        assert all(same(row[key], ran[key]) for key in SUMMARY)
+
+
+def test_model_edits_give_the_parameters_they_name():
+    plant = load_plant("cartpole_hamidi1973")
+    before = extract.find_cartpole(plant.model, "m").params
+    edited = variants.variant("cartpole_hamidi1973", plant, {"m_kg": 0.2, "l_m": 0.3, "M_kg": 1.5, "b_Nspm": 0.4},
+                              nozzle="servo", limits="position_rate")
+    after = extract.find_cartpole(edited.model, "m").params
+    assert (after.m, after.l, after.M, after.b) == pytest.approx((0.2, 0.3, 1.5, 0.4), rel=1e-12)
+    # the pendulum's inertia about its centre of mass: denser by m / m0, stretched by (l / l0)^2
+    assert after.I == pytest.approx(before.I * (0.2 / before.m) * (0.3 / before.l) ** 2, rel=1e-9)
+
+    nominal = load_plant("vectored_nozzle_aircraft")
+    nozzle = variants.variant("vectored_nozzle_aircraft", nominal, {"thrust_N": 1.2e5, "nozzle_limit_deg": 15,
+                              "nozzle_rate_degps": 30, "servo_omega_radps": 12}, nozzle="servo",
+                              limits="position_rate")
+    mj, i = nozzle.model, nozzle.model.actuator("nozzle").id
+    assert nozzle.thrust == 1.2e5 and nozzle.force_limit == pytest.approx(1.2e5 * math.sin(math.radians(15)))
+    assert math.degrees(nozzle.slewmax) == pytest.approx(30)
+    J = mj.dof_M0[mj.jnt_dofadr[mj.joint("nozzle").id]]
+    kp, kv = -mj.actuator_biasprm[i, 1], -mj.actuator_biasprm[i, 2]
+    assert math.sqrt(kp / J) == pytest.approx(12) and kv / (2 * math.sqrt(kp * J)) == pytest.approx(1.0)  # zeta kept
+    assert np.degrees(mj.jnt_range[mj.joint("nozzle").id]) == pytest.approx([-15, 15])
+
+
+def test_an_edit_that_changes_nothing_gives_the_same_runs(tmp_path):
+    """Writing every body's inertia into the spec (so an edit changes only what it names) changes no bit."""
+    mass = extract.find_cartpole(load_plant("cartpole_katupitiya").model, "m").params.m
+    out = tmp_path / "same.parquet"
+    r = in_process("sweep", "grid", "cartpole_katupitiya", "--controller", "lqr", "--duration-s", "2",
+                   "--theta0-deg", "5", "--vary", f"m_kg={mass!r}", "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    ran = run_summary("cartpole_katupitiya", "--controller", "lqr", "--duration-s", "2", "--theta0-deg", "5",
+                      tmp_path=tmp_path)
+    assert all(same(table(out)[key][0], ran[key]) for key in SUMMARY)
+
+
+def test_the_table_carries_its_definition_and_failed_points_their_reason(tmp_path):
+    out = tmp_path / "t.parquet"
+    r = in_process("sweep", "grid", "cartpole_katupitiya", "--controller", "lqr", "--duration-s", "2",
+                   "--theta0-deg", "5", "--vary", "m_kg=-0.1,0.2", "--vary", "q_theta=5,50", "--out", str(out),
+                   "--quiet")
+    assert r.returncode == 0, r.stderr
+    rows = table(out)
+    assert list(rows["stop"]) == ["invalid", "invalid", "finished", "finished"]
+    assert rows["error"][0] == "m_kg = -0.1: expected > 0" and pd.isna(rows["error"][2])
+    assert np.isnan(rows["settling_time_s"][0])
+    meta = json.loads(pq.read_schema(out).metadata[b"invpend-mj"])
+    assert meta["schema"] == "invpend-mj/grid/1"
+    assert meta["definition"]["vary"] == {"m_kg": [-0.1, 0.2], "q_theta": [5.0, 50.0]}
+    assert meta["definition"]["model"] == "cartpole_katupitiya" and meta["definition"]["controller"] == "lqr"
+    assert {"invpend_mj", "mujoco", "pyarrow"} <= set(meta["versions"])
+    # the q_theta weights changed the law (the others kept at their defaults): two different responses
+    assert rows["settling_time_s"][2] != rows["settling_time_s"][3]
+
+
+SWEEP = ["sweep", "grid", "cartpole_katupitiya", "--controller", "lqr", "--duration-s", "1",
+         "--vary", "theta0_deg=0:25:20", "--vary", "m_kg=0.05:0.3:26"]  # 520 points: shards of 256, 256, 8
+
+
+def test_an_interrupted_sweep_resumes_to_the_same_table(tmp_path):
+    whole, cut = tmp_path / "whole.parquet", tmp_path / "cut.parquet"
+    assert in_process(*SWEEP, "--out", str(whole), "--quiet").returncode == 0
+    p = subprocess.Popen([sys.executable, "-m", "invpend_mj", *SWEEP, "--out", str(cut), "--quiet"],
+                         stderr=subprocess.PIPE, text=True)
+    checkpoint = tmp_path / "cut.parquet.checkpoint"
+    deadline = time.monotonic() + 120
+    while not list(checkpoint.glob("shard-*.json")) and time.monotonic() < deadline and p.poll() is None:
+        time.sleep(0.01)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 128 + signal.SIGTERM, err
+    assert "of 520 points kept in" in err and "--resume" in err
+    assert not cut.exists() and len(list(checkpoint.glob("shard-*.json"))) in (1, 2)
+    again = in_process(*SWEEP, "--out", str(cut), "--quiet")
+    assert again.returncode == 2 and "--resume finishes it" in again.stderr
+    assert in_process(*SWEEP, "--out", str(cut), "--resume", "--quiet").returncode == 0
+    assert cut.read_bytes() == whole.read_bytes()
+    assert not checkpoint.exists()
+
+
+@pytest.mark.parametrize("vary", [["theta0_deg=0:20:5"], ["theta0_deg=0:20:5", "omega_z=1.5,3"]])
+def test_the_figure_is_a_png(tmp_path, vary):
+    png = tmp_path / "g.png"
+    args = [a for v in vary for a in ("--vary", v)]
+    r = in_process("sweep", "grid", *AIRCRAFT, "--duration-s", "2", *args, "--out", str(tmp_path / "g.parquet"),
+                   "--png", str(png), "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--vary", "mass=1:2:3"], "--vary mass: not a name this sweep varies; valid: theta0_deg,"),
+        (["--vary", "m_kg=2:1:3"], "expected LO <= HI"),
+        (["--vary", "m_kg=1:2:0"], "expected LO <= HI, finite, and N >= 1"),
+        (["--vary", "m_kg="], "expected NAME=LO:HI:N or NAME=V1,V2,..."),
+        (["--vary", "m_kg=-1:-0.5:3"], "every point of the sweep is invalid; the first: m_kg = -1: expected > 0"),
+        (["--vary", "seed=1,2"], "--vary seed: a seed draws the measurement noise; give --noise"),
+        (["--vary", "thrust_N=1e5,2e5"], "--vary thrust_N: not a name this sweep varies"),
+        (["--vary", "m_kg=0.1,0.2", "--vary", "m_kg=0.3"], "--vary: each name once"),
+        (["--vary", "m_kg=0.1", "--duration-s", "0"], "--duration-s 0: expected a finite run length > 0 s"),
+    ],
+)
+def test_bad_input_is_one_line(tmp_path, args, message):
+    out = tmp_path / "x.parquet"
+    r = in_process("sweep", "grid", "cartpole_katupitiya", "--controller", "lqr", *args, "--out", str(out))
+    assert r.returncode == 2 and message in r.stderr and r.stderr.count("\n") == 1, r.stderr
+    assert not out.exists() and not (tmp_path / "x.parquet.checkpoint").exists()
+
+
+def test_an_unwritable_output_is_refused_before_anything_runs(tmp_path):
+    r = in_process("sweep", "grid", "cartpole_katupitiya", "--controller", "lqr", "--vary", "m_kg=0.1",
+                   "--out", str(tmp_path / "missing" / "x.parquet"))
+    assert r.returncode == 2 and "--out" in r.stderr and "does not exist" in r.stderr
