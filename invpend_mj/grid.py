@@ -9,7 +9,9 @@ MJCF's parameters), with the point's design options; a model parameter changes t
 the design (a robustness study). Points are numbered in the order of the ``--vary`` flags, the last varying
 fastest.
 
-The runs go in shards (``run_shard``, a ``mujoco.batch`` call each) to a backend (invpend_mj.backends). Each
+The runs go in shards (``run_shard``, a ``mujoco.batch`` call each) to a backend (invpend_mj.backends); the
+client checks each model edit (``variants.check``) and designs each law once, and the process that runs a shard
+compiles each model variant it meets once (``model_variant``: a user's MJCF must be at the same path there). Each
 finished shard is kept in a checkpoint folder beside the output (``OUT.checkpoint``); an interrupted sweep
 (Ctrl-C, SIGTERM) leaves it, ``--resume`` runs only the points it lacks and writes the same table, and the
 folder goes once the table is written. A point whose model variant or design cannot be made is a row with its
@@ -18,6 +20,7 @@ reason in ``error`` (stop "invalid") and no figures.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import math
@@ -45,6 +48,10 @@ DESIGN = ("omega_z", "z", "omega_n", "xi", "r", "poles")
 """Design options a grid varies (each where ``options.TAKEN_BY`` says the controller takes it), and ``q_STATE``."""
 SHARD_MOST = 256
 """Most points of a shard."""
+VARIANTS_KEPT = 1024
+"""Compiled model variants a process keeps (about 30 kB each)."""
+FAILED = {"error": None, **dict.fromkeys(SUMMARY), "stop": "invalid"}
+"""The row of a point that could not run (its ``error`` filled in)."""
 SHARD_BYTES = 64 * 2**20
 """Most memory of a shard's theta samples (it keeps theta at every step of its runs: 256 x 20 s at 1 ms: 41 MB)."""
 
@@ -173,10 +180,11 @@ def _design(definition: Definition, point: dict, states: tuple[str, ...]) -> dic
 
 @dataclass
 class Prepared:
-    """A grid's points made ready: the plant, law, initial state and seed of each, or why it cannot run."""
+    """A grid's points made ready: the model edits (name, value), law, initial state and seed of each, or why it
+    cannot run."""
 
     points: list[dict]
-    plants: list[Plant | None]
+    edits: list[tuple]
     laws: list[StateFeedback | None]
     x0: np.ndarray
     seeds: list[int]
@@ -185,31 +193,27 @@ class Prepared:
 
 
 def prepare(definition: Definition) -> Prepared:
-    """Make every point's plant (each model variant compiled once) and law (each design once); a point that
-    cannot be made gets its reason. Raise InputError if no point can run."""
+    """Check every point's model edits (``variants.check``; the variants are compiled where the runs go, by
+    :func:`run_shard`) and design its law (each design once); a point that cannot be made gets its reason. Raise
+    InputError if no point can run."""
     nominal = load_plant(definition.model, nozzle=definition.nozzle, limits=definition.limits)
     points = definition.points()
-    made_plants: dict[tuple, Plant | str] = {}
+    checked: dict[tuple, str | None] = {}
     made_laws: dict[tuple, StateFeedback | str] = {}
     states = nominal.state_names
     x0 = np.zeros((len(points), len(states)))
     column = {n: states.index(s.replace("theta", nominal.angle)) for n, (s, _) in INITIAL.items()}  # a chain: link 1
     for name, value in definition.initial.items():
         x0[:, column[name]] = value * INITIAL[name][1]
-    plants, laws, errors, seeds = [], [], [], []
+    all_edits, laws, errors, seeds = [], [], [], []
     for i, point in enumerate(points):
         edits = tuple((n, v) for n, v in point.items() if n in variants.PARAMETERS)
-        if edits not in made_plants:
+        if edits not in checked:
             try:
-                made_plants[edits] = (
-                    variants.variant(
-                        definition.model, nominal, dict(edits), nozzle=definition.nozzle, limits=definition.limits
-                    )
-                    if edits
-                    else nominal
-                )
+                variants.check(nominal, dict(edits))
+                checked[edits] = None
             except InputError as exc:
-                made_plants[edits] = str(exc)
+                checked[edits] = str(exc)
         given = _design(definition, point, states)
         key = tuple(sorted(given.items()))
         if key not in made_laws:
@@ -220,22 +224,37 @@ def prepare(definition: Definition) -> Prepared:
                     )
             except InputError as exc:
                 made_laws[key] = str(exc)
-        plant, law = made_plants[edits], made_laws[key]
+        law = made_laws[key]
         for name, value in point.items():
             if name in INITIAL:
                 x0[i, column[name]] = value * INITIAL[name][1]
-        error = next((e for e in (plant, law) if isinstance(e, str)), None)
-        plants.append(plant if isinstance(plant, Plant) and error is None else None)
+        error = checked[edits] or (law if isinstance(law, str) else None)
+        all_edits.append(edits)
         laws.append(law if isinstance(law, StateFeedback) and error is None else None)
         errors.append(error)
         seeds.append(int(point.get("seed", definition.seed)))
     if all(errors):
         raise InputError(f"every point of the sweep is invalid; the first: {errors[0]}")
-    return Prepared(points, plants, laws, x0, seeds, errors, nominal)
+    return Prepared(points, all_edits, laws, x0, seeds, errors, nominal)
+
+
+@functools.lru_cache(maxsize=VARIANTS_KEPT)
+def model_variant(model: str, nozzle: str, limits: str, edits: tuple) -> Plant | str:
+    """Return ``model`` with the switches and ``edits`` ((name, value), ...) compiled (``variants.variant``), or
+    why it cannot be: each variant compiled once in each process that runs it (a worker, or this one)."""
+    nominal = load_plant(model, nozzle=nozzle, limits=limits) if not edits else model_variant(model, nozzle, limits, ())
+    if not edits:
+        return nominal
+    assert isinstance(nominal, Plant)
+    try:
+        return variants.variant(model, nominal, dict(edits), nozzle=nozzle, limits=limits)
+    except InputError as exc:
+        return str(exc)
 
 
 def run_shard(
-    plants: list[Plant],
+    model: tuple[str, str, str],
+    edits: list[tuple],
     laws: list[StateFeedback],
     x0: np.ndarray,
     duration: float,
@@ -244,23 +263,33 @@ def run_shard(
     nthread: int | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> list[dict]:
-    """Return the summaries of the runs from the rows of ``x0``, each on its plant with its law (the unit of
-    work of a backend)."""
-    one_plant = plants if len({id(p) for p in plants}) > 1 else plants[0]
-    one_law = laws if len({id(lw) for lw in laws}) > 1 else laws[0]
+    """Return the rows of the runs from the rows of ``x0``, each on ``model`` ((name or path, nozzle, limits))
+    with its edits (:func:`model_variant`) and its law: the summary, ``error`` None; or, where the variant does not
+    compile, the reason and no figures. The unit of work of a backend."""
+    plants = [model_variant(*model, e) for e in edits]
+    rows: list[dict] = [dict(FAILED, error=p) if isinstance(p, str) else {} for p in plants]
+    ok = [i for i, p in enumerate(plants) if isinstance(p, Plant)]
+    if not ok:
+        return rows
+    runs = [plants[i] for i in ok]
+    one_plant = runs if len({id(p) for p in runs}) > 1 else runs[0]
+    chosen = [laws[i] for i in ok]
+    one_law = chosen if len({id(lw) for lw in chosen}) > 1 else chosen[0]
     result = run_batch(
-        one_plant,
+        one_plant,  # type: ignore[arg-type]
         one_law,
-        x0,
+        x0[ok],
         duration=duration,
         noise=noise,
-        seeds=seeds if noise is not None else None,
+        seeds=[seeds[i] for i in ok] if noise is not None else None,
         summarise=True,
         nthread=nthread,
         progress=progress,
     )
     assert result.summaries is not None
-    return result.summaries
+    for i, summary in zip(ok, result.summaries):
+        rows[i] = {"error": None, **summary}
+    return rows
 
 
 class Checkpoint:
@@ -326,7 +355,6 @@ class Grid:
     definition: Definition
     points: list[dict]
     rows: list[dict]
-    errors: list[str | None]
     backend: str
 
     def columns(self) -> dict[str, list]:
@@ -334,8 +362,7 @@ class Grid:
         out: dict[str, list] = {"point": list(range(len(self.points)))}
         for axis in self.definition.axes:
             out[axis.name] = [p[axis.name] for p in self.points]
-        out["error"] = list(self.errors)
-        for key in SUMMARY:
+        for key in ("error", *SUMMARY):
             out[key] = [row.get(key) for row in self.rows]
         return out
 
@@ -370,7 +397,8 @@ def sweep(
         index.append(ids)
         tasks.append(
             (
-                [prepared.plants[i] for i in ids],
+                (definition.model, definition.nozzle, definition.limits),
+                [prepared.edits[i] for i in ids],
                 [prepared.laws[i] for i in ids],
                 prepared.x0[ids],
                 definition.duration,
@@ -391,9 +419,10 @@ def sweep(
         )
         raise
     report.close()
-    empty = dict.fromkeys(SUMMARY) | {"stop": "invalid"}
-    table = [checkpoint.rows[i] if prepared.errors[i] is None else empty for i in range(n)]
-    grid = Grid(definition, prepared.points, table, prepared.errors, backend.name)
+    table = [
+        checkpoint.rows[i] if prepared.errors[i] is None else dict(FAILED, error=prepared.errors[i]) for i in range(n)
+    ]
+    grid = Grid(definition, prepared.points, table, backend.name)
     write_table(grid, out)
     checkpoint.remove()
     return grid

@@ -18,8 +18,8 @@ The names (``PARAMETERS``) and what each edit does, SI units:
 
 Masses and inertias are set on the bodies explicitly (every body's compiled inertia written into the spec, the
 compiler told not to recompute them from geoms), so an edit changes only what it names. A value out of its
-physical range, or one MuJoCo refuses to compile, raises InputError with the reason (a sweep records it as the
-point's failure).
+physical range (:func:`check`, without compiling), or one MuJoCo refuses to compile, raises InputError with the
+reason (a sweep records it as the point's failure).
 """
 
 from __future__ import annotations
@@ -54,42 +54,61 @@ def names(plant: Plant, *, nozzle: str, limits: str) -> tuple[str, ...]:
     return out
 
 
-def variant(model: str, plant: Plant, edits: dict[str, float], *, nozzle: str, limits: str) -> Plant:
-    """Return ``model`` (loaded as ``plant``, with the switches ``nozzle``, ``limits``) with ``edits`` applied
-    (name -> value in its unit), compiled; raise InputError naming the value that cannot be."""
+def check(plant: Plant, edits: dict[str, float]) -> None:
+    """Raise InputError naming an edit of ``plant`` that cannot be made (a value out of its physical range, a cart
+    lighter than what rides on it, a pendulum of several bodies to stretch, a nozzle limit past 90 deg): what a
+    sweep's client checks before any variant is compiled."""
     for name, value in edits.items():
         if not math.isfinite(value) or (value < 0 if name == "b_Nspm" else value <= 0):
             raise InputError(f"{name} = {value:g}: expected {'>= 0' if name == 'b_Nspm' else '> 0'}")
+    if "M_kg" in edits and edits["M_kg"] <= (riding := _riding(plant)):
+        raise InputError(f"M_kg = {edits['M_kg']:g}: expected more than the {riding:g} kg riding on the cart")
+    if "l_m" in edits and len(extract.subtree(plant.model, plant.pendulum_body)) > 1:
+        raise InputError("l_m: the pendulum is more than one body; only a one-body pendulum can be stretched")
+    if edits.get("nozzle_limit_deg", 0.0) > 90:
+        raise InputError(f"nozzle_limit_deg = {edits['nozzle_limit_deg']:g}: expected at most 90")
+
+
+def _params(plant: Plant):
+    return extract.find_cartpole(plant.model, plant.source, slider=plant.slider, hinge=plant.hinges[0]).params
+
+
+def _riding(plant: Plant) -> float:
+    """Return the mass that moves with the cart besides the cart body's own and the pendulum's, kg (M's rest)."""
+    return _params(plant).M - float(plant.model.body_mass[plant.cart_body])
+
+
+def variant(model: str, plant: Plant, edits: dict[str, float], *, nozzle: str, limits: str) -> Plant:
+    """Return ``model`` (loaded as ``plant``, with the switches ``nozzle``, ``limits``) with ``edits`` applied
+    (name -> value in its unit), compiled; raise InputError naming the value that cannot be (:func:`check`, or
+    MuJoCo's compiler)."""
+    check(plant, edits)
     spec = bundled.load_spec(model, nozzle=nozzle, limits=limits)
     mj = plant.model
-    cart = extract.find_cartpole(mj, plant.source, slider=plant.slider, hinge=plant.hinges[0])
+    params = _params(plant)
     if {"M_kg", "m_kg", "l_m"} & edits.keys():
         _freeze_inertia(spec, mj)
     bodies = spec.bodies
     if "m_kg" in edits:
-        scale = edits["m_kg"] / cart.params.m
+        scale = edits["m_kg"] / params.m
         for b in extract.subtree(mj, plant.pendulum_body):
             bodies[b].mass *= scale
             bodies[b].inertia = np.asarray(bodies[b].inertia) * scale
     if "l_m" in edits:
-        _stretch(mj, bodies[plant.pendulum_body], plant, cart.params.l, edits["l_m"])
+        _stretch(mj, bodies[plant.pendulum_body], plant, params.l, edits["l_m"])
     if "M_kg" in edits:
-        others = cart.params.M - float(mj.body_mass[plant.cart_body])
-        own = edits["M_kg"] - others
-        if own <= 0:
-            raise InputError(f"M_kg = {edits['M_kg']:g}: expected more than the {others:g} kg riding on the cart")
-        bodies[plant.cart_body].inertia = np.asarray(bodies[plant.cart_body].inertia) * (
-            own / mj.body_mass[plant.cart_body]
-        )
-        bodies[plant.cart_body].mass = own
+        own = edits["M_kg"] - _riding(plant)
+        cart = bodies[plant.cart_body]
+        cart.inertia = np.asarray(cart.inertia) * (own / mj.body_mass[plant.cart_body])
+        cart.mass = own
     if "b_Nspm" in edits:
         slide = spec.joints[_joint_at(mj, plant.qpos_x)]
         damping = np.array(slide.damping)  # (a, b, c): -(a v + b v|v| + c v^3); a is the viscous friction
         damping[0] = edits["b_Nspm"]
         slide.damping = damping
     _nozzle_edits(spec, mj, plant, edits, limits)
-    compiled = bundled.compile_spec(spec, model)
     try:
+        compiled = bundled.compile_spec(spec, model)
         return plant_from_model(compiled, model, spec.to_xml(), slider=plant.slider, hinge=plant.hinges[0])
     except ModelError as exc:
         raise InputError(str(exc)) from None
@@ -117,8 +136,6 @@ def _freeze_inertia(spec: mujoco.MjSpec, mj: mujoco.MjModel) -> None:
 
 def _stretch(mj: mujoco.MjModel, body, plant: Plant, l0: float, l: float) -> None:
     """Stretch a one-body pendulum so that its centre of mass is ``l`` from the hinge axis (it was ``l0``)."""
-    if len(extract.subtree(mj, plant.pendulum_body)) > 1:
-        raise InputError("l_m: the pendulum is more than one body; only a one-body pendulum can be stretched")
     hinge = _joint_at(mj, plant.qpos_thetas[0])
     axis = mj.jnt_axis[hinge] / np.linalg.norm(mj.jnt_axis[hinge])
     d = mj.body_ipos[plant.pendulum_body] - mj.jnt_pos[hinge]
@@ -144,8 +161,6 @@ def _nozzle_edits(spec: mujoco.MjSpec, mj: mujoco.MjModel, plant: Plant, edits: 
         key.ctrl = ctrl
     if "nozzle_limit_deg" in edits:
         limit = math.radians(edits["nozzle_limit_deg"])
-        if limit > math.pi / 2:
-            raise InputError(f"nozzle_limit_deg = {edits['nozzle_limit_deg']:g}: expected at most 90")
         actuator.ctrlrange = [-limit, limit]
         spec.joint(actuator.target).range = [-limit, limit]
         if limits == "position":  # the rate limit kept off: the whole range in one step (bundled.load_spec)
