@@ -1,6 +1,6 @@
 """Sweeps on a real Dask cluster (invpend_mj.backends): a scheduler and two single-threaded worker processes that
-the test starts itself on 127.0.0.1, the answer equal to the local one byte for byte, a worker killed mid-sweep,
-an unreachable scheduler."""
+the test starts itself on 127.0.0.1, the answers (a region of attraction's JSON, a grid's table) equal to the
+local ones byte for byte, a worker killed mid-sweep, an unreachable scheduler."""
 
 from __future__ import annotations
 
@@ -80,9 +80,11 @@ def test_a_grid_on_a_cluster_equals_the_local_table_byte_for_byte(cluster, tmp_p
     assert there.read_bytes() == here.read_bytes()
 
 
-def test_a_worker_killed_mid_sweep_has_its_shards_rerun_and_the_answer_is_the_same(cluster, local, tmp_path):
+def test_a_worker_killed_mid_sweep_has_its_shards_rerun_and_the_table_is_the_same(cluster, tmp_path):
     address, workers = cluster
-    remote = tmp_path / "remote.json"
+    grid = [*GRID[:-5], "--vary", "theta0_deg=0:16:20", "--vary", "servo_omega_radps=10:30:26", "--quiet"]
+    here, there = tmp_path / "here.parquet", tmp_path / "there.parquet"
+    assert in_process(*grid, "--out", str(here)).returncode == 0  # 520 points: 9 shards on two workers
     killed = threading.Event()
 
     def kill() -> None:
@@ -91,13 +93,13 @@ def test_a_worker_killed_mid_sweep_has_its_shards_rerun_and_the_answer_is_the_sa
 
     killer = threading.Timer(1.0, kill)
     killer.start()
-    try:  # every run to the end (the same answers): a sweep long enough to be cut into
-        assert in_process(*SWEEP, "--exhaustive", "--scheduler", address, "--json", str(remote)).returncode == 0
+    try:
+        assert in_process(*grid, "--scheduler", address, "--out", str(there)).returncode == 0
         assert killed.is_set()  # before the sweep ended
     finally:
         killer.cancel()
     assert workers[0].wait(timeout=10) == -signal.SIGKILL
-    assert remote.read_bytes() == local
+    assert there.read_bytes() == here.read_bytes()
 
 
 def test_an_unreachable_scheduler_is_one_line_exit_2_within_10_s():

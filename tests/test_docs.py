@@ -31,7 +31,7 @@ def test_readme_is_short_and_its_quickstart_is_two_commands():
 def test_every_command_example_in_the_readme_parses():
     examples = README[README.index("## One example per command"):README.index("## From Python")]
     lines = [line.split("#")[0].strip() for line in _blocks(examples)[0].splitlines() if line.strip()]
-    assert len(lines) == 7
+    assert len(lines) == 8
     for line in lines:
         argv = shlex.split(line)
         assert argv[0] == "invpend"
