@@ -80,6 +80,22 @@ def _add_design_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--r", type=number, help="lqr input weight, 1/N^2 (default 0.01)")
 
 
+def _add_noise_and_aircraft(p: argparse.ArgumentParser, *, seed: str) -> None:
+    """Add the options of a run's noise and of the aircraft's nozzle (``run``, ``sweep grid``)."""
+    p.add_argument("--noise", metavar="STATE=STD,...", help="measurement noise std per state, SI units")
+    p.add_argument("--seed", type=int, default=0, help=seed)
+    p.add_argument(
+        "--nozzle", default="servo", choices=["servo", "ideal"], help="aircraft nozzle: servo (default) or ideal"
+    )
+    p.add_argument(
+        "--limits",
+        default="position_rate",
+        choices=["position_rate", "position", "none", "force"],
+        help="aircraft nozzle limits (default position_rate: +-20 deg, 60 deg/s; none: the nozzle angle unbounded; "
+        "force: the lateral force applied directly, unbounded)",
+    )
+
+
 def _add_rate_limiter(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--rate-limiter",
@@ -144,18 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="KIND:TARGET:SIZE:TIME",
         help="a push: impulse (N s) or step (N) on cart or pendulum at TIME s; repeatable",
     )
-    p.add_argument("--noise", metavar="STATE=STD,...", help="measurement noise std per state, SI units")
-    p.add_argument("--seed", type=int, default=0, help="noise seed, >= 0 (default 0)")
-    p.add_argument(
-        "--nozzle", default="servo", choices=["servo", "ideal"], help="aircraft nozzle: servo (default) or ideal"
-    )
-    p.add_argument(
-        "--limits",
-        default="position_rate",
-        choices=["position_rate", "position", "none", "force"],
-        help="aircraft nozzle limits (default position_rate: +-20 deg, 60 deg/s; none: the nozzle angle unbounded; "
-        "force: the lateral force applied directly, unbounded)",
-    )
+    _add_noise_and_aircraft(p, seed="noise seed, >= 0 (default 0)")
     _add_rate_limiter(p)
     p.add_argument("--mcap", metavar="FILE", help="write the run's MCAP log")
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")
@@ -230,17 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--x0-m", type=number, default=0.0, help="initial cart position where not varied, m (default 0)")
     p.add_argument("--duration-s", type=number, default=10.0, help="run length, s (default 10)")
-    p.add_argument("--noise", metavar="STATE=STD,...", help="measurement noise std per state, SI units")
-    p.add_argument("--seed", type=int, default=0, help="noise seed where not varied, >= 0 (default 0)")
-    p.add_argument(
-        "--nozzle", default="servo", choices=["servo", "ideal"], help="aircraft nozzle: servo (default) or ideal"
-    )
-    p.add_argument(
-        "--limits",
-        default="position_rate",
-        choices=["position_rate", "position", "none", "force"],
-        help="aircraft nozzle limits, as for run (default position_rate)",
-    )
+    _add_noise_and_aircraft(p, seed="noise seed where not varied, >= 0 (default 0)")
     p.add_argument("--cluster", metavar="local:N", help="run on a Dask LocalCluster of N single-threaded workers")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster of this scheduler (tcp://HOST:PORT)")
     p.add_argument(

@@ -186,12 +186,9 @@ def run_batch(
     i_int = states.index(integral_of) if integral_of else 0
     tc = nc * h
     r_control = reference(np.arange(n // nc + 1) * tc)
-    draws = np.empty((0, 0, 0))
-    if noise is not None:
-        if seeds is None or len(seeds) != nsim:
-            raise ValueError("noise needs one seed per simulation")
-        streams = [np.random.default_rng(int(seed)) for seed in seeds]
-        std = np.asarray(noise, dtype=float)
+    if noise is not None and (seeds is None or len(seeds) != nsim):
+        raise ValueError("noise needs one seed per simulation")
+    measured = Measured(noise, seeds)
     trace = Trace(plants, nsim, n, force_range=[p.force_range for p in plants]) if summarise else None
     xi = np.zeros(nsim)
     active = np.ones(nsim, dtype=bool)
@@ -206,11 +203,7 @@ def run_batch(
     j = 0
     for k in range(n):
         if k % nc == 0:
-            state = p0.states(qpos, qvel)
-            if noise is not None:
-                if j % NOISE_BLOCK == 0:
-                    draws = np.stack([s.normal(size=(NOISE_BLOCK, len(std))) * std for s in streams])
-                state = tuple(v + draws[:, j % NOISE_BLOCK, m] for m, v in enumerate(state))
+            state = measured(p0.states(qpos, qvel), j)
             r = r_control[j]
             u = force(state, r, xi)
             xi += tc * (r - state[i_int])
@@ -263,17 +256,29 @@ def run_batch(
     summaries = None
     if trace is not None:  # the last sample, as a single run records it: the law at t = n h, then mj_forward
         if n % nc == 0:
-            state = p0.states(qpos, qvel)
-            if noise is not None:
-                if j % NOISE_BLOCK == 0:
-                    draws = np.stack([s.normal(size=(NOISE_BLOCK, len(std))) * std for s in streams])
-                state = tuple(v + draws[:, j % NOISE_BLOCK, m] for m, v in enumerate(state))
-            u = force(state, r_control[j], xi)
+            u = force(measured(p0.states(qpos, qvel), j), r_control[j], xi)
             ctrl[:, p0.actuator] = allocate(u, p0.drive, per_ctrl, thrust, limit)
         summaries = trace.finish(b, sgn[0] * (qpos[:, ith[0]] - thr[0]), u, ctrl, act, stop, h)
     tail_max[stop != "finished"] = math.inf
     final = np.column_stack(p0.states(qpos, qvel))
     return BatchResult(final, stop.astype(str), stop_time, tail_max, n, summaries)
+
+
+class Measured:
+    """The states the law reads at control instant j: the true ones, plus each simulation's noise (drawn
+    NOISE_BLOCK instants at a time from its seed's generator: the numbers a single run of that seed draws)."""
+
+    def __init__(self, std: np.ndarray | None, seeds: Sequence[int] | None):
+        self.std = None if std is None else np.asarray(std, dtype=float)
+        self.streams = [np.random.default_rng(int(seed)) for seed in seeds or ()]
+        self.draws = np.empty((0, 0, 0))
+
+    def __call__(self, state: tuple, j: int) -> tuple:
+        if self.std is None:
+            return state
+        if j % NOISE_BLOCK == 0:
+            self.draws = np.stack([s.normal(size=(NOISE_BLOCK, len(self.std))) * self.std for s in self.streams])
+        return tuple(v + self.draws[:, j % NOISE_BLOCK, m] for m, v in enumerate(state))
 
 
 class Trace:
