@@ -184,3 +184,10 @@ def test_an_unwritable_output_is_refused_before_anything_runs(tmp_path):
     r = in_process("sweep", "grid", "cartpole_katupitiya", "--controller", "lqr", "--vary", "m_kg=0.1",
                    "--out", str(tmp_path / "missing" / "x.parquet"))
     assert r.returncode == 2 and "--out" in r.stderr and "does not exist" in r.stderr
+
+
+def test_without_pyarrow_the_grid_says_what_to_install(monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # as if the cluster extra were not installed
+    r = in_process("sweep", "grid", "cartpole_katupitiya", "--controller", "lqr", "--vary", "m_kg=0.1",
+                   "--out", str(tmp_path / "x.parquet"))
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and 'pip install "invpend-mj[cluster]"' in r.stderr
