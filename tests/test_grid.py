@@ -132,7 +132,7 @@ def test_an_interrupted_sweep_resumes_to_the_same_table(tmp_path):
     whole, cut = tmp_path / "whole.parquet", tmp_path / "cut.parquet"
     assert in_process(*SWEEP, "--out", str(whole), "--quiet").returncode == 0
     p = subprocess.Popen([sys.executable, "-m", "invpend_mj", *SWEEP, "--out", str(cut), "--quiet"],
-                         stderr=subprocess.PIPE, text=True)
+                         stderr=subprocess.PIPE, text=True, cwd=tmp_path)  # the installed package, as a user runs it
     checkpoint = tmp_path / "cut.parquet.checkpoint"
     deadline = time.monotonic() + 120
     while not list(checkpoint.glob("shard-*.json")) and time.monotonic() < deadline and p.poll() is None:
