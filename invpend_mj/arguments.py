@@ -96,6 +96,32 @@ def _add_noise_and_aircraft(p: argparse.ArgumentParser, *, seed: str) -> None:
     )
 
 
+def _add_estimator_options(p: argparse.ArgumentParser) -> None:
+    """Add the options of what the rig measures and the estimator that feeds the law (invpend_mj.observer)."""
+    p.add_argument("--measure", metavar="STATES", help="measured states, e.g. x,theta: the law is fed an estimate")
+    p.add_argument(
+        "--observer", choices=["luenberger", "kalman"], help="the estimator with --measure (default luenberger)"
+    )
+    p.add_argument(
+        "--observer-poles", metavar="POLES", help="luenberger poles, 1/s (default 3 x the law's closed-loop poles)"
+    )
+    p.add_argument(
+        "--counts", metavar="STATE=N,...", help="quantisation: counts per revolution (angles) or per SI unit"
+    )
+    p.add_argument(
+        "--measure-delay-s", type=number, default=0.0, help="measurement delay, s, whole physics steps (default 0)"
+    )
+    p.add_argument(
+        "--process-std-N", type=number, help="kalman: std of the force disturbance it assumes, N (default: 0.1 deg's)"
+    )
+    p.add_argument(
+        "--observer-start",
+        choices=["measured", "true"],
+        default="measured",
+        help="where the estimate starts: the first measurement, the rest 0 (default), or the true state",
+    )
+
+
 def _add_rate_limiter(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--rate-limiter",
@@ -134,6 +160,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--hinge", metavar="J", help="the pendulum's hinge joint")
     _add_design_options(p)
     p.add_argument("--theta0-deg", type=number, default=2.0, help="initial angle for the force check, deg (default 2)")
+    _add_estimator_options(p)
+    p.add_argument("--noise", metavar="STATE=STD,...", help="with --measure: the sensors' noise std, SI units")
+    p.add_argument("--control-period-s", type=number, help="law sampling period, s (the observer's; default one step)")
     p.add_argument("--json", metavar="FILE", help="also write the report as JSON")
     p.add_argument("--png", metavar="FILE", help="root-locus designs: write the root locus PNG")
     p.set_defaults(command="design")
@@ -161,6 +190,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="a push: impulse (N s) or step (N) on cart or pendulum at TIME s; repeatable",
     )
     _add_noise_and_aircraft(p, seed="noise seed, >= 0 (default 0)")
+    _add_estimator_options(p)
     _add_rate_limiter(p)
     p.add_argument("--mcap", metavar="FILE", help="write the run's MCAP log")
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")

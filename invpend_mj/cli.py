@@ -52,6 +52,36 @@ def _write_json(args: argparse.Namespace, obj) -> None:
         print(f"wrote {where}", file=_text(args))
 
 
+ESTIMATOR_FLAGS = ("observer", "observer_poles", "counts", "process_std_N")
+
+
+def _estimator(args: argparse.Namespace, plant, law, lin, tc: float):
+    """Return the estimator of ``--measure`` and its options (None without ``--measure``)."""
+    from .observer import from_options
+    from .signals import parse_noise
+
+    if args.measure is None:
+        given_flags = [f for f in ESTIMATOR_FLAGS if getattr(args, f) is not None]
+        if given_flags or args.measure_delay_s:
+            flag = options.flag(given_flags[0] if given_flags else "measure_delay_s")
+            raise InputError(f"{flag}: an estimator's option; give the measured states with --measure")
+        return None
+    return from_options(
+        plant,
+        law,
+        lin,
+        measure=args.measure,
+        kind=args.observer or "luenberger",
+        poles=args.observer_poles,
+        counts=args.counts,
+        delay=args.measure_delay_s,
+        noise=parse_noise(args.noise).std if args.noise else {},
+        process_std=args.process_std_N,
+        start=args.observer_start,
+        tc=tc,
+    )
+
+
 def _cmd_design(args: argparse.Namespace) -> int:
     from . import design
 
@@ -68,10 +98,23 @@ def _cmd_design(args: argparse.Namespace) -> int:
             theta0=math.radians(args.theta0_deg),
             **options.design_options(args.controller, given(args)),
         )
+    from .observer import describe
+    from .observer import to_json as observer_json
+    from .plant import load_plant
+
+    plant = load_plant(args.model) if args.measure else None
+    if plant is not None and args.control_period_s is not None:
+        from .steps import control_steps
+
+        control_steps(args.control_period_s, plant.model.opt.timestep)  # a period that is not whole steps: refused
+    tc = (args.control_period_s or plant.model.opt.timestep) if plant is not None else 0.0
+    estimator = _estimator(args, plant, report.law, report.design_model, tc)
     print(design.format_design(report), file=_text(args))
+    if estimator is not None:
+        print("\n".join(describe(estimator.observer)), file=_text(args))
     for warning in design.warnings(report):
         print(f"invpend: warning: {warning}", file=sys.stderr)
-    _write_json(args, report.to_json())
+    _write_json(args, report.to_json() | ({"observer": observer_json(estimator.observer)} if estimator else {}))
     if args.png:
         design.draw_root_locus(report, args.png)
         print(f"wrote {args.png}", file=_text(args))
@@ -105,6 +148,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     if note:
         print(f"invpend: note: {note}", file=sys.stderr)
+    if args.measure is not None or any(getattr(args, f) is not None for f in ESTIMATOR_FLAGS):
+        from dataclasses import replace
+
+        lin = scenario.design_model(args.model, args.controller, sc.options)
+        h = plant.model.opt.timestep
+        estimator = _estimator(args, plant, sc.law, lin, config.control_period or h)
+        sc = replace(sc, config=replace(sc.config, estimator=estimator))
     bar = Progress(f"run {args.model}", quiet=args.quiet)
     outcome = scenario.execute(
         sc, mcap_path=args.mcap, progress=bar, keep=bool(args.mp4), error_estimate=args.error_estimate

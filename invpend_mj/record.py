@@ -72,6 +72,19 @@ NOZZLE = (
     Column("nozzle_setpoint_rad", "rad", "rate-limited setpoint (the actuator's act)", "/control"),
     Column("nozzle_angle_rad", "rad", "nozzle angle phi, positive pushing toward +x", "/control"),
 )
+ESTIMATOR = (
+    Column(
+        "meas_<state>",
+        "the state's",
+        "a measured state as the estimator read it: the sensor's reading, delayed, "
+        "with its noise, rounded to whole counts; held over each control period",
+        "/measurement",
+    ),
+    Column("est_<state>", "the state's", "the estimate the law was fed, held over each control period", "/estimate"),
+    Column("err_<state>", "the state's", "estimation error, the estimate less the true state", "/estimation_error"),
+)
+"""With an estimator (``--measure``, invpend_mj.observer): <state> is a state's column (``meas_theta_rad``); meas_
+for the measured states, est_ and err_ for every state."""
 QPOS = Column(
     "qpos_<joint>",
     "m or rad",
@@ -93,7 +106,7 @@ STATE_COLUMNS = tuple(state_column(s) for s in STATES)
 NOZZLE_COLUMNS = tuple(c.name for c in NOZZLE)
 REFERENCE_SUFFIX = {"m": "m", "N": "N", "rad": "rad", "1/s^2": "per_s2"}
 """A law's reference unit -> the suffix of its record column ``r_<suffix>``."""
-TABLE = (*STATE, *LINKS, REFERENCE, *CONTROL, INTEGRAL, *DISTURBANCE, *NOZZLE, QPOS)
+TABLE = (*STATE, *LINKS, REFERENCE, *CONTROL, INTEGRAL, *DISTURBANCE, *NOZZLE, *ESTIMATOR, QPOS)
 """Every column, in record order (the nozzle's only on the aircraft)."""
 
 
@@ -118,11 +131,27 @@ def reference_index(columns: Sequence[str]) -> int:
     return next(i for i, name in enumerate(columns) if name.startswith("r_"))
 
 
+def estimator_columns(states: tuple[str, ...], measured: tuple[str, ...] | None) -> dict[str, tuple[str, ...]]:
+    """Return the estimator's columns by topic (none without an estimator: ``measured`` None)."""
+    if measured is None:
+        return {}
+    return {
+        "/measurement": tuple(f"meas_{state_column(s)}" for s in measured),
+        "/estimate": tuple(f"est_{state_column(s)}" for s in states),
+        "/estimation_error": tuple(f"err_{state_column(s)}" for s in states),
+    }
+
+
 def columns(
-    model: mujoco.MjModel, *, nozzle: bool, reference_unit: str, states: tuple[str, ...] = STATES
+    model: mujoco.MjModel,
+    *,
+    nozzle: bool,
+    reference_unit: str,
+    states: tuple[str, ...] = STATES,
+    measured: tuple[str, ...] | None = None,
 ) -> tuple[str, ...]:
-    """Return the record's column names, in order, for a model (with a nozzle or not), its states and a law's
-    reference unit."""
+    """Return the record's column names, in order, for a model (with a nozzle or not), its states, a law's
+    reference unit and the states an estimator measures (None: no estimator)."""
     middle = (
         reference_column(reference_unit),
         *(c.name for c in CONTROL),
@@ -130,11 +159,18 @@ def columns(
         *(c.name for c in DISTURBANCE),
     )
     state = tuple(map(state_column, states))
-    return ("t_s", *state, *middle, *(NOZZLE_COLUMNS if nozzle else ()), *qpos_columns(model))
+    estimator = tuple(c for cols in estimator_columns(states, measured).values() for c in cols)
+    return ("t_s", *state, *middle, *(NOZZLE_COLUMNS if nozzle else ()), *estimator, *qpos_columns(model))
 
 
 def topics(
-    model: mujoco.MjModel, *, nozzle: bool, reference_unit: str, pushed: bool, states: tuple[str, ...] = STATES
+    model: mujoco.MjModel,
+    *,
+    nozzle: bool,
+    reference_unit: str,
+    pushed: bool,
+    states: tuple[str, ...] = STATES,
+    measured: tuple[str, ...] | None = None,
 ) -> dict[str, tuple[str, ...]]:
     """Return the MCAP topics of a run's log and the columns each carries (``/disturbance`` only if ``pushed``)."""
     out = {
@@ -144,6 +180,7 @@ def topics(
     }
     if pushed:
         out["/disturbance"] = tuple(c.name for c in DISTURBANCE)
+    out.update(estimator_columns(states, measured))
     out["/qpos"] = qpos_columns(model)
     return out
 
@@ -183,6 +220,12 @@ class Recorder:
         self.rows = 0  # rows recorded in all
         self.inputs: Block | None = None
         self.k0 = 0
+        self.measured = [c for c in names if c.startswith("meas_")]
+        self.estimated = any(c.startswith("est_") for c in names)
+        if self.estimated:
+            self.meas_at = names.index(self.measured[0]) if self.measured else 0
+            self.est_at = next(i for i, c in enumerate(names) if c.startswith("est_"))
+            self.err_at = next(i for i, c in enumerate(names) if c.startswith("err_"))
 
     def begin(self, k0: int, inputs: Block) -> None:
         """Start the block of steps from ``k0`` (a control instant), given to the run as ``inputs``."""
@@ -216,6 +259,12 @@ class Recorder:
             col["rate_limited"][:] = (np.abs(after - cmd) > 1e-12) & (self.plant.slewmax > 0)
         else:
             col["rate_limited"][:] = 0.0
+        if self.estimated:  # the raw row's readings and estimate follow the nozzle's fields
+            at = n + 3 + (2 if self.plant.drive == "nozzle" else 0)
+            m = len(self.measured)
+            out[:, self.meas_at : self.meas_at + m] = raw[:, at : at + m]
+            out[:, self.est_at : self.est_at + n] = raw[:, at + m : at + m + n]
+            out[:, self.err_at : self.err_at + n] = raw[:, at + m : at + m + n] - raw[:, :n]
         nq = self.plant.model.nq
         out[:, len(self.names) - nq :] = raw[:, raw.shape[1] - nq :]
         self.start += len(rows)

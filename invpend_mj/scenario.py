@@ -26,6 +26,7 @@ from . import (
     linearize,
     mcaplog,
     metrics,
+    observer,
     options,
     record,
     simulate,
@@ -89,6 +90,11 @@ def design_law(model: str, controller: str, options: dict) -> StateFeedback:
     """Design ``controller`` for ``model`` on its analytic model: its document's, or the one a user's
     MJCF's extracted parameters give."""
     return design.design(DESIGNED_ON.get(model, model), controller, **options).law
+
+
+def design_model(model: str, controller: str, options: dict) -> analytic.LinearModel:
+    """Return the linear model :func:`design_law` designs on (an estimator is designed on it too)."""
+    return design.design(DESIGNED_ON.get(model, model), controller, **options).design_model
 
 
 def check_reference(law: StateFeedback, *, setpoint_m: float | None, step: float | None) -> str | None:
@@ -221,6 +227,7 @@ def run_metadata(scenario: Scenario, plant: Plant, law: StateFeedback) -> dict[s
         duration_s=cfg.duration,
         disturbances=[asdict(d) for d in cfg.disturbances],
         noise_std=dict(cfg.noise.std) if cfg.noise else {},
+        estimator=_estimator_json(cfg),
         seed=cfg.seed,
         nozzle=scenario.nozzle,
         limits=scenario.limits,
@@ -230,17 +237,33 @@ def run_metadata(scenario: Scenario, plant: Plant, law: StateFeedback) -> dict[s
     )
 
 
+def _estimator_json(cfg: RunConfig) -> dict:
+    """The run's sensors and observer for its metadata ({} when the law reads the state)."""
+    est = cfg.estimator
+    if est is None:
+        return {}
+    sensors = est.sensors
+    return {
+        **observer.to_json(est.observer),
+        "counts": dict(sensors.counts),
+        "measure_delay_s": sensors.delay,
+        "start": est.start,
+    }
+
+
 def open_log(path: str | Path, scenario: Scenario, plant: Plant, law: StateFeedback) -> mcaplog.McapWriter:
     """Return the MCAP writer of a scenario's log: the record's topics, the ``run`` metadata, the MJCF attached."""
+    estimator = scenario.config.estimator
     return mcaplog.McapWriter(
         path,
-        columns=simulate.columns(plant, law),
+        columns=simulate.columns(plant, law, estimator),
         topics=record.topics(
             plant.model,
             nozzle=plant.drive == "nozzle",
             reference_unit=law.reference_unit,
             pushed=bool(scenario.config.disturbances),
             states=plant.state_names,
+            measured=estimator.sensors.measured if estimator is not None else None,
         ),
         metadata={"run": run_metadata(scenario, plant, law)},
         attachments=[(f"{Path(plant.source).stem}.xml", "application/xml", plant.xml.encode())],
@@ -277,8 +300,8 @@ def execute(
             f"{law.name}: this law has no reference input (k_r = 0); for a cart set "
             f"point use pole-placement (reference scaling) or pole-placement-integral"
         )
-    names, h = simulate.columns(plant, law), plant.model.opt.timestep
-    linear = linear_plant(plant) if with_twin else None
+    names, h = simulate.columns(plant, law, config.estimator), plant.model.opt.timestep
+    linear = linear_plant(plant) if with_twin and config.estimator is None else None  # the twin reads the state
     twin = None
     if linear is not None:
         nc = steps.control_steps(config.control_period, h)

@@ -30,6 +30,7 @@ import numpy as np
 from . import interrupts, record
 from .controllers import StateFeedback
 from .errors import InputError
+from .observer import Estimator
 from .plant import Plant, check_initial_angle
 from .signals import Disturbance, Inputs, Noise, Reference
 from .steps import WARNING_CHECK, control_steps, law_force, law_gains, physics_steps, stop_reason, warnings
@@ -39,10 +40,14 @@ BLOCK_ROWS = 4096
 tuples, then the record turns them into an array and hands it to the sinks; so this bounds a run's memory."""
 
 
-def columns(plant: Plant, law: StateFeedback) -> tuple[str, ...]:
-    """Return the record's column names for this plant and law (invpend_mj.record)."""
+def columns(plant: Plant, law: StateFeedback, estimator: Estimator | None = None) -> tuple[str, ...]:
+    """Return the record's column names for this plant and law (and estimator, if any; invpend_mj.record)."""
     return record.columns(
-        plant.model, nozzle=plant.drive == "nozzle", reference_unit=law.reference_unit, states=plant.state_names
+        plant.model,
+        nozzle=plant.drive == "nozzle",
+        reference_unit=law.reference_unit,
+        states=plant.state_names,
+        measured=estimator.sensors.measured if estimator is not None else None,
     )
 
 
@@ -63,9 +68,13 @@ class RunConfig:
     disturbances : tuple of Disturbance
         Pushes on the cart or at the pendulum's mass.
     noise : Noise or None
-        Measurement noise on the states the law reads, seeded by ``seed``.
+        Measurement noise on the states the law reads (with an estimator: on the measured states), seeded by
+        ``seed``.
     seed : int
         Seed of the noise generator.
+    estimator : Estimator or None
+        The sensors and observer that feed the law an estimate (invpend_mj.observer); None: the law reads the
+        state.
     """
 
     duration: float = 10.0
@@ -75,6 +84,7 @@ class RunConfig:
     disturbances: tuple[Disturbance, ...] = ()
     noise: Noise | None = None
     seed: int = 0
+    estimator: Estimator | None = None
 
     def __post_init__(self):
         if self.seed < 0:
@@ -184,7 +194,7 @@ def run(
                 f"--disturbance {d.kind}:{d.target}:{d.size:g}:{d.t:g}: at t = {d.t:g} s, "
                 f"not before the run ends at {n * h:g} s"
             )
-    names = columns(plant, law)
+    names = columns(plant, law, config.estimator)
     block = nc * max(1, min(round(flush_every / h), BLOCK_ROWS) // nc)  # whole control periods
     if keep:
         record.check_memory(n + 1, len(names), config.duration)
@@ -209,6 +219,8 @@ def run(
     stop, message = "finished", f"finished at t = {n * h:g} s"
     rows: list[tuple] = []
     u = c = xi = 0.0
+    est = config.estimator.loop(states, plant.force_range, h) if config.estimator is not None else None
+    seen: tuple = ()  # with an estimator: the measurement and the estimate the law was fed
     try:
         for k0 in range(0, n + 1, block):
             k1 = min(k0 + block, n + 1)
@@ -219,10 +231,19 @@ def run(
             for k in range(k0, k1):
                 q, v = qpos.tolist(), qvel.tolist()
                 state = read(q, v)
+                if est is not None:
+                    est.push(state)
                 if k % nc == 0:
                     r = r_block.item(j)
-                    meas = state if noise is None else tuple(map(add, state, noise[j].tolist()))
+                    if est is None:
+                        meas = state if noise is None else tuple(map(add, state, noise[j].tolist()))
+                    else:
+                        y = est.measure(None if noise is None else noise[j].tolist())
+                        meas = est.estimate(y, state)
+                        seen = y + meas
                     u = force(meas, r, xi)
+                    if est is not None:
+                        est.update(u, y)
                     xi_now = xi
                     xi += tc * (r - meas[i_int])
                     c = allocate(u)
@@ -241,6 +262,7 @@ def run(
                 rows.append(
                     state
                     + ((u, qfrc.item(vx), xi_now, setpoint, angle) if nozzle else (u, qfrc.item(vx), xi_now))
+                    + seen
                     + tuple(q)
                 )
                 if k < n:
