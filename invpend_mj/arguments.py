@@ -100,7 +100,9 @@ def _add_estimator_options(p: argparse.ArgumentParser) -> None:
     """Add the options of what the rig measures and the estimator that feeds the law (invpend_mj.observer)."""
     p.add_argument("--measure", metavar="STATES", help="measured states, e.g. x,theta: the law is fed an estimate")
     p.add_argument(
-        "--observer", choices=["luenberger", "kalman"], help="the estimator with --measure (default luenberger)"
+        "--observer",
+        choices=["luenberger", "kalman", "none"],
+        help="the estimator with --measure (default luenberger; none: the law reads the measurements)",
     )
     p.add_argument(
         "--observer-poles", metavar="POLES", help="luenberger poles, 1/s (default 3 x the law's closed-loop poles)"

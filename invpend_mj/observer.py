@@ -19,6 +19,9 @@ Estimators, designed on the law's own linear model (A, B), discretised for Tc wi
   measured state with neither is refused: a perfect sensor has no Kalman gain), the process noise a force on
   the cart (G = Bd) of std ``--process-std-N``, or, unset, the force the law puts out for PROCESS_THETA of theta.
 
+* ``none``: no estimator: the law reads the measurements as they are (doc 001's rig measures every state its
+  law feeds back); refused if the law feeds back a state that is not measured.
+
 The law is fed the estimate: u[k] = -K x̂[k] + k_r r + k_i xi. The force in the update is the one the actuator can
 apply (the command clipped to the force range). Observability of (Ad, C) is checked; an unobservable set of
 measured states is refused by name. The loop of the linear model with the observer has the eigenvalues
@@ -44,7 +47,7 @@ OBSERVER_SPEEDUP = 3.0
 settles before the loop does)."""
 PROCESS_THETA = math.radians(0.1)
 """Default Kalman process noise: the force the law commands for this much theta, N (a plant's own scale)."""
-KINDS = ("luenberger", "kalman")
+KINDS = ("luenberger", "kalman", "none")
 
 
 @dataclass(frozen=True)
@@ -167,6 +170,17 @@ def design(
     states = lin.states
     Ad, Bd = discretise(lin, tc)
     C = output_matrix(states, sensors.measured)
+    if kind == "none":
+        if poles is not None or process_std is not None:
+            raise InputError("--observer none: the law reads the measurements; no observer poles or process noise")
+        blind = [s for s, k in zip(states, np.ravel(law.K)) if k != 0 and s not in sensors.measured]
+        if blind:
+            raise InputError(
+                f"--observer none: the law feeds back {', '.join(blind)}, not measured; measure "
+                f"{'them' if len(blind) > 1 else 'it'} or estimate {'them' if len(blind) > 1 else 'it'} "
+                f"(--observer luenberger or kalman)"
+            )
+        return Observer(kind, states, sensors.measured, tc, Ad, Bd, C, np.zeros((len(states), len(C))))
     check_observable(Ad, C, sensors.measured)
     if kind == "luenberger":
         if process_std is not None:
@@ -288,7 +302,7 @@ class EstimatorLoop:
         self.Bd = tuple(float(v) for v in obs.Bd[:, 0])
         self.L = tuple(tuple(map(float, row)) for row in obs.L)
         self.lo, self.hi = force_range
-        self.start = est.start
+        self.start = "direct" if obs.kind == "none" else est.start
         self.xhat: tuple[float, ...] = ()
 
     def push(self, state: tuple) -> None:
@@ -307,7 +321,7 @@ class EstimatorLoop:
 
     def estimate(self, y: tuple, state: tuple) -> tuple:
         """Return the estimate the law reads now (at the first instant: where it starts)."""
-        if not self.xhat:
+        if not self.xhat or self.start == "direct":
             if self.start == "true":
                 self.xhat = tuple(state)
             else:
@@ -318,7 +332,10 @@ class EstimatorLoop:
         return self.xhat
 
     def update(self, u: float, y: tuple) -> None:
-        """Advance the estimate one control period: x̂ <- (Ad - L C) x̂ + Bd sat(u) + L y."""
+        """Advance the estimate one control period: x̂ <- (Ad - L C) x̂ + Bd sat(u) + L y (none: the next
+        measurement is the estimate)."""
+        if self.start == "direct":
+            return
         u = min(max(u, self.lo), self.hi)
         x = self.xhat
         self.xhat = tuple(
