@@ -93,15 +93,17 @@ class Context:
         video: str | None = None,
         with_twin: bool = True,
         step: float | None = STEP,
+        control_period: float | None = None,
     ) -> scenario.Outcome:
         """Execute a scenario, logging it to ``logs/NAME.mcap``; render ``videos/NAME.mp4`` if ``video`` (a caption).
 
-        ``step``: the document's continuous law, run at this step with the law at every step, and again at 2
-        and 4 times it for :meth:`mujoco`'s estimates; None: the scenario as given (its model's step).
+        ``step``: the document's continuous law, run at this step with the law at every step (or every
+        ``control_period`` s: a sampled law, such as one fed by an estimator), and again at 2 and 4 times it for
+        :meth:`mujoco`'s estimates; None: the scenario as given (its model's step).
         """
         path = self.out / "logs" / f"{name}.mcap"
         if step is not None:
-            sc = replace(sc, timestep=step, config=replace(sc.config, control_period=None))
+            sc = replace(sc, timestep=step, config=replace(sc.config, control_period=control_period))
         outcome = scenario.execute(sc, mcap_path=path, with_twin=with_twin)
         if step is not None:
             two, four = (scenario.execute(replace(sc, timestep=k * step), with_twin=False) for k in (2, 4))

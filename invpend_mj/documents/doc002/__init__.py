@@ -37,13 +37,13 @@ UNCHECKED = (
         "can also be considered small",
         "not checked yet: the assumption behind eqs (2.8)-(2.9); the tasks start from 2 deg",
     ),
-    (
-        "section 2.3.1",
-        "we will assume that a state estimator can be designed so that all states can be estimates "
-        "and hence can be fed back",
-        "every law here reads MuJoCo's exact state; an estimator in the loop is future work (an open issue)",
-    ),
 )
+
+ENCODER_COUNTS = {"x": 10000.0, "theta": 4096.0}
+"""Section 2.3.1's encoders as the package states them (the document gives none): the cart's at 10000 counts/m
+(0.1 mm), the pendulum's at 4096 counts/rev."""
+RIG_PERIOD = 1e-3
+"""The law's and the observer's sample period with the encoders, s (1 kHz)."""
 """Its sentences that no claim checks: (where, the sentence, why)."""
 
 _TASK2_B = (
@@ -51,6 +51,10 @@ _TASK2_B = (
     "−2.9748. k1 = −584.078, k2 = −236.387, k3 = −182.829, k4 = −84.5261"
 )
 QUOTES = {
+    "section 2.3.1": "Even in this pendulum case it is possible for us to put encoders to measure the cart position "
+    "and the pendulum position, however, although possible, mounting sensors to measure the cart velocity and the "
+    "pendulum velocity is an over kill. In such situations we will assume that a state estimator can be designed so "
+    "that all states can be estimates and hence can be fed back.",
     "Task 2 (b), eq (2.18)": _TASK2_B,
     "Task 2 (b)": _TASK2_B,
     "eq (2.26)": "Therefore, the value that must be fed into the summing point is, K x_f + u_f and x_f and u_f are "

@@ -8,14 +8,26 @@ import math
 import control
 import numpy as np
 
-from ... import analytic, design
+from ... import analytic, design, observer
 from ...conventions import reorder
 from ...convergence import sampled_peak
 from ...metrics import response_figures
 from ...scenario import Scenario, design_law
 from ...signals import Reference
 from ...simulate import RunConfig
-from . import DOC, MODEL, ORDER, PARAMS, PRINTED_K, QUOTES, SOURCE, TASK2_PRINTED_POLES, figures
+from . import (
+    DOC,
+    ENCODER_COUNTS,
+    MODEL,
+    ORDER,
+    PARAMS,
+    PRINTED_K,
+    QUOTES,
+    RIG_PERIOD,
+    SOURCE,
+    TASK2_PRINTED_POLES,
+    figures,
+)
 
 THETA0 = math.radians(2.0)  # every task's initial condition
 DURATION = 8.0
@@ -37,6 +49,31 @@ def _linear(law, lin, t, *, r: float = 0.0):
 def _settling(t: np.ndarray, theta: np.ndarray) -> float:
     """Return the 2 % settling time of a regulation of theta (s): the last |theta| > 0.02 max |theta|."""
     return response_figures(t, theta, step=False)["settling_time_s"]
+
+
+RESIDUAL_S = 2.0
+"""The end of a run over which what is left of theta is measured, s."""
+
+
+def _residual_deg(t: np.ndarray, theta: np.ndarray) -> float:
+    """Return the largest |theta| over the last RESIDUAL_S s of a run, deg."""
+    return float(np.degrees(np.abs(theta[t >= t[-1] - RESIDUAL_S]).max()))
+
+
+def _observed_linear(law, obs: observer.Observer, duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return (t, theta) of the linear loop of ``law`` fed by ``obs`` from theta0 (the estimate starting at the
+    measured states, the others 0; no quantisation): [x; x̂][k+1] = closed_loop(K) [x; x̂][k]."""
+    n = len(obs.states)
+    z = np.zeros(2 * n)
+    z[obs.states.index("theta")] = THETA0
+    z[n:] = obs.C.T @ (obs.C @ z[:n])
+    M = obs.closed_loop(law.K)
+    steps = round(duration / obs.tc)
+    out = np.empty(steps + 1)
+    for k in range(steps + 1):
+        out[k] = z[obs.states.index("theta")]
+        z = M @ z
+    return np.arange(steps + 1) * obs.tc, out
 
 
 def reproduce(ctx) -> None:
@@ -118,6 +155,20 @@ def reproduce(ctx) -> None:
         r=1.0,
         video="Doc 002 Task 3: integral action moves the cart to 1.0 m from theta0 = 2 deg",
     )
+    sensors = observer.Sensors(("x", "theta"), counts=ENCODER_COUNTS)
+    obs = observer.design("luenberger", lin, task2, sensors, RIG_PERIOD)
+    encoders = ctx.run(
+        DOC,
+        "002_task2_encoders",
+        Scenario(
+            MODEL,
+            "pole-placement",
+            config=RunConfig(
+                duration=DURATION, initial=start, control_period=RIG_PERIOD, estimator=observer.Estimator(sensors, obs)
+            ),
+        ),
+        control_period=RIG_PERIOD,
+    )
     ctx.progress(0.5)
     t = t2.result["t_s"]
     lin2, lin_sc, lin3 = _linear(task2, lin, t), _linear(scaled, lin, t, r=1.0), _linear(task3, lin, t, r=1.0)
@@ -187,5 +238,27 @@ def reproduce(ctx) -> None:
         analytic=reg(lin_rl["pd"]["theta"])["settling_time_s"],
         **ctx.mujoco(pd, lambda o: o.summary.settling_time_s, time=True),
     )
+    residual = lambda o: _residual_deg(o.result["t_s"], o.result["theta_rad"])
+    full, seen = ctx.mujoco(t2, residual), ctx.mujoco(encoders, residual)
+    t_obs, theta_obs = _observed_linear(task2, obs, DURATION)
+    poles = ", ".join(f"{p.real:.3g}{p.imag:+.3g}j" if abs(p.imag) > 1e-9 else f"{p.real:.3g}" for p in obs.poles_s)
+    count = 360 / ENCODER_COUNTS["theta"]
+    c(
+        id="doc002.task2.encoders.residual_theta_deg",
+        label="Task 2 from the encoders: what the counts leave of θ",
+        figure="002_task2_encoders",
+        quantity="Task 2 (c) from the cart and pendulum encoders only (x at 10000 counts/m, theta at 4096 "
+        "counts/rev), the other states from a Luenberger observer (poles 3 x the law's), law and observer at "
+        f"1 kHz, from theta0 = 2 deg: largest |theta| over the last {RESIDUAL_S:g} s of {DURATION:g} s",
+        unit="deg",
+        where="section 2.3.1",
+        analytic=_residual_deg(t_obs, theta_obs),
+        **seen,
+        note=f"it stays up, in a limit cycle the counts keep going (one count of theta is {count:.3f} deg), wider "
+        f"than Task 2's 2 % band (0.04 deg), so its settling time is not defined; with the exact state (Task 2's "
+        f"run) {full['mujoco']:.2g} deg; analytic: the linear loop with the observer, unquantised; observer poles "
+        f"{poles} 1/s",
+    )
     ctx.progress(0.7)
     figures.draw(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl)
+    figures.encoders(ctx, t, t2, encoders, (t_obs, theta_obs))

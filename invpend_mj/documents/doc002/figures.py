@@ -119,3 +119,32 @@ def _off(angle_deg: float) -> str:
     """Return how far the small-angle forms are off at ``angle_deg``: sin(theta)/theta and cos(theta) against 1."""
     th = np.radians(angle_deg)
     return f"{100 * (1 - np.sin(th) / th):.1f} % off and cos theta = 1 is {100 * (1 - np.cos(th)):.0f} % off"
+
+
+def encoders(ctx, t, t2, enc, linear) -> None:
+    """Task 2 fed from the encoders through the observer, against the exact state (section 2.3.1)."""
+    deg = np.degrees
+    ctx.figure(
+        DOC,
+        "002_task2_encoders",
+        "Section 2.3.1: Task 2 (c) with only the cart and pendulum encoders measured (x at 10000 counts/m, theta "
+        "at 4096 counts/rev) and the velocities estimated by a Luenberger observer at 1 kHz, against the exact "
+        "state; below, the observer's error in the pendulum's velocity.",
+        lambda: time_panels(
+            "Doc 002 Task 2 from the encoders, θ0 = 2°",
+            [
+                {
+                    "ylabel": "θ (deg)",
+                    "lines": [
+                        (t, deg(t2.result["theta_rad"]), "exact state, MuJoCo", "mujoco"),
+                        (t, deg(enc.result["theta_rad"]), "encoders and observer, MuJoCo", "other"),
+                        (linear[0], deg(linear[1]), "encoders and observer, linear (unquantised)", "linear"),
+                    ],
+                },
+                {
+                    "ylabel": "error in θ̇ estimate (deg/s)",
+                    "lines": [(t, deg(enc.result["err_theta_dot_radps"]), "estimate less the true θ̇", "other")],
+                },
+            ],
+        ),
+    )
