@@ -355,19 +355,30 @@ class Grid:
     definition: Definition
     points: list[dict]
     rows: list[dict]
+    laws: list[StateFeedback | None]
     backend: str
 
     def columns(self) -> dict[str, list]:
-        """Return the table's columns: ``point``, each varied name, ``error`` and the summary's figures."""
+        """Return the table's columns: ``point``, each varied name, ``error``, the summary's figures and the
+        point's gains ``K_<state>`` (null for a point that could not run)."""
         out: dict[str, list] = {"point": list(range(len(self.points)))}
         for axis in self.definition.axes:
             out[axis.name] = [p[axis.name] for p in self.points]
         for key in ("error", *SUMMARY):
             out[key] = [row.get(key) for row in self.rows]
+        states = next(lw.states for lw in self.laws if lw is not None)
+        for k, state in enumerate(states):
+            out[f"K_{state}"] = [None if lw is None else float(np.ravel(lw.K)[k]) for lw in self.laws]
         return out
 
     def metadata(self) -> dict:
-        return {"schema": SCHEMA, "definition": self.definition.to_json(), "versions": versions()}
+        law = next(lw for lw in self.laws if lw is not None)
+        return {
+            "schema": SCHEMA,
+            "definition": self.definition.to_json(),
+            "law": {"name": law.name, "law": law.law, "states": list(law.states), "K_unit": "N per SI unit"},
+            "versions": versions(),
+        }
 
 
 def versions() -> dict[str, str]:
@@ -422,7 +433,7 @@ def sweep(
     table = [
         checkpoint.rows[i] if prepared.errors[i] is None else dict(FAILED, error=prepared.errors[i]) for i in range(n)
     ]
-    grid = Grid(definition, prepared.points, table, backend.name)
+    grid = Grid(definition, prepared.points, table, prepared.laws, backend.name)
     write_table(grid, out)
     checkpoint.remove()
     return grid

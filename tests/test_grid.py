@@ -120,6 +120,17 @@ def test_the_table_carries_its_definition_and_failed_points_their_reason(tmp_pat
     assert meta["definition"]["vary"] == {"m_kg": [-0.1, 0.2], "q_theta": [5.0, 50.0]}
     assert meta["definition"]["model"] == "cartpole_katupitiya" and meta["definition"]["controller"] == "lqr"
     assert {"invpend_mj", "mujoco", "pyarrow"} <= set(meta["versions"])
+    assert meta["law"]["name"] == "lqr" and meta["law"]["states"] == ["x", "theta", "x_dot", "theta_dot"]
+    # each point's gains: LQR's on doc 002's model with the point's theta weight (python-control, independently)
+    from invpend_mj import analytic
+    from invpend_mj.documents.doc002 import PARAMS
+    import control
+    lin = analytic.state_space(PARAMS)
+    for row in (2, 3):
+        K, _, _ = control.lqr(lin.A, lin.B, np.diag([1.0, rows["q_theta"][row], 0.1, 0.1]), [[0.01]])
+        got = [rows[f"K_{s}"][row] for s in ("x", "theta", "x_dot", "theta_dot")]
+        assert np.allclose(got, np.ravel(K), rtol=1e-9)
+    assert pd.isna(rows["K_theta"][0])  # a point that could not run has no gains either
     # the q_theta weights changed the law (the others kept at their defaults): two different responses
     assert rows["settling_time_s"][2] != rows["settling_time_s"][3]
 
