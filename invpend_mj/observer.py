@@ -297,10 +297,8 @@ class EstimatorLoop:
         self.index = tuple(states.index(m) for m in sens.measured)
         self.quanta = tuple(sens.quantum(m) for m in sens.measured)
         self.history: deque = deque(maxlen=round(sens.delay / h) + 1)
-        F = obs.Ad - obs.L @ obs.C
-        self.F = tuple(tuple(map(float, row)) for row in F)
-        self.Bd = tuple(float(v) for v in obs.Bd[:, 0])
-        self.L = tuple(tuple(map(float, row)) for row in obs.L)
+        # x̂+ = G (x̂, sat(u), y), G = [Ad - L C, Bd, L]: one product a control period
+        self.G = np.hstack([obs.Ad - obs.L @ obs.C, obs.Bd, obs.L])
         self.lo, self.hi = force_range
         self.start = "direct" if obs.kind == "none" else est.start
         self.xhat: tuple[float, ...] = ()
@@ -336,12 +334,7 @@ class EstimatorLoop:
         measurement is the estimate)."""
         if self.start == "direct":
             return
-        u = min(max(u, self.lo), self.hi)
-        x = self.xhat
-        self.xhat = tuple(
-            sum(f * v for f, v in zip(row, x)) + b * u + sum(g * w for g, w in zip(gain, y))
-            for row, b, gain in zip(self.F, self.Bd, self.L)
-        )
+        self.xhat = tuple((self.G @ np.array((*self.xhat, min(max(u, self.lo), self.hi), *y))).tolist())
 
 
 def from_options(
