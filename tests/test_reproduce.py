@@ -363,3 +363,16 @@ def test_the_reports_prose_shows_its_maths_as_symbols(ascii_text, shown):
 
     assert maths(ascii_text) == shown
     assert number(-1.2815e-05) == "−1.2815×10⁻⁵" and number(-461049.13) == "−461049"
+
+
+def test_the_documents_sensor_cases_stay_up_as_their_linear_loops_say(report):
+    """Doc 002 section 2.3.1 from the encoders and doc 001's rig with its noisy sensors (invpend_mj.observer)."""
+    claims = json.loads((report / "results.json").read_text())["claims"]
+    rig = claims["doc001.rig_sensors.theta_rms_deg"]
+    # a 10 s run holds about 50 of the loop's correlation times: its rms within 30 % of the stationary one
+    assert 0.7 < rig["mujoco"] / rig["analytic"] < 1.3
+    enc = claims["doc002.task2.encoders.residual_theta_deg"]
+    count = 360 / 4096
+    # the unquantised linear loop settles (its residual is Task 2's own); the counts leave a cycle of about a count
+    assert enc["analytic"] < 0.05 * count < count / 2 < enc["mujoco"] < 3 * count
+    assert "doc002" in enc["figure"] and (report / enc["figure"]).exists()

@@ -38,6 +38,12 @@ PRINTED_TABLE1 = {
 }
 """Table 1 as printed: unit-step response of theta, nonlinear and linear model."""
 
+RIG_NOISE = {"theta": 8.7e-4, "theta_dot": 0.02, "x_dot": 0.005}
+"""The rig's sensors' noise as the package states it (the thesis gives none): potentiometer theta 0.05 deg, the
+tachometers 0.02 rad/s (theta_dot) and 5 mm/s (x_dot), std of white noise at each sample."""
+RIG_PERIOD = 1e-3
+"""The law's sample period with the rig's sensors, s (1 kHz: the rig's analog loop, sampled)."""
+
 UNCHECKED = (
     (
         "chapter VIII",
@@ -55,6 +61,9 @@ UNCHECKED = (
 """Its sentences that no claim checks: (where, the sentence, why)."""
 
 QUOTES = {
+    "chapter VII (sensors)": "The cart velocity is measured by a tachometer geared to the driving wheels. The "
+    "pendulum angular position is measured by a potentiometer and the angular velocity is measured by a "
+    "tachometer.",
     "eqs (36a)-(36c), chapter VII": "Therefore, H₁ = 214.2935, H₂ = 27.7789, H₃ = 15.8549, C₂ = −.0414",
     "Table 1": "Results of Unit-Step Response for θ: maximum peak (radian) 5.39×10⁻³ nonlinear, 5.45×10⁻³ linear; "
     "settling time (sec) 8.70×10⁻¹, 9.70×10⁻¹; rise time (sec) 2.40×10⁻¹, 2.40×10⁻¹",

@@ -1,21 +1,36 @@
-"""Document 001 (Hamidi-Hashemi, 1973): gains of eq (36), Table 1, Figure 6's charts, Figures 7-9, the rig's push."""
+"""Document 001 (Hamidi-Hashemi, 1973): gains of eq (36), Table 1, Figure 6's charts, Figures 7-9, the rig's push
+and its sensors."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import control
 import numpy as np
+import scipy.linalg
 
-from ... import analytic, bundled, design, linearize, units
+from ... import analytic, bundled, design, linearize, observer, units
 from ...controllers.three_state import from_thesis_units, law_from_gains, three_state
 from ...convergence import sampled_peak
 from ...extract import find_cartpole
 from ...metrics import response_figures
 from ...scenario import Scenario, design_law
-from ...signals import Disturbance, Reference
+from ...signals import Disturbance, Noise, Reference
 from ...simulate import RunConfig
-from . import DOC, MODEL, PARAMS, PRINTED_GAINS, PRINTED_TABLE1, QUOTES, SOURCE, figures, sentences
+from . import (
+    DOC,
+    MODEL,
+    PARAMS,
+    PRINTED_GAINS,
+    PRINTED_TABLE1,
+    QUOTES,
+    RIG_NOISE,
+    RIG_PERIOD,
+    SOURCE,
+    figures,
+    sentences,
+)
 
 THESIS_SIMULATION = (
     "the thesis's responses come from its own digital simulation (method and step not "
@@ -216,8 +231,54 @@ def reproduce(ctx) -> None:
             **ctx.mujoco(pushes[target], lambda o: _abs_peak(o.result["theta_rad"])),
         )
 
+    rig = _rig(ctx, c, law, lin)
     ctx.progress(0.5)
     mujoco_lin = linearize.cartpole(*_model_and_cart())
     sentences.reproduce(ctx, law, lin, mujoco_lin, runs["exact"], figs["exact"]["linear"]["peak_rad"])
     ctx.progress(0.55)
     figures.draw(ctx, law, lin, t, runs, linear, figs, zero, zl, pushes)
+    figures.rig(ctx, rig, RIG_NOISE)
+
+
+RIG_DURATION = 10.0
+"""The rig run's length, s: from rest, its sensors' noise the only input."""
+
+
+def _rig(ctx, c, law, lin):
+    """The rig's own sensors feeding the law (chapter VII): theta, theta_dot and x_dot measured with noise, the
+    law at 1 kHz, from rest; the rms of theta against the stationary rms of the linear loop (a discrete Lyapunov
+    equation)."""
+    measured = ("theta", "theta_dot", "x_dot")
+    sensors = observer.Sensors(measured, noise=RIG_NOISE)
+    est = observer.Estimator(sensors, observer.design("none", lin, law, sensors, RIG_PERIOD))
+    config = RunConfig(duration=RIG_DURATION, control_period=RIG_PERIOD, noise=Noise(RIG_NOISE), estimator=est)
+    run = ctx.run(DOC, "001_rig_sensors", Scenario(MODEL, "three-state", config=config), control_period=RIG_PERIOD)
+    c(
+        id="doc001.rig_sensors.theta_rms_deg",
+        label="The rig's sensors: what their noise leaves of θ",
+        figure="001_rig_sensors",
+        quantity="the law fed by the rig's potentiometer (theta) and tachometers (theta_dot, x_dot) with white noise "
+        "of std 0.05 deg, 0.02 rad/s and 5 mm/s at 1 kHz, from rest: rms of theta over 10 s",
+        unit="deg",
+        where="chapter VII (sensors)",
+        analytic=_stationary_rms_deg(law, lin, measured),
+        **ctx.mujoco(run, lambda o: float(np.degrees(np.sqrt(np.mean(o.result["theta_rad"] ** 2))))),
+        note="it stays up; analytic: the stationary rms of the linear loop sampled at 1 kHz with the same noise "
+        "(x, which the law does not feed back, left out); a 10 s run holds about 50 of the loop's correlation times, so its rms scatters about the stationary one by about 10 %",
+    )
+    return run
+
+
+def _stationary_rms_deg(law, lin, measured: tuple[str, ...]) -> float:
+    """Return the stationary rms of theta, deg, of the linear loop x+ = (Ad - Bd K) x - Bd K v sampled at
+    RIG_PERIOD, v the sensors' white noise (Sigma = A Sigma A' + Q, scipy's discrete Lyapunov solver), over the
+    states other than x (which nothing feeds back, and which feeds nothing)."""
+    Ad, Bd = observer.discretise(lin, RIG_PERIOD)
+    K = np.atleast_2d(law.K)
+    keep = [i for i, s in enumerate(lin.states) if s != "x"]
+    A = (Ad - Bd @ K)[np.ix_(keep, keep)]
+    V = np.diag([RIG_NOISE.get(s, 0.0) ** 2 for s in lin.states])
+    Q = ((Bd @ K) @ V @ (Bd @ K).T)[np.ix_(keep, keep)]
+    sigma = scipy.linalg.solve_discrete_lyapunov(A, Q)
+    i = keep.index(lin.states.index("theta"))
+    return math.degrees(math.sqrt(sigma[i, i]))

@@ -166,3 +166,31 @@ def draw(ctx, law, lin, t, runs, linear, figs, zero, zl, pushes) -> None:
             ],
         ),
     )
+
+
+def rig(ctx, run, noise: dict[str, float]) -> None:
+    """The law fed by the rig's noisy sensors (chapter VII), from rest."""
+    t, deg = run.result["t_s"], np.degrees
+    ctx.figure(
+        DOC,
+        "001_rig_sensors",
+        "Chapter VII: the law fed by the rig's potentiometer and tachometers with white noise at 1 kHz "
+        f"(std {deg(noise['theta']):.2f} deg, {noise['theta_dot']:g} rad/s, {noise['x_dot']:g} m/s), from rest: "
+        "the pendulum stays up within a fraction of a degree.",
+        lambda: time_panels(
+            "Doc 001: the rig's sensors, with noise, feeding the law",
+            [
+                {
+                    "ylabel": "θ (deg)",
+                    "lines": [
+                        (t, deg(run.result["meas_theta_rad"]), "θ as the potentiometer reads it", "other"),
+                        (t, deg(run.result["theta_rad"]), "θ, MuJoCo", "mujoco"),
+                    ],
+                },
+                {
+                    "ylabel": "cart x (m)",
+                    "lines": [(t, run.result["x_m"], "cart, MuJoCo (x is not fed back)", "mujoco")],
+                },
+            ],
+        ),
+    )
