@@ -264,7 +264,8 @@ def _rig(ctx, c, law, lin):
         analytic=_stationary_rms_deg(law, lin, measured),
         **ctx.mujoco(run, lambda o: float(np.degrees(np.sqrt(np.mean(o.result["theta_rad"] ** 2))))),
         note="it stays up; analytic: the stationary rms of the linear loop sampled at 1 kHz with the same noise "
-        "(x, which the law does not feed back, left out); a 10 s run holds about 50 of the loop's correlation times, so its rms scatters about the stationary one by about 10 %",
+        "(x, which the law does not feed back, left out); a 10 s run holds about 50 of the loop's correlation "
+        "times, so its rms scatters about the stationary one by about 10 %",
     )
     return run
 
