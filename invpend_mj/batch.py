@@ -11,10 +11,10 @@ says so; a caller's ``decide`` may end a run earlier still with a proven answer 
 "lost"); MuJoCo's warning counters, which are not among ``mujoco.batch``'s bound fields, are
 read once at the end, and a simulation whose counters rose ends as "warning" too.
 Each simulation may carry measurement noise of its own seed (the numbers ``signals.Noise.stream`` gives a single
-run of that seed). With ``summarise`` the batch also keeps each run's theta at every step and its force use, checks
-the stop rules every step, as a single run does, and ends with each run's summary (``metrics.RunSummary``'s
-figures, the same numbers ``invpend run`` reports). No pushes here: a batch sweeps initial states, models, gains
-and noise seeds.
+run of that seed), and the law may read an estimator's estimate (invpend_mj.observer), as single runs do. With
+``summarise`` the batch also keeps each run's theta at every step and its force use, checks the stop rules every
+step, as a single run does, and ends with each run's summary (``metrics.RunSummary``'s figures, the same numbers
+``invpend run`` reports). No pushes here: a batch sweeps initial states, models, gains and noise seeds.
 """
 
 from __future__ import annotations
@@ -31,6 +31,7 @@ from mujoco import batch
 from . import metrics
 from .controllers import StateFeedback
 from .errors import InputError
+from .observer import Estimator
 from .plant import Plant, allocate
 from .signals import Reference
 from .steps import control_steps, law_force, law_gains, physics_steps, stop_reason
@@ -104,6 +105,7 @@ def run_batch(
     decide: Callable[..., np.ndarray] | None = None,
     noise: np.ndarray | None = None,
     seeds: Sequence[int] | None = None,
+    estimator: Estimator | None = None,
     summarise: bool = False,
     progress: Callable[[float], None] | None = None,
 ) -> BatchResult:
@@ -132,6 +134,9 @@ def run_batch(
     noise, seeds
         Measurement noise on the states the law reads: its std per state (``state_names``, SI units), and each
         simulation's seed (``signals.Noise``; None: no noise).
+    estimator
+        The sensors and observer that feed the law an estimate (invpend_mj.observer; the noise on the measured
+        states), the same for every simulation.
     summarise
         Keep each run's summary (``BatchResult.summaries``).
     """
@@ -188,7 +193,13 @@ def run_batch(
     r_control = reference(np.arange(n // nc + 1) * tc)
     if noise is not None and (seeds is None or len(seeds) != nsim):
         raise ValueError("noise needs one seed per simulation")
-    measured = Measured(noise, seeds)
+    loop = None
+    if estimator is not None:
+        loop = estimator.loop(states, tuple(np.array(r) for r in zip(*(p.force_range for p in plants))), h)
+        if len(plants) == 1:
+            loop.lo, loop.hi = p0.force_range
+    delayed = loop is not None and (loop.history.maxlen or 1) > 1
+    measured = Measured(noise, seeds, loop)
     trace = Trace(plants, nsim, n, force_range=[p.force_range for p in plants]) if summarise else None
     xi = np.zeros(nsim)
     active = np.ones(nsim, dtype=bool)
@@ -202,10 +213,13 @@ def run_batch(
     all_active = True
     j = 0
     for k in range(n):
+        if loop is not None and (delayed or k % nc == 0):
+            loop.push(tuple(np.array(v) for v in p0.states(qpos, qvel)))  # a copy: the rows move as it steps
         if k % nc == 0:
             state = measured(p0.states(qpos, qvel), j)
             r = r_control[j]
             u = force(state, r, xi)
+            measured.update(u)
             xi += tc * (r - state[i_int])
             ctrl[:, p0.actuator] = allocate(u, p0.drive, per_ctrl, thrust, limit)
             j += 1
@@ -255,6 +269,8 @@ def run_batch(
             stop[i], stop_time[i] = "warning", n * h
     summaries = None
     if trace is not None:  # the last sample, as a single run records it: the law at t = n h, then mj_forward
+        if loop is not None:
+            loop.push(tuple(np.array(v) for v in p0.states(qpos, qvel)))
         if n % nc == 0:
             u = force(measured(p0.states(qpos, qvel), j), r_control[j], xi)
             ctrl[:, p0.actuator] = allocate(u, p0.drive, per_ctrl, thrust, limit)
@@ -265,20 +281,35 @@ def run_batch(
 
 
 class Measured:
-    """The states the law reads at control instant j: the true ones, plus each simulation's noise (drawn
-    NOISE_BLOCK instants at a time from its seed's generator: the numbers a single run of that seed draws)."""
+    """What the law reads at control instant j: the states plus each simulation's noise (drawn NOISE_BLOCK
+    instants at a time from its seed's generator: the numbers a single run of that seed draws), or, with an
+    estimator (invpend_mj.observer), its estimate from the noisy measurements, updated by :meth:`update`."""
 
-    def __init__(self, std: np.ndarray | None, seeds: Sequence[int] | None):
+    def __init__(self, std: np.ndarray | None, seeds: Sequence[int] | None, estimator=None):
         self.std = None if std is None else np.asarray(std, dtype=float)
         self.streams = [np.random.default_rng(int(seed)) for seed in seeds or ()]
         self.draws = np.empty((0, 0, 0))
+        self.estimator, self.y = estimator, ()
 
-    def __call__(self, state: tuple, j: int) -> tuple:
+    def noise(self, j: int) -> tuple | None:
+        """Return each state's noise at control instant j (arrays over the simulations), or None."""
         if self.std is None:
-            return state
+            return None
         if j % NOISE_BLOCK == 0:
             self.draws = np.stack([s.normal(size=(NOISE_BLOCK, len(self.std))) * self.std for s in self.streams])
-        return tuple(v + self.draws[:, j % NOISE_BLOCK, m] for m, v in enumerate(state))
+        return tuple(self.draws[:, j % NOISE_BLOCK, m] for m in range(len(self.std)))
+
+    def __call__(self, state: tuple, j: int) -> tuple:
+        noise = self.noise(j)
+        if self.estimator is None:
+            return state if noise is None else tuple(v + w for v, w in zip(state, noise))
+        self.y = self.estimator.measure(noise)
+        return self.estimator.estimate(self.y, state)
+
+    def update(self, u: np.ndarray) -> None:
+        """Advance the estimate with the force the law put out (nothing without an estimator)."""
+        if self.estimator is not None:
+            self.estimator.update(u, self.y)
 
 
 class Trace:

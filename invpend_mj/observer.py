@@ -280,15 +280,18 @@ class Estimator:
     observer: Observer
     start: str = "measured"
 
-    def loop(self, states: tuple[str, ...], force_range: tuple[float, float], h: float) -> EstimatorLoop:
+    def loop(self, states: tuple[str, ...], force_range: tuple, h: float) -> EstimatorLoop:
+        """Return the estimator at work in a run (``force_range``: (lo, hi), floats or a batch's arrays)."""
         return EstimatorLoop(self, states, force_range, h)
 
 
 class EstimatorLoop:
-    """A run's estimator at work, in Python floats (a run's loop): the readings of the last steps (the delay),
-    the measurement at a control instant, the estimate and its update."""
+    """A run's estimator at work: the readings of the last steps (the delay), the measurement at a control
+    instant, the estimate and its update. The states are floats (a run's loop) or arrays with one entry per
+    simulation (a batch, invpend_mj.batch), with the same operations in the same order, so that a batch's estimates
+    equal the one-by-one runs' bit for bit."""
 
-    def __init__(self, est: Estimator, states: tuple[str, ...], force_range: tuple[float, float], h: float):
+    def __init__(self, est: Estimator, states: tuple[str, ...], force_range, h: float):
         from collections import deque
 
         obs, sens = est.observer, est.sensors
@@ -297,11 +300,12 @@ class EstimatorLoop:
         self.index = tuple(states.index(m) for m in sens.measured)
         self.quanta = tuple(sens.quantum(m) for m in sens.measured)
         self.history: deque = deque(maxlen=round(sens.delay / h) + 1)
-        # x̂+ = G (x̂, sat(u), y), G = [Ad - L C, Bd, L]: one product a control period
-        self.G = np.hstack([obs.Ad - obs.L @ obs.C, obs.Bd, obs.L])
-        self.lo, self.hi = force_range
+        # x̂+ = G (x̂, sat(u), y), G = [Ad - L C, Bd, L], as floats
+        G = np.hstack([obs.Ad - obs.L @ obs.C, obs.Bd, obs.L])
+        self.G = tuple((float(row[0]), tuple(map(float, row[1:]))) for row in G)
+        self.lo, self.hi = force_range  # floats, or arrays of the batch's plants
         self.start = "direct" if obs.kind == "none" else est.start
-        self.xhat: tuple[float, ...] = ()
+        self.xhat: tuple = ()
 
     def push(self, state: tuple) -> None:
         """Take the state of this step (its reading is used ``delay`` later)."""
@@ -314,27 +318,39 @@ class EstimatorLoop:
         y = []
         for i, q in zip(self.index, self.quanta):
             v = state[i] if noise is None else state[i] + noise[i]
-            y.append(q * round(v / q) if q else v)
+            y.append((q * (np.round(v / q) if isinstance(v, np.ndarray) else round(v / q))) if q else v)
         return tuple(y)
 
     def estimate(self, y: tuple, state: tuple) -> tuple:
         """Return the estimate the law reads now (at the first instant: where it starts)."""
         if not self.xhat or self.start == "direct":
             if self.start == "true":
-                self.xhat = tuple(state)
+                self.xhat = tuple(np.array(v) if isinstance(v, np.ndarray) else v for v in state)
             else:
-                x = [0.0] * len(state)
+                zero = np.zeros(np.shape(state[0])) if isinstance(state[0], np.ndarray) else 0.0
+                x = [zero] * len(state)
                 for i, reading in zip(self.index, y):
                     x[i] = reading
                 self.xhat = tuple(x)
         return self.xhat
 
-    def update(self, u: float, y: tuple) -> None:
-        """Advance the estimate one control period: x̂ <- (Ad - L C) x̂ + Bd sat(u) + L y (none: the next
-        measurement is the estimate)."""
+    def update(self, u, y: tuple) -> None:
+        """Advance the estimate one control period: x̂ <- (Ad - L C) x̂ + Bd sat(u) + L y, each entry summed left to
+        right (none: the next measurement is the estimate)."""
         if self.start == "direct":
             return
-        self.xhat = tuple((self.G @ np.array((*self.xhat, min(max(u, self.lo), self.hi), *y))).tolist())
+        sat = (
+            np.minimum(np.maximum(u, self.lo), self.hi) if isinstance(u, np.ndarray) else min(max(u, self.lo), self.hi)
+        )
+        z = (*self.xhat, sat, *y)
+        head, rest = z[0], z[1:]
+        out = []
+        for first, row in self.G:
+            total = first * head
+            for g, v in zip(row, rest):
+                total = total + g * v
+            out.append(total)
+        self.xhat = tuple(out)
 
 
 def from_options(

@@ -181,3 +181,26 @@ def test_a_model_without_the_sensor_says_which_to_add(write_xml):
                    "x,theta", "--quiet")
     assert r.returncode == 2 and 'add <jointpos joint="slide"/> to its <sensor> section' in r.stderr, r.stderr
 
+
+
+def test_a_batch_with_the_estimator_equals_the_one_by_one_runs_bit_for_bit(doc002):
+    from invpend_mj.batch import run_batch
+    from invpend_mj.signals import Noise
+
+    law, lin, plant = doc002
+    sens = observer.Sensors(("x", "theta"), noise={"theta": 1e-3}, counts={"x": 1e4, "theta": 4096.0}, delay=0.003)
+    est = observer.Estimator(sens, observer.design("kalman", lin, law, sens, 0.002))
+    noise, seeds = Noise({"theta": 1e-3}), [4, 5, 6]
+    X0 = np.zeros((3, 4))
+    X0[:, 1] = np.radians([2.0, 6.0, 40.0])
+    got = run_batch(plant, law, X0, duration=2.0, control_period=0.002, noise=noise.vector(plant.state_names),
+                    seeds=seeds, estimator=est, summarise=True)
+    for i, seed in enumerate(seeds):
+        config = RunConfig(duration=2.0, initial={"theta": X0[i, 1]}, control_period=0.002, noise=noise, seed=seed,
+                           estimator=est)
+        alone = simulate.run(plant, law, config)
+        assert got.stop[i] == alone.stop
+        if alone.stop == "finished":
+            last = [alone[c][-1] for c in ("x_m", "theta_rad", "x_dot_mps", "theta_dot_radps")]
+            assert np.array_equal(got.final[i], last)
+    assert list(got.stop) == ["finished", "finished", "fell"]
