@@ -193,6 +193,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_noise_and_aircraft(p, seed="noise seed, >= 0 (default 0)")
     _add_estimator_options(p)
+    p.add_argument(
+        "--actuation-delay-s",
+        type=number,
+        default=0.0,
+        help="the force reaches the cart this much after the law commands it, s, whole physics steps (default 0)",
+    )
     _add_rate_limiter(p)
     p.add_argument("--mcap", metavar="FILE", help="write the run's MCAP log")
     p.add_argument("--json", metavar="FILE", help="write the summary as JSON")

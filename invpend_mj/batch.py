@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -34,7 +35,7 @@ from .errors import InputError
 from .observer import Estimator
 from .plant import Plant, allocate
 from .signals import Reference
-from .steps import control_steps, law_force, law_gains, physics_steps, stop_reason
+from .steps import control_steps, delay_steps, law_force, law_gains, physics_steps, stop_reason
 
 FALL_CHECK = 0.01
 """How often a batch applies the stop rules, s (a stop is timed to within this; every step with ``summarise``)."""
@@ -106,6 +107,7 @@ def run_batch(
     noise: np.ndarray | None = None,
     seeds: Sequence[int] | None = None,
     estimator: Estimator | None = None,
+    actuation_delay: float = 0.0,
     summarise: bool = False,
     progress: Callable[[float], None] | None = None,
 ) -> BatchResult:
@@ -137,6 +139,8 @@ def run_batch(
     estimator
         The sensors and observer that feed the law an estimate (invpend_mj.observer; the noise on the measured
         states), the same for every simulation.
+    actuation_delay
+        As for :class:`invpend_mj.simulate.RunConfig`.
     summarise
         Keep each run's summary (``BatchResult.summaries``).
     """
@@ -199,6 +203,8 @@ def run_batch(
         if len(plants) == 1:
             loop.lo, loop.hi = p0.force_range
     delayed = loop is not None and (loop.history.maxlen or 1) > 1
+    lag = delay_steps(actuation_delay, h, p0.drive)
+    pending = deque([np.zeros(nsim)] * lag, maxlen=lag + 1)  # the controls on their way to the actuator
     measured = Measured(noise, seeds, loop)
     trace = Trace(plants, nsim, n, force_range=[p.force_range for p in plants]) if summarise else None
     xi = np.zeros(nsim)
@@ -221,8 +227,12 @@ def run_batch(
             u = force(state, r, xi)
             measured.update(u)
             xi += tc * (r - state[i_int])
-            ctrl[:, p0.actuator] = allocate(u, p0.drive, per_ctrl, thrust, limit)
+            c = allocate(u, p0.drive, per_ctrl, thrust, limit)
+            ctrl[:, p0.actuator] = c
             j += 1
+        if lag:
+            pending.append(c)
+            ctrl[:, p0.actuator] = pending[0]
         if trace is not None:
             trace.before(k, sgn[0] * (qpos[:, ith[0]] - thr[0]), u, active)
             if k == 0:
@@ -273,7 +283,11 @@ def run_batch(
             loop.push(tuple(np.array(v) for v in p0.states(qpos, qvel)))
         if n % nc == 0:
             u = force(measured(p0.states(qpos, qvel), j), r_control[j], xi)
-            ctrl[:, p0.actuator] = allocate(u, p0.drive, per_ctrl, thrust, limit)
+            c = allocate(u, p0.drive, per_ctrl, thrust, limit)
+            ctrl[:, p0.actuator] = c
+        if lag:
+            pending.append(c)
+            ctrl[:, p0.actuator] = pending[0]
         summaries = trace.finish(b, sgn[0] * (qpos[:, ith[0]] - thr[0]), u, ctrl, act, stop, h)
     tail_max[stop != "finished"] = math.inf
     final = np.column_stack(p0.states(qpos, qvel))

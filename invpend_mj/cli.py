@@ -141,6 +141,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         disturbances=tuple(parse_disturbance(d) for d in args.disturbance),
         noise=parse_noise(args.noise) if args.noise else None,
         seed=args.seed,
+        actuation_delay=args.actuation_delay_s,
     )
     reference = picked(args, ("setpoint_m", "step_N"))
     sc, note = scenario.for_run(

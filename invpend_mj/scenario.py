@@ -228,6 +228,7 @@ def run_metadata(scenario: Scenario, plant: Plant, law: StateFeedback) -> dict[s
         disturbances=[asdict(d) for d in cfg.disturbances],
         noise_std=dict(cfg.noise.std) if cfg.noise else {},
         estimator=_estimator_json(cfg),
+        actuation_delay_s=cfg.actuation_delay,
         seed=cfg.seed,
         nozzle=scenario.nozzle,
         limits=scenario.limits,

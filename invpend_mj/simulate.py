@@ -20,6 +20,7 @@ log keeps all of it.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from operator import add
@@ -33,7 +34,7 @@ from .errors import InputError
 from .observer import Estimator
 from .plant import Plant, check_initial_angle
 from .signals import Disturbance, Inputs, Noise, Reference
-from .steps import WARNING_CHECK, control_steps, law_force, law_gains, physics_steps, stop_reason, warnings
+from .steps import WARNING_CHECK, control_steps, delay_steps, law_force, law_gains, physics_steps, stop_reason, warnings
 
 BLOCK_ROWS = 4096
 """Most rows in a block (unless one control period is longer): the loop gathers a block's rows as Python
@@ -75,6 +76,10 @@ class RunConfig:
     estimator : Estimator or None
         The sensors and observer that feed the law an estimate (invpend_mj.observer); None: the law reads the
         state.
+    actuation_delay : float
+        The force reaches the cart this much after the law commands it, s, whole physics steps (a force drive):
+        the actuator's control at step k is the law's of step k - delay / h (0 before t = delay), the package's
+        own buffer.
     """
 
     duration: float = 10.0
@@ -85,6 +90,7 @@ class RunConfig:
     noise: Noise | None = None
     seed: int = 0
     estimator: Estimator | None = None
+    actuation_delay: float = 0.0
 
     def __post_init__(self):
         if self.seed < 0:
@@ -220,6 +226,8 @@ def run(
     rows: list[tuple] = []
     u = c = xi = 0.0
     est = config.estimator.loop(states, plant.force_range, h) if config.estimator is not None else None
+    lag = delay_steps(config.actuation_delay, h, plant.drive)
+    pending = deque([0.0] * lag, maxlen=lag + 1)  # the controls on their way to the actuator
     seen: tuple = ()  # with an estimator: the measurement and the estimate the law was fed
     try:
         for k0 in range(0, n + 1, block):
@@ -249,6 +257,9 @@ def run(
                     c = allocate(u)
                     ctrl[ia] = c
                     j += 1
+                if lag:
+                    pending.append(c)
+                    ctrl[ia] = pending[0]
                 if push is not None:
                     xfrc[cart_body, 0] = push["cart"].item(k - k0)
                     xfrc[pend_body, 0] = push["pendulum"].item(k - k0)

@@ -94,6 +94,20 @@ def law_force(gains, k_r, k_i) -> Callable:
     return force
 
 
+def delay_steps(delay: float, h: float, drive: str) -> int:
+    """Return the steps of an actuation delay of ``delay`` s at step ``h`` (a whole number of steps; a force drive
+    only: the aircraft's nozzle has its servo and rate limit as its actuation dynamics)."""
+    steps = delay / h
+    if not (math.isfinite(delay) and delay >= 0 and abs(steps - round(steps)) < 1e-9 * max(1.0, steps)):
+        raise InputError(f"--actuation-delay-s {delay:g}: expected a whole number of {h:g} s steps, >= 0")
+    if steps and drive != "force":
+        raise InputError(
+            "--actuation-delay-s: a delay of a force on the cart; the aircraft's nozzle has its servo and rate limit "
+            "as its actuation dynamics"
+        )
+    return round(steps)
+
+
 def warnings(data: mujoco.MjData) -> str:
     """Return the MuJoCo warnings raised so far, as text ("" if none)."""
     return ", ".join(f"{mujoco.mjtWarning(i).name} x{w.number}" for i, w in enumerate(data.warning) if w.number > 0)

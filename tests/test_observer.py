@@ -204,3 +204,36 @@ def test_a_batch_with_the_estimator_equals_the_one_by_one_runs_bit_for_bit(doc00
             last = [alone[c][-1] for c in ("x_m", "theta_rad", "x_dot_mps", "theta_dot_radps")]
             assert np.array_equal(got.final[i], last)
     assert list(got.stop) == ["finished", "finished", "fell"]
+
+
+def test_an_actuation_delay_applies_each_command_that_many_steps_later(tmp_path, doc002):
+    log = tmp_path / "d.mcap"
+    r = in_process("run", MODEL, "--controller", LAW, "--theta0-deg", "2", "--duration-s", "1",
+                   "--actuation-delay-s", "0.02", "--mcap", str(log), "--quiet")
+    assert r.returncode == 0, r.stderr
+    control = mcapread.read_log(log).topics["/control"]
+    applied, command = control["u_applied_N"], control["u_cmd_N"]
+    assert np.all(applied[:20] == 0) and np.array_equal(applied[20:], command[:-20])  # 20 steps of 1 ms, exactly
+    # a batch with the delay is the one-by-one runs, bit for bit
+    from invpend_mj.batch import run_batch
+
+    law, _, plant = doc002
+    X0 = np.zeros((2, 4))
+    X0[:, 1] = np.radians([1.0, 3.0])
+    got = run_batch(plant, law, X0, duration=1.0, actuation_delay=0.007)
+    for i in range(2):
+        alone = simulate.run(plant, law, RunConfig(duration=1.0, initial={"theta": X0[i, 1]}, actuation_delay=0.007))
+        assert np.array_equal(got.final[i], [alone[c][-1] for c in ("x_m", "theta_rad", "x_dot_mps", "theta_dot_radps")])
+
+
+@pytest.mark.parametrize(
+    "model, delay, message",
+    [
+        (MODEL, "0.0005", "--actuation-delay-s 0.0005: expected a whole number of 0.001 s steps"),
+        ("vectored_nozzle_aircraft", "0.01", "the aircraft's nozzle has its servo and rate limit"),
+    ],
+)
+def test_a_bad_actuation_delay_is_one_line(model, delay, message):
+    controller = LAW if model == MODEL else "pd-aircraft"
+    r = in_process("run", model, "--controller", controller, "--duration-s", "1", "--actuation-delay-s", delay, "--quiet")
+    assert r.returncode == 2 and message in r.stderr and r.stderr.count("\n") == 1, r.stderr
