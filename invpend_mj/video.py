@@ -40,9 +40,11 @@ TRACK_COLUMNS = (
     "nozzle_setpoint_rad",
     "disturbance_cart_N",
     "disturbance_pendulum_N",
+    "meas_theta_rad",
+    "est_theta_rad",
 )
 """Record columns a video reads besides qpos and a chain's link angles (the nozzle ones only for the aircraft,
-the pushes only for a run with one)."""
+the pushes only for a run with one, the measured and estimated theta only for a run with an estimator)."""
 PUSH_SHOWN_S = 0.6
 """How long a push stays on the frame after it starts, s (a 10 ms push would fall between frames)."""
 ANGLE = re.compile(r"theta([0-9]+)?_rad")
@@ -109,6 +111,10 @@ def overlay_text(
     angles = angle_columns(s)
     labels = ["time", *(c.removesuffix("_rad").replace("theta", "θ") for c in angles), "cart x"]
     values = [f"{s['t_s'][i]:6.2f} s", *(f"{math.degrees(s[c][i]):+7.2f}°" for c in angles), f"{s['x_m'][i]:+7.3f} m"]
+    for column, label in (("meas_theta_rad", "θ measured"), ("est_theta_rad", "θ estimated")):
+        if column in s:  # a run with an estimator: what the law was told, beside the truth
+            labels.append(label)
+            values.append(f"{math.degrees(s[column][i]):+7.2f}°")
     if plant.drive == "nozzle":
         labels += ["nozzle φ", "lateral force"]
         values += [

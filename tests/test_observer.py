@@ -237,3 +237,16 @@ def test_a_bad_actuation_delay_is_one_line(model, delay, message):
     controller = LAW if model == MODEL else "pd-aircraft"
     r = in_process("run", model, "--controller", controller, "--duration-s", "1", "--actuation-delay-s", delay, "--quiet")
     assert r.returncode == 2 and message in r.stderr and r.stderr.count("\n") == 1, r.stderr
+
+
+def test_the_video_overlay_shows_the_measured_and_estimated_theta_beside_the_true_one(doc002):
+    from invpend_mj.video import overlay_text
+
+    _, _, plant = doc002
+    s = {"t_s": [0.5], "x_m": [0.01], "theta_rad": [math.radians(1.0)], "meas_theta_rad": [math.radians(1.05)],
+         "est_theta_rad": [math.radians(0.98)], "u_applied_N": [1.0], "saturated": [0], "rate_limited": [0]}
+    labels, values = (text.splitlines() for text in overlay_text(plant, {k: np.array(v) for k, v in s.items()}, 0,
+                                                                   None))
+    shown = dict(zip(labels, values))
+    assert shown["θ"].strip() == "+1.00°" and shown["θ measured"].strip() == "+1.05°"
+    assert shown["θ estimated"].strip() == "+0.98°"
