@@ -302,7 +302,7 @@ def execute(
             f"point use pole-placement (reference scaling) or pole-placement-integral"
         )
     names, h = simulate.columns(plant, law, config.estimator), plant.model.opt.timestep
-    linear = linear_plant(plant) if with_twin and config.estimator is None else None  # the twin reads the state
+    linear = linear_plant(plant) if with_twin else None
     twin = None
     if linear is not None:
         nc = steps.control_steps(config.control_period, h)

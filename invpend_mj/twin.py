@@ -6,6 +6,10 @@ the run evaluates it (u_j = -K (x_j + n_j) + k_r r_j + k_i xi_j, xi_{j+1} = xi_j
 (r_j - y_j)), and pushes enter as their mean force over each period through their own input
 columns. The actuator is ideal: no saturation, no rate limit, no nozzle servo.
 
+With an estimator (invpend_mj.observer) the twin's law reads the observer's estimate x̂, the observer fed
+the measured states with the run's noise: z = (x, x̂, xi); its sensors have no counts and no delay (the
+linear model of the measurement), and the estimate starts from the noise-free first measurement.
+
 The twin is one of a run's sinks (``invpend_mj.record.Sink``): it reads the record block by block
 (the control instants, the pushes, MuJoCo's x and theta), draws the run's noise from the same
 seed, steps the linear loop ``BLOCK`` instants per python-control call, and keeps the largest
@@ -66,12 +70,36 @@ class Twin:
         c = np.zeros((1, n))
         if law.integral_of:
             c[0, states.index(law.integral_of)] = 1.0
-        # z = (x, xi); inputs w = (r, push_cart, push_pendulum, noise x n)
-        A = np.block([[Phi - Gu @ K[None, :], Gu * law.k_i], [-tc * c, np.ones((1, 1))]])
-        Bw = np.block([[Gu * law.k_r, Gp, -Gu @ K[None, :]], [np.full((1, 1), tc), np.zeros((1, 2)), -tc * c]])
-        self.C = np.block([[np.eye(n), np.zeros((n, 1))], [-K[None, :], np.full((1, 1), law.k_i)]])
-        self.D = np.zeros((n + 1, n + 3))
-        self.D[n, 0], self.D[n, 3:] = law.k_r, -K
+        est = config.estimator
+        x0 = np.array([config.initial.get(s, 0.0) for s in states])
+        if est is None or est.observer.kind == "none":  # the law reads the (noisy) state
+            # z = (x, xi); inputs w = (r, push_cart, push_pendulum, noise x n)
+            A = np.block([[Phi - Gu @ K[None, :], Gu * law.k_i], [-tc * c, np.ones((1, 1))]])
+            Bw = np.block([[Gu * law.k_r, Gp, -Gu @ K[None, :]], [np.full((1, 1), tc), np.zeros((1, 2)), -tc * c]])
+            self.C = np.block([[np.eye(n), np.zeros((n, 1))], [-K[None, :], np.full((1, 1), law.k_i)]])
+            self.D = np.zeros((n + 1, n + 3))
+            self.D[n, 0], self.D[n, 3:] = law.k_r, -K
+            self.z = np.append(x0, 0.0)
+        else:  # the law reads the estimate x̂ of the observer: z = (x, x̂, xi), noise on the measured states
+            obs = est.observer
+            Cm, L = obs.C, obs.L
+            F, Bd, Kr = obs.Ad - L @ Cm, obs.Bd, K[None, :]
+            zn, z1 = np.zeros((n, n)), np.zeros((1, n))
+            A = np.block(
+                [[Phi, -Gu @ Kr, Gu * law.k_i], [L @ Cm, F - Bd @ Kr, Bd * law.k_i], [z1, -tc * c, np.ones((1, 1))]]
+            )
+            Bw = np.block(
+                [
+                    [Gu * law.k_r, Gp, zn],
+                    [Bd * law.k_r, np.zeros((n, 2)), L @ Cm],
+                    [np.full((1, 1), tc), np.zeros((1, 2)), z1],
+                ]
+            )
+            self.C = np.block([[np.eye(n), zn, np.zeros((n, 1))], [z1, -Kr, np.full((1, 1), law.k_i)]])
+            self.D = np.zeros((n + 1, n + 3))
+            self.D[n, 0] = law.k_r
+            start = x0 if est.start == "true" else Cm.T @ (Cm @ x0)  # the first measurement, the rest 0
+            self.z = np.concatenate([x0, start, [0.0]])
         self.sys = control.ss(A, Bw, self.C, self.D, dt=tc)
         self.nc, self.reference, self.states = nc, config.reference, states
         self.draw = config.noise.stream(config.seed, states) if config.noise is not None else None
@@ -79,7 +107,6 @@ class Twin:
         self.at = {"t_s": columns.index("t_s")}
         self.at.update({t: columns.index(f"disturbance_{t}_N") for t in ("cart", "pendulum")})
         self.state_at = [columns.index(record.state_column(s)) for s in states[: 1 + self.angles]]
-        self.z = np.array([config.initial.get(s, 0.0) for s in states] + [0.0])
         self.pending: list[np.ndarray] = []  # (n + 3) + 1 + (1 + angles) x m: inputs w, then t, MuJoCo's x and angles
         self.carry: np.ndarray | None = None  # the last instant stepped: the next call starts there
         self.max_abs_diff = {"theta": 0.0, "x": 0.0}

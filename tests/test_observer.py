@@ -250,3 +250,23 @@ def test_the_video_overlay_shows_the_measured_and_estimated_theta_beside_the_tru
     shown = dict(zip(labels, values))
     assert shown["θ"].strip() == "+1.00°" and shown["θ measured"].strip() == "+1.05°"
     assert shown["θ estimated"].strip() == "+0.98°"
+
+
+def test_the_linear_twin_runs_the_observer_too(doc002):
+    """From 0.5 deg with a rate the estimator does not know (it starts at 0), MuJoCo's loop is linear to about 1e-6
+    rad: the twin with the observer follows the observed run that closely, while the observed run parts from the
+    full-state one by far more (the estimate's transient)."""
+    from invpend_mj import scenario
+
+    law, lin, plant = doc002
+    sens = observer.Sensors(("x", "theta"))
+    est = observer.Estimator(sens, observer.design("luenberger", lin, law, sens, 0.001, poles="-4,-5,-6,-7"))
+    initial = {"theta": math.radians(0.5), "theta_dot": 0.02}
+    runs = {
+        name: scenario.execute(scenario.Scenario(MODEL, LAW, config=RunConfig(duration=5.0, initial=initial,
+                                                                              estimator=e), law=law))
+        for name, e in (("full", None), ("observer", est))
+    }
+    assert runs["observer"].summary.linear_max_abs_diff_theta_rad < 5e-6
+    parted = np.abs(runs["observer"].result["theta_rad"] - runs["full"].result["theta_rad"]).max()
+    assert parted > 100 * runs["observer"].summary.linear_max_abs_diff_theta_rad
