@@ -300,9 +300,10 @@ class EstimatorLoop:
         self.index = tuple(states.index(m) for m in sens.measured)
         self.quanta = tuple(sens.quantum(m) for m in sens.measured)
         self.history: deque = deque(maxlen=round(sens.delay / h) + 1)
-        # x̂+ = G (x̂, sat(u), y), G = [Ad - L C, Bd, L], as floats
+        # x̂+ = G (x̂, sat(u), y), G = [Ad - L C, Bd, L], as floats: each row's (x̂ and u part, y part)
+        n = len(states)
         G = np.hstack([obs.Ad - obs.L @ obs.C, obs.Bd, obs.L])
-        self.G = tuple((float(row[0]), tuple(map(float, row[1:]))) for row in G)
+        self.G = tuple((tuple(map(float, row[: n + 1])), tuple(map(float, row[n + 1 :]))) for row in G)
         self.lo, self.hi = force_range  # floats, or arrays of the batch's plants
         self.start = "direct" if obs.kind == "none" else est.start
         self.xhat: tuple = ()
@@ -315,10 +316,11 @@ class EstimatorLoop:
         """Return the measurement at this control instant: the reading ``delay`` ago (the first one before
         that), with this instant's noise (a state-vector row, or None), rounded to whole counts."""
         state = self.history[0]
+        rounding = np.round if isinstance(state[0], np.ndarray) else round  # both round half to even
         y = []
         for i, q in zip(self.index, self.quanta):
             v = state[i] if noise is None else state[i] + noise[i]
-            y.append((q * (np.round(v / q) if isinstance(v, np.ndarray) else round(v / q))) if q else v)
+            y.append(q * rounding(v / q) if q else v)
         return tuple(y)
 
     def estimate(self, y: tuple, state: tuple) -> tuple:
@@ -342,14 +344,22 @@ class EstimatorLoop:
         sat = (
             np.minimum(np.maximum(u, self.lo), self.hi) if isinstance(u, np.ndarray) else min(max(u, self.lo), self.hi)
         )
-        z = (*self.xhat, sat, *y)
-        head, rest = z[0], z[1:]
         out = []
-        for first, row in self.G:
-            total = first * head
-            for g, v in zip(row, rest):
-                total = total + g * v
-            out.append(total)
+        if len(self.xhat) == 4:  # the single pendulum's, written out (a run's loop is timed)
+            x0, x1, x2, x3 = self.xhat
+            for (g0, g1, g2, g3, gu), gy in self.G:
+                total = g0 * x0 + g1 * x1 + g2 * x2 + g3 * x3 + gu * sat
+                for g, v in zip(gy, y):
+                    total = total + g * v
+                out.append(total)
+        else:
+            z = (*self.xhat, sat, *y)
+            for gx, gy in self.G:
+                row = gx + gy
+                total = row[0] * z[0]
+                for gk, v in zip(row[1:], z[1:]):
+                    total = total + gk * v
+                out.append(total)
         self.xhat = tuple(out)
 
 

@@ -226,6 +226,7 @@ def run(
     rows: list[tuple] = []
     u = c = xi = 0.0
     est = config.estimator.loop(states, plant.force_range, h) if config.estimator is not None else None
+    delayed = est is not None and (est.history.maxlen or 1) > 1  # else only the control instants' states are read
     lag = delay_steps(config.actuation_delay, h, plant.drive)
     pending = deque([0.0] * lag, maxlen=lag + 1)  # the controls on their way to the actuator
     seen: tuple = ()  # with an estimator: the measurement and the estimate the law was fed
@@ -239,7 +240,7 @@ def run(
             for k in range(k0, k1):
                 q, v = qpos.tolist(), qvel.tolist()
                 state = read(q, v)
-                if est is not None:
+                if est is not None and (delayed or k % nc == 0):
                     est.push(state)
                 if k % nc == 0:
                     r = r_block.item(j)
