@@ -476,11 +476,3 @@ def write_table(grid: Grid, out: Path) -> None:
     table = pa.table(grid.columns())
     table = table.replace_schema_metadata({"invpend-mj": json.dumps(files.to_jsonable(grid.metadata()))})
     files.write_atomic(out, lambda tmp: pq.write_table(table, tmp))
-
-
-def read_table(path: str | Path):
-    """Return a grid table (a pyarrow Table) and its metadata (dict)."""
-    import pyarrow.parquet as pq
-
-    table = pq.read_table(path)
-    return table, json.loads(table.schema.metadata[b"invpend-mj"])
