@@ -18,6 +18,9 @@ physics step as a stand-in for a continuous law, through its sample-and-hold (fi
   sampled peak (:func:`sampled_peak`) is low by at most y'' h^2 / 8, which is at most a quarter of
   its larger drop to a neighbouring sample, b, so the extrapolation's share is at most
   max(2 b_2h, (8 b_h + b_4h) / 3).
+* A number of a loop whose law reads quantised measurements does not converge as h -> 0: its limit
+  cycle is not smooth in h (a count flips a step earlier or later). :func:`spread` gives it as
+  measured at h, its error estimate the largest difference from the runs at 2h and 4h.
 """
 
 from __future__ import annotations
@@ -74,6 +77,11 @@ def sampled_peak(y: np.ndarray) -> tuple[float, float]:
     i = int(np.argmax(np.abs(y)))
     drops = [abs(y[i]) - abs(y[j]) for j in (i - 1, i + 1) if 0 <= j < len(y)]
     return float(y[i]), max(drops, default=0.0) / 4
+
+
+def spread(v_h: float, v_2h: float, v_4h: float) -> tuple[float, float]:
+    """Return (v_h, its spread max |v_h - v_2h|, |v_h - v_4h|): a number that does not converge with h."""
+    return float(v_h), float(max(abs(v_h - v_2h), abs(v_h - v_4h)))
 
 
 def extrapolate(v_h, v_2h, v_4h, *, h: float, time: bool = False) -> tuple[float, float]:

@@ -371,8 +371,10 @@ def test_the_documents_sensor_cases_stay_up_as_their_linear_loops_say(report):
     rig = claims["doc001.rig_sensors.theta_rms_deg"]
     # a 10 s run holds about 50 of the loop's correlation times: its rms within 30 % of the stationary one
     assert 0.7 < rig["mujoco"] / rig["analytic"] < 1.3
-    enc = claims["doc002.task2.encoders.residual_theta_deg"]
+    enc = claims["doc002.task2.encoders.theta_rms_deg"]
     count = 360 / 4096
-    # the unquantised linear loop settles (its residual is Task 2's own); the counts leave a cycle of about a count
-    assert enc["analytic"] < 0.05 * count < count / 2 < enc["mujoco"] < 3 * count
+    # the unquantised linear loop settles (what is left of it is Task 2's own decay); the counts leave a cycle of
+    # about a count
+    assert enc["analytic"] < 0.15 * enc["mujoco"] and 0.3 * count < enc["mujoco"] < 2 * count
+    assert enc["mujoco_error_est"] < enc["mujoco"] / 2  # the cycle's spread over the steps
     assert "doc002" in enc["figure"] and (report / enc["figure"]).exists()

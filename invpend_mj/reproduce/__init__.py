@@ -122,12 +122,13 @@ class Context:
             self.videos.setdefault(doc, []).append(Video(name, video, poster))
         return outcome
 
-    def mujoco(self, run, value: Callable[..., object], *, time: bool = False) -> dict:
+    def mujoco(self, run, value: Callable[..., object], *, time: bool = False, converges: bool = True) -> dict:
         """Return a claim's ``mujoco``, ``mujoco_error_est``, ``mujoco_includes`` and ``runs``.
 
         ``value`` of a converged run (or of a tuple of converged runs of one step, given as as many arguments),
         extrapolated to h -> 0 from the run and its repeats at 2 and 4 times its step
-        (``convergence.extrapolate``; ``time``: a number read off the sample grid); what the runs include
+        (``convergence.extrapolate``; ``time``: a number read off the sample grid; not ``converges``: a
+        number of a quantised loop, given at h with its spread, ``convergence.spread``); what the runs include
         beyond the linear model (``scenario.effects``).
         """
         runs = run if isinstance(run, tuple) else (run,)
@@ -136,7 +137,11 @@ class Context:
         if any(lv[0] != h for lv in levels):
             raise ValueError("the runs of one number must share their step")
         v_h, v_2h, v_4h = (value(*(lv[i] for lv in levels)) for i in (1, 2, 3))
-        v, est = convergence.extrapolate(v_h, v_2h, v_4h, h=h, time=time)
+        v, est = (
+            convergence.extrapolate(v_h, v_2h, v_4h, h=h, time=time)
+            if converges
+            else convergence.spread(v_h, v_2h, v_4h)  # type: ignore[arg-type]
+        )
         includes = " | ".join(dict.fromkeys(self.includes[id(r)] for r in runs))
         names = tuple(self.names[id(r)] for r in runs)
         return {"mujoco": v, "mujoco_error_est": est, "mujoco_includes": includes, "runs": names}

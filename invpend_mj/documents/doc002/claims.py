@@ -51,13 +51,13 @@ def _settling(t: np.ndarray, theta: np.ndarray) -> float:
     return response_figures(t, theta, step=False)["settling_time_s"]
 
 
-RESIDUAL_S = 2.0
+RESIDUAL_S = 4.0
 """The end of a run over which what is left of theta is measured, s."""
 
 
 def _residual_deg(t: np.ndarray, theta: np.ndarray) -> float:
-    """Return the largest |theta| over the last RESIDUAL_S s of a run, deg."""
-    return float(np.degrees(np.abs(theta[t >= t[-1] - RESIDUAL_S]).max()))
+    """Return the rms of theta over the last RESIDUAL_S s of a run, deg."""
+    return float(np.degrees(np.sqrt(np.mean(theta[t >= t[-1] - RESIDUAL_S] ** 2))))
 
 
 def _observed_linear(law, obs: observer.Observer, duration: float) -> tuple[np.ndarray, np.ndarray]:
@@ -239,25 +239,26 @@ def reproduce(ctx) -> None:
         **ctx.mujoco(pd, lambda o: o.summary.settling_time_s, time=True),
     )
     residual = lambda o: _residual_deg(o.result["t_s"], o.result["theta_rad"])
-    full, seen = ctx.mujoco(t2, residual), ctx.mujoco(encoders, residual)
+    full, seen = ctx.mujoco(t2, residual), ctx.mujoco(encoders, residual, converges=False)
     t_obs, theta_obs = _observed_linear(task2, obs, DURATION)
     poles = ", ".join(f"{p.real:.3g}{p.imag:+.3g}j" if abs(p.imag) > 1e-9 else f"{p.real:.3g}" for p in obs.poles_s)
     count = 360 / ENCODER_COUNTS["theta"]
     c(
-        id="doc002.task2.encoders.residual_theta_deg",
+        id="doc002.task2.encoders.theta_rms_deg",
         label="Task 2 from the encoders: what the counts leave of θ",
         figure="002_task2_encoders",
         quantity="Task 2 (c) from the cart and pendulum encoders only (x at 10000 counts/m, theta at 4096 "
         "counts/rev), the other states from a Luenberger observer (poles 3 x the law's), law and observer at "
-        f"1 kHz, from theta0 = 2 deg: largest |theta| over the last {RESIDUAL_S:g} s of {DURATION:g} s",
+        f"1 kHz, from theta0 = 2 deg: rms of theta over the last {RESIDUAL_S:g} s of {DURATION:g} s",
         unit="deg",
         where="section 2.3.1",
         analytic=_residual_deg(t_obs, theta_obs),
         **seen,
-        note=f"it stays up, in a limit cycle the counts keep going (one count of theta is {count:.3f} deg), wider "
-        f"than Task 2's 2 % band (0.04 deg), so its settling time is not defined; with the exact state (Task 2's "
-        f"run) {full['mujoco']:.2g} deg; analytic: the linear loop with the observer, unquantised; observer poles "
-        f"{poles} 1/s",
+        note=f"it stays up, in a limit cycle the counts keep going (one count of theta is {count:.3f} deg; the cycle "
+        f"does not converge as the step shrinks: the value at the reported step, its estimate the spread over 2 "
+        f"and 4 times it), wider than Task 2's 2 % band (0.04 deg), so its settling time is not defined; with the "
+        f"exact state (Task 2's run) {full['mujoco']:.2g} deg; analytic: the linear loop with the observer, "
+        f"unquantised; observer poles {poles} 1/s",
     )
     ctx.progress(0.7)
     figures.draw(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl)
