@@ -139,7 +139,8 @@ SWEEP = ["sweep", "grid", "cartpole_katupitiya", "--controller", "lqr", "--durat
          "--vary", "theta0_deg=0:25:20", "--vary", "m_kg=0.05:0.3:26"]  # 520 points: shards of 256, 256, 8
 
 
-def test_an_interrupted_sweep_resumes_to_the_same_table(tmp_path):
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_sweep_resumes_to_the_same_table(tmp_path, signum):
     whole, cut = tmp_path / "whole.parquet", tmp_path / "cut.parquet"
     assert in_process(*SWEEP, "--out", str(whole), "--quiet").returncode == 0
     p = subprocess.Popen([sys.executable, "-m", "invpend_mj", *SWEEP, "--out", str(cut), "--quiet"],
@@ -148,9 +149,9 @@ def test_an_interrupted_sweep_resumes_to_the_same_table(tmp_path):
     deadline = time.monotonic() + 120
     while not list(checkpoint.glob("shard-*.json")) and time.monotonic() < deadline and p.poll() is None:
         time.sleep(0.01)
-    p.send_signal(signal.SIGTERM)
+    p.send_signal(signum)
     _, err = p.communicate(timeout=60)
-    assert p.returncode == 128 + signal.SIGTERM, err
+    assert p.returncode == 128 + signum, err
     assert "of 520 points kept in" in err and "--resume" in err
     assert not cut.exists() and len(list(checkpoint.glob("shard-*.json"))) in (1, 2)
     again = in_process(*SWEEP, "--out", str(cut), "--quiet")
