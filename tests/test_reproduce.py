@@ -377,4 +377,5 @@ def test_the_documents_sensor_cases_stay_up_as_their_linear_loops_say(report):
     # about a count
     assert enc["analytic"] < 0.15 * enc["mujoco"] and 0.3 * count < enc["mujoco"] < 2 * count
     assert enc["mujoco_error_est"] < enc["mujoco"] / 2  # the cycle's spread over the steps
-    assert "doc002" in enc["figure"] and (report / enc["figure"]).exists()
+    for claim, figure in ((enc, "figures/002_task2_encoders.png"), (rig, "figures/001_rig_sensors.png")):
+        assert claim["figure"] == figure and (report / figure).exists()
