@@ -298,7 +298,7 @@ class EstimatorLoop:
         if obs.states != states:
             raise InputError(f"the observer's states {obs.states} are not the run's {states}")
         self.index = tuple(states.index(m) for m in sens.measured)
-        self.quanta = tuple(sens.quantum(m) for m in sens.measured)
+        self.channels = tuple((states.index(m), sens.quantum(m)) for m in sens.measured)  # (state, count)
         self.history: deque = deque(maxlen=round(sens.delay / h) + 1)
         # x̂+ = G (x̂, sat(u), y), G = [Ad - L C, Bd, L], as floats: each row's (x̂ and u part, y part)
         n = len(states)
@@ -316,9 +316,9 @@ class EstimatorLoop:
         """Return the measurement at this control instant: the reading ``delay`` ago (the first one before
         that), with this instant's noise (a state-vector row, or None), rounded to whole counts."""
         state = self.history[0]
-        rounding = np.round if isinstance(state[0], np.ndarray) else round  # both round half to even
+        rounding = round if isinstance(state[0], float) else np.round  # both round half to even
         y = []
-        for i, q in zip(self.index, self.quanta):
+        for i, q in self.channels:
             v = state[i] if noise is None else state[i] + noise[i]
             y.append(q * rounding(v / q) if q else v)
         return tuple(y)
@@ -345,13 +345,11 @@ class EstimatorLoop:
             np.minimum(np.maximum(u, self.lo), self.hi) if isinstance(u, np.ndarray) else min(max(u, self.lo), self.hi)
         )
         out = []
-        if len(self.xhat) == 4:  # the single pendulum's, written out (a run's loop is timed)
+        if len(self.xhat) == 4 and len(y) == 2:  # the pendulum from its two encoders, written out (a run is timed)
             x0, x1, x2, x3 = self.xhat
-            for (g0, g1, g2, g3, gu), gy in self.G:
-                total = g0 * x0 + g1 * x1 + g2 * x2 + g3 * x3 + gu * sat
-                for g, v in zip(gy, y):
-                    total = total + g * v
-                out.append(total)
+            y0, y1 = y
+            for (g0, g1, g2, g3, gu), (l0, l1) in self.G:
+                out.append(g0 * x0 + g1 * x1 + g2 * x2 + g3 * x3 + gu * sat + l0 * y0 + l1 * y1)
         else:
             z = (*self.xhat, sat, *y)
             for gx, gy in self.G:

@@ -231,9 +231,10 @@ class Recorder:
         """Start the block of steps from ``k0`` (a control instant), given to the run as ``inputs``."""
         self.k0, self.inputs = k0, inputs
 
-    def add(self, rows: list[tuple], act_after: float) -> None:
+    def add(self, rows: list[tuple], act_after: float, seen: Sequence[tuple] = ()) -> None:
         """Record ``rows`` (the loop's raw rows of the current block, from row ``self.rows`` on); ``act_after``
-        is the nozzle setpoint after the last of them. The sinks see them at the next :meth:`flush`."""
+        is the nozzle setpoint after the last of them; ``seen``: with an estimator, the measurement and the
+        estimate at each control instant of the block. The sinks see them at the next :meth:`flush`."""
         if not rows or self.inputs is None:
             return
         raw = np.array(rows, dtype=float)
@@ -259,12 +260,12 @@ class Recorder:
             col["rate_limited"][:] = (np.abs(after - cmd) > 1e-12) & (self.plant.slewmax > 0)
         else:
             col["rate_limited"][:] = 0.0
-        if self.estimated:  # the raw row's readings and estimate follow the nozzle's fields
-            at = n + 3 + (2 if self.plant.drive == "nozzle" else 0)
+        if self.estimated:  # held over each control period, as the reference
+            held = np.array(seen, dtype=float)[k // self.nc - self.k0 // self.nc]
             m = len(self.measured)
-            out[:, self.meas_at : self.meas_at + m] = raw[:, at : at + m]
-            out[:, self.est_at : self.est_at + n] = raw[:, at + m : at + m + n]
-            out[:, self.err_at : self.err_at + n] = raw[:, at + m : at + m + n] - raw[:, :n]
+            out[:, self.meas_at : self.meas_at + m] = held[:, :m]
+            out[:, self.est_at : self.est_at + n] = held[:, m:]
+            out[:, self.err_at : self.err_at + n] = held[:, m:] - raw[:, :n]
         nq = self.plant.model.nq
         out[:, len(self.names) - nq :] = raw[:, raw.shape[1] - nq :]
         self.start += len(rows)

@@ -229,11 +229,12 @@ def run(
     delayed = est is not None and (est.history.maxlen or 1) > 1  # else only the control instants' states are read
     lag = delay_steps(config.actuation_delay, h, plant.drive)
     pending = deque([0.0] * lag, maxlen=lag + 1)  # the controls on their way to the actuator
-    seen: tuple = ()  # with an estimator: the measurement and the estimate the law was fed
+    seen: list[tuple] = []  # with an estimator: the measurement and the estimate fed to the law, per control instant
     try:
         for k0 in range(0, n + 1, block):
             k1 = min(k0 + block, n + 1)
             given = inputs.block(k0, k1)
+            seen = []
             recorder.begin(k0, given)
             r_block, noise, push = given.r, given.noise, given.push
             j = 0
@@ -249,7 +250,7 @@ def run(
                     else:
                         y = est.measure(None if noise is None else noise[j].tolist())
                         meas = est.estimate(y, state)
-                        seen = y + meas
+                        seen.append(y + meas)
                     u = force(meas, r, xi)
                     if est is not None:
                         est.update(u, y)
@@ -274,7 +275,6 @@ def run(
                 rows.append(
                     state
                     + ((u, qfrc.item(vx), xi_now, setpoint, angle) if nozzle else (u, qfrc.item(vx), xi_now))
-                    + seen
                     + tuple(q)
                 )
                 if k < n:
@@ -288,7 +288,7 @@ def run(
                 if stop != "finished" or k == k1 - 1:
                     with interrupts.deferred():  # a signal lands between blocks, never inside one
                         block_rows, rows = rows, []
-                        recorder.add(block_rows, act.item(iact) if iact >= 0 else 0.0)
+                        recorder.add(block_rows, act.item(iact) if iact >= 0 else 0.0, seen)
                         recorder.flush()
                     if stop != "finished":
                         break
@@ -298,7 +298,7 @@ def run(
                 break
     except KeyboardInterrupt as exc:  # SIGINT / SIGTERM: keep every row so far, say when
         with interrupts.deferred():
-            recorder.add(rows, act.item(iact) if iact >= 0 else 0.0)
+            recorder.add(rows, act.item(iact) if iact >= 0 else 0.0, seen)
             recorder.flush()
         stopped = interrupts.interrupted(exc)
         stopped.sim_time = max(recorder.rows - 1, 0) * h
