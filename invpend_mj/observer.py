@@ -312,10 +312,12 @@ class EstimatorLoop:
         """Take the state of this step (its reading is used ``delay`` later)."""
         self.history.append(state)
 
-    def measure(self, noise) -> tuple:
+    def measure(self, noise, state: tuple | None = None) -> tuple:
         """Return the measurement at this control instant: the reading ``delay`` ago (the first one before
-        that), with this instant's noise (a state-vector row, or None), rounded to whole counts."""
-        state = self.history[0]
+        that; without a delay, ``state`` if given, else the one pushed last), with this instant's noise (a
+        state-vector row, or None), rounded to whole counts."""
+        if state is None or self.history.maxlen != 1:
+            state = self.history[0]
         rounding = round if isinstance(state[0], float) else np.round  # both round half to even
         y = []
         for i, q in self.channels:

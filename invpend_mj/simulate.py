@@ -226,7 +226,7 @@ def run(
     rows: list[tuple] = []
     u = c = xi = 0.0
     est = config.estimator.loop(states, plant.force_range, h) if config.estimator is not None else None
-    delayed = est is not None and (est.history.maxlen or 1) > 1  # else only the control instants' states are read
+    delayed = est is not None and (est.history.maxlen or 1) > 1  # else the reading is the state at the instant
     lag = delay_steps(config.actuation_delay, h, plant.drive)
     pending = deque([0.0] * lag, maxlen=lag + 1)  # the controls on their way to the actuator
     seen: list[tuple] = []  # with an estimator: the measurement and the estimate fed to the law, per control instant
@@ -241,14 +241,14 @@ def run(
             for k in range(k0, k1):
                 q, v = qpos.tolist(), qvel.tolist()
                 state = read(q, v)
-                if est is not None and (delayed or k % nc == 0):
+                if est is not None and delayed:
                     est.push(state)
                 if k % nc == 0:
                     r = r_block.item(j)
                     if est is None:
                         meas = state if noise is None else tuple(map(add, state, noise[j].tolist()))
                     else:
-                        y = est.measure(None if noise is None else noise[j].tolist())
+                        y = est.measure(None if noise is None else noise[j].tolist(), state)
                         meas = est.estimate(y, state)
                         seen.append(y + meas)
                     u = force(meas, r, xi)
