@@ -207,6 +207,7 @@ def run_batch(
     pending = deque([np.zeros(nsim)] * lag, maxlen=lag + 1)  # the controls on their way to the actuator
     measured = Measured(noise, seeds, loop)
     trace = Trace(plants, nsim, n, force_range=[p.force_range for p in plants]) if summarise else None
+    qfrc = b.bind("qfrc_actuator") if summarise else None
     xi = np.zeros(nsim)
     active = np.ones(nsim, dtype=bool)
     stop = np.full(nsim, "finished", dtype=object)
@@ -242,7 +243,7 @@ def run_batch(
         else:
             b.step(active)
         if trace is not None:
-            trace.after(b, ctrl, act)
+            trace.after(qfrc, ctrl, act)
         in_tail = k + 1 >= tail_start
         if in_tail or (k + 1) % check_every == 0:
             angles = sgn * (qpos[:, ith] - thr)  # (nsim x links)
@@ -369,9 +370,9 @@ class Trace:
         mujoco.mj_forward(model, self.data)
         return float(self.data.qfrc_actuator[self.dof_x])
 
-    def after(self, b, ctrl: np.ndarray, act) -> None:
+    def after(self, qfrc, ctrl: np.ndarray, act) -> None:
         """The step's applied force, and whether the rate limit held the nozzle's setpoint back over it."""
-        applied = self.first if self.k == 0 else np.abs(b.bind("qfrc_actuator")[:, self.dof_x])
+        applied = self.first if self.k == 0 else np.abs(qfrc[:, self.dof_x])
         np.maximum(self.max_force, applied, out=self.max_force, where=self.was_active)
         if self.nozzle:
             held = (np.abs(act[:, self.iact] - ctrl[:, self.ia]) > 1e-12) & self.slewing

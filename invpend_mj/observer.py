@@ -297,7 +297,6 @@ class EstimatorLoop:
         obs, sens = est.observer, est.sensors
         if obs.states != states:
             raise InputError(f"the observer's states {obs.states} are not the run's {states}")
-        self.index = tuple(states.index(m) for m in sens.measured)
         self.channels = tuple((states.index(m), sens.quantum(m)) for m in sens.measured)  # (state, count)
         self.history: deque = deque(maxlen=round(sens.delay / h) + 1)
         # x̂+ = G (x̂, sat(u), y), G = [Ad - L C, Bd, L], as floats: each row's (x̂ and u part, y part)
@@ -333,7 +332,7 @@ class EstimatorLoop:
             else:
                 zero = np.zeros(np.shape(state[0])) if isinstance(state[0], np.ndarray) else 0.0
                 x = [zero] * len(state)
-                for i, reading in zip(self.index, y):
+                for (i, _), reading in zip(self.channels, y):
                     x[i] = reading
                 self.xhat = tuple(x)
         return self.xhat

@@ -61,7 +61,7 @@ def check(plant: Plant, edits: dict[str, float]) -> None:
     for name, value in edits.items():
         if not math.isfinite(value) or (value < 0 if name == "b_Nspm" else value <= 0):
             raise InputError(f"{name} = {value:g}: expected {'>= 0' if name == 'b_Nspm' else '> 0'}")
-    if "M_kg" in edits and edits["M_kg"] <= (riding := _riding(plant)):
+    if "M_kg" in edits and edits["M_kg"] <= (riding := _riding(plant, _params(plant))):
         raise InputError(f"M_kg = {edits['M_kg']:g}: expected more than the {riding:g} kg riding on the cart")
     if "l_m" in edits and len(extract.subtree(plant.model, plant.pendulum_body)) > 1:
         raise InputError("l_m: the pendulum is more than one body; only a one-body pendulum can be stretched")
@@ -73,9 +73,9 @@ def _params(plant: Plant):
     return extract.find_cartpole(plant.model, plant.source, slider=plant.slider, hinge=plant.hinges[0]).params
 
 
-def _riding(plant: Plant) -> float:
+def _riding(plant: Plant, params) -> float:
     """Return the mass that moves with the cart besides the cart body's own and the pendulum's, kg (M's rest)."""
-    return _params(plant).M - float(plant.model.body_mass[plant.cart_body])
+    return params.M - float(plant.model.body_mass[plant.cart_body])
 
 
 def variant(model: str, plant: Plant, edits: dict[str, float], *, nozzle: str, limits: str) -> Plant:
@@ -97,7 +97,7 @@ def variant(model: str, plant: Plant, edits: dict[str, float], *, nozzle: str, l
     if "l_m" in edits:
         _stretch(mj, bodies[plant.pendulum_body], plant, params.l, edits["l_m"])
     if "M_kg" in edits:
-        own = edits["M_kg"] - _riding(plant)
+        own = edits["M_kg"] - _riding(plant, params)
         cart = bodies[plant.cart_body]
         cart.inertia = np.asarray(cart.inertia) * (own / mj.body_mass[plant.cart_body])
         cart.mass = own
