@@ -202,7 +202,7 @@ def run_batch(
         loop = estimator.loop(states, tuple(np.array(r) for r in zip(*(p.force_range for p in plants))), h)
         if len(plants) == 1:
             loop.lo, loop.hi = p0.force_range
-    delayed = loop is not None and (loop.history.maxlen or 1) > 1
+    delayed = loop is not None and not loop.direct
     lag = delay_steps(actuation_delay, h, p0.drive)
     pending = deque([np.zeros(nsim)] * lag, maxlen=lag + 1)  # the controls on their way to the actuator
     measured = Measured(noise, seeds, loop)

@@ -304,6 +304,11 @@ class EstimatorLoop:
         G = np.hstack([obs.Ad - obs.L @ obs.C, obs.Bd, obs.L])
         self.G = tuple((tuple(map(float, row[: n + 1])), tuple(map(float, row[n + 1 :]))) for row in G)
         self.lo, self.hi = force_range  # floats, or arrays of the batch's plants
+        floats = not isinstance(self.lo, np.ndarray)
+        pendulum = floats and n == 4 and len(self.channels) == 2
+        self.rounding = round if floats else np.round  # both round half to even
+        self.direct = self.history.maxlen == 1  # no delay: the reading is the state at the instant
+        self.advance = _pendulum_advance(self.G, *force_range) if pendulum else self._advance
         self.start = "direct" if obs.kind == "none" else est.start
         self.xhat: tuple = ()
 
@@ -315,9 +320,9 @@ class EstimatorLoop:
         """Return the measurement at this control instant: the reading ``delay`` ago (the first one before
         that; without a delay, ``state`` if given, else the one pushed last), with this instant's noise (a
         state-vector row, or None), rounded to whole counts."""
-        if state is None or self.history.maxlen != 1:
+        if state is None or not self.direct:
             state = self.history[0]
-        rounding = round if isinstance(state[0], float) else np.round  # both round half to even
+        rounding = self.rounding
         y = []
         for i, q in self.channels:
             v = state[i] if noise is None else state[i] + noise[i]
@@ -340,26 +345,44 @@ class EstimatorLoop:
     def update(self, u, y: tuple) -> None:
         """Advance the estimate one control period: x̂ <- (Ad - L C) x̂ + Bd sat(u) + L y, each entry summed left to
         right (none: the next measurement is the estimate)."""
-        if self.start == "direct":
-            return
+        if self.start != "direct":
+            self.xhat = self.advance(self.xhat, u, y)
+
+    def _advance(self, xhat: tuple, u, y: tuple) -> tuple:
         sat = (
             np.minimum(np.maximum(u, self.lo), self.hi) if isinstance(u, np.ndarray) else min(max(u, self.lo), self.hi)
         )
+        z = (*xhat, sat, *y)
         out = []
-        if len(self.xhat) == 4 and len(y) == 2:  # the pendulum from its two encoders, written out (a run is timed)
-            x0, x1, x2, x3 = self.xhat
-            y0, y1 = y
-            for (g0, g1, g2, g3, gu), (l0, l1) in self.G:
-                out.append(g0 * x0 + g1 * x1 + g2 * x2 + g3 * x3 + gu * sat + l0 * y0 + l1 * y1)
-        else:
-            z = (*self.xhat, sat, *y)
-            for gx, gy in self.G:
-                row = gx + gy
-                total = row[0] * z[0]
-                for gk, v in zip(row[1:], z[1:]):
-                    total = total + gk * v
-                out.append(total)
-        self.xhat = tuple(out)
+        for gx, gy in self.G:
+            row = gx + gy
+            total = row[0] * z[0]
+            for gk, v in zip(row[1:], z[1:]):
+                total = total + gk * v
+            out.append(total)
+        return tuple(out)
+
+
+def _pendulum_advance(G: tuple, lo: float, hi: float):
+    """:meth:`EstimatorLoop._advance` for the pendulum from its two encoders (four states, two readings) on floats,
+    written out with its 28 gains bound once, the same products summed in the same order: a run's loop is timed."""
+    (a0, a1, a2, a3, au), (al0, al1) = G[0]
+    (b0, b1, b2, b3, bu), (bl0, bl1) = G[1]
+    (c0, c1, c2, c3, cu), (cl0, cl1) = G[2]
+    (d0, d1, d2, d3, du), (dl0, dl1) = G[3]
+
+    def advance(xhat: tuple, u: float, y: tuple) -> tuple:
+        x0, x1, x2, x3 = xhat
+        y0, y1 = y
+        s = min(max(u, lo), hi)
+        return (
+            a0 * x0 + a1 * x1 + a2 * x2 + a3 * x3 + au * s + al0 * y0 + al1 * y1,
+            b0 * x0 + b1 * x1 + b2 * x2 + b3 * x3 + bu * s + bl0 * y0 + bl1 * y1,
+            c0 * x0 + c1 * x1 + c2 * x2 + c3 * x3 + cu * s + cl0 * y0 + cl1 * y1,
+            d0 * x0 + d1 * x1 + d2 * x2 + d3 * x3 + du * s + dl0 * y0 + dl1 * y1,
+        )
+
+    return advance
 
 
 def from_options(

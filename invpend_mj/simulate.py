@@ -226,7 +226,7 @@ def run(
     rows: list[tuple] = []
     u = c = xi = 0.0
     est = config.estimator.loop(states, plant.force_range, h) if config.estimator is not None else None
-    delayed = est is not None and (est.history.maxlen or 1) > 1  # else the reading is the state at the instant
+    delayed = est is not None and not est.direct  # else the reading is the state at the instant
     lag = delay_steps(config.actuation_delay, h, plant.drive)
     pending = deque([0.0] * lag, maxlen=lag + 1)  # the controls on their way to the actuator
     seen: list[tuple] = []  # with an estimator: the measurement and the estimate fed to the law, per control instant

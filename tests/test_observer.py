@@ -90,8 +90,11 @@ def test_the_estimation_error_decays_at_the_observer_s_rate_on_mujoco(doc002):
 
 
 def test_noise_free_from_the_true_state_the_run_is_the_full_state_run(doc002):
-    """To 1e-9 rad where the law's linear model is MuJoCo's to that precision (0.01 deg: the nonlinear terms are
-    below 1e-11 rad)."""
+    """To 1e-9 rad where the law's linear model is the plant to that precision: on MuJoCo from 0.01 deg (the
+    nonlinear terms are below 1e-11 rad), and in the linear twin from 2 deg (its plant, MuJoCo's linearisation,
+    is the document's model to about 1e-10)."""
+    from invpend_mj import scenario
+
     law, lin, plant = doc002
     sens = observer.Sensors(("x", "theta"))
     est = observer.Estimator(sens, observer.design("luenberger", lin, law, sens, 0.001), start="true")
@@ -100,6 +103,14 @@ def test_noise_free_from_the_true_state_the_run_is_the_full_state_run(doc002):
     seen = simulate.run(plant, law, RunConfig(duration=5.0, initial=initial, estimator=est))
     assert np.abs(seen["theta_rad"] - full["theta_rad"]).max() < 1e-9
     assert np.abs(seen["x_m"] - full["x_m"]).max() < 1e-9
+    initial = {"theta": math.radians(2.0)}
+    twins = [
+        scenario.execute(scenario.Scenario(MODEL, LAW, config=RunConfig(duration=10.0, initial=initial, estimator=e),
+                                           law=law)).twin
+        for e in (None, est)
+    ]
+    for state in ("x", "theta"):
+        assert np.abs(twins[1][state] - twins[0][state]).max() < 1e-9
 
 
 def test_with_noise_a_seed_reproduces_bit_for_bit(tmp_path):
