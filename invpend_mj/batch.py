@@ -39,6 +39,9 @@ from .steps import control_steps, delay_steps, law_force, law_gains, physics_ste
 
 FALL_CHECK = 0.01
 """How often a batch applies the stop rules, s (a stop is timed to within this; every step with ``summarise``)."""
+DECIDE_EVERY = 5
+"""A batch's ``decide`` is asked every DECIDE_EVERY x FALL_CHECK s (a decision is a proof: asking less often only
+ends a run a little later)."""
 NOISE_BLOCK = 1024
 """Control instants of noise drawn at a time for each simulation."""
 SUMMARY = (
@@ -130,7 +133,7 @@ def run_batch(
     nthread
         Threads of the batch (default: the CPUs of this machine).
     decide
-        decide(state, qpos, qvel, act, ctrl, t) -> (nsim,) int, called every FALL_CHECK s with the states
+        decide(state, qpos, qvel, act, ctrl, t) -> (nsim,) int, called every DECIDE_EVERY x FALL_CHECK s with the states
         (``state_names``) and the batch's arrays: 1 ends the run as "back", -1 as "lost" (a certificate's
         decisions, invpend_mj.certify.Decider).
     noise, seeds
@@ -162,6 +165,7 @@ def run_batch(
         b.set_models([p.model for p in plants])
     b.reset(keyframe=p0.key) if p0.key is not None else b.reset()
     qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
+    read, qT, vT = p0.reader(), qpos.T, qvel.T  # the states, as arrays over the simulations
     act = b.bind("act") if model.na else None
     nh = len(p0.hinges)
     ith, sgn, thr = list(p0.qpos_thetas), np.array(p0.theta_signs), np.array(p0.theta_refs)
@@ -193,6 +197,7 @@ def run_batch(
         raise ValueError(f"laws integrate different states {sorted(map(str, integral))}; one batch needs one")
     integral_of = integral.pop()
     i_int = states.index(integral_of) if integral_of else 0
+    integrates = integral_of is not None or bool(np.any(k_i))
     tc = nc * h
     r_control = reference(np.arange(n // nc + 1) * tc)
     if noise is not None and (seeds is None or len(seeds) != nsim):
@@ -217,17 +222,19 @@ def run_batch(
     tail_start = n - round(tail / h)
     fall = p0.fall_limit
     check_every = 1 if summarise else max(1, round(FALL_CHECK / h))
+    decide_every = DECIDE_EVERY * max(1, round(FALL_CHECK / h))
     all_active = True
     j = 0
     for k in range(n):
         if loop is not None and (delayed or k % nc == 0):
-            loop.push(tuple(np.array(v) for v in p0.states(qpos, qvel)))  # a copy: the rows move as it steps
+            loop.push(tuple(np.array(v) for v in read(qT, vT)))  # a copy: the rows move as it steps
         if k % nc == 0:
-            state = measured(p0.states(qpos, qvel), j)
+            state = measured(read(qT, vT), j)
             r = r_control[j]
             u = force(state, r, xi)
             measured.update(u)
-            xi += tc * (r - state[i_int])
+            if integrates:  # else xi is never read
+                xi += tc * (r - state[i_int])
             c = allocate(u, p0.drive, per_ctrl, thrust, limit)
             ctrl[:, p0.actuator] = c
             j += 1
@@ -261,8 +268,8 @@ def run_batch(
                 all_active = False
                 if not active.any():
                     break
-            if decide is not None and (k + 1) % check_every == 0 and active.any():
-                verdict = decide(p0.states(qpos, qvel), qpos, qvel, act, ctrl, (k + 1) * h)
+            if decide is not None and (k + 1) % decide_every == 0 and active.any():
+                verdict = decide(read(qT, vT), qpos, qvel, act, ctrl, (k + 1) * h)
                 for label, newly in (("back", active & (verdict > 0)), ("lost", active & (verdict < 0))):
                     stop[newly], stop_time[newly] = label, (k + 1) * h
                     active &= ~newly
@@ -281,9 +288,9 @@ def run_batch(
     summaries = None
     if trace is not None:  # the last sample, as a single run records it: the law at t = n h, then mj_forward
         if loop is not None:
-            loop.push(tuple(np.array(v) for v in p0.states(qpos, qvel)))
+            loop.push(tuple(np.array(v) for v in read(qT, vT)))
         if n % nc == 0:
-            u = force(measured(p0.states(qpos, qvel), j), r_control[j], xi)
+            u = force(measured(read(qT, vT), j), r_control[j], xi)
             c = allocate(u, p0.drive, per_ctrl, thrust, limit)
             ctrl[:, p0.actuator] = c
         if lag:
@@ -291,7 +298,7 @@ def run_batch(
             ctrl[:, p0.actuator] = pending[0]
         summaries = trace.finish(b, sgn[0] * (qpos[:, ith[0]] - thr[0]), u, ctrl, act, stop, h)
     tail_max[stop != "finished"] = math.inf
-    final = np.column_stack(p0.states(qpos, qvel))
+    final = np.column_stack(read(qT, vT))
     return BatchResult(final, stop.astype(str), stop_time, tail_max, n, summaries)
 
 

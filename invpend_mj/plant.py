@@ -142,19 +142,10 @@ class Plant:
         """|theta| at which a run stops as "fell": the hinge's range less 1 deg, rad."""
         return self.theta_limit - math.radians(1.0)
 
-    def states(self, qpos, qvel) -> tuple:
-        """Return the states (``state_names``) of qpos and qvel rows (1-D for MjData, 2-D for a batch)."""
-        q, v = (qpos, qvel) if np.ndim(qpos) == 1 else (qpos.T, qvel.T)
-        hinges = tuple(zip(self.qpos_thetas, self.dof_thetas, self.theta_signs, self.theta_refs))
-        return (
-            q[self.qpos_x] - self.x_ref,
-            *(sgn * (q[i] - ref) for i, _, sgn, ref in hinges),
-            v[self.dof_x],
-            *(sgn * v[d] for _, d, sgn, _ in hinges),
-        )
-
     def reader(self) -> Callable[[list, list], tuple]:
-        """Return states(q, v) of qpos and qvel as lists (a run's loop): the numbers of :meth:`states`."""
+        """Return states(q, v): the states (``state_names``) of qpos and qvel as lists (a run's loop), or of a
+        batch's qpos and qvel transposed (one row per coordinate: each state an array over the simulations, the
+        same operations on each entry; qvel's are views of its rows)."""
         ix, vx, xr = self.qpos_x, self.dof_x, self.x_ref
         if len(self.hinges) == 1:  # the single pendulum's loop, as fast as written out
             (ith,), (vth,), (sgn,), (thr,) = self.qpos_thetas, self.dof_thetas, self.theta_signs, self.theta_refs
@@ -234,7 +225,9 @@ def nozzle_setpoint(Z, thrust, limit, scratch: np.ndarray | None = None):
         one[0] = min(max(float(Z) / thrust, -1.0), 1.0)
         np.arcsin(one, out=one)
         return min(max(one.item(0), -limit), limit)
-    return np.clip(np.arcsin(np.clip(np.asarray(Z, dtype=float) / thrust, -1.0, 1.0)), -limit, limit)
+    # np.minimum(np.maximum()) selects as np.clip does (a nan stays nan), at a third of its cost on a batch's rows
+    phi = np.arcsin(np.minimum(np.maximum(np.asarray(Z, dtype=float) / thrust, -1.0), 1.0))
+    return np.minimum(np.maximum(phi, -limit), limit)
 
 
 def allocate(u, drive: str, force_per_ctrl, thrust, nozzle_limit):

@@ -10,6 +10,7 @@ import math
 from collections.abc import Callable
 
 import mujoco
+import numpy as np
 
 from .controllers import StateFeedback
 from .conventions import STATES
@@ -79,17 +80,21 @@ def law_force(gains, k_r, k_i) -> Callable:
     """Return force(s, r, xi) = k_r r + k_i xi - (((k_0 s_0 + k_1 s_1) + k_2 s_2) + ...), floats or arrays.
 
     One expression, summed left to right in the state order, so that a batch (arrays) and a single run
-    (floats) compute the same bits; written out for four states (the single pendulum's loop is timed).
+    (floats) compute the same bits; written out for four states (the single pendulum's loop is timed). A
+    gain of 0 (for every simulation) and k_i xi with k_i = 0 add an exact 0 and are left out.
     """
-    if len(gains) == 4:
+    live = tuple((i, k) for i, k in enumerate(gains) if np.any(k))
+    if len(gains) == 4 and len(live) == 4:
         k0, k1, k2, k3 = gains
         return lambda s, r, xi: k_r * r + k_i * xi - (((k0 * s[0] + k1 * s[1]) + k2 * s[2]) + k3 * s[3])
+    integral = bool(np.any(k_i))
+    (i0, k0), rest = (live[0], live[1:]) if live else ((0, 0.0), ())
 
     def force(s, r, xi):
-        total = gains[0] * s[0]
-        for k, v in zip(gains[1:], s[1:]):
-            total = total + k * v
-        return k_r * r + k_i * xi - total
+        total = k0 * s[i0]
+        for i, k in rest:
+            total = total + k * s[i]
+        return k_r * r + k_i * xi - total if integral else k_r * r - total
 
     return force
 
