@@ -227,7 +227,7 @@ class Certificate:
 
     @cached_property
     def _from_level(self) -> np.ndarray:
-        """The time bound from each level rho_i down to rho_N, s (computed once: decisions ask every 10 ms)."""
+        """The time bound from each level rho_i down to rho_N, s (computed once: decisions ask every 50 ms)."""
         rho, alpha = self.levels, self.decay
         steps = np.log(rho[:-1] / rho[1:]) / (2 * alpha[:-1])
         return np.concatenate([np.cumsum(steps[::-1])[::-1], [0.0]])
