@@ -45,20 +45,23 @@ def rollout_seconds(nsim: int, nstep: int) -> float:
 t = time.perf_counter()
 certificates = roa.certify_cases(plants, law)
 wall_cert = time.perf_counter() - t
-t = time.perf_counter()
-brute = roa.roa_along_theta(plants, law, resolution=math.radians(0.01), certificates=certificates, exhaustive=True)
-wall_brute = time.perf_counter() - t
-t = time.perf_counter()
-fast = roa.roa_along_theta(plants, law, resolution=math.radians(0.01), certificates=certificates)
-wall = time.perf_counter() - t
-runs = sum(10 * (len(b) - 1) for b in brute.brackets.values())
-base = rollout_seconds(runs, 20000)
+four = {c: p for c, p in plants.items() if c != "force_unbounded"}  # the issue's four cases (its 4.3 s)
+for label, cases in (("the paper's four cases", four), (f"all {len(plants)} cases", plants)):
+    proofs = {c: certificates[c] for c in cases}
+    t = time.perf_counter()
+    brute = roa.roa_along_theta(cases, law, resolution=math.radians(0.01), certificates=proofs, exhaustive=True)
+    wall_brute = time.perf_counter() - t
+    t = time.perf_counter()
+    fast = roa.roa_along_theta(cases, law, resolution=math.radians(0.01), certificates=proofs)
+    wall = time.perf_counter() - t
+    runs = sum(brute.runs.values())
+    base = rollout_seconds(runs, 20000)
+    print(f"ROA along theta0, {label}, 0.01 deg ({runs} runs):")
+    print(f"  brute force (every run 20 s): {wall_brute:.2f} s; open-loop rollout of the same {runs} x 20 s: "
+          f"{base:.2f} s, ratio {wall_brute / base:.2f}")
+    print(f"  certified decisions: {wall:.2f} s, {wall_brute / wall:.2f}x faster (issue 15 asks 1 s for the four "
+          f"cases where its brute force took 4.3 s: 4.3x); the same brackets: {fast.brackets == brute.brackets}")
 print(f"certificates of the {len(plants)} cases: {wall_cert:.2f} s")
-print(f"ROA along theta0, {len(plants)} cases, 0.01 deg:")
-print(f"  brute force (every run 20 s): {wall_brute:.1f} s; open-loop rollout of the same {runs} x 20 s: {base:.1f} s, "
-      f"ratio {wall_brute / base:.2f}")
-print(f"  certified decisions: {wall:.2f} s (+ {wall_cert:.2f} s of certificates), {wall_brute / wall:.2f}x faster "
-      f"(issue 15 asks 1 s where its brute force took 4.3 s: 4.3x); the same brackets: {fast.brackets == brute.brackets}")
 for case, value in fast.roa.items():
     cert = certificates[case]
     reach = f"certified {math.degrees(cert.extent('theta')):.3f} deg" if not isinstance(cert, str) else cert

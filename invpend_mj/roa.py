@@ -5,9 +5,10 @@ not fall and |theta| <= 1 deg over the last second of a 20 s run (doc 000's conc
 speaks of the "small range of regulated angles"; these numbers quantify it).
 
 * :func:`roa_along_theta` finds the largest theta0 > 0 (theta_dot0 = 0) brought back, by
-  refining a bracket: each level runs ``points`` angles evenly inside the current bracket
-  [last success, first failure], so the bracket shrinks ~(points + 1) times per level until
-  it is narrower than the resolution. Every level's bracket is returned, so convergence
+  refining a bracket: each level runs at most ``points`` angles evenly inside the current bracket
+  [last success, first failure], so the bracket shrinks (angles + 1) times per level until
+  it is narrower than the resolution (each case runs the fewest angles a level that reach it in
+  as many levels as ``points`` would take). Every level's bracket is returned, so convergence
   can be read off. It assumes the successes along theta0 form one interval from 0 (each
   level checks that its successes are contiguous and says so).
 * :func:`roa_map` classifies a (theta0, theta_dot0) grid. The closed loops are odd-symmetric
@@ -74,12 +75,14 @@ def brought_back(result, tolerance: float = TOLERANCE) -> np.ndarray:
 
 @dataclass
 class AlongTheta:
-    """The largest theta0 brought back per case, with the brackets of every refinement level (rad)."""
+    """The largest theta0 brought back per case, with the brackets of every refinement level (rad) and the number
+    of runs it took."""
 
     roa: dict[str, float]
     brackets: dict[str, list[tuple[float, float]]]
     resolution: float
     contiguous: dict[str, bool]
+    runs: dict[str, int]
 
 
 def roa_along_theta(
@@ -104,10 +107,15 @@ def roa_along_theta(
     brackets = {c: [(0.0, upper[c])] for c in names}
     contiguous = {c: True for c in names}
     levels = max(1, math.ceil(math.log(max(upper.values()) / resolution) / math.log(points + 1)))
+    # each case's points per level: the fewest that reach the resolution in those levels (a bracket shrinks by
+    # its points + 1 a level)
+    count = {
+        c: min(points, max(1, math.ceil((upper[c] / resolution) ** (1 / levels) * (1 + 1e-12)) - 1)) for c in names
+    }
     for level in range(levels + 2):
         if all(b[-1][1] - b[-1][0] <= resolution for b in brackets.values()):
             break
-        grids = {c: np.linspace(*brackets[c][-1], points + 2)[1:-1] for c in names}
+        grids = {c: np.linspace(*brackets[c][-1], count[c] + 2)[1:-1] for c in names}
         case_of = [c for c in names for _ in grids[c]]
         ok = np.zeros(len(case_of), dtype=bool)
         for group in _batches(plants):  # the cases of one drive (and so of one actuator layout) share a batch
@@ -130,7 +138,8 @@ def roa_along_theta(
             brackets[c].append((float(new_lo), float(new_hi)))
         if progress is not None:
             progress(min(1.0, (level + 1) / levels))
-    return AlongTheta({c: brackets[c][-1][0] for c in names}, brackets, resolution, contiguous)
+    runs = {c: count[c] * (len(brackets[c]) - 1) for c in names}
+    return AlongTheta({c: brackets[c][-1][0] for c in names}, brackets, resolution, contiguous, runs)
 
 
 def certify_cases(plants: dict[str, Plant], law: StateFeedback) -> dict[str, Certificate | str]:
