@@ -14,10 +14,10 @@ physics step as a stand-in for a continuous law, through its sample-and-hold (fi
   order); :func:`extrapolate` removes the first-order term twice (v1 = 2 v_2h - v_4h,
   v2 = 2 v_h - v_2h, v = (4 v2 - v1) / 3) and estimates what is left as |v2 - v1|, three times
   the formal |v2 - v1| / 3. What reading a number off the samples adds is not smooth in h, and is
-  bounded instead: a time is quantised by the grid (the extrapolation's worst case is 4 h); a
-  sampled peak (:func:`sampled_peak`) is low by at most y'' h^2 / 8, which is at most a quarter of
-  its larger drop to a neighbouring sample, b, so the extrapolation's share is at most
-  max(2 b_2h, (8 b_h + b_4h) / 3).
+  avoided or bounded: a time is read between the samples (invpend_mj.metrics: a crossing on the line
+  between two samples, a peak's time at a parabola's vertex; errors of order h^2); a sampled peak
+  (:func:`sampled_peak`) is low by at most y'' h^2 / 8, which is at most a quarter of its larger drop
+  to a neighbouring sample, b, so the extrapolation's share is at most max(2 b_2h, (8 b_h + b_4h) / 3).
 * A number of a loop whose law reads quantised measurements does not converge as h -> 0: its limit
   cycle is not smooth in h (a count flips a step earlier or later). :func:`spread` gives it as
   measured at h, its error estimate the largest difference from the runs at 2h and 4h.
@@ -79,18 +79,38 @@ def sampled_peak(y: np.ndarray) -> tuple[float, float]:
     return float(y[i]), max(drops, default=0.0) / 4
 
 
+def corner_peak(y: np.ndarray) -> float:
+    """Return max |y| of samples whose peak is a corner (a slope that changes sign at once, as where a
+    rate-limited ramp meets a falling command): where the line through the two samples before the largest
+    |y| meets the line through the two after it (an error of order h^2, where the sampled peak's is h)."""
+    a = np.abs(y)
+    i = int(np.argmax(a))
+    if not 2 <= i < len(a) - 2:
+        return float(a[i])
+    left, right = a[i - 1] - a[i - 2], a[i + 2] - a[i + 1]  # the slopes, per sample
+    if left == right:
+        return float(a[i])
+    x = (a[i + 1] - right * (i + 1) - a[i - 1] + left * (i - 1)) / (left - right)  # where the lines meet
+    return float(a[i - 1] + left * (x - (i - 1)))
+
+
+def sampled_abs_peak(y: np.ndarray) -> tuple[float, float]:
+    """Return max |y| and its sampling bound (:func:`sampled_peak`)."""
+    value, bound = sampled_peak(y)
+    return abs(value), bound
+
+
 def spread(v_h: float, v_2h: float, v_4h: float) -> tuple[float, float]:
     """Return (v_h, its spread max |v_h - v_2h|, |v_h - v_4h|): a number that does not converge with h."""
     return float(v_h), float(max(abs(v_h - v_2h), abs(v_h - v_4h)))
 
 
-def extrapolate(v_h, v_2h, v_4h, *, h: float, time: bool = False) -> tuple[float, float]:
+def extrapolate(v_h, v_2h, v_4h) -> tuple[float, float]:
     """Return (the h -> 0 value, its error estimate) of a number computed at steps h, 2h, 4h (module docstring).
 
-    Each value is a number, or a sampled peak's (value, bound) (:func:`sampled_peak`); ``time``: a number read
-    off the sample grid (its estimate at least 4 h).
+    Each value is a number, or a sampled peak's (value, bound) (:func:`sampled_peak`).
     """
     (a, qa), (b, qb), (c, qc) = (v if isinstance(v, tuple) else (v, 0.0) for v in (v_h, v_2h, v_4h))
     v1, v2 = 2 * b - c, 2 * a - b
     value, est = (4 * v2 - v1) / 3, max(abs(v2 - v1), 2 * qb, (8 * qa + qc) / 3)
-    return float(value), float(max(est, 4 * h) if time else est)
+    return float(value), float(est)

@@ -12,6 +12,11 @@ Definitions (JSON keys carry their units; ``<u>`` is rad for theta, m for x):
   001's step, whose transfer function has a zero at s = 0): ``peak_<u>`` = max |y|,
   ``time_to_peak_s`` its time, ``settling_time_s`` the last time |y| > 0.02 max |y|,
   ``steady_state_<u>`` the last sample; no rise time.
+* Between the samples (``response_figures(between=True)``, the documents' numbers in ``invpend reproduce``):
+  a time read off the samples moves in steps of h as h shrinks, which no extrapolation in h can remove; so
+  each crossing (10 %, 90 %, the 2 % band) is taken where the line between the two samples around it
+  crosses, and the time to the peak at the vertex of the parabola through the peak and its neighbours:
+  errors of order h^2, smooth in h.
 * ``max_force_N`` = max |applied force|, ``force_limit_N``, ``max_force_ratio``,
   ``saturated_time_s`` / ``rate_limited_time_s`` (time with the flag set),
   ``fell``, ``stop``, ``stop_message``, ``duration_s`` (simulated time reached),
@@ -140,38 +145,69 @@ class Signal:
                 found = i + int(hit[-1])
         return found
 
-    def figures(self, *, step: bool) -> dict[str, float]:
-        """Return the step or regulation figures (module docstring) of the whole signal."""
-        yf, settled = self.last, None
+    def value(self, i: int) -> float:
+        """Return sample i."""
+        self.spool.seek(8 * i)
+        return float(np.fromfile(self.spool, count=1)[0])
+
+    def _between(self, i: int, g: Callable[[float], float]) -> float:
+        """Return the time between samples i and i + 1 where g(y), taken linear between them, is 0 (g(y_i) and
+        g(y_i+1) of opposite signs, or one of them 0)."""
+        gi, gj = g(self.value(i)), g(self.value(i + 1))
+        t0, t1 = self.t(i), self.t(i + 1)
+        return t0 if gi == gj else t0 + (t1 - t0) * gi / (gi - gj)
+
+    def _reached(self, level: float, s: float, between: bool) -> float:
+        """Return the time y first reaches ``level`` moving in the direction of sign ``s``."""
+        j = self.first(lambda y: s * (y - level) >= 0)
+        return self._between(j - 1, lambda y: s * (y - level)) if between and j > 0 else self.t(j)
+
+    def figures(self, *, step: bool, between: bool = False) -> dict[str, float]:
+        """Return the step or regulation figures (module docstring) of the whole signal; ``between``: the times
+        between the samples (module docstring)."""
+        yf = self.last
         if step and abs(yf) > 1e-3 * self.peak_abs:
             s = np.sign(yf)
-            rise = self.t(self.first(lambda y: s * (y - 0.9 * yf) >= 0)) - self.t(
-                self.first(lambda y: s * (y - 0.1 * yf) >= 0)
-            )
+            rise = self._reached(0.9 * yf, s, between) - self._reached(0.1 * yf, s, between)
             outside = self.last_index(lambda y: np.abs(y / yf - 1) >= 0.02)
-            settled = 0 if outside is None else outside + 1
+            band = lambda y: abs(y / yf - 1) - 0.02
             y_os = self.y_max if s > 0 else -self.y_min
             dy = abs(y_os) - abs(yf)
             extra = {"overshoot_pct": float(abs(100.0 * dy / yf)) if dy > 0 else 0.0, "rise_time_s": float(rise)}
         else:
             outside = self.last_index(lambda y: np.abs(y) > 0.02 * self.peak_abs)
-            settled = 0 if outside is None else outside + 1
+            band = lambda y: abs(y) - 0.02 * self.peak_abs
             extra = {}
+        settled = 0 if outside is None else outside + 1
+        if settled >= self.n:
+            settling = math.nan
+        elif between and outside is not None:
+            settling = self._between(outside, band)
+        else:
+            settling = self.t(settled)
+        i = self.i_peak
+        peak_time = self.t(i)
+        if between and 0 < i < self.n - 1:  # the vertex of the parabola through the peak and its neighbours
+            a, b, c = self.value(i - 1), self.value(i), self.value(i + 1)
+            curve = a - 2 * b + c
+            if curve != 0:
+                peak_time += (self.t(i + 1) - self.t(i)) * (a - c) / (2 * curve)
         return {
             "peak": self.peak_value,
-            "time_to_peak_s": self.t(self.i_peak),
-            "settling_time_s": self.t(settled) if settled < self.n else math.nan,
+            "time_to_peak_s": peak_time,
+            "settling_time_s": settling,
             "steady_state": yf,
             **extra,
         }
 
 
-def response_figures(t: np.ndarray, y: np.ndarray, *, step: bool) -> dict[str, float]:
-    """Return the step or regulation figures (module docstring) of samples ``y`` at times ``t`` (s)."""
+def response_figures(t: np.ndarray, y: np.ndarray, *, step: bool, between: bool = False) -> dict[str, float]:
+    """Return the step or regulation figures (module docstring) of samples ``y`` at times ``t`` (s); ``between``:
+    the times between the samples."""
     signal = Signal(lambda i: float(t[i]))
     with signal.spool:
         signal.add(np.asarray(y, dtype=float).ravel())
-        return signal.figures(step=step)
+        return signal.figures(step=step, between=between)
 
 
 class Summary:

@@ -28,6 +28,36 @@ def test_step_figures_read_back_in_chunks_are_python_controls_step_info(monkeypa
     assert abs(f["peak"]) == info["Peak"] and f["steady_state"] == y[-1]
 
 
+def test_times_between_the_samples_are_the_formulas_to_second_order(monkeypatch):
+    """Between the samples (the documents' numbers): a second-order step's 10-90 % rise, its peak time pi / w_d and
+    its 2 % settling time (the last crossing of the band, found here by root finding on the formula), from samples
+    5 ms apart, within 1e-4 s where the samples' own times are only within 5 ms."""
+    from scipy.optimize import brentq
+
+    monkeypatch.setattr(metrics, "CHUNK", 37)
+    zeta, w = 0.3, 4.0
+    wd = w * math.sqrt(1 - zeta**2)
+    y_of = lambda t: 1 - np.exp(-zeta * w * t) * (np.cos(wd * t) + zeta * w / wd * np.sin(wd * t))
+    t = np.arange(0.0, 12.0, 0.005) + 0.0037  # no sample on a crossing
+    f = metrics.response_figures(t, y_of(t), step=True, between=True)
+    last = brentq(lambda s: abs(y_of(s) - y_of(t[-1])) / abs(y_of(t[-1])) - 0.02, 2.6, 2.9)
+    outside = np.abs(y_of(t) / y_of(t[-1]) - 1) >= 0.02
+    assert t[np.nonzero(outside)[0][-1]] < last < t[np.nonzero(outside)[0][-1] + 1]  # the crossing bracketed
+    rise = brentq(lambda s: y_of(s) - 0.9 * y_of(t[-1]), 0.1, 0.8) - brentq(lambda s: y_of(s) - 0.1 * y_of(t[-1]), 0.0, 0.3)
+    assert f["settling_time_s"] == pytest.approx(last, abs=1e-4)
+    assert f["rise_time_s"] == pytest.approx(rise, abs=1e-4)
+    assert f["time_to_peak_s"] == pytest.approx(math.pi / wd, abs=1e-4)
+
+
+def test_a_corner_peak_is_where_its_two_sides_meet():
+    from invpend_mj.convergence import corner_peak, sampled_peak
+
+    t = np.arange(0.0, 1.0, 0.01) + 0.0037
+    y = -np.minimum(3 * t, 3 - 2 * t)  # a ramp meeting a falling line at t = 0.6: |y| = 1.8
+    assert corner_peak(y) == pytest.approx(1.8, abs=1e-12)
+    assert 1.8 - abs(sampled_peak(y)[0]) > 0.005  # the sampled peak misses it by up to a slope x h
+
+
 def test_regulation_figures_read_back_in_chunks_are_the_last_sample_outside_two_percent(monkeypatch):
     monkeypatch.setattr(metrics, "CHUNK", 50)
     t = np.arange(4000) * 1e-3

@@ -145,11 +145,18 @@ def _continuous_loop(p, law, x0, *, r: float, duration: float, force_limit: floa
     return t, sol.y
 
 
+def _last_exit(t, g) -> float:
+    """The time the samples g (> 0 outside a band) last leave it, on the line between the two samples around it."""
+    k = np.nonzero(g > 0)[0][-1]
+    return float(np.interp(0.0, [-g[k], -g[k + 1]], t[k : k + 2]))
+
+
 def _regulation(t, y) -> dict:
-    """Peak |y|, its time, and the 2 % settling time (the sample after the last |y| > 0.02 peak)."""
+    """Peak |y|, its time (the vertex of the parabola fitted through it and its neighbours), and the 2 % settling
+    time (the last crossing of |y| = 0.02 peak)."""
     i = int(np.argmax(np.abs(y)))
-    outside = np.nonzero(np.abs(y) > 0.02 * abs(y[i]))[0]
-    return {"peak": abs(y[i]), "time_to_peak": t[i], "settling": t[outside[-1] + 1]}
+    a, b, _ = np.polyfit(t[i - 1 : i + 2], y[i - 1 : i + 2], 2) if 0 < i < len(y) - 1 else (1.0, -2 * t[i], 0.0)
+    return {"peak": abs(y[i]), "time_to_peak": -b / (2 * a), "settling": _last_exit(t, np.abs(y) - 0.02 * abs(y[i]))}
 
 
 def test_the_mujoco_numbers_cover_the_exact_solution_of_the_documents_equations(report):
@@ -182,7 +189,7 @@ def test_the_mujoco_numbers_cover_the_exact_solution_of_the_documents_equations(
                             r=1.0, duration=8.0, force_limit=limit)
     x, final = s[0], s[0][-1]
     checked["doc002.task3.cart_peak_m"] = x[np.argmax(np.abs(x))]
-    checked["doc002.task3.cart_settling_s"] = t[np.nonzero(np.abs(x / final - 1) >= 0.02)[0][-1] + 1]
+    checked["doc002.task3.cart_settling_s"] = _last_exit(t, np.abs(x / final - 1) - 0.02)
     for cid, exact in checked.items():
         c = claims[cid]
         assert abs(c["mujoco"] - exact) <= c["mujoco_error_est"], (cid, c["mujoco"], c["mujoco_error_est"], exact)
@@ -379,3 +386,23 @@ def test_the_documents_sensor_cases_stay_up_as_their_linear_loops_say(report):
     assert enc["mujoco_error_est"] < enc["mujoco"] / 2  # the cycle's spread over the steps
     for claim, figure in ((enc, "figures/002_task2_encoders.png"), (rig, "figures/001_rig_sensors.png")):
         assert claim["figure"] == figure and (report / figure).exists()
+
+
+def test_each_mujoco_number_is_converged_within_its_budget(report):
+    """Issue 13: a MuJoCo number's discretisation error estimate is at most a tenth of the printed value's last
+    digit (its digits as printed), else 1e-4 of its value (of 1 for a ratio). The loop that reads quantised encoders
+    is left out: its limit cycle does not converge as h shrinks (its estimate is a spread, said in its note)."""
+    from decimal import Decimal
+
+    claims = json.loads((report / "results.json").read_text())["claims"]
+    checked = 0
+    for cid, c in claims.items():
+        if c.get("mujoco_error_est") is None or cid == "doc002.task2.encoders.theta_rms_deg":
+            continue
+        if c["printed_text"] is not None:
+            budget = 10.0 ** Decimal(c["printed_text"]).as_tuple().exponent / 10
+        else:
+            budget = 1e-4 * (1.0 if c["unit"] == "1" else abs(c["mujoco"]))
+        assert c["mujoco_error_est"] <= budget, (cid, c["mujoco"], c["mujoco_error_est"], budget)
+        checked += 1
+    assert checked >= 30

@@ -122,12 +122,12 @@ class Context:
             self.videos.setdefault(doc, []).append(Video(name, video, poster))
         return outcome
 
-    def mujoco(self, run, value: Callable[..., object], *, time: bool = False, converges: bool = True) -> dict:
+    def mujoco(self, run, value: Callable[..., object], *, converges: bool = True) -> dict:
         """Return a claim's ``mujoco``, ``mujoco_error_est``, ``mujoco_includes`` and ``runs``.
 
         ``value`` of a converged run (or of a tuple of converged runs of one step, given as as many arguments),
         extrapolated to h -> 0 from the run and its repeats at 2 and 4 times its step
-        (``convergence.extrapolate``; ``time``: a number read off the sample grid; not ``converges``: a
+        (``convergence.extrapolate``; a time is read between the samples, invpend_mj.metrics; not ``converges``: a
         number of a quantised loop, given at h with its spread, ``convergence.spread``); what the runs include
         beyond the linear model (``scenario.effects``).
         """
@@ -138,9 +138,7 @@ class Context:
             raise ValueError("the runs of one number must share their step")
         v_h, v_2h, v_4h = (value(*(lv[i] for lv in levels)) for i in (1, 2, 3))
         v, est = (
-            convergence.extrapolate(v_h, v_2h, v_4h, h=h, time=time)
-            if converges
-            else convergence.spread(v_h, v_2h, v_4h)  # type: ignore[arg-type]
+            convergence.extrapolate(v_h, v_2h, v_4h) if converges else convergence.spread(v_h, v_2h, v_4h)  # type: ignore[arg-type]
         )
         includes = " | ".join(dict.fromkeys(self.includes[id(r)] for r in runs))
         names = tuple(self.names[id(r)] for r in runs)

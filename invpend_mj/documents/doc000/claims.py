@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from ... import analytic, design, roa
+from ...convergence import corner_peak
 from ...metrics import response_figures
 from ...plant import load_plant
 from ...scenario import Scenario, design_law
@@ -23,6 +24,11 @@ PLUGIN_STEP_S = 0.1
 PLUGIN_ANGLE_BOUND_RAD = 1e-3
 """Bound on the nozzle angle's plugin-vs-native difference at h = 1 ms (first order in h: the plugin's
 explicit kd against the native implicit kv), as tests/test_nozzle.py holds it."""
+
+
+def _settling(o) -> float:
+    """Return the 2 % settling time of theta's step in a run, between the samples (invpend_mj.metrics)."""
+    return response_figures(o.result["t_s"], o.result["theta_rad"], step=True, between=True)["settling_time_s"]
 
 
 def _theta_dot_row(lin: analytic.LinearModel) -> tuple[float, float]:
@@ -112,7 +118,7 @@ def reproduce(ctx) -> None:
     t = paper.result["t_s"]
     linear = control.forced_response(law.closed_loop(lin), T=t, U=np.full(len(t), U_STEP))
     theta_lin = linear.outputs[lin.states.index("theta")]
-    lin_fig = response_figures(t, theta_lin, step=True)
+    lin_fig = response_figures(t, theta_lin, step=True, between=True)
     theta_inf = g["theta_ss_rad_per_N"] * U_STEP
     c(
         id="doc000.theta_ss_deg",
@@ -138,7 +144,7 @@ def reproduce(ctx) -> None:
         where="formula after eq (21), section 4",
         printed=repr(PRINTED["t_r"]),
         analytic=lin_fig["settling_time_s"],
-        **ctx.mujoco(paper, lambda o: o.summary.settling_time_s, time=True),
+        **ctx.mujoco(paper, lambda o: _settling(o)),
         atol=1e-3,
         excuse="the document's t_r = 7/omega_z is its own approximate formula; the double pole at -2 settles "
         "to 2 % at (1 + 2 t) exp(-2 t) = 0.02",
@@ -151,7 +157,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Figure 4",
         analytic=lin_fig["settling_time_s"],
-        **ctx.mujoco(paper, lambda o: o.summary.settling_time_s, time=True),
+        **ctx.mujoco(paper, lambda o: _settling(o)),
     )
     c(
         id="doc000.linear_vs_nonlinear.max_abs_diff_deg",
@@ -186,11 +192,12 @@ def reproduce(ctx) -> None:
         label="Force limit respected",
         figure="000_fig5_force_nozzle",
         quantity="largest |lateral force| in the step, against the 50932 N limit "
-        "(Figure 5: 'limited value has not been exceeded')",
+        "(Figure 5: 'limited value has not been exceeded'); mujoco: the corner where the rate-limited ramp "
+        "meets the falling command",
         unit="N",
         where="Figure 5",
         analytic=peak_lin,
-        **ctx.mujoco(paper, lambda o: o.summary.max_force_N),
+        **ctx.mujoco(paper, lambda o: corner_peak(o.result["u_applied_N"])),
         note=f"limit {limit_plant.force_limit:.6g} N; MuJoCo respects it: "
         f"{paper.summary.max_force_N <= limit_plant.force_limit * (1 + 1e-3)} (within the nozzle "
         f"joint limit's softness, 1e-3); the linear loop asks exactly U = 50932 N at t = 0",

@@ -12,7 +12,7 @@ import scipy.linalg
 
 from ... import analytic, bundled, design, linearize, observer, units
 from ...controllers.three_state import from_thesis_units, law_from_gains, three_state
-from ...convergence import sampled_peak
+from ...convergence import sampled_abs_peak, sampled_peak
 from ...extract import find_cartpole
 from ...metrics import response_figures
 from ...scenario import Scenario, design_law
@@ -38,13 +38,14 @@ THESIS_SIMULATION = (
 )
 DURATION = 3.0
 TABLE1_STEP = 2.5e-5
-"""The physics step of Table 1's runs, s (its times' estimates, 4 steps, are a tenth of their printed 1 ms)."""
+"""The physics step of Table 1's runs, s: its settling times' estimates (5e-6 s) are within a tenth of their printed
+1 ms (at reproduce's 0.25 ms step they are 3e-4 s)."""
 
 
 def table_figures(t: np.ndarray, theta: np.ndarray) -> dict:
     """Return Table 1's figures of a unit-step theta response that returns to 0: peak (rad), 2 % settling
     (last |theta| > 0.02 peak), time to peak, and the 10-90 % rise of the leading edge (s)."""
-    f = response_figures(t, theta, step=False)
+    f = response_figures(t, theta, step=False, between=True)
     i_peak = int(np.argmax(np.abs(theta)))
     rising = np.abs(theta[: i_peak + 1]) / abs(theta[i_peak])
     rise = float(np.interp(0.9, rising, t[: i_peak + 1]) - np.interp(0.1, rising, t[: i_peak + 1]))
@@ -60,12 +61,6 @@ def _model_and_cart():
     """Return the bundled model and its cart-pendulum (for MuJoCo's linearisation)."""
     mj = bundled.load_model(MODEL)
     return mj, find_cartpole(mj, MODEL)
-
-
-def _abs_peak(y: np.ndarray) -> tuple[float, float]:
-    """Return max |y| and its sampling bound (``convergence.sampled_peak``)."""
-    value, bound = sampled_peak(y)
-    return abs(value), bound
 
 
 SHORT = {"peak_rad": "peak", "settling_s": "settling time", "rise_s": "rise time"}
@@ -108,7 +103,7 @@ def reproduce(ctx) -> None:
 
     ctx.progress(0.05)
     step = RunConfig(duration=DURATION, reference=Reference(1.0))
-    runs = {  # at TABLE1_STEP: Table 1's times are printed to 1 ms, their estimates (4 steps) within a tenth of it
+    runs = {  # at TABLE1_STEP: Table 1's times are printed to 1 ms, their estimates within a tenth of it
         "exact": ctx.run(
             DOC, "001_table1_step_exact_gains", Scenario(MODEL, "three-state", config=step), step=TABLE1_STEP
         ),
@@ -167,7 +162,6 @@ def reproduce(ctx) -> None:
                         (lambda o: sampled_peak(o.result["theta_rad"]))
                         if key == "peak_rad"
                         else lambda o, k=value_key: table_figures(o.result["t_s"], o.result["theta_rad"])[k],
-                        time=key != "peak_rad",
                     ),
                     reference="analytic" if model == "linear" else "mujoco",
                     atol=0.0 if key == "peak_rad" else 1e-3,  # times: one 1 ms sample
@@ -184,7 +178,7 @@ def reproduce(ctx) -> None:
     tz = zero.result["t_s"]
     z_lin = control.initial_response(law.closed_loop(lin), T=tz, X0=[0.0, 0.2, 0.0, 0.0])
     zl = {s: z_lin.outputs[lin.states.index(s)] for s in ("x", "theta", "x_dot")}
-    settle = lambda th: response_figures(tz, th, step=False)["settling_time_s"]
+    settle = lambda t, th: response_figures(t, th, step=False, between=True)["settling_time_s"]
     c(
         id="doc001.zero_input.settling_s",
         label="Zero-input response: settling time",
@@ -193,8 +187,8 @@ def reproduce(ctx) -> None:
         "time of theta (last |theta| > 0.02 x 0.2 rad)",
         unit="s",
         where="Figure 9",
-        analytic=settle(zl["theta"]),
-        **ctx.mujoco(zero, lambda o: o.summary.settling_time_s, time=True),
+        analytic=settle(tz, zl["theta"]),
+        **ctx.mujoco(zero, lambda o: settle(o.result["t_s"], o.result["theta_rad"])),
     )
     c(
         id="doc001.zero_input.max_cart_ft",
@@ -228,7 +222,7 @@ def reproduce(ctx) -> None:
             unit="rad",
             where="chapter VIII (pushes)",
             analytic=float(np.abs(pushes[target].twin["theta"]).max()),
-            **ctx.mujoco(pushes[target], lambda o: _abs_peak(o.result["theta_rad"])),
+            **ctx.mujoco(pushes[target], lambda o: sampled_abs_peak(o.result["theta_rad"])),
         )
 
     rig = _rig(ctx, c, law, lin)

@@ -32,6 +32,14 @@ PUSH_AT, PUSH_DURATION, PUSH_RESOLUTION = 0.5, 3.0, 1e-4
 """The push test: an impulse at 0.5 s, survived if the loop is within 1 deg over the last second of 3 s; N s."""
 
 
+def _fall_time(o) -> float:
+    """Return when |theta| of a run that fell reached the fall limit, s: its last sample is the state before the
+    step that crossed it, so the crossing is taken along that sample's rate (smooth in h, as a time read off the
+    samples is not)."""
+    t, theta, rate = o.result["t_s"][-1], o.result["theta_rad"][-1], o.result["theta_dot_radps"][-1]
+    return float(t + (o.plant.fall_limit - abs(theta)) / abs(rate))
+
+
 def max_real_pole(lin, law) -> float:
     """Return the largest real part of the closed-loop poles on (theta, theta_dot, x_dot) (x feeds nothing back)."""
     sub = lin.subset(STATES)
@@ -99,7 +107,7 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
                 quantity=f"with {name} = 0, from theta0 = {FAIL_THETA0:g} rad: the time the MuJoCo loop falls "
                 "(|theta| within 1 deg of the hinge's range)",
                 unit="s",
-                **ctx.mujoco(run, lambda o: o.result["t_s"][-1], time=True),
+                **ctx.mujoco(run, _fall_time),
                 note="complete instability: the pendulum falls",
             )
             continue

@@ -47,8 +47,14 @@ def _linear(law, lin, t, *, r: float = 0.0):
 
 
 def _settling(t: np.ndarray, theta: np.ndarray) -> float:
-    """Return the 2 % settling time of a regulation of theta (s): the last |theta| > 0.02 max |theta|."""
-    return response_figures(t, theta, step=False)["settling_time_s"]
+    """Return the 2 % settling time of a regulation of theta (s): the last |theta| > 0.02 max |theta|, between the
+    samples (invpend_mj.metrics)."""
+    return response_figures(t, theta, step=False, between=True)["settling_time_s"]
+
+
+def _cart_settling(o) -> float:
+    """Return the 2 % settling time of the cart's step to its set point in a run (s), between the samples."""
+    return response_figures(o.result["t_s"], o.result["x_m"], step=True, between=True)["settling_time_s"]
 
 
 RESIDUAL_S = 4.0
@@ -174,7 +180,7 @@ def reproduce(ctx) -> None:
     lin2, lin_sc, lin3 = _linear(task2, lin, t), _linear(scaled, lin, t, r=1.0), _linear(task3, lin, t, r=1.0)
     rl = {"pd": pd.law, "pid": pid.law}
     lin_rl = {k: _linear(law, lin, t) for k, law in rl.items()}
-    reg = lambda y: response_figures(t, y, step=False)
+    reg = lambda y: response_figures(t, y, step=False, between=True)
     c(
         id="doc002.task2.theta_settling_s",
         label="Task 2: settling time of θ",
@@ -183,7 +189,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Task 2 (c)",
         analytic=reg(lin2["theta"])["settling_time_s"],
-        **ctx.mujoco(t2, lambda o: _settling(o.result["t_s"], o.result["theta_rad"]), time=True),
+        **ctx.mujoco(t2, lambda o: _settling(o.result["t_s"], o.result["theta_rad"])),
     )
     c(
         id="doc002.task2.cart_peak_m",
@@ -195,7 +201,7 @@ def reproduce(ctx) -> None:
         analytic=float(lin2["x"][np.argmax(np.abs(lin2["x"]))]),
         **ctx.mujoco(t2, lambda o: sampled_peak(o.result["x_m"])),
     )
-    step = lambda y: response_figures(t, y, step=True)
+    step = lambda y: response_figures(t, y, step=True, between=True)
     c(
         id="doc002.task3.cart_peak_m",
         label="Task 3: peak cart position",
@@ -214,7 +220,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Task 3 (c)",
         analytic=step(lin3["x"])["settling_time_s"],
-        **ctx.mujoco(t3, lambda o: o.summary.settling_time_s, time=True),
+        **ctx.mujoco(t3, _cart_settling),
     )
     c(
         id="doc002.scaling.cart_settling_s",
@@ -225,7 +231,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="section 2.3.2",
         analytic=step(lin_sc["x"])["settling_time_s"],
-        **ctx.mujoco(sc, lambda o: o.summary.settling_time_s, time=True),
+        **ctx.mujoco(sc, _cart_settling),
     )
     c(
         id="doc002.task1.pd_theta_settling_s",
@@ -236,7 +242,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="Task 1 (c)-(d)",
         analytic=reg(lin_rl["pd"]["theta"])["settling_time_s"],
-        **ctx.mujoco(pd, lambda o: o.summary.settling_time_s, time=True),
+        **ctx.mujoco(pd, lambda o: _settling(o.result["t_s"], o.result["theta_rad"])),
     )
     residual = lambda o: _residual_deg(o.result["t_s"], o.result["theta_rad"])
     full, seen = ctx.mujoco(t2, residual), ctx.mujoco(encoders, residual, converges=False)
