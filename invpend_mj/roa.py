@@ -460,20 +460,25 @@ def certificate_json(cert: Certificate | str, sampled: float) -> dict:
 
 
 def sweep_plants(
-    model: str = "vectored_nozzle_aircraft", limits: str | None = None, rate_limiter: str = "native"
+    model: str = "vectored_nozzle_aircraft",
+    limits: str | None = None,
+    rate_limiter: str = "native",
+    timestep: float | None = None,
 ) -> dict[str, Plant]:
     """Return the plants a sweep runs: doc 000's limit cases (``limits``: comma-separated, default all) for a
-    nozzle model, the model with its force limit for a cart."""
+    nozzle model, the model with its force limit for a cart (``timestep``: in place of the model's, s)."""
     if load_plant(model, rate_limiter=rate_limiter).drive != "nozzle":
         if limits:
             raise InputError("--limits applies to the nozzle aircraft; a cart model keeps its force limit")
-        return {"force_limit": load_plant(model)}
+        return {"force_limit": load_plant(model, timestep=timestep)}
     cases = limits.split(",") if limits else list(CASES)
     unknown = [c for c in cases if c not in CASES]
     if unknown:
         raise InputError(f"--limits {limits}: unknown case {unknown[0]!r} (cases: {', '.join(CASES)})")
     return {
-        c: load_plant(model, nozzle=CASES[c]["nozzle"], limits=CASES[c]["limits"], rate_limiter=rate_limiter)
+        c: load_plant(
+            model, nozzle=CASES[c]["nozzle"], limits=CASES[c]["limits"], rate_limiter=rate_limiter, timestep=timestep
+        )
         for c in cases
     }
 

@@ -391,13 +391,16 @@ def test_the_documents_sensor_cases_stay_up_as_their_linear_loops_say(report):
 def test_each_mujoco_number_is_converged_within_its_budget(report):
     """Issue 13: a MuJoCo number's discretisation error estimate is at most a tenth of the printed value's last
     digit (its digits as printed), else 1e-4 of its value (of 1 for a ratio). The loop that reads quantised encoders
-    is left out: its limit cycle does not converge as h shrinks (its estimate is a spread, said in its note)."""
+    is left out: its limit cycle does not converge as h shrinks (its estimate is a spread, said in its note); so are
+    the searches, found at the model's step to a stated resolution (regions of attraction, largest pushes;
+    docs/results.md)."""
     from decimal import Decimal
 
     claims = json.loads((report / "results.json").read_text())["claims"]
     checked = 0
     for cid, c in claims.items():
-        if c.get("mujoco_error_est") is None or cid == "doc002.task2.encoders.theta_rms_deg":
+        searched = ".roa_deg." in cid or cid.endswith(".largest_survived_Ns")
+        if c.get("mujoco_error_est") is None or cid == "doc002.task2.encoders.theta_rms_deg" or searched:
             continue
         if c["printed_text"] is not None:
             budget = 10.0 ** Decimal(c["printed_text"]).as_tuple().exponent / 10

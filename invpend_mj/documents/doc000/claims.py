@@ -12,7 +12,7 @@ from ... import analytic, design, roa
 from ...convergence import corner_peak
 from ...metrics import response_figures
 from ...plant import load_plant
-from ...scenario import Scenario, design_law
+from ...scenario import Scenario, design_law, effects
 from ...signals import Reference
 from ...simulate import RunConfig
 from . import DOC, FREE_MODEL, MODEL, NOZZLE_LIMIT_RAD, PARAMS, PRINTED, QUOTES, SOURCE, THRUST_N, figures
@@ -24,6 +24,8 @@ PLUGIN_STEP_S = 0.1
 PLUGIN_ANGLE_BOUND_RAD = 1e-3
 """Bound on the nozzle angle's plugin-vs-native difference at h = 1 ms (first order in h: the plugin's
 explicit kd against the native implicit kv), as tests/test_nozzle.py holds it."""
+ROA_RESOLUTION = math.radians(0.01)
+"""The resolution of the regions of attraction along theta0, rad."""
 
 
 def _settling(o) -> float:
@@ -229,7 +231,10 @@ def reproduce(ctx) -> None:
 
     ctx.progress(0.35)
     certificates = roa.certify_cases(cases, law)
-    along = roa.roa_along_theta(cases, law, resolution=math.radians(0.01), certificates=certificates)
+    along = roa.roa_along_theta(cases, law, resolution=ROA_RESOLUTION, certificates=certificates)
+    # the same search at half the model's step: each boundary moves by its first-order discretisation error
+    halved = roa.sweep_plants(MODEL, timestep=cases[roa.PAPER_CASE].model.opt.timestep / 2)
+    half = roa.roa_along_theta(halved, law, resolution=ROA_RESOLUTION, certificates=roa.certify_cases(halved, law)).roa
     certified = {case: roa.certificate_json(cert, along.roa[case]) for case, cert in certificates.items()}
     mg = PARAMS.m * PARAMS.g
     bounds = {
@@ -255,6 +260,11 @@ def reproduce(ctx) -> None:
             where="section 5 (range of regulated angles)",
             analytic=math.degrees(bounds[case]) if case in bounds else None,
             mujoco=math.degrees(value),
+            mujoco_error_est=math.degrees(2 * abs(value - half[case]) + ROA_RESOLUTION),
+            mujoco_includes=effects(
+                Scenario(MODEL, "pd-aircraft", nozzle=roa.CASES[case]["nozzle"], limits=roa.CASES[case]["limits"]),
+                cases[case],
+            ),
             note=(
                 "analytic: the static bound atan(Z_max/(m g)), the largest angle at which the largest "
                 "lateral force can hold the pendulum (90 deg for an unbounded Z)"
@@ -267,7 +277,9 @@ def reproduce(ctx) -> None:
                 if case in bounds
                 else ""
             )
-            + _certified_words(certified[case]),
+            + _certified_words(certified[case])
+            + f" The +-: twice the move of the boundary at half the step ({math.degrees(half[case]):.3f} deg; the "
+            "first-order error at the model's step) plus the search's 0.01 deg.",
         )
     ctx.progress(0.8)
     figures.draw(

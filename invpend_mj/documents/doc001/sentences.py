@@ -19,8 +19,9 @@ import numpy as np
 
 from ...controllers.three_state import STATES, law_from_gains
 from ...convergence import sampled_peak
+from ...plant import load_plant
 from ...roa import TOLERANCE
-from ...scenario import Scenario, execute
+from ...scenario import Scenario, effects, execute
 from ...signals import Disturbance
 from ...simulate import RunConfig
 from . import DOC, MODEL, PRINTED_TABLE1, QUOTES, SOURCE
@@ -47,25 +48,24 @@ def max_real_pole(lin, law) -> float:
     return float(np.linalg.eigvals(sub.A - sub.B[:, [0]] @ K[None, :]).real.max())
 
 
-def survives(law, target: str, size: float) -> bool:
-    """Return whether the MuJoCo loop is back within 1 deg over the last second after an impulse of ``size`` N s."""
+def survives(law, target: str, size: float, timestep: float | None = None) -> bool:
+    """Return whether the MuJoCo loop is back within 1 deg over the last second after an impulse of ``size`` N s
+    (``timestep``: in place of the model's, s)."""
     push = Disturbance("impulse", target, size, PUSH_AT)
-    out = execute(
-        Scenario(MODEL, "three-state", config=RunConfig(duration=PUSH_DURATION, disturbances=(push,)), law=law),
-        with_twin=False,
-    )
+    config = RunConfig(duration=PUSH_DURATION, disturbances=(push,))
+    out = execute(Scenario(MODEL, "three-state", config=config, law=law, timestep=timestep), with_twin=False)
     last = out.result["t_s"] >= PUSH_DURATION - 1.0
     return out.result.stop == "finished" and bool(np.abs(out.result["theta_rad"][last]).max() <= TOLERANCE)
 
 
-def largest_push(law, target: str) -> float:
+def largest_push(law, target: str, timestep: float | None = None) -> float:
     """Return the largest impulse (N s) survived, to PUSH_RESOLUTION: doubled until one is not, then bisected."""
     lo, hi = 0.0, 0.01
-    while survives(law, target, hi):
+    while survives(law, target, hi, timestep):
         lo, hi = hi, 2 * hi
     while hi - lo > PUSH_RESOLUTION:
         mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if survives(law, target, mid) else (lo, mid)
+        lo, hi = (mid, hi) if survives(law, target, mid, timestep) else (lo, mid)
     return lo
 
 
@@ -128,7 +128,9 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
             f"only on a time scale of {1 / pole:.3g} s, the unstable pole's e-folding time",
         )
 
+    h = load_plant(MODEL).model.opt.timestep
     for target in ("pendulum", "cart"):
+        largest, half = largest_push(law, target), largest_push(law, target, h / 2)
         c(
             id=f"doc001.push_{target}.largest_survived_Ns",
             label=f"Largest push survived, on the {'bob' if target == 'pendulum' else 'cart'}",
@@ -139,8 +141,12 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
             f"last second of {PUSH_DURATION:g} s ('system stability was maintained in the presence of "
             f"external noise in the form of lateral forces'); resolution {PUSH_RESOLUTION:g} N s",
             unit="N s",
-            mujoco=largest_push(law, target),
-            note="with the model's 10 N force limit (the thesis gives none); the rig's pushes are not quantified",
+            mujoco=largest,
+            mujoco_error_est=2 * abs(largest - half) + PUSH_RESOLUTION,
+            mujoco_includes=effects(Scenario(MODEL, "three-state"), load_plant(MODEL)),
+            note="with the model's 10 N force limit (the thesis gives none); the rig's pushes are not quantified. "
+            f"The +-: twice the move at half the model's step ({half:.6g} N s; the first-order error at its step) "
+            "plus the search's resolution",
         )
 
     printed = {m: float(PRINTED_TABLE1[m]["peak_rad"]) for m in ("linear", "nonlinear")}
