@@ -55,7 +55,7 @@ def test_a_corner_peak_is_where_its_two_sides_meet():
     t = np.arange(0.0, 1.0, 0.01) + 0.0037
     y = -np.minimum(3 * t, 3 - 2 * t)  # a ramp meeting a falling line at t = 0.6: |y| = 1.8
     assert corner_peak(y) == pytest.approx(1.8, abs=1e-12)
-    assert 1.8 - abs(sampled_peak(y)[0]) > 0.005  # the sampled peak misses it by up to a slope x h
+    assert abs(sampled_peak(y)[0]) < 1.8 - 0.005  # the sampled peak misses it by up to a slope x h
 
 
 def test_regulation_figures_read_back_in_chunks_are_the_last_sample_outside_two_percent(monkeypatch):
