@@ -409,3 +409,97 @@ def test_each_mujoco_number_is_converged_within_its_budget(report):
         assert c["mujoco_error_est"] <= budget, (cid, c["mujoco"], c["mujoco_error_est"], budget)
         checked += 1
     assert checked >= 30
+
+
+def _doc000_step(limited: bool) -> tuple[np.ndarray, np.ndarray, float]:
+    """(t, theta, largest |Z|) of doc 000's step U = 50932 N under its PD (eq (20), omega_z = 2 rad/s), from eqs
+    (5)-(6) (the theta_dot^2 term with its sin theta) with the MJCF's carriage and nozzle masses (1e-6 + 1e-9 kg),
+    solve_ivp (DOP853, rtol 1e-12), sampled every 10 us over 10 s. The lateral force Z = T sin(phi) follows the
+    nozzle setpoint phi_c = asin(u / T) clipped to +-20 deg: ``limited`` with the ideal nozzle rate-limited at
+    60 deg/s (phi slews at +-60 deg/s while phi_c runs away faster, and is phi_c otherwise: the switches are
+    events), else Z = u (the nozzle angle unbounded, |u| < T throughout)."""
+    from scipy.integrate import solve_ivp
+
+    m, M, I, l, g, T, U = 15180.0, 1e-6 + 1e-9, 4.2138e5, 5.4, 9.81, 148916.0, 50932.0
+    rate, limit, wz = np.radians(60.0), np.radians(20.0), 2.0
+    P, D = -(I / l * wz**2 + m * g), -2 * I / l * wz
+
+    def accel(s, Z):
+        th, thd = s[1], s[3]
+        c, sn = np.cos(th), np.sin(th)
+        return np.linalg.solve([[M + m, m * l * c], [m * l * c, I + m * l * l]],
+                               [Z + m * l * sn * thd * thd, m * g * l * sn])
+
+    def setpoint(s):
+        """phi_c and its rate along the tracking motion (Z = T sin phi_c)."""
+        u = U - P * s[1] - D * s[3]
+        phi = np.arcsin(np.clip(u / T, -1, 1))
+        if abs(phi) >= limit:
+            return float(np.sign(phi) * limit), 0.0
+        du = -P * s[3] - D * accel(s, T * np.sin(phi))[1]
+        return float(phi), float(du / (T * np.cos(phi)))
+
+    def rhs(mode):
+        def f(t, s):
+            Z = T * np.sin(s[4]) if mode else T * np.sin(setpoint(s)[0])
+            acc = accel(s, Z)
+            return [s[2], s[3], acc[0], acc[1], mode * rate if mode else setpoint(s)[1]]
+        return f
+
+    t = np.linspace(0.0, 10.0, 1_000_001)
+    opts = dict(method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
+    if not limited:
+        free = lambda _, s: [s[2], s[3], *accel(s, U - P * s[1] - D * s[3])]
+        sol = solve_ivp(free, (0, 10), [0, 0, 0, 0], **opts)
+        theta = sol.sol(t)[1]
+        return t, theta, float(np.abs(U - P * theta - D * sol.sol(t)[3]).max())
+    def meets(mode):  # phi, slewing in the direction of mode, reaches phi_c from behind
+        event = lambda _, s: s[4] - setpoint(s)[0]
+        event.terminal, event.direction = True, mode
+        return event
+
+    outruns = lambda _, s: abs(setpoint(s)[1]) - rate
+    outruns.terminal, outruns.direction = True, 1
+    theta, peak, start, state, mode = np.empty(len(t)), 0.0, 0.0, np.zeros(5), 1  # phi below phi_c: slew up
+    while start < 10.0:
+        sol = solve_ivp(rhs(mode), (start, 10.0), state, events=meets(mode) if mode else outruns, **opts)
+        span = (t >= start) & (t <= sol.t[-1])
+        if span.any():
+            seg = sol.sol(t[span])
+            theta[span] = seg[1]
+            Z = T * np.sin(seg[4]) if mode else T * np.sin([setpoint(col)[0] for col in seg.T[::50]])
+            peak = max(peak, float(np.abs(Z).max()))
+        start, state = sol.t[-1], sol.y[:, -1].copy()
+        if start < 10.0:  # a switch: slew toward phi_c while it runs away faster than the limit, else follow it
+            state[4], speed = setpoint(state)
+            mode = 0 if abs(speed) <= rate else int(np.sign(speed))
+            peak = max(peak, abs(T * np.sin(state[4])))
+    return t, theta, peak
+
+
+def test_doc000_s_step_covers_the_exact_solution_of_its_equations(report):
+    """Doc 000's step: each MuJoCo number +- its estimate holds the value of eqs (5)-(6) solved here (the paper's
+    setting, and with no nozzle limits against the linear model), within the reference's own 1e-9 deg."""
+    import math
+
+    from scipy.integrate import solve_ivp
+
+    claims = json.loads((report / "results.json").read_text())["claims"]
+    t, paper, corner = _doc000_step(limited=True)
+    _, free, _ = _doc000_step(limited=False)
+    m, I, l, g, U, wz = 15180.0, 4.2138e5, 5.4, 9.81, 50932.0, 2.0
+    P, D = -(I / l * wz**2 + m * g), -2 * I / l * wz
+    linear = solve_ivp(lambda _, s: [s[1], (m * g * l * s[0] - l * (U - P * s[0] - D * s[1])) / I], (0, 10), [0, 0],
+                       method="DOP853", rtol=1e-12, atol=1e-14, t_eval=t).y[0]  # eqs (5)-(6) linearised, M = 0
+    final = paper[-1]
+    exact = {
+        "doc000.theta_ss_deg": math.degrees(final),
+        "doc000.settling_2pct_s": _last_exit(t, np.abs(paper / final - 1) - 0.02),
+        "doc000.force_limit_respected": corner,
+        "doc000.linear_vs_nonlinear.max_abs_diff_deg": float(np.degrees(np.abs(free - linear)).max()),
+        "doc000.limits_effect.max_abs_diff_deg": float(np.degrees(np.abs(paper - free)).max()),
+    }
+    for cid, value in exact.items():
+        c = claims[cid]
+        slack = 1e-9 if c["unit"] == "deg" else 0.0
+        assert abs(c["mujoco"] - value) <= c["mujoco_error_est"] + slack, (cid, c["mujoco"], c["mujoco_error_est"], value)
