@@ -11,7 +11,6 @@ import tempfile
 from pathlib import Path
 
 import mujoco
-
 from baseline import bare_steps, logged_run
 
 from invpend_mj import scenario

@@ -14,8 +14,8 @@ from pathlib import Path
 
 from invpend_mj import scenario, video
 from invpend_mj.frames import FrameRenderer
-from invpend_mj.signals import Reference
 from invpend_mj.record import qpos_columns
+from invpend_mj.signals import Reference
 from invpend_mj.simulate import RunConfig
 
 TRIALS = 5

@@ -8,12 +8,11 @@ import subprocess
 import sys
 
 import pytest
+from conftest import run_cli
 
 from invpend_mj import bundled
-from invpend_mj.files import temporary_beside, write_json
 from invpend_mj.cli import main
-
-from conftest import run_cli
+from invpend_mj.files import temporary_beside, write_json
 
 
 def test_models_lists_every_bundled_model(capsys):

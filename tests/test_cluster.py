@@ -15,9 +15,8 @@ import time
 from pathlib import Path
 
 import pytest
-from dask.distributed import Client
-
 from conftest import in_process
+from dask.distributed import Client
 
 DASK = str(Path(sys.executable).with_name("dask")) if Path(sys.executable).with_name("dask").exists() else shutil.which("dask")
 SWEEP = ["sweep", "roa", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--limits",

@@ -17,13 +17,12 @@ import os
 import tempfile
 from pathlib import Path
 
+from conftest import tree
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from invpend_mj import mcapread
 from invpend_mj.cli import main
-
-from conftest import tree
 
 GARBAGE = st.sampled_from(["", "nan", "inf", "-inf", "1e308", "-1e308", "1e-320", "-0", "abc", "1,2", "=", "0x10"])
 NUMBER = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), GARBAGE)

@@ -10,15 +10,23 @@ from numpy.testing import assert_allclose
 
 from invpend_mj import analytic, bundled, design, extract, linearize
 from invpend_mj.cli import main
-from invpend_mj.plant import nozzle_setpoint
-from invpend_mj.controllers import (DESIGNS, lqr, pd_aircraft, pole_placement,
-                                    pole_placement_integral, root_locus_pd, root_locus_pid, three_state)
+from invpend_mj.controllers import (
+    DESIGNS,
+    lqr,
+    pd_aircraft,
+    pole_placement,
+    pole_placement_integral,
+    root_locus_pd,
+    root_locus_pid,
+    three_state,
+)
 from invpend_mj.controllers.checks import DesignError
-from invpend_mj.documents.doc002 import TASK2_POLES, TASK3_POLES
 from invpend_mj.controllers.root_locus import pi_closed_loop_polynomial
 from invpend_mj.documents.doc000 import PARAMS as DOC000
 from invpend_mj.documents.doc001 import PARAMS as DOC001
 from invpend_mj.documents.doc002 import PARAMS as DOC002
+from invpend_mj.documents.doc002 import TASK2_POLES, TASK3_POLES
+from invpend_mj.plant import nozzle_setpoint
 
 
 def mujoco_model(name):

@@ -10,9 +10,9 @@ import numpy as np
 
 from invpend_mj import record
 from invpend_mj.cli import build_parser
+from invpend_mj.controllers import StateFeedback
 from invpend_mj.plant import load_plant
 from invpend_mj.simulate import columns
-from invpend_mj.controllers import StateFeedback
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()

@@ -8,17 +8,15 @@ import json
 import math
 from pathlib import Path
 
+import control
 import mujoco
 import numpy as np
 import pytest
 import scipy.linalg
-
-import control
+from conftest import in_process, segmentation
 
 from invpend_mj import linearize, mcapread, record
 from invpend_mj.extract import find_cartpole
-
-from conftest import in_process, segmentation
 
 DATA = Path(__file__).resolve().parent / "data"
 GYM = DATA / "gymnasium_inverted_pendulum.xml"

@@ -7,11 +7,10 @@ import subprocess
 import sys
 
 import pytest
+from conftest import run_cli
 from mcap.writer import Writer
 
 from invpend_mj.cli import main
-
-from conftest import run_cli
 
 CART = "cartpole_katupitiya"
 

@@ -16,8 +16,8 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
-
 from conftest import in_process
+
 from invpend_mj import extract, variants
 from invpend_mj.batch import SUMMARY
 from invpend_mj.plant import load_plant
@@ -122,9 +122,10 @@ def test_the_table_carries_its_definition_and_failed_points_their_reason(tmp_pat
     assert {"invpend_mj", "mujoco", "pyarrow"} <= set(meta["versions"])
     assert meta["law"]["name"] == "lqr" and meta["law"]["states"] == ["x", "theta", "x_dot", "theta_dot"]
     # each point's gains: LQR's on doc 002's model with the point's theta weight (python-control, independently)
+    import control
+
     from invpend_mj import analytic
     from invpend_mj.documents.doc002 import PARAMS
-    import control
     lin = analytic.state_space(PARAMS)
     for row in (2, 3):
         K, _, _ = control.lqr(lin.A, lin.B, np.diag([1.0, rows["q_theta"][row], 0.1, 0.1]), [[0.01]])

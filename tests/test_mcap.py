@@ -13,14 +13,13 @@ import time
 
 import numpy as np
 import pytest
+from conftest import run_cli
 from mcap.reader import make_reader
 from mcap_ros1.decoder import DecoderFactory
 
 from invpend_mj import mcapread, scenario
 from invpend_mj.errors import InputError
 from invpend_mj.simulate import RunConfig
-
-from conftest import run_cli
 
 
 def test_a_run_log_reads_back_with_the_mcap_reader(tmp_path):

@@ -43,7 +43,8 @@ def test_times_between_the_samples_are_the_formulas_to_second_order(monkeypatch)
     last = brentq(lambda s: abs(y_of(s) - y_of(t[-1])) / abs(y_of(t[-1])) - 0.02, 2.6, 2.9)
     outside = np.abs(y_of(t) / y_of(t[-1]) - 1) >= 0.02
     assert t[np.nonzero(outside)[0][-1]] < last < t[np.nonzero(outside)[0][-1] + 1]  # the crossing bracketed
-    rise = brentq(lambda s: y_of(s) - 0.9 * y_of(t[-1]), 0.1, 0.8) - brentq(lambda s: y_of(s) - 0.1 * y_of(t[-1]), 0.0, 0.3)
+    final = y_of(t[-1])
+    rise = brentq(lambda s: y_of(s) - 0.9 * final, 0.1, 0.8) - brentq(lambda s: y_of(s) - 0.1 * final, 0.0, 0.3)
     assert f["settling_time_s"] == pytest.approx(last, abs=1e-4)
     assert f["rise_time_s"] == pytest.approx(rise, abs=1e-4)
     assert f["time_to_peak_s"] == pytest.approx(math.pi / wd, abs=1e-4)

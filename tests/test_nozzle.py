@@ -9,10 +9,10 @@ import pytest
 
 from invpend_mj import bundled, mcapread
 from invpend_mj.cli import main
-from invpend_mj.errors import ModelError
 from invpend_mj.documents.doc000 import NOZZLE_LIMIT_RAD as DOC000_NOZZLE_LIMIT_RAD
 from invpend_mj.documents.doc000 import NOZZLE_RATE_RADPS as DOC000_NOZZLE_RATE_RADPS
 from invpend_mj.documents.doc000 import NOZZLE_TF as DOC000_NOZZLE_TF
+from invpend_mj.errors import ModelError
 
 
 def run_nozzle(command, *, steps, timestep=None, **switches):

@@ -12,8 +12,8 @@ import control
 import mujoco
 import numpy as np
 import pytest
-
 from conftest import in_process
+
 from invpend_mj import design, mcapread, observer, simulate
 from invpend_mj.plant import load_plant
 from invpend_mj.simulate import RunConfig

@@ -14,12 +14,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_cli, tree
 from mcap.reader import make_reader
 
 from invpend_mj import mcapread
 from invpend_mj.cli import main
-
-from conftest import run_cli, tree
 
 CLI = [sys.executable, "-m", "invpend_mj"]
 RUN = ["run", "cartpole_katupitiya", "--controller", "pole-placement", "--theta0-deg", "2", "--quiet"]

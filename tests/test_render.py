@@ -10,7 +10,6 @@ import sys
 import textwrap
 
 import imageio_ffmpeg
-import mujoco
 import numpy as np
 import pytest
 from conftest import run_cli, segmentation

@@ -3,16 +3,15 @@
 from __future__ import annotations
 
 import json
-import resource
 import re
+import resource
 import subprocess
 import sys
 
 import numpy as np
 import pytest
-from scipy.signal import place_poles
-
 from conftest import run_cli
+from scipy.signal import place_poles
 
 from invpend_mj import units
 from invpend_mj.reproduce.claims import Claim, rounding
@@ -502,4 +501,4 @@ def test_doc000_s_step_covers_the_exact_solution_of_its_equations(report):
     for cid, value in exact.items():
         c = claims[cid]
         slack = 1e-9 if c["unit"] == "deg" else 0.0
-        assert abs(c["mujoco"] - value) <= c["mujoco_error_est"] + slack, (cid, c["mujoco"], c["mujoco_error_est"], value)
+        assert abs(c["mujoco"] - value) <= c["mujoco_error_est"] + slack, (cid, c["mujoco"], value)

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import run_cli
 from scipy.integrate import solve_ivp
 
 from invpend_mj import analytic, batch, bundled, certify, mcapread, roa, scenario, simulate, twin
@@ -20,8 +21,6 @@ from invpend_mj.plant import Plant, load_plant, plant_from_model
 from invpend_mj.signals import Disturbance, Noise, Reference
 from invpend_mj.simulate import RunConfig
 from invpend_mj.steps import law_force, law_gains
-
-from conftest import run_cli
 
 
 def cart_pendulum_ode(p, law, reference, x0, *, duration, period, force_limit):
