@@ -281,3 +281,38 @@ def test_the_linear_twin_runs_the_observer_too(doc002):
     assert runs["observer"].summary.linear_max_abs_diff_theta_rad < 5e-6
     parted = np.abs(runs["observer"].result["theta_rad"] - runs["full"].result["theta_rad"]).max()
     assert parted > 100 * runs["observer"].summary.linear_max_abs_diff_theta_rad
+
+
+def test_a_chain_runs_on_its_observer_and_a_batch_of_it_equals_its_single_runs(write_xml):
+    """dm_control's two-pole cart with position sensors on its slider and both hinges: a Luenberger observer (poles
+    3x the LQR's) from the three positions at the model's 10 ms. The loop with it has eig(Ad - Bd K) and eig(Ad - L C)
+    (1e-8); fed the estimate from 2 deg it stays up; a batch with it equals the one-by-one runs bit for bit (the
+    update summed as written for any size: six states, three readings)."""
+    from pathlib import Path
+
+    from invpend_mj.batch import run_batch
+
+    source = Path(__file__).parent / "data" / "dm_control_cartpole_two_poles.xml"
+    sensors = "<sensor>" + "".join(f'<jointpos joint="{j}"/>' for j in ("slider", "hinge_1", "hinge_2")) + "</sensor>"
+    path = str(write_xml(source.read_text().replace("</mujoco>", sensors + "\n</mujoco>")))
+    rep, plant = design.design(path, "lqr"), load_plant(path)
+    law, lin, h = rep.law, rep.design_model, plant.model.opt.timestep
+    est = observer.from_options(plant, law, lin, measure="x,theta1,theta2", kind="luenberger", poles=None,
+                                counts=None, delay=0.0, noise={}, process_std=None, start="measured", tc=h)
+    Ad, Bd = zoh(lin, h)
+    C = np.eye(6)[:3]
+    expected = np.concatenate([np.linalg.eigvals(Ad - Bd @ np.atleast_2d(law.K)),
+                               np.linalg.eigvals(Ad - est.observer.L @ C)])
+    same_set(np.linalg.eigvals(est.observer.closed_loop(law.K)), expected, 1e-8)
+    X0 = np.zeros((2, 6))
+    X0[:, 1] = np.radians([2.0, 3.0])
+    X0[1, 5] = 0.05  # a rate the estimate does not know at first
+    got = run_batch(plant, law, X0, duration=5.0, estimator=est)
+    for i, x0 in enumerate(X0):
+        alone = simulate.run(plant, law, RunConfig(duration=5.0, initial=dict(zip(plant.state_names, x0)),
+                                                   estimator=est))
+        assert alone.stop == got.stop[i] == "finished"
+        assert abs(alone["theta1_rad"][-1]) < math.radians(0.1)
+        last = [alone[c][-1] for c in ("x_m", "theta1_rad", "theta2_rad", "x_dot_mps", "theta1_dot_radps",
+                                       "theta2_dot_radps")]
+        assert np.array_equal(got.final[i], last)
