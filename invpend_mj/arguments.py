@@ -274,6 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--x0-m", type=number, default=0.0, help="initial cart position where not varied, m (default 0)")
     p.add_argument("--duration-s", type=number, default=10.0, help="run length, s (default 10)")
     _add_noise_and_aircraft(p, seed="noise seed where not varied, >= 0 (default 0)")
+    _add_estimator_options(p)
     p.add_argument("--cluster", metavar="local:N", help="run on a Dask LocalCluster of N single-threaded workers")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster of this scheduler (tcp://HOST:PORT)")
     p.add_argument(

@@ -55,31 +55,35 @@ def _write_json(args: argparse.Namespace, obj) -> None:
 ESTIMATOR_FLAGS = ("observer", "observer_poles", "counts", "process_std_N")
 
 
-def _estimator(args: argparse.Namespace, plant, law, lin, tc: float):
-    """Return the estimator of ``--measure`` and its options (None without ``--measure``)."""
-    from .observer import from_options
-    from .signals import parse_noise
-
+def _estimator_options(args: argparse.Namespace) -> dict:
+    """Return ``--measure`` and its options as ``observer.from_options`` takes them ({} without ``--measure``; an
+    option without it is refused)."""
     if args.measure is None:
         given_flags = [f for f in ESTIMATOR_FLAGS if getattr(args, f) is not None]
         if given_flags or args.measure_delay_s:
             flag = options.flag(given_flags[0] if given_flags else "measure_delay_s")
             raise InputError(f"{flag}: an estimator's option; give the measured states with --measure")
+        return {}
+    return {
+        "measure": args.measure,
+        "kind": args.observer or "luenberger",
+        "poles": args.observer_poles,
+        "counts": args.counts,
+        "delay": args.measure_delay_s,
+        "process_std": args.process_std_N,
+        "start": args.observer_start,
+    }
+
+
+def _estimator(args: argparse.Namespace, plant, law, lin, tc: float):
+    """Return the estimator of ``--measure`` and its options (None without ``--measure``)."""
+    from .observer import from_options
+    from .signals import parse_noise
+
+    chosen = _estimator_options(args)
+    if not chosen:
         return None
-    return from_options(
-        plant,
-        law,
-        lin,
-        measure=args.measure,
-        kind=args.observer or "luenberger",
-        poles=args.observer_poles,
-        counts=args.counts,
-        delay=args.measure_delay_s,
-        noise=parse_noise(args.noise).std if args.noise else {},
-        process_std=args.process_std_N,
-        start=args.observer_start,
-        tc=tc,
-    )
+    return from_options(plant, law, lin, noise=parse_noise(args.noise).std if args.noise else {}, tc=tc, **chosen)
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
@@ -276,6 +280,7 @@ def _cmd_sweep_grid(args: argparse.Namespace) -> int:
         duration=args.duration_s,
         noise=parse_noise(args.noise).std if args.noise else {},
         seed=args.seed,
+        estimator=_estimator_options(args),
     )
     grid.check_definition(definition)
     from .plant import load_plant

@@ -32,12 +32,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import files, interrupts, options, scenario, variants
+from . import files, interrupts, observer, options, scenario, variants
 from .backends import LOCAL, Dask, Local, shards
 from .batch import SUMMARY, run_batch
 from .controllers import StateFeedback
 from .controllers.lqr import default_q
 from .errors import InputError
+from .observer import Estimator
 from .plant import Plant, load_plant
 
 SCHEMA = "invpend-mj/grid/1"
@@ -120,6 +121,7 @@ class Definition:
     noise: dict = field(default_factory=dict)
     seed: int = 0
     axes: tuple[Axis, ...] = ()
+    estimator: dict = field(default_factory=dict)  # observer.from_options' keywords ({}: the law reads the state)
 
     def to_json(self) -> dict:
         return {
@@ -132,6 +134,7 @@ class Definition:
             "duration_s": self.duration,
             "noise_std": dict(self.noise),
             "seed": self.seed,
+            "estimator": dict(self.estimator),
             "vary": {a.name: list(a.values) for a in self.axes},
         }
 
@@ -180,12 +183,13 @@ def _design(definition: Definition, point: dict, states: tuple[str, ...]) -> dic
 
 @dataclass
 class Prepared:
-    """A grid's points made ready: the model edits (name, value), law, initial state and seed of each, or why it
-    cannot run."""
+    """A grid's points made ready: the model edits (name, value), law (and its estimator, if the law is fed one),
+    initial state and seed of each, or why it cannot run."""
 
     points: list[dict]
     edits: list[tuple]
     laws: list[StateFeedback | None]
+    estimators: list[Estimator | None]
     x0: np.ndarray
     seeds: list[int]
     errors: list[str | None]
@@ -200,12 +204,13 @@ def prepare(definition: Definition) -> Prepared:
     points = definition.points()
     checked: dict[tuple, str | None] = {}
     made_laws: dict[tuple, StateFeedback | str] = {}
+    made_estimators: dict[tuple, Estimator | str | None] = {}
     states = nominal.state_names
     x0 = np.zeros((len(points), len(states)))
     column = {n: states.index(s.replace("theta", nominal.angle)) for n, (s, _) in INITIAL.items()}  # a chain: link 1
     for name, value in definition.initial.items():
         x0[:, column[name]] = value * INITIAL[name][1]
-    all_edits, laws, errors, seeds = [], [], [], []
+    all_edits, laws, estimators, errors, seeds = [], [], [], [], []
     for i, point in enumerate(points):
         edits = tuple((n, v) for n, v in point.items() if n in variants.PARAMETERS)
         if edits not in checked:
@@ -225,17 +230,38 @@ def prepare(definition: Definition) -> Prepared:
             except InputError as exc:
                 made_laws[key] = str(exc)
         law = made_laws[key]
+        if key not in made_estimators:
+            made_estimators[key] = _estimator(definition, nominal, law, given)
+        est = made_estimators[key]
         for name, value in point.items():
             if name in INITIAL:
                 x0[i, column[name]] = value * INITIAL[name][1]
-        error = checked[edits] or (law if isinstance(law, str) else None)
+        error = checked[edits] or next((e for e in (law, est) if isinstance(e, str)), None)
         all_edits.append(edits)
         laws.append(law if isinstance(law, StateFeedback) and error is None else None)
+        estimators.append(est if isinstance(est, Estimator) and error is None else None)
         errors.append(error)
         seeds.append(int(point.get("seed", definition.seed)))
     if all(errors):
         raise InputError(f"every point of the sweep is invalid; the first: {errors[0]}")
-    return Prepared(points, all_edits, laws, x0, seeds, errors, nominal)
+    return Prepared(points, all_edits, laws, estimators, x0, seeds, errors, nominal)
+
+
+def _estimator(definition: Definition, nominal: Plant, law: StateFeedback | str, given: dict) -> Estimator | str | None:
+    """Return the estimator that feeds ``law`` (designed on the law's own model, at the model's step: a grid's law
+    runs every step), None if the definition has none, or why it cannot be made."""
+    if not definition.estimator or isinstance(law, str):
+        return None
+    try:
+        with options.naming(given):
+            lin = scenario.design_model(
+                definition.model, definition.controller, options.design_options(definition.controller, given)
+            )
+        return observer.from_options(
+            nominal, law, lin, noise=definition.noise, tc=nominal.model.opt.timestep, **definition.estimator
+        )
+    except InputError as exc:
+        return str(exc)
 
 
 @functools.lru_cache(maxsize=VARIANTS_KEPT)
@@ -256,6 +282,7 @@ def run_shard(
     model: tuple[str, str, str],
     edits: list[tuple],
     laws: list[StateFeedback],
+    estimators: list[Estimator | None],
     x0: np.ndarray,
     duration: float,
     noise: np.ndarray | None,
@@ -264,31 +291,35 @@ def run_shard(
     progress: Callable[[float], None] | None = None,
 ) -> list[dict]:
     """Return the rows of the runs from the rows of ``x0``, each on ``model`` ((name or path, nozzle, limits))
-    with its edits (:func:`model_variant`) and its law: the summary, ``error`` None; or, where the variant does not
-    compile, the reason and no figures. The unit of work of a backend."""
+    with its edits (:func:`model_variant`), its law and its estimator: the summary, ``error`` None; or, where the
+    variant does not compile, the reason and no figures. The runs that share an estimator (or have none) run as
+    one batch. The unit of work of a backend."""
     plants = [model_variant(*model, e) for e in edits]
     rows: list[dict] = [dict(FAILED, error=p) if isinstance(p, str) else {} for p in plants]
-    ok = [i for i, p in enumerate(plants) if isinstance(p, Plant)]
-    if not ok:
-        return rows
-    runs = [plants[i] for i in ok]
-    one_plant = runs if len({id(p) for p in runs}) > 1 else runs[0]
-    chosen = [laws[i] for i in ok]
-    one_law = chosen if len({id(lw) for lw in chosen}) > 1 else chosen[0]
-    result = run_batch(
-        one_plant,  # type: ignore[arg-type]
-        one_law,
-        x0[ok],
-        duration=duration,
-        noise=noise,
-        seeds=[seeds[i] for i in ok] if noise is not None else None,
-        summarise=True,
-        nthread=nthread,
-        progress=progress,
-    )
-    assert result.summaries is not None
-    for i, summary in zip(ok, result.summaries):
-        rows[i] = {"error": None, **summary}
+    groups: dict[int, list[int]] = {}
+    for i, p in enumerate(plants):
+        if isinstance(p, Plant):
+            groups.setdefault(id(estimators[i]), []).append(i)
+    for ok in groups.values():
+        runs = [plants[i] for i in ok]
+        one_plant = runs if len({id(p) for p in runs}) > 1 else runs[0]
+        chosen = [laws[i] for i in ok]
+        one_law = chosen if len({id(lw) for lw in chosen}) > 1 else chosen[0]
+        result = run_batch(
+            one_plant,  # type: ignore[arg-type]
+            one_law,
+            x0[ok],
+            duration=duration,
+            noise=noise,
+            seeds=[seeds[i] for i in ok] if noise is not None else None,
+            estimator=estimators[ok[0]],
+            summarise=True,
+            nthread=nthread,
+            progress=progress,
+        )
+        assert result.summaries is not None
+        for i, summary in zip(ok, result.summaries):
+            rows[i] = {"error": None, **summary}
     return rows
 
 
@@ -411,6 +442,7 @@ def sweep(
                 (definition.model, definition.nozzle, definition.limits),
                 [prepared.edits[i] for i in ids],
                 [prepared.laws[i] for i in ids],
+                [prepared.estimators[i] for i in ids],
                 prepared.x0[ids],
                 definition.duration,
                 noise,

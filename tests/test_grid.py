@@ -70,6 +70,29 @@ def test_noise_seeds_are_the_runs_of_those_seeds(tmp_path):
         assert all(same(row[key], ran[key]) for key in SUMMARY)
 
 
+def test_a_law_fed_by_an_observer_is_the_run_that_invpend_run_reports(tmp_path):
+    """Encoders with counts and noise, a Kalman filter per design (the varied pole sets each get theirs), seeds:
+    each point's summary is ``invpend run``'s with the same options, bit for bit; the estimator is in the metadata."""
+    out = tmp_path / "o.parquet"
+    model = ["cartpole_katupitiya", "--controller", "pole-placement", "--duration-s", "3", "--theta0-deg", "4"]
+    sensing = ["--measure", "x,theta", "--observer", "kalman", "--counts", "x=10000,theta=4096", "--noise",
+               "theta=0.001"]
+    poles = ["-2,-3,-4,-5", "-3,-4,-5,-6"]
+    r = in_process("sweep", "grid", *model, *sensing, "--vary", f"poles={';'.join(poles)}", "--vary", "seed=0,5",
+                   "--out", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    rows = table(out)
+    assert len(rows) == 4 and set(rows["stop"]) == {"finished"}
+    for _, row in rows.iterrows():
+        ran = run_summary(*model, *sensing, "--poles", row.poles, "--seed", str(row.seed), tmp_path=tmp_path)
+        assert all(same(row[key], ran[key]) for key in SUMMARY), row.to_dict()
+    meta = json.loads(pq.read_schema(out).metadata[b"invpend-mj"])
+    assert meta["definition"]["estimator"]["measure"] == "x,theta" and meta["definition"]["estimator"]["kind"] == "kalman"
+    r = in_process("sweep", "grid", *model, "--measure", "x,phi", "--vary", "theta0_deg=1,2", "--out", str(out),
+                   "--quiet")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "phi" in r.stderr, r.stderr
+
+
 def test_model_edits_give_the_parameters_they_name():
     plant = load_plant("cartpole_hamidi1973")
     before = extract.find_cartpole(plant.model, "m").params
