@@ -196,15 +196,24 @@ def test_the_braking_curve_solves_its_equation_and_a_run_above_it_is_lost():
     assert lost(np.array([th[i] + 1e-4]), np.array([w]))[0]
 
 
-@pytest.mark.parametrize("name", [s[0] for s in SUBJECTS])
-def test_decisions_equal_full_runs_on_random_states(name):
-    # 100 runs of 6 s (the criterion is the last second's, the decisions' time bound counts to 5 s), a quarter
-    # within 0.05 deg of the boundary; benchmarks/roa_decisions.py repeats this with 2000 per case at the full 20 s
-    plant, law = next((p, lw) for n, p, lw in SUBJECTS if n == name)
-    check = roa.check_decisions(plant, law, CERTIFICATES[name], 100, 6.0, seed=11)
+@pytest.mark.parametrize("name, n, duration", [
+    *[(s[0], 100, 6.0) for s in SUBJECTS],
+    *[pytest.param(s[0], 2000, 20.0, marks=pytest.mark.long) for s in SUBJECTS],
+])
+def test_decisions_equal_full_runs_on_random_states(name, n, duration):
+    # n random initial states, a quarter within 0.05 deg of the boundary along theta0, each run to the end and
+    # with its decisions. The suite runs 100 of 6 s per case (the criterion is the last second's, the decisions'
+    # time bound counts to 5 s); `pytest -m long` (CI) the issue's 2000 per case at the full 20 s: 10000 full
+    # runs, about 4.5 minutes on 2 cores
+    plant, law = next((p, lw) for nm, p, lw in SUBJECTS if nm == name)
+    check = roa.check_decisions(plant, law, CERTIFICATES[name], n, duration, seed=2026 if n >= 2000 else 11)
     assert check.mismatches == 0
     assert (check.stop == "back").mean() > 0.2 and 0.1 < check.full.mean() < 0.9
-    assert check.mean_stop_s < 0.7 * 6.0  # they end early
+    near = slice(n - n // 4, n)  # both outcomes lie next to the boundary
+    assert check.full[near].any() and not check.full[near].all()
+    if duration == roa.DURATION:  # and in 20 s the runs there are decided too (in 6 s most linger to the end)
+        assert (check.stop[near] == "back").any()
+    assert check.mean_stop_s < 0.7 * duration  # they end early
 
 
 def test_a_force_range_longer_one_way_saturates_the_certificate_at_its_shorter_end(tmp_path):
