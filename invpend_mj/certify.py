@@ -25,10 +25,11 @@ when also there is no cart friction) are left out. The proof is for the continuo
 integrates at its step h: the limits are used at MARGIN of their value and the decay rates at MARGIN of theirs,
 which covers a step's discretisation; the tests compare the decisions with full runs.
 
-No certificate (reason given; the runs then go to the end, falls still stop them) for chains, laws with
-integral action, a limited slide whose x the law does not feed back, or a linear loop that is not asymptotically
-stable. A limited slide's x stays within 0.9 of the distance to its nearest end on the region (and there is no
-lost decision: the limit's force is not bounded).
+A chain of links on a cart has its own equations (:func:`_chain_rates`) and no lost decisions. No certificate
+(reason given; the runs then go to the end, falls still stop them) for laws with integral action, a limited
+slide whose x the law does not feed back, a chain with gravity along its rail, or a linear loop that is not
+asymptotically stable. A limited slide's x stays within 0.9 of the distance to its nearest end on the region
+(and there is no lost decision: the limit's force is not bounded).
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ import mujoco
 import numpy as np
 import scipy.linalg
 
+from .chain import Chain, find_chain
 from .controllers import StateFeedback
 from .extract import find_cartpole
 from .intervals import Interval, Jet, asin, cos, sin
@@ -67,6 +69,9 @@ SHIFTS = (0.0, 0.3, 0.6, 0.85)
 """The decays beta tried for P, as fractions of the linearised loop's slowest."""
 LAG = 1e-12
 """|act - ctrl| below which a nozzle's rate limiter is taken as not lagging, rad."""
+VERTICES = 12
+"""At most this many uncertain entries of the loop's Jacobian are taken at their ends, vertex by vertex (2^12
+vertices); the others (a chain's) are bounded by their weight (:func:`_worst_rate`)."""
 
 
 class NoCertificate(Exception):
@@ -77,10 +82,10 @@ class NoCertificate(Exception):
 class Loop:
     """The closed loop a certificate is for (see the module docstring)."""
 
-    kind: str  # "force", "ideal" (nozzle at its setpoint) or "servo" (nozzle servo)
-    params: PlantParams
-    gains: dict[str, float]  # u = -sum(gains[s] * s) over the plant's x, theta, x_dot, theta_dot
-    states: tuple[str, ...]  # the states kept, among x, theta, x_dot, theta_dot, phi, phi_dot
+    kind: str  # "force", "ideal" (nozzle at its setpoint), "servo" (nozzle servo) or "chain" (a chain of links)
+    params: PlantParams | None  # the single pendulum's (None for a chain: ``chain``)
+    gains: dict[str, float]  # u = -sum(gains[s] * s) over the plant's states (x, theta, x_dot, theta_dot, a chain's)
+    states: tuple[str, ...]  # the states kept, among the plant's and phi, phi_dot
     force_limit: float  # |u| the limits allow either way (cart force, or T sin(nozzle limit)); inf if none
     force_peak: float  # the largest |force| either way (the lost set's F_max)
     thrust: float = 0.0
@@ -88,6 +93,12 @@ class Loop:
     slewmax: float = math.inf
     nozzle_range: float = math.inf  # the nozzle joint's range, rad
     slide_reach: float = math.inf  # |x| at which the slide's limit acts, m
+    chain: Chain | None = None
+
+    @property
+    def angles(self) -> tuple[str, ...]:
+        """The link angles among the states: ("theta",), or a chain's ("theta1", ..., "thetaN")."""
+        return tuple(s for s in self.states if s.startswith("theta") and not s.endswith("_dot"))
 
     @property
     def k(self) -> np.ndarray:
@@ -97,7 +108,10 @@ class Loop:
     def rates(self, z: list[Jet], u: Jet) -> list[Jet]:
         """Return z' for the kept states ``z`` and the force command ``u`` (its own Jet: its range over a set
         is tighter than the one its gains would give from the states' box)."""
+        if self.chain is not None:
+            return _chain_rates(self.chain, z, u)
         p, zero = self.params, u * 0.0
+        assert p is not None
         s = dict(zip(self.states, z))
         th, om, v = s["theta"], s["theta_dot"], s.get("x_dot", zero)
         if self.kind == "servo":
@@ -143,16 +157,72 @@ class Loop:
         return lo, hi
 
 
+def _chain_rates(chain: Chain, z: list[Jet], u: Jet) -> list[Jet]:
+    """Return z' of a chain on a cart (z in ``chain.states``) under the force ``u``: its rigid-body equations
+    (the Lagrangian of invpend_mj.chain, all terms kept), solved for the accelerations by Gaussian elimination.
+
+    In q = (x, phi), phi_k = theta_1 + ... + theta_k the links' absolute angles, with a_ik, s_k = sum_i m_i a_ik
+    and W = a' diag(m) a as in invpend_mj.chain: the mass matrix is M_xx = M + sum m, M_x,phik = s_k cos phi_k,
+    M_phij,phik = W_jk cos(phi_j - phi_k) + I_j delta_jk, and the forces are u + sum_k s_k sin(phi_k) phi_k'^2
+    along x and g s_j sin(phi_j) - sum_k W_jk sin(phi_j - phi_k) phi_k'^2 on phi_j. In theta (phi = S theta):
+    S' M S plus the hinges' armature, S' times those forces, less the slide's and hinges' damping."""
+    n = len(chain.links)
+    links = chain.links
+    lever = [[links[k].L if k < i else (link.c if k == i else 0.0) for k in range(n)] for i, link in enumerate(links)]
+    m = [link.m for link in links]
+    s = [sum(m[i] * lever[i][k] for i in range(n)) for k in range(n)]
+    w = [[sum(m[i] * lever[i][j] * lever[i][k] for i in range(n)) for k in range(n)] for j in range(n)]
+    theta, rates = z[1 : n + 1], z[n + 2 :]
+    phi, omega = [theta[0]], [rates[0]]
+    for k in range(1, n):
+        phi.append(phi[-1] + theta[k])
+        omega.append(omega[-1] + rates[k])
+    sin_phi, cos_phi = [sin(a) for a in phi], [cos(a) for a in phi]
+    spin = [o * o for o in omega]
+    mass = [[u * 0.0 + (chain.M + sum(m))] + [cos_phi[k] * s[k] for k in range(n)]]
+    for j in range(n):
+        mass.append(
+            [
+                cos_phi[j] * s[j],
+                *(cos(phi[j] - phi[k]) * w[j][k] if k != j else u * 0.0 + (w[j][j] + links[j].I) for k in range(n)),
+            ]
+        )
+    force = [u + sum((sin_phi[k] * spin[k] * s[k] for k in range(n)), u * 0.0)]
+    for j in range(n):
+        pull = sin_phi[j] * (chain.g * s[j])
+        force.append(pull - sum((sin(phi[j] - phi[k]) * spin[k] * w[j][k] for k in range(n) if k != j), u * 0.0))
+    # to theta: row i of S' sums the rows of i and above (S lower-triangular ones), column k likewise
+    size = n + 1
+    group = [[0], *[list(range(i, size)) for i in range(1, size)]]
+    a = [[sum((mass[r][c] for r in group[i] for c in group[j]), u * 0.0) for j in range(size)] for i in range(size)]
+    damping = [chain.b, *(link.damping for link in links)]
+    velocity = [z[n + 1], *rates]
+    rhs = [sum((force[r] for r in group[i]), u * 0.0) - velocity[i] * damping[i] for i in range(size)]
+    for i in range(1, size):
+        a[i][i] = a[i][i] + links[i - 1].armature
+    for col in range(size):  # elimination without pivoting: the mass matrix is positive definite
+        for row in range(col + 1, size):
+            factor = a[row][col] / a[col][col]
+            for c in range(col + 1, size):
+                a[row][c] = a[row][c] - factor * a[col][c]
+            rhs[row] = rhs[row] - factor * rhs[col]
+    acc: list[Jet] = [u * 0.0] * size
+    for row in reversed(range(size)):
+        total = rhs[row]
+        for c in range(row + 1, size):
+            total = total - a[row][c] * acc[c]
+        acc[row] = total / a[row][row]
+    return [*z[n + 1 :], *acc]
+
+
 def loop_of(plant: Plant, law: StateFeedback) -> Loop:
-    """Return the closed loop of a single-pendulum plant under a state-feedback law, or raise NoCertificate."""
-    if len(plant.hinges) != 1:
-        raise NoCertificate("a chain of links: no certificate (its runs go to the end)")
+    """Return the closed loop of a plant (a single pendulum or a chain of links on a cart) under a state-feedback
+    law, or raise NoCertificate."""
     if law.k_i != 0.0:
         raise NoCertificate(f"{law.name} integrates {law.integral_of}: no certificate for integral action")
     model = plant.model
-    params = find_cartpole(model, plant.source, slider=plant.slider, hinge=plant.hinges[0]).params
     gains = dict(zip(law.states, np.asarray(law.K, dtype=float)))
-    unknown = [s for s, k in gains.items() if k != 0 and s not in ("x", "theta", "x_dot", "theta_dot")]
+    unknown = [s for s, k in gains.items() if k != 0 and s not in plant.state_names]
     if unknown:
         raise NoCertificate(f"{law.name} feeds back {unknown[0]}: not a state of the certificate's loop")
     keep_x = gains.get("x", 0.0) != 0
@@ -163,10 +233,16 @@ def loop_of(plant: Plant, law: StateFeedback) -> Loop:
         reach = min(-lo, hi) - model.jnt_margin[slide]
         if not keep_x or reach <= 0:
             raise NoCertificate(f"{plant.slider} has a range and {law.name} does not hold x inside it: no certificate")
+    ends = [abs(f) for f in plant.force_range]  # a range may reach farther one way than the other
+    if len(plant.hinges) > 1:
+        chain = find_chain(model, plant.source)
+        if chain.g_along != 0:
+            raise NoCertificate(f"gravity along the rail ({chain.g_along:g} m/s^2): no certificate for a chain")
+        return Loop("chain", None, gains, chain.states, min(ends), max(ends), slide_reach=reach, chain=chain)
+    params = find_cartpole(model, plant.source, slider=plant.slider, hinge=plant.hinges[0]).params
     keep_v = keep_x or gains.get("x_dot", 0.0) != 0 or params.b != 0
     states = tuple(s for s, kept in (("x", keep_x), ("theta", True), ("x_dot", keep_v), ("theta_dot", True)) if kept)
     if plant.drive == "force":
-        ends = [abs(f) for f in plant.force_range]  # a range may reach farther one way than the other
         return Loop("force", params, gains, states, min(ends), max(ends), slide_reach=reach)
     i = plant.actuator
     joint = model.actuator_trnid[i, 0]
@@ -277,22 +353,23 @@ def certify(plant: Plant, law: StateFeedback) -> Certificate:
             reason = e
     if not found:
         raise reason or NoCertificate("no certificate")
-    return max(found, key=lambda c: c.extent("theta"))
+    return max(found, key=lambda c: c.extent(c.loop.angles[0]))
 
 
 def _ladder(plant: Plant, loop: Loop, p: np.ndarray) -> Certificate:
     """Return the certificate of Lyapunov matrix ``p``: its largest level and the ladder below it."""
     pinv = np.linalg.inv(p)
-    chol_inv = np.linalg.inv(np.linalg.cholesky(p))
+    chol = np.linalg.cholesky(p)
+    chol_inv = np.linalg.inv(chol)
     k = loop.k
-    i_theta = loop.states.index("theta")
+    i_angles = [loop.states.index(a) for a in loop.angles]
 
     def rate(rho: float) -> float:
         """Return the certified decay rate on {V <= rho}, or 0 where a limit but the force's may be active there
         or the force saturates to less than SATURATION of the command."""
         radii = np.sqrt(rho * np.diag(pinv))
         u_radius = math.sqrt(rho * k @ pinv @ k)
-        if SATURATION * u_radius > MARGIN * loop.force_limit or radii[i_theta] > plant.fall_limit:
+        if SATURATION * u_radius > MARGIN * loop.force_limit or radii[i_angles].max() > plant.fall_limit:
             return 0.0
         if "phi" in loop.states and radii[loop.states.index("phi")] > MARGIN * loop.nozzle_range:
             return 0.0
@@ -302,11 +379,7 @@ def _ladder(plant: Plant, loop: Loop, p: np.ndarray) -> Certificate:
             lo, hi = loop.jacobian(radii, u_radius)
         except (ZeroDivisionError, ValueError):  # the box reaches a singularity (asin at +-1)
             return 0.0
-        vertices = _vertices(lo, hi)  # on the set z' = A(z) z with A(z) in their hull
-        sym = np.swapaxes(vertices, 1, 2) @ p + p @ vertices
-        worst = float(np.linalg.eigvalsh(chol_inv @ sym @ chol_inv.T).max())  # max of z' S z / z' P z
-        ka = k @ vertices
-        u_rate = math.sqrt(rho * float(np.einsum("vi,ij,vj->v", ka, pinv, ka).max()))  # max |u'| = |k A(z) z|
+        worst, u_rate = _worst_rate(lo, hi, p, chol, chol_inv, k, rho * pinv, radii)
         if loop.kind != "force" and math.isfinite(loop.slewmax):
             # the setpoint asin(sat(u)/T) moves at most at |u'| / (T cos(asin(sat(u)/T)))
             reach = min(u_radius, loop.force_peak)
@@ -315,7 +388,7 @@ def _ladder(plant: Plant, loop: Loop, p: np.ndarray) -> Certificate:
                 return 0.0
         return max(0.0, -worst / 2)
 
-    inner = (TOLERANCE_FRACTION * math.radians(1.0)) ** 2 / pinv[i_theta, i_theta]
+    inner = (TOLERANCE_FRACTION * math.radians(1.0)) ** 2 / pinv[i_angles, i_angles].max()  # every link within
     floor = RATE_FLOOR * rate(0.0)
     if floor <= 0:
         raise NoCertificate("the Lyapunov function does not decrease at the equilibrium: no certificate")
@@ -335,11 +408,49 @@ def _ladder(plant: Plant, loop: Loop, p: np.ndarray) -> Certificate:
     return Certificate(loop, p, np.array(levels), decay, lost_set(loop))
 
 
+def _worst_rate(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    p: np.ndarray,
+    chol: np.ndarray,
+    chol_inv: np.ndarray,
+    k: np.ndarray,
+    cov: np.ndarray,
+    radii: np.ndarray,
+) -> tuple[float, float]:
+    """Return bounds on max z' S z / z' P z (S = A' P + P A: V' = z' S z) and on max |u'| = |k A z| over
+    A in the interval matrix [lo, hi] and z in the set {z' cov^-1 z <= 1} (inside the box |z| <= radii).
+
+    Both are convex in A, so over the matrices whose uncertain entries are those of a chosen few (the others at
+    their centre) their maxima are at a vertex, each checked (an eigenvalue problem per vertex). The entries are
+    the VERTICES of largest weight (all of a single pendulum's); each other entry adds at most its share
+    D = r e_i e_j' (r its radius): in w = L' z (P = L L'), V = w'w and w' = L' A L^-T w, so the ratio is the
+    largest eigenvalue of the symmetric part of 2 L' A L^-T, which D moves by at most 2 ||L' D L^-T||_2 =
+    2 r ||L' e_i|| ||L^-1 e_j||, its weight (Weyl's inequality; the triangle inequality over the entries, or at
+    most 2 || |L'| R |L^-T| ||_2 for all of them, R their radii: the spectral norm of a matrix is at most that
+    of any nonnegative matrix above its absolute value); and |k A z| by at most |k| R |z| <= |k| R radii."""
+    centre, radius = (lo + hi) / 2, np.where(hi > lo, (hi - lo) / 2, 0.0)
+    weight = radius * np.linalg.norm(chol, axis=1)[:, None] * np.linalg.norm(chol_inv, axis=0)[None, :]
+    order = np.argsort(weight, axis=None)[::-1]
+    chosen = np.zeros(weight.size, dtype=bool)
+    chosen[order[: min(VERTICES, np.count_nonzero(weight))]] = True
+    chosen = chosen.reshape(weight.shape)
+    vertices = _vertices(np.where(chosen, lo, centre), np.where(chosen, hi, centre))
+    sym = np.swapaxes(vertices, 1, 2) @ p + p @ vertices
+    worst = float(np.linalg.eigvalsh(chol_inv @ sym @ chol_inv.T).max())  # max of z' S z / z' P z
+    ka = k @ vertices
+    u_rate = math.sqrt(float(np.einsum("vi,ij,vj->v", ka, cov, ka).max()))
+    rest = np.where(chosen, 0.0, radius)
+    if rest.any():
+        norm = float(np.linalg.norm(np.abs(chol.T) @ rest @ np.abs(chol_inv.T), 2))
+        worst += 2 * min(norm, float(np.where(chosen, 0.0, weight).sum()))
+        u_rate += float(np.abs(k) @ rest @ radii)
+    return worst, u_rate
+
+
 def _vertices(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Return the vertices of the interval matrix [lo, hi] (each uncertain entry at either end), stacked."""
     free = np.nonzero(hi > lo)
-    if len(free[0]) > 12:
-        raise NoCertificate(f"{len(free[0])} uncertain entries of the loop's Jacobian: too many vertices")
     ends = np.array(list(itertools.product((False, True), repeat=len(free[0]))), dtype=bool)  # (2^n x n)
     out = np.repeat(lo[None], len(ends), axis=0)
     out[:, free[0], free[1]] = np.where(ends, hi[free], lo[free])
@@ -380,6 +491,8 @@ def lost_set(loop: Loop) -> Lost:
     raised by LOST_MARGIN.
     """
     p = loop.params
+    if p is None:  # a chain: no lost proof (the runs that cannot come back fall)
+        return NO_LOST
     if p.b != 0 or p.c != 0 or not math.isfinite(loop.force_peak) or math.isfinite(loop.slide_reach):
         return NO_LOST
     force = (1 + 1e-3) * loop.force_peak  # the nozzle's soft joint limit may overshoot a little
@@ -417,11 +530,12 @@ class Decider:
                 int(model.actuator_actadr[plant.actuator]),
                 plant.actuator,
             )
-        self.columns = [("x", "theta", "x_dot", "theta_dot", "phi", "phi_dot").index(s) for s in loop.states]
+        self.columns = [(*plant.state_names, "phi", "phi_dot").index(s) for s in loop.states]
+        self.rate = plant.state_names.index(f"{plant.angle}_dot")  # the (first) link's rate, for the lost set
 
     def __call__(self, state: tuple, qpos, qvel, act, ctrl, t: float) -> np.ndarray:
         c = self.certificate
-        theta, theta_dot = state[1], state[3]
+        theta, theta_dot = state[1], state[self.rate]
         columns = list(state)
         ok = np.ones(len(theta), dtype=bool)
         if self.nozzle is not None:

@@ -235,7 +235,7 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
         angle = "theta0" if result.links == 1 else "theta1(0), the other links straight,"
         cert = report["certificate"][c]
         proven = (
-            f"; certified up to {cert['theta0_deg']:.3f} deg ({100 * cert['fraction_of_sampled']:.0f} %)"
+            f"; certified up to {cert['theta0_deg']:.3f} deg ({100 * cert['fraction_of_sampled']:.2g} %)"
             if "theta0_deg" in cert
             else f"; {cert['none']}"
         )

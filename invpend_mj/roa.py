@@ -353,7 +353,8 @@ class DecisionCheck:
 def check_decisions(
     plant: Plant, law: StateFeedback, certificate: Certificate, n: int, duration: float, seed: int
 ) -> DecisionCheck:
-    """Run n random initial states (at rest but for theta and theta_dot) to the end and with decisions.
+    """Run n random initial states (at rest but for theta and theta_dot, a chain's first link's) to the end and
+    with decisions.
 
     Three quarters lie over the region's surroundings (|theta0| <= 1.3 x the boundary along theta0,
     |theta_dot0| <= 1.5 x it per second), a quarter within 0.05 deg of that boundary, theta_dot0 = 0, either sign;
@@ -367,7 +368,7 @@ def check_decisions(
     near = n // 4
     wide = n - near
     x0[:wide, 1] = rng.uniform(-1.3, 1.3, wide) * edge
-    x0[:wide, 3] = rng.uniform(-1.5, 1.5, wide) * edge
+    x0[:wide, plant.state_names.index(f"{plant.angle}_dot")] = rng.uniform(-1.5, 1.5, wide) * edge
     x0[wide:, 1] = rng.choice([-1, 1], near) * (edge + rng.uniform(-1, 1, near) * math.radians(0.05))
     full = brought_back(run_batch(plant, law, x0, duration=duration))
     decided = run_batch(plant, law, x0, duration=duration, decide=certify.Decider(certificate, plant, duration))
@@ -439,15 +440,16 @@ class Sweep:
         return out
 
 
-def certificate_json(cert: Certificate | str, sampled: float) -> dict:
-    """Return a case's certificate as the JSON reports it (degrees): its reach along theta0 (the other states 0:
-    the nozzle at its command, at rest) beside the sampled one ``sampled`` (rad), its states, decay rates,
-    the time bound from its edge, the lost bound; its boundary in the (theta0, theta_dot0) plane; or why none."""
+def certificate_json(cert: Certificate | str, sampled: float, axes: tuple[str, str] = ("theta", "theta_dot")) -> dict:
+    """Return a case's certificate as the JSON reports it (degrees): its reach along theta0 (a chain's first link;
+    the other states 0: the nozzle at its command, at rest) beside the sampled one ``sampled`` (rad), its states,
+    decay rates, the time bound from its edge, the lost bound; its boundary in the plane of the map's ``axes``
+    (:func:`map_axes`); or why none."""
     if isinstance(cert, str):
         return {"none": cert}
-    extent = cert.extent("theta")
+    extent = cert.extent(cert.loop.angles[0])
     angles = np.linspace(0, 2 * np.pi, 73)
-    radius = cert.slice_radius("theta", "theta_dot", angles)
+    radius = cert.slice_radius(*axes, angles)
     return {
         "theta0_deg": math.degrees(extent),
         "fraction_of_sampled": extent / sampled if sampled > 0 else None,
@@ -561,5 +563,5 @@ def sweep(
         len(next(iter(plants.values())).hinges),
         case if grid is not None else None,
         grid,
-        {c: certificate_json(cert, along.roa[c]) for c, cert in certificates.items()},
+        {c: certificate_json(cert, along.roa[c], map_axes(plants[c])) for c, cert in certificates.items()},
     )

@@ -17,7 +17,7 @@ import scipy.optimize
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from invpend_mj import analytic, certify, roa, scenario
+from invpend_mj import analytic, certify, chain, roa, scenario
 from invpend_mj.batch import run_batch
 from invpend_mj.intervals import Interval, Jet, asin, cos, sin
 from invpend_mj.plant import load_plant, nozzle_setpoint
@@ -26,6 +26,7 @@ AIRCRAFT_LAW = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {}
 CASES = ("force_unbounded", "position_limit", "position_rate_limit", "nozzle_dynamics")  # doc 000's four
 CART = ("cartpole_katupitiya", "lqr")
 GYMNASIUM = str(Path(__file__).parent / "data" / "gymnasium_inverted_pendulum.xml")  # a slide with a range, friction
+CHAINS = [str(Path(__file__).parent / "data" / f"dm_control_cartpole_{n}_poles.xml") for n in ("two", "three")]
 
 
 def _subjects():
@@ -37,7 +38,12 @@ def _subjects():
 
 
 SUBJECTS = _subjects()
-EQUATIONS = [*SUBJECTS, ("gymnasium", load_plant(GYMNASIUM), scenario.design_law(GYMNASIUM, "lqr", {}))]
+CHAIN_SUBJECTS = [(Path(c).stem, load_plant(c), scenario.design_law(c, "lqr", {})) for c in CHAINS]
+EQUATIONS = [
+    *SUBJECTS,
+    ("gymnasium", load_plant(GYMNASIUM), scenario.design_law(GYMNASIUM, "lqr", {})),
+    *CHAIN_SUBJECTS,  # a slide with a range and damping, hinge damping; two and three links
+]
 CERTIFICATES = {name: certify.certify(plant, law) for name, plant, law in EQUATIONS}
 
 
@@ -78,13 +84,15 @@ def _mujoco_rates(plant, loop: certify.Loop, z: np.ndarray) -> np.ndarray:
     d = mujoco.MjData(m)
     plant.reset(d)
     s = dict(zip(loop.states, z))
-    x, th, v, om = (s.get(name, 0.0) for name in ("x", "theta", "x_dot", "theta_dot"))
-    sgn = plant.theta_signs[0]
-    d.qpos[plant.qpos_x] += x
-    d.qvel[plant.dof_x] += v
-    d.qpos[plant.qpos_thetas[0]] += sgn * th
-    d.qvel[plant.dof_thetas[0]] += sgn * om
-    u = -sum(k * val for k, val in zip(loop.gains.values(), (x, th, v, om)))
+    names = plant.state_names  # x, the angles, x_dot, their rates
+    values = [s.get(name, 0.0) for name in names]
+    nh = len(plant.hinges)
+    d.qpos[plant.qpos_x] += values[0]
+    d.qvel[plant.dof_x] += values[nh + 1]
+    for k, (iq, iv, sgn) in enumerate(zip(plant.qpos_thetas, plant.dof_thetas, plant.theta_signs)):
+        d.qpos[iq] += sgn * values[1 + k]
+        d.qvel[iv] += sgn * values[nh + 2 + k]
+    u = -sum(loop.gains.get(name, 0.0) * val for name, val in zip(names, values))
     iphi = None
     if plant.drive == "force":
         d.ctrl[plant.actuator] = np.clip(u, *plant.force_range) / plant.force_per_ctrl
@@ -97,12 +105,9 @@ def _mujoco_rates(plant, loop: certify.Loop, z: np.ndarray) -> np.ndarray:
         d.qpos[iphi] = s.get("phi", setpoint)  # the ideal nozzle sits at its setpoint
         d.qvel[dphi] = s.get("phi_dot", 0.0)
     mujoco.mj_forward(m, d)
-    rate = {
-        "x": d.qvel[plant.dof_x],
-        "theta": sgn * d.qvel[plant.dof_thetas[0]],
-        "x_dot": d.qacc[plant.dof_x],
-        "theta_dot": sgn * d.qacc[plant.dof_thetas[0]],
-    }
+    rate = {names[0]: d.qvel[plant.dof_x], names[nh + 1]: d.qacc[plant.dof_x]}
+    for k, (iv, sgn) in enumerate(zip(plant.dof_thetas, plant.theta_signs)):
+        rate[names[1 + k]], rate[names[nh + 2 + k]] = sgn * d.qvel[iv], sgn * d.qacc[iv]
     if iphi is not None:
         rate.update(phi=d.qvel[dphi], phi_dot=d.qacc[dphi])
     return np.array([rate[name] for name in loop.states])
@@ -123,6 +128,25 @@ def test_the_certificates_equations_are_mujocos(name):
         assert ours == pytest.approx(_mujoco_rates(plant, loop, z), rel=1e-6, abs=1e-9)
 
 
+@pytest.mark.parametrize("name", [s[0] for s in CHAIN_SUBJECTS])
+def test_a_chains_equations_are_mujocos_far_from_upright(name):
+    # the certified set is small; the equations must hold wherever a run goes: links up to 60 deg either way,
+    # 3 rad/s, the cart moving at 1 m/s, the force unsaturated and saturated
+    loop = CERTIFICATES[name].loop
+    plant = next(p for n, p, _ in CHAIN_SUBJECTS if n == name)
+    n = len(loop.states)
+    nh = len(plant.hinges)
+    rng = np.random.default_rng(9)
+    zero = tuple(Interval.of(0.0) for _ in range(n))
+    for _ in range(40):
+        z = np.concatenate([[rng.uniform(-0.5, 0.5)], rng.uniform(-1.05, 1.05, nh), [rng.uniform(-1, 1)],
+                            rng.uniform(-3, 3, nh)])
+        u = float(np.clip(-(loop.k @ z), -loop.force_limit, loop.force_limit))
+        ours = np.array([r.value.lo for r in loop.rates([Jet(Interval.of(v), zero) for v in z],
+                                                        Jet(Interval.of(u), zero))])
+        assert ours == pytest.approx(_mujoco_rates(plant, loop, z), rel=1e-6, abs=1e-9)
+
+
 def test_the_linearisation_is_the_analytic_models():
     cert = CERTIFICATES["cart"]
     a, _ = cert.loop.jacobian(np.zeros(4), 0.0)
@@ -130,6 +154,13 @@ def test_the_linearisation_is_the_analytic_models():
     k = np.array([cert.loop.gains[s] for s in ("x", "theta", "x_dot", "theta_dot")])
     assert cert.loop.states == ("x", "theta", "x_dot", "theta_dot")
     assert a == pytest.approx(lin.A - lin.B @ k[None, :], rel=1e-12, abs=1e-12)
+    for name, _, _ in CHAIN_SUBJECTS:  # a chain's: its Lagrangian's linear model (invpend_mj.chain)
+        loop = CERTIFICATES[name].loop
+        a, _ = loop.jacobian(np.zeros(len(loop.states)), 0.0)
+        lin = chain.state_space(loop.chain)
+        assert loop.states == lin.states
+        k = np.array([loop.gains[s] for s in lin.states])
+        assert a == pytest.approx(lin.A - lin.B @ k[None, :], rel=1e-10, abs=1e-10)
 
 
 @pytest.mark.parametrize("name", [s[0] for s in EQUATIONS])
@@ -151,10 +182,24 @@ def test_the_certified_set_keeps_its_inequalities(name):
     u_radius = math.sqrt(rho * k @ np.linalg.inv(p) @ k)
     assert k @ z == pytest.approx(u_radius, rel=1e-5)
     assert certify.SATURATION * u_radius <= certify.MARGIN * loop.force_limit
-    # the vertex inequalities, recomputed with scipy's generalised eigensolver
+    # the vertex inequalities, recomputed with scipy's generalised eigensolver at every vertex of the Jacobian's
+    # interval matrix (a chain's 2^18: batched, in scipy's Cholesky factor's frame; past that, 20000 at random)
     radii = np.sqrt(rho * np.diag(np.linalg.inv(p)))
     lo, hi = loop.jacobian(radii, u_radius)
-    worst = max(scipy.linalg.eigh(v.T @ p + p @ v, p, eigvals_only=True).max() for v in certify._vertices(lo, hi))
+    free = np.nonzero(hi > lo)
+    if len(free[0]) <= 12:
+        worst = max(scipy.linalg.eigh(v.T @ p + p @ v, p, eigvals_only=True).max() for v in certify._vertices(lo, hi))
+    else:
+        li = scipy.linalg.inv(scipy.linalg.cholesky(p, lower=True))
+        rng = np.random.default_rng(7)
+        count = len(free[0])
+        ends = ((np.arange(2**count)[:, None] >> np.arange(count)) & 1).astype(bool) if count <= 18 else (
+            rng.random((20000, count)) < 0.5)
+        worst = -math.inf
+        for part in np.array_split(ends, max(1, len(ends) // 20000)):
+            v = np.repeat(lo[None], len(part), axis=0)
+            v[:, free[0], free[1]] = np.where(part, hi[free], lo[free])
+            worst = max(worst, float(np.linalg.eigvalsh(li @ (np.swapaxes(v, 1, 2) @ p + p @ v) @ li.T).max()))
     assert worst <= -2 * cert.decay[0] / certify.MARGIN * (1 - 1e-9)
     # MuJoCo's z' at points of the set: inside [lo, hi] z, V decaying at the certified rate, the setpoint's
     # rate within the slew limit
@@ -198,6 +243,7 @@ def test_the_braking_curve_solves_its_equation_and_a_run_above_it_is_lost():
 
 @pytest.mark.parametrize("name, n, duration", [
     *[(s[0], 100, 6.0) for s in SUBJECTS],
+    *[(s[0], 100, 20.0) for s in CHAIN_SUBJECTS],  # (a chain's small certified set is reached later)
     *[pytest.param(s[0], 2000, 20.0, marks=pytest.mark.long) for s in SUBJECTS],
 ])
 def test_decisions_equal_full_runs_on_random_states(name, n, duration):
@@ -205,7 +251,7 @@ def test_decisions_equal_full_runs_on_random_states(name, n, duration):
     # with its decisions. The suite runs 100 of 6 s per case (the criterion is the last second's, the decisions'
     # time bound counts to 5 s); `pytest -m long` (CI) the issue's 2000 per case at the full 20 s: 10000 full
     # runs, about 4.5 minutes on 2 cores
-    plant, law = next((p, lw) for nm, p, lw in SUBJECTS if nm == name)
+    plant, law = next((p, lw) for nm, p, lw in SUBJECTS + CHAIN_SUBJECTS if nm == name)
     check = roa.check_decisions(plant, law, CERTIFICATES[name], n, duration, seed=2026 if n >= 2000 else 11)
     assert check.mismatches == 0
     assert (check.stop == "back").mean() > 0.2 and 0.1 < check.full.mean() < 0.9

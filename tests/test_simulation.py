@@ -4,6 +4,7 @@ batched runs against one-by-one runs, and the region of attraction against stati
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -311,3 +312,16 @@ def test_a_map_that_follows_the_boundary_equals_the_brute_force_point_by_point()
     fast = roa.roa_map(plant, law, th, w, duration=8.0, certificate=certify.certify(plant, law))
     assert np.array_equal(fast.ok, brute.ok)
     assert 0.2 < fast.ok.mean() < 0.8  # a boundary to follow
+
+
+def test_a_chains_map_with_its_certificate_equals_the_brute_force_point_by_point():
+    # dm_control's two poles in the (theta1, theta2) plane, 20 s runs: runs end at the chain's certified decisions
+    source = str(Path(__file__).parent / "data" / "dm_control_cartpole_two_poles.xml")
+    plant, law = load_plant(source), scenario.design_law(source, "lqr", {})
+    cert = certify.certify(plant, law)
+    a = b = np.radians(np.linspace(-14, 14, 29))
+    brute = roa.roa_map(plant, law, a, b, exhaustive=True)
+    fast = roa.roa_map(plant, law, a, b, certificate=cert)
+    assert fast.axes == ("theta1", "theta2")
+    assert np.array_equal(fast.ok, brute.ok)
+    assert 0.2 < fast.ok.mean() < 0.8
