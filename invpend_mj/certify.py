@@ -544,10 +544,14 @@ class Decider:
             if ia >= 0:  # the rate limiter has caught up: the setpoint state is the command
                 ok = np.abs(act[:, ia] - ctrl[:, iu]) <= LAG
         z = np.column_stack([columns[i] for i in self.columns])
-        v = np.einsum("ni,ij,nj->n", z, c.P, z)
-        back = ok & (v <= c.levels[0]) & (t + c.time_to_criterion(v) <= self.deadline)
-        lost = c.lost(theta, theta_dot)
-        return back.astype(np.int8) - lost.astype(np.int8)
+        v = ((z @ c.P) * z).sum(axis=1)
+        back = ok & (v <= c.levels[0])
+        if back.any():  # the time bound only where it can decide (asked every 50 ms: kept cheap)
+            back &= t + c.time_to_criterion(v) <= self.deadline
+        verdict = back.astype(np.int8)
+        if math.isfinite(c.lost.theta):
+            verdict -= c.lost(theta, theta_dot)
+        return verdict
 
 
 def decider(
@@ -555,13 +559,15 @@ def decider(
 ) -> Callable[..., np.ndarray] | None:
     """Return the ``decide`` of a batch whose simulation i has ``certificates[i]`` (None: no decisions) on
     ``plants[i]``, or None if none has one."""
-    parts = []
+    parts: list[tuple[Decider, slice | np.ndarray]] = []
     for cert in {id(c): c for c in certificates if c is not None}.values():
-        rows = np.flatnonzero([c is cert for c in certificates])
-        parts.append((Decider(cert, plants[rows[0]], duration, tail), rows))
+        found = np.flatnonzero([c is cert for c in certificates])
+        contiguous = found[-1] - found[0] + 1 == len(found)  # a case's rows of a batch: a view, not a copy
+        rows = slice(int(found[0]), int(found[-1]) + 1) if contiguous else found
+        parts.append((Decider(cert, plants[int(found[0])], duration, tail), rows))
     if not parts:
         return None
-    if len(parts) == 1 and len(parts[0][1]) == len(certificates):
+    if len(parts) == 1 and isinstance(parts[0][1], slice) and parts[0][1] == slice(0, len(certificates)):
         return parts[0][0]
 
     def decide(state: tuple, qpos, qvel, act, ctrl, t: float) -> np.ndarray:
