@@ -133,9 +133,9 @@ def run_batch(
     nthread
         Threads of the batch (default: the CPUs of this machine).
     decide
-        decide(state, qpos, qvel, act, ctrl, t) -> (nsim,) int, called every DECIDE_EVERY x FALL_CHECK s with the states
-        (``state_names``) and the batch's arrays: 1 ends the run as "back", -1 as "lost" (a certificate's
-        decisions, invpend_mj.certify.Decider).
+        decide(state, qpos, qvel, act, ctrl, t, active) -> (nsim,) int, called every DECIDE_EVERY x FALL_CHECK s with
+        the states (``state_names``), the batch's arrays and which runs go on: 1 ends the run as "back", -1 as
+        "lost" (a certificate's decisions, invpend_mj.certify.Decider; the verdicts of ended runs are not read).
     noise, seeds
         Measurement noise on the states the law reads: its std per state (``state_names``, SI units), and each
         simulation's seed (``signals.Noise``; None: no noise).
@@ -269,7 +269,7 @@ def run_batch(
                 if not active.any():
                     break
             if decide is not None and (k + 1) % decide_every == 0 and active.any():
-                verdict = decide(read(qT, vT), qpos, qvel, act, ctrl, (k + 1) * h)
+                verdict = decide(read(qT, vT), qpos, qvel, act, ctrl, (k + 1) * h, active)
                 for label, newly in (("back", active & (verdict > 0)), ("lost", active & (verdict < 0))):
                     stop[newly], stop_time[newly] = label, (k + 1) * h
                     active &= ~newly

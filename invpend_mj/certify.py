@@ -533,7 +533,9 @@ class Decider:
         self.columns = [(*plant.state_names, "phi", "phi_dot").index(s) for s in loop.states]
         self.rate = plant.state_names.index(f"{plant.angle}_dot")  # the (first) link's rate, for the lost set
 
-    def __call__(self, state: tuple, qpos, qvel, act, ctrl, t: float) -> np.ndarray:
+    def __call__(self, state: tuple, qpos, qvel, act, ctrl, t: float, active: np.ndarray | None = None) -> np.ndarray:
+        """Return the verdicts of every row (``active``, the rows whose runs go on, is not needed: all are
+        computed at once)."""
         c = self.certificate
         theta, theta_dot = state[1], state[self.rate]
         columns = list(state)
@@ -570,9 +572,11 @@ def decider(
     if len(parts) == 1 and isinstance(parts[0][1], slice) and parts[0][1] == slice(0, len(certificates)):
         return parts[0][0]
 
-    def decide(state: tuple, qpos, qvel, act, ctrl, t: float) -> np.ndarray:
+    def decide(state: tuple, qpos, qvel, act, ctrl, t: float, active: np.ndarray) -> np.ndarray:
         out = np.zeros(len(certificates), dtype=np.int8)
         for d, rows in parts:
+            if not active[rows].any():  # this certificate's runs have all ended: nothing to decide
+                continue
             out[rows] = d(
                 tuple(s[rows] for s in state), qpos[rows], qvel[rows], None if act is None else act[rows], ctrl[rows], t
             )
