@@ -179,25 +179,26 @@ def _chain_rates(chain: Chain, z: list[Jet], u: Jet) -> list[Jet]:
         omega.append(omega[-1] + rates[k])
     sin_phi, cos_phi = [sin(a) for a in phi], [cos(a) for a in phi]
     spin = [o * o for o in omega]
-    mass = [[u * 0.0 + (chain.M + sum(m))] + [cos_phi[k] * s[k] for k in range(n)]]
+    zero = u * 0.0  # the Jets' 0: sums start from it, constants add to it
+    mass = [[zero + (chain.M + sum(m))] + [cos_phi[k] * s[k] for k in range(n)]]
     for j in range(n):
         mass.append(
             [
                 cos_phi[j] * s[j],
-                *(cos(phi[j] - phi[k]) * w[j][k] if k != j else u * 0.0 + (w[j][j] + links[j].I) for k in range(n)),
+                *(cos(phi[j] - phi[k]) * w[j][k] if k != j else zero + (w[j][j] + links[j].I) for k in range(n)),
             ]
         )
-    force = [u + sum((sin_phi[k] * spin[k] * s[k] for k in range(n)), u * 0.0)]
+    force = [u + sum((sin_phi[k] * spin[k] * s[k] for k in range(n)), zero)]
     for j in range(n):
         pull = sin_phi[j] * (chain.g * s[j])
-        force.append(pull - sum((sin(phi[j] - phi[k]) * spin[k] * w[j][k] for k in range(n) if k != j), u * 0.0))
+        force.append(pull - sum((sin(phi[j] - phi[k]) * spin[k] * w[j][k] for k in range(n) if k != j), zero))
     # to theta: row i of S' sums the rows of i and above (S lower-triangular ones), column k likewise
     size = n + 1
     group = [[0], *[list(range(i, size)) for i in range(1, size)]]
-    a = [[sum((mass[r][c] for r in group[i] for c in group[j]), u * 0.0) for j in range(size)] for i in range(size)]
+    a = [[sum((mass[r][c] for r in group[i] for c in group[j]), zero) for j in range(size)] for i in range(size)]
     damping = [chain.b, *(link.damping for link in links)]
     velocity = [z[n + 1], *rates]
-    rhs = [sum((force[r] for r in group[i]), u * 0.0) - velocity[i] * damping[i] for i in range(size)]
+    rhs = [sum((force[r] for r in group[i]), zero) - velocity[i] * damping[i] for i in range(size)]
     for i in range(1, size):
         a[i][i] = a[i][i] + links[i - 1].armature
     for col in range(size):  # elimination without pivoting: the mass matrix is positive definite
@@ -206,7 +207,7 @@ def _chain_rates(chain: Chain, z: list[Jet], u: Jet) -> list[Jet]:
             for c in range(col + 1, size):
                 a[row][c] = a[row][c] - factor * a[col][c]
             rhs[row] = rhs[row] - factor * rhs[col]
-    acc: list[Jet] = [u * 0.0] * size
+    acc: list[Jet] = [zero] * size
     for row in reversed(range(size)):
         total = rhs[row]
         for c in range(row + 1, size):
