@@ -18,6 +18,10 @@ physics step as a stand-in for a continuous law, through its sample-and-hold (fi
   between two samples, a peak's time at a parabola's vertex; errors of order h^2); a sampled peak
   (:func:`sampled_peak`) is low by at most y'' h^2 / 8, which is at most a quarter of its larger drop
   to a neighbouring sample, b, so the extrapolation's share is at most max(2 b_2h, (8 b_h + b_4h) / 3).
+* A search's result (a region of attraction's boundary, the largest push survived) is found at steps h, 2h, 4h
+  to a resolution r, each the midpoint of its last bracket (within r / 2 of its own step's boundary), and
+  extrapolated as a number is (:func:`extrapolate_search`): the brackets add at most 2.5 r to the value
+  (the coefficients 8/3, 2, 1/3 of v = (8 v_h - 6 v_2h + v_4h) / 3) and 3 r to |v2 - v1| (2, 3, 1).
 * A number of a loop whose law reads quantised measurements does not converge as h -> 0: its limit
   cycle is not smooth in h (a count flips a step earlier or later). :func:`spread` gives it as
   measured at h, its error estimate the largest difference from the runs at 2h and 4h.
@@ -114,3 +118,10 @@ def extrapolate(v_h, v_2h, v_4h) -> tuple[float, float]:
     v1, v2 = 2 * b - c, 2 * a - b
     value, est = (4 * v2 - v1) / 3, max(abs(v2 - v1), 2 * qb, (8 * qa + qc) / 3)
     return float(value), float(est)
+
+
+def extrapolate_search(v_h: float, v_2h: float, v_4h: float, resolution: float) -> tuple[float, float]:
+    """Return (the h -> 0 value, its error estimate) of a search's result at steps h, 2h, 4h, each the midpoint of a
+    last bracket at most ``resolution`` wide (module docstring): :func:`extrapolate`, plus 5.5 ``resolution``."""
+    value, est = extrapolate(v_h, v_2h, v_4h)
+    return value, est + 5.5 * resolution

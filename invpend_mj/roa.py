@@ -11,6 +11,8 @@ speaks of the "small range of regulated angles"; these numbers quantify it).
   as many levels as ``points`` would take). Every level's bracket is returned, so convergence
   can be read off. It assumes the successes along theta0 form one interval from 0 (each
   level checks that its successes are contiguous and says so).
+* :func:`largest_brought_back` is that search over any one-parameter family of initial states (the
+  states an impulse leaves, invpend_mj.documents.doc001.sentences), from a given bracket.
 * :func:`roa_map` classifies a (theta0, theta_dot0) grid. The closed loops are odd-symmetric
   (the law is linear, the limits symmetric), so only the half grid theta0 > 0 (and the
   theta0 = 0 line with theta_dot0 >= 0) is simulated and mirrored.
@@ -38,6 +40,7 @@ from .backends import LOCAL, Dask, Local, shards
 from .batch import run_batch
 from .certify import Certificate, NoCertificate
 from .controllers import StateFeedback
+from .convergence import extrapolate_search
 from .errors import InputError
 from .plant import Plant, load_plant
 
@@ -74,15 +77,20 @@ def brought_back(result, tolerance: float = TOLERANCE) -> np.ndarray:
 
 
 @dataclass
-class AlongTheta:
-    """The largest theta0 brought back per case, with the brackets of every refinement level (rad) and the number
-    of runs it took."""
+class Largest:
+    """The largest value brought back per case (:func:`largest_brought_back`; theta0 in rad along theta), with the
+    brackets of every refinement level and the number of runs it took."""
 
     roa: dict[str, float]
     brackets: dict[str, list[tuple[float, float]]]
     resolution: float
     contiguous: dict[str, bool]
     runs: dict[str, int]
+
+    @property
+    def middle(self) -> dict[str, float]:
+        """Return the middle of each case's last bracket: within half the resolution of its boundary."""
+        return {c: (b[-1][0] + b[-1][1]) / 2 for c, b in self.brackets.items()}
 
 
 def roa_along_theta(
@@ -96,40 +104,93 @@ def roa_along_theta(
     exhaustive: bool = False,
     backend: Local | Dask = LOCAL,
     progress: Callable[[float], None] | None = None,
-) -> AlongTheta:
+) -> Largest:
     """Find the largest theta0 (rad) each case brings back, to ``resolution`` rad (all cases in one batch).
 
     ``certificates`` (:func:`certify_cases`): a bracket starts at [0, the lost bound] where there is one (else
     the fall limit), and runs end at their certified decisions unless ``exhaustive`` (every run to the end:
     the brute force, the same brackets). ``backend`` (invpend_mj.backends) runs the batches."""
+
+    return largest_brought_back(
+        plants,
+        law,
+        along_theta(plants),
+        theta_brackets(plants, certificates),
+        resolution=resolution,
+        points=points,
+        duration=duration,
+        certificates=certificates,
+        exhaustive=exhaustive,
+        backend=backend,
+        progress=progress,
+    )
+
+
+def along_theta(plants: dict[str, Plant]) -> Callable[[str, np.ndarray], np.ndarray]:
+    """Return the family of initial states along theta0 (:func:`largest_brought_back`): the pendulum's theta, a
+    chain's first link's, the other states 0."""
+
+    def initial(case: str, theta0: np.ndarray) -> np.ndarray:
+        X0 = np.zeros((len(theta0), len(plants[case].state_names)))
+        X0[:, 1] = theta0
+        return X0
+
+    return initial
+
+
+def theta_brackets(
+    plants: dict[str, Plant], certificates: dict[str, Certificate | str] | None
+) -> dict[str, tuple[float, float]]:
+    """Return each case's bracket along theta0, rad: [0, its lost bound] where a certificate has one, else
+    [0, the fall limit]."""
+    return {c: (0.0, min(p.fall_limit, _lost_bound((certificates or {}).get(c)))) for c, p in plants.items()}
+
+
+def largest_brought_back(
+    plants: dict[str, Plant],
+    law: StateFeedback,
+    initial: Callable[[str, np.ndarray], np.ndarray],
+    start: dict[str, tuple[float, float]],
+    *,
+    near: dict[str, tuple[float, float]] | None = None,
+    resolution: float,
+    points: int = 10,
+    duration: float = DURATION,
+    certificates: dict[str, Certificate | str] | None = None,
+    exhaustive: bool = False,
+    backend: Local | Dask = LOCAL,
+    progress: Callable[[float], None] | None = None,
+) -> Largest:
+    """Find the largest value of a family of initial states each case brings back, to ``resolution`` (all cases
+    in one batch): ``initial(case, values)`` gives the rows of initial states (the plant's ``state_names``) of
+    a case's values, and ``start[case]`` the bracket to refine, its low end brought back (or 0) and its high end
+    not. ``near[case]``: a narrower bracket (a coarser step's answer, widened) tried first: its ends are run, and
+    it replaces ``start`` where they bracket the boundary. The rest as :func:`roa_along_theta`, whose family is
+    theta0 along the first angle."""
     names = list(plants)
-    upper = {c: min(plants[c].fall_limit, _lost_bound((certificates or {}).get(c))) for c in names}
-    brackets = {c: [(0.0, upper[c])] for c in names}
+    if near:
+        proofs = None if exhaustive else certificates
+        ends = classify_values(
+            plants, law, initial, {c: np.array(b) for c, b in near.items()}, duration, proofs, backend
+        )
+        start = {c: near[c] if c in near and list(ends[c]) == [True, False] else start[c] for c in names}
+    brackets = {c: [start[c]] for c in names}
     contiguous = {c: True for c in names}
-    levels = max(1, math.ceil(math.log(max(upper.values()) / resolution) / math.log(points + 1)))
+    width = {c: start[c][1] - start[c][0] for c in names}
+    levels = max(1, math.ceil(math.log(max(width.values()) / resolution) / math.log(points + 1)))
     # each case's points per level: the fewest that reach the resolution in those levels (a bracket shrinks by
     # its points + 1 a level)
     count = {
-        c: min(points, max(1, math.ceil((upper[c] / resolution) ** (1 / levels) * (1 + 1e-12)) - 1)) for c in names
+        c: min(points, max(1, math.ceil((width[c] / resolution) ** (1 / levels) * (1 + 1e-12)) - 1)) for c in names
     }
     for level in range(levels + 2):
         if all(b[-1][1] - b[-1][0] <= resolution for b in brackets.values()):
             break
         grids = {c: np.linspace(*brackets[c][-1], count[c] + 2)[1:-1] for c in names}
-        case_of = [c for c in names for _ in grids[c]]
-        ok = np.zeros(len(case_of), dtype=bool)
-        for group in _batches(plants):  # the cases of one drive (and so of one actuator layout) share a batch
-            rows = [i for i, cc in enumerate(case_of) if cc in group]
-            theta0 = np.concatenate([grids[c] for c in group])
-            X0 = np.zeros((len(theta0), len(plants[group[0]].state_names)))
-            X0[:, 1] = theta0  # the pendulum's theta, a chain's first link's; the other links straight
-            row_plants = [plants[case_of[i]] for i in rows]
-            proofs = None if exhaustive else _row_certificates([case_of[i] for i in rows], certificates)
-            ok[rows] = classify_on(backend, row_plants, law, X0, duration, proofs)
+        oks = classify_values(plants, law, initial, grids, duration, None if exhaustive else certificates, backend)
         for c in names:
-            mask = np.array([cc == c for cc in case_of])
             lo, hi = brackets[c][-1]
-            good = ok[mask]
+            good = oks[c]
             first_fail = int(np.argmin(good)) if not good.all() else len(good)
             if good[first_fail:].any():
                 contiguous[c] = False
@@ -139,18 +200,88 @@ def roa_along_theta(
         if progress is not None:
             progress(min(1.0, (level + 1) / levels))
     runs = {c: count[c] * (len(brackets[c]) - 1) for c in names}
-    return AlongTheta({c: brackets[c][-1][0] for c in names}, brackets, resolution, contiguous, runs)
+    return Largest({c: brackets[c][-1][0] for c in names}, brackets, resolution, contiguous, runs)
+
+
+def classify_values(
+    plants: dict[str, Plant],
+    law: StateFeedback,
+    initial: Callable[[str, np.ndarray], np.ndarray],
+    values: dict[str, np.ndarray],
+    duration: float,
+    certificates: dict[str, Certificate | str] | None,
+    backend: Local | Dask = LOCAL,
+) -> dict[str, np.ndarray]:
+    """Return which of each case's values (:func:`largest_brought_back`) are brought back, the cases of one drive
+    (and so of one actuator layout) in one batch (certificates None: every run to the end)."""
+    out: dict[str, np.ndarray] = {}
+    for group in _batches({c: plants[c] for c in values}):
+        cases = [c for c in group for _ in values[c]]
+        X0 = np.concatenate([initial(c, values[c]) for c in group])
+        ok = classify_on(backend, [plants[c] for c in cases], law, X0, duration, row_certificates(cases, certificates))
+        out.update(zip(group, np.split(ok, np.cumsum([len(values[c]) for c in group])[:-1])))
+    return out
 
 
 def certify_cases(plants: dict[str, Plant], law: StateFeedback) -> dict[str, Certificate | str]:
-    """Return each case's certificate (invpend_mj.certify), or the reason it has none."""
-    out: dict[str, Certificate | str] = {}
-    for case, plant in plants.items():
-        try:
-            out[case] = certify.certify(plant, law)
-        except NoCertificate as e:
-            out[case] = str(e)
-    return out
+    """Return each case's certificate (invpend_mj.certify), or the reason it has none (one per plant: cases may
+    share one)."""
+    out: dict[int, Certificate | str] = {}
+    for plant in plants.values():
+        if id(plant) not in out:
+            try:
+                out[id(plant)] = certify.certify(plant, law)
+            except NoCertificate as e:
+                out[id(plant)] = str(e)
+    return {case: out[id(plant)] for case, plant in plants.items()}
+
+
+SEED = 4e-3
+"""The second step's search (:func:`converged_largest`) first tries the first's boundary +- this fraction of it
+(measured moves from 4 to 2 ms: at most 1.7e-3 of the regions; from 0.5 to 0.25 ms: 1.4e-3 of the pushes)."""
+
+
+def converged_largest(
+    plants_at: Callable[[float], dict[str, Plant]],
+    law: StateFeedback,
+    initial_at: Callable[[dict[str, Plant]], Callable[[str, np.ndarray], np.ndarray]],
+    start: dict[str, tuple[float, float]],
+    timesteps: tuple[float, float, float],
+    *,
+    resolution: float,
+) -> tuple[list[Largest], dict[str, tuple[float, float]]]:
+    """Return :func:`largest_brought_back` at each of three timesteps (s; 4h, 2h, h) and each case's h -> 0 value
+    with its error estimate (invpend_mj.convergence.extrapolate_search).
+
+    ``plants_at(timestep)`` gives the cases' plants at a step, ``initial_at(plants)`` their family of initial states;
+    ``start`` the brackets (valid at every step). A finer step's search is tried first about the boundary the
+    coarser ones predict: the coarsest's +- SEED of it, then the last moved on by half its move (first order in
+    h) +- that half move (what a second-order term leaves is far less) and two resolutions."""
+    found: list[Largest] = []
+    for h in timesteps:
+        plants = plants_at(h)
+        near = None
+        if len(found) == 1:
+            near = {c: (v - SEED * abs(v), v + SEED * abs(v)) for c, v in found[0].middle.items()}
+        elif found:
+            last, move = found[-1].middle, {c: (v - found[-2].middle[c]) / 2 for c, v in found[-1].middle.items()}
+            near = {
+                c: (v + move[c] - abs(move[c]) - 2 * resolution, v + move[c] + abs(move[c]) + 2 * resolution)
+                for c, v in last.items()
+            }
+        found.append(
+            largest_brought_back(
+                plants,
+                law,
+                initial_at(plants),
+                start,
+                near=near,
+                resolution=resolution,
+                certificates=certify_cases(plants, law),
+            )
+        )
+    fine, middle, coarse = (f.middle for f in found[::-1])
+    return found, {c: extrapolate_search(fine[c], middle[c], coarse[c], resolution) for c in fine}
 
 
 def _lost_bound(cert: Certificate | str | None) -> float:
@@ -158,7 +289,7 @@ def _lost_bound(cert: Certificate | str | None) -> float:
     return cert.lost.theta if isinstance(cert, Certificate) else math.inf
 
 
-def _row_certificates(cases: list[str], certificates: dict[str, Certificate | str] | None) -> list | None:
+def row_certificates(cases: list[str], certificates: dict[str, Certificate | str] | None) -> list | None:
     """Return the certificate of each row's case (None where it has none; None for all: the brute force)."""
     if certificates is None:
         return None

@@ -389,17 +389,15 @@ def test_the_documents_sensor_cases_stay_up_as_their_linear_loops_say(report):
 
 def test_each_mujoco_number_is_converged_within_its_budget(report):
     """Issue 13: a MuJoCo number's discretisation error estimate is at most a tenth of the printed value's last
-    digit (its digits as printed), else 1e-4 of its value (of 1 for a ratio). The loop that reads quantised encoders
-    is left out: its limit cycle does not converge as h shrinks (its estimate is a spread, said in its note); so are
-    the searches, found at the model's step to a stated resolution (regions of attraction, largest pushes;
-    docs/results.md)."""
+    digit (its digits as printed), else 1e-4 of its value (of 1 for a ratio), the searches' results (regions of
+    attraction, largest pushes) too. The loop that reads quantised encoders is left out: its limit cycle does not
+    converge as h shrinks (its estimate is a spread, said in its note; docs/results.md)."""
     from decimal import Decimal
 
     claims = json.loads((report / "results.json").read_text())["claims"]
     checked = 0
     for cid, c in claims.items():
-        searched = ".roa_deg." in cid or cid.endswith(".largest_survived_Ns")
-        if c.get("mujoco_error_est") is None or cid == "doc002.task2.encoders.theta_rms_deg" or searched:
+        if c.get("mujoco_error_est") is None or cid == "doc002.task2.encoders.theta_rms_deg":
             continue
         if c["printed_text"] is not None:
             budget = 10.0 ** Decimal(c["printed_text"]).as_tuple().exponent / 10
@@ -407,7 +405,22 @@ def test_each_mujoco_number_is_converged_within_its_budget(report):
             budget = 1e-4 * (1.0 if c["unit"] == "1" else abs(c["mujoco"]))
         assert c["mujoco_error_est"] <= budget, (cid, c["mujoco"], c["mujoco_error_est"], budget)
         checked += 1
-    assert checked >= 30
+    assert checked >= 37
+
+
+def test_the_converged_regions_of_the_ideal_nozzle_are_their_static_bounds(report):
+    """With the ideal nozzle and no rate limit, the largest theta0 brought back is where the largest lateral force
+    just holds the pendulum at rest: atan(Z_max / (m g)), Z_max = T (angle unbounded) or T sin 20 deg (section 1;
+    computed here). The regions converged in the step hold it within their estimates, themselves within 1e-4 (at
+    the model's step alone the boundaries sit 0.02-0.04 deg below it)."""
+    import math
+
+    claims = json.loads((report / "results.json").read_text())["claims"]
+    m, g, T = 15180.0, 9.81, 148916.0
+    for case, z_max in (("no_limits", T), ("position_limit", T * math.sin(math.radians(20)))):
+        c = claims[f"doc000.roa_deg.{case}"]
+        bound = math.degrees(math.atan(z_max / (m * g)))
+        assert abs(c["mujoco"] - bound) <= c["mujoco_error_est"] <= 1e-4 * bound, (case, c, bound)
 
 
 def _doc000_step(limited: bool) -> tuple[np.ndarray, np.ndarray, float]:

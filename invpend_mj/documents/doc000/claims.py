@@ -24,8 +24,9 @@ PLUGIN_STEP_S = 0.1
 PLUGIN_ANGLE_BOUND_RAD = 1e-3
 """Bound on the nozzle angle's plugin-vs-native difference at h = 1 ms (first order in h: the plugin's
 explicit kd against the native implicit kv), as tests/test_nozzle.py holds it."""
-ROA_RESOLUTION = math.radians(0.01)
-"""The resolution of the regions of attraction along theta0, rad."""
+ROA_RESOLUTION = math.radians(1e-4)
+"""The resolution of the regions of attraction along theta0, rad: fine enough that the converged value's estimate
+is within 1e-4 of it (its brackets add 5.5 times this)."""
 
 
 def _settling(o) -> float:
@@ -230,11 +231,18 @@ def reproduce(ctx) -> None:
         )
 
     ctx.progress(0.35)
+    # the search at four, two and one times the model's step: the boundaries' h -> 0 limits (invpend_mj.convergence)
+    h = cases[roa.PAPER_CASE].model.opt.timestep
     certificates = roa.certify_cases(cases, law)
-    along = roa.roa_along_theta(cases, law, resolution=ROA_RESOLUTION, certificates=certificates)
-    # the same search at half the model's step: each boundary moves by its first-order discretisation error
-    halved = roa.sweep_plants(MODEL, timestep=cases[roa.PAPER_CASE].model.opt.timestep / 2)
-    half = roa.roa_along_theta(halved, law, resolution=ROA_RESOLUTION, certificates=roa.certify_cases(halved, law)).roa
+    found, converged = roa.converged_largest(
+        lambda step: cases if step == h else roa.sweep_plants(MODEL, timestep=step),
+        law,
+        roa.along_theta,
+        roa.theta_brackets(cases, certificates),
+        (4 * h, 2 * h, h),
+        resolution=ROA_RESOLUTION,
+    )
+    along = found[-1]
     certified = {case: roa.certificate_json(cert, along.roa[case]) for case, cert in certificates.items()}
     mg = PARAMS.m * PARAMS.g
     bounds = {
@@ -249,18 +257,18 @@ def reproduce(ctx) -> None:
         "position_rate_limit": "+-20 deg and 60 deg/s (the paper's simulation)",
         "nozzle_dynamics": "+-20 deg, 60 deg/s and the 400/(s^2+40s+400) servo",
     }
-    for case, value in along.roa.items():
+    for case, (value, est) in converged.items():
         c(
             id=f"doc000.roa_deg.{case}",
             label=f"Region of attraction: {roa.CASE_LABELS[case]}",
             figure="000_roa",
             quantity=f"largest theta0 (theta_dot0 = 0) brought back to |theta| <= 1 deg "
-            f"over the last second of 20 s, {names[case]}; resolution 0.01 deg",
+            f"over the last second of 20 s, {names[case]}; converged in the step (h -> 0)",
             unit="deg",
             where="section 5 (range of regulated angles)",
             analytic=math.degrees(bounds[case]) if case in bounds else None,
             mujoco=math.degrees(value),
-            mujoco_error_est=math.degrees(2 * abs(value - half[case]) + ROA_RESOLUTION),
+            mujoco_error_est=math.degrees(est),
             mujoco_includes=effects(
                 Scenario(MODEL, "pd-aircraft", nozzle=roa.CASES[case]["nozzle"], limits=roa.CASES[case]["limits"]),
                 cases[case],
@@ -278,8 +286,10 @@ def reproduce(ctx) -> None:
                 else ""
             )
             + _certified_words(certified[case])
-            + f" The +-: twice the move of the boundary at half the step ({math.degrees(half[case]):.3f} deg; the "
-            "first-order error at the model's step) plus the search's 0.01 deg.",
+            + f" Found at four, two and one times the model's step to {math.degrees(ROA_RESOLUTION):g} deg "
+            f"({', '.join(f'{math.degrees(f.middle[case]):.4f}' for f in found)} deg) and "
+            "extrapolated to h -> 0; the +- is the extrapolation's estimate plus what the brackets leave "
+            "(invpend_mj.convergence).",
         )
     ctx.progress(0.8)
     figures.draw(

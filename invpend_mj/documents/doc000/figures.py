@@ -150,7 +150,7 @@ def draw(
         "model": MODEL,
         "controller": "pd-aircraft",
         "duration_s": 20.0,
-        "resolution_deg": 0.01,
+        "resolution_deg": math.degrees(along.resolution),
         "roa_deg": {k: math.degrees(v) for k, v in along.roa.items()},
         "bounds_deg": {k: math.degrees(v) for k, v in bounds.items()},
         "certificate": certified,

@@ -6,7 +6,8 @@
   the time it falls, or, for a loop only slowly unstable, the growth rate of the cart's speed.
 * "System stability was maintained in the presence of external noise in the form of lateral forces
   applied to the pendulum mass as well as lateral forces applied to the cart": the largest impulse
-  (over 10 ms) on the bob and on the cart the MuJoCo loop survives with its 10 N force limit.
+  (over 10 ms) on the bob and on the cart that the MuJoCo loop, with its 10 N force limit, brings back (the
+  region of attraction's criterion, invpend_mj.roa, from the state the impulse leaves), converged in the step.
 * "The results obtained from the responses of the linear and nonlinear models, shown in Table 1,
   are so close, that the difference is insignificant": the nonlinear peak against the linear one.
 """
@@ -17,20 +18,29 @@ import math
 
 import numpy as np
 
+from ... import roa
 from ...controllers.three_state import STATES, law_from_gains
 from ...convergence import sampled_peak
 from ...plant import load_plant
-from ...roa import TOLERANCE
-from ...scenario import Scenario, effects, execute
-from ...signals import Disturbance
-from ...simulate import RunConfig
+from ...record import state_column
+from ...scenario import Scenario, effects
+from ...signals import IMPULSE_WIDTH, Disturbance
+from ...simulate import RunConfig, run
 from . import DOC, MODEL, PRINTED_TABLE1, QUOTES, SOURCE
 
 FAIL_THETA0 = 0.01
 """Initial angle of the runs with a feedback removed, rad."""
 FAIL_DURATION = 20.0
-PUSH_AT, PUSH_DURATION, PUSH_RESOLUTION = 0.5, 3.0, 1e-4
-"""The push test: an impulse at 0.5 s, survived if the loop is within 1 deg over the last second of 3 s; N s."""
+PUSH_RESOLUTION = 1e-6
+"""The largest pushes' resolution, N s: the brackets add at most 5.5 times this to the converged value's estimate
+(invpend_mj.convergence), within 1e-4 of the pushes (0.13 and 1.2 N s)."""
+PUSH_STEPS = (0.5, 0.25, 0.125)
+"""The largest pushes are found at these fractions of the model's step and extrapolated to h -> 0: at the model's
+step the force limit's switches leave a second-order term too large for the extrapolation (measured: 2e-4 of the
+push on the bob from steps 1, 0.5, 0.25 ms, 1e-5 from 0.5, 0.25, 0.125 ms)."""
+TARGETS = ("pendulum", "cart")
+PUSH_SCAN = 0.01 * 2.0 ** np.arange(11)
+"""The sizes scanned first, N s (0.01 to 10.24): the searches refine from the last brought back to the first not."""
 
 
 def _fall_time(o) -> float:
@@ -48,25 +58,43 @@ def max_real_pole(lin, law) -> float:
     return float(np.linalg.eigvals(sub.A - sub.B[:, [0]] @ K[None, :]).real.max())
 
 
-def survives(law, target: str, size: float, timestep: float | None = None) -> bool:
-    """Return whether the MuJoCo loop is back within 1 deg over the last second after an impulse of ``size`` N s
-    (``timestep``: in place of the model's, s)."""
-    push = Disturbance("impulse", target, size, PUSH_AT)
-    config = RunConfig(duration=PUSH_DURATION, disturbances=(push,))
-    out = execute(Scenario(MODEL, "three-state", config=config, law=law, timestep=timestep), with_twin=False)
-    last = out.result["t_s"] >= PUSH_DURATION - 1.0
-    return out.result.stop == "finished" and bool(np.abs(out.result["theta_rad"][last]).max() <= TOLERANCE)
+def _after_impulse(plant, law, target: str, sizes: np.ndarray) -> np.ndarray:
+    """Return the states (rows, the plant's ``state_names``) an impulse of each size leaves on the loop at rest,
+    when its force ends (IMPULSE_WIDTH s)."""
+    rows = []
+    for size in sizes:
+        config = RunConfig(duration=IMPULSE_WIDTH, disturbances=(Disturbance("impulse", target, float(size), 0.0),))
+        r = run(plant, law, config)
+        rows.append([r[state_column(name)][-1] for name in plant.state_names])
+    return np.array(rows)
 
 
-def largest_push(law, target: str, timestep: float | None = None) -> float:
-    """Return the largest impulse (N s) survived, to PUSH_RESOLUTION: doubled until one is not, then bisected."""
-    lo, hi = 0.0, 0.01
-    while survives(law, target, hi, timestep):
-        lo, hi = hi, 2 * hi
-    while hi - lo > PUSH_RESOLUTION:
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if survives(law, target, mid, timestep) else (lo, mid)
-    return lo
+def largest_pushes(law) -> tuple[list[dict[str, float]], dict[str, tuple[float, float]]]:
+    """Return the largest impulse (N s) on the bob and on the cart brought back (invpend_mj.roa's criterion over
+    20 s after it) at each of PUSH_STEPS, to PUSH_RESOLUTION, and their h -> 0 values with their estimates
+    (roa.converged_largest; both targets in one batch), from PUSH_SCAN's last size brought back and first not at
+    the model's step."""
+    h = load_plant(MODEL).model.opt.timestep
+
+    def plants_at(timestep: float) -> dict:
+        return dict.fromkeys(TARGETS, load_plant(MODEL, timestep=timestep))
+
+    def initial_at(plants: dict):
+        return lambda target, sizes: _after_impulse(plants[target], law, target, sizes)
+
+    plants = plants_at(h)
+    scan = dict.fromkeys(TARGETS, PUSH_SCAN)
+    scanned = roa.classify_values(plants, law, initial_at(plants), scan, roa.DURATION, roa.certify_cases(plants, law))
+    start = {}
+    for target, ok in scanned.items():
+        if ok.all():
+            raise RuntimeError(f"the loop brings back every push on the {target} up to {PUSH_SCAN[-1]:g} N s")
+        first = int(np.argmin(ok))
+        start[target] = (float(PUSH_SCAN[first - 1]) if first else 0.0, float(PUSH_SCAN[first]))
+    found, converged = roa.converged_largest(
+        plants_at, law, initial_at, start, tuple(f * h for f in PUSH_STEPS), resolution=PUSH_RESOLUTION
+    )
+    return [f.middle for f in found], converged
 
 
 def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None:
@@ -129,24 +157,27 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
         )
 
     h = load_plant(MODEL).model.opt.timestep
-    for target in ("pendulum", "cart"):
-        largest, half = largest_push(law, target), largest_push(law, target, h / 2)
+    steps, converged = largest_pushes(law)
+    for target in TARGETS:
+        found = [v[target] for v in steps]
+        largest, est = converged[target]
         c(
             id=f"doc001.push_{target}.largest_survived_Ns",
             label=f"Largest push survived, on the {'bob' if target == 'pendulum' else 'cart'}",
             where="chapter VIII (pushes)",
             figure="001_push_test",
-            quantity=f"the largest impulse (over 10 ms at {PUSH_AT:g} s) on the "
-            f"{'bob' if target == 'pendulum' else 'cart'} after which the loop is back within 1 deg over the "
-            f"last second of {PUSH_DURATION:g} s ('system stability was maintained in the presence of "
-            f"external noise in the form of lateral forces'); resolution {PUSH_RESOLUTION:g} N s",
+            quantity=f"the largest impulse (over {IMPULSE_WIDTH * 1e3:g} ms, the loop at rest) on the "
+            f"{'bob' if target == 'pendulum' else 'cart'} after which the loop does not fall and is back within "
+            f"1 deg over the last second of {roa.DURATION:g} s ('system stability was maintained in the presence "
+            "of external noise in the form of lateral forces'); converged in the step (h -> 0)",
             unit="N s",
             mujoco=largest,
-            mujoco_error_est=2 * abs(largest - half) + PUSH_RESOLUTION,
+            mujoco_error_est=est,
             mujoco_includes=effects(Scenario(MODEL, "three-state"), load_plant(MODEL)),
             note="with the model's 10 N force limit (the thesis gives none); the rig's pushes are not quantified. "
-            f"The +-: twice the move at half the model's step ({half:.6g} N s; the first-order error at its step) "
-            "plus the search's resolution",
+            f"Found at {', '.join(f'{f * h * 1e3:g}' for f in PUSH_STEPS)} ms to {PUSH_RESOLUTION:g} N s "
+            f"({', '.join(f'{v:.7f}' for v in found)} N s) and extrapolated to h -> 0; the +- is the "
+            "extrapolation's estimate plus what the brackets leave (invpend_mj.convergence)",
         )
 
     printed = {m: float(PRINTED_TABLE1[m]["peak_rad"]) for m in ("linear", "nonlinear")}
