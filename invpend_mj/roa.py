@@ -256,7 +256,8 @@ def converged_largest(
     ``plants_at(timestep)`` gives the cases' plants at a step, ``initial_at(plants)`` their family of initial states;
     ``start`` the brackets (valid at every step). A finer step's search is tried first about the boundary the
     coarser ones predict: the coarsest's +- SEED of it, then the last moved on by half its move (first order in
-    h) +- that half move (what a second-order term leaves is far less) and two resolutions."""
+    h) +- half that (what a second-order term leaves is far less: measured, under 1e-2 of the move) and two
+    resolutions."""
     found: list[Largest] = []
     for h in timesteps:
         plants = plants_at(h)
@@ -266,7 +267,7 @@ def converged_largest(
         elif found:
             last, move = found[-1].middle, {c: (v - found[-2].middle[c]) / 2 for c, v in found[-1].middle.items()}
             near = {
-                c: (v + move[c] - abs(move[c]) - 2 * resolution, v + move[c] + abs(move[c]) + 2 * resolution)
+                c: (v + move[c] - abs(move[c]) / 2 - 2 * resolution, v + move[c] + abs(move[c]) / 2 + 2 * resolution)
                 for c, v in last.items()
             }
         found.append(
