@@ -199,7 +199,7 @@ def largest_brought_back(
             brackets[c].append((float(new_lo), float(new_hi)))
         if progress is not None:
             progress(min(1.0, (level + 1) / levels))
-    runs = {c: count[c] * (len(brackets[c]) - 1) for c in names}
+    runs = {c: count[c] * (len(brackets[c]) - 1) + 2 * (c in (near or {})) for c in names}
     return Largest({c: brackets[c][-1][0] for c in names}, brackets, resolution, contiguous, runs)
 
 

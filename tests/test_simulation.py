@@ -150,6 +150,21 @@ def test_region_of_attraction_converges_below_the_static_bounds():
     for case, brackets in res.brackets.items():
         lo, hi = brackets[-1]
         assert lo <= fine.roa[case] < hi and fine.brackets[case][-1][1] - fine.brackets[case][-1][0] <= math.radians(0.02)
+    # a search started from a narrower bracket (a coarser step's answer): where its ends bracket the boundary it
+    # lands in the same final bracket of the coarse search, in fewer runs; where they do not (both past it, both
+    # short of it) it is the search from the full bracket, bracket for bracket
+    start = roa.theta_brackets(plants, certificates)
+    coarse = {c: b[-1] for c, b in res.brackets.items()}
+    wrong = {c: (hi + math.radians(1), hi + math.radians(2)) if i % 2 else (lo / 2, lo * 0.9)
+             for i, (c, (lo, hi)) in enumerate(coarse.items())}
+    for near in (coarse, wrong):
+        got = roa.largest_brought_back(plants, law, roa.along_theta(plants), start, near=near,
+                                       resolution=math.radians(0.02), certificates=certificates)
+        for case, (lo, hi) in coarse.items():
+            if near is wrong:
+                assert got.brackets[case] == fine.brackets[case]
+            else:
+                assert lo <= got.roa[case] < hi and got.runs[case] < fine.runs[case]
 
 
 def test_roa_map_mirrors_only_what_odd_symmetry_gives():

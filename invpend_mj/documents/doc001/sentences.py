@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -58,41 +59,50 @@ def max_real_pole(lin, law) -> float:
     return float(np.linalg.eigvals(sub.A - sub.B[:, [0]] @ K[None, :]).real.max())
 
 
-def _after_impulse(plant, law, target: str, sizes: np.ndarray) -> np.ndarray:
-    """Return the states (rows, the plant's ``state_names``) an impulse of each size leaves on the loop at rest,
-    when its force ends (IMPULSE_WIDTH s)."""
-    rows = []
-    for size in sizes:
-        config = RunConfig(duration=IMPULSE_WIDTH, disturbances=(Disturbance("impulse", target, float(size), 0.0),))
-        r = run(plant, law, config)
-        rows.append([r[state_column(name)][-1] for name in plant.state_names])
-    return np.array(rows)
+def push_plants(timestep: float) -> dict:
+    """Return the push searches' cases (TARGETS), one plant of the model at ``timestep`` s for both."""
+    return dict.fromkeys(TARGETS, load_plant(MODEL, timestep=timestep))
+
+
+def impulses(plants: dict, law) -> Callable[[str, np.ndarray], np.ndarray]:
+    """Return the push searches' family of initial states (roa.largest_brought_back): ``f(target, sizes)``, the
+    states (rows, the plant's ``state_names``) an impulse of each size (N s) on ``target`` leaves on the loop at
+    rest, when its force ends (IMPULSE_WIDTH s)."""
+
+    def after(target: str, sizes: np.ndarray) -> np.ndarray:
+        plant, rows = plants[target], []
+        for size in sizes:
+            push = Disturbance("impulse", target, float(size), 0.0)
+            r = run(plant, law, RunConfig(duration=IMPULSE_WIDTH, disturbances=(push,)))
+            rows.append([r[state_column(name)][-1] for name in plant.state_names])
+        return np.array(rows)
+
+    return after
+
+
+def push_brackets(plants: dict, law) -> dict[str, tuple[float, float]]:
+    """Return each target's bracket of the largest push brought back: PUSH_SCAN's last size brought back (or 0)
+    and its first not."""
+    scan = dict.fromkeys(TARGETS, PUSH_SCAN)
+    ok = roa.classify_values(plants, law, impulses(plants, law), scan, roa.DURATION, roa.certify_cases(plants, law))
+    start = {}
+    for target in TARGETS:
+        if ok[target].all():
+            raise RuntimeError(f"the loop brings back every push on the {target} up to {PUSH_SCAN[-1]:g} N s")
+        first = int(np.argmin(ok[target]))
+        start[target] = (float(PUSH_SCAN[first - 1]) if first else 0.0, float(PUSH_SCAN[first]))
+    return start
 
 
 def largest_pushes(law) -> tuple[list[dict[str, float]], dict[str, tuple[float, float]]]:
     """Return the largest impulse (N s) on the bob and on the cart brought back (invpend_mj.roa's criterion over
     20 s after it) at each of PUSH_STEPS, to PUSH_RESOLUTION, and their h -> 0 values with their estimates
-    (roa.converged_largest; both targets in one batch), from PUSH_SCAN's last size brought back and first not at
-    the model's step."""
+    (roa.converged_largest; both targets in one batch), from :func:`push_brackets` at the model's step."""
     h = load_plant(MODEL).model.opt.timestep
-
-    def plants_at(timestep: float) -> dict:
-        return dict.fromkeys(TARGETS, load_plant(MODEL, timestep=timestep))
-
-    def initial_at(plants: dict):
-        return lambda target, sizes: _after_impulse(plants[target], law, target, sizes)
-
-    plants = plants_at(h)
-    scan = dict.fromkeys(TARGETS, PUSH_SCAN)
-    scanned = roa.classify_values(plants, law, initial_at(plants), scan, roa.DURATION, roa.certify_cases(plants, law))
-    start = {}
-    for target, ok in scanned.items():
-        if ok.all():
-            raise RuntimeError(f"the loop brings back every push on the {target} up to {PUSH_SCAN[-1]:g} N s")
-        first = int(np.argmin(ok))
-        start[target] = (float(PUSH_SCAN[first - 1]) if first else 0.0, float(PUSH_SCAN[first]))
+    start = push_brackets(push_plants(h), law)
+    steps = tuple(f * h for f in PUSH_STEPS)
     found, converged = roa.converged_largest(
-        plants_at, law, initial_at, start, tuple(f * h for f in PUSH_STEPS), resolution=PUSH_RESOLUTION
+        push_plants, law, lambda plants: impulses(plants, law), start, steps, resolution=PUSH_RESOLUTION
     )
     return [f.middle for f in found], converged
 
