@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -98,31 +99,23 @@ def roa_along_theta(
     law: StateFeedback,
     *,
     resolution: float = math.radians(0.01),
-    points: int = 10,
-    duration: float = DURATION,
     certificates: dict[str, Certificate | str] | None = None,
-    exhaustive: bool = False,
-    backend: Local | Dask = LOCAL,
-    progress: Callable[[float], None] | None = None,
+    **options: Any,
 ) -> Largest:
     """Find the largest theta0 (rad) each case brings back, to ``resolution`` rad (all cases in one batch).
 
     ``certificates`` (:func:`certify_cases`): a bracket starts at [0, the lost bound] where there is one (else
     the fall limit), and runs end at their certified decisions unless ``exhaustive`` (every run to the end:
-    the brute force, the same brackets). ``backend`` (invpend_mj.backends) runs the batches."""
-
+    the brute force, the same brackets). ``options``: :func:`largest_brought_back`'s (``points``, ``duration``,
+    ``exhaustive``, ``backend``, ``progress``; ``backend``, invpend_mj.backends, runs the batches)."""
     return largest_brought_back(
         plants,
         law,
         along_theta(plants),
         theta_brackets(plants, certificates),
         resolution=resolution,
-        points=points,
-        duration=duration,
         certificates=certificates,
-        exhaustive=exhaustive,
-        backend=backend,
-        progress=progress,
+        **options,
     )
 
 
