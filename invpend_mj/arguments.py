@@ -247,6 +247,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="every run to the end and every point of the map (default: runs end at their certified decisions, "
         "the map refines only where the answer changes; the same answers)",
     )
+    p.add_argument(
+        "--error-estimate",
+        action="store_true",
+        help="also search at half and a quarter of the step and report each region's discretisation error "
+        "(roa_error_est_deg) and its h -> 0 value (roa_converged_deg)",
+    )
     p.add_argument("--cluster", metavar="local:N", help="run on a Dask LocalCluster of N single-threaded workers")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask cluster of this scheduler (tcp://HOST:PORT)")
     p.add_argument("--json", metavar="FILE", help="write the result as JSON")

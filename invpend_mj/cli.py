@@ -223,6 +223,9 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
             map_points=args.map,
             map_case=args.map_case,
             exhaustive=args.exhaustive,
+            plants_at=(lambda step: roa.sweep_plants(args.model, args.limits, args.rate_limiter, step))
+            if args.error_estimate
+            else None,
             backend=runner,
             progress=stages(args.model, quiet=args.quiet),
         )
@@ -239,7 +242,12 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
             if "theta0_deg" in cert
             else f"; {cert['none']}"
         )
-        print(f"{c}: brought back from {angle} up to {v:.3f} deg (at rest){proven}", file=text)
+        converged = (
+            f" (h -> 0: {result.converged_deg[c]:.4f}; error at the step {result.error_est_deg[c]:.2g} deg)"
+            if result.converged_deg and result.error_est_deg
+            else ""
+        )
+        print(f"{c}: brought back from {angle} up to {v:.3f} deg (at rest){converged}{proven}", file=text)
     if result.map is not None:
         print(
             f"map of {result.map_case}: {args.map} x {args.map}, {100 * result.map.ok.mean():.1f} % brought back",

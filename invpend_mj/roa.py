@@ -242,17 +242,24 @@ def converged_largest(
     timesteps: tuple[float, float, float],
     *,
     resolution: float,
+    **options: Any,
 ) -> tuple[list[Largest], dict[str, tuple[float, float]]]:
-    """Return :func:`largest_brought_back` at each of three timesteps (s; 4h, 2h, h) and each case's h -> 0 value
-    with its error estimate (invpend_mj.convergence.extrapolate_search).
+    """Return :func:`largest_brought_back` at each of three timesteps, each half the one before (s; 4h, 2h, h), and
+    each case's h -> 0 value with its error estimate (invpend_mj.convergence.extrapolate_search).
 
-    ``plants_at(timestep)`` gives the cases' plants at a step, ``initial_at(plants)`` their family of initial states;
-    ``start`` the brackets (valid at every step). A finer step's search is tried first about the boundary the
-    coarser ones predict: the coarsest's +- SEED of it, then the last moved on by half its move (first order in
-    h) +- half that (what a second-order term leaves is far less: measured, under 1e-2 of the move) and two
-    resolutions."""
+    ``plants_at(timestep)`` gives the cases' plants at a step, ``initial_at(plants)`` their family of initial
+    states; ``start`` the brackets (valid at every step); ``options``: :func:`largest_brought_back`'s
+    (``progress``: over the three searches, each its share of the work, 1 / h). A finer step's search is tried
+    first about the boundary the coarser ones predict: the coarsest's +- SEED of it, then the last moved on by
+    half its move (first order in h) +- half that (what a second-order term leaves is far less: measured, under
+    1e-2 of the move) and two resolutions."""
     found: list[Largest] = []
-    for h in timesteps:
+    progress = options.pop("progress", None)
+    costs = np.cumsum([0.0] + [timesteps[0] / h for h in timesteps])  # a step's share of the work: 1 / h
+    for i, h in enumerate(timesteps):
+        if progress is not None:  # this step's share of the bar
+            lo, hi = costs[i] / costs[-1], costs[i + 1] / costs[-1]
+            options["progress"] = lambda f, lo=lo, hi=hi: progress(lo + f * (hi - lo))
         plants = plants_at(h)
         near = None
         if len(found) == 1:
@@ -272,6 +279,7 @@ def converged_largest(
                 near=near,
                 resolution=resolution,
                 certificates=certify_cases(plants, law),
+                **options,
             )
         )
     fine, middle, coarse = (f.middle for f in found[::-1])
@@ -515,7 +523,9 @@ CRITERION = "not fallen and |theta| <= 1 deg over the last 1 s"
 @dataclass(frozen=True)
 class Sweep:
     """A region-of-attraction sweep (``invpend sweep roa``): per case the largest theta0 brought back, deg,
-    the brackets of every refinement level, deg, and whether the successes were contiguous; and a map."""
+    the brackets of every refinement level, deg, and whether the successes were contiguous; and a map. Asked for
+    an error estimate, per case its h -> 0 value and the discretisation error of the one at the model's step,
+    deg (:func:`sweep`)."""
 
     model: str
     controller: str
@@ -529,6 +539,8 @@ class Sweep:
     map_case: str | None = None
     map: RoaMap | None = None
     certificates: dict[str, dict] | None = None
+    converged_deg: dict[str, float] | None = None
+    error_est_deg: dict[str, float] | None = None
 
     def to_json(self) -> dict:
         """Return the sweep as ``--json`` writes it (degrees, the map's points brought back as 0/1)."""
@@ -544,6 +556,9 @@ class Sweep:
             "equilibrium_offset_deg": self.equilibrium_offset_deg,
             "links": self.links,
         }
+        if self.error_est_deg is not None:
+            out["roa_error_est_deg"] = self.error_est_deg
+            out["roa_converged_deg"] = self.converged_deg
         if self.map is not None:
             axes = self.map.axes
             grid = {
@@ -632,6 +647,7 @@ def sweep(
     map_points: int | None = None,
     map_case: str | None = None,
     exhaustive: bool = False,
+    plants_at: Callable[[float], dict[str, Plant]] | None = None,
     backend: Local | Dask = LOCAL,
     progress: Callable[[str], Callable[[float], None]] | None = None,
 ) -> Sweep:
@@ -640,24 +656,43 @@ def sweep(
 
     Each case's certificate (:func:`certify_cases`) ends runs at their certified decisions and is reported
     (:func:`certificate_json`); ``exhaustive``: every run goes to the end and the map runs every point (the
-    brute force: the same answers, the same certificate reported). ``backend`` (invpend_mj.backends) runs the
-    batches. ``progress(label)`` returns the progress callback of each stage.
+    brute force: the same answers, the same certificate reported). ``plants_at(timestep)``, the cases at another
+    step (``invpend sweep roa --error-estimate``): the search is repeated at half and a quarter of the model's
+    step (:func:`converged_largest`), and each case's error at the model's step estimated as its distance from the
+    h -> 0 value plus that value's estimate. ``backend`` (invpend_mj.backends) runs the batches.
+    ``progress(label)`` returns the progress callback of each stage.
     """
     check_sweep(resolution_deg=resolution_deg, duration=duration, map_points=map_points)
     case = (PAPER_CASE if PAPER_CASE in plants else list(plants)[-1]) if map_case is None else map_case
     if map_points is not None and case not in plants:
         raise InputError(f"--map-case {case}: not among the swept cases ({', '.join(plants)})")
     certificates = certify_cases(plants, law)
-    along = roa_along_theta(
-        plants,
-        law,
-        resolution=math.radians(resolution_deg),
-        duration=duration,
-        certificates=certificates,
-        exhaustive=exhaustive,
-        backend=backend,
-        progress=progress("roa") if progress else None,
-    )
+    search = {"duration": duration, "exhaustive": exhaustive, "backend": backend}
+    converged_deg = error_est_deg = None
+    if plants_at is None:
+        along = roa_along_theta(
+            plants,
+            law,
+            resolution=math.radians(resolution_deg),
+            certificates=certificates,
+            progress=progress("roa") if progress else None,
+            **search,
+        )
+    else:
+        h = next(iter(plants.values())).model.opt.timestep
+        found, converged = converged_largest(
+            lambda step: plants if step == h else plants_at(step),
+            law,
+            along_theta,
+            theta_brackets(plants, certificates),
+            (h, h / 2, h / 4),
+            resolution=math.radians(resolution_deg),
+            progress=progress("roa") if progress else None,
+            **search,
+        )
+        along = found[0]
+        converged_deg = {c: math.degrees(v) for c, (v, _) in converged.items()}
+        error_est_deg = {c: math.degrees(abs(along.roa[c] - v) + e) for c, (v, e) in converged.items()}
     roa_deg = {c: math.degrees(v) for c, v in along.roa.items()}
     grid = None
     if map_points is not None:
@@ -689,4 +724,6 @@ def sweep(
         case if grid is not None else None,
         grid,
         {c: certificate_json(cert, along.roa[c], map_axes(plants[c])) for c, cert in certificates.items()},
+        converged_deg,
+        error_est_deg,
     )

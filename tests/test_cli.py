@@ -1,6 +1,7 @@
 """The command line as a user meets it: output, JSON, and one-line errors with exit status 2."""
 
 import json
+import math
 import os
 import resource
 import stat
@@ -106,6 +107,24 @@ def test_sweep_bad_input_is_one_line_before_any_run(args, expected, capsys, tmp_
     assert main(["sweep", "roa", "cartpole_katupitiya", "--controller", "lqr", "--quiet", "--json", str(out), *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and expected in err[0] and not out.exists()
+
+
+def test_sweep_error_estimate_is_the_regions_distance_from_their_static_bounds(tmp_path, capsys):
+    # the ideal nozzle's regions at h -> 0 are where the largest lateral force just holds the pendulum at rest,
+    # atan(Z_max / (m g)) (tests/test_reproduce.py); at the model's 1 ms step they sit 0.02-0.04 deg below it,
+    # and the estimate of that error must say so, neither less nor more than half again as much
+    out = tmp_path / "roa.json"
+    assert main(["sweep", "roa", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--limits",
+                 "no_limits,position_limit", "--resolution-deg", "0.001", "--error-estimate", "--quiet",
+                 "--json", str(out)]) == 0
+    got = json.loads(out.read_text())
+    m, g, T = 15180.0, 9.81, 148916.0
+    for case, z_max in (("no_limits", T), ("position_limit", T * math.sin(math.radians(20)))):
+        bound = math.degrees(math.atan(z_max / (m * g)))
+        error, est = bound - got["roa_deg"][case], got["roa_error_est_deg"][case]
+        assert 0.01 < error <= est <= 1.5 * error, (case, error, est)
+        assert abs(got["roa_converged_deg"][case] - bound) < 0.2 * error
+    assert "(h -> 0: 44.99" in capsys.readouterr().out
 
 
 def test_sweep_exhaustive_gives_the_same_json_as_the_certified_decisions(tmp_path, capsys):
