@@ -211,7 +211,7 @@ def classify_values(
     for group in _batches({c: plants[c] for c in values}):
         cases = [c for c in group for _ in values[c]]
         X0 = np.concatenate([initial(c, values[c]) for c in group])
-        ok = classify_on(backend, [plants[c] for c in cases], law, X0, duration, row_certificates(cases, certificates))
+        ok = classify_on(backend, [plants[c] for c in cases], law, X0, duration, _row_certificates(cases, certificates))
         out.update(zip(group, np.split(ok, np.cumsum([len(values[c]) for c in group])[:-1])))
     return out
 
@@ -291,7 +291,7 @@ def _lost_bound(cert: Certificate | str | None) -> float:
     return cert.lost.theta if isinstance(cert, Certificate) else math.inf
 
 
-def row_certificates(cases: list[str], certificates: dict[str, Certificate | str] | None) -> list | None:
+def _row_certificates(cases: list[str], certificates: dict[str, Certificate | str] | None) -> list | None:
     """Return the certificate of each row's case (None where it has none; None for all: the brute force)."""
     if certificates is None:
         return None
