@@ -37,8 +37,9 @@ PUSH_RESOLUTION = 1e-6
 (invpend_mj.convergence), within 1e-4 of the pushes (0.13 and 1.2 N s)."""
 PUSH_STEPS = (0.5, 0.25, 0.125)
 """The largest pushes are found at these fractions of the model's step and extrapolated to h -> 0: at the model's
-step the force limit's switches leave a second-order term too large for the extrapolation (measured: 2e-4 of the
-push on the bob from steps 1, 0.5, 0.25 ms, 1e-5 from 0.5, 0.25, 0.125 ms)."""
+step the force limit's switches leave a second-order term too large for the extrapolation (measured, the estimate
+of the push on the bob before the brackets' share: 2.4e-5 N s, 1.8e-4 of it, from steps 1, 0.5, 0.25 ms; 7e-7 N s
+from 0.5, 0.25, 0.125 ms)."""
 TARGETS = ("pendulum", "cart")
 PUSH_SCAN = 0.01 * 2.0 ** np.arange(11)
 """The sizes scanned first, N s (0.01 to 10.24): the searches refine from the last brought back to the first not."""
