@@ -242,13 +242,15 @@ def converged_largest(
     timesteps: tuple[float, float, float],
     *,
     resolution: float,
+    known: tuple[float, dict[str, Certificate | str]] | None = None,
     **options: Any,
 ) -> tuple[list[Largest], dict[str, tuple[float, float]]]:
     """Return :func:`largest_brought_back` at each of three timesteps, each half the one before (s; 4h, 2h, h), and
     each case's h -> 0 value with its error estimate (invpend_mj.convergence.extrapolate_search).
 
     ``plants_at(timestep)`` gives the cases' plants at a step, ``initial_at(plants)`` their family of initial
-    states; ``start`` the brackets (valid at every step); ``options``: :func:`largest_brought_back`'s
+    states; ``start`` the brackets (valid at every step); ``known``: (a timestep, the certificates of its plants)
+    where the caller has them (the others are made, :func:`certify_cases`); ``options``: :func:`largest_brought_back`'s
     (``progress``: over the three searches, each its share of the work, 1 / h). A finer step's search is tried
     first about the boundary the coarser ones predict: the coarsest's +- SEED of it, then the last moved on by
     half its move (first order in h) +- half that (what a second-order term leaves is far less: measured, under
@@ -278,7 +280,7 @@ def converged_largest(
                 start,
                 near=near,
                 resolution=resolution,
-                certificates=certify_cases(plants, law),
+                certificates=known[1] if known is not None and known[0] == h else certify_cases(plants, law),
                 **options,
             )
         )
@@ -687,6 +689,7 @@ def sweep(
             theta_brackets(plants, certificates),
             (h, h / 2, h / 4),
             resolution=math.radians(resolution_deg),
+            known=(h, certificates),
             progress=progress("roa") if progress else None,
             **search,
         )

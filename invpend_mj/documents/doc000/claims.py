@@ -241,6 +241,7 @@ def reproduce(ctx) -> None:
         roa.theta_brackets(cases, certificates),
         (4 * h, 2 * h, h),
         resolution=ROA_RESOLUTION,
+        known=(h, certificates),
     )
     along = found[-1]
     certified = {case: roa.certificate_json(cert, along.roa[case]) for case, cert in certificates.items()}
