@@ -3,8 +3,8 @@
 The run is ``simulate.run`` on a plant and law made beforehand (the design is not part of it).
 
 Prints the ratios the issues bound (issue 4: logged run <= 4x the bare loop; logging adds
-<= 50 %; issue 13: the carts' RK4 default costs <= 2x the implicitfast default they had, logged run
-against logged run), medians of 5 trials, for each bundled document model. Run: python benchmarks/run_logging.py
+<= 50 %; issue 13: the carts' RK4 default costs <= 2x the implicitfast default they had, contacts on,
+logged run against logged run in the same trial), medians of 5 trials, for each bundled document model. Run: python benchmarks/run_logging.py
 """
 
 import math
@@ -31,20 +31,24 @@ with tempfile.TemporaryDirectory() as tmp:
         out = scenario.execute(sc, with_twin=False)  # warm-up, and the plant and law (design is not timed)
         plant, law, m = out.plant, out.law, out.plant.model
         n = round(config.duration / m.opt.timestep)
-        bare, plain, logged = [], [], []
+        flags, contact = m.opt.disableflags, int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        rk4 = m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+        bare, plain, logged, earlier = [], [], [], []
         for i in range(TRIALS):
             bare.append(bare_steps(m, n))
             t = time.perf_counter()
             simulate.run(plant, law, config)
             plain.append(time.perf_counter() - t)
             logged.append(logged_run(Path(tmp) / f"{model}{i}.mcap", sc, plant, law, config))
+            if rk4:  # the earlier default in the same trial: implicitfast, contacts on, same run and log
+                m.opt.integrator, m.opt.disableflags = mujoco.mjtIntegrator.mjINT_IMPLICITFAST, flags & ~contact
+                earlier.append(logged_run(Path(tmp) / f"{model}{i}.mcap", sc, plant, law, config))
+                m.opt.integrator, m.opt.disableflags = mujoco.mjtIntegrator.mjINT_RK4, flags
         b, p, lg = (statistics.median(v) for v in (bare, plain, logged))
         print(f"{model}: bare mj_step loop {b * 1e3:.1f} ms, run {p * 1e3:.1f} ms, run + MCAP {lg * 1e3:.1f} ms; "
               f"logged/bare {lg / b:.2f} (need <= 4), logging adds {100 * (lg / p - 1):.0f} % (need <= 50 %)")
-        if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:  # against the earlier default, same run and log
-            m.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-            earlier = [logged_run(Path(tmp) / f"{model}{i}.mcap", sc, plant, law, config) for i in range(TRIALS)]
-            m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4
-            e = statistics.median(earlier)
-            print(f"  {model}: RK4 default run + MCAP {lg * 1e3:.1f} ms vs implicitfast (the earlier default) "
-                  f"{e * 1e3:.1f} ms: {lg / e:.2f}x (need <= 2)")
+        if rk4:
+            ratios = [a / e for a, e in zip(logged, earlier)]
+            print(f"  {model}: RK4 default run + MCAP {lg * 1e3:.1f} ms vs implicitfast with contacts (the earlier "
+                  f"default) {statistics.median(earlier) * 1e3:.1f} ms: {statistics.median(ratios):.2f}x, trial by "
+                  f"trial {min(ratios):.2f}-{max(ratios):.2f}x (need <= 2)")
