@@ -19,8 +19,9 @@ ROOT = Path(__file__).resolve().parents[1]
 def run(scale: int) -> float:
     env = dict(os.environ, INVPEND_CONTRACT_SCALE=str(scale))
     start = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--hypothesis-show-statistics",
-                           str(ROOT / "tests" / "test_contract.py")], cwd=ROOT / "tests", env=env)
+    command = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--hypothesis-show-statistics",
+               str(ROOT / "tests" / "test_contract.py")]
+    proc = subprocess.run(command, cwd=ROOT / "tests", env=env)
     if proc.returncode != 0:
         sys.exit(f"contract broken at scale {scale}: see above")
     return time.perf_counter() - start

@@ -24,7 +24,9 @@ CASES = [("vectored_nozzle_aircraft", "pd-aircraft", RunConfig(duration=10.0, re
 
 
 def render_only(plant, columns, quality: str, frames: int | None = None) -> tuple[float, int]:
-    """Draw the export's frames (same setup, qpos replay, overlay and pixel copy) without encoding; return (s, frames)."""
+    """Draw the export's frames (same setup, qpos replay, overlay and pixel copy) without encoding.
+
+    Return (s, frames)."""
     t = time.perf_counter()
     track, reference = video.track_of(columns)
     times = video.frame_times(float(track["t_s"][-1]), fps=30.0, speed=1.0)[:frames]

@@ -4,7 +4,8 @@ The run is ``simulate.run`` on a plant and law made beforehand (the design is no
 
 Prints the ratios the issues bound (issue 4: logged run <= 4x the bare loop; logging adds
 <= 50 %; issue 13: the carts' RK4 default costs <= 2x the implicitfast default they had, contacts on,
-logged run against logged run in the same trial), medians of 5 trials, for each bundled document model. Run: python benchmarks/run_logging.py
+logged run against logged run in the same trial), medians of 5 trials, for each bundled document model.
+Run: python benchmarks/run_logging.py
 """
 
 import math
