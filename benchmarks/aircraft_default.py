@@ -2,7 +2,7 @@
 
 For the aircraft's two headline runs (pd-aircraft from theta0 = 2 deg, and doc 000's step U = 50932 N; 10 s,
 the law held over 1 ms), each candidate's largest |theta error| against a reference, and its logged run's cost
-(run + MCAP, median of 5) as a ratio against today's default in the same run. The reference is the same
+(run + MCAP) as a ratio against today's default in the same trial, median of 5 trials. The reference is the same
 run at 10 and 20 us extrapolated to h -> 0 (2 theta(h) - theta(2h): the error is first order in the physics
 step, the nozzle's rate limiter moving its setpoint once per step). Candidates: RK4 at 1 ms; implicitfast at
 0.25 and 0.1 ms with the law kept at 1 kHz (a run records a row per physics step).
@@ -29,10 +29,14 @@ CANDIDATES = [("implicitfast 1 ms (today)", IMPLICITFAST, 1e-3), ("RK4 1 ms", RK
               ("implicitfast 0.25 ms", IMPLICITFAST, 2.5e-4), ("implicitfast 0.1 ms", IMPLICITFAST, 1e-4)]
 
 
+def use(plant, integrator, h: float) -> None:
+    """Set the plant's model to the given integrator and physics step."""
+    plant.model.opt.integrator, plant.model.opt.timestep = integrator, h
+
+
 def theta_at_control_instants(plant, law, config: RunConfig, integrator, h: float) -> np.ndarray:
     """theta at each 1 ms instant of the run on ``plant`` with the given integrator and physics step."""
-    m = plant.model
-    m.opt.integrator, m.opt.timestep = integrator, h
+    use(plant, integrator, h)
     return simulate.run(plant, law, config)["theta_rad"][:: round(PERIOD / h)]
 
 
@@ -44,12 +48,17 @@ with tempfile.TemporaryDirectory() as tmp:
         plant, law = out.plant, out.law
         fine, finer = (theta_at_control_instants(plant, law, config, IMPLICITFAST, h) for h in (2e-5, 1e-5))
         reference = 2 * finer - fine
-        base = None
-        for label, integrator, h in CANDIDATES:
-            error = np.abs(theta_at_control_instants(plant, law, config, integrator, h) - reference).max()
-            cost = statistics.median(logged_run(Path(tmp) / f"{i}.mcap", sc, plant, law, config) for i in range(TRIALS))
-            base = base or cost
-            print(f"{name}: {label}: error {error:.2e} rad (need <= 1e-5), run + MCAP {cost * 1e3:.0f} ms, "
-                  f"{cost / base:.2f}x today's (need <= 2)", flush=True)
+        errors = [np.abs(theta_at_control_instants(plant, law, config, integrator, h) - reference).max()
+                  for _, integrator, h in CANDIDATES]
+        costs = [[] for _ in CANDIDATES]
+        for _ in range(TRIALS):  # each trial runs every candidate, so a trial's ratios share the machine's state
+            for (_, integrator, h), cost in zip(CANDIDATES, costs):
+                use(plant, integrator, h)
+                cost.append(logged_run(Path(tmp) / "run.mcap", sc, plant, law, config))
+        for (label, _, _), error, cost in zip(CANDIDATES, errors, costs):
+            ratios = [c / today for c, today in zip(cost, costs[0])]
+            print(f"{name}: {label}: error {error:.2e} rad (need <= 1e-5), run + MCAP "
+                  f"{statistics.median(cost) * 1e3:.0f} ms, {statistics.median(ratios):.2f}x today's, trial by trial "
+                  f"{min(ratios):.2f}-{max(ratios):.2f}x (need <= 2)", flush=True)
         print(f"{name}: reference's own first-order step (theta(10 us) - theta(20 us)): "
               f"{np.abs(finer - fine).max():.1e} rad")
