@@ -118,14 +118,20 @@ def _flat(options: dict[str, str]) -> list[str]:
     return [f"{k}={v}" for k, v in options.items()]  # "--opt=VALUE": a value may start with "-"
 
 
-SCALE = int(os.environ.get("INVPEND_CONTRACT_SCALE", "1"))
-"""Examples x SCALE; above 1 (benchmarks/contract_soak.py) the examples are drawn afresh, not from the fixed seed."""
+SCALE = float(os.environ.get("INVPEND_CONTRACT_SCALE", "1"))
+"""Examples x SCALE (at least one); other than 1 (benchmarks/contract_soak.py: 20, or 0.05 with --quick) the examples
+are drawn afresh, not from the fixed seed."""
 
-SETTINGS = settings(max_examples=80 * SCALE, deadline=None, derandomize=SCALE == 1, database=None,
+
+def _examples(n: int) -> int:
+    return max(1, round(n * SCALE))
+
+
+SETTINGS = settings(max_examples=_examples(80), deadline=None, derandomize=SCALE == 1, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
-@settings(SETTINGS, max_examples=250 * SCALE)  # a design is quick: many more examples
+@settings(SETTINGS, max_examples=_examples(250))  # a design is quick: many more examples
 @given(model=MODELS, design=designs({"--theta0-deg": DESIGN_OPTIONS["--theta0-deg"]}))
 def test_design_with_generated_options_keeps_the_contract(model, design):
     controller, options = design
@@ -206,7 +212,7 @@ def cartpoles(draw) -> str:
 </mujoco>"""
 
 
-@settings(max_examples=150 * SCALE, deadline=None, derandomize=SCALE == 1, database=None,
+@settings(max_examples=_examples(150), deadline=None, derandomize=SCALE == 1, database=None,
           suppress_health_check=[HealthCheck.too_slow])
 @given(xml=cartpoles())
 def test_generated_models_keep_the_contract_and_validate(xml):
