@@ -9,11 +9,12 @@ from __future__ import annotations
 import argparse
 import math
 import re
+from pathlib import Path
 from typing import NoReturn
 
 from . import __version__, options
 from .errors import InputError
-from .files import STDOUT, check_distinct, check_writable
+from .files import STDOUT, check_distinct, check_not_inputs, check_writable
 
 
 def number(text: str) -> float:
@@ -307,10 +308,27 @@ def given(args: argparse.Namespace) -> dict[str, object]:
     return {n: v for n in options.TAKEN_BY if (v := getattr(args, n, None)) is not None and v is not False}
 
 
+INPUTS = {"model": "MODEL", "log": "LOG"}
+"""The arguments that name a file a command reads -> their name in messages (no output may be one of them)."""
+
+
+def read_files(args: argparse.Namespace) -> dict[str, Path]:
+    """Return the files a command reads ("MODEL mine.xml" -> its path; a bundled model's name -> its own file)."""
+    from .bundled import MODELS, model_path
+
+    files = {}
+    for attr, name in INPUTS.items():
+        value = getattr(args, attr, None)
+        if value:
+            files[f"{name} {value}"] = model_path(value) if attr == "model" and value in MODELS else Path(value)
+    return files
+
+
 def check_outputs(args: argparse.Namespace, *names: str) -> None:
-    """Check the output options ``names`` before anything runs: writable, not two on one file."""
+    """Check the output options ``names`` before anything runs: writable, not two on one file, none an input."""
     paths = {f"--{n}": getattr(args, n) for n in names if getattr(args, n, None)}
     check_distinct(paths)
+    check_not_inputs(read_files(args), paths)
     for flag, path in paths.items():
         if not (flag == "--json" and path == STDOUT):
             check_writable(path, flag=flag)

@@ -74,6 +74,30 @@ def check_distinct(outputs: dict[str, str | Path | None]) -> None:
         seen[real] = flag
 
 
+def check_not_inputs(inputs: dict[str, Path], outputs: dict[str, str | Path]) -> None:
+    """Raise InputError if an output (flag -> path) is a file the command reads (its name in messages -> path).
+
+    One file is one inode (device and inode number), so the same path, a symbolic link to it (any
+    chain, relative or not) and a hard link are all caught; an output that does not exist yet
+    cannot be an input.
+    """
+    read: dict[tuple[int, int] | None, str] = {_inode(path): name for name, path in inputs.items()}
+    read.pop(None, None)
+    for flag, out in outputs.items():
+        hit = read.get(_inode(out)) if str(out) != STDOUT else None
+        if hit is not None:
+            raise InputError(f"{flag} {out}: is the same file as the {hit} this command reads; give another file")
+
+
+def _inode(path: str | Path) -> tuple[int, int] | None:
+    """Return the (device, inode) of the file ``path`` names, links followed (None if it cannot be seen)."""
+    try:
+        st = os.stat(path)
+    except OSError:  # a missing input is refused where it is read; a missing output is new
+        return None
+    return st.st_dev, st.st_ino
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)

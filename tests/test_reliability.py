@@ -120,6 +120,59 @@ def test_two_outputs_on_one_path_are_refused(tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
+def _model_copy(tmp_path: Path) -> Path:
+    from invpend_mj.bundled import model_path
+
+    model = tmp_path / "mine.xml"
+    model.write_bytes(model_path("cartpole_katupitiya").read_bytes())
+    return model
+
+
+def test_an_output_that_names_an_input_is_refused_by_path_link_or_inode(tmp_path, capsys):
+    log = tmp_path / "good.mcap"
+    assert main([*RUN, "--duration-s", "0.5", "--mcap", str(log)]) == 0
+    model = _model_copy(tmp_path)
+    for src in (log, model):
+        (tmp_path / f"link-{src.name}").symlink_to(src.name)  # relative: through the link's own folder
+        os.link(src, tmp_path / f"hard-{src.name}")
+    (tmp_path / "sub").mkdir()
+    before = tree(tmp_path)
+    grid = ["sweep", "grid", str(model), "--controller", "lqr", "--vary", "theta0_deg=1:2:2", "--quiet", "--out"]
+    cases = [
+        (["render", str(log), "--mp4"], [log, "link-good.mcap", "hard-good.mcap", "sub/../good.mcap"], "LOG"),
+        (["render", "link-good.mcap", "--mp4"], [log, "hard-good.mcap"], "LOG"),
+        (["validate", str(model), "--json"], [model, "link-mine.xml", "hard-mine.xml"], "MODEL"),
+        (["design", "hard-mine.xml", "--controller", "pole-placement", "--png"], [model], "MODEL"),
+        ([*RUN[:1], str(model), *RUN[2:], "--duration-s", "0.1", "--mcap"], ["link-mine.xml"], "MODEL"),
+        ([*RUN[:1], str(model), *RUN[2:], "--duration-s", "0.1", "--json"], ["hard-mine.xml"], "MODEL"),
+        ([*RUN[:1], str(model), *RUN[2:], "--duration-s", "0.1", "--mp4"], [model], "MODEL"),
+        (["sweep", "roa", str(model), "--controller", "lqr", "--quiet", "--png"], ["link-mine.xml"], "MODEL"),
+        (grid, ["hard-mine.xml"], "MODEL"),
+    ]
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        for args, outputs, what in cases:
+            for out in outputs:
+                code = main([*args, str(out)])
+                err = capsys.readouterr().err.strip().splitlines()
+                assert code == 2 and len(err) == 1, (args, out, err)
+                assert f"{args[-1]} {out}" in err[0] and f"is the same file as the {what} " in err[0], err[0]
+                assert tree(tmp_path) == before, (args, out)  # nothing written, the input whole
+    finally:
+        os.chdir(cwd)
+
+
+def test_a_bundled_models_own_file_is_an_input_too(tmp_path, capsys):
+    from invpend_mj.bundled import model_path
+
+    path = model_path("cartpole_katupitiya")
+    before = path.read_bytes()
+    assert main(["validate", "cartpole_katupitiya", "--json", str(path)]) == 2
+    assert "the same file as the MODEL cartpole_katupitiya this command reads" in capsys.readouterr().err
+    assert path.read_bytes() == before
+
+
 def test_concurrent_runs_to_one_log_leave_a_complete_file(tmp_path):
     path = tmp_path / "same.mcap"
     # two different runs (80 s and 60 s, overlapping), so that interleaved writes could not pass for either
