@@ -15,6 +15,7 @@ from pathlib import Path
 
 import mujoco
 
+from . import mjcf_policy
 from .documents import MODELS
 from .errors import InputError, ModelError
 
@@ -80,6 +81,7 @@ def load_spec(
         spec = mujoco.MjSpec.from_file(str(path))
     except Exception as exc:  # MuJoCo raises ValueError with its parser's message
         raise ModelError(f"{path}: cannot parse MJCF: {_one_line(exc)}") from None
+    mjcf_policy.check_file(path)
     if nozzle not in NOZZLE_MODES:
         raise ModelError(f"nozzle = {nozzle!r}: expected one of {', '.join(NOZZLE_MODES)}")
     if timestep is not None:
@@ -145,9 +147,11 @@ def _check_finite(path: Path) -> None:
 def compile_spec(spec: mujoco.MjSpec, source: str | Path) -> mujoco.MjModel:
     """Compile an MjSpec, turning MuJoCo's compiler errors into a ModelError naming ``source``."""
     try:
-        return spec.compile()
+        model = spec.compile()
     except Exception as exc:
         raise ModelError(f"{source}: MuJoCo cannot compile it: {_one_line(exc)}") from None
+    mjcf_policy.check_model(model, str(source))
+    return model
 
 
 def load(
