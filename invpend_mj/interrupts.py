@@ -3,7 +3,7 @@ the signal.
 
 :func:`handled` installs the handlers for the duration of a CLI command (and restores the
 previous ones), so every ``except BaseException`` / ``finally`` on the way out removes its
-temporary files and folders, and a run's log keeps what it had (``simulate.run``, ``McapWriter``).
+temporary files and folders, and a run's log is finished with every row it had (``simulate.run``, ``McapWriter``).
 :func:`deferred` holds both signals back (under :func:`handled`) while a block of output is written,
 so a file is never cut inside a record; a signal that arrives meanwhile is raised when the block ends.
 """
@@ -20,13 +20,13 @@ SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class Interrupted(KeyboardInterrupt):
-    """SIGINT or SIGTERM: the signal, and where the work was (a run's time, the log it kept)."""
+    """SIGINT or SIGTERM: the signal, and where the work was (a run's time, the log it finished)."""
 
     def __init__(self, signum: int = signal.SIGINT):
         super().__init__()
         self.signum = signum
         self.sim_time: float | None = None
-        self.partial: Path | None = None
+        self.log: Path | None = None
 
 
 def interrupted(exc: KeyboardInterrupt) -> Interrupted:
@@ -45,12 +45,12 @@ def exit_status(exc: KeyboardInterrupt) -> int:
 
 
 def describe(exc: KeyboardInterrupt) -> str:
-    """Return the one line that says where an interruption left the work (its signal, a run's time, a kept log)."""
+    """Return the one line that says where an interruption left the work (its signal, a run's time, a finished log)."""
     exc = interrupted(exc)
     how = f"interrupted ({signal_of(exc).name})"
     if exc.sim_time is not None:
         how += f" at t = {exc.sim_time:g} s"
-    return f"{how}; partial log kept as {exc.partial}" if exc.partial else f"{how}; no partial file left"
+    return f"{how}; log finished as {exc.log}" if exc.log else f"{how}; no partial file left"
 
 
 @contextlib.contextmanager

@@ -14,14 +14,17 @@ indexes), the summary offsets and the footer.
 
 The writer writes ``FILE.<random>.part`` (a name unique to the writer, beside the file a
 symbolic link points to) and renames it to ``FILE`` when closed, so concurrent runs to one path
-leave the last complete log; a run killed part-way leaves its ``.part`` holding every chunk
-flushed so far, which ``mcapread.read_log`` reads without its summary. Interrupted by SIGINT or
-SIGTERM, it keeps the ``.part`` (with the run's last rows) and names it on the exception
-(``partial``). A path that is not a regular file (a FIFO, a device) is written in place.
+leave the last complete log. Interrupted by SIGINT or SIGTERM (a KeyboardInterrupt leaving its
+``with`` block), it is closed all the same, with the run's last rows and a metadata record
+``interrupted`` (``signal``, ``interrupted_at_s``: the last row's time), and names ``FILE`` on the
+exception (``log``); one interrupted before its first row is removed. Only a run killed part-way
+(SIGKILL) leaves its ``.part``, holding every chunk flushed so far, which ``mcapread.read_log``
+reads without its summary. A path that is not a regular file (a FIFO, a device) is written in place.
 """
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import os
@@ -103,8 +106,6 @@ class McapWriter:
         attachments: Sequence[tuple[str, str, bytes]] = (),
         library: str = "invpend-mj",
     ):
-        self.path = check_writable(path)
-        self.part = None if is_special(self.path) else temporary_beside(real_target(self.path), hidden=False)
         missing = {c for fields in topics.values() for c in fields} - set(columns)
         if missing:
             raise ValueError(f"topic fields {sorted(missing)} are not record columns")
@@ -113,7 +114,6 @@ class McapWriter:
             (i + 1, topic, [columns.index(c) for c in fields], fields)
             for i, (topic, fields) in enumerate(topics.items())
         ]
-        self._file = open(self.part or self.path, "wb")
         self._pos = 0
         self._schemas: list[bytes] = []
         self._channels: list[bytes] = []
@@ -123,6 +123,25 @@ class McapWriter:
         self._counts = {cid: 0 for cid, *_ in self._topics}
         self._start_ns: int | None = None
         self._end_ns = 0
+        self._last_s: float | None = None
+        self.path = check_writable(path)
+        self.part = None if is_special(self.path) else temporary_beside(real_target(self.path), hidden=False)
+        try:
+            self._file = open(self.part or self.path, "wb")
+        except BaseException:
+            if self.part is not None:
+                self.part.unlink(missing_ok=True)
+            raise
+        try:
+            self._begin(library, metadata or {}, attachments)
+        except BaseException:  # an error or a signal before the first row: no file left
+            self.abort()
+            raise
+
+    def _begin(
+        self, library: str, metadata: dict[str, dict[str, str]], attachments: Sequence[tuple[str, str, bytes]]
+    ) -> None:
+        """Write the header, schemas, channels, metadata and attachments; flush."""
         self._write(MAGIC + _record("header", _s("") + _s(library)))
         for cid, topic, _, fields in self._topics:
             schema = _record(
@@ -136,10 +155,8 @@ class McapWriter:
             self._schemas.append(schema)
             self._channels.append(channel)
             self._write(schema + channel)
-        for name, pairs in (metadata or {}).items():
-            rec = _record("metadata", _s(name) + _map(pairs))
-            self._metadata_index.append(_record("metadata_index", struct.pack("<QQ", self._pos, len(rec)) + _s(name)))
-            self._write(rec)
+        for name, pairs in metadata.items():
+            self._metadata(name, pairs)
         for name, media_type, data in attachments:
             body = struct.pack("<QQ", 0, 0) + _s(name) + _s(media_type) + struct.pack("<Q", len(data)) + data
             rec = _record("attachment", body + struct.pack("<I", zlib.crc32(body)))
@@ -151,6 +168,11 @@ class McapWriter:
             )
             self._write(rec)
         self._file.flush()
+
+    def _metadata(self, name: str, pairs: dict[str, str]) -> None:
+        rec = _record("metadata", _s(name) + _map(pairs))
+        self._metadata_index.append(_record("metadata_index", struct.pack("<QQ", self._pos, len(rec)) + _s(name)))
+        self._write(rec)
 
     def _write(self, b: bytes) -> None:
         self._file.write(b)
@@ -196,7 +218,7 @@ class McapWriter:
         data = records.getvalue()
         t0, t1 = int(ns[0]), int(ns[-1])
         self._start_ns = t0 if self._start_ns is None else self._start_ns
-        self._end_ns = t1
+        self._end_ns, self._last_s = t1, float(block[-1, self._t])
         chunk = _record(
             "chunk",
             struct.pack("<QQQI", t0, t1, len(data), zlib.crc32(data)) + _s("") + struct.pack("<Q", len(data)) + data,
@@ -219,12 +241,18 @@ class McapWriter:
         )
         self._file.flush()
 
-    def close(self) -> Path:
-        """Write the summary and footer, close, and rename the ``.part`` to ``FILE``."""
-        with interrupts.deferred():
-            return self._close()
+    def close(self, *, stopped: str | None = None) -> Path:
+        """Write the summary and footer, close, and rename the ``.part`` to ``FILE``.
 
-    def _close(self) -> Path:
+        ``stopped``: the name of the signal that ended the run ("SIGINT"); a metadata record ``interrupted``
+        then says so, with ``interrupted_at_s``, the time of the last row written, s.
+        """
+        with interrupts.deferred():
+            return self._close(stopped)
+
+    def _close(self, stopped: str | None) -> Path:
+        if stopped is not None:
+            self._metadata("interrupted", string_map(signal=stopped, interrupted_at_s=self._last_s))
         self._write(_record("data_end", struct.pack("<I", 0)))
         summary_start = self._pos
         groups = []
@@ -274,13 +302,27 @@ class McapWriter:
         if self.part is not None:
             self.part.unlink(missing_ok=True)
 
+    def _finish_interrupted(self, exc: KeyboardInterrupt) -> None:
+        """Close the log of an interrupted run as a finished file, or remove it if it holds no row yet."""
+        if self._last_s is None:
+            self.abort()
+            return
+        try:
+            while not self._file.closed:  # a second signal is held until the log is whole, or comes before it
+                with contextlib.suppress(interrupts.Interrupted):
+                    self.close(stopped=interrupts.signal_of(exc).name)
+        except OSError as err:
+            self.abort()
+            raise naming(err, self.path) from None
+        if isinstance(exc, interrupts.Interrupted):
+            exc.log = self.path
+
     def __enter__(self) -> McapWriter:
         return self
 
     def __exit__(self, kind, value, tb) -> None:
-        if isinstance(value, interrupts.Interrupted):  # SIGINT / SIGTERM: keep what was flushed
-            self._file.close()
-            value.partial = self.part or self.path
+        if isinstance(value, KeyboardInterrupt):  # SIGINT / SIGTERM: a finished log of the rows so far
+            self._finish_interrupted(value)
             return
         if kind is None:
             try:

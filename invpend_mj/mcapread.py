@@ -1,5 +1,5 @@
-"""Reading a run's MCAP log (docs/records.md) into arrays (a complete file through its summary, the
-``.part`` a killed run left by streaming its records up to the last whole one), and the plant it was
+"""Reading a run's MCAP log (docs/records.md) into arrays (a finished file, an interrupted run's too, through its
+summary; the ``.part`` a killed run left by streaming its records up to the last whole one), and the plant it was
 recorded on (its attached MJCF and ``run`` metadata)."""
 
 from __future__ import annotations
@@ -42,7 +42,8 @@ def read_log(path: str | Path) -> Log:
     if not path.is_file():
         parts = sorted(path.parent.glob(f"{glob_escape(path.name)}.*.part"), key=lambda p: p.stat().st_mtime)
         raise InputError(
-            f"{path}: no such log file" + (f"; {parts[-1]} is what a killed run left, read it instead" if parts else "")
+            f"{path}: no such log file"
+            + (f"; {parts[-1]} is what a killed run left (its flushed seconds): give it instead" if parts else "")
         )
     try:
         return _read(path)

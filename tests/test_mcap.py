@@ -24,7 +24,8 @@ from invpend_mj.simulate import RunConfig
 
 def test_a_run_log_reads_back_with_the_mcap_reader(tmp_path):
     path = tmp_path / "run.mcap"
-    sc = scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft", config=RunConfig(duration=2.5, initial={"theta": 0.05}, seed=7))
+    config = RunConfig(duration=2.5, initial={"theta": 0.05}, seed=7)
+    sc = scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft", config=config)
     out = scenario.execute(sc, mcap_path=path)
     n = len(out.result.data)
     assert n == 2501 and [p.name for p in tmp_path.iterdir()] == ["run.mcap"]  # no .part left
@@ -90,6 +91,43 @@ def test_a_killed_run_keeps_every_flushed_second(tmp_path):
     assert len(log.topics["/control"]["u_cmd_N"]) == n
 
 
+def _interrupted_writer(path, blocks: list[np.ndarray], sig: signal.Signals):
+    """Write ``blocks`` to an McapWriter at ``path``, then leave its block on an interruption by ``sig``."""
+    from invpend_mj.interrupts import Interrupted
+    from invpend_mj.mcaplog import McapWriter
+
+    with pytest.raises(Interrupted) as caught:
+        with McapWriter(path, columns=("t_s", "x_m"), topics={"/state": ("t_s", "x_m")},
+                        metadata={"run": {"model": "m"}}) as writer:
+            for block in blocks:
+                writer.write(block)
+            raise Interrupted(sig)
+    return caught.value
+
+
+def test_an_interrupted_log_is_finished_with_its_time_and_signal(tmp_path):
+    path = tmp_path / "i.mcap"
+    t = np.arange(7) * 0.25
+    exc = _interrupted_writer(path, [np.column_stack([t[:4], -t[:4]]), np.column_stack([t[4:], -t[4:]])],
+                              signal.SIGTERM)
+    assert exc.log == path and [p.name for p in tmp_path.iterdir()] == ["i.mcap"]
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        got = [(m.log_time, np.frombuffer(m.data, "<f8").tolist()) for _, _, m in reader.iter_messages()]
+        meta = {r.name: dict(r.metadata) for r in reader.iter_metadata()}
+        assert reader.get_summary().statistics.message_count == 7
+    assert got == [(round(v * 1e9), [v, -v]) for v in t]
+    assert meta == {"run": {"model": "m"}, "interrupted": {"signal": "SIGTERM", "interrupted_at_s": "1.5"}}
+
+
+def test_a_log_interrupted_before_its_first_row_leaves_nothing_and_keeps_the_old_file(tmp_path):
+    path = tmp_path / "i.mcap"
+    path.write_bytes(b"the user's earlier file")
+    exc = _interrupted_writer(path, [], signal.SIGINT)
+    assert exc.log is None and [p.name for p in tmp_path.iterdir()] == ["i.mcap"]
+    assert path.read_bytes() == b"the user's earlier file"
+
+
 def test_bad_input_gives_one_line_exit_2_and_no_file(tmp_path, capsys):
     from invpend_mj.cli import main
 
@@ -104,7 +142,8 @@ def test_bad_input_gives_one_line_exit_2_and_no_file(tmp_path, capsys):
         (["--controller", "lqr", "--disturbance", "impulse:cart:1:20"], "not before the run ends at 10 s"),
         (["--controller", "lqr", "--noise", "theta=0.001", "--seed", "-1"], "--seed -1: expected an integer >= 0"),
         (["--controller", "lqr", "--step-N", "1"], "--step-N: lqr takes a cart set point in m; use --setpoint-m"),
-        (["--controller", "root-locus-pd", "--setpoint-m", "1"], "--setpoint-m: root-locus-pd takes its reference in rad"),
+        (["--controller", "root-locus-pd", "--setpoint-m", "1"],
+         "--setpoint-m: root-locus-pd takes its reference in rad"),
         # video options are checked before the run: a bad one leaves no log
         (["--controller", "lqr", "--mp4", str(tmp_path / "x.mp4"), "--camera", "nope"], "--camera nope"),
         (["--controller", "lqr", "--mp4", str(tmp_path / "x.mp4"), "--fps", "500"], "--fps 500: expected 1 to 240"),
@@ -133,7 +172,8 @@ def test_run_and_sweep_commands_write_their_json(tmp_path):
     assert g["output"] == "theta" and g["peak_rad"] == pytest.approx(math.radians(2), rel=1e-12)  # theta0
     assert 0 < g["settling_time_s"] < 10 and abs(g["steady_state_rad"]) < 1e-3 * math.radians(2)
     r = run_cli("sweep", "roa", "cartpole_katupitiya", "--controller", "pole-placement", "--resolution-deg", "1",
-                "--duration-s", "10", "--quiet", "--json", str(tmp_path / "roa.json"), "--png", str(tmp_path / "roa.png"))
+                "--duration-s", "10", "--quiet", "--json", str(tmp_path / "roa.json"),
+                "--png", str(tmp_path / "roa.png"))
     assert r.returncode == 0, r.stderr
     roa = json.loads((tmp_path / "roa.json").read_text())
     assert 0 < roa["roa_deg"]["force_limit"] < 89

@@ -211,24 +211,29 @@ def _interrupt(args: list[str], cwd: Path, *, ready, sig: signal.Signals, settle
 
 
 @pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
-def test_a_signal_during_a_logged_run_keeps_every_flushed_second(sig, status, tmp_path):
+def test_a_signal_during_a_logged_run_finishes_its_log_at_the_named_path(sig, status, tmp_path):
     path = tmp_path / "run.mcap"
     code, err = _interrupt([*RUN, "--duration-s", "2000", "--mcap", str(path)], tmp_path,
                            ready=lambda: any(tmp_path.glob("run.mcap*.part")), sig=sig, settle=3.0)
     assert code == status, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err, err
-    m = re.fullmatch(rf"invpend: interrupted \({sig.name}\) at t = (\S+) s; partial log kept as (\S+)", lines[0])
+    m = re.fullmatch(rf"invpend: interrupted \({sig.name}\) at t = (\S+) s; log finished as (\S+)", lines[0])
     assert m, lines[0]
-    part = Path(m.group(2))
-    assert part.parent == tmp_path and part.name.startswith("run.mcap") and part.suffix == ".part"
-    assert not path.exists() and [p.name for p in tmp_path.iterdir()] == [part.name]
-    log = mcapread.read_log(part)
-    t = log.topics["/state"]["t_s"]
+    assert Path(m.group(2)) == path and [p.name for p in tmp_path.iterdir()] == ["run.mcap"]  # no .part left
+    with open(path, "rb") as f:  # a finished MCAP: the standard reader, through its summary and footer
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        t = np.array([m.log_time for _, _, m in reader.iter_messages(topics=["/state"])]) * 1e-9
+        meta = {r.name: dict(r.metadata) for r in reader.iter_metadata()}
     # every row up to the interruption, contiguous from t = 0 at h = 1 ms, the last at the time printed
-    assert len(t) > 3000 and np.array_equal(t, np.arange(len(t)) * 1e-3)
+    assert len(t) > 3000 and np.allclose(t, np.arange(len(t)) * 1e-3, rtol=0, atol=1e-12)
     assert abs(t[-1] - float(m.group(1))) <= 1e-3
-    assert len(log.topics["/control"]["u_cmd_N"]) == len(t) and not log.complete
+    assert summary.statistics.channel_message_counts[1] == len(t)
+    assert json.loads(meta["interrupted"]["interrupted_at_s"]) == pytest.approx(t[-1], abs=1e-12)
+    assert meta["interrupted"]["signal"] == sig.name and meta["run"]["controller"] == "pole-placement"
+    log = mcapread.read_log(path)
+    assert log.complete and len(log.topics["/control"]["u_cmd_N"]) == len(t)
 
 
 def test_sigterm_during_reproduce_leaves_nothing(tmp_path):

@@ -314,7 +314,7 @@ def reproduce(
     except BaseException as exc:
         if work is not None:
             shutil.rmtree(work, ignore_errors=True)
-        if isinstance(exc, interrupts.Interrupted):  # a run's partial log was in the build folder, gone with it
-            exc.partial = exc.sim_time = None
+        if isinstance(exc, interrupts.Interrupted):  # a run's log was in the build folder, gone with it
+            exc.log = exc.sim_time = None
         raise
     return given
