@@ -32,6 +32,7 @@ import numpy as np
 from . import bundled, linearize
 from .actuators import slide_actuator
 from .analytic import LinearModel
+from .controllers.checks import pbh
 from .crosscheck import Comparison, comparison, fmt_matrix, fmt_poles
 from .errors import ModelError
 from .extract import check_joint, inertia_about, subtree
@@ -269,7 +270,6 @@ def chain_report(model: str) -> ChainValidation:
     c = find_chain(mj, str(path))
     an = state_space(c)
     lin = linearised(mj, c)
-    ctrb = np.hstack([np.linalg.matrix_power(an.A, k) @ an.B for k in range(len(an.states))])
     return ChainValidation(
         model=model,
         file=str(path),
@@ -278,7 +278,7 @@ def chain_report(model: str) -> ChainValidation:
         theta_signs=list(c.signs),
         params={"M_kg": c.M, "b_Nspm": c.b, "g_mps2": c.g, "links": [link.as_dict() for link in c.links]},
         **comparison(an, lin),
-        controllable=bool(np.linalg.matrix_rank(ctrb) == len(an.states)),
+        controllable=pbh(an.A, an.B).holds,
         gravity_along_rail_mps2=c.g_along,
         holding_force_N=c.holding_force,
         equilibrium_offset_deg=[0.0] * len(c.links),

@@ -39,6 +39,7 @@ import scipy.linalg
 
 from .analytic import LinearModel
 from .controllers import StateFeedback
+from .controllers.checks import pbh
 from .errors import InputError
 from .options import pairs
 
@@ -144,13 +145,12 @@ class Observer:
 
 
 def check_observable(Ad: np.ndarray, C: np.ndarray, measured: tuple[str, ...]) -> None:
-    n = len(Ad)
-    obs = np.vstack([C @ np.linalg.matrix_power(Ad, k) for k in range(n)])
-    rank = np.linalg.matrix_rank(obs)
-    if rank < n:
+    """Raise InputError if (Ad, C) is not observable: the PBH test of its dual (Ad', C'), ``controllers.checks.pbh``."""
+    weakest = pbh(Ad.T, C.T)
+    if not weakest.holds:
         raise InputError(
             f"--measure {','.join(measured)}: the states are not observable from these measurements "
-            f"(observability rank {rank} of {n}); measure a position: x or theta"
+            f"({weakest.describe(' of the discrete transition')}); measure a position: x or theta"
         )
 
 

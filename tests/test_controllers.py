@@ -180,8 +180,24 @@ def test_design_input_checks():
     with pytest.raises(DesignError, match="no complex conjugate"):
         pole_placement(plant, poles=[-1 + 1j, -1 + 1j, -2, -3])
     blind = analytic.LinearModel(plant.A, np.zeros((4, 1)))
-    with pytest.raises(DesignError, match="not controllable: controllability matrix rank 0 < 4"):
+    with pytest.raises(DesignError, match="not controllable: smallest PBH singular value 0 at the eigenvalue"):
         pole_placement(blind)
+
+
+def test_two_identical_pendulums_on_one_input_are_refused_with_their_singular_value():
+    # two identical decoupled cart-pendulums driven by one force: each mode is there twice, and one force cannot
+    # move the two copies apart (x1 - x2 obeys the free dynamics): uncontrollable, though each copy alone is not
+    one = analytic.state_space(DOC002)
+    A, B = scipy.linalg.block_diag(one.A, one.A), np.vstack([one.B, one.B])
+    assert np.linalg.matrix_rank(control.ctrb(one.A, one.B)) == 4  # python-control: each copy is controllable
+    twin = analytic.LinearModel(A, B, tuple(f"{s}_{k}" for k in (1, 2) for s in one.states))
+    for designed in (lambda: lqr(twin), lambda: pole_placement(twin, poles=[-1, -2, -3, -4, -5, -6, -7, -8])):
+        with pytest.raises(DesignError) as refused:
+            designed()
+        message = str(refused.value)
+        sigma = float(message.split("smallest PBH singular value ")[1].split()[0])
+        assert sigma < 1e-12 and "at the eigenvalue" in message
+    assert np.linalg.matrix_rank(control.ctrb(A, B)) < 8  # python-control's Kalman rank agrees, on this one
 
 
 def test_every_design_runs_on_a_user_mjcf_linearisation(write_xml):

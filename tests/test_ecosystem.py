@@ -334,6 +334,41 @@ def test_a_chain_designs_by_lqr_runs_from_2_deg_and_logs_every_link(tmp_path, na
     assert np.abs(state["theta1_rad"][-1]) < math.radians(0.5)
 
 
+def longer_chain(tmp_path: Path, links: int) -> Path:
+    """dm_control's three_poles cart with ``links`` poles of half its poles' length (0.5 m, 0.1 kg), each pole's
+    body nested in the one below as the suite builds them: controllable (PBH singular value 0.16 for four, 0.12
+    for five links, unscaled) with a controllability matrix of condition number 4e10 and 7e13."""
+    text = (DATA / "dm_control_cartpole_three_poles.xml").read_text()
+    text = text.replace('fromto="0 0 0 0 0 1"', 'fromto="0 0 0 0 0 0.5"').replace('pos="0 0 1"', 'pos="0 0 0.5"')
+    inner = "".join(f'<body name="pole_{k}" childclass="pole" pos="0 0 0.5"><joint name="hinge_{k}"/>'
+                    f'<geom name="pole_{k}"/>' for k in range(4, links + 1)) + "</body>" * (links - 3)
+    path = tmp_path / f"chain{links}.xml"
+    path.write_text(text.replace('<geom name="pole_3"/>', '<geom name="pole_3"/>' + inner))
+    return path
+
+
+@pytest.mark.parametrize("links", [4, 5])
+def test_a_chain_of_four_or_five_links_is_controllable_and_designed(tmp_path, links):
+    # the rank of the controllability matrix with a 1e-10 relative cutoff refused these (its condition number
+    # grows with the links); the PBH test on the balanced model accepts them, and python-control's LQR on an
+    # independent linearisation stabilises them
+    path = longer_chain(tmp_path, links)
+    A, B = independent_ab(path)
+    assert A.shape == (2 * links + 2, 2 * links + 2)
+    pbh = min(np.linalg.svd(np.hstack([A - lam * np.eye(len(A)), B]), compute_uv=False)[-1]
+              for lam in np.linalg.eigvals(A))
+    assert pbh > 0.1  # far from uncontrollable, unscaled
+    r = in_process("design", str(path), "--controller", "lqr", "--json", "-")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    q = np.diag([d["gains"]["q"][s] for s in d["states"]])
+    K = control.lqr(A, B, q, np.array([[d["gains"]["r"]]]))[0]
+    np.testing.assert_allclose(d["K"], K[0], rtol=1e-5)
+    closed = control.ss(A - B @ np.array(d["K"])[None, :], B, np.eye(len(A)), 0)
+    assert np.all(closed.poles().real < 0)
+    assert in_process("validate", str(path)).stdout.count("controllable from the cart's force: yes") == 1
+
+
 def test_pole_placement_places_a_chains_poles_and_the_documents_poles_are_refused_for_it(tmp_path):
     path = DATA / "dm_control_cartpole_two_poles.xml"
     wanted = [-2, -3, -4, -5, -6, -7]
