@@ -7,10 +7,14 @@
 * A path that is not a regular file (a device such as ``/dev/null``, a FIFO, ``/dev/stdout``)
   is written in place: opened and written, never replaced.
 * ``-`` (where a command allows it, ``--json -``) is standard output.
+* An output is never a file the command reads (:func:`check_not_inputs`: one inode, whatever the path).
+* A folder of files we wrote is known by its :func:`manifest` (path, size, SHA-256 of each); only what
+  it lists, unchanged, is ever replaced, and anything else there (:func:`strangers`) is the user's.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -18,8 +22,8 @@ import shutil
 import stat
 import sys
 import tempfile
-from collections.abc import Callable
-from pathlib import Path
+from collections.abc import Callable, Collection
+from pathlib import Path, PurePosixPath
 
 import numpy as np
 
@@ -96,6 +100,52 @@ def _inode(path: str | Path) -> tuple[int, int] | None:
     except OSError:  # a missing input is refused where it is read; a missing output is new
         return None
     return st.st_dev, st.st_ino
+
+
+def manifest(folder: Path, *, besides: Collection[str] = ()) -> list[dict[str, str | int]]:
+    """Return what ``folder`` holds: each regular file under it (but the relative paths ``besides``) as its
+    relative path ("figures/a.png"), its size in bytes and its SHA-256, sorted by path."""
+    return [
+        {"path": rel, "bytes": (path := folder / rel).stat().st_size, "sha256": _sha256(path)}
+        for rel in sorted(
+            p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file() and not p.is_symlink()
+        )
+        if rel not in besides
+    ]
+
+
+def strangers(folder: Path, listed: list[dict[str, str | int]], *, besides: Collection[str] = ()) -> list[str]:
+    """Return what under ``folder`` a :func:`manifest` ``listed`` does not hold as it is there: a file it does not
+    name or whose bytes changed, a link, a folder that holds none of its files (as "name/"); sorted relative
+    paths. The relative paths ``besides`` are taken as they are (if they are regular files)."""
+    files = {str(e["path"]): e for e in listed}
+    folders = {p.as_posix() for rel in files for p in PurePosixPath(rel).parents if p != PurePosixPath(".")}
+    found = []
+
+    def visit(where: Path, prefix: str) -> None:
+        for entry in sorted(where.iterdir()):
+            rel = prefix + entry.name
+            if entry.is_symlink() or not (entry.is_file() or entry.is_dir()):
+                found.append(rel)
+            elif entry.is_dir():
+                if rel in folders:
+                    visit(entry, rel + "/")
+                else:
+                    found.append(rel + "/")
+            elif rel not in besides and not _same(entry, files.get(rel)):
+                found.append(rel)
+
+    visit(folder, "")
+    return found
+
+
+def _same(path: Path, entry: dict[str, str | int] | None) -> bool:
+    return entry is not None and path.stat().st_size == entry["bytes"] and _sha256(path) == entry["sha256"]
+
+
+def _sha256(path: Path) -> str:
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()
 
 
 def _umask() -> int:

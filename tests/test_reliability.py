@@ -37,18 +37,53 @@ def test_reproduce_refuses_a_folder_holding_a_users_files(tmp_path, capsys):
     assert tree(tmp_path) == before  # nothing added, nothing removed, beside it either
 
 
-def test_reproduce_into_the_current_folder_and_again_over_its_own_report(tmp_path):
+def _listed(folder: Path) -> dict[str, tuple[int, str]]:
+    """Every file under ``folder`` but results.json, found here: relative path -> (bytes, sha256)."""
+    import hashlib
+
+    return {p.relative_to(folder).as_posix(): (p.stat().st_size, hashlib.sha256(p.read_bytes()).hexdigest())
+            for p in sorted(folder.rglob("*")) if p.is_file() and p.name != "results.json"}
+
+
+def test_reproduce_over_its_own_report_replaces_only_the_files_its_manifest_names(tmp_path, capsys):
     here = tmp_path / "here"
     here.mkdir()
     first = run_cli("reproduce", "--no-video", "--only", "002", "--quiet", "--out", ".", cwd=here)
     assert first.returncode == 0, first.stderr
-    results = (here / "results.json").read_bytes()
-    assert json.loads(results)["schema"].startswith("invpend-mj/results/")
-    (here / "figures" / "stale.png").write_bytes(b"from an earlier report")
+    first_bytes = (here / "results.json").read_bytes()
+    results = json.loads(first_bytes)
+    assert results["schema"].startswith("invpend-mj/results/")
+    manifest = {e["path"]: (e["bytes"], e["sha256"]) for e in results["manifest"]}
+    assert manifest == _listed(here) and list(manifest) == sorted(manifest)  # every file it wrote, and only those
+    assert {"report.md", "report.html"} <= set(manifest) and any(p.startswith("logs/") for p in manifest)
+    # a user's files among the report's, and a report's file the user changed: refused, naming each, untouched
+    (here / "figures" / "my_plot.png").write_bytes(b"\x89PNG mine")
+    (here / "logs" / "my_experiment.mcap").write_bytes(b"\x89MCAP0\r\n mine")
+    (here / "videos").mkdir()
+    (here / "videos" / "holiday.mp4").write_bytes(b"mine")
+    with open(here / "report.md", "a") as f:
+        f.write("my notes\n")
+    before = tree(tmp_path)
+    assert main(["reproduce", "--no-video", "--only", "002", "--quiet", "--out", str(here)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"--out {here}" in err[0], err
+    for name in ("figures/my_plot.png", "logs/my_experiment.mcap", "videos/", "report.md"):
+        assert name in err[0], (name, err[0])
+    assert tree(tmp_path) == before
+    # without them (and with a file an earlier report wrote that this one does not): replaced, byte for byte the same
+    for name in ("figures/my_plot.png", "logs/my_experiment.mcap", "videos/holiday.mp4"):
+        (here / name).unlink()
+    (here / "videos").rmdir()
+    (here / "report.md").write_bytes((here / "report.md").read_bytes().removesuffix(b"my notes\n"))
+    (here / "figures" / "old.png").write_bytes(b"an earlier report's figure")
+    size, digest = _listed(here / "figures")["old.png"]
+    old = {"path": "figures/old.png", "bytes": size, "sha256": digest}
+    earlier = dict(results, manifest=sorted([*results["manifest"], old], key=lambda e: e["path"]))
+    (here / "results.json").write_text(json.dumps(earlier, indent=2) + "\n")
     again = run_cli("reproduce", "--no-video", "--only", "002", "--quiet", "--out", ".", cwd=here)
     assert again.returncode == 0, again.stderr
-    assert not (here / "figures" / "stale.png").exists()  # an earlier report is replaced whole
-    assert (here / "results.json").read_bytes() == results  # and a second run gives the same results, byte for byte
+    assert not (here / "figures" / "old.png").exists()  # the earlier report's own file, replaced
+    assert (here / "results.json").read_bytes() == first_bytes  # the same results, byte for byte
     assert sorted(p.name for p in here.iterdir()) == ["figures", "logs", "report.html", "report.md", "results.json"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["here"]  # no temporary folder left beside it
 

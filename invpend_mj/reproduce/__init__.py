@@ -4,8 +4,10 @@ Writes into DIR (default ``./invpend-report``): ``results.json`` (docs/results.m
 ``report.md`` and a self-contained ``report.html``, ``figures/*.png``, ``logs/*.mcap`` (one
 per scenario run) and ``videos/*.mp4`` (headline scenarios, unless ``--no-video``). The
 report is built in a temporary folder (beside a new DIR, inside an existing one) and moved into
-place when complete. DIR must be new, empty, or hold only an earlier report, which is replaced
-whole; a folder with anything else in it is refused and left untouched.
+place when complete. results.json lists every other file the report wrote (its ``manifest``: path,
+size, SHA-256). DIR must be new, empty, or hold only an earlier report: its results.json and the
+files its manifest lists, unchanged, which are replaced; a folder with anything else in it (a file
+the manifest does not list or that changed since) is refused, naming it, and left untouched.
 
 Each document's ``claims`` module (``invpend_mj.documents.doc000.claims``, ...) runs its scenarios
 through a :class:`Context` and adds its claims and figures.
@@ -26,7 +28,7 @@ import numpy as np
 
 from .. import convergence, interrupts, plots, scenario
 from ..errors import InputError
-from ..files import naming, temporary_beside, to_jsonable
+from ..files import manifest, naming, strangers, temporary_beside, to_jsonable
 from ..progress import Progress
 from .claims import Claim
 
@@ -171,48 +173,55 @@ def results(ctx: Context) -> dict:
     return {"schema": "invpend-mj/results/2", "versions": scenario.versions(), "claims": claims}
 
 
-REPORT_ENTRIES = {
-    "results.json": None,
-    "report.md": None,
-    "report.html": None,
-    "figures": ".png",
-    "logs": ".mcap",
-    "videos": ".mp4",
-}
-"""What a report folder holds: top-level entries -> the suffix of the files in a subfolder (None: a file)."""
+MANIFEST = "manifest"
+"""results.json's key for what the report wrote beside it: each file's relative path, size and SHA-256
+(``files.manifest``; docs/results.md). Only those files, unchanged, are replaced by a later report."""
+RESULTS = "results.json"
 
 
-def _earlier_report(out: Path) -> list[str]:
-    """Return the entries of folder ``out`` that are not part of an earlier report (empty: ``out`` is one, or empty).
+def _strangers(out: Path, *, besides: tuple[str, ...] = ()) -> list[str]:
+    """Return what in folder ``out`` (but its entries ``besides``) an earlier report did not write, as it
+    wrote it (empty: ``out`` is empty, or holds an earlier report and nothing else).
 
-    A report is recognised by its results.json (schema ``invpend-mj/results/...``) and by holding
-    nothing else than what a report holds; a build folder a killed run left inside it counts as ours.
+    An earlier report is known by its results.json (schema ``invpend-mj/results/...``) and the manifest
+    in it; without them, everything in the folder is the user's.
     """
-    entries = [e for e in sorted(out.iterdir()) if not (e.name.startswith(f".{BUILD}") and e.name.endswith(".part"))]
-    if not entries:
-        return []
+    entries = [e.name for e in sorted(out.iterdir()) if e.name not in besides]
+    listed = _earlier_manifest(out / RESULTS) if entries else []
+    if listed is None:
+        return entries
+    return [s for s in strangers(out, listed, besides=(RESULTS,)) if s.split("/")[0] not in besides]
+
+
+def _is_report(path: Path) -> bool:
+    """Return True if ``path`` is a results.json of invpend reproduce (its schema)."""
     try:
-        schema = json.loads((out / "results.json").read_text()).get("schema", "")
-    except (OSError, ValueError, AttributeError):
-        schema = ""
-    if not str(schema).startswith("invpend-mj/results/"):
-        return [e.name for e in entries]
-    foreign = []
-    for e in entries:
-        suffix = REPORT_ENTRIES.get(e.name, "?")
-        if suffix is None:
-            ok = e.is_file() and not e.is_symlink()
-        elif suffix == "?":
-            ok = False
-        else:
-            ok = (
-                e.is_dir()
-                and not e.is_symlink()
-                and all(f.is_file() and not f.is_symlink() and f.suffix == suffix for f in e.iterdir())
-            )
-        if not ok:
-            foreign.append(e.name)
-    return foreign
+        return str(json.loads(path.read_text())["schema"]).startswith("invpend-mj/results/")
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+
+
+def _earlier_manifest(path: Path) -> list[dict[str, str | int]] | None:
+    """Return the manifest of an earlier report's results.json at ``path`` (None: not one, or without one)."""
+    if path.is_symlink() or not path.is_file():
+        return None
+    try:
+        listed = json.loads(path.read_text())[MANIFEST]
+        if not _is_report(path) or not all(
+            isinstance(e["path"], str) and isinstance(e["bytes"], int) and isinstance(e["sha256"], str) for e in listed
+        ):
+            return None
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return listed
+
+
+def _refuse(given: Path, found: list[str], why: str) -> InputError:
+    shown = ", ".join(found[:5]) + (f" and {len(found) - 5} more" if len(found) > 5 else "")
+    return InputError(
+        f"--out {given}: the folder holds files that invpend reproduce did not write, or that changed since "
+        f"({shown}){why}; give a new or empty folder, or one that holds only an earlier report"
+    )
 
 
 BUILD = "invpend-build."
@@ -230,24 +239,24 @@ def _target(out: str | Path) -> Path:
         raise InputError(f"--out {given}: folder {folder} does not exist")
     if not os.access(folder, os.W_OK):
         raise InputError(f"--out {given}: cannot write: folder {folder} is not writable")
-    if out.exists():
-        foreign = _earlier_report(out)
-        if foreign:
-            shown = ", ".join(foreign[:5]) + (f" and {len(foreign) - 5} more" if len(foreign) > 5 else "")
-            raise InputError(
-                f"--out {given}: the folder holds files that are not an invpend report ({shown}); "
-                f"give a new or empty folder, or one that holds only an earlier report"
-            )
+    if out.exists() and (found := _strangers(out)):
+        unlisted = RESULTS in found and _is_report(out / RESULTS)  # a report of a version without a manifest
+        raise _refuse(
+            given, found, "; its results.json lists no files it wrote (an earlier version's)" if unlisted else ""
+        )
     return out
 
 
-def _install(work: Path, out: Path) -> None:
-    """Put the finished report of ``work`` at ``out``: a rename for a new folder; for an existing one
-    (empty or an earlier report), its entries replaced by the new ones, the folder itself kept."""
+def _install(work: Path, out: Path, given: Path) -> None:
+    """Put the finished report of ``work`` at ``out``: a rename for a new folder; for an existing one, the
+    earlier report's files (its manifest's, checked again now) replaced by the new ones, the folder kept."""
     with interrupts.deferred():
         if work.parent != out:
             work.rename(out)
             return
+        found = _strangers(out, besides=(work.name,))
+        if found:
+            raise _refuse(given, found, " (they came while the report was made; it was not installed)")
         trash = Path(tempfile.mkdtemp(prefix=f".{BUILD}", suffix=".old.part", dir=out))
         for e in out.iterdir():
             if e not in (work, trash):
@@ -263,8 +272,8 @@ def reproduce(
 ) -> Path:
     """Reproduce the documents (all, or ``only`` "000", "001" or "002") into ``out``; return its path.
 
-    ``out`` is a new folder, an empty one, or one holding only an earlier report (replaced
-    whole); any other folder is refused before anything runs, and nothing in it is touched.
+    ``out`` is a new folder, an empty one, or one holding only an earlier report (the files its
+    manifest lists, replaced); any other folder is refused before anything runs, and nothing in it is touched.
     """
     from importlib import import_module
 
@@ -300,12 +309,13 @@ def reproduce(
             modules[doc].reproduce(ctx)
             bar((i + 1) / len(chosen))
         bar.close()
-        text = json.dumps(to_jsonable(results(ctx)), indent=2, allow_nan=False) + "\n"
-        (work / "results.json").write_text(text)
         report.write(ctx, work)
         if not ctx.videos:
             (work / "videos").rmdir()
-        _install(work, out)
+        listed = {MANIFEST: manifest(work)}  # every file of the report but results.json itself
+        text = json.dumps(to_jsonable({**results(ctx), **listed}), indent=2, allow_nan=False) + "\n"
+        (work / RESULTS).write_text(text)
+        _install(work, out, given)
     except OSError as exc:  # name the file as the user will look for it: inside DIR, not the build folder
         if work is not None:
             shutil.rmtree(work, ignore_errors=True)
