@@ -47,13 +47,20 @@ def three_state(
     """
     if min(z, omega_n, xi) <= 0:
         raise DesignError(f"z = {z}, omega_n = {omega_n}, xi = {xi}: expected all > 0")
+    H, C = gains_for(plant, target_polynomial(z, omega_n, xi), C)
+    law = law_from_gains(plant, H, C, name="three-state")
+    return replace(law, gains={**law.gains, "thesis_units": to_thesis_units(H, C)})
+
+
+def gains_for(plant: LinearModel, targets: np.ndarray, C: float | None = None) -> tuple[np.ndarray, float]:
+    """Return the SI gains H (one row per target, or a vector for one) whose closed loop A - B C H on (theta,
+    theta_dot, x_dot) has each characteristic polynomial of ``targets`` (rows s^3 + a s^2 + b s + c), and C
+    (default -m1 l, :func:`three_state`). The polynomial is affine in H: one linear solve for all targets."""
     sub = plant.subset(STATES)
     A, B = sub.A, sub.B[:, [0]]
     check_controllable(A, B, STATES)
     if C is None:
         C = 1.0 / float(B[STATES.index("theta_dot"), 0])
-    target = target_polynomial(z, omega_n, xi)
-    # Characteristic polynomial of A - B C H is affine in H: solve for the three gains.
     base = np.poly(A)
     cols = []
     for k in range(3):
@@ -61,9 +68,8 @@ def three_state(
         e[k] = 1.0
         cols.append(np.poly(A - B @ (C * e)[None, :]) - base)
     M = np.array(cols).T[1:]
-    H = np.linalg.solve(M, (target - base)[1:])
-    law = law_from_gains(plant, H, C, name="three-state")
-    return replace(law, gains={**law.gains, "thesis_units": to_thesis_units(H, C)})
+    H = np.linalg.solve(M, (np.atleast_2d(targets) - base)[:, 1:].T).T
+    return (H[0] if np.ndim(targets) == 1 else H), C
 
 
 def to_thesis_units(H: np.ndarray, C: float) -> dict[str, float]:

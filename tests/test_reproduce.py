@@ -23,8 +23,7 @@ doc001.table1.linear.peak_rad doc001.table1.linear.settling_s doc001.table1.line
 doc001.table1.nonlinear.peak_rad doc001.table1.nonlinear.settling_s doc001.table1.nonlinear.rise_s
 doc001.zero_input.settling_s doc001.zero_input.max_cart_ft doc002.K doc002.printed_K_poles
 doc002.reference_scale doc002.K_integral doc002.task2.theta_settling_s doc002.task2.cart_peak_m
-doc002.task3.cart_peak_m doc002.task3.cart_settling_s doc000.rate_limiter_plugin.setpoint
-doc000.rate_limiter_plugin.angle""".split()
+doc002.task3.cart_peak_m doc002.task3.cart_settling_s""".split()
 
 
 def test_results_json_has_every_claim_in_the_schema(report):
@@ -45,13 +44,6 @@ def test_results_json_has_every_claim_in_the_schema(report):
     assert html.count("<img alt=") == len(list((report / "figures").glob("*.png"))) >= 12
     assert html.count("poster='data:image/png;base64,") == 3
     assert len(list((report / "logs").glob("*.mcap"))) >= 12 and len(list((report / "videos").glob("*.mp4"))) == 3
-
-
-def test_the_plugin_rate_limiter_follows_the_native_one(report):
-    # fed the same commands: the same clamp and slew bit for bit, the angle within the O(h) bound of test_nozzle
-    claims = json.loads((report / "results.json").read_text())["claims"]
-    assert claims["doc000.rate_limiter_plugin.setpoint"]["mujoco"] == 0.0
-    assert 0 < claims["doc000.rate_limiter_plugin.angle"]["mujoco"] < 1e-3
 
 
 def thesis_gains(g: float) -> dict[str, float]:
@@ -93,7 +85,8 @@ def test_printed_k_verdict_follows_independent_pole_placement(report):
     printed = np.array(res["doc002.K"]["printed"])
     got = np.sort_complex(np.linalg.eigvals(A - B @ printed[None, :]))
     assert np.max(np.abs(got - np.sort_complex(wanted))) > 1.0  # the printed K does not place them
-    assert res["doc002.K"]["verdict"] == "misprint" and res["doc002.printed_K_poles"]["verdict"] == "misprint"
+    # one finding: the misprinted K is graded; the poles it places are shown beside it, not graded again
+    assert res["doc002.K"]["verdict"] == "misprint" and res["doc002.printed_K_poles"]["verdict"] == "not-printed"
     np.testing.assert_allclose([complex(*p) for p in res["doc002.printed_K_poles"]["analytic"]], got, rtol=1e-6)
 
 
@@ -117,7 +110,8 @@ def test_verdicts_follow_the_rounding_of_the_printed_digits():
     assert rounding("-461049") == 0.5 and rounding("5.39e-3") == pytest.approx(5e-6)
     assert Claim("x", "a label", "q", "u", "s", "a quote", printed="-461049", analytic=-461049.13).verdict == "agrees"
     assert Claim("x", "a label", "q", "u", "s", "a quote", printed="-461049", analytic=-461049.6).verdict == "misprint"
-    assert Claim("x", "a label", "q", "u", "s", "a quote", printed="3.5", analytic=2.92, excuse="formula").verdict == "approximation"
+    excused = Claim("x", "a label", "q", "u", "s", "a quote", printed="3.5", analytic=2.92, excuse="formula")
+    assert excused.verdict == "approximation"
     assert Claim("x", "a label", "q", "u", "s", "a quote", analytic=1.0).verdict == "not-printed"
 
 
@@ -170,14 +164,15 @@ def test_the_mujoco_numbers_cover_the_exact_solution_of_the_documents_equations(
     claims = json.loads((report / "results.json").read_text())["claims"]
     checked = {}
     lin = analytic.state_space(doc001.PARAMS)
-    laws = {"table1": scenario.design_law(doc001.MODEL, "three-state", {}),
-            "table1_printed_gains": law_from_gains(lin, *from_thesis_units(doc001.PRINTED_GAINS))}
+    # Table 1's 'linear' column's claims carry MuJoCo with the exact gains, its 'nonlinear' column's with the printed
+    laws = {"table1.linear": scenario.design_law(doc001.MODEL, "three-state", {}),
+            "table1.nonlinear": law_from_gains(lin, *from_thesis_units(doc001.PRINTED_GAINS))}
     limit = load_plant(doc001.MODEL).force_limit
     for prefix, law in laws.items():
         t, s = _continuous_loop(doc001.PARAMS, law, [0, 0, 0, 0], r=1.0, duration=3.0, force_limit=limit)
         exact = _regulation(t, s[1])
         for key, name in (("peak_rad", "peak"), ("settling_s", "settling"), ("rise_s", "time_to_peak")):
-            checked[f"doc001.{prefix}.nonlinear.{key}"] = exact[name]
+            checked[f"doc001.{prefix}.{key}"] = exact[name]
     limit = load_plant(doc002.MODEL).force_limit
     x0 = [0.0, math.radians(2.0), 0.0, 0.0]
     t, s = _continuous_loop(doc002.PARAMS, scenario.design_law(doc002.MODEL, "pole-placement", {}), x0, r=0.0,
@@ -198,17 +193,22 @@ def test_the_mujoco_numbers_cover_the_exact_solution_of_the_documents_equations(
 @pytest.mark.parametrize("printed, computed, severity", [
     ("9.35", -9.3491734, "sign-only"),  # doc 000's theta(inf): the magnitude agrees
     ("214.2935", 214.29371, "last-digit"),  # doc 001's H1: agrees to 214.294
+    ("15.8549", 15.854172, "last-digit"),  # doc 001's H3: 4.6e-5 relative, though 15 units of its last digit
     ("27.7789", 27.360317, "significant"),  # doc 001's H2: 1.5 % off
     ("-584.078", -97.736811, "wrong"),
+    ("6", 2.0, "wrong"),  # doc 001's eq (23): one digit, and 200 % off, is no slip in a last digit
 ])
 def test_a_misprint_is_graded_with_one_plain_sentence_and_its_printed_digits_kept(printed, computed, severity):
     c = Claim("x", "a label", "q", "u", "s", "a quote", printed=printed, analytic=computed)
     assert c.verdict == "misprint" and c.severity == severity
-    sentence = {"sign-only": "sign dropped; the magnitude agrees", "last-digit": "a slip in the last printed digit",
+    sentence = {"sign-only": "sign dropped; the magnitude agrees", "last-digit": "a slip in the last printed digits",
                 "significant": "a significant slip (within 10 %)", "wrong": "a wrong value"}[severity]
     assert c.reason.startswith(sentence + ": printed " + printed)
     assert c.as_json()["printed_text"] == printed and c.as_json()["severity"] == severity
-    assert Claim("x", "a label", "q", "u", "s", "a quote", printed="2.40e-1", analytic=0.24).as_json()["printed_text"] == "2.40e-1"
+    off = abs(abs(float(printed)) - abs(computed)) if severity == "sign-only" else abs(float(printed) - computed)
+    assert c.as_json()["off_rel"] == pytest.approx(off / abs(computed), rel=1e-9)
+    short = Claim("x", "a label", "q", "u", "s", "a quote", printed="2.40e-1", analytic=0.24)
+    assert short.as_json()["printed_text"] == "2.40e-1"
 
 
 def test_each_feedback_removed_in_turn_is_unstable_as_its_poles_say(report):
@@ -216,7 +216,8 @@ def test_each_feedback_removed_in_turn_is_unstable_as_its_poles_say(report):
     come from the linearised equations written here (point bob: M x'' = u - b x' - m g theta, M l theta'' =
     (M + m) g theta - (u - b x')) with the thesis-unit gains of results.json."""
     claims = json.loads((report / "results.json").read_text())["claims"]
-    M, m, l, b, g = 2 * units.LBM_KG, 0.25 * units.LBM_KG, 8 * units.INCH_M, 0.013 * units.LBF_N / units.FOOT_M, units.G0
+    M, m, l = 2 * units.LBM_KG, 0.25 * units.LBM_KG, 8 * units.INCH_M
+    b, g = 0.013 * units.LBF_N / units.FOOT_M, units.G0
     A = np.array([[0, 1, 0], [(M + m) * g / (M * l), 0, b / (M * l)], [-m * g / M, 0, -b / M]])  # theta, theta', x'
     B = np.array([[0], [-1 / (M * l)], [1 / M]])
     H = np.array([claims["doc001.H1"]["analytic"], claims["doc001.H2"]["analytic"],
@@ -227,12 +228,15 @@ def test_each_feedback_removed_in_turn_is_unstable_as_its_poles_say(report):
         cut[k] = 0.0
         pole = np.linalg.eigvals(A - B @ (C * cut)[None, :]).real.max()
         c = claims[f"doc001.feedback_removed.{name}.max_real_pole_per_s"]
-        assert pole > 0 and c["analytic"] == pytest.approx(pole, rel=1e-6) and c["mujoco"] == pytest.approx(pole, rel=1e-6)
+        assert pole > 0 and c["analytic"] == pytest.approx(pole, rel=1e-6)
+        assert c["mujoco"] == pytest.approx(pole, rel=1e-6)
         if pole > 1.0:  # falls within the run
             assert 0 < claims[f"doc001.feedback_removed.{name}.fall_s"]["mujoco"] < 10 / pole
         else:  # only slowly unstable: said so, and MuJoCo's cart speed grows at the pole's rate
             growth = claims[f"doc001.feedback_removed.{name}.cart_speed_growth_per_s"]
-            assert growth["mujoco"] == pytest.approx(pole, rel=1e-4) and "only slowly unstable" in growth["note"]
+            assert growth["mujoco"] == pytest.approx(pole, rel=1e-4)
+            words = f"slowly unstable: the pendulum stays up for the whole 20 s; e-folding time {1 / pole:.2g} s"
+            assert growth["note"].startswith(words) and "'complete instability'" in growth["note"]
     assert {"H1", "H2"} == {n for n in ("H1", "H2", "H3") if f"doc001.feedback_removed.{n}.fall_s" in claims}
     assert abs(claims["doc001.table1.nonlinear_vs_linear.peak_rel"]["mujoco"]) < 1e-4  # "insignificant"
     for target in ("pendulum", "cart"):
@@ -257,7 +261,8 @@ def test_doc000s_linear_vs_nonlinear_difference_is_the_rigid_bodys_alone(report)
         u = U - P * th - D * thd  # the PD of eq (20) on theta (P, D < 0 as printed), U the step
         c, sn = (math.cos(th), math.sin(th)) if nonlinear else (1.0, th)
         mass = np.array([[p.M + p.m, p.m * p.l * c], [p.m * p.l * c, p.m * p.l ** 2 + p.I]])
-        rhs = np.array([u - p.b * xd + (p.m * p.l * thd ** 2 * sn if nonlinear else 0.0), p.m * p.g * p.l * sn - p.c * thd])
+        rhs = np.array([u - p.b * xd + (p.m * p.l * thd ** 2 * sn if nonlinear else 0.0),
+                        p.m * p.g * p.l * sn - p.c * thd])
         return [xd, thd, *np.linalg.solve(mass, rhs)]
 
     t = np.linspace(0, 10, 1_000_001)
@@ -362,7 +367,8 @@ def test_the_report_has_its_title_summary_contents_and_claims_alike_in_both_form
     ("+-20 deg and 60 deg/s", "±20° and 60°/s"),
     ("printed 5.39e-3, last |theta| > 0.02 x its peak", "printed 5.39×10⁻³, last |θ| > 0.02 × its peak"),
     ("poles -1.25-5j and theta(inf)", "poles −1.25 − 5j and θ(∞)"),
-    ("x_dot(10 s), phi, zeta 0.7, xi = 0.6; maximum, the three-state law", "ẋ(10 s), φ, ζ 0.7, ξ = 0.6; maximum, the three-state law"),
+    ("x_dot(10 s), phi, zeta 0.7, xi = 0.6; maximum, the three-state law",
+     "ẋ(10 s), φ, ζ 0.7, ξ = 0.6; maximum, the three-state law"),
 ])
 def test_the_reports_prose_shows_its_maths_as_symbols(ascii_text, shown):
     from invpend_mj.reproduce.typeset import maths, number

@@ -6,13 +6,20 @@ A claim's verdict (docs/results.md) is decided from the numbers, never typed in:
 * ``agrees``: the printed value equals the reference value (``analytic``, or ``mujoco``
   where the claim is about the nonlinear model) to the printed value's own rounding (half a
   unit in its last printed digit), plus ``atol`` (e.g. the sampling step of a measured time).
-* ``approximation``: it does not, and the document says it used an approximate method
-  (a formula such as t_r = 7/omega_z, or its own numerical integration); ``reason`` says how far.
+* ``approximation``: it does not, and the document itself says the printed value comes from an
+  approximate method (``excuse`` quotes where: doc 000's "for approximate calculation of time of regulation
+  ... utilize formula t_r = 7/omega_z"); ``reason`` says how far. A document that does not say so gets no
+  such excuse (its own simulation's numbers are judged as printed).
 * ``misprint``: it does not, and nothing in the document excuses it: ``reason`` says by how
-  much and, where known, what the printed value really gives; ``severity`` grades it:
-  ``sign-only`` (the magnitude agrees), ``last-digit`` (it agrees to one printed digit fewer: off by at
-  most half a unit of the digit before its last), ``significant`` (off by at most 10 %), ``wrong``
+  much (relative) and, where known, what the printed value really gives; ``off_rel`` is that relative
+  distance (of the magnitudes, for a sign dropped); ``severity`` grades its kind and size: ``sign-only``
+  (the magnitude agrees),
+  ``last-digit`` (a slip in the last printed digits: within 10 %, and off by at most one unit of the digit
+  before its last, or by at most 1e-4 relative), ``significant`` (further off, but by at most 10 %), ``wrong``
   (further off, or a different count of values).
+
+One finding is one claim: a value that follows from a misprinted one (the poles a misprinted gain places)
+is given beside it as ``not-printed``, not graded again.
 
 ``printed_text`` keeps the printed value's digits exactly as given (results.json's ``printed`` is its number).
 """
@@ -60,9 +67,10 @@ class Claim:
     verdict: str = field(init=False, default="")
     reason: str = field(init=False, default="")
     severity: str = field(init=False, default="")
+    off_rel: float | None = field(init=False, default=None)
 
     def __post_init__(self) -> None:
-        self.verdict, self.reason, self.severity = judge(self)
+        self.verdict, self.reason, self.severity, self.off_rel = judge(self)
 
     def as_json(self) -> dict:
         """Return the claim as results.json writes it (printed values as numbers)."""
@@ -86,6 +94,8 @@ class Claim:
             out["reason"] = self.reason
         if self.severity:
             out["severity"] = self.severity
+        if self.off_rel is not None:
+            out["off_rel"] = self.off_rel
         if self.note:
             out["note"] = self.note
         if self.runs:
@@ -95,42 +105,55 @@ class Claim:
         return out
 
 
-def judge(c: Claim) -> tuple[str, str, str]:
-    """Return (verdict, reason, severity) of a claim (module docstring; severity only for a misprint)."""
+def judge(c: Claim) -> tuple[str, str, str, float | None]:
+    """Return (verdict, reason, severity, off_rel) of a claim (module docstring; severity only for a misprint,
+    off_rel for a misprint or an approximation)."""
     if c.printed is None:
-        return "not-printed", "", ""
+        return "not-printed", "", "", None
     value = c.analytic if c.reference == "analytic" else c.mujoco
     printed = c.printed if isinstance(c.printed, list) else [c.printed]
     computed = np.atleast_1d(np.asarray(value, dtype=complex))
     if len(printed) != len(computed):
-        return "misprint", f"printed {len(printed)} values, computed {len(computed)}", "wrong"
+        return "misprint", f"printed {len(printed)} values, computed {len(computed)}", "wrong", None
     parsed = [parse_printed(str(s)) for s in printed]
     p = np.array([v for v, _ in parsed])
     tol = np.array([t for _, t in parsed]) + c.atol
     diff = np.abs(p - computed)
     if np.all(diff <= tol * (1 + 1e-9)):
-        return "agrees", "", ""
+        return "agrees", "", "", None
     worst = int(np.argmax(diff - tol))
-    rel = diff[worst] / max(abs(computed[worst]), 1e-300)
-    what = (
-        f"printed {printed[worst]} vs {c.reference} {_fmt(computed[worst])} "
-        f"({100 * rel:.3g} % off, more than its rounding)"
-    )
+    rel = float(diff[worst] / max(abs(computed[worst]), 1e-300))
+    what = f"printed {printed[worst]} vs {c.reference} {_fmt(computed[worst])} "
+    what += f"({_relative(rel)}, more than its rounding)"
     if c.excuse:
-        return "approximation", f"{what}; {c.excuse}", ""
+        return "approximation", f"{what}; {c.excuse}", "", rel
     severity, sentence = grade(p[worst], computed[worst], tol[worst], parsed[worst][1])
-    return "misprint", f"{sentence}: {what}" + (f"; {c.note}" if c.note else ""), severity
+    if severity == "sign-only":  # how far the magnitude is
+        rel = float(abs(abs(p[worst]) - abs(computed[worst])) / abs(computed[worst]))
+        what = f"printed {printed[worst]} vs {c.reference} {_fmt(computed[worst])} (the magnitude {_relative(rel)})"
+    return "misprint", f"{sentence}: {what}" + (f"; {c.note}" if c.note else ""), severity, rel
+
+
+LAST_DIGITS_REL = 1e-4
+"""A misprint this close (relative) is a slip in the last printed digits, however many digits are printed."""
 
 
 def grade(printed: complex, computed: complex, tol: float, rounding_: float) -> tuple[str, str]:
     """Return a misprint's severity (module docstring) and the plain sentence that says it."""
+    off = abs(printed - computed)
     if abs(abs(printed) - abs(computed)) <= tol * (1 + 1e-9):
         return "sign-only", "sign dropped; the magnitude agrees"
-    if abs(printed - computed) <= 10 * rounding_ + (tol - rounding_):  # agrees to one digit fewer
-        return "last-digit", "a slip in the last printed digit"
-    if abs(printed - computed) <= 0.1 * abs(computed):
+    within = off <= 0.1 * abs(computed)
+    if within and (off <= 10 * rounding_ + (tol - rounding_) or off <= LAST_DIGITS_REL * abs(computed)):
+        return "last-digit", "a slip in the last printed digits"
+    if within:
         return "significant", "a significant slip (within 10 %)"
     return "wrong", "a wrong value"
+
+
+def _relative(rel: float) -> str:
+    """Return a relative distance in words: "1.53 % off", "4.6e-05 relative off"."""
+    return f"{100 * rel:.3g} % off" if rel >= 1e-3 else f"{rel:.2g} relative off"
 
 
 def parse_printed(text: str) -> tuple[complex, float]:

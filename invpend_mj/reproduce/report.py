@@ -32,10 +32,16 @@ LEGEND = (
     ("agrees", "the printed value equals the computed one to its own rounding (half a unit in its last digit)"),
     (
         "misprint",
-        "it does not, and nothing in the document excuses it; graded sign-only (the magnitude agrees), "
-        "last-digit (it agrees to one printed digit fewer), significant (within 10 %) or wrong (further off)",
+        "it does not, and nothing in the document excuses it; graded by kind and size, with how far off it is "
+        "(relative): sign-only (the magnitude agrees), last-digit (a slip in its last printed digits: at most one "
+        "unit of the digit before its last, or 1e-4 relative), significant (further, but within 10 %) or wrong "
+        "(further off); a value that follows from a misprinted one is shown beside it, not graded again",
     ),
-    ("approximation", "it does not, and the document says it used an approximate method of its own"),
+    (
+        "approximation",
+        "it does not, and the document itself says the value comes from an approximate method (it names the "
+        "method); its own simulations are not excused",
+    ),
     ("not printed", "the document prints no value; the computed values stand on their own"),
 )
 """The verdicts (docs/results.md), as both reports explain them."""
@@ -177,10 +183,17 @@ def _row(c: Claim, figures: dict, videos: dict) -> Row:
         analytic=_with_unit(_value(c.analytic, digits), unit),
         mujoco=_with_unit(_value(c.mujoco, digits) + est, unit) if c.mujoco is not None else "—",
         includes=maths(c.mujoco_includes or ""),
-        verdict=VERDICT[c.verdict] + (f", {c.severity}" if c.severity else ""),
+        verdict=VERDICT[c.verdict]
+        + (f", {c.severity}" if c.severity else "")
+        + (f", {_off(c.off_rel)}" if c.off_rel is not None else ""),
         kind=c.verdict,
         links=tuple(links),
     )
+
+
+def _off(rel: float) -> str:
+    """Return how far off a misprint or an approximation is, relative ("1.53 % off", "4.6×10⁻⁵ off")."""
+    return f"{100 * rel:.3g} % off" if rel >= 1e-3 else f"{number(rel, 2)} off"
 
 
 def _with_unit(value: str, unit: str) -> str:

@@ -79,6 +79,10 @@ QUOTES = {
     "formula after eq (21), section 4": "For approximate calculation of time of regulation t_r of 2nd order system "
     "utilize formula: t_r = 7/ω_z … t_r = 7/2 = 3.5 sec",
     "Figure 4": "Time response on the input step function is on Figure 4.",
+    "Figure 1": "Time response of the inverted pendulum (red line) with same values m, I, l like thrust vectored "
+    "aircraft (blue line), shows Figure 1.",
+    "eq (5)": "Substituting equations (3), (4) to equations (1), (2): (M + m) d²x/dt² + m l d²θ/dt² cos θ − "
+    "m l (dθ/dt)² = u (5)",
     "section 5 (linear vs nonlinear)": "The differences between linear and nonlinear model are small, final results "
     "correspond to the calculation and the comparison between these models is shown on Figure 6.",
     "Figure 6": "Comparison between linear model described by transfer function (22) and nonlinear model "

@@ -5,25 +5,19 @@ from __future__ import annotations
 import math
 
 import control
-import mujoco
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from ... import analytic, design, roa
 from ...convergence import corner_peak
 from ...metrics import response_figures
-from ...plant import load_plant
 from ...scenario import Scenario, design_law, effects
 from ...signals import Reference
 from ...simulate import RunConfig
-from . import DOC, FREE_MODEL, MODEL, NOZZLE_LIMIT_RAD, PARAMS, PRINTED, QUOTES, SOURCE, THRUST_N, figures
+from . import DOC, FREE_MODEL, MODEL, NOZZLE_LIMIT_RAD, OMEGA_Z, PARAMS, PRINTED, QUOTES, SOURCE, THRUST_N, figures
 
 U_STEP = float(PRINTED["u_max"])  # section 4: the largest lateral force, N, applied as the step
 DURATION = 10.0
-PLUGIN_STEP_S = 0.1
-"""When the rate limiter comparison steps U, s: after t = 0, where the plugin does not slew."""
-PLUGIN_ANGLE_BOUND_RAD = 1e-3
-"""Bound on the nozzle angle's plugin-vs-native difference at h = 1 ms (first order in h: the plugin's
-explicit kd against the native implicit kv), as tests/test_nozzle.py holds it."""
 ROA_RESOLUTION = math.radians(1e-4)
 """The resolution of the regions of attraction along theta0, rad: fine enough that the converged value's estimate
 is within 1e-4 of it (its brackets add 5.5 times this)."""
@@ -138,19 +132,38 @@ def reproduce(ctx) -> None:
         f"({math.degrees(theta_inf):.4f} deg = -9 deg {60 * (abs(math.degrees(theta_inf)) - 9):.1f} min); "
         "the magnitude agrees. mujoco: theta at 10 s, the paper's setting (sin theta makes it larger)",
     )
+    t_r = float(PRINTED["t_r"])
+    band = (1 + OMEGA_Z * t_r) * math.exp(-OMEGA_Z * t_r)  # the double pole's envelope at t_r
     c(
         id="doc000.t_r_s",
         label="Time of regulation t_r",
         figure="000_fig4_theta",
-        quantity="time of regulation of theta for the step (analytic and mujoco: 2 % settling time)",
+        quantity="time of regulation of theta for the step (analytic and mujoco: the 2 % settling time, which is "
+        f"not the band 7/omega_z implies: at t_r = 7/omega_z the loop is within {100 * band:.2f} %, "
+        "doc000.t_r_band)",
         unit="s",
         where="formula after eq (21), section 4",
         printed=repr(PRINTED["t_r"]),
         analytic=lin_fig["settling_time_s"],
         **ctx.mujoco(paper, lambda o: _settling(o)),
         atol=1e-3,
-        excuse="the document's t_r = 7/omega_z is its own approximate formula; the double pole at -2 settles "
-        "to 2 % at (1 + 2 t) exp(-2 t) = 0.02",
+        excuse="the document's t_r = 7/omega_z is its own approximate formula ('for approximate calculation of "
+        "time of regulation'); the double pole at -2 settles to 2 % at (1 + 2 t) exp(-2 t) = 0.02, to "
+        f"{100 * band:.2f} % at 3.5 s",
+    )
+    c(
+        id="doc000.t_r_band",
+        label="The band t_r = 7/ω_z implies",
+        figure="000_fig4_theta",
+        quantity="the band the step is within from t_r = 7/omega_z = 3.5 s on: max over t >= 3.5 s of "
+        "|theta(t) / theta_final - 1| (analytic: the critically damped envelope (1 + omega_z t) exp(-omega_z t) "
+        "at 3.5 s)",
+        unit="1",
+        where="formula after eq (21), section 4",
+        analytic=band,
+        **ctx.mujoco(paper, lambda o: _band_after(o, t_r)),
+        note=f"so 7/omega_z is a {100 * band:.2f} % settling time, not a 2 % one; mujoco: the paper's setting, "
+        "whose limits and sin theta make it slower",
     )
     c(
         id="doc000.settling_2pct_s",
@@ -206,30 +219,54 @@ def reproduce(ctx) -> None:
         f"joint limit's softness, 1e-3); the linear loop asks exactly U = 50932 N at t = 0",
     )
 
-    # the rate limiter's two forms fed the same nozzle commands (the closed loop's, U stepped after t = 0,
-    # since the plugin does not slew while t <= 0)
-    late = RunConfig(duration=3.0, reference=Reference(U_STEP, t0=PLUGIN_STEP_S))
-    commands = ctx.run(  # replayed at the model's step: the scenario as given
-        DOC, "000_step_rate_limiter", Scenario(MODEL, "pd-aircraft", config=late), with_twin=False, step=None
-    ).result["nozzle_cmd_rad"]
-    native, plugin = (_replay_nozzle(load_plant(MODEL, rate_limiter=form), commands) for form in ("native", "plugin"))
-    for i, (what, bound) in enumerate(
-        (("rate-limited nozzle setpoint (the actuator's act)", 0.0), ("nozzle angle phi", PLUGIN_ANGLE_BOUND_RAD))
-    ):
-        diff = float(np.abs(plugin[i] - native[i]).max())
-        c(
-            id=f"doc000.rate_limiter_plugin.{('setpoint', 'angle')[i]}",
-            label=f"Rate limiter: plugin vs native, {('setpoint', 'nozzle angle')[i]}",
-            unit="rad",
-            quantity=f"largest |difference| of the {what}, the mujoco.pid plugin against MuJoCo's native pid element "
-            f"(the models' default), fed the nozzle commands of the servo step U = 50932 N at "
-            f"t = {PLUGIN_STEP_S:g} s",
-            where="section 1 (nozzle limits and servo)",
-            mujoco=diff,
-            note=f"within {bound:g} rad: {diff <= bound}. The same clamp and slew; the angles differ by O(h) "
-            "because the plugin's kd is explicit where the native kv is implicit (docs/models.md)",
-        )
-
+    # Figure 1: the pendulum analog against the free airframe (whose pitch has no gravity term: K / s^2)
+    P, D = g["P_N_per_rad"], g["D_Ns_per_rad"]
+    airframe = control.forced_response(
+        control.tf([K_a], [1.0, K_a * D, K_a * P]), T=t, U=np.full(len(t), U_STEP)
+    ).outputs
+    end = lambda o: math.degrees(o.result["theta_rad"][-1])
+    c(
+        id="doc000.fig1.airframe_final_deg",
+        label="Figure 1: the free airframe's final pitch",
+        figure="000_fig1_free_airframe",
+        quantity="final pitch of the free-flying airframe (same m, I, l, nozzle and PD) for the step U = 50932 N "
+        "(analytic: its pitch is K/s^2, so the PD holds it at U/P; mujoco: at 10 s)",
+        unit="deg",
+        where="Figure 1",
+        analytic=math.degrees(U_STEP / P),
+        **ctx.mujoco(free, end),
+        note=f"against the pendulum analog's {math.degrees(theta_inf):.3f} deg (eq (21)): the analog with the same "
+        f"m, I, l ends {100 * (theta_inf / (U_STEP / P) - 1):.0f} % further over, since gravity's m g l sin theta "
+        "acts on the pendulum and not on the airframe at hover",
+    )
+    c(
+        id="doc000.fig1.max_abs_diff_deg",
+        label="Figure 1: pendulum analog vs free airframe",
+        figure="000_fig1_free_airframe",
+        quantity="largest |theta_pendulum - pitch_airframe| over the 10 s step U = 50932 N (analytic: the two "
+        "linear loops; mujoco: the paper's setting, ideal nozzle with its limits, both)",
+        unit="deg",
+        where="Figure 1",
+        analytic=float(np.degrees(np.abs(theta_lin - airframe)).max()),
+        **ctx.mujoco(
+            (paper, free), lambda a, b: float(np.degrees(np.abs(a.result["theta_rad"] - b.result["theta_rad"])).max())
+        ),
+        note="at the end of the run: the two settle to different angles (doc000.fig1.airframe_final_deg), so the "
+        "pendulum analog reproduces the aircraft's response only in shape, not in its final value",
+    )
+    c(
+        id="doc000.eq5.slip_max_abs_diff_deg",
+        label="Eq (5): the θ̇² term printed without sin θ",
+        figure="000_fig4_theta",
+        quantity="eq (5) prints -m l theta_dot^2 where eqs (3)-(4) give -m l theta_dot^2 sin theta: the largest "
+        "|theta| difference the slip makes for the step U = 50932 N, eqs (5)-(6) as printed against as derived "
+        "(massless cart, b = 0, no limits; scipy, rtol 1e-10)",
+        unit="deg",
+        where="eq (5)",
+        analytic=_eq5_slip_deg(P, D, t),
+        note="eq (7) drops the term (theta_dot^2 = 0) so the design is unchanged; the slip would change the "
+        "nonlinear model of Figure 6 by this much",
+    )
     ctx.progress(0.35)
     # the search at four, two and one times the model's step: the boundaries' h -> 0 limits (invpend_mj.convergence)
     h = cases[roa.PAPER_CASE].model.opt.timestep
@@ -310,6 +347,33 @@ def reproduce(ctx) -> None:
     )
 
 
+def _eq5_slip_deg(P: float, D: float, t: np.ndarray) -> float:
+    """Return the largest |theta| difference, deg, between eqs (5)-(6) with their theta_dot^2 term as printed
+    (m l theta_dot^2) and as eqs (3)-(4) give it (m l theta_dot^2 sin theta), for the step U under the PD u = U - P
+    theta - D theta_dot: M = 0 and b = 0 (section 3), so m x'' = u - m l (theta'' cos - theta_dot^2 s) and
+    (I + m l^2 sin^2) theta'' = m g l sin - l cos (u + m l theta_dot^2 s), s = 1 or sin theta."""
+    m, l, I, gravity = PARAMS.m, PARAMS.l, PARAMS.I, PARAMS.g
+
+    def f(_, y, printed: bool):
+        th, thd = y
+        sn, cs = math.sin(th), math.cos(th)
+        u = U_STEP - P * th - D * thd
+        s = 1.0 if printed else sn
+        return [thd, (m * gravity * l * sn - l * cs * (u + m * l * thd**2 * s)) / (I + m * l * l * sn * sn)]
+
+    theta = [
+        solve_ivp(f, (0.0, t[-1]), [0.0, 0.0], t_eval=t, args=(p,), rtol=1e-10, atol=1e-13, method="DOP853").y[0]
+        for p in (True, False)
+    ]
+    return float(np.degrees(np.abs(theta[0] - theta[1])).max())
+
+
+def _band_after(o, t0: float) -> float:
+    """Return max |theta / theta_final - 1| over t >= t0 of a run's step (theta_final: its last sample)."""
+    t, theta = o.result["t_s"], o.result["theta_rad"]
+    return float(np.abs(theta[t >= t0] / theta[-1] - 1).max())
+
+
 def _certified_words(cert: dict) -> str:
     """Return a claim's note on its case's certificate (roa.certificate_json): the certified reach beside the
     sampled one, or why there is none."""
@@ -328,16 +392,3 @@ def _linear_theta(run) -> np.ndarray:
     t = run.result["t_s"]
     response = control.forced_response(law.closed_loop(lin), T=t, U=np.full(len(t), U_STEP))
     return response.outputs[lin.states.index("theta")]
-
-
-def _replay_nozzle(plant, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Feed ``commands`` (rad, one per physics step) to the plant's nozzle; return its setpoint (act) and angle, rad."""
-    data = mujoco.MjData(plant.model)
-    plant.reset(data)
-    act, angle = np.empty(len(commands)), np.empty(len(commands))
-    iact = plant.model.actuator_actadr[plant.actuator]
-    for k, cmd in enumerate(commands):
-        data.ctrl[plant.actuator] = cmd
-        mujoco.mj_step(plant.model, data)
-        act[k], angle[k] = data.act[iact], data.qpos[plant.nozzle_qpos]
-    return act, angle

@@ -57,6 +57,14 @@ UNCHECKED = (
         "'proper' has no measure beyond Table 1 and Figures 7-9, which are claims",
     ),
     ("chapter I", "The inverted pendulum system ... has many practical applications.", "a judgement"),
+    (
+        "chapter VIII",
+        "The measured settling time of the system compared very well with the predicted value. The difference "
+        "was less than 15%.",
+        "Figure 13's measured trace is missing from the text: checking it needs the rig's measured theta(t) from "
+        "0.2 rad (or its settling time and how it was read); the band it implies is "
+        "doc001.rig.predicted_settling_band_s",
+    ),
 )
 """Its sentences that no claim checks: (where, the sentence, why)."""
 
@@ -67,12 +75,28 @@ QUOTES = {
     "eqs (36a)-(36c), chapter VII": "Therefore, H₁ = 214.2935, H₂ = 27.7789, H₃ = 15.8549, C₂ = −.0414",
     "Table 1": "Results of Unit-Step Response for θ: maximum peak (radian) 5.39×10⁻³ nonlinear, 5.45×10⁻³ linear; "
     "settling time (sec) 8.70×10⁻¹, 9.70×10⁻¹; rise time (sec) 2.40×10⁻¹, 2.40×10⁻¹",
+    "eqs (31), (34)": "The integral square value, ISV, of the transfer function is: ISV = 1/(2(ab − c)) (31) … "
+    "ISV = 1/(4 ξ ω_n (z² + 2 ξ ω_n z + ω_n²)) (34). Equation (34) clearly shows that ISV is a decreasing "
+    "monotonic function for all positive values of ξ, ω_n, and z.",
+    "transfer function under eq (27)": "The transfer function, from the block diagram, θ/u = −(1/(m₁ℓ)) s / (s³ + "
+    "(K/m₁) s² − (g/ℓ)(1 + m₂/m₁) s − K g/(m₁ℓ)) clearly indicates that the system is unstable, i.e., negative "
+    "coefficients in the denominator.",
+    "chapter VII (requirements)": "The maximum peak must be limited to values for which the linear approximation is "
+    "valid; the settling time should be small enough to keep the maximum cart displacement to a few inches. A "
+    "suitable set of values is: M_p ≤ .2 (rad) T_s < 1 (sec)",
+    "chapter VII (minimum gains)": "However, it is desired to meet the requirement with the minimum gains setting "
+    "needed for the three state variables. From the curves the values of z, ω_n, and ξ are found to be: ω_n = 10, "
+    "ξ = .6, z = 5",
     "Table 1 and the text before it": "The results obtained from the responses of the linear and nonlinear models, "
     "shown in Table 1, are so close, that the difference is insignificant.",
     "Figure 9": "In addition, the zero input response of the system for an initial angular position of .2 radians "
     "is shown in Figure 9.",
     "chapter VIII (pushes)": "System stability was maintained in the presence of external noise in the form of "
     "lateral forces applied to the pendulum mass as well as lateral forces applied to the cart.",
+    "eq (23)": "then, with sufficient accuracy sin θ = θ − θ³/6 … = θ (22), cos θ = 1 − θ²/6 + … = 1 (23)",
+    "chapter VIII (rig result)": "Figure 13 shows the angular position response of the pendulum for an initial "
+    "angular offset of .2 radians. The measured settling time of the system compared very well with the "
+    "predicted value. The difference was less than 15%.",
     "chapter VIII (feedback removed)": "As expected, complete instability resulted when any one of the feedback "
     "variable was eliminated.",
 }

@@ -29,13 +29,10 @@ from . import (
     RIG_PERIOD,
     SOURCE,
     figures,
+    requirements,
     sentences,
 )
 
-THESIS_SIMULATION = (
-    "the thesis's responses come from its own digital simulation (method and step not "
-    "given); at |theta| < 6 mrad the nonlinear terms change them by < 1e-4"
-)
 DURATION = 3.0
 TABLE1_STEP = 2.5e-5
 """The physics step of Table 1's runs, s: its settling times' estimates (5e-6 s) are within a tenth of their printed
@@ -55,6 +52,11 @@ def table_figures(t: np.ndarray, theta: np.ndarray) -> dict:
         "time_to_peak_s": f["time_to_peak_s"],
         "rise_10_90_s": rise,
     }
+
+
+def _open_loop_pole(lin) -> float:
+    """Return the largest real part of the eigenvalues of A on (theta, theta_dot, x_dot)."""
+    return float(np.linalg.eigvals(lin.subset(("theta", "theta_dot", "x_dot")).A).real.max())
 
 
 def _model_and_cart():
@@ -99,6 +101,18 @@ def reproduce(ctx) -> None:
             mujoco=on_mj[name],
             note=note,
         )
+    mujoco_lin = linearize.cartpole(*_model_and_cart())
+    c(
+        id="doc001.open_loop.max_real_pole_per_s",
+        label="Open loop: the unstable pole",
+        quantity="the largest real part of the open-loop poles on (theta, theta_dot, x_dot) (the transfer function "
+        "under eq (27): 'negative coefficients in the denominator')",
+        unit="1/s",
+        where="transfer function under eq (27)",
+        analytic=_open_loop_pole(lin),
+        mujoco=_open_loop_pole(mujoco_lin),
+        note=f"unstable: the pendulum falls by e-folding every {1 / _open_loop_pole(lin):.3g} s without feedback",
+    )
     printed_law = law_from_gains(lin, *from_thesis_units(PRINTED_GAINS))
 
     ctx.progress(0.05)
@@ -123,52 +137,7 @@ def reproduce(ctx) -> None:
         k: {"linear": table_figures(t, linear[k]), "nonlinear": table_figures(t, runs[k].result["theta_rad"])}
         for k in runs
     }
-    for gains, prefix in (("exact", "doc001.table1"), ("printed", "doc001.table1_printed_gains")):
-        for model in ("linear", "nonlinear"):
-            f, fl = figs[gains][model], figs[gains]["linear"]
-            for key, value_key, what in (
-                ("peak_rad", "peak_rad", "maximum peak of theta"),
-                ("settling_s", "settling_s", "2 % settling time of theta (last |theta| > 0.02 x its peak)"),
-                ("rise_s", "time_to_peak_s", "'rise time' of theta, taken as the time to the peak"),
-            ):
-                note = ""
-                if key == "peak_rad":
-                    printed_peak = float(PRINTED_TABLE1[model][key])
-                    near = {k: abs(figs[k][model]["peak_rad"] - printed_peak) for k in ("exact", "printed")}
-                    closest = min(near, key=lambda k: near[k])
-                    note = (
-                        f"Table 1's {model} peak is closer to the {closest} gains' {model} response "
-                        f"({figs[closest][model]['peak_rad']:.4g} rad) than to the "
-                        f"{'printed' if closest == 'exact' else 'exact'} gains' "
-                        f"({figs['printed' if closest == 'exact' else 'exact'][model]['peak_rad']:.4g} rad)"
-                    )
-                if key == "rise_s":
-                    note = (
-                        f"the printed 'rise time' matches the time to the peak ({f['time_to_peak_s']:.3f} s), "
-                        f"not the 10-90 % rise of the leading edge ({f['rise_10_90_s']:.3f} s)"
-                    )
-                c(
-                    id=f"{prefix}.{model}.{key}",
-                    label=f"Table 1, {model} model, {gains} gains: {SHORT[key]}",
-                    figure="001_fig7a_8_unit_step",
-                    quantity=f"{what}, unit step of r, {model} model, "
-                    f"{'exact' if gains == 'exact' else 'the printed'} gains",
-                    unit=key.split("_")[-1],
-                    where="Table 1",
-                    printed=PRINTED_TABLE1[model][key],
-                    analytic=fl[value_key],
-                    **ctx.mujoco(
-                        runs[gains],
-                        (lambda o: sampled_peak(o.result["theta_rad"]))
-                        if key == "peak_rad"
-                        else lambda o, k=value_key: table_figures(o.result["t_s"], o.result["theta_rad"])[k],
-                    ),
-                    reference="analytic" if model == "linear" else "mujoco",
-                    atol=0.0 if key == "peak_rad" else 1e-3,  # times: one 1 ms sample
-                    excuse=THESIS_SIMULATION,
-                    note=note,
-                )
-
+    _table1(ctx, c, runs, figs)
     ctx.progress(0.3)
     zero = ctx.run(
         DOC,
@@ -178,8 +147,8 @@ def reproduce(ctx) -> None:
     tz = zero.result["t_s"]
     z_lin = control.initial_response(law.closed_loop(lin), T=tz, X0=[0.0, 0.2, 0.0, 0.0])
     zl = {s: z_lin.outputs[lin.states.index(s)] for s in ("x", "theta", "x_dot")}
-    settle = lambda t, th: response_figures(t, th, step=False, between=True)["settling_time_s"]
-    c(
+    settling = lambda t, th: response_figures(t, th, step=False, between=True)["settling_time_s"]
+    settle = c(
         id="doc001.zero_input.settling_s",
         label="Zero-input response: settling time",
         figure="001_fig9_zero_input",
@@ -187,8 +156,21 @@ def reproduce(ctx) -> None:
         "time of theta (last |theta| > 0.02 x 0.2 rad)",
         unit="s",
         where="Figure 9",
-        analytic=settle(tz, zl["theta"]),
-        **ctx.mujoco(zero, lambda o: settle(o.result["t_s"], o.result["theta_rad"])),
+        analytic=settling(tz, zl["theta"]),
+        **ctx.mujoco(zero, lambda o: settling(o.result["t_s"], o.result["theta_rad"])),
+    )
+    c(
+        where="chapter VIII (rig result)",
+        id="doc001.rig.predicted_settling_band_s",
+        label="Chapter VIII: the band 'less than 15 %' allows",
+        figure="001_fig9_zero_input",
+        quantity="the predicted 2 % settling time from theta0 = 0.2 rad (doc001.zero_input.settling_s) times 0.85 "
+        "and 1.15: the band the rig's measured settling time lies in by chapter VIII",
+        unit="s",
+        analytic=[0.85 * settle.analytic, 1.15 * settle.analytic],
+        mujoco=[0.85 * settle.mujoco, 1.15 * settle.mujoco],
+        note="the rig's measured settling time (Figure 13) is not in the text, so the sentence itself is not "
+        "checked (the statements not checked say what it needs)",
     )
     c(
         id="doc001.zero_input.max_cart_ft",
@@ -198,6 +180,8 @@ def reproduce(ctx) -> None:
         unit="ft",
         where="Figure 9",
         analytic=float(np.abs(zl["x"]).max()) / units.FOOT_M,
+        note=f"{12 * float(np.abs(zl['x']).max()) / units.FOOT_M:.2g} in on the linear model: chapter VII's 'a few "
+        "inches' of cart displacement",
         **ctx.mujoco(zero, lambda o: float(np.abs(o.result["x_m"]).max()) / units.FOOT_M),
     )
 
@@ -225,13 +209,106 @@ def reproduce(ctx) -> None:
             **ctx.mujoco(pushes[target], lambda o: sampled_abs_peak(o.result["theta_rad"])),
         )
 
+    requirements.reproduce(ctx, lin)
     rig = _rig(ctx, c, law, lin)
     ctx.progress(0.5)
-    mujoco_lin = linearize.cartpole(*_model_and_cart())
     sentences.reproduce(ctx, law, lin, mujoco_lin, runs["exact"], figs["exact"]["linear"]["peak_rad"])
     ctx.progress(0.55)
     figures.draw(ctx, law, lin, t, runs, linear, figs, zero, zl, pushes)
     figures.rig(ctx, rig, RIG_NOISE)
+
+
+COLUMNS = {
+    "linear": ("exact", "analytic", "the linear model with the exact gains (H2 = 27.3603)", "mujoco: the nonlinear"),
+    "nonlinear": (
+        "printed",
+        "mujoco",
+        "the nonlinear model (MuJoCo) with the printed gains, whose H2 = 27.7789 carries the slip",
+        "analytic: the linear",
+    ),
+}
+"""Table 1's columns -> (the gains it was computed with, the model judged, what it compares, the other model
+shown beside it): found by
+doc001.table1.*.off_by_gains, each column within about 1 % of one gain set and 11-13 % of the other."""
+PAIRED = ("peak_rad", "settling_s")
+"""Table 1's rows that tell the gain sets apart (the 'rise time' is 0.24 s with both)."""
+
+
+def _table1(ctx, c, runs: dict, figs: dict) -> None:
+    """Table 1's entries, each column against the gains and model it really compares (COLUMNS), which gain set
+    each column matches, and where the printed settling times' difference comes from."""
+    rows = (
+        ("peak_rad", "peak_rad", "maximum peak of theta"),
+        ("settling_s", "settling_s", "2 % settling time of theta (last |theta| > 0.02 x its peak)"),
+        ("rise_s", "time_to_peak_s", "'rise time' of theta, taken as the time to the peak"),
+    )
+    mj_figure = lambda key: (
+        (lambda o: sampled_peak(o.result["theta_rad"]))
+        if key == "peak_rad"
+        else (lambda o: table_figures(o.result["t_s"], o.result["theta_rad"])[key])
+    )
+    for column, (gains, reference, compares, other) in COLUMNS.items():
+        for key, value_key, what in rows:
+            f = figs[gains]["linear"]
+            note = {
+                "peak_rad": f"with the {'printed' if gains == 'exact' else 'exact'} gains the linear peak is "
+                f"{figs['printed' if gains == 'exact' else 'exact']['linear']['peak_rad']:.5g} rad",
+                "settling_s": f"with the {'printed' if gains == 'exact' else 'exact'} gains the linear settling "
+                f"time is {figs['printed' if gains == 'exact' else 'exact']['linear']['settling_s']:.4f} s",
+                "rise_s": f"the printed 'rise time' is near the time to the peak ({f['time_to_peak_s']:.4f} s), not "
+                f"the 10-90 % rise of the leading edge ({f['rise_10_90_s']:.3f} s)",
+            }[key]
+            c(
+                id=f"doc001.table1.{column}.{key}",
+                label=f"Table 1, its '{column} model' column: {SHORT[key]}",
+                figure="001_fig7a_8_unit_step",
+                quantity=f"{what}, unit step of r: Table 1's '{column} model' column against {compares} "
+                f"({other} model, same gains)",
+                unit=key.split("_")[-1],
+                where="Table 1",
+                printed=PRINTED_TABLE1[column][key],
+                analytic=f[value_key],
+                **ctx.mujoco(runs[gains], mj_figure(value_key)),
+                reference=reference,
+                atol=0.0 if key == "peak_rad" else 1e-3,  # times: one 1 ms sample
+                note=note,
+            )
+    for column in COLUMNS:
+        printed = np.array([float(PRINTED_TABLE1[column][k]) for k in PAIRED])
+        mj = {g: [ctx.mujoco(runs[g], mj_figure(k))["mujoco"] for k in PAIRED] for g in ("exact", "printed")}
+        c(
+            id=f"doc001.table1.{column}.off_by_gains",
+            label=f"Table 1: which gains its '{column} model' column was computed with",
+            figure="001_fig7a_8_unit_step",
+            quantity=f"largest relative difference of Table 1's '{column} model' peak and settling time from the "
+            "response with the exact gains, then with the printed gains (analytic: the linear model; mujoco: the "
+            "nonlinear one)",
+            unit="1",
+            where="Table 1",
+            analytic=[_off(printed, [figs[g]["linear"][k] for k in PAIRED]) for g in ("exact", "printed")],
+            mujoco=[_off(printed, mj[g]) for g in ("exact", "printed")],
+            note=f"the '{column} model' column is {COLUMNS[column][2]}",
+        )
+    settle = lambda o: table_figures(o.result["t_s"], o.result["theta_rad"])["settling_s"]
+    nonlinearity = ctx.mujoco(runs["exact"], settle)["mujoco"] - figs["exact"]["linear"]["settling_s"]
+    c(
+        id="doc001.table1.settling_difference_s",
+        label="Table 1: where its settling times' difference comes from",
+        figure="001_fig7a_8_unit_step",
+        quantity="settling time with the exact gains minus with the printed gains (analytic: the linear model; "
+        "mujoco: the nonlinear one): the gains' share of Table 1's 0.970 - 0.870 = 0.100 s between its columns",
+        unit="s",
+        where="Table 1",
+        analytic=figs["exact"]["linear"]["settling_s"] - figs["printed"]["linear"]["settling_s"],
+        **ctx.mujoco((runs["exact"], runs["printed"]), lambda a, b: settle(a) - settle(b)),
+        note=f"the nonlinearity's own share (MuJoCo minus the linear model, exact gains) is {nonlinearity:+.1e} s: "
+        "the difference the thesis reads as linear vs nonlinear comes from the gains",
+    )
+
+
+def _off(printed: np.ndarray, values) -> float:
+    """Return the largest |printed / value - 1| of a column's entries."""
+    return float(np.max(np.abs(printed / np.asarray(values, dtype=float) - 1)))
 
 
 RIG_DURATION = 10.0

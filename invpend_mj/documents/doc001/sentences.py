@@ -128,7 +128,8 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
             unit="1/s",
             analytic=pole,
             mujoco=max_real_pole(mujoco_lin, cut),
-            note=("unstable" if pole > 0 else "stable") + (f": e-folding time {1 / pole:.3g} s" if pole > 0 else ""),
+            note=("stable" if pole <= 0 else "unstable" if pole * FAIL_DURATION > 10 else "slowly unstable")
+            + (f": e-folding time {1 / pole:.2g} s" if pole > 0 else ""),
         )
         run = ctx.run(
             DOC,
@@ -161,10 +162,10 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
             unit="1/s",
             analytic=pole,
             **ctx.mujoco(run, lambda o, a=early, b=late: _growth(o.result["t_s"], o.result["x_dot_mps"], a, b)),
-            note=f"only slowly unstable: the pendulum stays up for the {FAIL_DURATION:g} s run "
-            f"(|theta| <= {np.abs(run.result['theta_rad'][t >= 1.0]).max():.2g} rad after 1 s) while the cart "
-            f"runs away ever faster (|x_dot| = {abs(v[-1]):.3g} m/s at {FAIL_DURATION:g} s); the sentence holds "
-            f"only on a time scale of {1 / pole:.3g} s, the unstable pole's e-folding time",
+            note=f"slowly unstable: the pendulum stays up for the whole {FAIL_DURATION:g} s; e-folding time "
+            f"{1 / pole:.2g} s (beside the document's 'complete instability'): |theta| <= "
+            f"{np.abs(run.result['theta_rad'][t >= 1.0]).max():.2g} rad after 1 s while the cart runs away ever "
+            f"faster (|x_dot| = {abs(v[-1]):.3g} m/s at {FAIL_DURATION:g} s)",
         )
 
     h = load_plant(MODEL).model.opt.timestep
@@ -191,6 +192,18 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
             "extrapolation's estimate plus what the brackets leave (invpend_mj.convergence)",
         )
 
+    c(
+        where="eq (23)",
+        id="doc001.eq23.theta_sq_divisor",
+        label="Eq (23): cos θ ≈ 1 − θ²/6",
+        quantity="the divisor of theta^2 in eq (23)'s series of cos theta (cos theta = 1 - theta^2/2! + ...)",
+        unit="1",
+        printed="6",
+        analytic=2.0,
+        note="the thesis truncates the series to 1 for the linear model, so no result changes; the two printed "
+        f"terms at Figure 9's 0.2 rad give {1 - 0.2**2 / 6:.5f} against cos 0.2 = {math.cos(0.2):.5f} "
+        f"(1 - theta^2/2 = {1 - 0.2**2 / 2:.5f}); 6 is the divisor of theta^3 in eq (22)'s series of sin theta",
+    )
     printed = {m: float(PRINTED_TABLE1[m]["peak_rad"]) for m in ("linear", "nonlinear")}
     peak = ctx.mujoco(table1_run, lambda o: sampled_peak(o.result["theta_rad"]))
     c(
@@ -206,8 +219,9 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
         mujoco_includes=peak["mujoco_includes"],
         note="insignificant indeed; Table 1's own peaks "
         f"({PRINTED_TABLE1['nonlinear']['peak_rad']} and {PRINTED_TABLE1['linear']['peak_rad']} rad) differ by "
-        f"{100 * (printed['nonlinear'] - printed['linear']) / printed['linear']:+.2g} %, which is the thesis's own "
-        "simulation, not the nonlinearity",
+        f"{100 * (printed['nonlinear'] - printed['linear']) / printed['linear']:+.2g} % because its columns used "
+        "different gains (doc001.table1.linear.off_by_gains, doc001.table1.nonlinear.off_by_gains), not because of "
+        "the nonlinearity",
     )
 
 

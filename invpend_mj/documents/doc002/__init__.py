@@ -27,24 +27,25 @@ TASK3_POLES = (-1.25 + 5j, -1.25 - 5j, -4.5396, -4.5396, -2.9748)
 """Task 3 (b): the same with a double pole at -4.5396, for the integral-augmented loop."""
 PRINTED_K = (-584.078, -236.387, -182.829, -84.5261)
 """Task 2 (b), the printed k1..k4, in its order (theta, theta_dot, x, x_dot)."""
-TASK2_PRINTED_POLES = ["-1.25+5j", "-1.25-5j", "-4.5396", "-2.9748"]
-"""Task 2 (b): the poles the printed K is said to place, as printed."""
-
 UNCHECKED = (
     (
-        "section 2.1",
-        "the pendulum is not expected to deviate very much from zero and the pendulum velocities "
-        "can also be considered small",
-        "not checked yet: the assumption behind eqs (2.8)-(2.9); the tasks start from 2 deg",
+        "section 2.1.1",
+        "Obviously, these equations are non-linear time-varying.",
+        "an observation, not a number: (2.6)-(2.7) are non-linear but time-invariant (no explicit t in them)",
+    ),
+    (
+        "section 2.3.1",
+        "although possible, mounting sensors to measure the cart velocity and the pendulum velocity is an over kill",
+        "a judgement of cost; what two encoders and an estimator leave is doc002.task2.encoders.theta_rms_deg",
     ),
 )
+"""Its sentences that no claim checks: (where, the sentence, why)."""
 
 ENCODER_COUNTS = {"x": 10000.0, "theta": 4096.0}
 """Section 2.3.1's encoders as the package states them (the document gives none): the cart's at 10000 counts/m
 (0.1 mm), the pendulum's at 4096 counts/rev."""
 RIG_PERIOD = 1e-3
 """The law's and the observer's sample period with the encoders, s (1 kHz)."""
-"""Its sentences that no claim checks: (where, the sentence, why)."""
 
 _TASK2_B = (
     "(b). Design a state feedback controller that will place the closed loop poles at −1.25 ± j5.0, −4.5396 and "
@@ -68,7 +69,16 @@ QUOTES = {
     "cart position of 1.0 m. Assume an initial condition of 2 degrees for the pendulum and x=0 for the cart with "
     "all velocities zero. Also plot the response of the cart.",
     "section 2.3.2": "This approach re-scales the input to the summing point to suit the set point. However this "
-    "approach cannot cater for disturbances acting on the cart position.",
+    "approach cannot cater for disturbances acting on the cart position. The following approach gives better "
+    "disturbance rejection.",
+    "eq (2.22)": "Let us substitute the numerical values to the state equation so we obtain, ẋ = (0 1 0 0; 20.601 "
+    "0 0 0; 0 0 0 1; −0.4905 0 0 0) x + (0; −1; 0; 0.5) u (2.22)",
+    "Figure 2.2, Task 1 (e)": "Figure 2.2: PI controller for pendulum angle only … (e). Design a PI controller "
+    "using root-locus and repeat the plots mentioned in item (d) above.",
+    "section 2.2": "Note that (2.12) has no x in it. Therefore, we can design a controller that will give stable θ "
+    "response. This may or may not give the desired response of x.",
+    "section 2.1": "Note that the pendulum is not expected to deviate very much from zero and the pendulum "
+    "velocities can also be considered small. Then the two equations can be simplified to give, (2.8)",
     "Task 1 (c)-(d)": "(c). Design a controller that will give stable θ response. (d). Plot the response of θ for "
     "a desired value of 0 degrees. Assume an initial condition of 2 degrees for the pendulum and x=0 for the cart "
     "with all velocities zero.",

@@ -15,19 +15,7 @@ from ...metrics import response_figures
 from ...scenario import Scenario, design_law
 from ...signals import Reference
 from ...simulate import RunConfig
-from . import (
-    DOC,
-    ENCODER_COUNTS,
-    MODEL,
-    ORDER,
-    PARAMS,
-    PRINTED_K,
-    QUOTES,
-    RIG_PERIOD,
-    SOURCE,
-    TASK2_PRINTED_POLES,
-    figures,
-)
+from . import DOC, ENCODER_COUNTS, MODEL, ORDER, PARAMS, PRINTED_K, QUOTES, RIG_PERIOD, SOURCE, figures, sentences
 
 THETA0 = math.radians(2.0)  # every task's initial condition
 DURATION = 8.0
@@ -103,19 +91,17 @@ def reproduce(ctx) -> None:
         mujoco=reorder(task2_mj.K, task2_mj.states, ORDER),
         note=f"the printed K places {gives}",
     )
-    printed_order = [
-        f"{p.real:g}{p.imag:+g}j" if p.imag else f"{p.real:g}"
-        for p in np.sort_complex(np.array([complex(s) for s in TASK2_PRINTED_POLES]))
-    ]
     c(
         id="doc002.printed_K_poles",
         label="Poles the printed K places",
-        quantity="closed-loop poles that the printed K places (eig(A - B K)), against the poles Task 2 (b) asks for",
+        quantity="closed-loop poles that the printed K places (eig(A - B K)); Task 2 (b) asks for -1.25 +- 5j, "
+        "-4.5396, -2.9748, which doc002.K's exact gains place",
         unit="1/s",
         where="Task 2 (b)",
-        printed=printed_order,
         analytic=given.tolist(),
-        note="printed: the requested poles, sorted; analytic: where the printed K puts them",
+        note="what the misprinted K of doc002.K gives (one finding, graded there): stable, but one pole at "
+        f"{given[0].real:.4g} 1/s and a pair at {given[-1].real:.3g} +- {abs(given[-1].imag):.3g}j, nothing like "
+        "the request",
     )
     scaled = design_law(MODEL, "pole-placement", {"setpoint_state": "x"})
     scaled_mj = design.design(MODEL, "pole-placement", plant="mujoco", setpoint_state="x").law
@@ -266,6 +252,8 @@ def reproduce(ctx) -> None:
         f"exact state (Task 2's run) {full['mujoco']:.2g} deg; analytic: the linear loop with the observer, "
         f"unquantised; observer poles {poles} 1/s",
     )
+    runs = {"task1_pd": pd, "task1_pid": pid, "task2": t2, "scaling_1m": sc, "task3_1m": t3}
+    sentences.reproduce(ctx, lin, THETA0, runs, {name: o.law for name, o in runs.items()})
     ctx.progress(0.7)
     figures.draw(ctx, lin, t, pd, pid, t2, sc, t3, lin_rl, lin2, lin_sc, lin3, rl)
     figures.encoders(ctx, t, t2, encoders, (t_obs, theta_obs))
