@@ -139,7 +139,7 @@ def find_chain(model: mujoco.MjModel, source: str) -> Chain:
         raise ModelError(f"{source}: no hinge under the slide {quoted(model, JOINT, js)}")
     others = [j for j in range(model.njnt) if j != js and j not in hinges]
     if others:
-        raise ModelError(f"{source}: {quoted(model, JOINT, others[0])} is neither the cart's slide nor a link's hinge")
+        raise ModelError(f"{source}: {_not_a_link(model, others[0], js)}")
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     mujoco.mj_comPos(model, data)
@@ -150,7 +150,11 @@ def find_chain(model: mujoco.MjModel, source: str) -> Chain:
     for k, j in enumerate(hinges):
         axis = data.xaxis[j] / np.linalg.norm(data.xaxis[j])
         if abs(axis @ a_s) > _TOL or abs(axis @ up) > _TOL:
-            raise ModelError(f"{source}: {quoted(model, JOINT, j)} axis is not horizontal across the track")
+            raise ModelError(
+                f"{source}: link {k + 1} ({quoted(model, JOINT, j)}): axis {np.round(axis, 6).tolist()} is not "
+                f"horizontal across the track: expected an axis perpendicular to the slide's "
+                f"{np.round(a_s, 6).tolist()} and to gravity"
+            )
         body = int(model.jnt_bodyid[j])
         nxt = int(model.jnt_bodyid[hinges[k + 1]]) if k + 1 < len(hinges) else None
         bodies = [b for b in subtree(model, body) if nxt is None or b not in subtree(model, nxt)]
@@ -207,6 +211,19 @@ def find_chain(model: mujoco.MjModel, source: str) -> Chain:
     )
 
 
+def _not_a_link(model: mujoco.MjModel, j: int, js: int) -> str:
+    """Say why joint ``j`` is neither the cart's slide ``js`` nor a link's hinge, and what a chain expects."""
+    name, body = quoted(model, JOINT, j), int(model.jnt_bodyid[j])
+    kinds = {int(mujoco.mjtJoint.mjJNT_BALL): "a ball joint", int(mujoco.mjtJoint.mjJNT_FREE): "a free joint"}
+    if int(model.jnt_type[j]) in kinds:
+        return f'{name} is {kinds[int(model.jnt_type[j])]}: a chain\'s links turn on hinges (type="hinge")'
+    if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE:
+        return f"{name} is a second slide: a chain on a cart has one slide, {quoted(model, JOINT, js)}"
+    if body == model.jnt_bodyid[js]:
+        return f"{name} is on the cart's own body: a link's hinge must be on a body below the cart"
+    return f"{name} is not under the slide {quoted(model, JOINT, js)}: each hinge must be on a body the cart carries"
+
+
 def state_space(chain: Chain) -> LinearModel:
     """Return the chain's analytic linear model about upright (module docstring), in ``chain.states``."""
     links, n = chain.links, len(chain.links)
@@ -240,7 +257,7 @@ def state_space(chain: Chain) -> LinearModel:
 def linearised(model: mujoco.MjModel, chain: Chain) -> LinearModel:
     """Return MuJoCo's linearisation of the chain about upright (``linearize.continuous``), in ``chain.states``."""
     return linearize.continuous(
-        model, chain.joints, [1.0, *chain.signs], input_joint=chain.slider_id, names=chain.states
+        model, chain.joints, [1.0, *chain.signs], input_joint=chain.slider_id, drive=chain, names=chain.states
     )
 
 
@@ -303,7 +320,7 @@ def report_lines(r: ChainValidation) -> list[str]:
         fmt_matrix(r.A_analytic),
         "A MuJoCo:",
         fmt_matrix(r.A_mujoco),
-        f"max relative difference: A {r.max_rel_diff_A:.2e}, B {r.max_rel_diff_B:.2e}",
+        f"max relative difference: A {r.max_rel_diff_A:.2e}, B {r.max_rel_diff_B:.2e} (to each matrix's largest entry)",
         f"open-loop poles analytic: {fmt_poles(r.poles_analytic)}",
         f"open-loop poles MuJoCo:   {fmt_poles(r.poles_mujoco)}",
         f"controllable from the cart's force: {'yes' if r.controllable else 'no'}",

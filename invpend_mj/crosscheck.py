@@ -18,17 +18,15 @@ class Fields:
 
 
 def max_rel_diff(reference: np.ndarray, other: np.ndarray) -> float:
-    """Return the largest entrywise relative difference of ``other`` from ``reference``.
+    """Return the largest entrywise difference of ``other`` from ``reference``, relative to the matrix's scale
+    (the largest |entry| of ``reference``; 1 for a zero matrix).
 
-    Entries of ``reference`` count relative to themselves; entries that are zero, or below
-    1e-12 of the largest |entry| of ``reference`` (a 5e-324 damping), relative to that largest
-    entry: finite-difference noise on them is measured against the matrix's scale, not
-    divided by (nearly) zero.
+    Finite-difference noise (about 1e-12 of the scale) on an entry that is zero, or small against the
+    rest, then reads as the 1e-12 it is, not as that noise divided by (nearly) zero.
     """
     reference, other = np.asarray(reference, float), np.asarray(other, float)
-    scale = np.abs(reference).max()
-    denom = np.maximum(np.abs(reference), 1e-12 * scale) if scale > 0 else np.ones_like(reference)
-    return float((np.abs(other - reference) / denom).max())
+    scale = float(np.abs(reference).max(initial=0.0)) or 1.0
+    return float(np.abs(other - reference).max(initial=0.0) / scale)
 
 
 def sorted_poles(A: np.ndarray) -> list[complex]:

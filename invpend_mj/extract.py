@@ -163,6 +163,8 @@ def find_cartpole(
     if hinge is None:
         hinges = [j for j in hinges if arm(model, data, j)[1] > _TOL]
         _refuse_several_pendulums(model, hinges, source)
+        if not hinges:
+            _refuse_no_pendulum(model, data, js, source)
     jh = _pick(model, "hinge", hinges, hinge, "--hinge", source)
     s_name, h_name = quoted(model, JOINT, js), quoted(model, JOINT, jh)
     pole_body = model.jnt_bodyid[jh]
@@ -273,6 +275,37 @@ def _refuse_several_pendulums(model: mujoco.MjModel, hinges: list[int], source: 
         f"{source}: the cart carries {len(hinges)} pendulums side by side ({names}); only a single pendulum "
         f"on a cart is modelled"
     )
+
+
+def _refuse_no_pendulum(model: mujoco.MjModel, data: mujoco.MjData, js: int, source: str) -> None:
+    """Refuse a cart without a pendulum naming the joint that is not one and what was expected: a ball or free joint
+    under the slide, a hinge whose axis runs through its load's centre of mass (a vertical hinge), a hinge on the
+    cart's own body, or one not under the slide (no message here when the model has no joint but the slide)."""
+    cart = model.jnt_bodyid[js]
+    below, s_name = subtree(model, cart), quoted(model, JOINT, js)
+    kinds = {int(mujoco.mjtJoint.mjJNT_BALL): "a ball joint", int(mujoco.mjtJoint.mjJNT_FREE): "a free joint"}
+    expected = f'a hinge (type="hinge") with a horizontal axis across the slide {s_name}'
+    problems = []
+    for j in range(model.njnt):
+        name, body, kind = quoted(model, JOINT, j), int(model.jnt_bodyid[j]), int(model.jnt_type[j])
+        if j == js or kind == mujoco.mjtJoint.mjJNT_SLIDE:
+            continue
+        if kind in kinds and body in below:
+            problems.append(f"{name} under the slide is {kinds[kind]}: the pendulum must turn on {expected}")
+        elif body == cart:
+            problems.append(f"{name} is on the cart's own body: the pendulum's hinge must be on a body below it")
+        elif body in below:
+            axis = np.round(data.xaxis[j] / np.linalg.norm(data.xaxis[j]), 6).tolist()
+            problems.append(
+                f"{name} axis {axis} runs through its load's centre of mass (a vertical hinge carries no pendulum): "
+                f"expected {expected}"
+            )
+        else:
+            problems.append(
+                f"{name} is not under the slide {s_name}: the pendulum's hinge must be on a body the cart carries"
+            )
+    if problems:
+        raise ModelError(f"{source}: no pendulum on the slide {s_name}: {problems[0]}")
 
 
 def inertia_about(model: mujoco.MjModel, data: mujoco.MjData, bodies, point: np.ndarray, axis: np.ndarray) -> float:

@@ -7,8 +7,11 @@ Continuous time: centred finite differences of MuJoCo's forward dynamics (``mj_f
 qacc). The step is 1e-6 in every position (m or rad) and velocity (m/s or rad/s): the
 dynamics are smooth trigonometric functions of O(1) size, so the centred difference's
 truncation error (h^2/6 |f'''| ~ 1e-13) and its rounding error (1e-16 |f| / h ~ 1e-10) are
-both far below the 1e-6 agreement asked of it. qacc is affine in an applied force, so the
-force column (a unit generalised force on the slide joint, 1 N) is exact up to rounding.
+both far below the 1e-6 agreement asked of it. The force column is probed through the actuator the law
+drives (its ctrl, by the N of force per ctrl the extraction found), so a path that does not deliver the
+force (actuation disabled, a gain the extraction misread) shows as a B that differs from the analytic
+one; a model with no drive on the slide (the aircraft) takes a unit generalised force on the slide joint.
+qacc is affine in either, so the column is exact up to rounding.
 
 Discrete time: ``mujoco.mjd_transitionFD`` for a given timestep under the model's integrator; for
 RK4, which it refuses, centred differences of one ``mj_step`` computed here (the same state and
@@ -20,6 +23,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
+from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -28,6 +32,21 @@ from .analytic import LinearModel
 from .conventions import INPUT, STATES
 from .extract import CartPole
 from .names import label
+
+
+class Drive(Protocol):
+    """A cart's drive as the extraction found it (``extract.CartPole``, ``chain.Chain``): its actuator (None where
+    the slide has none), the N of force per ctrl and the force range that reaches the cart."""
+
+    @property
+    def actuator_id(self) -> int | None: ...
+
+    @property
+    def force_per_ctrl(self) -> float | None: ...
+
+    @property
+    def force_range(self) -> tuple[float, float] | None: ...
+
 
 STEP = 1e-6
 """Finite-difference step for positions and velocities (SI)."""
@@ -55,10 +74,23 @@ def _equilibrium(model: mujoco.MjModel, key: str | None, cart: CartPole | None =
     return data
 
 
-def _qacc(model, data, qpos, qvel, qfrc) -> np.ndarray:
+def _qacc(model, data, qpos, qvel, qfrc, ctrl=None) -> np.ndarray:
     data.qpos[:], data.qvel[:], data.qfrc_applied[:] = qpos, qvel, qfrc
+    if ctrl is not None:
+        data.ctrl[:] = ctrl
     mujoco.mj_forward(model, data)
     return data.qacc.copy()
+
+
+def _ctrl_step(force_range: tuple[float, float] | None, per_ctrl: float, ctrl0: float) -> float:
+    """Return the ctrl step of FORCE_STEP on the cart, or less where the drive's force range is narrower (its
+    limits would clip the probe)."""
+    force = FORCE_STEP
+    if force_range is not None:
+        lo, hi = force_range
+        f0 = ctrl0 * per_ctrl
+        force = min(force, (hi - f0) / 2, (f0 - lo) / 2)
+    return force / abs(per_ctrl)
 
 
 def _dofs(model: mujoco.MjModel, joints: list[int]) -> list[int]:
@@ -72,6 +104,7 @@ def continuous(
     *,
     input_joint: int,
     input_kind: str = "force",
+    drive: Drive | None = None,
     key: str | None = None,
     cart: CartPole | None = None,
     names: tuple[str, ...] = STATES,
@@ -91,6 +124,9 @@ def continuous(
         The input column: "force" is a generalised force on ``input_joint`` (N or N m);
         "position" is the angle or position of ``input_joint``, a joint that is not a state
         (the aircraft's nozzle angle phi, rad, taken as following its setpoint exactly).
+    drive
+        For "force": the actuator that drives ``input_joint`` (a CartPole or Chain with one); the column is then
+        probed through its ctrl, per N of force (None: a generalised force on ``input_joint``).
     key
         Keyframe to linearise at (its qpos, qvel, act and ctrl); None for qpos0 and zero ctrl.
     cart
@@ -127,7 +163,17 @@ def continuous(
         ] / (2 * STEP)
     du = np.zeros(model.nv)
     B = np.zeros((2 * n, 1))
-    if input_kind == "force":
+    if input_kind == "force" and drive is not None and drive.actuator_id is not None and drive.force_per_ctrl:
+        actuator, per_ctrl = drive.actuator_id, drive.force_per_ctrl
+        ctrl0 = data.ctrl.copy()
+        step = _ctrl_step(drive.force_range, per_ctrl, float(ctrl0[actuator]))
+        plus, minus = ctrl0.copy(), ctrl0.copy()
+        plus[actuator] += step
+        minus[actuator] -= step
+        dqacc = _qacc(model, data, qpos0, qvel0, qfrc0, plus) - _qacc(model, data, qpos0, qvel0, qfrc0, minus)
+        data.ctrl[:] = ctrl0
+        B[n:, 0] = dqacc[dofs] / (2 * step * per_ctrl)
+    elif input_kind == "force":
         du[_dofs(model, [input_joint])[0]] = FORCE_STEP
         plus = _qacc(model, data, qpos0, qvel0, du)
         minus = _qacc(model, data, qpos0, qvel0, -du)
@@ -143,9 +189,16 @@ def continuous(
 
 
 def cartpole(model: mujoco.MjModel, cart: CartPole, *, key: str | None = None) -> LinearModel:
-    """Return the MuJoCo linearisation of a cart-pendulum in the canonical states, input u in N."""
+    """Return the MuJoCo linearisation of a cart-pendulum in the canonical states, input u in N (through its drive,
+    if it has one)."""
     return continuous(
-        model, [cart.slider_id, cart.hinge_id], [1.0, cart.theta_sign], input_joint=cart.slider_id, key=key, cart=cart
+        model,
+        [cart.slider_id, cart.hinge_id],
+        [1.0, cart.theta_sign],
+        input_joint=cart.slider_id,
+        drive=cart,
+        key=key,
+        cart=cart,
     )
 
 

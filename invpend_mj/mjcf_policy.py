@@ -39,7 +39,7 @@ class Rule:
     """How one attribute (or element) is taken.
 
     ``verdict`` and ``reason`` hold for the accepted values: every value when ``accept`` is None, else those it
-    names ("zero": every number 0; "positive": a finite number > 0; a tuple: those words). Any other value is
+    names ("zero", "one": every number 0, 1; "positive": a finite number > 0; a tuple: those words). Any other value is
     refused for ``otherwise``.
     """
 
@@ -63,8 +63,8 @@ class Rule:
         numbers = _numbers(value)
         if numbers is None:
             return False
-        if self.accept == "zero":
-            return all(v == 0 for v in numbers)
+        if self.accept in ("zero", "one"):
+            return all(v == (self.accept == "one") for v in numbers)
         return len(numbers) == 1 and math.isfinite(numbers[0]) and numbers[0] > 0  # "positive"
 
     def verdict_text(self) -> str:
@@ -74,7 +74,7 @@ class Rule:
         if isinstance(self.accept, tuple):
             shown = " or ".join(f'"{v}"' for v in self.accept)
         else:
-            shown = {"zero": "0", "positive": "finite > 0"}[self.accept]
+            shown = {"zero": "0", "one": "1", "positive": "finite > 0"}[self.accept]
         return f"{self.verdict} if {shown}, else refused"
 
 
@@ -178,8 +178,9 @@ _GEOM = _attrs(
     {
         "name class group user": LABEL,
         "material rgba castshadow": LOOK,
-        f"type size fromto mass density shellinertia mesh hfield fitscale {_POSE}": COMPILED,
-        "contype conaffinity condim priority friction solmix solref solimp margin gap surfacevel adhesion": CONTACT,
+        f"type size fromto mass density shellinertia mesh fitscale {_POSE}": COMPILED,
+        "hfield contype conaffinity condim priority friction solmix solref solimp margin gap surfacevel "
+        "adhesion": CONTACT,
         "fluidshape": unless(("none",), "no fluid forces", "fluid forces: the medium is refused"),
         "fluidcoef": harmless("acts only with fluidshape, which is refused"),
     }
@@ -188,16 +189,20 @@ _SITE = _attrs(
     {
         "name class group user": LABEL,
         "material rgba": LOOK,
-        f"type mesh size fromto {_POSE}": honoured(
-            "a frame: it acts only through an actuator's site transmission, read from the compiled model"
+        f"type mesh size fromto {_POSE}": harmless(
+            "a frame: it moves nothing; a site actuator's force acts at it (the aircraft's thrust, tested as a whole), "
+            "and a site actuator no law drives stays at ctrl 0"
         ),
     }
 )
 _VIEW = harmless("a camera or a light: rendering only")
-_CAMERA_LIGHT = (
+_CAMERA = (
     "name class mode target projection fovy resolution output sensorsize focal focalpixel principal principalpixel "
-    "distortion ipd pos quat axisangle xyaxes zaxis euler user type directional castshadow active dir diffuse "
-    "texture intensity ambient specular range bulbradius attenuation cutoff softness exponent"
+    "distortion ipd pos quat axisangle xyaxes zaxis euler user"
+)
+_LIGHT = (
+    "name class mode target type directional castshadow active pos dir diffuse texture intensity ambient specular "
+    "range bulbradius attenuation cutoff softness exponent"
 )
 _TENDON = _attrs(
     {
@@ -274,8 +279,11 @@ TABLE: dict[str, Element] = {
         harmless("compiler settings"),
         _attrs(
             {
-                "autolimits boundmass boundinertia settotalmass balanceinertia angle fitaabb eulerseq inertiafromgeom "
-                "inertiagrouprange discardvisual": COMPILED,
+                "boundmass boundinertia balanceinertia angle fitaabb eulerseq inertiafromgeom "
+                "inertiagrouprange": COMPILED,
+                "autolimits": harmless("how limits are inferred from ranges: the compiled limits are honoured"),
+                "settotalmass": refused("deprecated in MuJoCo 4.2 (to be removed): scale the masses instead"),
+                "discardvisual": harmless("discards what has no effect on the physics (MuJoCo's reference)"),
                 "strippath meshdir texturedir assetdir saveinertial savecompiled savecanonical": FILES,
                 "coordinate usethread conflict passthrough": harmless("how the compiler works, not what it makes"),
                 "fusestatic": harmless("merges bodies without joints into their parent: the same masses"),
@@ -351,8 +359,9 @@ TABLE: dict[str, Element] = {
             {
                 "name class content_type": LABEL,
                 "material": LOOK,
-                "file scale inertia smoothnormal maxhullvert vertex normal texcoord face facetexcoord refpos refquat "
-                "builtin params": COMPILED,
+                "file scale inertia vertex face refpos refquat builtin params": COMPILED,
+                "smoothnormal normal texcoord facetexcoord": LOOK,
+                "maxhullvert": CONTACT,
             }
         ),
     ),
@@ -384,12 +393,26 @@ TABLE: dict[str, Element] = {
     "body/geom": Element(COMPILED, _GEOM),
     "geom/plugin": Element(refused("a geom plugin: its geometry or forces are unknown to the analytic model")),
     "body/site": Element(harmless("a frame"), _SITE),
-    "body/camera": Element(_VIEW, _attrs({_CAMERA_LIGHT: _VIEW})),
-    "body/light": Element(_VIEW, _attrs({_CAMERA_LIGHT: _VIEW})),
+    "body/camera": Element(_VIEW, _attrs({_CAMERA: _VIEW})),
+    "body/light": Element(_VIEW, _attrs({_LIGHT: _VIEW})),
     "body/flexcomp": Element(refused("deformable bodies: " + _NOT_MODELLED)),
     "body/plugin": Element(refused("a body plugin (passive forces): " + _NOT_MODELLED)),
     "body/attach": Element(refused("an attached model: one cart-pendulum is modelled")),
-    "body/frame": Element(COMPILED, _attrs({"name childclass": LABEL, f"{_POSE} scale scaling massscale": COMPILED})),
+    "body/frame": Element(
+        COMPILED,
+        _attrs(
+            {
+                "name childclass": LABEL,
+                _POSE: COMPILED,
+                "scale massscale": unless(
+                    "one",
+                    "unscaled",
+                    "a scaled frame: its scaled gravity, forces and gains are not in the analytic model",
+                ),
+                "scaling": harmless("acts only with scale or massscale, refused"),
+            }
+        ),
+    ),
     "contact": Element(CONTACT),
     "contact/pair": Element(
         CONTACT,
@@ -398,10 +421,16 @@ TABLE: dict[str, Element] = {
     "contact/exclude": Element(
         harmless("removes contacts"), _attrs({"name body1 body2": harmless("removes contacts")})
     ),
-    "deformable": Element(refused("deformable bodies: " + _NOT_MODELLED)),
+    **{
+        key: Element(refused("deformable bodies: " + _NOT_MODELLED))
+        for key in (
+            "deformable deformable/flex deformable/skin flex/contact flex/edge flex/elasticity skin/bone "
+            "flexcomp/contact flexcomp/edge flexcomp/elasticity flexcomp/pin flexcomp/plugin"
+        ).split()
+    },
     "equality": Element(harmless("a section: its constraints are refused")),
     **{
-        f"equality/{kind}": Element(refused(f"an equality constraint ({kind}): " + _NOT_MODELLED))
+        f"equality/{kind}": Element(refused("an equality constraint: " + _NOT_MODELLED))
         for kind in ("connect", "weld", "joint", "tendon", "flex", "flexstrain")
     },
     "tendon": Element(harmless("a section")),
@@ -674,18 +703,24 @@ def entries() -> Iterator[tuple[str, str, Rule]]:
 
 
 def markdown() -> str:
-    """Return the table as docs/models.md shows it: one row per element and per group of attributes sharing a rule."""
+    """Return the table as docs/models.md shows it: a row per element (those with the same entry together) and per
+    group of its attributes that share a rule."""
     rows = ["| element | attributes | verdict | why |", "|---|---|---|---|"]
-    for key, element in TABLE.items():
-        rows.append(f"| `{key}` | (the element) | {element.rule.verdict_text()} | {element.rule.reason} |")
+    keys = list(TABLE)
+    while keys:
+        element = TABLE[keys[0]]
+        same = [k for k in keys if TABLE[k] == element]
+        keys = [k for k in keys if k not in same]
+        rows.append(f"| {', '.join(f'`{k}`' for k in same)} | (the element) | {_row(element.rule)} |")
         groups: dict[Rule, list[str]] = {}
         for attribute, rule in element.attributes.items():
             groups.setdefault(rule, []).append(attribute)
-        for rule, names in groups.items():
-            reason = (
-                rule.reason
-                if rule.accept is None or rule.verdict == REFUSED
-                else f"{rule.reason}; else {rule.otherwise}"
-            )
-            rows.append(f"| | {' '.join(names)} | {rule.verdict_text()} | {reason} |")
+        rows += [f"| | {' '.join(names)} | {_row(rule)} |" for rule, names in groups.items()]
     return "\n".join(rows)
+
+
+def _row(rule: Rule) -> str:
+    why = (
+        rule.reason if rule.accept is None or rule.verdict == REFUSED else f"{rule.reason}; otherwise {rule.otherwise}"
+    )
+    return f"{rule.verdict_text()} | {why}"

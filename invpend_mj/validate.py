@@ -198,7 +198,7 @@ def format_report(r: CartPoleValidation | FreeFlightValidation | chain.ChainVali
         fmt_matrix(r.A_mujoco),
         "B analytic: " + "  ".join(f"{v:.6g}" for v in np.ravel(r.B_analytic)),
         "B MuJoCo:   " + "  ".join(f"{v:.6g}" for v in np.ravel(r.B_mujoco)),
-        f"max relative difference: A {r.max_rel_diff_A:.2e}, B {r.max_rel_diff_B:.2e}",
+        f"max relative difference: A {r.max_rel_diff_A:.2e}, B {r.max_rel_diff_B:.2e} (to each matrix's largest entry)",
         f"open-loop poles analytic: {fmt_poles(r.poles_analytic)}",
         f"open-loop poles MuJoCo:   {fmt_poles(r.poles_mujoco)}",
         "theta/u = " + _fmt_tf(r.tf_theta_u),

@@ -170,7 +170,7 @@ SIBLING = """<mujoco><worldbody>
 
 @pytest.mark.parametrize("edit, expected", [
     (lambda t: t.replace('<joint axis="0 1 0" name="hinge"', '<joint axis="0 0 1" name="hinge"'), "is not perpendicular"),
-    (lambda t: SIBLING, "no hinge joint found"),
+    (lambda t: SIBLING, "joint 'hinge' is not under the slide joint 'slider'"),
     (lambda t: t.replace('range="-1 1" type="slide"/>', 'range="-1 1" type="slide"/><joint name="s2" type="slide" axis="0 1 0" limited="false"/>'),
      "2 candidate slide joints"),
     (lambda t: t.replace('<motor ctrllimited="true" ctrlrange="-3 3" gear="100" joint="slider" name="slide"/>', ""),
