@@ -3,8 +3,8 @@
 :class:`FrameRenderer` has the lifecycle of ``mujoco.Renderer``: nothing is left allocated if
 its construction fails, ``close()`` may be called twice, it is a context manager, and each
 frame is a fresh array. It renders in the thread that made it (an EGL context is current in
-one thread). GL backend: ``MUJOCO_GL``, egl unless the user chose one (invpend_mj.gl_backend);
-on a CPU-only machine that is Mesa's software EGL, with a GPU its EGL. Profiles: ``fast``
+one thread). GL backend: chosen when a renderer is made, the user's ``MUJOCO_GL``, else egl on Linux
+(invpend_mj.gl_backend); on a CPU-only machine that is Mesa's software EGL, with a GPU its EGL. Profiles: ``fast``
 (default) turns off shadows, reflections and multisampling, about ten times faster on software
 GL; ``high`` keeps MuJoCo's full effects. The aircraft's nozzle and plume can be coloured
 (orange while rate-limited, red while the command is saturated); a cart set point is drawn as a green post
@@ -199,18 +199,18 @@ class FrameRenderer:
 
 
 def _gl_context(width: int, height: int):
-    """Return a current GL context of the MUJOCO_GL backend, chosen here rather than by import order."""
+    """Return a current GL context of the backend chosen now (invpend_mj.gl_backend), not at MuJoCo's import."""
     import importlib
     import warnings
 
     backend = gl_backend.backend()
-    why = gl_backend.unloadable()
+    why = gl_backend.unloadable(backend)
     if why is not None:
         raise RenderError(gl_backend.failure("cannot load its library", why))
     try:
         with warnings.catch_warnings():  # glfw warns before it fails; the error says it all
             warnings.simplefilter("ignore")
-            module = importlib.import_module(f"mujoco.{backend}") if backend in ("egl", "osmesa", "glfw") else mujoco
+            module = importlib.import_module(f"mujoco.{backend}") if backend in gl_backend.MODULES else mujoco
             gl = module.GLContext(width, height)
             gl.make_current()
         return gl

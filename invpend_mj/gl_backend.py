@@ -1,11 +1,14 @@
-"""Which OpenGL backend MuJoCo renders with (``MUJOCO_GL``), and what to do when it cannot.
+"""Which OpenGL backend a renderer uses (``MUJOCO_GL``), and what to do when it cannot.
 
-:func:`choose` runs when the package is imported, before MuJoCo is: on Linux it sets
-``MUJOCO_GL=egl`` unless the user chose a backend. If the chosen backend's library does not
-load (no Mesa EGL, no OSMesa), MuJoCo would fail to import at all, and with it every command
-that never renders; so the backend is then set to ``disable`` for MuJoCo's import, and the
-first render says which backend failed and what to install. This module imports nothing from
-MuJoCo, so it can explain a backend that MuJoCo itself fails to load.
+Importing the package sets nothing. The backend is chosen when a renderer is made
+(:func:`backend`): the user's ``MUJOCO_GL`` if set, else egl on Linux (off-screen: Mesa's
+software EGL on a CPU-only machine, a GPU's EGL where there is one), else MuJoCo's platform
+default. MuJoCo reads ``MUJOCO_GL`` once, when ``mujoco`` is imported, to pick
+``mujoco.GLContext`` (glfw's when it is unset, which needs a display); so the renderer makes its
+context from the chosen backend's own module (``mujoco.egl``, ``mujoco.osmesa``, ``mujoco.glfw``),
+which works whatever was chosen then (invpend_mj.frames). A backend's library is loaded first
+(:func:`unloadable`), so that one that is missing (no Mesa EGL, no OSMesa) is one line saying what
+to install, not PyOpenGL's error. This module imports nothing from MuJoCo.
 """
 
 from __future__ import annotations
@@ -17,39 +20,30 @@ import sys
 
 LIBRARIES = {"egl": "EGL", "osmesa": "OSMesa"}
 """Backend -> the library (as ``ctypes.util.find_library`` names it) that PyOpenGL loads for it."""
+MODULES = ("egl", "osmesa", "glfw")
+"""The backends whose GL context a renderer makes from MuJoCo's module of that name (``mujoco.egl``)."""
 
-_chosen = ""
-_unloadable: str | None = None
+
+def backend() -> str:
+    """Return the backend a renderer made now uses: ``MUJOCO_GL`` as the user set it, else "egl" on Linux, else ""
+    (MuJoCo's platform default; elsewhere MuJoCo refuses "egl")."""
+    chosen = os.environ.get("MUJOCO_GL", "").lower().strip()
+    return chosen or ("egl" if sys.platform.startswith("linux") else "")
 
 
-def choose() -> None:
-    """Settle the backend: the user's ``MUJOCO_GL``, else egl on Linux; see the module docstring."""
-    global _chosen, _unloadable
-    if sys.platform.startswith("linux"):  # elsewhere MuJoCo refuses "egl"; its own default stands
-        os.environ.setdefault("MUJOCO_GL", "egl")
-    _chosen = os.environ.get("MUJOCO_GL", "").lower().strip()
-    _unloadable = None
-    lib = LIBRARIES.get(_chosen)
+def unloadable(name: str) -> str | None:
+    """Return why the library of backend ``name`` does not load, or None if it loads (or needs none)."""
+    lib = LIBRARIES.get(name)
     if lib is None:
-        return
+        return None
     found = ctypes.util.find_library(lib)
     try:
         if found is None:
             raise OSError(f"lib{lib} not found")
         ctypes.CDLL(found)
     except OSError as exc:
-        _unloadable = " ".join(str(exc).split())
-        os.environ["MUJOCO_GL"] = "disable"
-
-
-def backend() -> str:
-    """Return the chosen backend name ("egl", "osmesa", "glfw", ...; "" for MuJoCo's platform default)."""
-    return _chosen
-
-
-def unloadable() -> str | None:
-    """Return why the chosen backend's library did not load, or None if it loaded (or needs none)."""
-    return _unloadable
+        return " ".join(str(exc).split())
+    return None
 
 
 def hint(name: str) -> str:
@@ -64,4 +58,5 @@ def hint(name: str) -> str:
 def failure(what: str, exc: BaseException | str) -> str:
     """Return the one-line message for backend failure ``what`` caused by ``exc``."""
     detail = " ".join(str(exc).split())[:200] or type(exc).__name__
-    return f"MUJOCO_GL={backend()}: {what} ({detail}); {hint(backend())}"
+    name = backend()
+    return f"MUJOCO_GL={name}: {what} ({detail}); {hint(name)}"

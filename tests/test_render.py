@@ -140,24 +140,60 @@ def test_a_missing_gl_backend_is_one_line_and_exit_2(tmp_path):
 
 
 def test_an_unloadable_gl_library_still_simulates_and_refuses_only_videos(tmp_path):
-    # EGL's library made unfindable: MuJoCo must still import (it would fail on MUJOCO_GL=egl),
-    # non-rendering commands work, and rendering is one line naming the backend, exit 2
+    # EGL's library made unfindable (for the package's check; MuJoCo imports with the real one): non-rendering
+    # commands work, and rendering is one line naming the backend, exit 2
     script = textwrap.dedent(f"""
-        import os, sys
+        import sys
         from invpend_mj import gl_backend
         gl_backend.LIBRARIES["egl"] = "invpend-no-such-library"
-        os.environ["MUJOCO_GL"] = "egl"
-        gl_backend.choose()
         from invpend_mj.cli import main
         ok = main(["validate", "cartpole_katupitiya"])
         refused = main(["run", "cartpole_katupitiya", "--controller", "lqr", "--quiet",
                         "--mp4", {str(tmp_path / "x.mp4")!r}])
         sys.exit(10 * ok + refused)
     """)
-    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path)
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path,
+                       env=dict(os.environ, MUJOCO_GL="egl"))
     assert r.returncode == 2, r.stderr  # validate 0, run --mp4 2
     assert r.stderr.count("\n") == 1 and "MUJOCO_GL=egl: cannot load its library" in r.stderr
     assert "libinvpend-no-such-library not found" in r.stderr and not (tmp_path / "x.mp4").exists()
+
+
+def _without_gl_choice() -> dict[str, str]:
+    """The environment of a user who chose no backend (no MUJOCO_GL, no PYOPENGL_PLATFORM, no display)."""
+    return {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY")}
+
+
+def test_importing_the_package_chooses_no_gl_backend():
+    script = "import os, invpend_mj, invpend_mj.cli, invpend_mj.frames, invpend_mj.video; " \
+             "assert 'MUJOCO_GL' not in os.environ and 'PYOPENGL_PLATFORM' not in os.environ, os.environ"
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=_without_gl_choice())
+    assert r.returncode == 0, r.stderr
+
+
+def test_a_renderer_made_after_mujoco_was_imported_renders_on_egl():
+    # MuJoCo reads MUJOCO_GL when it is imported: unset, its GLContext is glfw's, which cannot work without a
+    # display; the renderer must still make an EGL context when it is made, set no MUJOCO_GL, and draw what a
+    # user's MUJOCO_GL=egl draws
+    script = textwrap.dedent("""
+        import hashlib, os
+        import mujoco
+        print(mujoco.GLContext.__module__)
+        from invpend_mj.frames import FrameRenderer
+        from invpend_mj.plant import load_plant
+        plant = load_plant("cartpole_katupitiya")
+        with FrameRenderer(plant, width=64, height=48) as r:
+            r.set_qpos(plant.upright_qpos)
+            frame = r.render()
+        print(frame.std() > 10, "MUJOCO_GL" in os.environ, hashlib.sha256(frame.tobytes()).hexdigest())
+    """)
+    runs = [subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env)
+            for env in (_without_gl_choice(), dict(_without_gl_choice(), MUJOCO_GL="egl"))]
+    assert [r.returncode for r in runs] == [0, 0], [r.stderr for r in runs]
+    (glfw, unset), (egl, chosen) = (r.stdout.splitlines() for r in runs)
+    assert glfw == "mujoco.glfw" and egl == "mujoco.egl"  # what MuJoCo chose at its import
+    assert unset.startswith("True False ") and chosen.startswith("True True ")  # drawn; no MUJOCO_GL set by us
+    assert unset.split()[-1] == chosen.split()[-1]  # the same pixels as the user's own choice of egl
 
 
 def test_the_high_profile_keeps_mujocos_effects_and_looks_different():
