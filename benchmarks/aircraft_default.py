@@ -6,7 +6,7 @@ the law held over 1 ms), each candidate's largest |theta error| against a refere
 run at 10 and 20 us extrapolated to h -> 0 (2 theta(h) - theta(2h): the error is first order in the physics
 step, the nozzle's rate limiter moving its setpoint once per step). Candidates: RK4 at 1 ms; implicitfast at
 0.25 and 0.1 ms with the law kept at 1 kHz (a run records a row per physics step).
-Run: python benchmarks/aircraft_default.py (about 1 minute)
+Run: python benchmarks/aircraft_default.py (about 1 minute; --quick: runs of 0.2 s, one trial)
 """
 
 import math
@@ -16,13 +16,13 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from baseline import logged_run
+from _timing import arguments, logged_run
 
 from invpend_mj import scenario, simulate
 from invpend_mj.signals import Reference
 from invpend_mj.simulate import RunConfig
 
-MODEL, CONTROLLER, PERIOD, TRIALS = "vectored_nozzle_aircraft", "pd-aircraft", 1e-3, 5
+MODEL, CONTROLLER, PERIOD = "vectored_nozzle_aircraft", "pd-aircraft", 1e-3
 RUNS = {"from 2 deg": dict(initial={"theta": math.radians(2)}), "doc 000's step": dict(reference=Reference(50932.0))}
 IMPLICITFAST, RK4 = mujoco.mjtIntegrator.mjINT_IMPLICITFAST, mujoco.mjtIntegrator.mjINT_RK4
 CANDIDATES = [("implicitfast 1 ms (today)", IMPLICITFAST, 1e-3), ("RK4 1 ms", RK4, 1e-3),
@@ -40,25 +40,35 @@ def theta_at_control_instants(plant, law, config: RunConfig, integrator, h: floa
     return simulate.run(plant, law, config)["theta_rad"][:: round(PERIOD / h)]
 
 
-with tempfile.TemporaryDirectory() as tmp:
-    for name, kwargs in RUNS.items():
-        config = RunConfig(duration=10.0, control_period=PERIOD, **kwargs)
-        sc = scenario.Scenario(MODEL, CONTROLLER, config=config)
-        out = scenario.execute(sc, with_twin=False)  # the plant and law (design is not timed)
-        plant, law = out.plant, out.law
-        fine, finer = (theta_at_control_instants(plant, law, config, IMPLICITFAST, h) for h in (2e-5, 1e-5))
-        reference = 2 * finer - fine
-        errors = [np.abs(theta_at_control_instants(plant, law, config, integrator, h) - reference).max()
-                  for _, integrator, h in CANDIDATES]
-        costs = [[] for _ in CANDIDATES]
-        for _ in range(TRIALS):  # each trial runs every candidate, so a trial's ratios share the machine's state
-            for (_, integrator, h), cost in zip(CANDIDATES, costs):
-                use(plant, integrator, h)
-                cost.append(logged_run(Path(tmp) / "run.mcap", sc, plant, law, config))
-        for (label, _, _), error, cost in zip(CANDIDATES, errors, costs):
-            ratios = [c / today for c, today in zip(cost, costs[0])]
-            print(f"{name}: {label}: error {error:.2e} rad (need <= 1e-5), run + MCAP "
-                  f"{statistics.median(cost) * 1e3:.0f} ms, {statistics.median(ratios):.2f}x today's, trial by trial "
-                  f"{min(ratios):.2f}-{max(ratios):.2f}x (need <= 2)", flush=True)
-        print(f"{name}: reference's own first-order step (theta(10 us) - theta(20 us)): "
-              f"{np.abs(finer - fine).max():.1e} rad")
+def parser():
+    return arguments(__doc__)
+
+
+def main(duration: float, trials: int) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, kwargs in RUNS.items():
+            config = RunConfig(duration=duration, control_period=PERIOD, **kwargs)
+            sc = scenario.Scenario(MODEL, CONTROLLER, config=config)
+            out = scenario.execute(sc, with_twin=False)  # the plant and law (design is not timed)
+            plant, law = out.plant, out.law
+            fine, finer = (theta_at_control_instants(plant, law, config, IMPLICITFAST, h) for h in (2e-5, 1e-5))
+            reference = 2 * finer - fine
+            errors = [np.abs(theta_at_control_instants(plant, law, config, integrator, h) - reference).max()
+                      for _, integrator, h in CANDIDATES]
+            costs = [[] for _ in CANDIDATES]
+            for _ in range(trials):  # each trial runs every candidate, so a trial's ratios share the machine's state
+                for (_, integrator, h), cost in zip(CANDIDATES, costs):
+                    use(plant, integrator, h)
+                    cost.append(logged_run(Path(tmp) / "run.mcap", sc, plant, law, config))
+            for (label, _, _), error, cost in zip(CANDIDATES, errors, costs):
+                ratios = [c / today for c, today in zip(cost, costs[0])]
+                print(f"{name}: {label}: error {error:.2e} rad (need <= 1e-5), run + MCAP "
+                      f"{statistics.median(cost) * 1e3:.0f} ms, {statistics.median(ratios):.2f}x today's, "
+                      f"trial by trial {min(ratios):.2f}-{max(ratios):.2f}x (need <= 2)", flush=True)
+            print(f"{name}: reference's own first-order step (theta(10 us) - theta(20 us)): "
+                  f"{np.abs(finer - fine).max():.1e} rad")
+
+
+if __name__ == "__main__":
+    quick = parser().parse_args().quick
+    main(0.2 if quick else 10.0, 1 if quick else 5)

@@ -3,7 +3,7 @@
 
 Runs ``invpend run`` (linear twin and summary included) in a child process and reads its peak
 resident set size; as the baseline, the peak of a 10 s run in the same way. Prints both and their
-ratio. Run: python benchmarks/memory_hour.py [HOURS]
+ratio. Run: python benchmarks/memory_hour.py [HOURS]   (--quick: a 20 s run against the 10 s one)
 """
 
 import os
@@ -12,8 +12,9 @@ import sys
 import tempfile
 import time
 
+from _timing import arguments
+
 CASES = [("cartpole_katupitiya", "pole-placement"), ("vectored_nozzle_aircraft", "pd-aircraft")]
-HOURS = float(sys.argv[1]) if len(sys.argv) > 1 else 4.0
 
 
 def peak_rss(model: str, controller: str, duration_s: float, folder: str) -> tuple[float, float]:
@@ -29,10 +30,25 @@ def peak_rss(model: str, controller: str, duration_s: float, folder: str) -> tup
     return usage.ru_maxrss / 1024, time.perf_counter() - t  # ru_maxrss is in KiB on Linux
 
 
-for model, controller in CASES:
-    with tempfile.TemporaryDirectory() as tmp:
-        base, _ = peak_rss(model, controller, 10.0, tmp)
-        long, wall = peak_rss(model, controller, HOURS * 3600.0, tmp)
-        size = os.path.getsize(os.path.join(tmp, f"{HOURS * 3600.0:g}.mcap")) / 2**20
-    print(f"{model}: {HOURS:g} h run at 1 kHz with MCAP: peak RSS {long:.0f} MiB (need < 300), 10 s run "
-          f"{base:.0f} MiB, ratio {long / base:.2f} (need <= 1.2); wall {wall:.0f} s, log {size:.0f} MiB", flush=True)
+def parser():
+    p = arguments(__doc__)
+    p.add_argument("hours", nargs="?", type=float, default=4.0, help="the long run's simulated hours (default 4)")
+    return p
+
+
+def main(hours: float) -> None:
+    for model, controller in CASES:
+        with tempfile.TemporaryDirectory() as tmp:
+            base, _ = peak_rss(model, controller, 10.0, tmp)
+            long, wall = peak_rss(model, controller, hours * 3600.0, tmp)
+            size = os.path.getsize(os.path.join(tmp, f"{hours * 3600.0:g}.mcap")) / 2**20
+        print(f"{model}: {hours:g} h run at 1 kHz with MCAP: peak RSS {long:.0f} MiB (need < 300), 10 s run "
+              f"{base:.0f} MiB, ratio {long / base:.2f} (need <= 1.2); wall {wall:.0f} s, log {size:.0f} MiB",
+              flush=True)
+
+
+if __name__ == "__main__":
+    args = parser().parse_args()
+    if not args.hours > 0:
+        parser().error(f"HOURS {args.hours:g}: expected a duration > 0")
+    main(20 / 3600 if args.quick else args.hours)

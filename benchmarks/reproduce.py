@@ -7,6 +7,7 @@
   (one step: what a search without an error estimate costs), each timed in this process.
 
 Run: python benchmarks/reproduce.py
+(--quick: `invpend reproduce --only 002`, with and without videos; the searches to 5 deg and 1 N s)
 """
 
 import math
@@ -16,11 +17,18 @@ import tempfile
 import time
 from pathlib import Path
 
+from _timing import arguments
+
 from invpend_mj import roa
 from invpend_mj.documents.doc000 import MODEL as AIRCRAFT
 from invpend_mj.documents.doc000.claims import ROA_RESOLUTION
 from invpend_mj.documents.doc001 import sentences
+from invpend_mj.plant import load_plant
 from invpend_mj.scenario import design_law
+
+
+def parser():
+    return arguments(__doc__)
 
 
 def wall(*args: str) -> float:
@@ -31,35 +39,46 @@ def wall(*args: str) -> float:
 
 
 def timed(f) -> float:
+    """Return the wall time of ``f()``, s."""
     t = time.perf_counter()
     f()
     return time.perf_counter() - t
 
 
-with tempfile.TemporaryDirectory() as tmp:
-    quick = wall("reproduce", "--no-video", "--quiet", "--out", str(Path(tmp) / "a"))
-    full = wall("reproduce", "--quiet", "--out", str(Path(tmp) / "b"))
-print(f"reproduce --no-video {quick:.1f} s (need < 60 s: {quick / 60:.2f} of it); "
-      f"with videos {full:.1f} s (need < 180 s: {full / 180:.2f} of it)")
+def main(only: tuple[str, ...], roa_resolution: float, push_resolution: float) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        no_video = wall("reproduce", *only, "--no-video", "--quiet", "--out", str(Path(tmp) / "a"))
+        full = wall("reproduce", *only, "--quiet", "--out", str(Path(tmp) / "b"))
+    print(f"reproduce {' '.join(only)} --no-video {no_video:.1f} s (need < 60 s: {no_video / 60:.2f} of it); "
+          f"with videos {full:.1f} s (need < 180 s: {full / 180:.2f} of it)")
 
-law = design_law(AIRCRAFT, "pd-aircraft", {})
-cases = roa.sweep_plants(AIRCRAFT)
-certificates = roa.certify_cases(cases, law)
-h = cases[roa.PAPER_CASE].model.opt.timestep
-converged = timed(lambda: roa.converged_largest(
-    lambda step: roa.sweep_plants(AIRCRAFT, timestep=step), law, roa.along_theta,
-    roa.theta_brackets(cases, certificates), (4 * h, 2 * h, h), resolution=ROA_RESOLUTION))
-alone = timed(lambda: roa.roa_along_theta(cases, law, resolution=ROA_RESOLUTION, certificates=certificates))
-print(f"regions of attraction to {math.degrees(ROA_RESOLUTION):g} deg: converged (4, 2, 1 ms) {converged:.2f} s, "
-      f"at 1 ms alone {alone:.2f} s: {converged / alone:.2f}x")
+    law = design_law(AIRCRAFT, "pd-aircraft", {})
+    cases = roa.sweep_plants(AIRCRAFT)
+    certificates = roa.certify_cases(cases, law)
+    h = cases[roa.PAPER_CASE].model.opt.timestep
+    converged = timed(lambda: roa.converged_largest(
+        lambda step: roa.sweep_plants(AIRCRAFT, timestep=step), law, roa.along_theta,
+        roa.theta_brackets(cases, certificates), (4 * h, 2 * h, h), resolution=roa_resolution))
+    alone = timed(lambda: roa.roa_along_theta(cases, law, resolution=roa_resolution, certificates=certificates))
+    print(f"regions of attraction to {math.degrees(roa_resolution):g} deg: converged (4, 2, 1 ms) {converged:.2f} s, "
+          f"at 1 ms alone {alone:.2f} s: {converged / alone:.2f}x")
 
-cart_law = design_law(sentences.MODEL, "three-state", {})
-converged = timed(lambda: sentences.largest_pushes(cart_law))
-fine = min(sentences.PUSH_STEPS) * h
-plants = sentences.push_plants(fine)
-alone = timed(lambda: roa.largest_brought_back(
-    plants, cart_law, sentences.impulses(plants, cart_law), sentences.push_brackets(plants, cart_law),
-    resolution=sentences.PUSH_RESOLUTION, certificates=roa.certify_cases(plants, cart_law)))
-print(f"largest pushes to {sentences.PUSH_RESOLUTION:g} N s: converged "
-      f"({', '.join(f'{f * h * 1e3:g}' for f in sentences.PUSH_STEPS)} ms) {converged:.2f} s, at {fine * 1e3:g} ms "
-      f"alone {alone:.2f} s: {converged / alone:.2f}x")
+    cart_law = design_law(sentences.MODEL, "three-state", {})
+    h = load_plant(sentences.MODEL).model.opt.timestep
+    steps = tuple(f * h for f in sentences.PUSH_STEPS)  # as sentences.largest_pushes, to the given resolution
+    converged = timed(lambda: roa.converged_largest(
+        sentences.push_plants, cart_law, lambda plants: sentences.impulses(plants, cart_law),
+        sentences.push_brackets(sentences.push_plants(h), cart_law), steps, resolution=push_resolution))
+    plants = sentences.push_plants(min(steps))
+    alone = timed(lambda: roa.largest_brought_back(
+        plants, cart_law, sentences.impulses(plants, cart_law), sentences.push_brackets(plants, cart_law),
+        resolution=push_resolution, certificates=roa.certify_cases(plants, cart_law)))
+    print(f"largest pushes to {push_resolution:g} N s: converged ({', '.join(f'{s * 1e3:g}' for s in steps)} ms) "
+          f"{converged:.2f} s, at {min(steps) * 1e3:g} ms alone {alone:.2f} s: {converged / alone:.2f}x")
+
+
+if __name__ == "__main__":
+    if parser().parse_args().quick:
+        main(("--only", "002"), math.radians(5.0), 1.0)
+    else:
+        main((), ROA_RESOLUTION, sentences.PUSH_RESOLUTION)

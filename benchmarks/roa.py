@@ -9,25 +9,32 @@
 * as the ceiling of the brute force (issue 4), the same number of 20 s runs open-loop by mujoco.rollout.
 
 Run: python benchmarks/roa.py [--skip-map] [--skip-1001]
+(--quick: 1 deg along theta0, maps of 11 x 11 and 21 x 21)
 """
 
 import math
 import os
-import sys
 import time
 
 import mujoco
 import numpy as np
+from _timing import arguments
 from mujoco import rollout
 
 from invpend_mj import roa, scenario
 
 THREADS = os.cpu_count() or 1
-law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
-plants = roa.sweep_plants()
 
 
-def rollout_seconds(nsim: int, nstep: int) -> float:
+def parser():
+    p = arguments(__doc__)
+    p.add_argument("--skip-map", action="store_true", help="only the searches along theta0")
+    p.add_argument("--skip-1001", action="store_true", help="not the 1001 x 1001 map")
+    return p
+
+
+def rollout_seconds(plants, nsim: int, nstep: int) -> float:
+    """Return the wall time of ``nsim`` open-loop runs of ``nstep`` steps of case (iii) by mujoco.rollout, s."""
     m = plants["position_rate_limit"].model
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, 0)
@@ -42,33 +49,39 @@ def rollout_seconds(nsim: int, nstep: int) -> float:
         return time.perf_counter() - t
 
 
-t = time.perf_counter()
-certificates = roa.certify_cases(plants, law)
-wall_cert = time.perf_counter() - t
-four = {c: p for c, p in plants.items() if c != "force_unbounded"}  # the issue's four cases (its 4.3 s)
-for label, cases in (("the paper's four cases", four), (f"all {len(plants)} cases", plants)):
-    proofs = {c: certificates[c] for c in cases}
+def main(resolution: float, side: int, big: int | None, maps: bool) -> None:
+    """Time the searches along theta0 to ``resolution`` (rad), then (``maps``) the ``side`` x ``side`` map and, if
+    ``big``, the ``big`` x ``big`` one."""
+    law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+    plants = roa.sweep_plants()
     t = time.perf_counter()
-    brute = roa.roa_along_theta(cases, law, resolution=math.radians(0.01), certificates=proofs, exhaustive=True)
-    wall_brute = time.perf_counter() - t
-    t = time.perf_counter()
-    fast = roa.roa_along_theta(cases, law, resolution=math.radians(0.01), certificates=proofs)
-    wall = time.perf_counter() - t
-    runs = sum(brute.runs.values())
-    base = rollout_seconds(runs, 20000)
-    print(f"ROA along theta0, {label}, 0.01 deg ({runs} runs):")
-    print(f"  brute force (every run 20 s): {wall_brute:.2f} s; open-loop rollout of the same {runs} x 20 s: "
-          f"{base:.2f} s, ratio {wall_brute / base:.2f}")
-    print(f"  certified decisions: {wall:.2f} s, {wall_brute / wall:.2f}x faster (issue 15 asks 1 s for the four "
-          f"cases where its brute force took 4.3 s: 4.3x); the same brackets: {fast.brackets == brute.brackets}")
-print(f"certificates of the {len(plants)} cases: {wall_cert:.2f} s")
-for case, value in fast.roa.items():
-    cert = certificates[case]
-    reach = f"certified {math.degrees(cert.extent('theta')):.3f} deg" if not isinstance(cert, str) else cert
-    print(f"  {case}: {math.degrees(value):.3f} deg; {reach}")
-if "--skip-map" not in sys.argv:
-    th = np.radians(np.linspace(-25, 25, 101))
-    w = np.radians(np.linspace(-40, 40, 101))
+    certificates = roa.certify_cases(plants, law)
+    wall_cert = time.perf_counter() - t
+    four = {c: p for c, p in plants.items() if c != "force_unbounded"}  # the issue's four cases (its 4.3 s)
+    for label, cases in (("the paper's four cases", four), (f"all {len(plants)} cases", plants)):
+        proofs = {c: certificates[c] for c in cases}
+        t = time.perf_counter()
+        brute = roa.roa_along_theta(cases, law, resolution=resolution, certificates=proofs, exhaustive=True)
+        wall_brute = time.perf_counter() - t
+        t = time.perf_counter()
+        fast = roa.roa_along_theta(cases, law, resolution=resolution, certificates=proofs)
+        wall = time.perf_counter() - t
+        runs = sum(brute.runs.values())
+        base = rollout_seconds(plants, runs, 20000)
+        print(f"ROA along theta0, {label}, {math.degrees(resolution):g} deg ({runs} runs):")
+        print(f"  brute force (every run 20 s): {wall_brute:.2f} s; open-loop rollout of the same {runs} x 20 s: "
+              f"{base:.2f} s, ratio {wall_brute / base:.2f}")
+        print(f"  certified decisions: {wall:.2f} s, {wall_brute / wall:.2f}x faster (issue 15 asks 1 s for the four "
+              f"cases where its brute force took 4.3 s: 4.3x); the same brackets: {fast.brackets == brute.brackets}")
+    print(f"certificates of the {len(plants)} cases: {wall_cert:.2f} s")
+    for case, value in fast.roa.items():
+        cert = certificates[case]
+        reach = f"certified {math.degrees(cert.extent('theta')):.3f} deg" if not isinstance(cert, str) else cert
+        print(f"  {case}: {math.degrees(value):.3f} deg; {reach}")
+    if not maps:
+        return
+    th = np.radians(np.linspace(-25, 25, side))
+    w = np.radians(np.linspace(-40, 40, side))
     case = "position_rate_limit"
     plant, cert = plants[case], certificates[case]
     t = time.perf_counter()
@@ -77,17 +90,28 @@ if "--skip-map" not in sys.argv:
     t = time.perf_counter()
     grid = roa.roa_map(plant, law, th, w, certificate=cert)
     wall = time.perf_counter() - t
-    base = rollout_seconds(5151, 20000)
-    print(f"ROA map, case {case}, 101 x 101, {100 * grid.ok.mean():.1f} % brought back:")
-    print(f"  brute force (--exhaustive, 5151 runs by symmetry): {wall_brute:.1f} s; open-loop rollout of the same "
-          f"5151 x 20 s: {base:.1f} s, ratio {wall_brute / base:.2f}")
+    runs = (side * side + 1) // 2  # the map is symmetric about the origin
+    base = rollout_seconds(plants, runs, 20000)
+    print(f"ROA map, case {case}, {side} x {side}, {100 * grid.ok.mean():.1f} % brought back:")
+    print(f"  brute force (--exhaustive, {runs} runs by symmetry): {wall_brute:.1f} s; open-loop rollout of the same "
+          f"{runs} x 20 s: {base:.1f} s, ratio {wall_brute / base:.2f}")
     print(f"  following the boundary, certified decisions: {wall:.2f} s, {wall_brute / wall:.1f}x faster (issue 15 "
           f"asks 7x, under 10 s); equal to the brute force point by point: {np.array_equal(grid.ok, full.ok)}")
-    if "--skip-1001" not in sys.argv:
-        th, w = np.radians(np.linspace(-25, 25, 1001)), np.radians(np.linspace(-40, 40, 1001))
-        t = time.perf_counter()
-        big = roa.roa_map(plant, law, th, w, certificate=cert)
-        wall = time.perf_counter() - t
-        print(f"ROA map 1001 x 1001: {wall:.1f} s (issue 15 asks under 300 s), {100 * big.ok.mean():.1f} % brought "
-              f"back; the brute force scaled from 101 x 101 (100x the points): {100 * wall_brute:.0f} s, "
-              f"{100 * wall_brute / wall:.0f}x")
+    if big is None:
+        return
+    th, w = np.radians(np.linspace(-25, 25, big)), np.radians(np.linspace(-40, 40, big))
+    t = time.perf_counter()
+    large = roa.roa_map(plant, law, th, w, certificate=cert)
+    wall = time.perf_counter() - t
+    scale = (big / side) ** 2
+    print(f"ROA map {big} x {big}: {wall:.1f} s (issue 15 asks under 300 s for 1001 x 1001), "
+          f"{100 * large.ok.mean():.1f} % brought back; the brute force scaled from {side} x {side} ({scale:.0f}x the "
+          f"points): {scale * wall_brute:.0f} s, {scale * wall_brute / wall:.0f}x")
+
+
+if __name__ == "__main__":
+    args = parser().parse_args()
+    if args.quick:
+        main(math.radians(1.0), 11, None if args.skip_1001 else 21, not args.skip_map)
+    else:
+        main(math.radians(0.01), 101, None if args.skip_1001 else 1001, not args.skip_map)

@@ -1,12 +1,21 @@
-"""What the run benchmarks time (imported by run_logging.py and chain.py, run from this folder's scripts):
-a bare Python loop of mj_step on a model, and a run logged to MCAP with its writer's setup and close."""
+"""What the benchmarks share (imported by this folder's scripts, not one itself): their command line, a bare
+Python loop of mj_step on a model, and a run logged to MCAP with its writer's setup and close."""
 
+import argparse
 import time
 from pathlib import Path
 
 import mujoco
 
 from invpend_mj import scenario, simulate
+
+
+def arguments(doc: str | None) -> argparse.ArgumentParser:
+    """Return a benchmark's argument parser: its docstring as the help, and ``--quick``."""
+    p = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--quick", action="store_true",
+                   help="a size that runs in seconds and takes every path of the full run (CI: figures not judged)")
+    return p
 
 
 def bare_steps(m: mujoco.MjModel, n: int) -> float:
