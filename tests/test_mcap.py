@@ -5,12 +5,14 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
 import tempfile
 import time
 
+import imageio_ffmpeg
 import numpy as np
 import pytest
 from conftest import run_cli
@@ -89,6 +91,19 @@ def test_a_killed_run_keeps_every_flushed_second(tmp_path):
     assert n % 1000 == 0
     assert np.array_equal(log.topics["/state"]["t_s"], np.arange(n) * 1e-3)
     assert len(log.topics["/control"]["u_cmd_N"]) == n
+    with open(part, "rb") as f:  # no footer: the standard reader cannot iterate it, which is why it is a .part
+        with pytest.raises(Exception):  # noqa: B017 (mcap raises a different error by where the file ends)
+            list(make_reader(f).iter_messages())
+    # its recovery, as docs/records.md says: render the .part itself, a video of every second it holds
+    from invpend_mj.cli import main
+
+    video = tmp_path / "v.mp4"
+    assert main(["render", str(part), "--mp4", str(video), "--width", "32", "--height", "24", "--fps", "2",
+                 "--quiet"]) == 0
+    ffmpeg = imageio_ffmpeg.get_ffmpeg_exe()
+    dec = subprocess.run([ffmpeg, "-hide_banner", "-v", "error", "-stats", "-i", str(video), "-f", "null", "-"],
+                         capture_output=True, text=True).stderr
+    assert int(re.findall(r"frame=\s*(\d+)", dec)[-1]) == math.ceil((n - 1) * 1e-3 * 2 - 1e-9)  # 2 frames/s
 
 
 def _interrupted_writer(path, blocks: list[np.ndarray], sig: signal.Signals):

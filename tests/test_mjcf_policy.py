@@ -60,6 +60,27 @@ def reference() -> dict[str, set[str]]:
     return found
 
 
+def documented_values() -> dict[tuple[str, str], str]:
+    """Return {(element, attribute): its ``:at-val:`` text} (``real(3), "0 0 -9.81"``, ``[disable, enable],
+    "enable"``) for the attributes the reference documents with a value line."""
+    out, pending = {}, []
+    for line in REFERENCE.read_text().splitlines():
+        m = re.match(r"^\.\. _([\w-]+):\s*$", line)
+        if m:
+            pending.append(m.group(1))
+            continue
+        if line.startswith(":at:"):
+            head, _, value = line.partition(":at-val:`")
+            for attribute in re.findall(r":at:`([^`]+)`", head):
+                for label in pending:
+                    if label.endswith("-" + attribute):
+                        element = label[: -len(attribute) - 1].replace("-", "/")
+                        out[ALIASES.get(element, element), attribute] = value.rstrip("`")
+        if line.strip():
+            pending = []
+    return out
+
+
 def test_every_element_and_attribute_of_mujocos_xml_reference_is_on_exactly_one_list():
     ref = reference()
     assert len(ref) > 150 and sum(map(len, ref.values())) > 1500  # the parser read the reference
