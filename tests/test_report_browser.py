@@ -3,12 +3,16 @@
 Opened over a loopback HTTP server and as a file: no console errors, no request outside the report's folder,
 every internal link resolves, every image loads, every video plays with the duration of the run it shows, no
 horizontal overflow at 800 px or on a phone, the print stylesheet; a 1280 px screenshot in the test's folder.
+
+Without a ``chromium`` on PATH the test is skipped with that reason (a fresh machine runs the README's test command
+green); with ``INVPEND_REQUIRE_BROWSER=1`` (``.ci/run``, after installing Chromium) it fails instead.
 """
 
 from __future__ import annotations
 
 import functools
 import http.server
+import os
 import shutil
 import threading
 from pathlib import Path
@@ -18,7 +22,7 @@ import pytest
 
 from invpend_mj import mcapread
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+REQUIRE = "INVPEND_REQUIRE_BROWSER"
 
 VIDEO_STATE = """() => Promise.all(Array.from(document.querySelectorAll('video')).map(v => new Promise(done => {
   const report = () => done({src: v.getAttribute('src'), duration: v.duration, ready: v.readyState,
@@ -30,13 +34,15 @@ VIDEO_STATE = """() => Promise.all(Array.from(document.querySelectorAll('video')
 })))"""
 
 
-def _browser():
-    if not Path(CHROMIUM).is_file():
-        pytest.fail(f"no Chromium at {CHROMIUM}: install Debian's chromium package (apt-get install chromium), "
-                    "as .ci/run does")
-    from playwright.sync_api import sync_playwright
-
-    return sync_playwright()
+def _chromium() -> str:
+    """Return the path of the ``chromium`` on PATH; without one, skip the test, or fail it if REQUIRE is 1."""
+    found = shutil.which("chromium")
+    if found is not None:
+        return found
+    reason = "no chromium on PATH: install Debian's chromium package (apt-get install chromium), as .ci/run does"
+    if os.environ.get(REQUIRE) == "1":
+        pytest.fail(f"{reason} ({REQUIRE}=1)")
+    pytest.skip(reason)
 
 
 class _Server:
@@ -90,12 +96,16 @@ def _check_page(page, report: Path, base: str) -> list[str]:
     return requests
 
 
-def test_the_report_reads_in_a_real_chromium_over_http_and_as_a_file(report, tmp_path):
+def test_the_report_reads_in_a_real_chromium_over_http_and_as_a_file(request, tmp_path):
+    chromium = _chromium()
+    from playwright.sync_api import sync_playwright
+
+    report = request.getfixturevalue("report")  # after the check: no reproduce for a test that is skipped
     server = _Server(report)
     try:
-        with _browser() as p:
+        with sync_playwright() as p:
             # root in CI: no sandbox; a container's small /dev/shm: Chromium's shared memory in /tmp
-            browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-dev-shm-usage"])
+            browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox", "--disable-dev-shm-usage"])
             try:
                 page = browser.new_page(viewport={"width": 800, "height": 1000})
                 asked = _check_page(page, report, server.url)
@@ -110,8 +120,9 @@ def test_the_report_reads_in_a_real_chromium_over_http_and_as_a_file(report, tmp
                 page.set_viewport_size({"width": 390, "height": 844})  # a phone
                 assert page.evaluate("document.documentElement.scrollWidth") <= 390
                 page.emulate_media(media="print")
-                style = page.evaluate("""() => [getComputedStyle(document.querySelector('section.document')).breakBefore,
-                                              getComputedStyle(document.querySelector('.scroll')).overflowX]""")
+                style = page.evaluate("""() => [
+                    getComputedStyle(document.querySelector('section.document')).breakBefore,
+                    getComputedStyle(document.querySelector('.scroll')).overflowX]""")
                 assert style == ["page", "visible"]  # a document per page, no scroll boxes on paper
 
                 page = browser.new_page(viewport={"width": 800, "height": 1000})
