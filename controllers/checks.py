@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from invpend_mj.errors import InputError
 
@@ -53,6 +52,8 @@ def pbh(A: np.ndarray, B: np.ndarray) -> Pbh:
     [[A, B], [0, 0]]: a diagonal change of the states' and inputs' units, which keeps controllability) and each
     divided by its 2-norm, so the answer does not depend on the units the states are in nor on how fast the
     model is. The smallest singular value is then the relative distance of that mode to an uncontrollable one."""
+    import scipy.linalg  # here: the command line starts without scipy
+
     A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
     n, m = B.shape
     system = np.block([[A, B], [np.zeros((m, n + m))]])

@@ -14,11 +14,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from invpend_mj.analytic import LinearModel
+
+if TYPE_CHECKING:
+    import control
 
 
 @dataclass(frozen=True)
@@ -71,6 +74,8 @@ class StateFeedback:
         The plant's states are mapped by name; those the law does not read get a zero gain.
         With integral action the state vector is the plant's followed by xi.
         """
+        import control  # here: the command line starts without python-control
+
         K = np.zeros(len(plant.states))
         for s, k in zip(self.states, self.K):
             K[plant.states.index(s)] = k

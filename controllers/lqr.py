@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import control
 import numpy as np
 
 from invpend_mj.analytic import LinearModel
@@ -31,6 +30,8 @@ def lqr(plant: LinearModel, *, q: dict[str, float] | None = None, r: float = DEF
     if np.any(weights < 0) or r <= 0:
         raise DesignError(f"LQR weights q = {q}, r = {r}: expected q >= 0 and r > 0")
     check_controllable(plant.A, plant.B, plant.states)
+    import control  # here: the command line starts without python-control
+
     try:
         K, _, _ = control.lqr(plant.A, plant.B[:, [0]], np.diag(weights), np.array([[r]]))
     except (np.linalg.LinAlgError, ValueError) as exc:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import control
 import numpy as np
 
 from invpend_mj.analytic import LinearModel
@@ -22,6 +21,8 @@ def place(A: np.ndarray, B: np.ndarray, poles, states: tuple[str, ...]) -> np.nd
     if B.shape[1] != 1:
         raise DesignError(f"pole placement here is single-input; B has {B.shape[1]} columns")
     check_controllable(A, B, states)
+    import control  # here: the command line starts without python-control
+
     return np.real(np.atleast_2d(control.acker(A, B, p)))[0]
 
 

@@ -14,13 +14,16 @@ invpend_mj.conventions.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control
 import numpy as np
 
 from .conventions import INPUT, STATES
 from .errors import InputError
 from .params import PlantParams
+
+if TYPE_CHECKING:
+    import control
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,8 @@ class LinearModel:
 
     def ss(self, outputs: tuple[str, ...] = ("x", "theta")) -> control.StateSpace:
         """Return the python-control state space whose outputs are the named states."""
+        import control  # here: the command line starts without python-control
+
         C = np.zeros((len(outputs), len(self.states)))
         for row, name in enumerate(outputs):
             C[row, self.states.index(name)] = 1.0
@@ -108,6 +113,8 @@ def _characteristic(p: PlantParams) -> np.ndarray:
 
 
 def _monic(num: np.ndarray, den: np.ndarray) -> control.TransferFunction:
+    import control  # here: the command line starts without python-control
+
     return control.tf(np.asarray(num, float) / den[0], np.asarray(den, float) / den[0])
 
 

@@ -23,10 +23,10 @@ from .progress import end_line  # noqa: E402
 
 
 def _cmd_models(args: argparse.Namespace) -> int:
-    from . import bundled
+    from .documents import MODELS  # the table alone: no MJCF policy, nothing compiled
 
-    width = max(map(len, bundled.MODELS))
-    for name, line in bundled.MODELS.items():
+    width = max(map(len, MODELS))
+    for name, line in MODELS.items():
         print(f"{name:<{width}}  {line}")
     return 0
 
