@@ -26,6 +26,8 @@ IDEAL_BETA = 1e3
 """Ideal nozzle: implicit damping per step, kv h / J (see :func:`load_spec`)."""
 NOZZLE_LIMITS = ("position_rate", "position", "none", "force")
 RATE_LIMITERS = ("native", "plugin")
+PLUGIN_START_S = 5e-324
+"""The plugin form's keyframe time, s: the smallest positive double (the plugin slews only while time > 0)."""
 
 
 def model_path(model: str) -> Path:
@@ -173,7 +175,8 @@ def load(
         first-party ``mujoco.pid`` plugin with the same kp, kd (= kv) and slewmax, compiled
         from MJCF text (a plugin added through MjSpec compiles with its config dropped in
         mujoco 4.0.1). It clamps and slews the setpoint as the native element does once
-        time > 0; it does not slew while time <= 0, and its kd is explicit (docs/models.md).
+        time > 0 (it does not slew while time <= 0: its keyframes start at PLUGIN_START_S, so a
+        run from a keyframe slews from its first step), and its kd is explicit (docs/models.md).
     """
     if rate_limiter not in RATE_LIMITERS:
         raise ModelError(f"--rate-limiter {rate_limiter}: expected one of {', '.join(RATE_LIMITERS)}")
@@ -224,17 +227,35 @@ def _nozzle_actuator(spec: mujoco.MjSpec, path: Path) -> mujoco.MjsActuator:
     return actuator
 
 
+def pid_parameters(model: mujoco.MjModel, actuator: int, xml: str) -> tuple[float, float, float]:
+    """Return (kp, kv, slewmax) of a pid actuator, N m/rad, N m s/rad, rad/s: the native element's (biasprm,
+    dynprm), or the ``mujoco.pid`` plugin's kp, kd and slewmax from its instance's config in the MJCF text
+    ``xml`` (0 where the config leaves one out, as the plugin takes it)."""
+    if model.actuator_plugin[actuator] < 0:
+        bias, dyn = model.actuator_biasprm[actuator], model.actuator_dynprm[actuator]
+        return -float(bias[1]), -float(bias[2]), float(dyn[1])
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_PLUGIN, int(model.actuator_plugin[actuator]))
+    instance = ET.fromstring(xml).find(f".//extension/plugin/instance[@name='{name}']")
+    config = {c.get("key"): float(c.get("value", "0")) for c in ([] if instance is None else instance)}
+    return config.get("kp", 0.0), config.get("kd", 0.0), config.get("slewmax", 0.0)
+
+
 def _plugin_xml(path: Path, *, kp: float, kv: float, slewmax: float, actearly: bool, timestep: float) -> str:
     """Return the file's MJCF text with the native pid "nozzle" replaced by a ``mujoco.pid`` plugin
     and the physics timestep set (every number else as the file writes it).
 
-    The plugin actuator takes the pid element's place, so ctrl keeps its layout.
+    The plugin actuator takes the pid element's place, so ctrl keeps its layout. The plugin slews its
+    setpoint only while time > 0, so every keyframe starts at PLUGIN_START_S: a run from a keyframe is
+    rate-limited from its first step, as the native element is, and its times are the native form's
+    (h + PLUGIN_START_S == h).
     """
     root = ET.parse(path).getroot()
     option = root.find("option")
     if option is None:
         option = ET.SubElement(root, "option")
     option.set("timestep", repr(float(timestep)))
+    for frame in root.iter("key"):
+        frame.set("time", repr(PLUGIN_START_S))
     actuators = root.find("actuator")
     pid = None if actuators is None else actuators.find("pid[@name='nozzle']")
     if actuators is None or pid is None:

@@ -44,6 +44,7 @@ import mujoco
 import numpy as np
 import scipy.linalg
 
+from .bundled import pid_parameters
 from .chain import Chain, find_chain
 from .controllers import StateFeedback
 from .extract import find_cartpole
@@ -247,7 +248,7 @@ def loop_of(plant: Plant, law: StateFeedback) -> Loop:
         return Loop("force", params, gains, states, min(ends), max(ends), slide_reach=reach)
     i = plant.actuator
     joint = model.actuator_trnid[i, 0]
-    kp, kv = -model.actuator_biasprm[i, 1], -model.actuator_biasprm[i, 2]
+    kp, kv, _ = pid_parameters(model, i, plant.xml)  # the native pid element's, or the pid plugin's
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     full = np.zeros((model.nv, model.nv))

@@ -21,7 +21,6 @@ each simulation of a batch of model variants (each with its own thrust or gear).
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -301,7 +300,7 @@ def plant_from_model(
             force_range=(-limit, limit),
             thrust=thrust,
             nozzle_limit=float(min(-lo, hi)),
-            slewmax=_slewmax(mj, nozzle, xml),
+            slewmax=bundled.pid_parameters(mj, nozzle, xml)[2],
         )
     if actuator is None:
         raise ModelError(
@@ -376,14 +375,6 @@ def nozzle_actuator(mj: mujoco.MjModel) -> int | None:
         ):
             return i
     return None
-
-
-def _slewmax(mj: mujoco.MjModel, nozzle: int, xml: str) -> float:
-    """Return the nozzle's setpoint rate limit, rad/s: the pid element's dynprm, or the plugin's config."""
-    if mj.actuator_plugin[nozzle] < 0:
-        return float(mj.actuator_dynprm[nozzle, 1])
-    config = ET.fromstring(xml).find(".//extension/plugin/instance/config[@key='slewmax']")
-    return 0.0 if config is None else float(config.get("value", "0"))
 
 
 def _keyframe_thrust(mj: mujoco.MjModel, key: int | None, source: str) -> float:

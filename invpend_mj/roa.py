@@ -63,6 +63,8 @@ CASE_LABELS = {
     "nozzle_dynamics": "±20°, 60°/s and the nozzle servo",
 }
 """The cases in words, for figures."""
+PLUGIN_CASE = "nozzle_dynamics"
+"""The one case with a plugin form (``bundled.load``: the nozzle servo, the file's limits)."""
 PAPER_CASE = "position_rate_limit"
 """The paper's own simulation setting (+-20 deg, 60 deg/s): the aircraft's default map."""
 
@@ -619,6 +621,12 @@ def sweep_plants(
     unknown = [c for c in cases if c not in CASES]
     if unknown:
         raise InputError(f"--limits {limits}: unknown case {unknown[0]!r} (cases: {', '.join(CASES)})")
+    other = [c for c in cases if rate_limiter == "plugin" and c != PLUGIN_CASE]
+    if other:
+        raise InputError(
+            f"--rate-limiter plugin: case {other[0]} has no plugin form (only the nozzle servo with the file's "
+            f"limits has one); pass --limits {PLUGIN_CASE}"
+        )
     return {
         c: load_plant(
             model, nozzle=CASES[c]["nozzle"], limits=CASES[c]["limits"], rate_limiter=rate_limiter, timestep=timestep

@@ -39,10 +39,15 @@ def _subjects():
 
 SUBJECTS = _subjects()
 NO_LIMITS = [("no_limits", roa.sweep_plants()["no_limits"], AIRCRAFT_LAW)]  # case (i)'s other reading: |Z| <= T
+PLUGIN = [  # case (iv) with the mujoco.pid plugin for the native pid element (issue 36)
+    ("nozzle_dynamics_plugin", roa.sweep_plants(limits="nozzle_dynamics", rate_limiter="plugin")["nozzle_dynamics"],
+     AIRCRAFT_LAW)
+]
 CHAIN_SUBJECTS = [(Path(c).stem, load_plant(c), scenario.design_law(c, "lqr", {})) for c in CHAINS]
 EQUATIONS = [
     *SUBJECTS,
     *NO_LIMITS,
+    *PLUGIN,
     ("gymnasium", load_plant(GYMNASIUM), scenario.design_law(GYMNASIUM, "lqr", {})),
     *CHAIN_SUBJECTS,  # a slide with a range and damping, hinge damping; two and three links
 ]
@@ -244,7 +249,7 @@ def test_the_braking_curve_solves_its_equation_and_a_run_above_it_is_lost():
 
 
 @pytest.mark.parametrize("name, n, duration", [
-    *[(s[0], 100, 6.0) for s in SUBJECTS + NO_LIMITS],
+    *[(s[0], 100, 6.0) for s in SUBJECTS + NO_LIMITS + PLUGIN],
     *[(s[0], 100, 20.0) for s in CHAIN_SUBJECTS],  # (a chain's small certified set is reached later)
     *[pytest.param(s[0], 2000, 20.0, marks=pytest.mark.long) for s in SUBJECTS],
 ])
@@ -253,7 +258,7 @@ def test_decisions_equal_full_runs_on_random_states(name, n, duration):
     # with its decisions. The suite runs 100 of 6 s per case (the criterion is the last second's, the decisions'
     # time bound counts to 5 s); `pytest -m long` (CI) the issue's 2000 per case at the full 20 s: 10000 full
     # runs, about 4.5 minutes on 2 cores
-    plant, law = next((p, lw) for nm, p, lw in SUBJECTS + NO_LIMITS + CHAIN_SUBJECTS if nm == name)
+    plant, law = next((p, lw) for nm, p, lw in SUBJECTS + NO_LIMITS + PLUGIN + CHAIN_SUBJECTS if nm == name)
     check = roa.check_decisions(plant, law, CERTIFICATES[name], n, duration, seed=2026 if n >= 2000 else 11)
     assert check.mismatches == 0
     assert (check.stop == "back").mean() > 0.2 and 0.1 < check.full.mean() < 0.9
@@ -279,3 +284,4 @@ def test_no_certificate_says_why():
     law = scenario.design_law("cartpole_katupitiya", "pole-placement-integral", {})
     with pytest.raises(certify.NoCertificate, match="integral"):
         certify.certify(load_plant("cartpole_katupitiya"), law)
+

@@ -1,5 +1,6 @@
 """The aircraft's nozzle: rate limit, position limit, servo dynamics, ideal and plugin switches."""
 
+import json
 import math
 
 import control
@@ -7,12 +8,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from invpend_mj import bundled, mcapread
+from invpend_mj import bundled, certify, mcapread, roa, scenario
+from invpend_mj.batch import run_batch
 from invpend_mj.cli import main
 from invpend_mj.documents.doc000 import NOZZLE_LIMIT_RAD as DOC000_NOZZLE_LIMIT_RAD
 from invpend_mj.documents.doc000 import NOZZLE_RATE_RADPS as DOC000_NOZZLE_RATE_RADPS
 from invpend_mj.documents.doc000 import NOZZLE_TF as DOC000_NOZZLE_TF
 from invpend_mj.errors import ModelError
+from invpend_mj.plant import nozzle_setpoint
 
 
 def run_nozzle(command, *, steps, timestep=None, **switches):
@@ -134,3 +137,114 @@ def test_run_and_sweep_take_the_plugin_rate_limiter(tmp_path, capsys):
     capsys.readouterr()
     assert main(["run", "cartpole_katupitiya", "--controller", "lqr", "--rate-limiter", "plugin", "--quiet"]) == 2
     assert "pid actuator named 'nozzle'" in capsys.readouterr().err
+
+
+AIRCRAFT_LAW = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+SERVO = {
+    rl: roa.sweep_plants(limits="nozzle_dynamics", rate_limiter=rl)["nozzle_dynamics"] for rl in bundled.RATE_LIMITERS
+}
+"""Doc 000's case (iv), the nozzle servo with +-20 deg and 60 deg/s, with either rate limiter."""
+
+
+def mujoco_loop_poles(plant) -> np.ndarray:
+    """Return the poles of the linearised closed loop in (theta, theta_dot, phi, phi_dot) by centred differences of
+    MuJoCo's own accelerations (mj_forward), the law's setpoint applied and the rate limiter caught up (act = ctrl)."""
+    m, d = plant.model, mujoco.MjData(plant.model)
+    joint = m.actuator_trnid[plant.actuator, 0]
+    iq, iv, ia = plant.qpos_thetas[0], plant.dof_thetas[0], m.actuator_actadr[plant.actuator]
+    sgn = plant.theta_signs[0]
+    k = dict(zip(AIRCRAFT_LAW.states, AIRCRAFT_LAW.K))
+
+    def rates(z):
+        plant.reset(d)  # the keyframe: hover thrust, and the plugin form's time > 0
+        d.qpos[iq] += sgn * z[0]
+        d.qvel[iv] += sgn * z[1]
+        d.qpos[m.jnt_qposadr[joint]], d.qvel[m.jnt_dofadr[joint]] = z[2], z[3]
+        d.ctrl[plant.actuator] = d.act[ia] = nozzle_setpoint(-(k["theta"] * z[0] + k["theta_dot"] * z[1]),
+                                                             plant.thrust, plant.nozzle_limit)
+        mujoco.mj_forward(m, d)
+        return np.array([sgn * d.qvel[iv], sgn * d.qacc[iv], d.qvel[m.jnt_dofadr[joint]], d.qacc[m.jnt_dofadr[joint]]])
+
+    eps = 1e-7
+    jac = np.column_stack([(rates(e) - rates(-e)) / (2 * eps) for e in np.eye(4) * eps])
+    return np.sort_complex(np.linalg.eigvals(jac))
+
+
+def test_the_plugin_and_native_rate_limiters_give_one_region_certificate_and_linearised_loop():
+    # issue 36: the plugin took the whole first command at t = 0 (it slews only while time > 0) and the
+    # certificate read its kp, kv as 0 (the plugin keeps them in its config): 16.714 deg and no certificate
+    # against 13.547. Now both keyframes start a run at time > 0 and the certificate reads the plugin's config
+    cases = {rl: {"nozzle_dynamics": p} for rl, p in SERVO.items()}
+    sweeps = {rl: roa.sweep("vectored_nozzle_aircraft", c, AIRCRAFT_LAW) for rl, c in cases.items()}
+    native, plugin = (sweeps[rl].roa_deg["nozzle_dynamics"] for rl in bundled.RATE_LIMITERS)
+    assert abs(plugin - native) <= 0.01
+    assert abs(native - 13.54) <= 0.01  # doc 000 case (iv) solved independently of MuJoCo: 13.54 deg
+    reach = {rl: s.certificates["nozzle_dynamics"]["theta0_deg"] for rl, s in sweeps.items()}
+    assert reach["plugin"] == pytest.approx(reach["native"], rel=1e-9)
+    poles = {}
+    for rl, plant in SERVO.items():
+        loop = certify.certify(plant, AIRCRAFT_LAW).loop
+        a, _ = loop.jacobian(np.zeros(len(loop.states)), 0.0)
+        poles[rl] = np.sort_complex(np.linalg.eigvals(a))
+        assert loop.states == ("theta", "theta_dot", "phi", "phi_dot")
+        np.testing.assert_allclose(mujoco_loop_poles(plant), poles[rl], rtol=1e-6)  # MuJoCo's own loop
+    np.testing.assert_allclose(poles["plugin"], poles["native"], rtol=1e-6)
+
+
+def test_the_plugin_and_native_rate_limiters_agree_on_the_runs_about_the_boundary():
+    # full 20 s runs (no decisions) from states about the region's boundary: along theta0 at 0.01 to 0.05 deg
+    # either side of it (the plugin's kd, explicit under implicitfast, moves a run by O(h): only runs nearer the
+    # boundary than that may differ), and over the (theta0, theta_dot0) plane about it
+    edge = math.radians(13.5507)  # the native form's boundary (between 13.5467 and 13.5546 deg)
+    rng = np.random.default_rng(36)
+    near = edge + rng.choice([-1, 1], 16) * np.radians(rng.uniform(0.01, 0.05, 16))
+    x0 = np.zeros((40, 4))
+    x0[:16, 1] = near
+    x0[16:, 1] = rng.uniform(-1, 1, 24) * roa.MAP_SPAN[0] * edge  # the span of a map (rad/s per rad)
+    x0[16:, 3] = rng.uniform(-1, 1, 24) * roa.MAP_SPAN[1] * edge
+    back = {rl: roa.brought_back(run_batch(p, AIRCRAFT_LAW, x0, duration=roa.DURATION)) for rl, p in SERVO.items()}
+    np.testing.assert_array_equal(back["plugin"], back["native"])
+    np.testing.assert_array_equal(back["native"][:16], near < edge)
+    assert 0.2 < back["native"][16:].mean() < 0.8
+    # the first steps from the edge: the setpoint slews from the same start (bit for bit while it slews)
+    slews = {}
+    for rl, p in SERVO.items():
+        d = mujoco.MjData(p.model)
+        p.reset(d)
+        assert d.time > 0 if rl == "plugin" else d.time == 0
+        d.qpos[p.qpos_thetas[0]] += p.theta_signs[0] * edge
+        out = []
+        for _ in range(100):
+            state = p.reader()(d.qpos, d.qvel)
+            d.ctrl[p.actuator] = nozzle_setpoint(-float(np.dot(AIRCRAFT_LAW.K, state)), p.thrust, p.nozzle_limit)
+            mujoco.mj_step(p.model, d)
+            out.append((d.time, d.act[p.model.actuator_actadr[p.actuator]]))
+        slews[rl] = np.array(out)
+    np.testing.assert_array_equal(slews["plugin"], slews["native"])
+    step = DOC000_NOZZLE_RATE_RADPS * SERVO["native"].model.opt.timestep
+    assert np.all(np.abs(np.diff(slews["native"][:, 1])) <= step * (1 + 1e-12))
+
+
+def test_sweep_roa_names_its_own_option_for_the_plugin(capsys):
+    # sweep roa has no --nozzle: the plugin form is its nozzle_dynamics case, and the message says so
+    assert main(["sweep", "roa", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--rate-limiter", "plugin",
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "pass --limits nozzle_dynamics" in err and "--nozzle" not in err
+
+
+def test_the_plugin_and_native_runs_agree_within_their_stated_discretisation_error(tmp_path):
+    # issue 36: the two forms must agree to within the discretisation error the package states for a run
+    # (run --error-estimate: theta at h against h/4, Richardson): doc 000's 10 s run from 2 deg with either
+    theta, error = {}, {}
+    for rl in bundled.RATE_LIMITERS:
+        log, summary = tmp_path / f"{rl}.mcap", tmp_path / f"{rl}.json"
+        assert main(["run", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--theta0-deg", "2",
+                     "--rate-limiter", rl, "--error-estimate", "--quiet", "--mcap", str(log), "--json",
+                     str(summary)]) == 0
+        state = mcapread.read_log(log).topics["/state"]
+        theta[rl] = (state["t_s"], state["theta_rad"])
+        error[rl] = json.loads(summary.read_text())["error_est_theta_rad"]
+    np.testing.assert_array_equal(theta["plugin"][0], theta["native"][0])  # the same instants
+    apart = np.abs(theta["plugin"][1] - theta["native"][1]).max()
+    assert 0 < apart < min(error.values()), (apart, error)
