@@ -319,18 +319,32 @@ class Certificate:
         t = np.log(np.maximum(v, rho[-1]) / rho[below]) / (2 * alpha[i]) + self._from_level[below]
         return np.where(v <= rho[0], np.where(v <= rho[-1], 0.0, t), np.inf)
 
-    def extent(self, state: str) -> float:
-        """Return the largest |z_state| with the other states 0 inside the region (rad, rad/s or m)."""
-        i = self.loop.states.index(state)
-        return math.sqrt(self.levels[0] / self.P[i, i])
+    def level_within(self, time: float) -> float:
+        """Return the largest level V whose time bound to the innermost level (:meth:`time_to_criterion`) is at
+        most ``time``, s: the set a run decides from its start when its criterion starts ``time`` s later (rho_0
+        if the whole region's bound fits; 0 if ``time`` < 0)."""
+        rho, alpha, bound = self.levels, self.decay, self._from_level
+        if time < 0:
+            return 0.0
+        if bound[0] <= time:
+            return float(rho[0])
+        j = int(np.searchsorted(-bound, -time))  # the first level whose bound fits (bound falls to 0 at rho_N)
+        # V in (rho_j, rho_{j-1}]: T(V) = ln(V / rho_j) / (2 alpha_{j-1}) + bound_j
+        return float(min(rho[j - 1], rho[j] * math.exp(2 * alpha[j - 1] * (time - bound[j]))))
 
-    def slice_radius(self, a: str, b: str, angles: np.ndarray) -> np.ndarray:
-        """Return the region's boundary in the plane of states ``a``, ``b`` (the others 0), as the radius
-        along each direction (cos, sin) of ``angles``."""
+    def extent(self, state: str, level: float | None = None) -> float:
+        """Return the largest |z_state| with the other states 0 inside {V <= level} (default rho_0, the region),
+        rad, rad/s or m."""
+        i = self.loop.states.index(state)
+        return math.sqrt((self.levels[0] if level is None else level) / self.P[i, i])
+
+    def slice_radius(self, a: str, b: str, angles: np.ndarray, level: float | None = None) -> np.ndarray:
+        """Return the boundary of {V <= level} (default rho_0, the region) in the plane of states ``a``, ``b``
+        (the others 0), as the radius along each direction (cos, sin) of ``angles``."""
         ia, ib = self.loop.states.index(a), self.loop.states.index(b)
         c, s = np.cos(angles), np.sin(angles)
         quad = self.P[ia, ia] * c * c + 2 * self.P[ia, ib] * c * s + self.P[ib, ib] * s * s
-        return np.sqrt(self.levels[0] / quad)
+        return np.sqrt((self.levels[0] if level is None else level) / quad)
 
 
 def certify(plant: Plant, law: StateFeedback) -> Certificate:

@@ -584,16 +584,23 @@ class Sweep:
         return out
 
 
-def certificate_json(cert: Certificate | str, sampled: float, axes: tuple[str, str] = ("theta", "theta_dot")) -> dict:
+def certificate_json(
+    cert: Certificate | str, sampled: float, axes: tuple[str, str] = ("theta", "theta_dot"), duration: float = DURATION
+) -> dict:
     """Return a case's certificate as the JSON reports it (degrees): its reach along theta0 (a chain's first link;
     the other states 0: the nozzle at its command, at rest) beside the sampled one ``sampled`` (rad), its states,
     decay rates, the time bound from its edge, the lost bound; its boundary in the plane of the map's ``axes``
-    (:func:`map_axes`); or why none."""
+    (:func:`map_axes`); or why none.
+
+    The reach and the boundary are those of the set a run of ``duration`` s is decided brought back from at its
+    start: the level whose time bound to the innermost one fits before the criterion's last second
+    (``Certificate.level_within``), the whole region only where its own bound (``time_from_edge_s``) fits."""
     if isinstance(cert, str):
         return {"none": cert}
-    extent = cert.extent(cert.loop.angles[0])
+    level = cert.level_within(duration - 1.0)  # the criterion's last second (certify.Decider's tail)
+    extent = cert.extent(cert.loop.angles[0], level)
     angles = np.linspace(0, 2 * np.pi, 73)
-    radius = cert.slice_radius(*axes, angles)
+    radius = cert.slice_radius(*axes, angles, level)
     return {
         "theta0_deg": math.degrees(extent),
         "fraction_of_sampled": extent / sampled if sampled > 0 else None,
@@ -734,7 +741,7 @@ def sweep(
         len(next(iter(plants.values())).hinges),
         case if grid is not None else None,
         grid,
-        {c: certificate_json(cert, along.roa[c], map_axes(plants[c])) for c, cert in certificates.items()},
+        {c: certificate_json(cert, along.roa[c], map_axes(plants[c]), duration) for c, cert in certificates.items()},
         converged_deg,
         error_est_deg,
     )

@@ -285,3 +285,30 @@ def test_no_certificate_says_why():
     with pytest.raises(certify.NoCertificate, match="integral"):
         certify.certify(load_plant("cartpole_katupitiya"), law)
 
+
+def test_a_short_run_certifies_no_more_than_its_runs_bring_back():
+    # issue 29: with --duration-s 2 the certificate reported its whole region (10.2 deg for no_limits, 12 s from
+    # its edge to the final band) where the runs bring back 2.5 deg. A run of 2 s is decided only from the set
+    # whose time bound ends before its last second: the reach reported is that set's, the decided search is the
+    # brute force's, and a full run from each case's certified reach is brought back
+    duration = 2.0
+    plants = roa.sweep_plants()
+    decided = roa.sweep("vectored_nozzle_aircraft", plants, AIRCRAFT_LAW, resolution_deg=0.05, duration=duration)
+    full = roa.sweep(
+        "vectored_nozzle_aircraft", plants, AIRCRAFT_LAW, resolution_deg=0.05, duration=duration, exhaustive=True
+    )
+    assert decided.roa_deg == full.roa_deg and decided.certificates == full.certificates
+    reach = {c: math.radians(j["theta0_deg"]) for c, j in full.certificates.items()}
+    for case, theta in reach.items():
+        assert theta < math.radians(full.brackets_deg[case][-1][1])  # below the first angle not brought back
+        cert = CERTIFICATES[case]  # the same plant's
+        i = cert.loop.states.index("theta")
+        v = cert.P[i, i] * theta**2
+        assert v < cert.levels[0]  # 2 s is shorter than the bound from the region's edge (2.9 to 14 s)
+        assert cert.time_to_criterion(v) <= duration - 1.0 + 1e-9  # decided at its start
+        assert cert.time_to_criterion(v * (1 + 1e-6)) > duration - 1.0  # and the largest such level
+    x0 = np.zeros((len(reach), 4))
+    x0[:, 1] = list(reach.values())
+    back = [roa.brought_back(run_batch(plants[c], AIRCRAFT_LAW, x0[[i]], duration=duration))[0]
+            for i, c in enumerate(reach)]
+    assert all(back), dict(zip(reach, back))
