@@ -248,3 +248,23 @@ def test_the_plugin_and_native_runs_agree_within_their_stated_discretisation_err
     np.testing.assert_array_equal(theta["plugin"][0], theta["native"][0])  # the same instants
     apart = np.abs(theta["plugin"][1] - theta["native"][1]).max()
     assert 0 < apart < min(error.values()), (apart, error)
+
+
+def test_where_the_forms_differ_it_is_the_steps_first_order_error_and_both_tend_to_one_value(tmp_path):
+    # the plugin's kd is explicit, the native kv implicit under implicitfast: the nozzle angle, so the lateral
+    # force T sin(phi), differs by O(h) (max_force_N 15122 N native, 15052 plugin at 1 ms). Extrapolated to
+    # h -> 0 (Richardson, first order, from h and h/4) the two forms give one value (measured 0.002 N apart)
+    def summary(rl, dt):
+        out = tmp_path / f"{rl}{dt}.json"
+        assert main(["run", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--theta0-deg", "2",
+                     "--duration-s", "1", "--rate-limiter", rl, "--dt-s", dt, "--quiet", "--json", str(out)]) == 0
+        return json.loads(out.read_text())
+
+    runs = {rl: (summary(rl, "0.001"), summary(rl, "0.00025")) for rl in bundled.RATE_LIMITERS}
+    for key, apart in (("max_force_N", 0.1), ("peak_rad", 1e-8)):
+        at_h = {rl: coarse[key] for rl, (coarse, _) in runs.items()}
+        limit = {rl: fine[key] + (fine[key] - coarse[key]) / 3 for rl, (coarse, fine) in runs.items()}
+        assert abs(limit["plugin"] - limit["native"]) < apart, (key, limit)
+        gap = abs(at_h["plugin"] - at_h["native"])
+        assert gap > 10 * apart  # a real difference at h = 1 ms ...
+        assert gap <= abs(at_h["plugin"] - limit["plugin"]) + abs(at_h["native"] - limit["native"]) + apart  # ... h's
