@@ -273,3 +273,147 @@ def test_equation_slips_and_the_rig_band(claims):
     assert claims["doc002.eq2_22.A"]["analytic"] == pytest.approx([(2.1 * 9.81) / 1.0, -0.1 * 9.81 / 2])
     band, settle = claims["doc001.rig.predicted_settling_band_s"], claims["doc001.zero_input.settling_s"]
     assert band["analytic"] == pytest.approx([0.85 * settle["analytic"], 1.15 * settle["analytic"]], rel=1e-12)
+
+
+def test_doc000_a_smaller_model_with_the_same_ratios_gives_the_same_theta(claims):
+    """Section 2: m and I scaled by 1e-3 with l kept keep K = -l/I and omega0^2 = -g m l/I in ratio to the force:
+    eq (20)'s P and D scale alike, so theta/U' = K/(s^2 + K D s + K P + omega0^2) with U' = 1e-3 U is the same."""
+    m, I, l, g, U, wz = 15180.0, 4.2138e5, 5.4, 9.81, 50932.0, 2.0
+    t = np.linspace(0, 10, 10_001)
+    thetas = []
+    for k in (1.0, 1e-3):
+        K, w0sq = -l / (k * I), -g * k * m * l / (k * I)
+        P, D = -(k * I / l * wz**2 + k * m * g), -2 * k * I / l * wz
+        sys = control.tf([K], [1, K * D, K * P + w0sq])
+        thetas.append(control.forced_response(sys, T=t, U=np.full(len(t), k * U)).outputs)
+    c = claims["doc000.scaled_model.max_abs_diff_deg"]
+    assert math.degrees(np.abs(thetas[0] - thetas[1]).max()) < 1e-9 and c["analytic"] < 1e-9
+
+
+def _printed_values(c) -> list[tuple[complex, float]]:
+    """The printed digits of a claim as numbers, each with half a unit in its last digit (the legend's rounding)."""
+    texts = c["printed_text"] if isinstance(c["printed_text"], list) else [c["printed_text"]]
+    out = []
+    for text in texts:
+        text = text.replace("−", "-").replace(" ", "")
+        parts = re.findall(r"[0-9.]+(?:e[-+]?[0-9]+)?", text)
+        half = max(rounding(p) for p in parts) * (2**0.5 if "j" in text else 1)
+        out.append((complex(text), half))
+    return out
+
+
+def test_every_verdict_and_grade_meets_the_legends_words(claims):
+    """The legend, applied here to results.json's numbers: agrees exactly when each printed value is within half a
+    unit of its last digit plus the claim's stated tolerance of the value it is judged against; otherwise an
+    approximation only where the document's quoted words say approximate, else a misprint graded sign-only (the
+    magnitudes agree), last-digit (within 10 % and five units of the last digit plus the tolerance, or 1e-4
+    relative), significant (within 10 %) or wrong; not printed exactly when nothing is printed."""
+    graded = 0
+    for cid, c in claims.items():
+        if c["printed"] is None:
+            assert c["verdict"] == "not-printed" and "judged_against" not in c, cid
+            continue
+        ref = np.atleast_1d(np.asarray(c[c["judged_against"]], dtype=float))
+        if ref.ndim == 2:  # complex values as [re, im]
+            ref = ref[:, 0] + 1j * ref[:, 1]
+        printed = _printed_values(c)
+        tol = c.get("tolerance", 0.0)
+        if len(printed) != len(ref):
+            assert (c["verdict"], c["severity"]) == ("misprint", "wrong"), cid
+            continue
+        off = [abs(p - v) - (half + tol) for (p, half), v in zip(printed, ref)]
+        if max(off) <= 1e-9 * max(half + tol for _, half in printed):
+            assert c["verdict"] == "agrees", cid
+            continue
+        if "approximate" in c["quote"].lower():
+            assert c["verdict"] == "approximation", cid
+            continue
+        k = int(np.argmax(off))
+        (p, half), v = printed[k], ref[k]
+        miss = abs(p - v)
+        if abs(abs(p) - abs(v)) <= (half + tol) * (1 + 1e-9):
+            severity = "sign-only"
+        elif miss <= 0.1 * abs(v) and (miss <= 10 * half + tol or miss <= 1e-4 * abs(v)):
+            severity = "last-digit"
+        else:
+            severity = "significant" if miss <= 0.1 * abs(v) else "wrong"
+        assert (c["verdict"], c["severity"]) == ("misprint", severity), (cid, c["verdict"], c["severity"], severity)
+        graded += 1
+    assert graded >= 8
+
+
+def test_the_summary_counts_follow_from_the_grades(report, claims):
+    """report.md's summary row per document: claims, agree, misprints by severity, approximations and not printed,
+    each counted here from results.json."""
+    md = (report / "report.md").read_text()
+    for doc in ("000", "001", "002"):
+        mine = [c for cid, c in claims.items() if cid.startswith(f"doc{doc}.")]
+        row = next(line for line in md.splitlines() if line.startswith(f"| [{doc}: "))
+        cells = [cell.strip() for cell in row.strip("|").split("|")]
+        verdicts = [c["verdict"] for c in mine]
+        assert [int(cells[1]), int(cells[2]), int(cells[4]), int(cells[5])] == [
+            len(mine), verdicts.count("agrees"), verdicts.count("approximation"), verdicts.count("not-printed")]
+        shown = {name: int(n) for n, name in re.findall(r"(\d+) ([a-z-]+)", cells[3])}
+        severities = [c["severity"] for c in mine if c["verdict"] == "misprint"]
+        assert shown == {s: severities.count(s) for s in set(severities)}, doc
+
+
+def test_doc000_thrust_and_what_the_nozzle_servo_changes(claims):
+    """Section 4's thrust is the weight m g at g = 9.81; the servo 400/(s^2+40s+400) between the PD's command and
+    the force, on the linear loop: theta/U = 400 K / ((s^2+40s+400)(s^2+omega0^2) + 400 K (D s + P))."""
+    m, I, l, g, U, wz = 15180.0, 4.2138e5, 5.4, 9.81, 50932.0, 2.0
+    thrust = claims["doc000.thrust_N"]
+    assert thrust["analytic"] == pytest.approx(m * g, rel=1e-12) and thrust["verdict"] == "agrees"
+    P, D, K, w0sq = -(I / l * wz**2 + m * g), -2 * I / l * wz, -l / I, -g * m * l / I
+    t = np.linspace(0, 10, 100_001)
+    ideal = control.forced_response(control.tf([K], [1, K * D, K * P + w0sq]), T=t, U=np.full(len(t), U)).outputs
+    den = np.polyadd(np.polymul([1, 40, 400], [1, 0, w0sq]), 400 * K * np.array([D, P]))
+    servo = control.forced_response(control.tf([400 * K], den), T=t, U=np.full(len(t), U)).outputs
+    c = claims["doc000.servo_effect.max_abs_diff_deg"]
+    assert c["analytic"] == pytest.approx(math.degrees(np.abs(servo - ideal).max()), rel=1e-3)
+    assert c["analytic"] < 0.1 * math.degrees(abs(ideal[-1]))  # small against theta(inf), as the note says
+    assert c["mujoco"] < 0.1 * math.degrees(abs(ideal[-1]))
+
+
+def test_doc001_eqs_26_35_36_as_printed(claims):
+    """Eq (35)'s and (36)'s numbers are (s + 5)(s^2 + 12 s + 100) expanded; eq (26)'s printed entries are A001 and
+    B001 here, and MuJoCo's linearisation gives them."""
+    c = claims["doc001.eq35_36.coefficients"]
+    assert c["verdict"] == "agrees"
+    assert c["analytic"] == pytest.approx([12, 100, *np.polymul([1, 5], [1, 12, 100])[1:]], rel=1e-12)
+    eq26 = claims["doc001.eq26.entries"]
+    ours = [A001[1, 0], A001[1, 2], A001[2, 0], A001[2, 2], B001[1, 0], B001[2, 0]]
+    assert eq26["analytic"] == pytest.approx(ours, rel=1e-12)
+    assert eq26["mujoco"] == pytest.approx(ours, rel=1e-4)
+
+
+def test_doc002_eq2_10_as_printed_lets_the_1m_move_fall(claims):
+    """(2.9) and (2.10) written here term by term as printed (the second moment without m) and with the m, under the
+    scaled 1 m move u = -K x + k3 r clipped to 100 N: as printed the pendulum falls, as derived it comes back. The
+    reference scale of (2.26) is k3 (x_f = (0, 0, 1, 0), u_f = 0)."""
+    A, B, K = _doc002()
+    k_r = claims["doc002.reference_scale"]["analytic"]
+    assert k_r == pytest.approx(K[0, 2], rel=1e-9) and claims["doc002.K"]["analytic"][2] == pytest.approx(k_r)
+    M, m, l, g = 2.0, 0.1, 0.5, 9.81
+
+    def f(_, y, m_second):
+        th, thd, x, xd = y
+        u = float(np.clip(k_r * 1.0 - K @ y, -100.0, 100.0))
+        s, c = math.sin(th), math.cos(th)
+        # unknowns (x'', theta''): (2.9) M x'' + m (x'' + l c theta'' - l s thd^2) = u
+        # (2.10) m (x'' + l c theta'' - l s thd^2) l c - m_second (-l s theta'' - l c thd^2) l s = m g l s
+        lhs = [[M + m, m * l * c], [m * l * c, m * l * l * c * c + m_second * l * l * s * s]]
+        rhs = [u + m * l * s * thd**2, m * g * l * s + m * l * l * c * s * thd**2 - m_second * l * l * c * s * thd**2]
+        xdd, thdd = np.linalg.solve(lhs, rhs)
+        return [thd, thdd, xd, xdd]
+
+    def falls(_, y, m_second):
+        return abs(y[0]) - math.pi / 2
+
+    falls.terminal = True
+    y0 = [math.radians(2.0), 0.0, 0.0, 0.0]
+    printed = solve_ivp(f, (0, 8), y0, args=(1.0,), events=falls, rtol=1e-10, atol=1e-12, method="DOP853")
+    derived = solve_ivp(f, (0, 8), y0, args=(m,), events=falls, rtol=1e-10, atol=1e-12, method="DOP853")
+    assert len(derived.t_events[0]) == 0 and len(printed.t_events[0]) == 1
+    c = claims["doc002.eq2_10.slip_fall_s"]
+    assert c["analytic"] == pytest.approx(printed.t_events[0][0], abs=1e-6)

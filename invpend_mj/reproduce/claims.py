@@ -14,8 +14,9 @@ A claim's verdict (docs/results.md) is decided from the numbers, never typed in:
   much (relative) and, where known, what the printed value really gives; ``off_rel`` is that relative
   distance (of the magnitudes, for a sign dropped); ``severity`` grades its kind and size: ``sign-only``
   (the magnitude agrees),
-  ``last-digit`` (a slip in the last printed digits: within 10 %, and off by at most one unit of the digit
-  before its last, or by at most 1e-4 relative), ``significant`` (further off, but by at most 10 %), ``wrong``
+  ``last-digit`` (a slip in the last printed digits: within 10 %, and off by at most five units of its last
+  digit, half a unit of the digit before it, plus ``atol``, or by at most 1e-4 relative), ``significant``
+  (further off, but by at most 10 %), ``wrong``
   (further off, or a different count of values).
 
 One finding is one claim: a value that follows from a misprinted one (the poles a misprinted gain places)
@@ -96,6 +97,10 @@ class Claim:
             out["severity"] = self.severity
         if self.off_rel is not None:
             out["off_rel"] = self.off_rel
+        if self.printed is not None:
+            out["judged_against"] = self.reference
+        if self.atol:
+            out["tolerance"] = self.atol
         if self.note:
             out["note"] = self.note
         if self.runs:

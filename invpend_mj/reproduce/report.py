@@ -29,13 +29,19 @@ if TYPE_CHECKING:
 TITLE = "invpend-mj: the documents reproduced on MuJoCo"
 
 LEGEND = (
-    ("agrees", "the printed value equals the computed one to its own rounding (half a unit in its last digit)"),
+    (
+        "agrees",
+        "the printed value equals the computed one to its own rounding (half a unit in its last digit), plus the "
+        "tolerance the claim states, if any (its tolerance in results.json: a measured time's 1 ms sample, a value "
+        "printed in degrees and minutes)",
+    ),
     (
         "misprint",
         "it does not, and nothing in the document excuses it; graded by kind and size, with how far off it is "
-        "(relative): sign-only (the magnitude agrees), last-digit (a slip in its last printed digits: at most one "
-        "unit of the digit before its last, or 1e-4 relative), significant (further, but within 10 %) or wrong "
-        "(further off); a value that follows from a misprinted one is shown beside it, not graded again",
+        "(relative): sign-only (the magnitude agrees), last-digit (a slip in its last printed digits: at most five "
+        "units of its last digit, or 1e-4 relative), significant (further, but within 10 %) or wrong "
+        "(further off, or a different count of values); a value that follows from a misprinted one is shown "
+        "beside it, not graded again",
     ),
     (
         "approximation",

@@ -3,19 +3,36 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import control
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from ... import analytic, design, roa
+from ...controllers.pd_aircraft import pd_aircraft
 from ...convergence import corner_peak
 from ...metrics import response_figures
 from ...scenario import Scenario, design_law, effects
 from ...signals import Reference
 from ...simulate import RunConfig
-from . import DOC, FREE_MODEL, MODEL, NOZZLE_LIMIT_RAD, OMEGA_Z, PARAMS, PRINTED, QUOTES, SOURCE, THRUST_N, figures
+from . import (
+    DOC,
+    FREE_MODEL,
+    MODEL,
+    NOZZLE_LIMIT_RAD,
+    NOZZLE_TF,
+    OMEGA_Z,
+    PARAMS,
+    PRINTED,
+    QUOTES,
+    SOURCE,
+    THRUST_N,
+    figures,
+)
 
+SCALE = 1e-3
+"""The scale of m, I and the force of the smaller model with the same ratios (section 2)."""
 U_STEP = float(PRINTED["u_max"])  # section 4: the largest lateral force, N, applied as the step
 DURATION = 10.0
 ROA_RESOLUTION = math.radians(1e-4)
@@ -96,6 +113,18 @@ def reproduce(ctx) -> None:
         note="mujoco: the model's thrust times the sine of its nozzle ctrlrange",
     )
 
+    c(
+        id="doc000.thrust_N",
+        label="Engine thrust: the aircraft's weight",
+        quantity="the engines' thrust of section 4 against the weight m g of the hovering aircraft (m = 15180 kg, "
+        "g = 9.81 m/s^2): at hover the thrust carries the weight",
+        unit="N",
+        where="section 4",
+        printed=f"{THRUST_N:.0f}",
+        analytic=PARAMS.m * PARAMS.g,
+        note="so the 50932 N of lateral force is the weight times sin 20 deg; with g0 = 9.80665 m/s^2 m g is "
+        f"{PARAMS.m * 9.80665:.6g} N",
+    )
     step = RunConfig(duration=DURATION, reference=Reference(U_STEP))
     ctx.progress(0.05)
     paper = ctx.run(
@@ -219,6 +248,24 @@ def reproduce(ctx) -> None:
         f"joint limit's softness, 1e-3); the linear loop asks exactly U = 50932 N at t = 0",
     )
 
+    servo_lin = _servo_theta(law, t)
+    c(
+        id="doc000.servo_effect.max_abs_diff_deg",
+        label="What replacing the nozzle servo by a step changes",
+        figure="000_fig4_theta",
+        quantity="largest |theta_servo - theta_ideal| for the step U = 50932 N: the 400/(s^2+40s+400) servo in "
+        "the loop against the ideal nozzle ('nozzle dynamic will be replaced by step function'); analytic: the "
+        "linear loops without limits; mujoco: both with the +-20 deg, 60 deg/s limits",
+        unit="deg",
+        where="section 1 (servo replaced)",
+        analytic=float(np.degrees(np.abs(servo_lin - theta_lin)).max()),
+        **ctx.mujoco(
+            (servo, paper), lambda a, b: float(np.degrees(np.abs(a.result["theta_rad"] - b.result["theta_rad"])).max())
+        ),
+        note="small against theta(inf) = 9.35 deg: the servo (a double pole at -20) is ten times faster than the "
+        "loop's double pole at -2, so the paper's replacement holds for this step",
+    )
+
     # Figure 1: the pendulum analog against the free airframe (whose pitch has no gravity term: K / s^2)
     P, D = g["P_N_per_rad"], g["D_Ns_per_rad"]
     airframe = control.forced_response(
@@ -254,6 +301,26 @@ def reproduce(ctx) -> None:
         note="at the end of the run: the two settle to different angles (doc000.fig1.airframe_final_deg), so the "
         "pendulum analog reproduces the aircraft's response only in shape, not in its final value",
     )
+    small = replace(PARAMS, m=PARAMS.m * SCALE, I=PARAMS.I * SCALE)
+    small_lin = analytic.state_space(small)
+    small_law = pd_aircraft(small_lin)
+    theta_small = control.forced_response(
+        small_law.closed_loop(small_lin), T=t, U=np.full(len(t), U_STEP * SCALE)
+    ).outputs[small_lin.states.index("theta")]
+    c(
+        id="doc000.scaled_model.max_abs_diff_deg",
+        label="A smaller model with the same ratios",
+        figure="000_fig4_theta",
+        quantity=f"m and I scaled by {SCALE:g} (l kept, so K = -l/I and omega0^2 = -g m l/I keep their ratios to the "
+        "force), its own PD by eq (20), the step scaled alike: the largest |theta - theta_aircraft| of the linear "
+        "loops",
+        unit="deg",
+        where="section 2 (same ratios)",
+        analytic=float(np.degrees(np.abs(theta_small - theta_lin)).max()),
+        note="the same theta to rounding: 'the outputs parameter of this system will be same, only value of mass, "
+        "inertia, arm and input force will be much smaller' holds for theta (with l kept; scaling l as well "
+        "changes omega0^2 unless g m l/I is kept)",
+    )
     c(
         id="doc000.eq5.slip_max_abs_diff_deg",
         label="Eq (5): the θ̇² term printed without sin θ",
@@ -265,7 +332,8 @@ def reproduce(ctx) -> None:
         where="eq (5)",
         analytic=_eq5_slip_deg(P, D, t),
         note="eq (7) drops the term (theta_dot^2 = 0) so the design is unchanged; the slip would change the "
-        "nonlinear model of Figure 6 by this much",
+        "nonlinear model of Figure 6 by this much. Eq (5) also drops eq (1)'s b dx/dt, which eq (7) restores: "
+        "b = 0 for the aircraft, so that one changes nothing here",
     )
     ctx.progress(0.35)
     # the search at four, two and one times the model's step: the boundaries' h -> 0 limits (invpend_mj.convergence)
@@ -366,6 +434,16 @@ def _eq5_slip_deg(P: float, D: float, t: np.ndarray) -> float:
         for p in (True, False)
     ]
     return float(np.degrees(np.abs(theta[0] - theta[1])).max())
+
+
+def _servo_theta(law, t: np.ndarray) -> np.ndarray:
+    """Return theta of the linear loop (eq (22), the PD) with the nozzle servo 400/(s^2+40s+400) between the PD's
+    command Z = U - (P theta + D theta_dot) and the lateral force, for the step U, at the instants t."""
+    K, w0 = analytic.pendulum_gain_and_frequency(PARAMS)
+    P, D = law.gains["P_N_per_rad"], law.gains["D_Ns_per_rad"]
+    forward = control.tf(*NOZZLE_TF) * control.tf([K], [1.0, 0.0, w0])
+    loop = control.feedback(forward, control.tf([D, P], [1.0]))
+    return control.forced_response(loop, T=t, U=np.full(len(t), U_STEP)).outputs
 
 
 def _band_after(o, t0: float) -> float:

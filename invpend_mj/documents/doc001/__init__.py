@@ -58,6 +58,46 @@ UNCHECKED = (
     ),
     ("chapter I", "The inverted pendulum system ... has many practical applications.", "a judgement"),
     (
+        "chapter II",
+        "This artificial method of balancing the pendulum represents a very accurate dynamic model of a space "
+        "missile on take off or of a helicopter in the air",
+        "an analogy: no missile or helicopter is modelled (doc 000's free airframe is the nearest: "
+        "doc000.fig1.airframe_final_deg)",
+    ),
+    (
+        "chapter IV",
+        "In addition, the angular acceleration θ̇, can be assumed small. ... the angular acceleration of the pendulum θ̇",
+        "a slip in words, with nothing to compute: θ̇ is the angular velocity (eq (27b)), and it is θ̇², not an "
+        "acceleration, that eqs (24)-(25) drop",
+    ),
+    (
+        "eq (31)",
+        "ISV = 1/2 |0 −1 0; 1 b 0; 0 a c| = 1/(2(ab − c))",
+        "the extraction garbled the determinants (the one printed evaluates to c); the closed form 1/(2(ab − c)) "
+        "is checked against the integral itself in doc001.eq34.isv",
+    ),
+    (
+        "chapter VIII",
+        "With these gains, the system performed as predicted. No additional adjustments were necessary to maintain "
+        "the pendulum in a vertical position. In general the system performance was excellent.",
+        "the rig's own record: no measured trace or number is in the text (what the model predicts with the rig's "
+        "sensors is doc001.rig_sensors.theta_rms_deg)",
+    ),
+    (
+        "chapter IX",
+        "Also, the simple linearization of the system provided a sufficiently accurate description from which "
+        "system design can be accomplished.",
+        "a conclusion from Table 1 and chapter VIII, whose measures are claims (doc001.table1.nonlinear_vs_linear."
+        "peak_rel, doc002.small_angle.* for larger swings); 'sufficiently' has no measure of its own",
+    ),
+    (
+        "chapter IX",
+        "In addition, the normalized third order system curves of Figure 6 provided the information for optimizing "
+        "the system with respect to some measure of costs.",
+        "'some measure of costs' is not named; for the least gains the charts' choice is checked in "
+        "doc001.fig6.least_gain_ratio",
+    ),
+    (
         "chapter VIII",
         "The measured settling time of the system compared very well with the predicted value. The difference "
         "was less than 15%.",
@@ -87,6 +127,9 @@ QUOTES = {
     "chapter VII (minimum gains)": "However, it is desired to meet the requirement with the minimum gains setting "
     "needed for the three state variables. From the curves the values of z, ω_n, and ξ are found to be: ω_n = 10, "
     "ξ = .6, z = 5",
+    "eqs (35), (36a)-(36c)": "Then, the transfer function is: T = S/((S + 5)(S² + 12S + 100)) (35). Comparison of "
+    "Equations 29 and 35 will result in: K/m₁ − CH₂/(m₁ℓ) + CH₃/m₁ = 17 (36a) … = 160 (36b) … = 500 (36c)",
+    "eq (26)": "ż₂ = (g/ℓ)(1 + m₂/m) z₁ + K/(ℓ m₁) z₃ − u/(m₁ℓ) (26b), ż₃ = −(m₂g/m₁) z₁ − (K/m₁) z₃ + u/m₁ (26c)",
     "Table 1 and the text before it": "The results obtained from the responses of the linear and nonlinear models, "
     "shown in Table 1, are so close, that the difference is insignificant.",
     "Figure 9": "In addition, the zero input response of the system for an initial angular position of .2 radians "

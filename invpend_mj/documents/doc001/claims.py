@@ -28,6 +28,7 @@ from . import (
     RIG_NOISE,
     RIG_PERIOD,
     SOURCE,
+    SPEC,
     figures,
     requirements,
     sentences,
@@ -113,6 +114,7 @@ def reproduce(ctx) -> None:
         mujoco=_open_loop_pole(mujoco_lin),
         note=f"unstable: the pendulum falls by e-folding every {1 / _open_loop_pole(lin):.3g} s without feedback",
     )
+    _equations(c, mujoco_lin)
     printed_law = law_from_gains(lin, *from_thesis_units(PRINTED_GAINS))
 
     ctx.progress(0.05)
@@ -216,6 +218,45 @@ def reproduce(ctx) -> None:
     ctx.progress(0.55)
     figures.draw(ctx, law, lin, t, runs, linear, figs, zero, zl, pushes)
     figures.rig(ctx, rig, RIG_NOISE)
+
+
+EQ26 = (("theta_dot", "theta"), ("theta_dot", "x_dot"), ("x_dot", "theta"), ("x_dot", "x_dot"))
+"""The entries of eq (26)'s A that it prints as formulas (row, column), B's two after them."""
+
+
+def _equations(c, mujoco_lin) -> None:
+    """Eqs (35)-(36)'s printed coefficients, and eq (26)'s state equations as printed against MuJoCo's
+    linearisation."""
+    z, w, xi = SPEC["z"], SPEC["omega_n"], SPEC["xi"]
+    c(
+        id="doc001.eq35_36.coefficients",
+        label="Eqs (35)-(36): the chosen closed loop's coefficients",
+        quantity="the coefficients of s^2 + 2 xi omega_n s + omega_n^2 in eq (35) (12, 100) and of its denominator "
+        "s^3 + a s^2 + b s + c on the right of eqs (36a)-(36c) (a = 2 xi omega_n + z, b = omega_n^2 + 2 xi omega_n "
+        "z, c = z omega_n^2, eqs (33a)-(33c)), at z = 5, omega_n = 10, xi = 0.6",
+        unit="1/s, 1/s^2, 1/s, 1/s^2, 1/s^3",
+        where="eqs (35), (36a)-(36c)",
+        printed=["12", "100", "17", "160", "500"],
+        analytic=[2 * xi * w, w * w, 2 * xi * w + z, w * w + 2 * xi * w * z, z * w * w],
+    )
+    m1, m2, ell, K, g = PARAMS.M, PARAMS.m, PARAMS.l, PARAMS.b, PARAMS.g
+    printed_form = [g / ell * (1 + m2 / m1), K / (ell * m1), -m2 * g / m1, -K / m1, -1 / (m1 * ell), 1 / m1]
+    idx = lambda s: mujoco_lin.states.index(s)
+    mj = [float(mujoco_lin.A[idx(i), idx(j)]) for i, j in EQ26]
+    mj += [float(mujoco_lin.B[idx("theta_dot"), 0]), float(mujoco_lin.B[idx("x_dot"), 0])]
+    c(
+        id="doc001.eq26.entries",
+        label="Eq (26): the state equations as printed",
+        quantity="eq (26)'s entries as printed, (g/l)(1 + m2/m1) and K/(l m1) in z2', -m2 g/m1 and -K/m1 in z3', "
+        "then u's -1/(m1 l) and 1/m1, in SI (analytic: the printed formulas; mujoco: the bundled model's "
+        "linearisation)",
+        unit="SI (1/s^2, 1/(m s), m/s^2, 1/s, 1/(kg m), 1/kg)",
+        where="eq (26)",
+        analytic=printed_form,
+        mujoco=mj,
+        note="eq (26b)'s 1 + m2/m is read with m = m1 (the transfer function under eq (27) writes m2/m1); so read, "
+        "eq (26) is the linearised eqs (24)-(25) and MuJoCo's model gives the same entries",
+    )
 
 
 COLUMNS = {

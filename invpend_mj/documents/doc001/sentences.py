@@ -153,6 +153,7 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
             continue
         t, v = run.result["t_s"], run.result["x_dot_mps"]
         late, early = FAIL_DURATION, FAIL_DURATION / 2
+        growth = ctx.mujoco(run, lambda o, a=early, b=late: _growth(o.result["t_s"], o.result["x_dot_mps"], a, b))
         c(
             id=f"doc001.feedback_removed.{name}.cart_speed_growth_per_s",
             label=f"Without {name}: growth of the cart's speed",
@@ -161,9 +162,10 @@ def reproduce(ctx, law, lin, mujoco_lin, table1_run, linear_peak: float) -> None
             f"ln(|x_dot({late:g} s)| / |x_dot({early:g} s)|) / {late - early:g} s",
             unit="1/s",
             analytic=pole,
-            **ctx.mujoco(run, lambda o, a=early, b=late: _growth(o.result["t_s"], o.result["x_dot_mps"], a, b)),
+            **growth,
             note=f"slowly unstable: the pendulum stays up for the whole {FAIL_DURATION:g} s; e-folding time "
-            f"{1 / pole:.2g} s (beside the document's 'complete instability'): |theta| <= "
+            f"{1 / growth['mujoco']:.2g} s (measured: the cart's speed on MuJoCo; the linear model's pole gives "
+            f"{1 / pole:.3g} s) beside the document's 'complete instability': |theta| <= "
             f"{np.abs(run.result['theta_rad'][t >= 1.0]).max():.2g} rad after 1 s while the cart runs away ever "
             f"faster (|x_dot| = {abs(v[-1]):.3g} m/s at {FAIL_DURATION:g} s)",
         )

@@ -35,6 +35,19 @@ UNCHECKED = (
     ),
     (
         "section 2.3.1",
+        "In a matrix equation such as (2.20), for the system to be stable the matrix [sI-(A-BK)] must have eigen "
+        "values with negative real parts.",
+        "a slip in words with nothing to compute: it is A − BK whose eigenvalues must have negative real parts (the "
+        "roots of (2.21)); the loops' poles are doc002.K and doc002.printed_K_poles",
+    ),
+    (
+        "section 2.3.3",
+        "With the error vector defined as, e(t) = (ẋ_e(t); ξ_e(t))",
+        "a slip in a symbol: (2.34) follows from (2.33) only with e = (x_e; ξ_e), the states, not their "
+        "derivatives; the design the text means is doc002.K_integral, whose poles are the requested ones",
+    ),
+    (
+        "section 2.3.1",
         "although possible, mounting sensors to measure the cart velocity and the pendulum velocity is an over kill",
         "a judgement of cost; what two encoders and an estimator leave is doc002.task2.encoders.theta_rms_deg",
     ),
@@ -73,6 +86,9 @@ QUOTES = {
     "disturbance rejection.",
     "eq (2.22)": "Let us substitute the numerical values to the state equation so we obtain, ẋ = (0 1 0 0; 20.601 "
     "0 0 0; 0 0 0 1; −0.4905 0 0 0) x + (0; −1; 0; 0.5) u (2.22)",
+    "eq (2.10)": "Taking moments about the pivot point for the pendulum gives, m {d²/dt² (x + l sin θ)} l cos θ − "
+    "{d²/dt² (l cos θ)} l sin θ = m g l sin θ (2.10). When (2.9) and (2.10) are simplified, we obtain (2.6) and "
+    "(2.7), respectively.",
     "Figure 2.2, Task 1 (e)": "Figure 2.2: PI controller for pendulum angle only … (e). Design a PI controller "
     "using root-locus and repeat the plots mentioned in item (d) above.",
     "section 2.2": "Note that (2.12) has no x in it. Therefore, we can design a controller that will give stable θ "

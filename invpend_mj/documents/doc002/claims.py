@@ -114,6 +114,8 @@ def reproduce(ctx) -> None:
         where="eq (2.26)",
         analytic=scaled.k_r,
         mujoco=scaled_mj.k_r,
+        note="(2.26) gives x_f = (0, 0, 1, 0) and u_f = 0 per metre (at rest theta = 0 and u = 0), so K x_f + u_f is "
+        "k3 of the exact K",
     )
     task3 = design_law(MODEL, "pole-placement-integral", {})
     task3_mj = design.design(MODEL, "pole-placement-integral", plant="mujoco").law

@@ -8,19 +8,23 @@
 * Section 2.3.2, "this approach cannot cater for disturbances acting on the cart position. The following
   approach gives better disturbance rejection": a constant force on the cart during the 1 m move leaves an offset
   under reference scaling (the final-value theorem: 1/k_r per N) and none under integral action.
+* Eq (2.10)'s second moment, printed without its m: as printed the 1 m move's pendulum falls.
 * Section 2.1, "the pendulum is not expected to deviate very much from zero": how far the runs swing, and how far
   the small-angle (linear) model is from MuJoCo's at each amplitude.
 """
 
 from __future__ import annotations
 
+import math
+
 import control
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from ...scenario import Scenario
 from ...signals import Disturbance, Reference
 from ...simulate import RunConfig
-from . import DOC, MODEL, QUOTES, SOURCE
+from . import DOC, MODEL, PARAMS, QUOTES, SOURCE
 
 PUSH_N = 1.0
 """The constant force on the cart, N, from t = 0 of the 1 m move."""
@@ -128,6 +132,28 @@ def reproduce(ctx, lin, theta0: float, runs: dict, laws: dict) -> None:
             ),
         )
 
+    limit = runs["scaling_1m"].plant.force_limit
+    move = {k: eq2_10(laws["scaling_1m"], theta0, 1.0, limit, k) for k in ("printed", "derived")}
+    still = {k: eq2_10(laws["task2"], theta0, 0.0, limit, k)[0] for k in ("printed", "derived")}
+    c(
+        id="doc002.eq2_10.slip_fall_s",
+        label="Eq (2.10): the second moment printed without m",
+        figure="002_task3_vs_scaling",
+        quantity="eq (2.10) prints {d^2/dt^2 (l cos theta)} l sin theta where the bob's vertical inertia force gives "
+        "m {d^2/dt^2 (l cos theta)} l sin theta: eqs (2.9)-(2.10) as printed, under the 1 m move by reference "
+        "scaling from theta0 = 2 deg with the model's force limit: the time the pendulum falls (|theta| = 90 deg; "
+        "scipy, rtol 1e-9)",
+        unit="s",
+        where="eq (2.10)",
+        analytic=move["printed"][1],
+        note="as derived (they give eq (2.7)) the same move swings to "
+        f"{np.degrees(np.abs(move['derived'][0]).max()):.3g} deg and comes back; as printed, (2.10)'s theta'' term "
+        "is m l^2 cos^2 theta + l^2 sin^2 theta (not even in kg m^2, with a theta_dot^2 term left over), though the "
+        "text says it simplifies to (2.7). Both vanish in the linearisation, so eq (2.8) and every gain are "
+        f"unchanged, and on Task 2's 2 deg regulation the slip moves theta by only "
+        f"{np.degrees(np.abs(still['printed'] - still['derived']).max()):.2g} deg",
+    )
+
     regulation = _rel_diff(runs["task2"], laws["task2"], lin, 0.0, theta0)
     for name in ("scaling_1m", "task3_1m"):
         law, run, r = laws[name], runs[name], 1.0
@@ -156,6 +182,39 @@ def reproduce(ctx, lin, theta0: float, runs: dict, laws: dict) -> None:
             "the run (sin theta and cos theta are not theta and 1 there); Task 2's 2 deg regulation is within "
             f"{regulation:.1e} of it (the run at the reported step)",
         )
+
+
+EQ2_10_DURATION = 8.0
+"""The length of the runs of eqs (2.9)-(2.10), s (the tasks' runs')."""
+
+
+def eq2_10(law, theta0: float, r: float, force_limit: float, form: str) -> tuple[np.ndarray, float]:
+    """Return theta at every ms of eqs (2.9)-(2.10) under ``law`` (u = -K x + k_r r clipped to the force limit, no
+    integral action) from theta0 with a step r, and when it falls (|theta| = 90 deg; inf if it does not), with
+    (2.10)'s second moment as printed (``form`` "printed": no m) or as derived: (M + m) x'' + m l cos theta'' = u +
+    m l sin theta_dot^2 and m l cos x'' + (m l^2 cos^2 + k l^2 sin^2) theta'' = m g l sin - (k - m) l^2 sin cos
+    theta_dot^2, k = 1 (printed) or m (derived, eq (2.7))."""
+    M, m, ell, g = PARAMS.M, PARAMS.m, PARAMS.l, PARAMS.g
+    k = 1.0 if form == "printed" else m
+    K = np.array([law.K[law.states.index(s)] if s in law.states else 0.0 for s in ("x", "theta", "x_dot", "theta_dot")])
+
+    def f(_, y):
+        th, thd = y[1], y[3]
+        u = min(max(law.k_r * r - K @ y, -force_limit), force_limit)
+        sn, cs = math.sin(th), math.cos(th)
+        mass = [[M + m, m * ell * cs], [m * ell * cs, m * ell * ell * cs * cs + k * ell * ell * sn * sn]]
+        rhs = [u + m * ell * sn * thd**2, m * g * ell * sn - (k - m) * ell * ell * sn * cs * thd**2]
+        return [y[2], thd, *np.linalg.solve(mass, rhs)]
+
+    def falls(_, y):
+        return abs(y[1]) - math.pi / 2
+
+    falls.terminal = True  # type: ignore[attr-defined]
+    t = np.linspace(0.0, EQ2_10_DURATION, round(EQ2_10_DURATION * 1000) + 1)
+    sol = solve_ivp(
+        f, (0.0, t[-1]), [0.0, theta0, 0.0, 0.0], t_eval=t, events=falls, rtol=1e-9, atol=1e-12, method="DOP853"
+    )
+    return sol.y[1], float(sol.t_events[0][0]) if len(sol.t_events[0]) else math.inf
 
 
 def _rel_diff(o, law, lin, r: float, theta0: float) -> float:
