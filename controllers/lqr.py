@@ -21,12 +21,16 @@ DEFAULT_R = 0.01
 
 
 def lqr(plant: LinearModel, *, q: dict[str, float] | None = None, r: float = DEFAULT_R) -> StateFeedback:
-    """Return K minimising the integral of x'Qx + r u^2 (Q = diag(q) by state name); apply u = -K x."""
-    q = dict(default_q(plant.states) if q is None else q)
-    unknown = set(q) - set(plant.states)
+    """Return K minimising the integral of x'Qx + r u^2 (Q = diag(q) by state name); apply u = -K x.
+
+    ``q`` names the weights to change: a state it does not name keeps its default weight (:func:`default_q`), so
+    ``q={"theta": 10}`` is the default Q with theta's 10, never a zero weight on the cart (which would leave it
+    wherever the pendulum's recovery takes it)."""
+    unknown = set(q or {}) - set(plant.states)
     if unknown:
         raise DesignError(f"LQR weights for unknown states {sorted(unknown)}; states: {list(plant.states)}")
-    weights = np.array([q.get(s, 0.0) for s in plant.states])
+    q = default_q(plant.states) | dict(q or {})
+    weights = np.array([q[s] for s in plant.states])
     if np.any(weights < 0) or r <= 0:
         raise DesignError(f"LQR weights q = {q}, r = {r}: expected q >= 0 and r > 0")
     check_controllable(plant.A, plant.B, plant.states)

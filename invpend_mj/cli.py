@@ -10,13 +10,14 @@ import logging
 import math
 import os
 import sys
+import warnings
 
 # matplotlib's notes (a cache folder it made elsewhere because HOME is not writable) are not ours to
 # print; python-control imports matplotlib, so this comes before the imports below
 logging.getLogger("matplotlib").setLevel(logging.ERROR)
 
-from . import interrupts, options  # noqa: E402
-from .arguments import SWITCHES, build_parser, check_outputs, given, picked  # noqa: E402
+from . import inputs, interrupts, options  # noqa: E402
+from .arguments import PICK, SWITCHES, build_parser, check_outputs, given, picked  # noqa: E402
 from .errors import InputError  # noqa: E402
 from .files import STDOUT, write_json  # noqa: E402
 from .progress import end_line  # noqa: E402
@@ -52,17 +53,10 @@ def _write_json(args: argparse.Namespace, obj) -> None:
         print(f"wrote {where}", file=_text(args))
 
 
-ESTIMATOR_FLAGS = ("observer", "observer_poles", "counts", "process_std_N")
-
-
 def _estimator_options(args: argparse.Namespace) -> dict:
-    """Return ``--measure`` and its options as ``observer.from_options`` takes them ({} without ``--measure``; an
-    option without it is refused)."""
+    """Return ``--measure`` and its options as ``observer.from_options`` takes them ({} without ``--measure``: the
+    table refuses an estimator's option without it)."""
     if args.measure is None:
-        given_flags = [f for f in ESTIMATOR_FLAGS if getattr(args, f) is not None]
-        if given_flags or args.measure_delay_s:
-            flag = options.flag(given_flags[0] if given_flags else "measure_delay_s")
-            raise InputError(f"{flag}: an estimator's option; give the measured states with --measure")
         return {}
     return {
         "measure": args.measure,
@@ -106,7 +100,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
     from .observer import to_json as observer_json
     from .plant import load_plant
 
-    plant = load_plant(args.model) if args.measure else None
+    plant = load_plant(args.model, **picked(args, PICK)) if args.measure else None
     if plant is not None and args.control_period_s is not None:
         from .steps import control_steps
 
@@ -133,7 +127,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .simulate import RunConfig
 
     check_outputs(args, "mcap", "json", "mp4")
-    plant = load_plant(args.model, **picked(args, SWITCHES))
+    plant = load_plant(args.model, **picked(args, SWITCHES), **picked(args, PICK))
+    h = args.dt_s or plant.model.opt.timestep
+    inputs.check_on_plant(args, h=h, **_ranges(plant), duration=args.duration_s)
     if args.mp4:  # every video option checked before the run, so a bad one leaves no log behind
         from .video import check_options
 
@@ -149,15 +145,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     reference = picked(args, ("setpoint_m", "step_N"))
     sc, note = scenario.for_run(
-        args.model, args.controller, given(args), config, **reference, timestep=args.dt_s, **picked(args, SWITCHES)
+        args.model,
+        args.controller,
+        given(args),
+        config,
+        **reference,
+        timestep=args.dt_s,
+        **picked(args, SWITCHES),
+        **picked(args, PICK),
     )
     if note:
         print(f"invpend: note: {note}", file=sys.stderr)
-    if args.measure is not None or any(getattr(args, f) is not None for f in ESTIMATOR_FLAGS):
+    if args.measure is not None:
         from dataclasses import replace
 
-        lin = scenario.design_model(args.model, args.controller, sc.options)
-        h = plant.model.opt.timestep
+        lin = scenario.design_model(args.model, args.controller, sc.options, **picked(args, PICK))
         estimator = _estimator(args, plant, sc.law, lin, config.control_period or h)
         sc = replace(sc, config=replace(sc.config, estimator=estimator))
     bar = Progress(f"run {args.model}", quiet=args.quiet)
@@ -179,6 +181,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0 if outcome.result.stop in ("finished", "fell") else 1
 
 
+def _ranges(plant) -> dict:
+    """The plant's ranges ``inputs.check_on_plant`` checks an initial state against."""
+    return {"x_range": plant.x_range, "fall_limit_deg": math.degrees(plant.fall_limit)}
+
+
 def _render(plant, columns: dict, args: argparse.Namespace) -> None:
     from .progress import Progress
     from .video import even_size, write_mp4
@@ -197,7 +204,10 @@ def _cmd_render(args: argparse.Namespace) -> int:
     from .mcapread import recorded
 
     check_outputs(args, "mp4")
-    _render(*recorded(args.log), args)
+    plant, columns = recorded(args.log)
+    times = columns["t_s"]
+    inputs.check_speed(args.speed, args.fps, h=plant.model.opt.timestep, duration=float(times[-1] - times[0]) or 0.0)
+    _render(plant, columns, args)
     return 0
 
 
@@ -208,10 +218,12 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     from .upright import equilibrium_line
 
     check_outputs(args, "json", "png")
-    roa.check_sweep(resolution_deg=args.resolution_deg, duration=args.duration_s, map_points=args.map)
+    pick = picked(args, PICK)
     with options.naming(given(args)):
-        law = scenario.design_law(args.model, args.controller, options.design_options(args.controller, given(args)))
-    plants = roa.sweep_plants(args.model, args.limits, args.rate_limiter)
+        law = scenario.design_law(
+            args.model, args.controller, options.design_options(args.controller, given(args)), **pick
+        )
+    plants = roa.sweep_plants(args.model, args.limits, args.rate_limiter, **pick)
     runner = backend(args.cluster, args.scheduler)
     try:
         result = roa.sweep(
@@ -223,7 +235,7 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
             map_points=args.map,
             map_case=args.map_case,
             exhaustive=args.exhaustive,
-            plants_at=(lambda step: roa.sweep_plants(args.model, args.limits, args.rate_limiter, step))
+            plants_at=(lambda step: roa.sweep_plants(args.model, args.limits, args.rate_limiter, step, **pick))
             if args.error_estimate
             else None,
             backend=runner,
@@ -289,12 +301,14 @@ def _cmd_sweep_grid(args: argparse.Namespace) -> int:
         noise=parse_noise(args.noise).std if args.noise else {},
         seed=args.seed,
         estimator=_estimator_options(args),
+        **picked(args, PICK),
     )
-    grid.check_definition(definition)
     from .plant import load_plant
 
-    valid = grid.valid_names(load_plant(args.model, nozzle=args.nozzle, limits=args.limits), definition)
-    axes = tuple(grid.parse_vary(v, valid) for v in args.vary)
+    plant = load_plant(args.model, nozzle=args.nozzle, limits=args.limits, **picked(args, PICK))
+    inputs.check_on_plant(args, h=plant.model.opt.timestep, **_ranges(plant), duration=args.duration_s)
+    valid = grid.valid_names(plant, definition)
+    axes = tuple(grid.parse_vary(v, valid, plant) for v in args.vary)
     if len({a.name for a in axes}) < len(axes):
         raise InputError("--vary: each name once")
     if args.png and len(axes) > 2:
@@ -350,6 +364,12 @@ COMMANDS = {
 """Command (``arguments.build_parser``'s ``command``) -> the function that runs it."""
 
 
+def _warning_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """Print a Python warning (a library's: scipy's, numpy's) as one line on stderr, without its source line."""
+    end_line()
+    print(f"invpend: warning: {' '.join(str(message).split())} ({category.__name__})", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the ``invpend`` command line; return its exit status."""
     try:
@@ -363,8 +383,11 @@ def main(argv: list[str] | None = None) -> int:
     # a run stops on them and says when (invpend_mj.simulate)
     mujoco.set_mju_user_warning(lambda text: print(f"invpend: MuJoCo: {' '.join(text.split())}", file=sys.stderr))
     try:
-        with interrupts.handled():
+        with interrupts.handled(), warnings.catch_warnings():
+            warnings.simplefilter("default")  # each distinct warning once, as one line (below), whatever the caller's
+            warnings.showwarning = _warning_line
             args = build_parser().parse_args(argv)
+            inputs.check(args.command, args)
             try:
                 return COMMANDS[args.command](args)
             finally:

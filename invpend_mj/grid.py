@@ -27,16 +27,15 @@ import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from . import files, interrupts, observer, options, scenario, variants
+from . import files, inputs, interrupts, observer, options, scenario, variants
 from .backends import LOCAL, Dask, Local, shards
 from .batch import SUMMARY, run_batch
 from .controllers import StateFeedback
-from .controllers.lqr import default_q
 from .errors import InputError
 from .observer import Estimator
 from .plant import Plant, load_plant
@@ -65,9 +64,10 @@ class Axis:
     values: tuple
 
 
-def parse_vary(text: str, valid: tuple[str, ...]) -> Axis:
+def parse_vary(text: str, valid: tuple[str, ...], plant: Plant) -> Axis:
     """Parse ``NAME=LO:HI:N`` (N evenly spaced values from LO to HI) or ``NAME=V1,V2,...`` (``poles``: pole sets
-    separated by ``;``)."""
+    separated by ``;``), each value in the range of the option of its name (the table of inputs, as ``run``
+    checks it; an initial state inside ``plant``'s joints)."""
     name, eq, spec = text.partition("=")
     name = name.strip()
     if not eq or not spec:
@@ -82,6 +82,8 @@ def parse_vary(text: str, valid: tuple[str, ...]) -> Axis:
             raise InputError(
                 f"--vary {text!r}: expected pole sets separated by ';', like poles=-1,-2,-3,-4;-2,-3,-4,-5"
             )
+        for poles in sets:
+            inputs.check_value(inputs.OPTIONS["poles"], poles, name=f"--vary {name}")
         return Axis(name, sets)
     if spec.count(":") == 2:
         lo, hi, count = spec.split(":")
@@ -100,9 +102,17 @@ def parse_vary(text: str, valid: tuple[str, ...]) -> Axis:
         if not all(map(math.isfinite, values)) or len(set(values)) != len(values):
             raise InputError(f"--vary {text!r}: expected distinct finite numbers")
     if name == "seed":
-        if any(v != int(v) or v < 0 for v in values):
-            raise InputError(f"--vary {text!r}: seeds are whole numbers >= 0")
+        if any(v != int(v) for v in values):
+            raise InputError(f"--vary {text!r}: seeds are whole numbers")
         values = tuple(int(v) for v in values)
+    option = inputs.OPTIONS.get("q" if name.startswith("q_") else name)
+    if option is not None:  # a model parameter's range is the model's (variants.check)
+        as_number = replace(option, kind="number") if option.kind == "pairs" else option  # q_STATE: one weight
+        for v in values:
+            inputs.check_value(as_number, v, name=f"--vary {name}")
+    inputs.check_initial(
+        {name: values}, x_range=plant.x_range, fall_limit_deg=math.degrees(plant.fall_limit), flag=f"--vary {name}"
+    )
     return Axis(name, values)
 
 
@@ -122,6 +132,12 @@ class Definition:
     seed: int = 0
     axes: tuple[Axis, ...] = ()
     estimator: dict = field(default_factory=dict)  # observer.from_options' keywords ({}: the law reads the state)
+    slider: str | None = None  # the joints that pick the plant in the model (--slider, --hinge; None: the only one)
+    hinge: str | None = None
+
+    @property
+    def pick(self) -> dict:
+        return {"slider": self.slider, "hinge": self.hinge}
 
     def to_json(self) -> dict:
         return {
@@ -136,20 +152,13 @@ class Definition:
             "seed": self.seed,
             "estimator": dict(self.estimator),
             "vary": {a.name: list(a.values) for a in self.axes},
+            **{k: v for k, v in self.pick.items() if v is not None},
         }
 
     def points(self) -> list[dict]:
         """Every point, name -> value, in order (the last axis fastest)."""
         names = [a.name for a in self.axes]
         return [dict(zip(names, combo)) for combo in itertools.product(*(a.values for a in self.axes))]
-
-
-def check_definition(definition: Definition) -> None:
-    """Raise InputError unless the definition's run length and seed are in range."""
-    if not (math.isfinite(definition.duration) and definition.duration > 0):
-        raise InputError(f"--duration-s {definition.duration:g}: expected a finite run length > 0 s")
-    if definition.seed < 0:
-        raise InputError(f"--seed {definition.seed}: expected an integer >= 0")
 
 
 def shard_most(duration: float, h: float) -> int:
@@ -167,16 +176,17 @@ def valid_names(plant: Plant, definition: Definition) -> tuple[str, ...]:
     return tuple(INITIAL) + model + design + seed
 
 
-def _design(definition: Definition, point: dict, states: tuple[str, ...]) -> dict[str, object]:
+def _design(definition: Definition, point: dict) -> dict[str, object]:
     """Return the design options (as a user gives them) of a point: the fixed ones with the point's (a varied LQR
-    weight replaces its own in ``--q``'s weights, else in the default ones)."""
+    weight joins, or replaces its own in, ``--q``'s weights; a weight named by neither keeps its default, as in
+    ``run``: controllers.lqr)."""
     given = dict(definition.given)
     for name, value in point.items():
         if name in DESIGN:
             given[name] = value
     varied = {name[2:]: value for name, value in point.items() if name.startswith("q_")}
     if varied:
-        q = options.pairs("--q", str(given["q"]), example="x=1,theta=10") if "q" in given else default_q(states)
+        q = inputs.pairs("--q", str(given["q"])) if "q" in given else {}
         given["q"] = ",".join(f"{k}={v!r}" for k, v in (q | varied).items())
     return given
 
@@ -200,7 +210,7 @@ def prepare(definition: Definition) -> Prepared:
     """Check every point's model edits (``variants.check``; the variants are compiled where the runs go, by
     :func:`run_shard`) and design its law (each design once); a point that cannot be made gets its reason. Raise
     InputError if no point can run."""
-    nominal = load_plant(definition.model, nozzle=definition.nozzle, limits=definition.limits)
+    nominal = load_plant(definition.model, nozzle=definition.nozzle, limits=definition.limits, **definition.pick)
     points = definition.points()
     checked: dict[tuple, str | None] = {}
     made_laws: dict[tuple, StateFeedback | str] = {}
@@ -219,13 +229,16 @@ def prepare(definition: Definition) -> Prepared:
                 checked[edits] = None
             except InputError as exc:
                 checked[edits] = str(exc)
-        given = _design(definition, point, states)
+        given = _design(definition, point)
         key = tuple(sorted(given.items()))
         if key not in made_laws:
             try:
                 with options.naming(given):
                     made_laws[key] = scenario.design_law(
-                        definition.model, definition.controller, options.design_options(definition.controller, given)
+                        definition.model,
+                        definition.controller,
+                        options.design_options(definition.controller, given),
+                        **definition.pick,
                     )
             except InputError as exc:
                 made_laws[key] = str(exc)
@@ -255,7 +268,10 @@ def _estimator(definition: Definition, nominal: Plant, law: StateFeedback | str,
     try:
         with options.naming(given):
             lin = scenario.design_model(
-                definition.model, definition.controller, options.design_options(definition.controller, given)
+                definition.model,
+                definition.controller,
+                options.design_options(definition.controller, given),
+                **definition.pick,
             )
         return observer.from_options(
             nominal, law, lin, noise=definition.noise, tc=nominal.model.opt.timestep, **definition.estimator
@@ -265,10 +281,16 @@ def _estimator(definition: Definition, nominal: Plant, law: StateFeedback | str,
 
 
 @functools.lru_cache(maxsize=VARIANTS_KEPT)
-def model_variant(model: str, nozzle: str, limits: str, edits: tuple) -> Plant | str:
-    """Return ``model`` with the switches and ``edits`` ((name, value), ...) compiled (``variants.variant``), or
-    why it cannot be: each variant compiled once in each process that runs it (a worker, or this one)."""
-    nominal = load_plant(model, nozzle=nozzle, limits=limits) if not edits else model_variant(model, nozzle, limits, ())
+def model_variant(
+    model: str, nozzle: str, limits: str, slider: str | None, hinge: str | None, edits: tuple
+) -> Plant | str:
+    """Return ``model`` with the switches, its plant picked by ``slider`` and ``hinge``, and ``edits`` ((name,
+    value), ...) compiled (``variants.variant``), or why it cannot be: each variant compiled once in each process
+    that runs it (a worker, or this one)."""
+    if edits:
+        nominal = model_variant(model, nozzle, limits, slider, hinge, ())
+    else:
+        nominal = load_plant(model, nozzle=nozzle, limits=limits, slider=slider, hinge=hinge)
     if not edits:
         return nominal
     assert isinstance(nominal, Plant)
@@ -279,7 +301,7 @@ def model_variant(model: str, nozzle: str, limits: str, edits: tuple) -> Plant |
 
 
 def run_shard(
-    model: tuple[str, str, str],
+    model: tuple[str, str, str, str | None, str | None],
     edits: list[tuple],
     laws: list[StateFeedback],
     estimators: list[Estimator | None],
@@ -290,7 +312,8 @@ def run_shard(
     nthread: int | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> list[dict]:
-    """Return the rows of the runs from the rows of ``x0``, each on ``model`` ((name or path, nozzle, limits))
+    """Return the rows of the runs from the rows of ``x0``, each on ``model`` ((name or path, nozzle, limits, slider,
+    hinge))
     with its edits (:func:`model_variant`), its law and its estimator: the summary, ``error`` None; or, where the
     variant does not compile, the reason and no figures. The runs that share an estimator (or have none) run as
     one batch. The unit of work of a backend."""
@@ -327,24 +350,35 @@ class Checkpoint:
     """The finished shards of a sweep, kept beside its output (``OUT.checkpoint``): the definition and one JSON
     file per shard (floats exactly, nan as NaN), each written whole (files.write_atomic)."""
 
-    def __init__(self, out: Path, definition: dict, *, resume: bool):
+    def __init__(self, out: Path, definition: dict, *, resume: bool, points: int):
         self.folder = out.with_name(out.name + ".checkpoint")
         self.definition = definition
         self.rows: dict[int, dict] = {}
+        self.created = False
         exists = self.folder.exists()
         if exists and not resume:
             raise InputError(f"{self.folder}: an interrupted sweep's checkpoint; --resume finishes it (or remove it)")
         if resume and not exists:
             raise InputError(f"--resume: no checkpoint {self.folder} to resume")
         if resume:
-            kept = json.loads((self.folder / "definition.json").read_text())
+            kept = _read_json(self.folder / "definition.json", self.folder)
             if kept != definition:
                 raise InputError(f"--resume: {self.folder} holds another sweep ({_difference(kept, definition)})")
             for path in sorted(self.folder.glob("shard-*.json")):
-                shard = json.loads(path.read_text())
-                self.rows.update(zip(shard["points"], shard["rows"]))
+                shard = _read_json(path, self.folder)
+                ids, rows = shard.get("points"), shard.get("rows")
+                if not (
+                    isinstance(ids, list)
+                    and isinstance(rows, list)
+                    and len(ids) == len(rows)
+                    and all(isinstance(i, int) and 0 <= i < points for i in ids)
+                    and all(isinstance(r, dict) for r in rows)
+                ):
+                    raise InputError(f"--resume: {path} is not a shard of this sweep's {points} points; {_DAMAGED}")
+                self.rows.update(zip(ids, rows))
         else:
             self.folder.mkdir()
+            self.created = True
             files.write_json(self.folder / "definition.json", definition)
 
     def keep(self, points: list[int], rows: list[dict]) -> None:
@@ -359,6 +393,20 @@ class Checkpoint:
             path.unlink()
         (self.folder / "definition.json").unlink()
         self.folder.rmdir()
+
+
+_DAMAGED = "remove the checkpoint folder to run the sweep again from the start (without --resume)"
+
+
+def _read_json(path: Path, folder: Path) -> dict:
+    """Return a checkpoint file's JSON object, or refuse a file that is missing, truncated or not an object."""
+    try:
+        value = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(f"--resume: {path} cannot be read ({' '.join(str(exc).split())}); {_DAMAGED}") from None
+    if not isinstance(value, dict):
+        raise InputError(f"--resume: {path} is not a JSON object; {_DAMAGED}")
+    return value
 
 
 def _write_text(path: Path, text: str) -> None:
@@ -425,21 +473,43 @@ def sweep(
     are kept in a checkpoint beside it until the table is written (module docstring)."""
     prepared = prepare(definition)
     n = len(prepared.points)
-    checkpoint = Checkpoint(out, definition.to_json(), resume=resume)
-    todo = [i for i in range(n) if prepared.errors[i] is None and i not in checkpoint.rows]
+    most = shard_most(definition.duration, prepared.nominal.model.opt.timestep)
     noise = None
     if definition.noise:
         from .signals import Noise
 
         noise = Noise(definition.noise).vector(prepared.nominal.state_names)
+    checkpoint = Checkpoint(out, definition.to_json(), resume=resume, points=n)
+    try:
+        return _run(definition, prepared, checkpoint, out, most, noise, backend, quiet)
+    except KeyboardInterrupt:
+        raise
+    except BaseException:
+        if checkpoint.created:  # a sweep that failed leaves no checkpoint of its own to block the next try
+            checkpoint.remove()
+        raise
+
+
+def _run(
+    definition: Definition,
+    prepared: Prepared,
+    checkpoint: Checkpoint,
+    out: Path,
+    most: int,
+    noise: np.ndarray | None,
+    backend: Local | Dask,
+    quiet: bool,
+) -> Grid:
+    """Run the points the checkpoint lacks, keep each shard in it, write the table and remove the checkpoint."""
+    n = len(prepared.points)
+    todo = [i for i in range(n) if prepared.errors[i] is None and i not in checkpoint.rows]
     tasks, index = [], []
-    most = shard_most(definition.duration, prepared.nominal.model.opt.timestep)
     for rows in shards(len(todo), backend.shard_size(len(todo), most)) if todo else []:
         ids = todo[rows]
         index.append(ids)
         tasks.append(
             (
-                (definition.model, definition.nozzle, definition.limits),
+                (definition.model, definition.nozzle, definition.limits, definition.slider, definition.hinge),
                 [prepared.edits[i] for i in ids],
                 [prepared.laws[i] for i in ids],
                 [prepared.estimators[i] for i in ids],

@@ -131,7 +131,7 @@ def _fields(path: Path, channel, schema) -> list[str]:
 
 def plant_of_log(log: Log, source: str | Path = "log") -> Plant:
     """Return the plant a log (read from ``source``, named in messages) was recorded on, from its
-    attached MJCF and its ``run`` metadata."""
+    attached MJCF and its ``run`` metadata (the joints its run picked: ``slider``, ``hinge``)."""
     from .plant import plant_from_model
 
     run = log.metadata.get("run")
@@ -142,7 +142,7 @@ def plant_of_log(log: Log, source: str | Path = "log") -> Plant:
         model = mujoco.MjModel.from_xml_string(xml.decode(errors="replace"))
     except Exception as exc:
         raise InputError(f"{source}: the attached MJCF does not compile: {' '.join(str(exc).split())}") from None
-    return plant_from_model(model, run["model"], xml.decode())
+    return plant_from_model(model, run["model"], xml.decode(), slider=run.get("slider"), hinge=run.get("hinge"))
 
 
 def recorded(path: str | Path) -> tuple[Plant, dict[str, np.ndarray]]:

@@ -31,6 +31,7 @@ eig(Ad - Bd K) and eig(Ad - L C) (the separation principle; :meth:`Observer.clos
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import control
@@ -41,7 +42,7 @@ from .analytic import LinearModel
 from .controllers import StateFeedback
 from .controllers.checks import pbh
 from .errors import InputError
-from .options import pairs
+from .inputs import pairs, poles_of, whole_steps
 
 OBSERVER_SPEEDUP = 3.0
 """Default observer poles: this many times the law's continuous closed-loop poles (faster, so that the estimate
@@ -49,6 +50,13 @@ settles before the loop does)."""
 PROCESS_THETA = math.radians(0.1)
 """Default Kalman process noise: the force the law commands for this much theta, N (a plant's own scale)."""
 KINDS = ("luenberger", "kalman", "none")
+NOISE_RATIO = (1e-3, 1e6)
+"""Kalman process std over the smallest measurement std (N per the state's SI unit), least and most: on the bundled
+carts (measuring x, or x and theta, at 0.1 to 10 ms) scipy's Riccati solver fails on some ratios below 1e-4 and
+above 3e8 (no finite solution, or estimator poles at |z| = 1) and on none from 1e-3 to 1e6."""
+DISTINCT_Z = 1e-9
+"""Least distance between two discrete observer poles: python-control's ``place`` cannot place one pole twice
+on one measurement (two poles far left of 1/Tc both land on z = 0)."""
 
 
 @dataclass(frozen=True)
@@ -87,14 +95,11 @@ def sensors(
     for name in noise:
         if name not in measured:
             raise InputError(f"--noise: {name} is not measured (--measure {measure})")
-    per = pairs("--counts", counts, example="x=10000,theta=4096") if counts else {}
-    for name, value in per.items():
-        if name not in measured or value <= 0:
-            raise InputError(f"--counts {counts}: {name} must be a measured state with counts > 0")
-    steps = delay / h
-    if not (math.isfinite(delay) and delay >= 0 and abs(steps - round(steps)) < 1e-9 * max(1.0, steps)):
-        raise InputError(f"--measure-delay-s {delay:g}: expected a whole number of {h:g} s steps, >= 0")
-    return Sensors(measured, dict(noise), per, round(steps) * h)
+    per = pairs("--counts", counts) if counts else {}  # each > 0 and in range (the table of inputs)
+    for name in per:
+        if name not in measured:
+            raise InputError(f"--counts {counts}: {name} is not measured (--measure {measure})")
+    return Sensors(measured, dict(noise), per, whole_steps("--measure-delay-s", delay, h) * h)
 
 
 def discretise(lin: LinearModel, tc: float) -> tuple[np.ndarray, np.ndarray]:
@@ -185,7 +190,7 @@ def design(
     if kind == "luenberger":
         if process_std is not None:
             raise InputError("--process-std-N: the Kalman filter's process noise; not for --observer luenberger")
-        s = _observer_poles(poles, law, lin)
+        s = _observer_poles(poles, law, lin, tc)
         z = np.exp(s * tc)
         L = np.asarray(control.place(Ad.T, C.T, z)).T
     else:
@@ -195,17 +200,27 @@ def design(
     return Observer(kind, states, sensors.measured, tc, Ad, Bd, C, L)
 
 
-def _observer_poles(text: str | None, law: StateFeedback, lin: LinearModel) -> np.ndarray:
-    from .controllers.checks import parse_poles
-
+def _observer_poles(text: str | None, law: StateFeedback, lin: LinearModel, tc: float) -> np.ndarray:
+    """Return the observer's continuous poles: ``--observer-poles`` (finite, distinct, complex ones with their
+    conjugates: the table of inputs), or the default; refuse poles that are not stable or that the control period
+    ``tc`` maps onto one discrete pole (z = e^{s Tc}: -1e6 and -2e6 1/s are both z = 0 at 1 ms)."""
     n = len(lin.states)
     if text is None:
         return OBSERVER_SPEEDUP * np.asarray(law.closed_loop_poles(lin), dtype=complex)
-    poles = np.asarray(parse_poles(text), dtype=complex)
+    poles = np.asarray(poles_of("--observer-poles", text), dtype=complex)
     if len(poles) != n:
         raise InputError(f"--observer-poles {text}: {len(poles)} poles given; the observer has {n} states")
     if np.any(poles.real >= 0):
         raise InputError(f"--observer-poles {text}: expected every pole in the left half-plane (Re < 0)")
+    z = np.exp(poles * tc)
+    for i in range(n):
+        for j in range(i):
+            if abs(z[i] - z[j]) < DISTINCT_Z:
+                raise InputError(
+                    f"--observer-poles {text}: {poles[j]:g} and {poles[i]:g} 1/s give one discrete pole z = "
+                    f"{z[i]:.3g} at the {tc:g} s control period; expected poles whose e^(s Tc) differ by at least "
+                    f"{DISTINCT_Z:g} (|Re s| below about {-math.log(DISTINCT_Z) / tc:.3g} 1/s)"
+                )
     return poles
 
 
@@ -233,8 +248,33 @@ def process_variance(law: StateFeedback, lin: LinearModel, process_std: float | 
 
 
 def kalman_gain(Ad: np.ndarray, Bd: np.ndarray, C: np.ndarray, R: np.ndarray, q: float) -> np.ndarray:
-    """The steady-state discrete Kalman gain of python-control's ``dlqe`` with G = Bd, QN = q."""
-    L, _, _ = control.dlqe(Ad, Bd, C, np.array([[q]]), R)
+    """The steady-state discrete Kalman gain of python-control's ``dlqe`` with G = Bd, QN = q.
+
+    The gain depends only on the ratio of the process to the measurement noise. Refused (InputError naming
+    ``--process-std-N``) where the process std over the smallest measurement std is outside NOISE_RATIO: the single
+    noise input's Riccati equation then nears a singular limit (scipy fails on some such ratios and not others).
+    Both noises are divided by the largest entry of either, and Bd q Bd' made exactly symmetric (python-control's
+    symmetry check is absolute: 1e21 N^2 fails it on rounding); a LinAlgError or ill-conditioning warning from
+    scipy, or an estimator that is not stable, is refused too."""
+    ratio = math.sqrt(q / float(np.min(np.diag(R))))
+    least, most = NOISE_RATIO
+    why = f"{ratio:.3g} times the smallest measurement std; expected {least:g} to {most:g} times"
+    if least <= ratio <= most:
+        Q = q * np.outer(Bd, Bd)
+        Q = (Q + Q.T) / 2
+        scale = max(float(np.abs(Q).max()), float(np.abs(R).max()))
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
+            try:
+                L, _, E = control.dlqe(Ad, np.eye(len(Ad)), C, Q / scale, R / scale)
+                why = "" if np.max(np.abs(E)) < 1 else f"its estimator is unstable, |z| = {np.max(np.abs(E)):.3g}"
+            except (np.linalg.LinAlgError, scipy.linalg.LinAlgWarning, ValueError) as exc:
+                why = " ".join(str(exc).split())
+    if why:
+        raise InputError(
+            f"--process-std-N {math.sqrt(q):g}: the Kalman filter cannot be designed ({why}); change "
+            f"--process-std-N or the measurement noise (--noise, --counts)"
+        )
     return np.asarray(L)
 
 

@@ -2,18 +2,18 @@
 
 ``design_options`` turns what a user gave (``--poles -1,-2,-3,-4``, ``--q x=1,theta=10``, ...) into
 the keyword arguments of the chosen design (``controllers.DESIGNS``), refusing an option that the
-design does not take and a number that is not finite or not in range. ``naming`` puts the options
+design does not take (their values are checked by the table of inputs, invpend_mj.inputs). ``naming`` puts the options
 a user gave in front of a design's error, so that the message names what to change.
 """
 
 from __future__ import annotations
 
 import contextlib
-import math
 from collections.abc import Iterator
 
 from .controllers.checks import DesignError, parse_poles
 from .errors import InputError
+from .inputs import pairs
 
 TAKEN_BY = {
     "poles": ("pole-placement", "pole-placement-integral"),
@@ -27,31 +27,10 @@ TAKEN_BY = {
 }
 """Design option -> the designs that take it."""
 
-POSITIVE = ("omega_z", "omega_n", "z", "xi", "r")
-"""Design options that must be finite and > 0."""
-
 
 def flag(name: str) -> str:
     """Return the command-line flag of an option name: ``omega_z`` -> ``--omega-z``."""
     return "--" + name.replace("_", "-")
-
-
-def pairs(option: str, text: str, *, example: str) -> dict[str, float]:
-    """Parse ``NAME=NUMBER,...`` given to ``option``: each name once, each number finite and >= 0."""
-    out: dict[str, float] = {}
-    for item in text.split(","):
-        name, eq, value = item.partition("=")
-        try:
-            number = float(value)
-        except ValueError:
-            number = math.nan
-        name = name.strip()
-        if not eq or not name or not math.isfinite(number) or number < 0:
-            raise InputError(f"{option} {text!r}: expected NAME=VALUE pairs with finite values >= 0, like {example}")
-        if name in out:
-            raise InputError(f"{option} {text!r}: {name} is given twice")
-        out[name] = number
-    return out
 
 
 def design_options(controller: str, given: dict[str, object]) -> dict[str, object]:
@@ -64,12 +43,10 @@ def design_options(controller: str, given: dict[str, object]) -> dict[str, objec
     for name, value in given.items():
         if controller not in TAKEN_BY[name]:
             raise InputError(f"{flag(name)} applies to {' / '.join(TAKEN_BY[name])}, not {controller}")
-        if name in POSITIVE and not (isinstance(value, float) and math.isfinite(value) and value > 0):
-            raise InputError(f"{flag(name)} {value:g}: expected a finite number > 0")
         if name == "poles":
             out[name] = parse_poles(str(value))
         elif name == "q":
-            out[name] = pairs("--q", str(value), example="x=1,theta=10")
+            out[name] = pairs("--q", str(value))
         elif name == "reference_scaling":
             out["setpoint_state"] = "x"
         else:

@@ -132,6 +132,15 @@ class Plant:
         return min(-self.force_range[0], self.force_range[1])
 
     @property
+    def x_range(self) -> tuple[float, float]:
+        """The cart's positions, m (x = qpos - x_ref): the slide's range, (-inf, inf) where it has none."""
+        j = next(j for j in range(self.model.njnt) if self.model.jnt_qposadr[j] == self.qpos_x)
+        if not self.model.jnt_limited[j]:
+            return (-math.inf, math.inf)
+        lo, hi = self.model.jnt_range[j]
+        return (float(lo) - self.x_ref, float(hi) - self.x_ref)
+
+    @property
     def nozzle_qpos(self) -> int:
         """qpos address of the nozzle joint (nozzle drive only)."""
         return int(self.model.jnt_qposadr[self.model.actuator_trnid[self.actuator, 0]])

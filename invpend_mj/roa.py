@@ -617,13 +617,18 @@ def sweep_plants(
     limits: str | None = None,
     rate_limiter: str = "native",
     timestep: float | None = None,
+    *,
+    slider: str | None = None,
+    hinge: str | None = None,
 ) -> dict[str, Plant]:
     """Return the plants a sweep runs: doc 000's limit cases (``limits``: comma-separated, default all) for a
-    nozzle model, the model with its force limit for a cart (``timestep``: in place of the model's, s)."""
-    if load_plant(model, rate_limiter=rate_limiter).drive != "nozzle":
+    nozzle model, the model with its force limit for a cart (``timestep``: in place of the model's, s; ``slider``,
+    ``hinge``: the joints that pick the plant in the model, None: the only ones)."""
+    pick: dict = {"slider": slider, "hinge": hinge}
+    if load_plant(model, rate_limiter=rate_limiter, **pick).drive != "nozzle":
         if limits:
             raise InputError("--limits applies to the nozzle aircraft; a cart model keeps its force limit")
-        return {"force_limit": load_plant(model, timestep=timestep)}
+        return {"force_limit": load_plant(model, timestep=timestep, **pick)}
     cases = limits.split(",") if limits else list(CASES)
     unknown = [c for c in cases if c not in CASES]
     if unknown:
@@ -636,7 +641,12 @@ def sweep_plants(
         )
     return {
         c: load_plant(
-            model, nozzle=CASES[c]["nozzle"], limits=CASES[c]["limits"], rate_limiter=rate_limiter, timestep=timestep
+            model,
+            nozzle=CASES[c]["nozzle"],
+            limits=CASES[c]["limits"],
+            rate_limiter=rate_limiter,
+            timestep=timestep,
+            **pick,
         )
         for c in cases
     }

@@ -62,6 +62,8 @@ class Scenario:
         Duration, initial state, reference, pushes, noise, control period.
     law : StateFeedback or None
         A law to run instead of designing one (e.g. a document's printed gains).
+    slider, hinge : str or None
+        The joints of the plant in the model (``--slider``, ``--hinge``; None: the only ones).
     """
 
     model: str
@@ -73,6 +75,8 @@ class Scenario:
     timestep: float | None = None
     config: RunConfig = field(default_factory=RunConfig)
     law: StateFeedback | None = None
+    slider: str | None = None
+    hinge: str | None = None
 
 
 @dataclass
@@ -86,22 +90,34 @@ class Outcome:
     summary: metrics.RunSummary
 
 
-def design_law(model: str, controller: str, options: dict) -> StateFeedback:
+def design_law(
+    model: str, controller: str, options: dict, *, slider: str | None = None, hinge: str | None = None
+) -> StateFeedback:
     """Design ``controller`` for ``model`` on its analytic model: its document's, or the one a user's
-    MJCF's extracted parameters give."""
-    return design.design(DESIGNED_ON.get(model, model), controller, **options).law
+    MJCF's extracted parameters give (the plant ``slider`` and ``hinge`` pick in it)."""
+    return design.design(DESIGNED_ON.get(model, model), controller, slider=slider, hinge=hinge, **options).law
 
 
-def design_model(model: str, controller: str, options: dict) -> analytic.LinearModel:
+def design_model(
+    model: str, controller: str, options: dict, *, slider: str | None = None, hinge: str | None = None
+) -> analytic.LinearModel:
     """Return the linear model :func:`design_law` designs on (an estimator is designed on it too)."""
-    return design.design(DESIGNED_ON.get(model, model), controller, **options).design_model
+    return design.design(DESIGNED_ON.get(model, model), controller, slider=slider, hinge=hinge, **options).design_model
 
 
 def check_reference(law: StateFeedback, *, setpoint_m: float | None, step: float | None) -> str | None:
-    """Refuse a cart set point for a law whose reference is not a position, and a step (``--step-N``) for one
-    whose reference is; return what a step of another unit than N means (doc 001's r in 1/s^2), or None."""
+    """Refuse a reference for a law that has no reference input, a cart set point for a law whose reference is
+    not a position, and a step (``--step-N``) for one whose reference is; return what a step of another unit than
+    N means (doc 001's r in 1/s^2), or None."""
     if setpoint_m is not None and step is not None:
         raise InputError("--setpoint-m and --step-N: give one reference, not both")
+    given = "--setpoint-m" if setpoint_m is not None else "--step-N" if step is not None else None
+    if given is not None and law.k_r == 0 and law.k_i == 0:
+        raise InputError(
+            f"{given}: {law.name} has no reference input (k_r = 0): it regulates its states to 0; for a cart set "
+            f"point use --controller pole-placement or pole-placement-integral with --setpoint-m, or start the cart "
+            f"away from 0 with --x0-m"
+        )
     if setpoint_m is not None and law.reference_unit != "m":
         raise InputError(
             f"--setpoint-m: {law.name} takes its reference in {law.reference_unit}, not a cart "
@@ -126,6 +142,8 @@ def for_run(
     setpoint_m: float | None,
     step_N: float | None,
     timestep: float | None,
+    slider: str | None = None,
+    hinge: str | None = None,
     **switches: str,
 ) -> tuple[Scenario, str | None]:
     """Return what ``invpend run`` executes, and a note on what its reference means (or None).
@@ -138,11 +156,14 @@ def for_run(
     if setpoint_m is not None and controller == "pole-placement":
         opts["setpoint_state"] = "x"
     with options.naming(given):
-        law = design_law(model, controller, opts)
+        law = design_law(model, controller, opts, slider=slider, hinge=hinge)
     note = check_reference(law, setpoint_m=setpoint_m, step=step_N)
     value = next((v for v in (setpoint_m, step_N) if v is not None), 0.0)
     config = replace(config, reference=Reference(value))
-    return Scenario(model, controller, opts, **switches, timestep=timestep, config=config, law=law), note
+    scenario = Scenario(
+        model, controller, opts, **switches, timestep=timestep, config=config, law=law, slider=slider, hinge=hinge
+    )
+    return scenario, note
 
 
 def linear_plant(plant: Plant) -> tuple[analytic.LinearModel, dict[str, np.ndarray]] | None:
@@ -235,6 +256,7 @@ def run_metadata(scenario: Scenario, plant: Plant, law: StateFeedback) -> dict[s
         rate_limiter=scenario.rate_limiter,
         record_schema=record.SCHEMA,
         versions=versions(),
+        **{k: v for k, v in (("slider", scenario.slider), ("hinge", scenario.hinge)) if v is not None},
     )
 
 
@@ -284,8 +306,9 @@ def execute(
     (else the outcome's record and twin hold no samples, and memory does not grow with the duration).
     ``error_estimate``: first run the scenario at h / 4 (its law held over the same control period) and give
     theta's discretisation error estimate (invpend_mj.convergence) in the summary."""
-    law = scenario.law or design_law(scenario.model, scenario.controller, scenario.options)
-    switches = dict(nozzle=scenario.nozzle, limits=scenario.limits, rate_limiter=scenario.rate_limiter)
+    pick: dict = dict(slider=scenario.slider, hinge=scenario.hinge)
+    law = scenario.law or design_law(scenario.model, scenario.controller, scenario.options, **pick)
+    switches: dict = dict(nozzle=scenario.nozzle, limits=scenario.limits, rate_limiter=scenario.rate_limiter, **pick)
     plant = load_plant(scenario.model, timestep=scenario.timestep, **switches)
     config = scenario.config
     estimate = None

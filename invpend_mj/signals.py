@@ -13,7 +13,7 @@ import numpy as np
 
 from .conventions import STATES
 from .errors import InputError
-from .options import pairs
+from .inputs import pairs
 
 IMPULSE_WIDTH = 0.01
 """Duration over which an impulse's force is spread, s (a short push, as the 1973 rig's)."""
@@ -21,8 +21,6 @@ IMPULSE_WIDTH = 0.01
 MAX_PUSH = 1e12
 """Largest |SIZE| of a push, N s or N: keeps its force (an impulse's SIZE / width) and the linear
 twin's response finite (1e308 N s over 10 ms is an infinite force); real pushes are far below."""
-MAX_NOISE = 1e12
-"""Largest noise std, SI units: keeps the samples (and the law's force) finite; real sensors are far below."""
 
 
 @dataclass(frozen=True)
@@ -148,10 +146,6 @@ def parse_disturbance(text: str) -> Disturbance:
 
 
 def parse_noise(text: str) -> Noise:
-    """Parse ``STATE=STD,...`` (e.g. "theta=0.001,x=0.0005"), std in the state's SI unit, each state once
-    (the states are the plant's: :meth:`Noise.vector` names one that is not)."""
-    std = pairs("--noise", text, example="theta=0.001,x=0.0005")
-    for name, value in std.items():
-        if value > MAX_NOISE:
-            raise InputError(f"--noise {text!r}: std of {name} {value:g} is past {MAX_NOISE:g}")
-    return Noise(std)
+    """Parse ``STATE=STD,...`` (e.g. "theta=0.001,x=0.0005"), std in the state's SI unit, each state once, in the
+    table's range (invpend_mj.inputs; the states are the plant's: :meth:`Noise.vector` names one that is not)."""
+    return Noise(pairs("--noise", text))

@@ -95,12 +95,14 @@ def test_usage_errors_exit_2(capsys):
 
 
 @pytest.mark.parametrize("args, expected", [
-    (["--map", "1"], "--map 1: expected a grid of 2 to"),
+    (["--map", "1"], "--map 1: expected a finite whole number, 2 to 1001"),
     (["--map", "100000"], "--map 100000"),
-    (["--duration-s", "-1"], "--duration-s -1: expected more than the criterion's last 1 s"),
-    (["--resolution-deg", "0"], "--resolution-deg 0: expected 1e-06 to 10 deg"),
+    (["--duration-s", "-1"], "--duration-s -1: expected a finite number of s, > 1 and <= 1e+06"),
+    (["--resolution-deg", "0"], "--resolution-deg 0: expected a finite number of deg, 1e-06 to 10"),
     (["--limits", "position_limit"], "--limits applies to the nozzle aircraft"),
-    (["--map", "3", "--map-case", "nope"], "--map-case nope: not among the swept cases (force_limit)"),
+    (["--limits", "no_limits,no_limits"], "--limits no_limits,no_limits: no_limits is given twice"),
+    (["--map", "3", "--map-case", "no_limits"], "--map-case no_limits: not among the swept cases (force_limit)"),
+    (["--map-case", "force_limit"], "--map-case: needs --map"),
 ])
 def test_sweep_bad_input_is_one_line_before_any_run(args, expected, capsys, tmp_path):
     out = tmp_path / "roa.json"

@@ -118,4 +118,4 @@ def test_without_dask_the_cluster_flags_say_what_to_install(monkeypatch):
 
 def test_a_cluster_that_is_not_local_n_is_one_line():
     r = in_process("sweep", "roa", "cartpole_katupitiya", "--controller", "lqr", "--quiet", "--cluster", "local:0")
-    assert r.returncode == 2 and "--cluster local:0: expected local:N with N >= 1 worker processes" in r.stderr
+    assert r.returncode == 2 and "--cluster local:0: expected local:N with 1 <= N <=" in r.stderr

@@ -165,7 +165,7 @@ def test_lqr_gain_is_optimal_by_its_lyapunov_cost():
     # LQR optimum exactly when it is stabilising and K = B' P / r (the stationarity condition).
     plant = analytic.state_space(DOC002)
     Q, r = np.diag([2.0 if s == "x" else 5.0 if s == "theta" else 0.0 for s in plant.states]), 0.1
-    law = lqr(plant, q={"x": 2.0, "theta": 5.0}, r=r)
+    law = lqr(plant, q=dict(zip(plant.states, np.diag(Q))), r=r)  # every weight named (one not named keeps its default)
     A, B, K = plant.A, plant.B[:, [0]], law.K[None, :]
     Acl = A - B @ K
     assert np.all(np.linalg.eigvals(Acl).real < 0)

@@ -206,7 +206,7 @@ def test_the_figure_is_a_png(tmp_path, vary):
         (["--vary", "seed=1,2"], "--vary seed: a seed draws the measurement noise; give --noise"),
         (["--vary", "thrust_N=1e5,2e5"], "--vary thrust_N: not a name this sweep varies"),
         (["--vary", "m_kg=0.1,0.2", "--vary", "m_kg=0.3"], "--vary: each name once"),
-        (["--vary", "m_kg=0.1", "--duration-s", "0"], "--duration-s 0: expected a finite run length > 0 s"),
+        (["--vary", "m_kg=0.1", "--duration-s", "0"], "--duration-s 0: expected a finite number of s, > 0"),
     ],
 )
 def test_bad_input_is_one_line(tmp_path, args, message):

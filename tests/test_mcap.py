@@ -149,19 +149,20 @@ def test_bad_input_gives_one_line_exit_2_and_no_file(tmp_path, capsys):
     out = tmp_path / "x.mcap"
     cases = [
         (["--controller", "nope"], "--controller"),
-        (["--controller", "lqr", "--theta0-deg", "95"], "initial angle 95 deg"),
+        (["--controller", "lqr", "--theta0-deg", "95"], "--theta0-deg 95: expected |theta0| < 89 deg"),
         (["--controller", "lqr", "--control-period-s", "0.0015"], "whole multiple of the physics timestep 0.001 s"),
         (["--controller", "lqr", "--duration-s", "inf"], "--duration-s: inf: expected a finite number"),
         (["--controller", "lqr", "--noise", "theta=nan"], "--noise"),
         (["--controller", "lqr", "--disturbance", "kick:cart:1:1"], "--disturbance"),
         (["--controller", "lqr", "--disturbance", "impulse:cart:1:20"], "not before the run ends at 10 s"),
-        (["--controller", "lqr", "--noise", "theta=0.001", "--seed", "-1"], "--seed -1: expected an integer >= 0"),
-        (["--controller", "lqr", "--step-N", "1"], "--step-N: lqr takes a cart set point in m; use --setpoint-m"),
+        (["--controller", "lqr", "--noise", "theta=0.001", "--seed", "-1"], "--seed -1: expected a finite whole"),
+        (["--controller", "lqr", "--step-N", "1"], "--step-N: lqr has no reference input"),
         (["--controller", "root-locus-pd", "--setpoint-m", "1"],
-         "--setpoint-m: root-locus-pd takes its reference in rad"),
+         "--setpoint-m: root-locus-pd has no reference input"),
         # video options are checked before the run: a bad one leaves no log
         (["--controller", "lqr", "--mp4", str(tmp_path / "x.mp4"), "--camera", "nope"], "--camera nope"),
-        (["--controller", "lqr", "--mp4", str(tmp_path / "x.mp4"), "--fps", "500"], "--fps 500: expected 1 to 240"),
+        (["--controller", "lqr", "--mp4", str(tmp_path / "x.mp4"), "--fps", "500"],
+         "--fps 500: expected a finite number of 1/s, 1 to 240"),
     ]
     for args, expected in cases:  # in this process (a subprocess each is the same code, 3 s of imports slower)
         code = main(["run", "cartpole_katupitiya", *args, "--mcap", str(out), "--json", str(tmp_path / "s.json")])

@@ -174,7 +174,7 @@ def test_design_prints_the_observer_beside_the_law(tmp_path):
         (["--measure", "x,theta", "--measure-delay-s", "0.0015"], "expected a whole number of 0.001 s steps"),
         (["--measure", "x,theta", "--observer", "kalman"], "the sensor of x is perfect"),
         (["--measure", "x,theta_dot", "--observer", "none"], "the law feeds back theta, x_dot, not measured"),
-        (["--observer", "kalman"], "--observer: an estimator's option; give the measured states with --measure"),
+        (["--observer", "kalman"], "--observer: needs --measure"),
         (["--measure", "x", "--noise", "theta=0.1"], "--noise: theta is not measured"),
     ],
 )
