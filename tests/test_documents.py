@@ -417,3 +417,21 @@ def test_doc002_eq2_10_as_printed_lets_the_1m_move_fall(claims):
     assert len(derived.t_events[0]) == 0 and len(printed.t_events[0]) == 1
     c = claims["doc002.eq2_10.slip_fall_s"]
     assert c["analytic"] == pytest.approx(printed.t_events[0][0], abs=1e-6)
+
+
+def test_doc002_task3_redesigns_the_state_feedback_and_the_plant_integrates_twice(claims):
+    """Section 2.3.3: Task 3's K' = [K, -k_I] by Ackermann's formula on eq (2.31)'s (A', B') (the double pole needs
+    it: one input) differs from Task 2's K in every entry; x/u = (s^2/(M) - g/(M l)) / (s^2 (s^2 - a)) from (2.12)
+    -(2.13) has a double pole at s = 0 and no zero there."""
+    A, B, K2 = _doc002()
+    Aa = np.block([[A, np.zeros((4, 1))], [-np.array([[0, 0, 1, 0]]), np.zeros((1, 1))]])
+    Ba = np.vstack([B, [[0.0]]])
+    Ka = np.asarray(control.acker(Aa, Ba, [-1.25 + 5j, -1.25 - 5j, -4.5396, -4.5396, -2.9748])).ravel()
+    assert claims["doc002.K_integral"]["analytic"] == pytest.approx([*Ka[:4], -Ka[4]], rel=1e-6)
+    change = claims["doc002.task3.state_feedback_change_rel"]
+    assert change["analytic"] == pytest.approx(np.max(np.abs(Ka[:4] - K2[0]) / np.abs(K2[0])), rel=1e-6)
+    assert np.all(np.abs(Ka[:4] - K2[0]) > 0.1 * np.abs(K2[0]))  # every k changes, by more than 10 %
+    M, l, g = 2.0, 0.5, 9.81
+    num, den = np.array([1 / M, 0, -g / (M * l)]), np.polymul([1, 0, 0], [1, 0, -A[1, 0]])
+    assert num[-1] != 0 and den[-1] == den[-2] == 0 and den[-3] != 0
+    assert claims["doc002.open_loop.x_integrators"]["analytic"] == 2

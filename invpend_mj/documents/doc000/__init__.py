@@ -57,6 +57,18 @@ UNCHECKED = (
         "vectoring nozzle system is considering.",
         "an assumption of the model, which has no aerodynamics to compare with",
     ),
+    (
+        "eq (10)",
+        "(L+ml²)θ(s)s² − mlX(s)s² + msl θ(s) (10)",
+        "a garbled first print of eq (10) (no equals sign, L for I, s for g); the line after it prints eq (10) as "
+        "it follows from eq (8), and eq (22), checked in doc000.K and doc000.omega0_sq, follows from that one",
+    ),
+    (
+        "eq (12)",
+        "θ(s)/U(s) = [ml/((ml)² − (M+m)(I+ml²))] / [s² + mgl(M+m)/((ml)² − (M+m)(I+ml²))] (12)",
+        "the transfer function of eqs (9)-(11) only with b = 0 (eq (9) carries b X(s) s, which would make it third "
+        "order with a zero at the origin); the text sets b = 0 just after, so eqs (13)-(22) are unchanged",
+    ),
     ("section 3", "This system is expected to utilize for practical control system testing.", "a plan, not a result"),
     (
         "section 5",

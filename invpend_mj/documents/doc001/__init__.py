@@ -102,7 +102,9 @@ UNCHECKED = (
         "The measured settling time of the system compared very well with the predicted value. The difference "
         "was less than 15%.",
         "Figure 13's measured trace is missing from the text: checking it needs the rig's measured theta(t) from "
-        "0.2 rad (or its settling time and how it was read); the band it implies is "
+        "0.2 rad (or its settling time and how it was read); a rig-like run would need what the text does not "
+        "give either: the servomotor's torque constant and time constant, the gear ratio and wheel radius, the "
+        "relay's voltage limit and the tachometers' and potentiometer's scale factors. The band it implies is "
         "doc001.rig.predicted_settling_band_s",
     ),
 )

@@ -86,6 +86,11 @@ QUOTES = {
     "disturbance rejection.",
     "eq (2.22)": "Let us substitute the numerical values to the state equation so we obtain, ẋ = (0 1 0 0; 20.601 "
     "0 0 0; 0 0 0 1; −0.4905 0 0 0) x + (0; −1; 0; 0.5) u (2.22)",
+    "section 2.3.3 (state feedback kept)": "Our approach is to keep the state feedback as it was and then to "
+    "implement integral control to eliminate the steady state error in the cart position.",
+    "section 2.3.3 (built-in integrator)": "Obviously for errors to be zero we need to incorporate an integrator for "
+    "systems that do not have built-in integrators. In the case of the inverted pendulum system, there is no "
+    "built-in integrator and hence we need to incorporate an integrator.",
     "eq (2.10)": "Taking moments about the pivot point for the pendulum gives, m {d²/dt² (x + l sin θ)} l cos θ − "
     "{d²/dt² (l cos θ)} l sin θ = m g l sin θ (2.10). When (2.9) and (2.10) are simplified, we obtain (2.6) and "
     "(2.7), respectively.",

@@ -70,6 +70,12 @@ def _observed_linear(law, obs: observer.Observer, duration: float) -> tuple[np.n
     return np.arange(steps + 1) * obs.tc, out
 
 
+def _zeros_at_origin(poly: np.ndarray) -> int:
+    """Return how many roots at s = 0 a polynomial has (its trailing coefficients below 1e-9 of its largest)."""
+    small = np.abs(poly) <= 1e-9 * np.abs(poly).max()
+    return int(np.argmin(small[::-1]))
+
+
 def reproduce(ctx) -> None:
     """Add doc 002's claims, scenarios and figures to ``ctx``."""
     lin = analytic.state_space(PARAMS)
@@ -128,6 +134,47 @@ def reproduce(ctx) -> None:
         where="Task 3 (b), eqs (2.34)-(2.38)",
         analytic=list(reorder(task3.K, task3.states, ORDER)) + [task3.k_i],
         mujoco=list(reorder(task3_mj.K, task3_mj.states, ORDER)) + [task3_mj.k_i],
+    )
+
+    k2, k3 = (np.asarray(reorder(law.K, law.states, ORDER)) for law in (task2, task3))
+    c(
+        id="doc002.task3.state_feedback_change_rel",
+        label="Task 3: is the state feedback kept as it was?",
+        quantity="largest |k_i(Task 3) - k_i(Task 2)| / |k_i(Task 2)| over k1..k4 ('our approach is to keep the "
+        "state feedback as it was and then to implement integral control')",
+        unit="1",
+        where="section 2.3.3 (state feedback kept)",
+        analytic=float(np.max(np.abs(k3 - k2) / np.abs(k2))),
+        mujoco=float(
+            np.max(
+                np.abs(
+                    np.asarray(reorder(task3_mj.K, task3_mj.states, ORDER))
+                    - reorder(task2_mj.K, task2_mj.states, ORDER)
+                )
+                / np.abs(reorder(task2_mj.K, task2_mj.states, ORDER))
+            )
+        ),
+        note="not kept: placing the five poles of eq (2.36) (Task 3 (b)) gives every k a new value "
+        f"(Task 3: {', '.join(f'{k:.4g}' for k in k3)}; Task 2: {', '.join(f'{k:.4g}' for k in k2)}); keeping "
+        "Task 2's K and adding only k_I would leave the poles elsewhere",
+    )
+    x_row = np.zeros((1, len(lin.states)))
+    x_row[0, lin.states.index("x")] = 1.0
+    den = np.poly(lin.A)  # x/u = num/den, num = det(sI - A + B C) - det(sI - A) for one input and one output
+    num = np.poly(lin.A + lin.B[:, [0]] @ x_row) - den
+    at_origin = _zeros_at_origin(den) - _zeros_at_origin(num)
+    c(
+        id="doc002.open_loop.x_integrators",
+        label="Section 2.3.3: the plant's own integrators from u to x",
+        quantity="the number of poles at s = 0 of the cart's x/u from eqs (2.12)-(2.13) (minimal realisation) "
+        "('in the case of the inverted pendulum system, there is no built-in integrator')",
+        unit="1",
+        where="section 2.3.3 (built-in integrator)",
+        analytic=at_origin,
+        note="the plant integrates the force twice on the way to x (x/u has a double pole at the origin), so it has "
+        "built-in integrators; what it lacks is one ahead of where a force on the cart enters, which is what the "
+        "integral of the cart's error adds (doc002.disturbance.integral.final_x_m against "
+        "doc002.disturbance.scaling.final_x_m)",
     )
 
     ctx.progress(0.05)
