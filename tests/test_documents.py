@@ -398,7 +398,7 @@ def test_doc002_eq2_10_as_printed_lets_the_1m_move_fall(claims):
 
     def f(_, y, m_second):
         th, thd, x, xd = y
-        u = float(np.clip(k_r * 1.0 - K @ y, -100.0, 100.0))
+        u = float(np.clip(k_r * 1.0 - K[0] @ y, -100.0, 100.0))
         s, c = math.sin(th), math.cos(th)
         # unknowns (x'', theta''): (2.9) M x'' + m (x'' + l c theta'' - l s thd^2) = u
         # (2.10) m (x'' + l c theta'' - l s thd^2) l c - m_second (-l s theta'' - l c thd^2) l s = m g l s
