@@ -19,7 +19,9 @@ COMMANDS = [
     (["models"], 0),
     (["run", "--help"], 0),
     (["run"], 2),  # no MODEL: argparse's error
-    (["run", "cartpole_katupitiya", "--theta0-deg", "ten"], 2),  # a value argparse refuses
+    (["run", "cartpole_katupitiya", "--controller", "lqr", "--theta0-deg", "ten"], 2),  # not a number
+    (["run", "cartpole_katupitiya", "--controller", "lqr", "--duration-s", "-1"], 2),  # outside the table's range
+    (["run", "cartpole_katupitiya", "--controller", "lqr", "--fps", "30"], 2),  # an option without the one it needs
     (["nonsense"], 2),  # no such command
 ]
 
