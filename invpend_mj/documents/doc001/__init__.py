@@ -58,6 +58,19 @@ UNCHECKED = (
     ),
     ("chapter I", "The inverted pendulum system ... has many practical applications.", "a judgement"),
     (
+        "chapter I",
+        "In the early 1950's, a new method, called the state variable approach, was introduced for modeling and "
+        "analyzing control systems.",
+        "chapter I surveys methods and their history: nothing in it is a number or a property of this system",
+    ),
+    (
+        "chapter VI",
+        "In addition, the indices of performance are not available for this type of transfer function in order to "
+        "optimize the system by the Riccati equation.",
+        "a statement about the methods of 1973, not about the system (the package's LQR designs this plant from a "
+        "Riccati equation all the same: controllers/lqr.py)",
+    ),
+    (
         "chapter II",
         "This artificial method of balancing the pendulum represents a very accurate dynamic model of a space "
         "missile on take off or of a helicopter in the air",
