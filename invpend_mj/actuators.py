@@ -23,6 +23,8 @@ def actuator_kind(model: mujoco.MjModel, i: int) -> str | None:
     """Return None for a force actuator (fixed gain, no bias, no dynamics), else what it is, in words."""
     gain, bias, dyn = model.actuator_gaintype[i], model.actuator_biastype[i], model.actuator_dyntype[i]
     G, B, D = mujoco.mjtGain, mujoco.mjtBias, mujoco.mjtDyn
+    if model.actuator_plugin[i] >= 0:
+        return "a plugin actuator (its force is the plugin's law, not gain x ctrl)"
     if gain == G.mjGAIN_FIXED and bias == B.mjBIAS_NONE and dyn == D.mjDYN_NONE:
         return None
     if gain == G.mjGAIN_PID:

@@ -37,7 +37,7 @@ from .crosscheck import Comparison, comparison, fmt_matrix, fmt_poles
 from .errors import ModelError
 from .extract import check_joint, inertia_about, subtree
 from .names import JOINT, label, quoted
-from .upright import check_contacts
+from .upright import check_at_rest, check_contacts
 
 _TOL = 1e-9
 
@@ -190,6 +190,7 @@ def find_chain(model: mujoco.MjModel, source: str) -> Chain:
         raise ModelError(f"{source}: gravcomp is set on a body of the cart and its chain; remove it")
     check_contacts(model, hinges[0], float(model.qpos0[model.jnt_qposadr[hinges[0]]]), carried, source)
     actuator, per_ctrl, force_range = slide_actuator(model, data, js, hinges, source)
+    check_at_rest(model, js, hinges, [float(model.qpos0[model.jnt_qposadr[j]]) for j in hinges], source)
     sdof = int(model.jnt_dofadr[js])
     return Chain(
         source=source,

@@ -18,8 +18,11 @@ part is invpend_mj.actuators):
   ``range`` of the slide or hinge that does not contain the equilibrium: refused;
 * actuators whose force reaches the slide or the hinge: only force actuators (``motor``, or
   ``general`` with a fixed gain, no bias, no dynamics) are modelled; ``position``, ``velocity``,
-  ``intvelocity``, ``damper``, biased or filtered ``general``, ``pid`` and ``muscle`` are
+  ``intvelocity``, ``damper``, biased or filtered ``general``, ``pid``, ``muscle`` and plugin actuators are
   refused, naming the actuator and its kind;
+* the operating point (the keyframe ``hover``, else qpos0 at zero control) must be the upright equilibrium at
+  rest (invpend_mj.upright.check_at_rest): a keyframe off x = 0, with a velocity or with a control that moves the
+  cart-pendulum is refused;
 * the force on the cart is limited by the tightest of the actuator's ctrlrange (times gain and
   gear), its forcerange (times gear) and the slide joint's actuatorfrcrange.
 """
@@ -35,7 +38,7 @@ from .actuators import slide_actuator
 from .errors import ChainError, ModelError
 from .names import ACTUATOR, JOINT, label, quoted
 from .params import PlantParams
-from .upright import arm, check_contacts, upright
+from .upright import arm, check_at_rest, check_contacts, upright
 
 _TOL = 1e-9
 MAX_REF = 1e3
@@ -241,6 +244,7 @@ def find_cartpole(
     )
     theta_sign = float(np.sign(np.cross(a_h, up) @ a_s))
     actuator, per_ctrl, force_range = slide_actuator(model, data, js, [jh], source)
+    check_at_rest(model, js, [jh], [theta_eq], source)
     return CartPole(
         source,
         label(model, JOINT, js),

@@ -30,8 +30,11 @@ import mujoco
 import numpy as np
 
 from .errors import ModelError
+from .names import ACTUATOR, quoted
 
 HONOURED, HARMLESS, REFUSED = "honoured", "harmless", "refused"
+MIN_TIMESTEP = 1e-9
+"""The smallest physics step, s, a file may set (as ``--dt-s``): a run of a second is then 1e9 steps."""
 
 
 @dataclass(frozen=True)
@@ -39,7 +42,8 @@ class Rule:
     """How one attribute (or element) is taken.
 
     ``verdict`` and ``reason`` hold for the accepted values: every value when ``accept`` is None, else those it
-    names ("zero", "one": every number 0, 1; "positive": a finite number > 0; a tuple: those words). Any other value is
+    names ("zero", "one": every number 0, 1; "step": one finite number >= MIN_TIMESTEP; a tuple: those words). Any other
+    value is
     refused for ``otherwise``.
     """
 
@@ -65,7 +69,7 @@ class Rule:
             return False
         if self.accept in ("zero", "one"):
             return all(v == (self.accept == "one") for v in numbers)
-        return len(numbers) == 1 and math.isfinite(numbers[0]) and numbers[0] > 0  # "positive"
+        return len(numbers) == 1 and math.isfinite(numbers[0]) and numbers[0] >= MIN_TIMESTEP  # "step"
 
     def verdict_text(self) -> str:
         """Return the verdict as the table shows it ("harmless", or 'harmless if "enable", else refused')."""
@@ -74,7 +78,7 @@ class Rule:
         if isinstance(self.accept, tuple):
             shown = " or ".join(f'"{v}"' for v in self.accept)
         else:
-            shown = {"zero": "0", "one": "1", "positive": "finite > 0"}[self.accept]
+            shown = {"zero": "0", "one": "1", "step": f"finite >= {MIN_TIMESTEP:g} s"}[self.accept]
         return f"{self.verdict} if {shown}, else refused"
 
 
@@ -306,7 +310,10 @@ TABLE: dict[str, Element] = {
         _attrs(
             {
                 "timestep": unless(
-                    "positive", "the physics step, run by MuJoCo", "expected a finite timestep > 0 s", HONOURED
+                    "step",
+                    "the physics step, run by MuJoCo",
+                    f"expected a finite timestep of at least {MIN_TIMESTEP:g} s",
+                    HONOURED,
                 ),
                 "integrator gravity": COMPILED,
                 "impratio o_margin o_solref o_solimp o_friction cone jacobian solver iterations tolerance "
@@ -662,7 +669,7 @@ def _compiled(model: mujoco.MjModel) -> Iterator[tuple[bool, str, str, str]]:
     for name in FLAG_ENABLED:
         yield bool(opt.disableflags & getattr(D, f"mjDSBL_{name.upper()}")), "option/flag", name, "disable"
     yield bool(opt.enableflags & mujoco.mjtEnableBit.mjENBL_SLEEP), "option/flag", "sleep", "enable"
-    yield not (math.isfinite(opt.timestep) and opt.timestep > 0), "option", "timestep", f"{opt.timestep:g}"
+    yield not (math.isfinite(opt.timestep) and opt.timestep >= MIN_TIMESTEP), "option", "timestep", f"{opt.timestep:g}"
     for name in ("density", "viscosity"):
         yield getattr(opt, name) != 0, "option", name, f"{getattr(opt, name):g}"
     yield bool(np.any(opt.wind != 0)), "option", "wind", " ".join(f"{v:g}" for v in opt.wind)
@@ -686,6 +693,13 @@ def check_model(model: mujoco.MjModel, source: str) -> None:
     reached by any route, such as an MjSpec edit)."""
     if model.neq:
         raise ModelError(f"{source}: {model.neq} equality constraint(s): refused: {TABLE['equality/weld'].rule.reason}")
+    for i in range(model.nactuator):
+        if model.actuator_ctrlnum[i] != 1 or model.actuator_outnum[i] != 1:
+            raise ModelError(
+                f"{source}: compiled model: {quoted(model, ACTUATOR, i)} has "
+                f"{model.actuator_ctrlnum[i]} controls and {model.actuator_outnum[i]} force outputs: refused: "
+                f'the runs set one control per actuator (a <pid> takes input="pos" for one)'
+            )
     for found, key, attribute, value in _compiled(model):
         if found:
             reason = TABLE[key].attributes[attribute].refusal(value) or "refused"

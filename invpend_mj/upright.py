@@ -1,9 +1,11 @@
 """The upright equilibrium of a cart-pendulum: where the hinge stands when gravity's torque on the pendulum
 vanishes with its centre of mass above the hinge, wherever qpos0 puts the pole (Gymnasium's tilts it a
-little, a swing-up task's hangs it down), and that nothing touches the cart-pendulum there.
+little, a swing-up task's hangs it down), that nothing touches the cart-pendulum there, and that the
+operating point runs start from (the keyframe ``hover``, else qpos0 at zero control) is that equilibrium
+at rest.
 
-``extract.find_cartpole`` calls both; runs start, and linearisations are taken, at the angle found
-(``CartPole.theta_ref``), and every command says how far it is from qpos0 (:func:`equilibrium_line`).
+``extract.find_cartpole`` and ``chain.find_chain`` call them; runs start, and linearisations are taken, at the
+angle found (``CartPole.theta_ref``), and every command says how far it is from qpos0 (:func:`equilibrium_line`).
 """
 
 from __future__ import annotations
@@ -37,6 +39,49 @@ def check_contacts(model: mujoco.MjModel, jh: int, theta_eq: float, bodies: list
                 f"{source}: {a} touches {b} at the upright equilibrium; the cart-pendulum model "
                 f'has no contacts: set contype and conaffinity to 0 on one of them, or <flag contact="disable"/>'
             )
+
+
+KEY = "hover"
+"""The keyframe that is the operating point (the aircraft's thrust = weight); no other keyframe is read."""
+REST = 1e-5
+"""Largest |qacc| of the cart-pendulum's joints at the operating point, in units of g: the bundled models give 0,
+Gymnasium's double pendulum 1.0e-6 (its gravity has 1e-5 m/s^2 along the rail); a keyframe's 1 N on a 1 kg cart
+is 0.1."""
+
+
+def check_at_rest(model: mujoco.MjModel, slide: int, hinges: list[int], theta_eq: list[float], source: str) -> None:
+    """Refuse an operating point that is not the upright equilibrium at rest: the keyframe ``hover`` (its qpos, qvel,
+    act and ctrl; runs start from it) with its slide off qpos0 (x = 0), any velocity, or a control that moves the
+    cart-pendulum (qacc of the slide or a hinge, the hinges upright at ``theta_eq``, above ``REST`` g)."""
+    key = next((i for i in range(model.nkey) if model.key(i).name == KEY), None)
+    data = mujoco.MjData(model)
+    where = "qpos0 at zero control"
+    if key is not None:
+        mujoco.mj_resetDataKeyframe(model, data, key)
+        where = f"keyframe '{KEY}'"
+        x, x0 = data.qpos[model.jnt_qposadr[slide]], model.qpos0[model.jnt_qposadr[slide]]
+        if x != x0:
+            raise ModelError(
+                f"{source}: {where} puts the slide {quoted(model, JOINT, slide)} at qpos {x:g}, not at its qpos0 "
+                f"{x0:g} (x = 0), where every run starts and the analytic model is taken: expected {x0:g}"
+            )
+        if np.any(data.qvel != 0):
+            raise ModelError(
+                f"{source}: {where} has qvel {np.round(data.qvel, 6).tolist()}: the operating point every run "
+                f"starts from must be at rest (expected zeros)"
+            )
+    for j, q in zip(hinges, theta_eq):
+        data.qpos[model.jnt_qposadr[j]] = q
+    mujoco.mj_forward(model, data)
+    joints = [slide, *hinges]
+    qacc = data.qacc[[model.jnt_dofadr[j] for j in joints]]
+    if np.any(~(np.abs(qacc) <= REST * np.linalg.norm(model.opt.gravity))):
+        names = ", ".join(quoted(model, JOINT, j) for j in joints)
+        raise ModelError(
+            f"{source}: the cart-pendulum is not at rest at its operating point ({where}, the pendulum upright): "
+            f"qacc {np.round(qacc, 6).tolist()} on {names} (its control or forces there); the analytic model is "
+            f"taken about an equilibrium: expected 0"
+        )
 
 
 def upright(model: mujoco.MjModel, jh: int, direction: np.ndarray, up: np.ndarray, axis, source: str) -> float:

@@ -204,6 +204,8 @@ ELEMENTS = [  # refused whole: (its section, the words that name it)
     ('<equality><connect body1="pole" anchor="0 0 0.6"/></equality>', "<connect>"),
     ('<equality><joint joint1="track"/></equality>', "<joint> (in <equality>)"),
     ('<actuator><muscle joint="track"/></actuator>', "<muscle>"),
+    ('<actuator><pid joint="track" kp="1"/></actuator>', "has 2 controls"),
+    ('<keyframe><key name="hover" ctrl="1"/></keyframe>', "not at rest at its operating point (keyframe 'hover'"),
 ]
 
 
@@ -238,7 +240,7 @@ def _refused_values(rule, doc: str | None) -> list[str]:
         return [default] if default else []
     if isinstance(rule.accept, tuple):
         return [v for v in enum if v not in rule.accept]
-    return {"zero": [" ".join(["0.5"] + ["0"] * (arity - 1))], "positive": ["0", "-0.001"], "one": ["2"]}.get(
+    return {"zero": [" ".join(["0.5"] + ["0"] * (arity - 1))], "step": ["0", "-0.001", "1e-300"], "one": ["2"]}.get(
         rule.accept, [])
 
 

@@ -347,27 +347,41 @@ REFUSED_EXAMPLES = {
     "delay": ((MOTOR, MOTOR.replace("/>", ' delay="0.01" nsample="20"/>')), 'delay="0.01"'),
     "timestep 0": (('timestep="0.001"', 'timestep="0"'), 'timestep="0"'),
     "timestep negative": (('timestep="0.001"', 'timestep="-0.001"'), 'timestep="-0.001"'),
+    # found by trying odd files: a plugin or a two-control pid as the drive, a keyframe 'hover' (the operating point)
+    # that is not at rest, a step so small no run ends
+    "pid plugin drive": (
+        (
+            (MOTOR, '<plugin name="force" joint="slider" plugin="mujoco.pid" instance="p"/>'),
+            ("<worldbody>", '<extension><plugin plugin="mujoco.pid"><instance name="p"><config key="kp" value="10"/>'
+             "</instance></plugin></extension><worldbody>"),
+        ),
+        "actuator 'force' on the slide is a plugin actuator",
+    ),
+    "two-control pid drive": ((MOTOR, '<pid name="force" joint="slider" kp="10"/>'), "actuator 'force' has 2 controls"),
+    "keyframe hover pushing": (("</sensor>", '</sensor><keyframe><key name="hover" ctrl="3"/></keyframe>'),
+                               "not at rest at its operating point (keyframe 'hover'"),
+    "keyframe hover moving": (("</sensor>", '</sensor><keyframe><key name="hover" qvel="0 0.5"/></keyframe>'),
+                              "keyframe 'hover' has qvel [0.0, 0.5]"),
+    "keyframe hover off x = 0": (("</sensor>", '</sensor><keyframe><key name="hover" qpos="0.5 0"/></keyframe>'),
+                                 "keyframe 'hover' puts the slide joint 'slider' at qpos 0.5"),
+    "timestep 1e-300": (('timestep="0.001"', 'timestep="1e-300"'), 'timestep="1e-300"'),
     "through a default class": (
         ('<geom contype="0" conaffinity="0"/>', '<geom contype="0" conaffinity="0"/><joint frictionloss="0.2"/>'),
         "<default class='main'> <joint> frictionloss=\"0.2\"",
     ),
 }
-COMMANDS = {
-    "validate": ["validate"],
-    "run": ["run", "--controller", "lqr", "--duration-s", "0.5", "--quiet", "--json", "OUT/s.json"],
-    "sweep grid": [
-        "sweep",
-        "grid",
-        "--controller",
-        "lqr",
-        "--vary",
-        "m_kg=0.1,0.2",
-        "--duration-s",
-        "0.5",
-        "--quiet",
-        "--out",
-        "OUT/g.parquet",
-    ],
+COMMANDS = {  # (the words before MODEL, those after): each writes into OUT if it writes at all
+    "validate": (["validate"], ["--json", "OUT/v.json"]),
+    "design": (["design"], ["--controller", "lqr", "--json", "OUT/d.json"]),
+    "run": (["run"], ["--controller", "lqr", "--duration-s", "0.5", "--quiet", "--json", "OUT/s.json"]),
+    "sweep grid": (
+        ["sweep", "grid"],
+        ["--controller", "lqr", "--vary", "m_kg=0.1,0.2", "--duration-s", "0.5", "--quiet", "--out", "OUT/g.parquet"],
+    ),
+    "sweep roa": (
+        ["sweep", "roa"],
+        ["--controller", "lqr", "--duration-s", "2", "--quiet", "--json", "OUT/r.json", "--png", "OUT/r.png"],
+    ),
 }
 
 
@@ -375,19 +389,14 @@ COMMANDS = {
 @pytest.mark.parametrize("example", sorted(REFUSED_EXAMPLES))
 def test_each_example_of_the_issue_is_refused_in_one_line_naming_its_cause(example, command, katupitiya, tmp_path):
     edit, cause = REFUSED_EXAMPLES[example]
-    path = katupitiya(edit)
+    path = katupitiya(*edit if isinstance(edit[0], tuple) else (edit,))
     out = tmp_path / "out"
     out.mkdir()
-    args = COMMANDS[command]
-    r = in_process(
-        args[0],
-        *args[1:2] if command == "sweep grid" else (),
-        str(path),
-        *[a.replace("OUT", str(out)) for a in args[2 if command == "sweep grid" else 1 :]],
-    )
+    before, after = COMMANDS[command]
+    r = in_process(*before, str(path), *[a.replace("OUT", str(out)) for a in after])
     err = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(err) == 1 and str(path) in err[0] and cause in err[0], (example, r.stderr)
-    assert "refused" in err[0] and "Traceback" not in r.stderr
+    assert "Traceback" not in r.stderr
     assert tree(out) == {}, (example, command)  # no output, no checkpoint
 
 
