@@ -135,6 +135,8 @@ REFUSED = [
     ([*RUN, "--measure", "x,theta", "--observer", "kalman", "--counts", "x=1000,theta=4096", "--process-std-N",
       "1e200"], "--process-std-N"),
     ([*RUN, "--measure", "x,theta", "--counts", "x=1e308"], "--counts"),
+    ([*RUN, "--measure", "x,theta", "--observer", "kalman", "--noise", "x=0.001,theta=0.001", "--process-std-N",
+      "1e5"], "--process-std-N"),  # in the table's range; 1e8 times the sensors' std (observer.NOISE_RATIO)
     ([*RUN, "--measure", "x,theta", "--observer-poles", "nan,-2,-3,-4"], "--observer-poles"),
     ([*RUN, "--measure", "x,theta", "--observer-poles", "-2,-2,-3,-4"], "--observer-poles"),
     ([*RUN, "--measure", "x,theta", "--observer-poles", "-1e6,-2e6,-3,-4"], "--observer-poles"),
