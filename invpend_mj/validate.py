@@ -17,7 +17,7 @@ import scipy.linalg
 from . import analytic, bundled, chain, linearize
 from .crosscheck import Comparison, Fields, comparison, fmt_matrix, fmt_poles, sorted_poles
 from .documents import doc000
-from .errors import ChainError
+from .errors import ChainError, ModelError
 from .extract import find_cartpole
 from .upright import equilibrium_line
 
@@ -151,19 +151,36 @@ def free_flight_report(model: str = doc000.FREE_MODEL) -> FreeFlightValidation:
     )
 
 
+AGREE = 1e-6
+"""Largest relative difference (:func:`max_rel_diff`) of the analytic model's A or B from MuJoCo's that ``validate``
+accepts; the bundled models and the ecosystem's files differ by at most 3e-12."""
+
+
 def report(
     model: str, *, slider: str | None = None, hinge: str | None = None
 ) -> CartPoleValidation | FreeFlightValidation | chain.ChainValidation:
     """Return :func:`free_flight_report` for the bundled free-flight model, :func:`chain_report` for a
-    cart that carries a chain of links, else :func:`cartpole_report`."""
+    cart that carries a chain of links, else :func:`cartpole_report`.
+
+    Raises ModelError when the analytic model differs from MuJoCo's by more than ``AGREE``: the model then holds
+    something that changes the answer and that neither the MJCF policy nor the extraction refused (a net under
+    both, so that no disagreement is ever reported with exit 0).
+    """
     if model == doc000.FREE_MODEL:
         return free_flight_report(model)
     try:
-        return cartpole_report(model, slider=slider, hinge=hinge)
+        r: CartPoleValidation | chain.ChainValidation = cartpole_report(model, slider=slider, hinge=hinge)
     except ChainError:
         if slider is not None or hinge is not None:
             raise
-        return chain.chain_report(model)
+        r = chain.chain_report(model)
+    if not (r.max_rel_diff_A <= AGREE and r.max_rel_diff_B <= AGREE):
+        raise ModelError(
+            f"{r.file}: the analytic model differs from MuJoCo's linearisation: max relative difference A "
+            f"{r.max_rel_diff_A:.2e}, B {r.max_rel_diff_B:.2e}, expected at most {AGREE:g}: the model holds something "
+            f"the analytic model lacks that invpend_mj.mjcf_policy and the extraction did not refuse"
+        )
+    return r
 
 
 def format_report(r: CartPoleValidation | FreeFlightValidation | chain.ChainValidation) -> str:

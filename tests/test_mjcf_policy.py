@@ -431,6 +431,21 @@ def test_the_compiled_model_is_checked_again(katupitiya):
         bundled.compile_spec(spec, "edited")
 
 
+@pytest.mark.parametrize("example", ["tendon damping", "tendon stiffness", "viscosity", "actuation", "gravity"])
+def test_what_the_policy_would_miss_validate_refuses_by_its_numbers(example, katupitiya, monkeypatch):
+    # a deliberately broken build whose policy accepts everything: the analytic model then differs from MuJoCo's,
+    # and validate refuses rather than report the difference with exit 0
+    monkeypatch.setattr(mjcf_policy, "check_file", lambda *args: None)
+    monkeypatch.setattr(mjcf_policy, "check_model", lambda *args: None)
+    edit, _ = REFUSED_EXAMPLES[example]
+    path = katupitiya(edit)
+    r = in_process("validate", str(path))
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1, (example, r.stderr)
+    assert f"{path}: the analytic model differs from MuJoCo's linearisation" in err[0], err[0]
+    assert "expected at most 1e-06" in err[0]
+
+
 SWITCHES = [{}, {"nozzle": "ideal"}, *({"limits": v} for v in bundled.NOZZLE_LIMITS), {"rate_limiter": "plugin"}]
 
 
