@@ -7,7 +7,7 @@
   (one step: what a search without an error estimate costs), each timed in this process.
 
 Run: python benchmarks/reproduce.py
-(--quick: `invpend reproduce --only 000`, the cheapest document, with and without videos; the searches to 5 deg
+(--quick: `invpend reproduce --only 002`, the cheapest document, with and without videos; the searches to 5 deg
 and 1 N s)
 """
 
@@ -80,6 +80,6 @@ def main(only: tuple[str, ...], roa_resolution: float, push_resolution: float) -
 
 if __name__ == "__main__":
     if parser().parse_args().quick:
-        main(("--only", "000"), math.radians(5.0), 1.0)
+        main(("--only", "002"), math.radians(5.0), 1.0)
     else:
         main((), ROA_RESOLUTION, sentences.PUSH_RESOLUTION)
