@@ -12,6 +12,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from . import mjcf_policy
 from .errors import InputError
 from .mcaplog import MAGIC
 from .plant import Plant
@@ -142,6 +143,7 @@ def plant_of_log(log: Log, source: str | Path = "log") -> Plant:
         model = mujoco.MjModel.from_xml_string(xml.decode(errors="replace"))
     except Exception as exc:
         raise InputError(f"{source}: the attached MJCF does not compile: {' '.join(str(exc).split())}") from None
+    mjcf_policy.check_model(model, f"{source}: its attached MJCF")  # a log by hand or by an earlier build
     return plant_from_model(model, run["model"], xml.decode(), slider=run.get("slider"), hinge=run.get("hinge"))
 
 

@@ -15,8 +15,9 @@ import time
 import imageio_ffmpeg
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import in_process, run_cli
 from mcap.reader import make_reader
+from mcap.writer import Writer
 from mcap_ros1.decoder import DecoderFactory
 
 from invpend_mj import mcapread, scenario
@@ -194,3 +195,44 @@ def test_run_and_sweep_commands_write_their_json(tmp_path):
     roa = json.loads((tmp_path / "roa.json").read_text())
     assert 0 < roa["roa_deg"]["force_limit"] < 89
     assert (tmp_path / "roa.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _with_model_edited(src, dst, old: str, new: str) -> None:
+    """Copy the MCAP log ``src`` to ``dst`` record by record, its attached MJCF edited (a log made by hand, or by a
+    build that took what this one refuses)."""
+    with open(src, "rb") as f, open(dst, "wb") as g:
+        reader, writer = make_reader(f), Writer(g)
+        summary = reader.get_summary()
+        writer.start(profile=reader.get_header().profile, library="test")
+        schemas = {i: writer.register_schema(s.name, s.encoding, s.data) for i, s in summary.schemas.items()}
+        channels = {i: writer.register_channel(c.topic, c.message_encoding, schemas[c.schema_id], c.metadata)
+                    for i, c in summary.channels.items()}
+        for _, channel, message in reader.iter_messages(log_time_order=False):
+            writer.add_message(channels[channel.id], message.log_time, message.data, message.publish_time)
+        for a in reader.iter_attachments():
+            text = a.data.decode()
+            if a.name.endswith(".xml"):
+                assert old in text
+                text = text.replace(old, new)
+            writer.add_attachment(a.log_time, a.create_time, a.name, a.media_type, text.encode())
+        for m in reader.iter_metadata():
+            writer.add_metadata(m.name, m.metadata)
+        writer.finish()
+
+
+@pytest.mark.parametrize("old, new, named", [
+    ('<flag contact="disable"/>', '<flag contact="disable" gravity="disable"/>', 'gravity="disable": refused'),
+    ('<general name="force" joint="slider"', '<pid name="force" joint="slider" kp="1"', "has 2 controls"),
+])
+def test_render_refuses_a_log_whose_model_the_policy_refuses(old, new, named, tmp_path):
+    from invpend_mj.cli import main
+
+    log, edited, video = tmp_path / "r.mcap", tmp_path / "edited.mcap", tmp_path / "v.mp4"
+    assert main(["run", "cartpole_katupitiya", "--controller", "lqr", "--theta0-deg", "2", "--duration-s", "0.2",
+                 "--quiet", "--mcap", str(log)]) == 0
+    _with_model_edited(log, edited, old, new)
+    r = in_process("render", str(edited), "--mp4", str(video), "--width", "32", "--height", "24", "--quiet")
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1 and f"{edited}: its attached MJCF" in err[0], r.stderr
+    assert named in err[0] and "Traceback" not in r.stderr
+    assert not video.exists()
