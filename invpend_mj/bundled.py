@@ -18,9 +18,8 @@ import mujoco
 from . import mjcf_policy
 from .documents import MODELS
 from .errors import InputError, ModelError
+from .inputs import MIN_TIMESTEP
 
-MIN_TIMESTEP = 1e-9
-"""Smallest physics timestep taken, s: a nanosecond resolves any of these plants a million times over."""
 NOZZLE_MODES = ("servo", "ideal")
 IDEAL_BETA = 1e3
 """Ideal nozzle: implicit damping per step, kv h / J (see :func:`load_spec`)."""

@@ -33,6 +33,9 @@ MOST_FORCE_STD_N = 1e6
 measurement noise ratio (1e12 N^2 over a 1 mm sensor's 1e-6 m^2) leaves its Riccati equation unsolvable."""
 LONGEST_S = 1e6
 """Longest run or delay, s (11.6 days): a delay or period beyond it is no rig's."""
+MIN_TIMESTEP = 1e-9
+"""Smallest physics timestep, s, of ``--dt-s`` and of a model's file (invpend_mj.mjcf_policy): a run of a second is
+then 1e9 steps, and a nanosecond resolves any of these plants a million times over."""
 CONTROLLERS = (
     "pd-aircraft",
     "three-state",
@@ -206,7 +209,7 @@ OPTIONS: dict[str, Option] = {
             high=LARGEST,
         ),
         _o("--duration-s", "simulated time", **TIME, default=10.0, low=0, high=LONGEST_S, open_low=True),
-        _o("--dt-s", "physics timestep (default: the model's)", **TIME, low=1e-9, high=1.0),
+        _o("--dt-s", "physics timestep (default: the model's)", **TIME, low=MIN_TIMESTEP, high=1.0),
         _o(
             "--control-period-s",
             "law sampling period, whole physics steps (default one step)",

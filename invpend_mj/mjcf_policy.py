@@ -30,11 +30,10 @@ import mujoco
 import numpy as np
 
 from .errors import ModelError
+from .inputs import MIN_TIMESTEP
 from .names import ACTUATOR, quoted
 
 HONOURED, HARMLESS, REFUSED = "honoured", "harmless", "refused"
-MIN_TIMESTEP = 1e-9
-"""The smallest physics step, s, a file may set (as ``--dt-s``): a run of a second is then 1e9 steps."""
 
 
 @dataclass(frozen=True)
