@@ -179,3 +179,18 @@ def test_negative_poles_parse_without_an_equals_sign_and_unstable_ones_are_flagg
     assert main(["design", "cartpole_katupitiya", "--controller", "lqr", "--json", str(out),
                  "--png", str(tmp_path / "d.png")]) == 2
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_library_warning_is_one_line_on_stderr_even_where_warnings_are_errors(katupitiya, tmp_path):
+    # a cart whose motor gives 1 uN brings nothing back (0.000 deg) and has no static bound, so the region's figure
+    # asks matplotlib for the axis 0 .. 0, and matplotlib warns (a UserWarning: identical low and high xlims);
+    # run_cli sets PYTHONWARNINGS=error, which would make it a traceback: the command's handler prints it instead,
+    # one line naming it, and the command goes on (if a change draws that axis without a warning, find another)
+    weak = katupitiya(('ctrlrange="-100 100"', 'ctrlrange="-1e-6 1e-6"'))
+    png = tmp_path / "roa.png"
+    r = run_cli("sweep", "roa", str(weak), "--controller", "lqr", "--png", str(png), "--quiet")
+    assert r.returncode == 0 and png.stat().st_size > 0, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert lines[0].startswith("invpend: warning: Attempting to set identical low and high xlims")
+    assert lines[0].endswith("(UserWarning)")

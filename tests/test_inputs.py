@@ -256,6 +256,36 @@ def test_a_failed_grid_leaves_no_checkpoint_and_a_damaged_one_is_named(tmp_path)
     assert "remove the checkpoint folder" in r.stderr
 
 
+def test_resume_refuses_a_truncated_or_foreign_shard_and_finishes_from_a_sound_one(tmp_path, monkeypatch):
+    # a Ctrl-C after the last shard, as the table is written, leaves the checkpoint: its definition and a shard
+    from invpend_mj import grid
+
+    out = tmp_path / "g.parquet"
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(grid, "write_table", interrupted)
+    assert in_process(*GRID, "--out", str(out)).returncode == 130
+    monkeypatch.undo()
+    folder = tmp_path / "g.parquet.checkpoint"
+    (shard,) = folder.glob("shard-*.json")
+    sound = shard.read_text()
+    assert len(json.loads(sound)["rows"]) == 2
+    shard.write_text(sound[: len(sound) // 2])  # truncated: a disk that filled, a copy cut short
+    r = in_process(*GRID, "--out", str(out), "--resume")
+    _one_line(r, str(shard))
+    assert "cannot be read" in r.stderr and "remove the checkpoint folder" in r.stderr and not out.exists()
+    shard.write_text(json.dumps({"points": [0, 7], "rows": [{}, {}]}))  # JSON, but not of this sweep's 2 points
+    r = in_process(*GRID, "--out", str(out), "--resume")
+    _one_line(r, str(shard))
+    assert "is not a shard of this sweep's 2 points" in r.stderr and not out.exists()
+    shard.write_text(sound)  # the sound shard: the sweep finishes from it and the checkpoint goes
+    r = in_process(*GRID, "--out", str(out), "--resume")
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    assert pq.read_table(out).num_rows == 2 and not folder.exists()
+
+
 def _error_messages() -> dict[str, set[str]]:
     """Every option named in the text of an error raised in the package (``raise XError(...)``), with the files."""
     import ast
