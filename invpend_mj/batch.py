@@ -4,12 +4,14 @@ Each simulation starts from its own initial state (and may run its own model var
 ``Batch.set_models``); every control period the law is evaluated for all simulations at once
 with the same operations, in the same order, as :func:`invpend_mj.simulate.run`
 (``steps.law_force``, ``Plant.ctrl``), so a batched run equals the one-by-one runs bit for
-bit. Every ``FALL_CHECK`` s (and every step of the final window) the stop rules of single runs
-(``steps.stop_reason``) are applied to each simulation: one that falls (|theta| within 1 deg
-of the hinge's range), turns non-finite, or that MuJoCo reset as unstable stops stepping and
-says so; a caller's ``decide`` may end a run earlier still with a proven answer (invpend_mj.certify: "back",
-"lost"); MuJoCo's warning counters, which are not among ``mujoco.batch``'s bound fields, are
-read once at the end, and a simulation whose counters rose ends as "warning" too.
+bit. Every ``FALL_CHECK`` s (and every step of the final window, and every step at which a cart is
+where MuJoCo's limit on its slide acts) the stop rules of single runs (``steps.stop_reason``) are
+applied to each simulation: one that falls (|theta| within 1 deg of the hinge's range), reaches the
+slide's end ("end-stop", at the step it does, as a single run), turns non-finite, or that MuJoCo
+reset as unstable stops stepping and says so; a caller's ``decide`` may end a run earlier still with
+a proven answer (invpend_mj.certify: "back", "lost"); MuJoCo's warning counters, which are not among
+``mujoco.batch``'s bound fields, are read once at the end, and a simulation whose counters rose ends as
+"warning" too.
 Each simulation may carry measurement noise of its own seed (the numbers ``signals.Noise.stream`` gives a single
 run of that seed), and the law may read an estimator's estimate (invpend_mj.observer), as single runs do. With
 ``summarise`` the batch also keeps each run's theta at every step and its force use, checks the stop rules every
@@ -70,7 +72,7 @@ class BatchResult:
     final : numpy.ndarray
         (nsim x n) state in the plant's ``state_names`` at the end (or when it stopped).
     stop : numpy.ndarray
-        (nsim,) str: "finished", "fell", "non-finite" or "warning" (``steps.stop_reason``), or a decision of
+        (nsim,) str: "finished", "fell", "end-stop", "non-finite" or "warning" (``steps.stop_reason``), or a decision of
         ``decide``: "back" (proven brought back) or "lost" (proven not).
     stop_time : numpy.ndarray
         (nsim,) time the stop was seen, s, within FALL_CHECK of it (nan if it finished).
@@ -220,7 +222,7 @@ def run_batch(
     sim_time = b.bind("time")
     tail_max = np.zeros(nsim)
     tail_start = n - round(tail / h)
-    fall = p0.fall_limit
+    fall, slide, ix = p0.fall_limit, p0.slide, p0.qpos_x
     check_every = 1 if summarise else max(1, round(FALL_CHECK / h))
     decide_every = DECIDE_EVERY * max(1, round(FALL_CHECK / h))
     all_active = True
@@ -252,15 +254,19 @@ def run_batch(
         if trace is not None:
             trace.after(qfrc, ctrl, act)
         in_tail = k + 1 >= tail_start
-        if in_tail or (k + 1) % check_every == 0:
+        at_end = slide.reached(qpos[:, ix]) & active if slide.limited else None  # every step: a touch is brief
+        if in_tail or (k + 1) % check_every == 0 or (at_end is not None and at_end.any()):
             angles = sgn * (qpos[:, ith] - thr)  # (nsim x links)
             th_abs = np.abs(angles[:, 0]) if nh == 1 else np.abs(angles).max(axis=1)  # max keeps a nan
             reset = sim_time < (k + 0.5) * h
             newly = active & (~(th_abs < fall) | reset)
+            if at_end is not None:
+                newly |= at_end
             if newly.any():
                 for i in np.flatnonzero(newly):
                     worst = angles[i, int(np.argmax(np.where(np.isnan(angles[i]), np.inf, np.abs(angles[i]))))]
-                    stop[i] = stop_reason(worst, (k + 1) * h, fall, reset=bool(reset[i]))[0]
+                    q = float(qpos[i, ix])
+                    stop[i] = stop_reason(worst, (k + 1) * h, fall, reset=bool(reset[i]), q=q, slide=slide)[0]
                 stop_time[newly] = (k + 1) * h
                 if trace is not None:
                     trace.count[newly] = k + 1

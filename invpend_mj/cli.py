@@ -178,7 +178,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _write_json(args, summary)
     if args.mp4:
         _render(outcome.plant, {c: outcome.result[c] for c in outcome.result.columns}, args)
-    return 0 if outcome.result.stop in ("finished", "fell") else 1
+    return 0 if outcome.result.stop in ("finished", "fell", "end-stop") else 1
 
 
 def _ranges(plant) -> dict:

@@ -35,6 +35,7 @@ from .documents import doc000
 from .errors import ChainError, InputError, ModelError
 from .extract import find_cartpole
 from .linearize import equilibrium_key
+from .steps import Slide
 
 
 @dataclass(frozen=True)
@@ -83,8 +84,8 @@ class Plant:
     slewmax : float
         Nozzle drive: the engine-side setpoint rate limit, rad/s (0: none).
     theta_limit : float
-        The hinges' range from the upright, rad (the nearest end of any; pi if unlimited); a run
-        stops as "fell" within 1 deg of it.
+        The hinges' range less its margin from the upright, rad (where MuJoCo's limit starts to act: the
+        nearest of any; pi if unlimited); a run stops as "fell" within 1 deg of it.
     xml : str
         MJCF text of the compiled model, switches applied (attached to every log).
     """
@@ -132,13 +133,19 @@ class Plant:
         return min(-self.force_range[0], self.force_range[1])
 
     @property
+    def slide(self) -> Slide:
+        """The slide's range and margin, where MuJoCo's limit on it acts (a run stops there: "end-stop")."""
+        j = int(self.model.dof_jntid[self.dof_x])
+        if not self.model.jnt_limited[j]:
+            return Slide(ref=self.x_ref)
+        lo, hi = map(float, self.model.jnt_range[j])
+        return Slide(lo, hi, float(self.model.jnt_margin[j]), self.x_ref)
+
+    @property
     def x_range(self) -> tuple[float, float]:
         """The cart's positions, m (x = qpos - x_ref): the slide's range, (-inf, inf) where it has none."""
-        j = next(j for j in range(self.model.njnt) if self.model.jnt_qposadr[j] == self.qpos_x)
-        if not self.model.jnt_limited[j]:
-            return (-math.inf, math.inf)
-        lo, hi = self.model.jnt_range[j]
-        return (float(lo) - self.x_ref, float(hi) - self.x_ref)
+        s = self.slide
+        return (s.lo - s.ref, s.hi - s.ref)
 
     @property
     def nozzle_qpos(self) -> int:
@@ -276,7 +283,9 @@ def plant_from_model(
     js, hinge_ids, theta_refs = c.slider_id, c.hinge_ids, c.theta_refs
     slider_label, actuator, per_ctrl, force_range = c.slider, c.actuator_id, c.force_per_ctrl, c.force_range
     limits = [
-        float(min(ref - mj.jnt_range[j][0], mj.jnt_range[j][1] - ref)) if mj.jnt_limited[j] else math.pi
+        float(min(ref - mj.jnt_range[j][0], mj.jnt_range[j][1] - ref) - mj.jnt_margin[j])
+        if mj.jnt_limited[j]
+        else math.pi
         for j, ref in zip(hinge_ids, theta_refs)
     ]
     common = dict(

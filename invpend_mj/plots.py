@@ -213,10 +213,11 @@ GRID_LABELS = {
 
 def grid_figure(columns: dict[str, list], varied: list[str], title: str) -> Figure:
     """Plot a grid sweep's table (``grid.Grid.columns``) over one varied name (settling time and peak |theta| as
-    lines, the runs that fell marked) or two (a heatmap of the settling time, fallen and invalid points marked)."""
+    lines, the runs that fell or reached the slide's end marked) or two (a heatmap of the settling time, those and
+    invalid points marked)."""
     settling = np.array([np.nan if v is None else v for v in columns["settling_time_s"]], dtype=float)
     stop = np.array(columns["stop"], dtype=object)
-    fell = stop == "fell"
+    fell = (stop == "fell") | (stop == "end-stop")
     failed = stop != "finished"
     label = lambda name: str(GRID_LABELS.get(name, name))
     if len(varied) == 1:
@@ -232,7 +233,13 @@ def grid_figure(columns: dict[str, list], varied: list[str], title: str) -> Figu
                 ax.axvline(x[fell][0], color="tab:red", lw=0.8, ls="--")
             ax.grid(alpha=0.3)
         if fell.any():
-            top.plot(x[fell], np.zeros(fell.sum()), "x", color="tab:red", label="fell (no settling time)")
+            top.plot(
+                x[fell],
+                np.zeros(fell.sum()),
+                "x",
+                color="tab:red",
+                label="fell or reached the slide's end (no settling time)",
+            )
         top.set_ylabel("settling time (s)")
         bottom.set_ylabel("peak |theta| (deg)")
         bottom.set_xlabel(label(varied[0]))
@@ -257,7 +264,7 @@ def grid_figure(columns: dict[str, list], varied: list[str], title: str) -> Figu
         axis.set_ticks(list(shown), [f"{float(values[k]):.4g}" for k in shown])
     jj, ii = np.meshgrid(np.arange(len(b)), np.arange(len(a)))
     if lost.any():
-        ax.plot(jj[lost], ii[lost], "x", color="tab:red", ms=6, label="fell or did not finish")
+        ax.plot(jj[lost], ii[lost], "x", color="tab:red", ms=6, label="fell, reached the slide's end or did not finish")
         ax.legend(loc="upper right", fontsize=8)
     ax.set_xlabel(label(varied[1]))
     ax.set_ylabel(label(varied[0]))

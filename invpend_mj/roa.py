@@ -74,8 +74,9 @@ TOLERANCE = math.radians(1.0)
 
 def brought_back(result, tolerance: float = TOLERANCE) -> np.ndarray:
     """Return which simulations of a BatchResult ran to the end and stayed within ``tolerance`` rad over
-    their last second, or were proven to (stop "back", invpend_mj.certify); one that fell, turned non-finite,
-    was reset by MuJoCo or was proven lost is not brought back."""
+    their last second, or were proven to (stop "back", invpend_mj.certify); one that fell, reached the end of its
+    slide ("end-stop": MuJoCo's joint limit, not the law, held the cart), turned non-finite, was reset by MuJoCo or
+    was proven lost is not brought back."""
     return ((result.stop == "finished") & (result.tail_max_abs_theta <= tolerance)) | (result.stop == "back")
 
 

@@ -9,7 +9,8 @@ The record (invpend_mj.record) has a row per physics step, k = 0..N with N h the
 the last row's command and force are those the law gives at t_N (no step follows). It goes to
 the run's sinks block by block as it is recorded, and is kept whole only if asked (``keep``).
 
-Stop conditions (invpend_mj.steps): |theta| within 1 deg of the hinge's range ("fell"), a
+Stop conditions (invpend_mj.steps): |theta| within 1 deg of the hinge's range ("fell"), the cart
+where MuJoCo's limit on its slide acts ("end-stop": the analytic model has no such limit), a
 non-finite state ("non-finite"), a MuJoCo warning ("warning": its reset on an unstable
 acceleration at once, others such as a huge control within ``WARNING_CHECK`` steps); otherwise
 "finished". Interrupted by SIGINT or SIGTERM (a KeyboardInterrupt), a run hands every row
@@ -109,7 +110,7 @@ class RunResult:
         (rows x columns) record, rows up to where the run stopped; None if the run streamed it
         to its sinks without keeping it.
     stop : str
-        "finished", "fell", "non-finite" or "warning".
+        "finished", "fell", "end-stop", "non-finite" or "warning".
     message : str
         One line saying when and why the run stopped.
     h : float
@@ -218,7 +219,8 @@ def run(
     iact = int(model.actuator_actadr[ia]) if nozzle and model.actuator_actnum[ia] else -1
     inoz = plant.nozzle_qpos if nozzle else 0
     allocate = plant.allocation()
-    fall = plant.fall_limit
+    fall, slide, ix = plant.fall_limit, plant.slide, plant.qpos_x
+    at_end = slide.reached if slide.limited else None
     step, forward = mujoco.mj_step, mujoco.mj_forward
     warned = data.warning.number  # live counters of MuJoCo's warnings
     recorder = record.Recorder(plant, names, h, nc, n + 1 if keep else min(block, n + 1), sinks, keep)
@@ -278,12 +280,18 @@ def run(
                     + tuple(q)
                 )
                 if k < n:
-                    th_next = angle_after(qpos)
+                    th_next, x_next = angle_after(qpos), qpos.item(ix)
                     reset = data.time < (k + 0.5) * h
                     warn = k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any()
-                    if reset or warn or not abs(th_next) < fall:
+                    if reset or warn or not abs(th_next) < fall or (at_end is not None and at_end(x_next)):
                         stop, message = stop_reason(
-                            th_next, (k + 1) * h, fall, reset=reset, warnings=warnings(data) if reset or warn else ""
+                            th_next,
+                            (k + 1) * h,
+                            fall,
+                            reset=reset,
+                            warnings=warnings(data) if reset or warn else "",
+                            q=x_next,
+                            slide=slide,
                         )
                 if stop != "finished" or k == k1 - 1:
                     with interrupts.deferred():  # a signal lands between blocks, never inside one

@@ -1,13 +1,14 @@
 """What a closed-loop step loop means, one definition for single runs (``simulate.run``) and batched
 runs (``batch.run_batch``): how many physics steps a duration and a control period are, the law's
 force (one expression summed in one order, so that both compute the same bits), the stop rules
-(fell, non-finite, MuJoCo's warnings) and how often MuJoCo's warning counters are read.
+(fell, the slide's end, non-finite, MuJoCo's warnings) and how often MuJoCo's warning counters are read.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -44,20 +45,50 @@ def physics_steps(duration: float, h: float) -> int:
     return n
 
 
-def stop_reason(theta: float, t: float, fall: float, *, reset: bool, warnings: str = "") -> tuple[str, str]:
-    """Return (stop, message) for a simulation at time ``t`` (s) with ``theta`` (rad), or ("finished", "").
+@dataclass(frozen=True)
+class Slide:
+    """Where MuJoCo's limit on the cart's slide acts: as its constraint code, once qpos - lo < margin or
+    hi - qpos < margin (``lo``, ``hi``: the joint's range in qpos, m; +-inf unlimited), ``ref`` the slide's qpos0
+    (x = qpos - ref). The analytic model has no such limit, so a run stops there ("end-stop")."""
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    margin: float = 0.0
+    ref: float = 0.0
+
+    @property
+    def limited(self) -> bool:
+        return math.isfinite(self.lo) or math.isfinite(self.hi)
+
+    def reached(self, q):
+        """Whether the limit acts at the slide's qpos ``q`` (a float, or an array over simulations: elementwise)."""
+        return (q - self.lo < self.margin) | (self.hi - q < self.margin)
+
+
+def stop_reason(
+    theta: float, t: float, fall: float, *, reset: bool, warnings: str = "", q: float = 0.0, slide: Slide = Slide()
+) -> tuple[str, str]:
+    """Return (stop, message) for a simulation at time ``t`` (s) with ``theta`` (rad) and the slide at qpos ``q``,
+    or ("finished", "").
 
     The one set of stop rules of single and batched runs, in this order: a non-finite state
-    ("non-finite"), |theta| not below ``fall`` ("fell"), MuJoCo's reset of an unstable
-    simulation (its time went back; "warning"), another MuJoCo warning (``warnings``, its
-    counters as text; "warning").
+    ("non-finite"), |theta| not below ``fall`` ("fell"), the slide's limit acting at ``q`` ("end-stop"),
+    MuJoCo's reset of an unstable simulation (its time went back; "warning"), another MuJoCo warning
+    (``warnings``, its counters as text; "warning").
     """
-    if not math.isfinite(theta):
+    if not (math.isfinite(theta) and math.isfinite(q)):
         return "non-finite", f"non-finite state at t = {t:g} s"
     if not abs(theta) < fall:
         return "fell", (
             f"fell at t = {t:g} s: |theta| = {math.degrees(abs(theta)):.2f} deg past the limit "
             f"{math.degrees(fall):.2f} deg"
+        )
+    if slide.reached(q):
+        within = f", less its margin {slide.margin:g} m" if slide.margin else ""
+        return "end-stop", (
+            f"end-stop at t = {t:g} s: x = {q - slide.ref:.4g} m at the end of the slide's range "
+            f"{slide.lo - slide.ref:g} .. {slide.hi - slide.ref:g} m{within}, where MuJoCo's joint limit acts "
+            f"(the analytic model has none)"
         )
     if reset:
         return "warning", f"MuJoCo reset the simulation at t = {t:g} s: {warnings or 'unstable state'}"

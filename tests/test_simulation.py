@@ -3,9 +3,11 @@ batched runs against one-by-one runs, and the region of attraction against stati
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 from conftest import run_cli
@@ -45,7 +47,8 @@ def cart_pendulum_ode(p, law, reference, x0, *, duration, period, force_limit):
 CASES = {
     # doc 002 Task 2 from 2 deg; doc 001 Table 1's unit step; doc 000's U = 50932 N (ideal nozzle, +-20 deg)
     "doc002": (scenario.Scenario("cartpole_katupitiya", "pole-placement", timestep=1e-4,
-                                 config=RunConfig(duration=10, control_period=1e-3, initial={"theta": math.radians(2)})), DOC002),
+                                 config=RunConfig(duration=10, control_period=1e-3,
+                                                  initial={"theta": math.radians(2)})), DOC002),
     "doc001": (scenario.Scenario("cartpole_hamidi1973", "three-state", timestep=1e-4,
                                  config=RunConfig(duration=10, control_period=1e-3, reference=Reference(1.0))), DOC001),
     # doc 000 at h = 20 us: its massless carriage drifts 64 m, and MuJoCo's first-order error in x is
@@ -105,7 +108,8 @@ def _variant(model: str, edit) -> Plant:
 
 @pytest.mark.parametrize("model, controller, edit, same", [
     # 1.3 x the thrust: from 10 deg the nozzle saturates, so the lateral force is 1.3 x larger
-    ("vectored_nozzle_aircraft", "pd-aircraft", lambda spec: setattr(spec.keys[0], "ctrl", [0.0, 1.3 * DOC000_THRUST_N]),
+    ("vectored_nozzle_aircraft", "pd-aircraft",
+     lambda spec: setattr(spec.keys[0], "ctrl", [0.0, 1.3 * DOC000_THRUST_N]),
      False),
     # 2.5 x the gear: ctrl = u / 2.5, so the force on the cart, and the run, are the base model's (to rounding)
     ("cartpole_katupitiya", "pole-placement", lambda spec: setattr(spec.actuators[0], "gear", [2.5, 0, 0, 0, 0, 0]),
@@ -143,13 +147,15 @@ def test_region_of_attraction_converges_below_the_static_bounds():
     assert no_limit_bound - math.radians(0.5) < res.roa["no_limits"] <= no_limit_bound
     assert pos_bound - math.radians(0.5) < res.roa["position_limit"] <= pos_bound
     # each added limit shrinks the region; with Z unbounded (no static bound below 90 deg) it reaches past 45 deg
-    assert res.roa["force_unbounded"] > res.roa["no_limits"] > res.roa["position_limit"] > res.roa["position_rate_limit"] > res.roa["nozzle_dynamics"]
+    assert (res.roa["force_unbounded"] > res.roa["no_limits"] > res.roa["position_limit"]
+            > res.roa["position_rate_limit"] > res.roa["nozzle_dynamics"])
     assert res.roa["force_unbounded"] > no_limit_bound + math.radians(10)
     # refined 5x (0.02 deg, a different grid sequence), each result stays inside the coarse final bracket
     fine = roa.roa_along_theta(plants, law, resolution=math.radians(0.02), certificates=certificates)
     for case, brackets in res.brackets.items():
         lo, hi = brackets[-1]
-        assert lo <= fine.roa[case] < hi and fine.brackets[case][-1][1] - fine.brackets[case][-1][0] <= math.radians(0.02)
+        width = fine.brackets[case][-1][1] - fine.brackets[case][-1][0]
+        assert lo <= fine.roa[case] < hi and width <= math.radians(0.02)
     # a search started from a narrower bracket (a coarser step's answer): where its ends bracket the boundary it
     # lands in the same final bracket of the coarse search, in fewer runs; where they do not (both past it, both
     # short of it) it is the search from the full bracket, bracket for bracket
@@ -191,7 +197,8 @@ def test_an_impulse_on_the_bob_is_recovered_and_matches_the_linear_twin():
 
 
 def test_a_run_that_falls_stops_and_says_when():
-    sc = scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft", config=RunConfig(duration=20, initial={"theta": math.radians(30)}))
+    sc = scenario.Scenario("vectored_nozzle_aircraft", "pd-aircraft",
+                           config=RunConfig(duration=20, initial={"theta": math.radians(30)}))
     out = scenario.execute(sc, with_twin=False)
     assert out.result.stop == "fell" and out.summary.fell
     assert "fell at t = " in out.result.message and out.result["t_s"][-1] < 20
@@ -216,7 +223,8 @@ def test_a_batch_over_a_grid_of_gains_equals_each_design_alone():
     grid = batch.run_batch(plant, laws, X0, duration=1.5)
     for i, law in enumerate(laws):
         r = simulate.run(plant, law, RunConfig(duration=1.5, initial={"theta": math.radians(5)}))
-        assert np.array_equal(grid.final[i], [r["x_m"][-1], r["theta_rad"][-1], r["x_dot_mps"][-1], r["theta_dot_radps"][-1]])
+        last = [r["x_m"][-1], r["theta_rad"][-1], r["x_dot_mps"][-1], r["theta_dot_radps"][-1]]
+        assert np.array_equal(grid.final[i], last)
 
 
 def test_noise_is_seeded_and_has_the_asked_spread():
@@ -274,8 +282,8 @@ def test_a_batch_stops_as_a_single_run_does_and_a_reset_is_not_brought_back():
     plant = load_plant("cartpole_katupitiya")
     X0 = np.array([[0.0, 0.0, 1e15, 0.0], [0.0, 1.5, 0.0, 0.0], [0.0, 0.02, 0.0, 0.0]])
     got = batch.run_batch(plant, law, X0, duration=6.0)
-    alone = [simulate.run(plant, law, RunConfig(duration=6.0, initial=dict(zip(("x", "theta", "x_dot", "theta_dot"), x0))))
-             for x0 in X0]
+    names = ("x", "theta", "x_dot", "theta_dot")
+    alone = [simulate.run(plant, law, RunConfig(duration=6.0, initial=dict(zip(names, x0)))) for x0 in X0]
     assert list(got.stop) == [r.stop for r in alone] == ["warning", "fell", "finished"]
     assert list(roa.brought_back(got)) == [False, False, True]
 
@@ -340,3 +348,58 @@ def test_a_chains_map_with_its_certificate_equals_the_brute_force_point_by_point
     assert fast.axes == ("theta1", "theta2")
     assert np.array_equal(fast.ok, brute.ok)
     assert 0.2 < fast.ok.mean() < 0.8
+
+
+SLIDE = '<joint name="slider" type="slide" axis="1 0 0"/>'
+
+
+def _limit_acts(model, qpos) -> bool:
+    """Whether MuJoCo puts a joint-limit constraint on the model at ``qpos`` (mj_forward's constraint rows)."""
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_forward(model, data)
+    return bool(np.any(data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT))
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.01])
+def test_a_run_that_reaches_the_end_of_its_slide_stops_there_as_batches_do(katupitiya, margin):
+    # doc 002's cart under its integral law from 3 deg travels to x = 0.066 m (unlimited slide): on a slide whose
+    # limit acts at |x| = 0.05 m (its range less its margin) MuJoCo's joint limit, which the analytic model lacks,
+    # would push it back; the run stops where the limit first acts
+    end = 0.05 + margin
+    path = katupitiya((SLIDE, SLIDE.replace("/>", f' range="{-end} {end}" margin="{margin}"/>')))
+    config = RunConfig(duration=10, initial={"theta": math.radians(3)})
+    out = scenario.execute(scenario.Scenario(str(path), "pole-placement-integral", config=config))
+    plant, result = out.plant, out.result
+    assert result.stop == "end-stop" and out.summary.stop == "end-stop" and not out.summary.fell
+    t_stop = float(result["t_s"][-1]) + result.h
+    assert f"end-stop at t = {t_stop:g} s: x = " in result.message and f"{-end:g} .. {end:g} m" in result.message
+    assert 0 < t_stop < 10
+    qpos = np.column_stack([result[c] for c in result.columns if c.startswith("qpos_")])
+    assert not any(_limit_acts(plant.model, q) for q in qpos)  # every recorded step ran without the limit
+    # a batch stops it at the same step with the same summary, and its state there is where MuJoCo's limit acts
+    for summarise in (True, False):
+        got = batch.run_batch(plant, out.law, [[0.0, math.radians(3), 0.0, 0.0]], duration=10, summarise=summarise)
+        assert got.stop[0] == "end-stop" and got.stop_time[0] == pytest.approx(t_stop, abs=1e-12)
+        q = plant.upright_qpos.copy()
+        q[plant.qpos_x] += got.final[0, 0]
+        q[plant.qpos_thetas[0]] += plant.theta_signs[0] * got.final[0, 1]
+        assert _limit_acts(plant.model, q) and abs(got.final[0, 0]) >= 0.05 - 1e-12
+        assert not roa.brought_back(got)[0]
+        if summarise:
+            assert got.summaries[0]["duration_s"] == pytest.approx(out.summary.duration_s, abs=1e-12)
+            assert got.summaries[0]["stop"] == "end-stop" and not got.summaries[0]["fell"]
+    # a slide whose limit it never reaches changes nothing: the run finishes as on the unlimited slide
+    wide = katupitiya((SLIDE, SLIDE.replace("/>", ' range="-0.07 0.07"/>')), name="wide.xml")
+    free = scenario.execute(scenario.Scenario(str(wide), "pole-placement-integral", config=config))
+    assert free.result.stop == "finished"
+
+
+def test_the_cli_reports_an_end_stop_like_a_fall(katupitiya, tmp_path):
+    path = katupitiya((SLIDE, SLIDE.replace("/>", ' range="-0.05 0.05"/>')))
+    r = run_cli("run", str(path), "--controller", "pole-placement-integral", "--theta0-deg", "3", "--quiet",
+                "--json", str(tmp_path / "run.json"))
+    assert r.returncode == 0, r.stderr
+    assert ": end-stop at t = " in r.stdout and "the slide's range -0.05 .. 0.05 m" in r.stdout
+    summary = json.loads((tmp_path / "run.json").read_text())
+    assert summary["stop"] == "end-stop" and summary["fell"] is False
