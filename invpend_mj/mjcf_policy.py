@@ -31,7 +31,8 @@ import numpy as np
 
 from .errors import ModelError
 from .inputs import MIN_TIMESTEP
-from .names import ACTUATOR, quoted
+from .names import ACTUATOR, JOINT, quoted
+from .upright import KEY
 
 HONOURED, HARMLESS, REFUSED = "honoured", "harmless", "refused"
 
@@ -128,7 +129,10 @@ CONTACT = harmless(
     "contact parameters: a contact on the cart-pendulum at its equilibrium is refused on the compiled model"
 )
 SOLVER = harmless("the constraint solver's or collision settings: no constraint acts on the linear model's plant")
-LIMIT_SOFT = harmless("how a joint limit yields when it is reached: the range itself is honoured")
+LIMIT_SOFT = harmless(
+    "how a joint limit yields once it acts: one acting at the operating point is refused on the compiled model, and "
+    "a run stops before a hinge's limit acts and where a slide's acts (its end stop)"
+)
 NO_SPRING = harmless("acts only through a stiffness, which is refused")
 SENSOR = harmless(
     "a sensor only names what the rig measures: invpend_mj.observer takes the state itself (its own noise, counts, "
@@ -167,7 +171,12 @@ _JOINT = _attrs(
     {
         "name class group user": LABEL,
         "type pos axis range limited ref armature damping actuatorfrcrange actuatorfrclimited": COMPILED,
-        "solreflimit solimplimit margin": LIMIT_SOFT,
+        "solreflimit solimplimit": LIMIT_SOFT,
+        "margin": honoured(
+            "a limit acts within margin of its range: a limit acting at the operating point is refused on the "
+            "compiled model; a run stops as fallen 1 deg before a hinge's limit acts (range less margin) and at a "
+            "slide's end stop (range less margin)"
+        ),
         "solreffriction solimpfriction": harmless("dry friction's softness: frictionloss itself is refused"),
         "springref springyield": NO_SPRING,
         "stiffness": unless("zero", "no spring", "a joint spring: the analytic model has none"),
@@ -699,11 +708,34 @@ def check_model(model: mujoco.MjModel, source: str) -> None:
                 f"{model.actuator_ctrlnum[i]} controls and {model.actuator_outnum[i]} force outputs: refused: "
                 f'the runs set one control per actuator (a <pid> takes input="pos" for one)'
             )
+    _check_limits(model, source)
     for found, key, attribute, value in _compiled(model):
         if found:
             reason = TABLE[key].attributes[attribute].refusal(value) or "refused"
             raise ModelError(
                 f'{source}: compiled model: <{key.split("/")[-1]}> {attribute}="{value}": refused: {reason}'
+            )
+
+
+def _check_limits(model: mujoco.MjModel, source: str) -> None:
+    """Refuse a joint whose limit acts at the operating point (the keyframe 'hover', else qpos0): a margin as wide as
+    the distance to the range makes MuJoCo push the joint there, a force the analytic model lacks."""
+    data = mujoco.MjData(model)
+    key = next((i for i in range(model.nkey) if model.key(i).name == KEY), None)
+    if key is None:
+        mujoco.mj_resetData(model, data)
+    else:
+        mujoco.mj_resetDataKeyframe(model, data, key)
+    mujoco.mj_forward(model, data)
+    for i in range(data.nefc):
+        if data.efc_type[i] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT:
+            j = int(data.efc_id[i])
+            lo, hi = model.jnt_range[j]
+            q = data.qpos[model.jnt_qposadr[j]]
+            raise ModelError(
+                f'{source}: compiled model: {quoted(model, JOINT, j)} margin="{model.jnt_margin[j]:g}" with range '
+                f"[{lo:g}, {hi:g}]: refused: its limit acts at the operating point (qpos {q:g}), "
+                f"a force the analytic model lacks: expected a margin below the distance to the range"
             )
 
 

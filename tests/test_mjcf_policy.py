@@ -9,6 +9,7 @@ adds an attribute fails the coverage test until someone decides it.
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from invpend_mj import analytic, bundled, extract, linearize, mjcf_policy, valid
 from invpend_mj.crosscheck import max_rel_diff
 from invpend_mj.errors import ModelError
 from invpend_mj.mjcf_policy import HARMLESS, HONOURED, REFUSED, TABLE
+from invpend_mj.plant import load_plant
 
 REFERENCE = Path(mujoco.__file__).parent / "doc" / "XMLreference.rst"
 TESTS = Path(__file__).parent
@@ -152,6 +154,7 @@ CASES: dict[str, tuple[tuple[str, str], ...] | str] = {
     "body/joint range": _edit('range="-1.5707963267948966 1.5707963267948966"', 'range="-1 1.2"'),
     "body/joint limited": _attr(HINGE, 'limited="false"'),
     "body/joint ref": _attr(HINGE, 'ref="0.3"'),
+    "body/joint margin": "tests/test_mjcf_policy.py::test_a_hinge_falls_before_its_limit_acts_within_its_margin",
     "body/joint armature": _attr(SLIDER, 'armature="0.4"'),
     "body/joint damping": _attr(HINGE, 'damping="0.02"'),
     "body/joint actuatorfrcrange": _attr(SLIDER, 'actuatorfrcrange="-30 30"'),
@@ -364,6 +367,8 @@ REFUSED_EXAMPLES = {
                               "keyframe 'hover' has qvel [0.0, 0.5]"),
     "keyframe hover off x = 0": (("</sensor>", '</sensor><keyframe><key name="hover" qpos="0.5 0"/></keyframe>'),
                                  "keyframe 'hover' puts the slide joint 'slider' at qpos 0.5"),
+    # a margin wider than the distance to the range: MuJoCo's limit pushes at the equilibrium
+    "hinge margin": ((HINGE, HINGE + ' margin="2" limited="true"'), "joint 'hinge' margin=\"2\""),
     "timestep 1e-300": (('timestep="0.001"', 'timestep="1e-300"'), 'timestep="1e-300"'),
     "through a default class": (
         ('<geom contype="0" conaffinity="0"/>', '<geom contype="0" conaffinity="0"/><joint frictionloss="0.2"/>'),
@@ -398,6 +403,20 @@ def test_each_example_of_the_issue_is_refused_in_one_line_naming_its_cause(examp
     assert r.returncode == 2 and len(err) == 1 and str(path) in err[0] and cause in err[0], (example, r.stderr)
     assert "Traceback" not in r.stderr
     assert tree(out) == {}, (example, command)  # no output, no checkpoint
+
+
+def test_a_hinge_falls_before_its_limit_acts_within_its_margin(katupitiya):
+    # MuJoCo's joint limit acts once the distance to the range is below the margin (XMLreference: joint margin):
+    # a run's fall angle (range less margin, less 1 deg) must lie where no limit force acts yet.
+    margin = 0.5
+    plant = load_plant(str(katupitiya((HINGE, HINGE + f' margin="{margin}"'))))
+    assert plant.theta_limit == pytest.approx(math.pi / 2 - margin, abs=1e-12)
+    data = mujoco.MjData(plant.model)
+    for theta, acts in ((plant.fall_limit, False), (plant.theta_limit + 1e-6, True)):
+        mujoco.mj_resetData(plant.model, data)
+        data.qpos[plant.qpos_thetas[0]] = theta
+        mujoco.mj_forward(plant.model, data)
+        assert (mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT in data.efc_type[: data.nefc]) is acts, theta
 
 
 def test_a_refused_value_in_an_included_file_names_the_file_and_the_value(katupitiya, tmp_path):
