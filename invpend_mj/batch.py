@@ -223,6 +223,7 @@ def run_batch(
     tail_max = np.zeros(nsim)
     tail_start = n - round(tail / h)
     fall, slide, ix = p0.fall_limit, p0.slide, p0.qpos_x
+    limited = slide.limited
     check_every = 1 if summarise else max(1, round(FALL_CHECK / h))
     decide_every = DECIDE_EVERY * max(1, round(FALL_CHECK / h))
     all_active = True
@@ -254,7 +255,7 @@ def run_batch(
         if trace is not None:
             trace.after(qfrc, ctrl, act)
         in_tail = k + 1 >= tail_start
-        at_end = slide.reached(qpos[:, ix]) & active if slide.limited else None  # every step: a touch is brief
+        at_end = slide.reached(qpos[:, ix]) & active if limited else None  # every step: a touch is brief
         if in_tail or (k + 1) % check_every == 0 or (at_end is not None and at_end.any()):
             angles = sgn * (qpos[:, ith] - thr)  # (nsim x links)
             th_abs = np.abs(angles[:, 0]) if nh == 1 else np.abs(angles).max(axis=1)  # max keeps a nan
