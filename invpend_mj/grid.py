@@ -26,7 +26,7 @@ import json
 import math
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -176,9 +176,20 @@ def valid_names(plant: Plant, definition: Definition) -> tuple[str, ...]:
     return tuple(INITIAL) + model + design + seed
 
 
+def check_fixed(axes: tuple[Axis, ...], given: Collection[str], q: str | None) -> None:
+    """Refuse a varied name also given as a fixed option (``given``: the options given; ``q``: ``--q``'s weights):
+    the varied values would silently replace the fixed one."""
+    for axis in axes:
+        if axis.name in given:
+            raise InputError(f"--vary {axis.name} and {inputs.OPTIONS[axis.name].flag}: give one of them")
+        weight = axis.name[2:]
+        if axis.name.startswith("q_") and q and weight in inputs.pairs("--q", q):
+            raise InputError(f"--vary {axis.name} and --q {q}: give the weight of {weight} in one of them")
+
+
 def _design(definition: Definition, point: dict) -> dict[str, object]:
     """Return the design options (as a user gives them) of a point: the fixed ones with the point's (a varied LQR
-    weight joins, or replaces its own in, ``--q``'s weights; a weight named by neither keeps its default, as in
+    weight joins ``--q``'s weights, :func:`check_fixed`; a weight named by neither keeps its default, as in
     ``run``: controllers.lqr)."""
     given = dict(definition.given)
     for name, value in point.items():
@@ -208,8 +219,7 @@ class Prepared:
 
 def prepare(definition: Definition) -> Prepared:
     """Check every point's model edits (``variants.check``; the variants are compiled where the runs go, by
-    :func:`run_shard`) and design its law (each design once); a point that cannot be made gets its reason. Raise
-    InputError if no point can run."""
+    :func:`run_shard`) and design its law (each design once); a point that cannot be made gets its reason."""
     nominal = load_plant(definition.model, nozzle=definition.nozzle, limits=definition.limits, **definition.pick)
     points = definition.points()
     checked: dict[tuple, str | None] = {}
@@ -255,8 +265,6 @@ def prepare(definition: Definition) -> Prepared:
         estimators.append(est if isinstance(est, Estimator) and error is None else None)
         errors.append(error)
         seeds.append(int(point.get("seed", definition.seed)))
-    if all(errors):
-        raise InputError(f"every point of the sweep is invalid; the first: {errors[0]}")
     return Prepared(points, all_edits, laws, estimators, x0, seeds, errors, nominal)
 
 
@@ -351,11 +359,13 @@ class Checkpoint:
     file per shard (floats exactly, nan as NaN), each written whole (files.write_atomic)."""
 
     def __init__(self, out: Path, definition: dict, *, resume: bool, points: int):
-        self.folder = out.with_name(out.name + ".checkpoint")
+        self.folder = checkpoint_folder(out)
         self.definition = definition
         self.rows: dict[int, dict] = {}
         self.created = False
-        exists = self.folder.exists()
+        exists = self.folder.exists() or self.folder.is_symlink()
+        if exists and (self.folder.is_symlink() or not self.folder.is_dir()):
+            raise InputError(f"--out {out}: {self.folder}, where its checkpoint goes, is not one; move it away")
         if exists and not resume:
             raise InputError(f"{self.folder}: an interrupted sweep's checkpoint; --resume finishes it (or remove it)")
         if resume and not exists:
@@ -364,6 +374,9 @@ class Checkpoint:
             kept = _read_json(self.folder / "definition.json", self.folder)
             if kept != definition:
                 raise InputError(f"--resume: {self.folder} holds another sweep ({_difference(kept, definition)})")
+            stranger = next((p for p in sorted(self.folder.iterdir()) if not _ours(p)), None)
+            if stranger is not None:
+                raise InputError(f"--resume: {stranger} is not the sweep's; move it out of {self.folder}")
             for path in sorted(self.folder.glob("shard-*.json")):
                 shard = _read_json(path, self.folder)
                 ids, rows = shard.get("points"), shard.get("rows")
@@ -393,6 +406,26 @@ class Checkpoint:
             path.unlink()
         (self.folder / "definition.json").unlink()
         self.folder.rmdir()
+
+
+def checkpoint_folder(out: Path) -> Path:
+    """Return where the checkpoint of a sweep writing ``out`` goes (``OUT.checkpoint``)."""
+    return out.with_name(out.name + ".checkpoint")
+
+
+def check_clear(out: Path, outputs: dict[str, str | None]) -> None:
+    """Refuse an output (flag -> path) at or inside the checkpoint of ``out``, links followed."""
+    folder = files.real_target(checkpoint_folder(out))
+    for flag, path in outputs.items():
+        if path and folder in (real := files.real_target(path), *real.parents):
+            raise InputError(f"{flag} {path}: is where --out {out} keeps its checkpoint; give another file")
+
+
+def _ours(path: Path) -> bool:
+    """Whether a checkpoint's entry is one it writes: its definition or a shard, a regular file."""
+    name = path.name
+    shard = name.startswith("shard-") and name.endswith(".json") and name[6:-5].isdigit()
+    return (name == "definition.json" or shard) and path.is_file() and not path.is_symlink()
 
 
 _DAMAGED = "remove the checkpoint folder to run the sweep again from the start (without --resume)"
@@ -535,6 +568,9 @@ def _run(
     table = [
         checkpoint.rows[i] if prepared.errors[i] is None else dict(FAILED, error=prepared.errors[i]) for i in range(n)
     ]
+    if all(row["error"] is not None for row in table):  # refused here, where a variant MuJoCo cannot compile shows
+        point = ", ".join(f"{k}={_short(v)}" for k, v in prepared.points[0].items())
+        raise InputError(f"every point of the sweep is invalid; the first: {table[0]['error']} (point {point})")
     grid = Grid(definition, prepared.points, table, prepared.laws, backend.name)
     write_table(grid, out)
     checkpoint.remove()

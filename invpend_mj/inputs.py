@@ -28,6 +28,12 @@ LARGEST = 1e12
 """Largest size of a push, a step of the reference, a noise or process std, an LQR weight or a count resolution, in
 its SI unit: keeps every force and sample finite (1e308 over a 10 ms push is an infinite force; a count of 1e-308
 makes reading / count infinite); real rigs are many orders below."""
+SMALLEST = 1e-12
+"""Smallest non-zero noise std or ``--process-std-N``, in its SI unit: its square stays a normal float (1e-300
+squares to 0, a perfect sensor or no process noise at all); real rigs are many orders above."""
+MOST_STEPS = 10**7
+"""Most physics steps in one run (``--duration-s`` over the step; with ``--error-estimate``, its rerun at a quarter
+of the step counted): beyond it a run takes minutes to hours with no word (a 1e-9 s step over 0.1 s is 1e8)."""
 MOST_FORCE_STD_N = 1e6
 """Largest ``--process-std-N``, N: a force disturbance no rig has; past it the Kalman filter's process to
 measurement noise ratio (1e12 N^2 over a 1 mm sensor's 1e-6 m^2) leaves its Riccati equation unsolvable."""
@@ -59,8 +65,8 @@ class Option:
     "list" (comma-separated, each from ``choices`` once), "poles" (comma-separated complex numbers), "choice",
     "switch" (no value), "path" (a file the command writes or reads). ``low`` / ``high``: the range, inclusive
     unless ``open_low`` / ``open_high``. ``below``: another option's value this one must stay under (a delay under
-    the run's length). ``needs``: options that must be given with it (else it would do nothing); ``excludes``:
-    options it cannot be given with."""
+    the run's length). ``least``: a "pairs" value other than 0 must be at least this. ``needs``: options that
+    must be given with it (else it would do nothing); ``excludes``: options it cannot be given with."""
 
     flag: str
     help: str
@@ -71,6 +77,7 @@ class Option:
     high: float | None = None
     open_low: bool = False
     open_high: bool = False
+    least: float | None = None
     below: str | None = None
     choices: tuple[str, ...] = ()
     metavar: str | None = None
@@ -91,7 +98,9 @@ class Option:
     def range_text(self) -> str:
         """The range in words: ``> 0``, ``0 to 1e+12``, ``>= 0, < --duration-s``."""
         parts = []
-        if self.low is not None and self.high is not None:
+        if self.least is not None:
+            parts.append(f"0, or {self.least:g} to {self.high:g}")
+        elif self.low is not None and self.high is not None:
             parts.append(
                 f"{self.low:g} to {self.high:g}"
                 if not (self.open_low or self.open_high)
@@ -232,6 +241,7 @@ OPTIONS: dict[str, Option] = {
             unit="SI",
             low=0,
             high=LARGEST,
+            least=SMALLEST,
             metavar="STATE=STD,...",
         ),
         _o("--seed", "noise seed", kind="int", default=0, low=0, high=2**63 - 1, needs=("noise",)),
@@ -281,9 +291,8 @@ OPTIONS: dict[str, Option] = {
             "--counts",
             "quantisation: counts per revolution (angles) or per SI unit",
             kind="pairs",
-            low=0,
+            low=1,
             high=LARGEST,
-            open_low=True,
             metavar="STATE=N,...",
             needs=MEASURE,
         ),
@@ -303,9 +312,8 @@ OPTIONS: dict[str, Option] = {
             "the measurement noise must leave the filter's Riccati equation solvable",
             kind="number",
             unit="N",
-            low=0,
+            low=SMALLEST,
             high=MOST_FORCE_STD_N,
-            open_low=True,
             needs=MEASURE,
         ),
         _o(
@@ -395,6 +403,8 @@ OPTIONS: dict[str, Option] = {
 """Every option, by its parsed name."""
 
 DESIGN = ("poles", "reference_scaling", "omega_z", "z", "omega_n", "xi", "q", "r")
+SWEPT_DESIGN = tuple(d for d in DESIGN if d != "reference_scaling")
+"""The design options of the sweeps: no set point there for ``--reference-scaling`` to scale."""
 PICK = ("slider", "hinge")
 ESTIMATOR = ("measure", "observer", "observer_poles", "counts", "measure_delay_s", "process_std_N", "observer_start")
 VIDEO = ("camera", "width", "height", "fps", "speed", "quality")
@@ -441,7 +451,7 @@ COMMANDS: dict[str, Command] = {
         (
             *MODEL,
             "controller",
-            *DESIGN,
+            *(_own(d, needs=("setpoint_m",)) if d == "reference_scaling" else d for d in DESIGN),
             "theta0_deg",
             "x0_m",
             "setpoint_m",
@@ -479,7 +489,7 @@ COMMANDS: dict[str, Command] = {
         (
             *MODEL,
             "controller",
-            *DESIGN,
+            *SWEPT_DESIGN,
             _own(
                 "limits",
                 kind="list",
@@ -510,7 +520,7 @@ COMMANDS: dict[str, Command] = {
         (
             *MODEL,
             "controller",
-            *DESIGN,
+            *SWEPT_DESIGN,
             "vary",
             "theta0_deg",
             "theta_dot0_degps",
@@ -562,7 +572,7 @@ def check_value(o: Option, value, *, name: str | None = None) -> None:
         return
     if o.kind == "pairs":
         for entry, number in _pairs(shown, str(value)).items():
-            if not _inside(o, number):
+            if not _inside(o, number) or (o.least is not None and number != 0 and abs(number) < o.least):
                 raise InputError(f"{shown} {value}: {entry}={number:g}; expected each value {o.range_text()}")
     elif o.kind == "list":
         items = [v.strip() for v in str(value).split(",")]
@@ -574,6 +584,10 @@ def check_value(o: Option, value, *, name: str | None = None) -> None:
             raise InputError(f"{shown} {value}: {twice[0]} is given twice; expected each once")
     elif o.kind == "poles":
         poles_of(shown, str(value))
+    elif o.kind == "path" and (value == "" or (value == "-" and o.flag != "--json" and not o.positional)):
+        raise InputError(
+            f"{shown} {value!r}: expected a file name" + (" (- is standard output only for --json)" if value else "")
+        )
 
 
 def _describe(o: Option) -> str:
@@ -635,6 +649,7 @@ def check(command: str, args: argparse.Namespace) -> None:
     without one it needs, or with one it excludes; then set each option not given to its default."""
     table = options_of(command)
     given = {o.dest for o in table if _given(getattr(args, o.dest, None))}
+    args.given_options = frozenset(given)  # before the defaults fill in: an option given is told from its default
     for o in table:
         if o.dest not in given:
             continue
@@ -684,8 +699,8 @@ def check_cluster(text: str) -> int:
 def whole_steps(flag: str, value: float, h: float) -> int:
     """Return how many physics steps of ``h`` s ``value`` s is, or refuse a value that is not whole steps."""
     steps = value / h
-    if abs(steps - round(steps)) >= 1e-9 * max(1.0, steps):
-        raise InputError(f"{flag} {value:g}: expected a whole number of {h:g} s steps (the model's physics step)")
+    if abs(steps - round(steps)) >= 1e-9 * max(1.0, steps) or (value != 0 and round(steps) == 0):
+        raise InputError(f"{flag} {value:g}: expected a whole number of {h:g} s steps (the physics step): 0, 1, 2, ...")
     return round(steps)
 
 
@@ -695,7 +710,13 @@ def check_on_plant(
     """Refuse what needs the model to decide, before anything runs: a delay that is not whole physics steps of
     ``h`` s, an initial state or set point outside the joints' ranges (the slide's ``x_range``, m; an angle at or
     past ``fall_limit_deg``, where a run counts as fallen), a video of no frame or of more frames than physics
-    steps (a run of ``duration`` s)."""
+    steps (a run of ``duration`` s), a run of more than MOST_STEPS physics steps."""
+    check_steps(
+        h,
+        duration,
+        dt_given=getattr(args, "dt_s", None) is not None,
+        finer=bool(getattr(args, "error_estimate", False)),
+    )
     for name in ("measure_delay_s", "actuation_delay_s"):
         if getattr(args, name, None):
             whole_steps(OPTIONS[name].flag, getattr(args, name), h)
@@ -705,6 +726,27 @@ def check_on_plant(
             check_initial({name: (value,)}, x_range=x_range, fall_limit_deg=fall_limit_deg, flag=OPTIONS[name].flag)
     if getattr(args, "mp4", None):
         check_speed(args.speed, args.fps, h=h, duration=duration)
+
+
+def check_steps(h: float, duration: float, *, dt_given: bool, finer: bool = False) -> None:
+    """Refuse a run of ``duration`` s at ``h`` s steps (``dt_given``: ``h`` is ``--dt-s``, else the model's step)
+    of more than MOST_STEPS physics steps, or, ``finer`` (``--error-estimate``), whose rerun at a quarter of the
+    step is below MIN_TIMESTEP or over MOST_STEPS."""
+    from .convergence import FINER
+
+    step = f"--dt-s {h:g}" if dt_given else f"the model's timestep {h:g} s"
+    if finer and h / FINER < MIN_TIMESTEP:
+        raise InputError(
+            f"--error-estimate: its rerun at a quarter of the step ({step}) would step {h / FINER:g} s; expected a "
+            f"step of at least {FINER * MIN_TIMESTEP:g} s for it (its rerun's at least {MIN_TIMESTEP:g} s)"
+        )
+    n = duration / h * (1 + FINER if finer else 1)
+    if n > MOST_STEPS:
+        rerun = f" with --error-estimate's rerun at {h / FINER:g} s" if finer else ""
+        raise InputError(
+            f"--duration-s {duration:g} at {step} is {n:.3g} physics steps{rerun} in one run; expected at most "
+            f"{MOST_STEPS:.0e}: a longer step or a shorter run"
+        )
 
 
 def check_initial(values: dict[str, tuple], *, x_range: tuple[float, float], fall_limit_deg: float, flag: str) -> None:
