@@ -311,6 +311,8 @@ def _cmd_sweep_grid(args: argparse.Namespace) -> int:
     axes = tuple(grid.parse_vary(v, valid, plant) for v in args.vary)
     if len({a.name for a in axes}) < len(axes):
         raise InputError("--vary: each name once")
+    grid.check_fixed(axes, args.given_options, args.q)
+    grid.check_clear(Path(args.out), {"--png": args.png})
     if args.png and len(axes) > 2:
         raise InputError(f"--png: the figure shows one or two varied names, not {len(axes)}")
     from dataclasses import replace
