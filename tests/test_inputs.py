@@ -100,8 +100,8 @@ def examples(draw):
         return [*RUN, *base, flag, repr(value)], flag
     width = hi - lo
     value = draw(st.floats(lo + 0.05 * width, hi - 0.05 * width)) if math.isfinite(width) else 0.0
-    if flag == "--theta0-deg":
-        value = draw(st.floats(-150, 150))
+    if flag == "--theta0-deg":  # inside: below the fall limit, the hinge's range (models/: +-90 deg) less 1 deg
+        value = draw(st.floats(-89, 89, exclude_min=True, exclude_max=True))
     if flag == "--x0-m":
         value = draw(st.floats(-100, 100))
     if step is not None:

@@ -6,6 +6,7 @@ import os
 import re
 import struct
 import subprocess
+import tempfile
 import sys
 import textwrap
 
@@ -167,7 +168,8 @@ def _without_gl_choice() -> dict[str, str]:
 def test_importing_the_package_chooses_no_gl_backend():
     script = "import os, invpend_mj, invpend_mj.cli, invpend_mj.frames, invpend_mj.video; " \
              "assert 'MUJOCO_GL' not in os.environ and 'PYOPENGL_PLATFORM' not in os.environ, os.environ"
-    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=_without_gl_choice())
+    r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=_without_gl_choice(),
+                       cwd=tempfile.gettempdir())  # the installed package, as a user's shell imports it
     assert r.returncode == 0, r.stderr
 
 
@@ -187,7 +189,7 @@ def test_a_renderer_made_after_mujoco_was_imported_renders_on_egl():
             frame = r.render()
         print(frame.std() > 10, "MUJOCO_GL" in os.environ, hashlib.sha256(frame.tobytes()).hexdigest())
     """)
-    runs = [subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env)
+    runs = [subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, cwd=tempfile.gettempdir())
             for env in (_without_gl_choice(), dict(_without_gl_choice(), MUJOCO_GL="egl"))]
     assert [r.returncode for r in runs] == [0, 0], [r.stderr for r in runs]
     (glfw, unset), (egl, chosen) = (r.stdout.splitlines() for r in runs)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import re
 import subprocess
+import tempfile
 import sys
 
 import pytest
@@ -29,7 +30,7 @@ COMMANDS = [
 def imported(args: list[str]) -> tuple[int, set[str]]:
     """Return the exit status of ``python -m invpend_mj ARGS`` and the top-level names of the modules it imported."""
     proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "invpend_mj", *args], capture_output=True,
-                          text=True, timeout=120)
+                          text=True, timeout=120, cwd=tempfile.gettempdir())  # the installed package, not ./invpend_mj
     return proc.returncode, {name.split(".")[0] for name in IMPORTED.findall(proc.stderr)}
 
 
