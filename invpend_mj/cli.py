@@ -224,6 +224,9 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
             args.model, args.controller, options.design_options(args.controller, given(args)), **pick
         )
     plants = roa.sweep_plants(args.model, args.limits, args.rate_limiter, **pick)
+    inputs.check_steps(
+        next(iter(plants.values())).model.opt.timestep, args.duration_s, dt_given=False, finer=args.error_estimate
+    )
     runner = backend(args.cluster, args.scheduler)
     try:
         result = roa.sweep(

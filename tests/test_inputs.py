@@ -154,6 +154,22 @@ REFUSED = [
     (["sweep", "roa", CART, "--controller", "lqr", "--map-case", "force_limit"], "--map-case"),
     (["sweep", "roa", "vectored_nozzle_aircraft", "--controller", "pd-aircraft", "--limits",
       "no_limits,no_limits"], "--limits"),
+    # degenerate values: a count, noise or process std whose square or width is no float, a delay of no step,
+    # a run of 1e8 steps, an --error-estimate rerun below the smallest step
+    ([*RUN, "--measure", "x,theta", "--counts", "theta=1e-300"], "--counts"),
+    ([*RUN, "--measure", "x,theta", "--counts", "theta=0.5"], "--counts"),
+    ([*RUN, "--actuation-delay-s", "1e-300"], "--actuation-delay-s 1e-300: expected a whole number"),
+    ([*RUN, "--measure", "x,theta", "--observer", "kalman", "--noise", "x=0.001,theta=0.001", "--process-std-N",
+      "1e-300"], "--process-std-N 1e-300"),
+    ([*RUN, "--measure", "x,theta", "--observer", "kalman", "--noise", "x=1e-300,theta=1e-300"],
+     "--noise x=1e-300,theta=1e-300"),
+    ([*RUN[:4], "--quiet", "--dt-s", "1e-9", "--duration-s", "0.1"], "--dt-s 1e-09 is 1e+08 physics steps"),
+    ([*RUN[:4], "--quiet", "--duration-s", "20000"], "the model's timestep 0.001 s is 2e+07 physics steps"),
+    ([*RUN, "--error-estimate", "--dt-s", "1e-9"], "--error-estimate: its rerun at a quarter of the step"),
+    ([*RUN[:4], "--quiet", "--error-estimate", "--duration-s", "5000"], "with --error-estimate's rerun"),
+    (["sweep", "roa", CART, "--controller", "lqr", "--duration-s", "20000"], "2e+07 physics steps"),
+    (["sweep", "grid", CART, "--controller", "lqr", "--vary", "x0_m=0,0.1", "--duration-s", "20000", "--out",
+      "g.parquet"], "2e+07 physics steps"),
     (["sweep", "grid", CART, "--controller", "lqr", "--vary", "r=0,1", "--out", "g.parquet"], "--vary r"),
     (["sweep", "grid", CART, "--controller", "lqr", "--vary", "x0_m=0,1", "--seed", "2", "--out", "g.parquet"],
      "--seed"),
@@ -307,3 +323,78 @@ def test_every_option_an_error_message_names_is_an_option_of_a_command():
     named = _error_messages()
     assert len(named) > 30  # the walk finds the messages (a broken walk finds none)
     assert {f: where for f, where in named.items() if f not in flags} == {}
+
+
+_BASE = {
+    "validate": [CART],
+    "design": [CART, "--controller", "lqr"],
+    "run": [CART, "--controller", "lqr", "--duration-s", "0.05"],
+    "render": ["x.mcap"],
+    "reproduce": [],
+    "sweep roa": [CART, "--controller", "lqr"],
+    "sweep grid": [CART, "--controller", "lqr", "--vary", "m_kg=0.1"],
+}
+"""Each command that takes a path, with what else it needs to start."""
+_OUTPUT_FLAGS = [
+    (command, o.flag) for command in inputs.COMMANDS for o in inputs.options_of(command)
+    if o.kind == "path" and not o.positional
+]  # fmt: skip
+
+
+def _with(command: str, flag: str, value: str) -> list[str]:
+    """``command`` with ``flag value`` and a file for each other required path option."""
+    others = [x for o in inputs.options_of(command) if o.required and o.kind == "path" and o.flag != flag
+              for x in (o.flag, "o.bin")]  # fmt: skip
+    return [*command.split(), *_BASE[command], *others, flag, value]
+
+
+def test_every_output_option_is_in_the_table_of_commands_that_start():
+    assert {c for c, _ in _OUTPUT_FLAGS} == set(_BASE) and ("sweep grid", "--out") in _OUTPUT_FLAGS
+
+
+@pytest.mark.parametrize("command, flag", _OUTPUT_FLAGS)
+def test_an_empty_path_is_refused_in_one_line(tmp_path, monkeypatch, command, flag):
+    monkeypatch.chdir(tmp_path)
+    _one_line(in_process(*_with(command, flag, "")), f"{flag} '': expected a file name")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command, flag", [(c, f) for c, f in _OUTPUT_FLAGS if f != "--json"])
+def test_a_dash_is_standard_output_only_for_json(tmp_path, monkeypatch, command, flag):
+    monkeypatch.chdir(tmp_path)
+    r = in_process(*_with(command, flag, "-"))
+    _one_line(r, f"{flag} '-': expected a file name")
+    assert "only for --json" in r.stderr and list(tmp_path.iterdir()) == []
+
+
+def test_run_json_to_stdout_and_mcap_to_a_dash_is_refused_before_it_runs(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _one_line(in_process(*RUN, "--json", "-", "--mcap", "-"), "--mcap '-'")
+    _one_line(in_process(*RUN, "--json", "a.json", "--mcap", "./a.json"), "name the same file")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["run", CART, "--duration-s", "0.05"],
+        ["sweep", "roa", CART, "--resolution-deg", "5"],
+        ["sweep", "grid", CART, "--vary", "theta0_deg=1", "--out", "g.parquet"],
+    ],
+)
+def test_reference_scaling_without_a_set_point_is_refused(tmp_path, monkeypatch, command):
+    monkeypatch.chdir(tmp_path)
+    _one_line(in_process(*command, "--controller", "pole-placement", "--reference-scaling"), "--reference-scaling")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_reference_scaling_with_a_set_point_scales_it(tmp_path):
+    # eq (2.26): N = -1 / (C (A - B K)^-1 B) makes the cart's steady state the set point; without it, it is not
+    ends = {}
+    for scaling in ([], ["--reference-scaling"]):
+        out = tmp_path / f"{len(scaling)}.json"
+        r = in_process("run", CART, "--controller", "pole-placement", "--setpoint-m", "0.1", "--duration-s", "10",
+                       "--quiet", "--json", str(out), *scaling)  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        ends[len(scaling)] = json.loads(out.read_text())["steady_state_m"]
+    assert abs(ends[1] - 0.1) < 1e-3 and abs(ends[0] - 0.1) > 1e-2, ends
