@@ -95,7 +95,7 @@ def load_spec(
         _lateral_force(spec, path)
         return spec
     if limits != "position_rate":
-        actuator = _nozzle_actuator(spec, path)
+        actuator = _nozzle_actuator(spec, path, f"--limits {limits}")
         if limits == "none":
             half = math.pi / 2
             actuator.ctrlrange = [-half, half]
@@ -103,7 +103,7 @@ def load_spec(
         lo, hi = actuator.ctrlrange
         actuator.dynprm[1] = (hi - lo) / spec.option.timestep
     if nozzle == "ideal":
-        actuator = _nozzle_actuator(spec, path)
+        actuator = _nozzle_actuator(spec, path, "--nozzle ideal")
         h = spec.option.timestep
         beta = min(IDEAL_BETA, 1e9 * h * h)
         kv = beta * spec.joint(actuator.target).armature / h
@@ -114,7 +114,7 @@ def load_spec(
 
 def _lateral_force(spec: mujoco.MjSpec, path: Path) -> None:
     """Replace the aircraft's nozzle and thrust by an unbounded motor on its carriage's slide (``limits="force"``)."""
-    _nozzle_actuator(spec, path)  # refuses a model without the nozzle
+    _nozzle_actuator(spec, path, "--limits force")  # refuses a model without the nozzle
     for actuator in list(spec.actuators):
         spec.delete(actuator)
     slide = next(j for j in spec.joints if j.type == mujoco.mjtJoint.mjJNT_SLIDE)
@@ -194,7 +194,7 @@ def load(
     native = compile_spec(spec, path)
     if rate_limiter == "native":
         return native, spec.to_xml()
-    _nozzle_actuator(spec, path)
+    _nozzle_actuator(spec, path, "--rate-limiter plugin")
     i = native.actuator("nozzle").id  # pid: dynprm = (imax, slewmax, 0)
     xml = _plugin_xml(
         path,
@@ -219,10 +219,14 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())
 
 
-def _nozzle_actuator(spec: mujoco.MjSpec, path: Path) -> mujoco.MjsActuator:
+def _nozzle_actuator(spec: mujoco.MjSpec, path: Path, option: str) -> mujoco.MjsActuator:
+    """The nozzle's pid actuator, or refuse ``option`` (the switch that needs it) on a model without one."""
     actuator = next((a for a in spec.actuators if a.name == "nozzle"), None)
     if actuator is None or actuator.gaintype != mujoco.mjtGain.mjGAIN_PID:
-        raise ModelError(f"{path}: the nozzle switches need a pid actuator named 'nozzle'")
+        raise ModelError(
+            f"{path}: {option}: this model has no nozzle (a pid actuator named 'nozzle', as the vectored-nozzle "
+            f"aircraft has); leave {option.split()[0]} at its default"
+        )
     return actuator
 
 

@@ -103,14 +103,24 @@ def subtree(model: mujoco.MjModel, body: int) -> list[int]:
     return out
 
 
-def _pick(model, kind: str, ids: list[int], requested: str | None, flag: str, source: str) -> int:
-    """Return the joint of ``ids`` named ``requested`` (a name, or "#i" / "joint #i"), or the only one."""
+_TYPES = {"slide": mujoco.mjtJoint.mjJNT_SLIDE, "hinge": mujoco.mjtJoint.mjJNT_HINGE}
+
+
+def _pick(model, kind: str, ids: list[int], requested: str | None, flag: str, source: str, where: str = "") -> int:
+    """Return the joint of ``ids`` named ``requested`` (a name, or "#i" / "joint #i"), or the only one (``where``:
+    what puts a joint of ``kind`` among ``ids``, such as "under the slide joint 'slider'")."""
     names = [label(model, JOINT, j) for j in ids]
     all_joints = ", ".join(label(model, JOINT, j) for j in range(model.njnt)) or "none"
     if requested is not None:
         for j, n in zip(ids, names):
             if requested in (n, f"#{j}", f"joint #{j}"):
                 return j
+        named = [j for j in range(model.njnt) if requested in (label(model, JOINT, j), f"#{j}", f"joint #{j}")]
+        if where and named and model.jnt_type[named[0]] == _TYPES[kind]:
+            raise ModelError(
+                f"{source}: {flag} {requested}: {quoted(model, JOINT, named[0])} is a {kind} joint but not {where} "
+                f"({kind} joints {where}: {', '.join(names) or 'none'}); pass --slider NAME for the slide it is under"
+            )
         raise ModelError(
             f"{source}: {flag} {requested}: no {kind} joint of that name "
             f"({kind} joints: {', '.join(names) or 'none'}; all joints: {all_joints})"
@@ -168,7 +178,7 @@ def find_cartpole(
         _refuse_several_pendulums(model, hinges, source)
         if not hinges:
             _refuse_no_pendulum(model, data, js, source)
-    jh = _pick(model, "hinge", hinges, hinge, "--hinge", source)
+    jh = _pick(model, "hinge", hinges, hinge, "--hinge", source, f"under the slide {quoted(model, JOINT, js)}")
     s_name, h_name = quoted(model, JOINT, js), quoted(model, JOINT, jh)
     pole_body = model.jnt_bodyid[jh]
 

@@ -40,6 +40,10 @@ def read_log(path: str | Path) -> Log:
     without one (truncated) is streamed record by record up to its last whole record.
     """
     path = Path(path)
+    if path.exists() and not path.is_file():
+        raise InputError(
+            f"{path}: not a log file (it is not a regular file); expected an MCAP log that invpend run wrote"
+        )
     if not path.is_file():
         parts = sorted(path.parent.glob(f"{glob_escape(path.name)}.*.part"), key=lambda p: p.stat().st_mtime)
         raise InputError(

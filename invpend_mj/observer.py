@@ -230,8 +230,8 @@ def noise_covariance(sensors: Sensors) -> np.ndarray:
     for name, v in zip(sensors.measured, var):
         if v <= 0:
             raise InputError(
-                f"--observer kalman: the sensor of {name} is perfect (no --noise, no --counts for it); the Kalman "
-                f"filter weighs each sensor by its noise"
+                f"--observer kalman: the sensor of {name} is perfect (its --noise std 0 or not given, no --counts "
+                f"for it); the Kalman filter weighs each sensor by its noise"
             )
     return np.diag(var)
 

@@ -170,6 +170,12 @@ REFUSED = [
     (["sweep", "roa", CART, "--controller", "lqr", "--duration-s", "20000"], "2e+07 physics steps"),
     (["sweep", "grid", CART, "--controller", "lqr", "--vary", "x0_m=0,0.1", "--duration-s", "20000", "--out",
       "g.parquet"], "2e+07 physics steps"),
+    # a switch of the aircraft's nozzle on a model without one, a path that is no log: named as given
+    ([*RUN, "--nozzle", "ideal"], "--nozzle ideal: this model has no nozzle"),
+    ([*RUN, "--limits", "none"], "--limits none: this model has no nozzle"),
+    ([*RUN, "--rate-limiter", "plugin"], "--rate-limiter plugin: this model has no nozzle"),
+    (["sweep", "roa", CART, "--controller", "lqr", "--rate-limiter", "plugin"], "--rate-limiter plugin: this model"),
+    (["render", "/dev/null", "--mp4", "o.mp4"], "/dev/null: not a log file"),
     (["sweep", "grid", CART, "--controller", "lqr", "--vary", "r=0,1", "--out", "g.parquet"], "--vary r"),
     (["sweep", "grid", CART, "--controller", "lqr", "--vary", "x0_m=0,1", "--seed", "2", "--out", "g.parquet"],
      "--seed"),
@@ -250,6 +256,18 @@ def test_a_two_cart_model_runs_sweeps_and_renders_with_slider(tmp_path):
     r = in_process("render", str(log), "--mp4", str(tmp_path / "v.mp4"), "--width", "64", "--height", "48", "--quiet")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "v.mp4").stat().st_size > 1000
+
+
+def test_a_hinge_on_the_other_cart_is_named_as_a_hinge_not_under_the_slide_given(tmp_path):
+    model = tmp_path / "two.xml"
+    model.write_text(TWO_CARTS.replace('mass="1"/></body>', 'mass="1"/><body name="p2"><joint name="h2" '
+                                       'type="hinge" axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0 0 0.5" '
+                                       'size="0.02" mass="0.1"/></body></body>'))  # fmt: skip
+    _one_line(in_process("validate", str(model), "--hinge", "h2"), "pass --slider NAME")
+    r = in_process("validate", str(model), "--hinge", "h2", "--slider", "s1")
+    _one_line(r, "--hinge h2: joint 'h2' is a hinge joint but not under the slide joint 's1'")
+    assert "--slider" in r.stderr
+    assert in_process("validate", str(model), "--hinge", "h2", "--slider", "s2").returncode == 0
 
 
 GRID = ["sweep", "grid", CART, "--controller", "lqr", "--duration-s", "0.1", "--vary", "theta0_deg=1,2", "--quiet"]
@@ -388,13 +406,12 @@ def test_reference_scaling_without_a_set_point_is_refused(tmp_path, monkeypatch,
     assert list(tmp_path.iterdir()) == []
 
 
-def test_reference_scaling_with_a_set_point_scales_it(tmp_path):
-    # eq (2.26): N = -1 / (C (A - B K)^-1 B) makes the cart's steady state the set point; without it, it is not
-    ends = {}
+def test_reference_scaling_with_a_set_point_is_taken_and_the_cart_settles_at_it(tmp_path):
+    # eq (2.26): N = K x_f + u_f makes the cart's steady state the set point; run scales a set point so with or
+    # without the switch (scenario.for_run), so the switch is taken with one, and the cart settles at 0.1 m
     for scaling in ([], ["--reference-scaling"]):
         out = tmp_path / f"{len(scaling)}.json"
         r = in_process("run", CART, "--controller", "pole-placement", "--setpoint-m", "0.1", "--duration-s", "10",
                        "--quiet", "--json", str(out), *scaling)  # fmt: skip
         assert r.returncode == 0, r.stderr
-        ends[len(scaling)] = json.loads(out.read_text())["steady_state_m"]
-    assert abs(ends[1] - 0.1) < 1e-3 and abs(ends[0] - 0.1) > 1e-2, ends
+        assert abs(json.loads(out.read_text())["steady_state_m"] - 0.1) < 1e-4
