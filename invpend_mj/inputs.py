@@ -33,7 +33,8 @@ SMALLEST = 1e-12
 squares to 0, a perfect sensor or no process noise at all); real rigs are many orders above."""
 MOST_STEPS = 10**7
 """Most physics steps in one run (``--duration-s`` over the step; with ``--error-estimate``, its rerun at a quarter
-of the step counted): beyond it a run takes minutes to hours with no word (a 1e-9 s step over 0.1 s is 1e8)."""
+of the step counted): a 1e-9 s step over 0.1 s is 1e8. Measured: 1e5 steps of doc 002's cart take 9.6 s
+(``invpend run cartpole_katupitiya --controller lqr --duration-s 100``, 2 cores), so 1e7 about 16 minutes."""
 MOST_FORCE_STD_N = 1e6
 """Largest ``--process-std-N``, N: a force disturbance no rig has; past it the Kalman filter's process to
 measurement noise ratio (1e12 N^2 over a 1 mm sensor's 1e-6 m^2) leaves its Riccati equation unsolvable."""
