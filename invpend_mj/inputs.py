@@ -752,7 +752,8 @@ def check_steps(h: float, duration: float, *, dt_given: bool, finer: bool = Fals
 
 def check_initial(values: dict[str, tuple], *, x_range: tuple[float, float], fall_limit_deg: float, flag: str) -> None:
     """Refuse a cart position (``x0_m``, ``setpoint_m``) outside the slide's range ``x_range`` (m) or an angle
-    (``theta0_deg``) at or past ``fall_limit_deg`` (the hinge's range less 1 deg); other names pass."""
+    (``theta0_deg``) at or past ``fall_limit_deg`` (the hinge's range less its margin and 1 deg); other names
+    pass."""
     lo, hi = x_range
     for name, vs in values.items():
         for v in vs:
@@ -760,8 +761,8 @@ def check_initial(values: dict[str, tuple], *, x_range: tuple[float, float], fal
                 raise InputError(f"{flag} {v:g}: expected inside the slide's range, {lo:g} < x < {hi:g} m")
             if name == "theta0_deg" and not abs(v) < fall_limit_deg:
                 raise InputError(
-                    f"{flag} {v:g}: expected |theta0| < {fall_limit_deg:g} deg (the hinge's range less 1 deg, where a "
-                    f"run counts as fallen)"
+                    f"{flag} {v:g}: expected |theta0| < {fall_limit_deg:g} deg (the hinge's range less its margin "
+                    f"and 1 deg, where a run counts as fallen)"
                 )
 
 

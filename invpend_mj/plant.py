@@ -154,7 +154,7 @@ class Plant:
 
     @property
     def fall_limit(self) -> float:
-        """|theta| at which a run stops as "fell": the hinge's range less 1 deg, rad."""
+        """|theta| at which a run stops as "fell": theta_limit (range less margin) less 1 deg, rad."""
         return self.theta_limit - math.radians(1.0)
 
     def reader(self) -> Callable[[list, list], tuple]:
