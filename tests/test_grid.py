@@ -131,7 +131,7 @@ def test_a_law_fed_by_an_observer_is_the_run_that_invpend_run_reports(tmp_path):
         meta["definition"]["estimator"]["measure"] == "x,theta" and meta["definition"]["estimator"]["kind"] == "kalman"
     )
     r = in_process(
-        "sweep", "grid", *model, "--measure", "x,phi", "--vary", "theta0_deg=1,2", "--out", str(out), "--quiet"
+        "sweep", "grid", *model, "--measure", "x,phi", "--vary", "m_kg=0.1,0.2", "--out", str(out), "--quiet"
     )
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "phi" in r.stderr, r.stderr
 
@@ -357,7 +357,7 @@ def test_without_pyarrow_the_grid_says_what_to_install(monkeypatch, tmp_path):
 
 
 CART = "cartpole_katupitiya"
-SWEEP = ("sweep", "grid", CART, "--controller", "lqr", "--duration-s", "0.1", "--quiet")
+SHORT = ("sweep", "grid", CART, "--controller", "lqr", "--duration-s", "0.1", "--quiet")
 
 
 def _refused(r, *words: str) -> None:
@@ -371,10 +371,10 @@ def test_a_grid_invalid_only_where_the_runs_go_is_refused_and_a_partly_invalid_o
     # a pole of 1e-6 m passes the client's checks (> 0) but MuJoCo cannot compile it (its inertia < mjMINVAL): the
     # point is invalid where its shard runs, as a mass <= 0 is in the client; a grid of such points only is refused
     monkeypatch.chdir(tmp_path)
-    r = in_process(*SWEEP, "--vary", "l_m=1e-300,1e-6", "--out", "g.parquet")
+    r = in_process(*SHORT, "--vary", "l_m=1e-300,1e-6", "--out", "g.parquet")
     _refused(r, "l_m")
     assert list(tmp_path.iterdir()) == []
-    r = in_process(*SWEEP, "--vary", "l_m=1e-6,0.5", "--out", "g.parquet")  # one sound point: the documented table
+    r = in_process(*SHORT, "--vary", "l_m=1e-6,0.5", "--out", "g.parquet")  # one sound point: the documented table
     assert r.returncode == 0, r.stderr
     rows = table(tmp_path / "g.parquet")
     assert list(rows["stop"] == "invalid") == [True, False] and "cannot compile" in rows["error"][0]
@@ -392,14 +392,14 @@ def test_a_grid_invalid_only_where_the_runs_go_is_refused_and_a_partly_invalid_o
 )
 def test_a_fixed_option_the_grid_would_drop_is_refused(tmp_path, args, words):
     out = tmp_path / "x.parquet"
-    _refused(in_process(*SWEEP, *args, "--out", str(out)), *words)
+    _refused(in_process(*SHORT, *args, "--out", str(out)), *words)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_a_varied_weight_joins_the_fixed_weights_of_others(tmp_path):
     # --q x=5 and --vary q_theta=7: the point's law is run's with --q x=5,theta=7 (not --q x=5's, theta at 1)
     out = tmp_path / "g.parquet"
-    r = in_process(*SWEEP, "--vary", "q_theta=7", "--q", "x=5", "--theta0-deg", "3", "--out", str(out))
+    r = in_process(*SHORT, "--vary", "q_theta=7", "--q", "x=5", "--theta0-deg", "3", "--out", str(out))
     assert r.returncode == 0, r.stderr
     row = table(out).iloc[0]
     run = lambda q: run_summary(CART, "--controller", "lqr", "--q", q, "--theta0-deg", "3", "--duration-s", "0.1",
@@ -410,11 +410,11 @@ def test_a_varied_weight_joins_the_fixed_weights_of_others(tmp_path):
 
 def test_no_output_at_the_checkpoint_and_a_file_there_is_not_called_one(tmp_path):
     out, place = tmp_path / "q.parquet", tmp_path / "q.parquet.checkpoint"
-    _refused(in_process(*SWEEP, "--vary", "m_kg=0.1", "--png", str(place), "--out", str(out)), "--png", "checkpoint")
+    _refused(in_process(*SHORT, "--vary", "m_kg=0.1", "--png", str(place), "--out", str(out)), "--png", "checkpoint")
     assert list(tmp_path.iterdir()) == []
     place.write_bytes(b"\x89PNG mine")
     for resume in ([], ["--resume"]):
-        r = in_process(*SWEEP, "--vary", "m_kg=0.1", "--out", str(out), *resume)
+        r = in_process(*SHORT, "--vary", "m_kg=0.1", "--out", str(out), *resume)
         _refused(r, str(place), "move it")
         assert "interrupted" not in r.stderr and "resume finishes" not in r.stderr
     assert sorted(tmp_path.iterdir()) == [place] and place.read_bytes() == b"\x89PNG mine"
@@ -425,13 +425,13 @@ def test_resume_refuses_a_stranger_in_the_checkpoint_before_it_runs(tmp_path, mo
 
     out = tmp_path / "g.parquet"
     monkeypatch.setattr(grid, "write_table", lambda *a: (_ for _ in ()).throw(KeyboardInterrupt))  # a late Ctrl-C
-    assert in_process(*SWEEP, "--vary", "theta0_deg=1,2", "--out", str(out)).returncode == 130
+    assert in_process(*SHORT, "--vary", "theta0_deg=1,2", "--out", str(out)).returncode == 130
     monkeypatch.undo()
     folder = tmp_path / "g.parquet.checkpoint"
     (folder / "notes.txt").write_text("mine")
-    r = in_process(*SWEEP, "--vary", "theta0_deg=1,2", "--out", str(out), "--resume")
+    r = in_process(*SHORT, "--vary", "theta0_deg=1,2", "--out", str(out), "--resume")
     _refused(r, str(folder / "notes.txt"))
     assert not out.exists() and (folder / "notes.txt").read_text() == "mine"
     (folder / "notes.txt").unlink()
-    assert in_process(*SWEEP, "--vary", "theta0_deg=1,2", "--out", str(out), "--resume").returncode == 0
+    assert in_process(*SHORT, "--vary", "theta0_deg=1,2", "--out", str(out), "--resume").returncode == 0
     assert sorted(tmp_path.iterdir()) == [out]
