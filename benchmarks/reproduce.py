@@ -35,7 +35,8 @@ def parser():
 def wall(*args: str) -> float:
     """Return the wall time of an `invpend` command, s."""
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "invpend_mj", *args], check=True, stdout=subprocess.DEVNULL)
+    subprocess.run([sys.executable, "-m", "invpend_mj", *args], check=True, stdout=subprocess.DEVNULL,
+                   cwd=tempfile.gettempdir())  # the installed package, not the source tree in the current folder
     return time.perf_counter() - t
 
 
