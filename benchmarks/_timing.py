@@ -7,7 +7,8 @@ from pathlib import Path
 
 import mujoco
 
-from invpend_mj import scenario, simulate
+from invpend_mj.app import scenario
+from invpend_mj.sim import simulate
 
 
 def arguments(doc: str | None) -> argparse.ArgumentParser:

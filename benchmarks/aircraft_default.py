@@ -18,9 +18,10 @@ import mujoco
 import numpy as np
 from _timing import arguments, logged_run
 
-from invpend_mj import scenario, simulate
-from invpend_mj.signals import Reference
-from invpend_mj.simulate import RunConfig
+from invpend_mj.app import scenario
+from invpend_mj.sim import simulate
+from invpend_mj.sim.signals import Reference
+from invpend_mj.sim.simulate import RunConfig
 
 MODEL, CONTROLLER, PERIOD = "vectored_nozzle_aircraft", "pd-aircraft", 1e-3
 RUNS = {"from 2 deg": dict(initial={"theta": math.radians(2)}), "doc 000's step": dict(reference=Reference(50932.0))}

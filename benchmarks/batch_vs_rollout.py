@@ -17,9 +17,10 @@ import numpy as np
 from _timing import arguments
 from mujoco import rollout
 
-from invpend_mj import batch, scenario, simulate
 from invpend_mj.conventions import STATES
-from invpend_mj.plant import load_plant
+from invpend_mj.design import laws
+from invpend_mj.model.plant import load_plant
+from invpend_mj.sim import batch, simulate
 
 THREADS = os.cpu_count() or 1
 SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -47,7 +48,7 @@ def parser():
 def main(nsim: int, duration: float, trials: int) -> None:
     for model, controller in [("cartpole_katupitiya", "pole-placement"), ("vectored_nozzle_aircraft", "pd-aircraft")]:
         plant = load_plant(model)
-        law = scenario.design_law(model, controller, {})
+        law = laws.design_law(model, controller, {})
         m = plant.model
         X0 = np.zeros((nsim, 4))
         X0[:, 1] = np.radians(np.linspace(-5, 5, nsim))

@@ -14,8 +14,8 @@ from pathlib import Path
 import mujoco
 from _timing import arguments, bare_steps, logged_run
 
-from invpend_mj import scenario
-from invpend_mj.simulate import RunConfig
+from invpend_mj.app import scenario
+from invpend_mj.sim.simulate import RunConfig
 
 MODEL = str(Path(__file__).resolve().parents[1] / "tests" / "data" / "dm_control_cartpole_three_poles.xml")
 

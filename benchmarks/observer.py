@@ -12,10 +12,11 @@ import time
 
 from _timing import arguments
 
-from invpend_mj import design, observer, simulate
-from invpend_mj.plant import load_plant
-from invpend_mj.signals import Noise
-from invpend_mj.simulate import RunConfig
+from invpend_mj.design import laws
+from invpend_mj.model.plant import load_plant
+from invpend_mj.sim import observer, simulate
+from invpend_mj.sim.signals import Noise
+from invpend_mj.sim.simulate import RunConfig
 
 sensors = observer.Sensors(("x", "theta"), noise={"theta": 1e-3}, counts={"x": 1e4, "theta": 4096.0})
 
@@ -35,7 +36,7 @@ def parser():
 
 
 def main(duration: float, trials: int) -> None:
-    rep = design.design("cartpole_katupitiya", "pole-placement")
+    rep = laws.design("cartpole_katupitiya", "pole-placement")
     law, lin = rep.law, rep.design_model
     for step, label in ((1e-3, "physics at 1 ms (the model's step), the law every step"),
                         (2.5e-4, "physics at 0.25 ms (reproduce's step), the law at 1 kHz")):

@@ -15,11 +15,12 @@ from pathlib import Path
 
 from _timing import arguments
 
-from invpend_mj import scenario, video
-from invpend_mj.frames import FrameRenderer
-from invpend_mj.record import qpos_columns
-from invpend_mj.signals import Reference
-from invpend_mj.simulate import RunConfig
+from invpend_mj.app import scenario
+from invpend_mj.io import video
+from invpend_mj.io.frames import FrameRenderer
+from invpend_mj.sim.record import qpos_columns
+from invpend_mj.sim.signals import Reference
+from invpend_mj.sim.simulate import RunConfig
 
 CASES = [("vectored_nozzle_aircraft", "pd-aircraft", dict(reference=Reference(50932.0))),
          ("cartpole_katupitiya", "pole-placement", dict(initial={"theta": math.radians(2)}))]

@@ -20,12 +20,12 @@ from pathlib import Path
 
 from _timing import arguments
 
-from invpend_mj import roa
+from invpend_mj.analysis import roa
+from invpend_mj.app.reproduce.doc000.claims import ROA_RESOLUTION
+from invpend_mj.app.reproduce.doc001 import sentences
+from invpend_mj.design.laws import design_law
 from invpend_mj.documents.doc000 import MODEL as AIRCRAFT
-from invpend_mj.documents.doc000.claims import ROA_RESOLUTION
-from invpend_mj.documents.doc001 import sentences
-from invpend_mj.plant import load_plant
-from invpend_mj.scenario import design_law
+from invpend_mj.model.plant import load_plant
 
 
 def parser():

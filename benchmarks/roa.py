@@ -21,7 +21,8 @@ import numpy as np
 from _timing import arguments
 from mujoco import rollout
 
-from invpend_mj import roa, scenario
+from invpend_mj.analysis import roa
+from invpend_mj.design import laws
 
 THREADS = os.cpu_count() or 1
 
@@ -52,7 +53,7 @@ def rollout_seconds(plants, nsim: int, nstep: int) -> float:
 def main(resolution: float, side: int, big: int | None, maps: bool, duration: float = roa.DURATION) -> None:
     """Time the searches along theta0 to ``resolution`` (rad), then (``maps``) the ``side`` x ``side`` map and, if
     ``big``, the ``big`` x ``big`` one; every run at most ``duration`` s."""
-    law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+    law = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
     plants = roa.sweep_plants()
     nstep = round(duration / plants[roa.PAPER_CASE].model.opt.timestep)
     t = time.perf_counter()

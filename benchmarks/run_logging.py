@@ -17,9 +17,10 @@ from pathlib import Path
 import mujoco
 from _timing import arguments, bare_steps, logged_run
 
-from invpend_mj import scenario, simulate
-from invpend_mj.signals import Reference
-from invpend_mj.simulate import RunConfig
+from invpend_mj.app import scenario
+from invpend_mj.sim import simulate
+from invpend_mj.sim.signals import Reference
+from invpend_mj.sim.simulate import RunConfig
 
 CASES = [("cartpole_katupitiya", "pole-placement", dict(initial={"theta": math.radians(2)})),
          ("cartpole_hamidi1973", "three-state", dict(reference=Reference(1.0))),

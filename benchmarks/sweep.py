@@ -17,8 +17,8 @@ from pathlib import Path
 
 from _timing import arguments
 
-from invpend_mj import grid
-from invpend_mj.backends import LOCAL, Local, backend
+from invpend_mj.analysis import grid
+from invpend_mj.analysis.backends import LOCAL, Local, backend
 
 
 def parser():

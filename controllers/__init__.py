@@ -1,6 +1,6 @@
 """Control laws and their designs from linear models (installed as ``invpend_mj.controllers``).
 
-Every design takes a :class:`~invpend_mj.analytic.LinearModel` (a document's analytic model
+Every design takes a :class:`~invpend_mj.linear.analytic.LinearModel` (a document's analytic model
 or the MuJoCo linearisation of any MJCF) and returns a :class:`~.law.StateFeedback`.
 ``DESIGNS`` maps the ``invpend design --controller`` names to them.
 """

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from invpend_mj.analytic import LinearModel
+from invpend_mj.linear.analytic import LinearModel
 
 if TYPE_CHECKING:
     import control

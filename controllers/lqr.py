@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from invpend_mj.analytic import LinearModel
+from invpend_mj.linear.analytic import LinearModel
 
 from .checks import DesignError, check_controllable
 from .law import StateFeedback

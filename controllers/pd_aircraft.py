@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
-from invpend_mj.analytic import LinearModel
 from invpend_mj.documents.doc000 import OMEGA_Z
+from invpend_mj.linear.analytic import LinearModel
 
 from .checks import DesignError
 from .law import StateFeedback

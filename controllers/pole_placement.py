@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from invpend_mj.analytic import LinearModel
 from invpend_mj.documents.doc002 import TASK2_POLES, TASK3_POLES
+from invpend_mj.linear.analytic import LinearModel
 
 from .checks import DesignError, check_controllable, check_poles
 from .law import StateFeedback

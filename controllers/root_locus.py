@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from invpend_mj.analytic import LinearModel
+from invpend_mj.linear.analytic import LinearModel
 
 from .checks import DesignError
 from .law import StateFeedback

@@ -12,8 +12,8 @@ from dataclasses import replace
 import numpy as np
 
 from invpend_mj import units
-from invpend_mj.analytic import LinearModel
 from invpend_mj.documents.doc001 import SPEC
+from invpend_mj.linear.analytic import LinearModel
 
 from .checks import DesignError, check_controllable
 from .law import StateFeedback

@@ -18,7 +18,7 @@ State order
     MuJoCo's own (qpos, qvel) order for a slide joint followed by a hinge. Documents order
     their states differently (002 uses theta, theta_dot, x, x_dot; 001 uses theta,
     theta_dot, x_dot); :func:`reorder` converts only when a document's numbers are reported.
-    A chain of N links on a cart (invpend_mj.chain) has ``x, theta1 .. thetaN, x_dot,
+    A chain of N links on a cart (invpend_mj.model.chain) has ``x, theta1 .. thetaN, x_dot,
     theta1_dot .. thetaN_dot``, where theta_k is hinge k's angle relative to the link below it
     (MuJoCo's qpos; theta1 is absolute), each positive toward +x. Arrays that leave the package
     always travel with their state names.

@@ -1,7 +1,7 @@
 """Every input of every ``invpend`` command, declared once: its value, unit, range and what it needs or excludes.
 
 The table (:data:`OPTIONS`, and :data:`COMMANDS` for which command takes which, with its own default or help
-where it has one) is data. From it come the argument parsers (invpend_mj.arguments), ``--help`` and docs/cli.md's
+where it has one) is data. From it come the argument parsers (invpend_mj.app.arguments), ``--help`` and docs/cli.md's
 options section (:func:`markdown`; tests/test_docs.py checks the file holds it). :func:`check` refuses, before
 anything is loaded, run or written, a value that is not finite or not in its range, an option that needs another
 not given (it would be ignored), two options that exclude each other, a repeated entry of a list; then fills in
@@ -20,7 +20,7 @@ import math
 import os
 from dataclasses import dataclass, replace
 
-from .errors import InputError
+from invpend_mj.errors import InputError
 
 CLUSTER_PER_CPU = 4
 """``--cluster local:N``: at most this many worker processes per CPU of this machine (os.cpu_count())."""
@@ -41,8 +41,10 @@ measurement noise ratio (1e12 N^2 over a 1 mm sensor's 1e-6 m^2) leaves its Ricc
 LONGEST_S = 1e6
 """Longest run or delay, s (11.6 days): a delay or period beyond it is no rig's."""
 MIN_TIMESTEP = 1e-9
-"""Smallest physics timestep, s, of ``--dt-s`` and of a model's file (invpend_mj.mjcf_policy): a run of a second is
+"""Smallest physics timestep, s, of ``--dt-s`` and of a model's file (model.mjcf_policy): a run of a second is
 then 1e9 steps, and a nanosecond resolves any of these plants a million times over."""
+FINER = 4
+"""A run's error estimate (``--error-estimate``) reruns it at h / FINER (analysis.convergence)."""
 CONTROLLERS = (
     "pd-aircraft",
     "three-state",
@@ -271,7 +273,7 @@ OPTIONS: dict[str, Option] = {
             high=LONGEST_S,
             below="duration_s",
         ),
-        # what the rig measures and the estimator (invpend_mj.observer)
+        # what the rig measures and the estimator (invpend_mj.sim.observer)
         _o("--measure", "measured states, e.g. x,theta: the law is fed an estimate", metavar="STATES"),
         _o(
             "--observer",
@@ -733,8 +735,6 @@ def check_steps(h: float, duration: float, *, dt_given: bool, finer: bool = Fals
     """Refuse a run of ``duration`` s at ``h`` s steps (``dt_given``: ``h`` is ``--dt-s``, else the model's step)
     of more than MOST_STEPS physics steps, or, ``finer`` (``--error-estimate``), whose rerun at a quarter of the
     step is below MIN_TIMESTEP or over MOST_STEPS."""
-    from .convergence import FINER
-
     step = f"--dt-s {h:g}" if dt_given else f"the model's timestep {h:g} s"
     if finer and h / FINER < MIN_TIMESTEP:
         raise InputError(

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from .errors import InputError
+from invpend_mj.errors import InputError
 
 
 @dataclass(frozen=True)

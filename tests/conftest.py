@@ -29,7 +29,7 @@ def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
 def in_process(*args: str) -> subprocess.CompletedProcess:
     """Run ``invpend ARGS`` through ``main`` in this process and return what :func:`run_cli` returns: for tests
     whose subject is a command's answer, not the process (no interpreter start, no imports again)."""
-    from invpend_mj.cli import main
+    from invpend_mj.app.cli import main
 
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):

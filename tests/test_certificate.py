@@ -1,4 +1,4 @@
-"""The region-of-attraction certificate (invpend_mj.certify, docs/certificate.md) against independent values:
+"""The region-of-attraction certificate (invpend_mj.analysis.certify, docs/certificate.md) against independent values:
 interval enclosures against sampled values and finite differences, the certificate's equations against MuJoCo's
 accelerations, its linearisation against the analytic model, its inequalities recomputed (scipy's optimiser for
 the largest command on the set), the braking curve against its differential equation, and its decisions against
@@ -17,12 +17,15 @@ import scipy.optimize
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from invpend_mj import analytic, certify, chain, roa, scenario
-from invpend_mj.batch import run_batch
-from invpend_mj.intervals import Interval, Jet, asin, cos, sin
-from invpend_mj.plant import load_plant, nozzle_setpoint
+from invpend_mj.analysis import certify, roa
+from invpend_mj.analysis.intervals import Interval, Jet, asin, cos, sin
+from invpend_mj.design import laws
+from invpend_mj.linear import analytic, lagrangian
+from invpend_mj.model.allocation import nozzle_setpoint
+from invpend_mj.model.plant import load_plant
+from invpend_mj.sim.batch import run_batch
 
-AIRCRAFT_LAW = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+AIRCRAFT_LAW = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
 CASES = ("force_unbounded", "position_limit", "position_rate_limit", "nozzle_dynamics")  # doc 000's four
 CART = ("cartpole_katupitiya", "lqr")
 GYMNASIUM = str(Path(__file__).parent / "data" / "gymnasium_inverted_pendulum.xml")  # a slide with a range, friction
@@ -33,7 +36,7 @@ def _subjects():
     """(name, plant, law): doc 000's four limit cases and a cart-pendulum design."""
     plants = roa.sweep_plants()
     out = [(c, plants[c], AIRCRAFT_LAW) for c in CASES]
-    out.append(("cart", load_plant(CART[0]), scenario.design_law(*CART, {})))
+    out.append(("cart", load_plant(CART[0]), laws.design_law(*CART, {})))
     return out
 
 
@@ -43,12 +46,12 @@ PLUGIN = [  # case (iv) with the mujoco.pid plugin for the native pid element (i
     ("nozzle_dynamics_plugin", roa.sweep_plants(limits="nozzle_dynamics", rate_limiter="plugin")["nozzle_dynamics"],
      AIRCRAFT_LAW)
 ]
-CHAIN_SUBJECTS = [(Path(c).stem, load_plant(c), scenario.design_law(c, "lqr", {})) for c in CHAINS]
+CHAIN_SUBJECTS = [(Path(c).stem, load_plant(c), laws.design_law(c, "lqr", {})) for c in CHAINS]
 EQUATIONS = [
     *SUBJECTS,
     *NO_LIMITS,
     *PLUGIN,
-    ("gymnasium", load_plant(GYMNASIUM), scenario.design_law(GYMNASIUM, "lqr", {})),
+    ("gymnasium", load_plant(GYMNASIUM), laws.design_law(GYMNASIUM, "lqr", {})),
     *CHAIN_SUBJECTS,  # a slide with a range and damping, hinge damping; two and three links
 ]
 CERTIFICATES = {name: certify.certify(plant, law) for name, plant, law in EQUATIONS}
@@ -161,10 +164,10 @@ def test_the_linearisation_is_the_analytic_models():
     k = np.array([cert.loop.gains[s] for s in ("x", "theta", "x_dot", "theta_dot")])
     assert cert.loop.states == ("x", "theta", "x_dot", "theta_dot")
     assert a == pytest.approx(lin.A - lin.B @ k[None, :], rel=1e-12, abs=1e-12)
-    for name, _, _ in CHAIN_SUBJECTS:  # a chain's: its Lagrangian's linear model (invpend_mj.chain)
+    for name, _, _ in CHAIN_SUBJECTS:  # a chain's: its Lagrangian's linear model (invpend_mj.model.chain)
         loop = CERTIFICATES[name].loop
         a, _ = loop.jacobian(np.zeros(len(loop.states)), 0.0)
-        lin = chain.state_space(loop.chain)
+        lin = lagrangian.state_space(loop.chain)
         assert loop.states == lin.states
         k = np.array([loop.gains[s] for s in lin.states])
         assert a == pytest.approx(lin.A - lin.B @ k[None, :], rel=1e-10, abs=1e-10)
@@ -273,7 +276,7 @@ def test_a_force_range_longer_one_way_saturates_the_certificate_at_its_shorter_e
     text = load_plant(CART[0]).xml
     path = tmp_path / "lopsided.xml"
     path.write_text(text.replace('ctrlrange="-100 100"', 'ctrlrange="-40 100"'))
-    loop = certify.loop_of(load_plant(str(path)), scenario.design_law(str(path), "lqr", {}))
+    loop = certify.loop_of(load_plant(str(path)), laws.design_law(str(path), "lqr", {}))
     assert (loop.force_limit, loop.force_peak) == (40.0, 100.0)
     lost = certify.lost_set(loop)
     pp = loop.params
@@ -281,7 +284,7 @@ def test_a_force_range_longer_one_way_saturates_the_certificate_at_its_shorter_e
 
 
 def test_no_certificate_says_why():
-    law = scenario.design_law("cartpole_katupitiya", "pole-placement-integral", {})
+    law = laws.design_law("cartpole_katupitiya", "pole-placement-integral", {})
     with pytest.raises(certify.NoCertificate, match="integral"):
         certify.certify(load_plant("cartpole_katupitiya"), law)
 

@@ -11,9 +11,9 @@ import sys
 import pytest
 from conftest import run_cli
 
-from invpend_mj import bundled
-from invpend_mj.cli import main
-from invpend_mj.files import temporary_beside, write_json
+from invpend_mj.app.cli import main
+from invpend_mj.io.files import temporary_beside, write_json
+from invpend_mj.model import bundled
 
 
 def test_models_lists_every_bundled_model(capsys):

@@ -1,4 +1,4 @@
-"""Sweeps on a real Dask cluster (invpend_mj.backends): a scheduler and two single-threaded worker processes that
+"""Sweeps on a real Dask cluster (invpend_mj.analysis.backends): a scheduler and two single-threaded worker processes that
 the test starts itself on 127.0.0.1, the answers (a region of attraction's JSON, a grid's table) equal to the
 local ones byte for byte, a worker killed mid-sweep, an unreachable scheduler."""
 

@@ -27,9 +27,10 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from test_mjcf_policy import documented_values
 
-from invpend_mj import mcapread, mjcf_policy
-from invpend_mj.cli import main
-from invpend_mj.mjcf_policy import HARMLESS, REFUSED
+from invpend_mj.app.cli import main
+from invpend_mj.io import mcapread
+from invpend_mj.model import mjcf_policy
+from invpend_mj.model.mjcf_policy import HARMLESS, REFUSED
 
 GARBAGE = st.sampled_from(["", "nan", "inf", "-inf", "1e308", "-1e308", "1e-320", "-0", "abc", "1,2", "=", "0x10"])
 NUMBER = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), GARBAGE)
@@ -164,7 +165,7 @@ def test_run_with_generated_options_keeps_the_contract(model, design):
 #
 # A model is a cart-pendulum drawn over axes, angle units, names, refs, ranges, gears, masses, damping and
 # armature, with at most one thing that decides its verdict: a defect of the cart-pendulum itself, or an entry of
-# the MJCF policy's table (invpend_mj.mjcf_policy) at a value it refuses (the verdict: refused, naming the
+# the MJCF policy's table (invpend_mj.model.mjcf_policy) at a value it refuses (the verdict: refused, naming the
 # attribute and value) or one it takes as harmless (accepted, the analytic model within 1e-6 of MuJoCo's). The
 # values come from the XML reference's documented types and defaults, kept where MuJoCo itself compiles them.
 

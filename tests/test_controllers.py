@@ -8,8 +8,7 @@ import pytest
 import scipy.linalg
 from numpy.testing import assert_allclose
 
-from invpend_mj import analytic, bundled, design, extract, linearize
-from invpend_mj.cli import main
+from invpend_mj.app.cli import main
 from invpend_mj.controllers import (
     DESIGNS,
     lqr,
@@ -22,16 +21,19 @@ from invpend_mj.controllers import (
 )
 from invpend_mj.controllers.checks import DesignError
 from invpend_mj.controllers.root_locus import pi_closed_loop_polynomial
+from invpend_mj.design import laws
 from invpend_mj.documents.doc000 import PARAMS as DOC000
 from invpend_mj.documents.doc001 import PARAMS as DOC001
 from invpend_mj.documents.doc002 import PARAMS as DOC002
 from invpend_mj.documents.doc002 import TASK2_POLES, TASK3_POLES
-from invpend_mj.plant import nozzle_setpoint
+from invpend_mj.linear import analytic, linearize
+from invpend_mj.model import bundled, extract, upright
+from invpend_mj.model.allocation import nozzle_setpoint
 
 
 def mujoco_model(name):
     mj = bundled.load_model(name)
-    return linearize.cartpole(mj, extract.find_cartpole(mj, name), key=linearize.equilibrium_key(mj))
+    return linearize.cartpole(mj, extract.find_cartpole(mj, name), key=upright.equilibrium_key(mj))
 
 
 def sorted_poles(A):
@@ -61,7 +63,7 @@ def test_task3_places_the_double_pole(plant):
 
 
 def test_printed_task2_K_places_other_poles():
-    r = design.design("cartpole_katupitiya", "pole-placement")
+    r = laws.design("cartpole_katupitiya", "pole-placement")
     printed_poles = np.array(r.printed["printed_K_poles"])
     # Independent: the printed K in the document's order on eq (2.22)'s printed matrices.
     A = np.array([[0, 1, 0, 0], [20.601, 0, 0, 0], [0, 0, 0, 1], [-0.4905, 0, 0, 0]])
@@ -130,7 +132,7 @@ def test_doc001_three_state_places_eq35(plant):
 
 
 def test_doc001_printed_gains_h2_is_the_misprint():
-    r = design.design("cartpole_hamidi1973", "three-state")
+    r = laws.design("cartpole_hamidi1973", "three-state")
     p = r.printed
     assert p["inconsistent"] == ["H2"]
     # Independent: eq (36a)-(36c) solved by hand in US units (slug, ft): H2 = 17 + 500 l/g.
@@ -206,7 +208,7 @@ def test_every_design_runs_on_a_user_mjcf_linearisation(write_xml):
       <body name="p"><joint name="h" type="hinge" axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0 0 0.6" size="0.02" mass="0.2"/>
       </body></body></worldbody><actuator><motor joint="s" ctrlrange="-30 30"/></actuator></mujoco>""")
     for name in DESIGNS:
-        r = design.design(str(path), name, plant="mujoco")
+        r = laws.design(str(path), name, plant="mujoco")
         stable = np.real(r.poles_mujoco)
         assert np.all(stable <= 1e-9), (name, r.poles_mujoco)
 

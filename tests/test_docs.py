@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from invpend_mj import record
-from invpend_mj.cli import build_parser
+from invpend_mj.app.cli import build_parser
 from invpend_mj.controllers import StateFeedback
-from invpend_mj.plant import load_plant
-from invpend_mj.simulate import columns
+from invpend_mj.model.plant import load_plant
+from invpend_mj.sim import record
+from invpend_mj.sim.simulate import columns
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()

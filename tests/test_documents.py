@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 from scipy.signal import place_poles
 
 from invpend_mj import units
-from invpend_mj.reproduce.claims import rounding
+from invpend_mj.app.reproduce.claims import rounding
 
 # doc 001's rig (chapter VII) in SI, and its linearised state equations (26) on (theta, theta_dot, x_dot)
 M1, M2, L = 2 * units.LBM_KG, 0.25 * units.LBM_KG, 8 * units.INCH_M
@@ -214,9 +214,9 @@ def test_doc002_a_pi_cannot_stabilise_theta_and_the_cart_drifts(claims):
     closes to s^3 + (b Kp - a) s + b Ki: Routh's first column holds its zero s^2 coefficient, for any Kp and Ki.
     Under the PD, theta settles and the cart keeps x_dot(inf) = (Kp Theta(0) - Kd theta0 - m g Theta(0))/M, Theta(0)
     = theta0 b Kd / (b Kp - a) (the final-value theorem)."""
-    from invpend_mj import analytic
     from invpend_mj.controllers.root_locus import root_locus_pd, root_locus_pid
     from invpend_mj.documents import doc002
+    from invpend_mj.linear import analytic
 
     M, m, l, g = 2.0, 0.1, 0.5, 9.81
     a, b = (M + m) * g / (M * l), 1 / (M * l)
@@ -241,16 +241,17 @@ def test_doc002_small_angles_stop_holding_on_the_1m_moves(claims):
     give the small-angle model's miss, against which the MuJoCo claims are set."""
     from test_reproduce import _continuous_loop
 
-    from invpend_mj import analytic, scenario
+    from invpend_mj.design import laws
     from invpend_mj.documents import doc002
-    from invpend_mj.plant import load_plant
+    from invpend_mj.linear import analytic
+    from invpend_mj.model.plant import load_plant
 
     lin = analytic.state_space(doc002.PARAMS)
     limit = load_plant(doc002.MODEL).force_limit
     x0 = [0.0, math.radians(2.0), 0.0, 0.0]
     for name, design, options in (("scaling_1m", "pole-placement", {"setpoint_state": "x"}),
                                   ("task3_1m", "pole-placement-integral", {})):
-        law = scenario.design_law(doc002.MODEL, design, options)
+        law = laws.design_law(doc002.MODEL, design, options)
         t, s = _continuous_loop(doc002.PARAMS, law, x0, r=1.0, duration=8.0, force_limit=limit)
         sys = law.closed_loop(lin)
         start = np.zeros(sys.nstates)

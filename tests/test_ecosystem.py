@@ -15,8 +15,10 @@ import pytest
 import scipy.linalg
 from conftest import in_process, segmentation
 
-from invpend_mj import linearize, mcapread, record
-from invpend_mj.extract import find_cartpole
+from invpend_mj.io import mcapread
+from invpend_mj.linear import linearize
+from invpend_mj.model.extract import find_cartpole
+from invpend_mj.sim import record
 
 DATA = Path(__file__).resolve().parent / "data"
 GYM = DATA / "gymnasium_inverted_pendulum.xml"
@@ -148,12 +150,13 @@ def test_the_step_differences_equal_mujocos_transition_where_it_has_one():
 
 
 def test_a_batch_from_gymnasiums_tilted_pole_starts_at_its_equilibrium_as_a_single_run_does():
-    from invpend_mj import batch, scenario, simulate
-    from invpend_mj.plant import load_plant
-    from invpend_mj.simulate import RunConfig
+    from invpend_mj.design import laws
+    from invpend_mj.model.plant import load_plant
+    from invpend_mj.sim import batch, simulate
+    from invpend_mj.sim.simulate import RunConfig
 
     plant = load_plant(str(GYM))
-    law = scenario.design_law(str(GYM), "lqr", {})
+    law = laws.design_law(str(GYM), "lqr", {})
     theta0 = np.radians([1.0, -3.0, 5.0])
     grid = batch.run_batch(plant, law, np.column_stack([np.zeros(3), theta0, np.zeros(3), np.zeros(3)]), duration=2.0)
     for i, th in enumerate(theta0):
@@ -231,7 +234,7 @@ SIDE_BY_SIDE = """<mujoco><worldbody>
      "--controller three-state: a law for a single pendulum; a chain of 2 links takes lqr, pole-placement, "
      "pole-placement-integral"),
     ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), ("design", "--controller", "lqr", "--slider", "slider"),
-     "a chain of 2 hinges (hinge_1, hinge_2); a chain is modelled whole (invpend_mj.chain): leave out --slider"),
+     "a chain of 2 hinges (hinge_1, hinge_2); a chain is modelled whole (invpend_mj.model.chain): leave out --slider"),
     ((DATA / "dm_control_cartpole_two_poles.xml").read_text(), ("validate", "--hinge", "hinge_1"),
      "joint 'hinge_2' inside the pendulum"),
     (SIDE_BY_SIDE, ("validate",), "2 pendulums side by side (hinge, hinge2)"),
@@ -414,7 +417,7 @@ def test_a_video_of_a_double_pendulum_draws_both_links(tmp_path):
 
     import imageio_ffmpeg
 
-    from invpend_mj.frames import FrameRenderer
+    from invpend_mj.io.frames import FrameRenderer
 
     log, video = tmp_path / "dp.mcap", tmp_path / "dp.mp4"
     r = in_process("run", str(DATA / "gymnasium_inverted_double_pendulum.xml"), "--controller", "lqr", "--theta0-deg",
@@ -443,10 +446,11 @@ def test_a_video_of_a_double_pendulum_draws_both_links(tmp_path):
 
 
 def test_a_single_pendulums_chain_model_is_the_documents_model():
-    from invpend_mj import analytic, chain
+    from invpend_mj.linear import analytic, lagrangian
+    from invpend_mj.model import chain
 
     m = mujoco.MjModel.from_xml_path(str(DMC))
-    one = chain.state_space(chain.find_chain(m, str(DMC)))
+    one = lagrangian.state_space(chain.find_chain(m, str(DMC)))
     single = analytic.state_space(find_cartpole(m, str(DMC)).params)
     np.testing.assert_allclose(one.A, single.A, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(one.B, single.B, rtol=1e-12, atol=1e-12)
@@ -468,12 +472,13 @@ def test_an_include_is_resolved_beside_the_model_and_a_missing_one_is_named(tmp_
 
 
 def test_a_batch_of_a_chain_equals_its_single_runs_bit_for_bit():
-    from invpend_mj import batch, scenario, simulate
-    from invpend_mj.plant import load_plant
-    from invpend_mj.simulate import RunConfig
+    from invpend_mj.design import laws
+    from invpend_mj.model.plant import load_plant
+    from invpend_mj.sim import batch, simulate
+    from invpend_mj.sim.simulate import RunConfig
 
     path = str(DATA / "dm_control_cartpole_three_poles.xml")
-    plant, law = load_plant(path), scenario.design_law(path, "lqr", {})
+    plant, law = load_plant(path), laws.design_law(path, "lqr", {})
     X0 = np.zeros((3, 8))
     X0[0, 1], X0[1, 2], X0[2, 3], X0[2, 7] = 0.05, -0.04, 0.005, 0.02  # theta1; theta2; theta3 and its rate
     X0[1, 1] = 1.2  # far enough to fall

@@ -10,7 +10,7 @@ import pytest
 from conftest import run_cli
 from mcap.writer import Writer
 
-from invpend_mj.cli import main
+from invpend_mj.app.cli import main
 
 CART = "cartpole_katupitiya"
 

@@ -9,11 +9,12 @@ import struct
 
 import numpy as np
 
-from invpend_mj import analytic, roa
+from invpend_mj.analysis import roa
 from invpend_mj.controllers import DESIGNS
 from invpend_mj.controllers.root_locus import PD_SPEC, root_locus_figure, root_locus_pd, root_locus_pid
 from invpend_mj.documents import doc002
-from invpend_mj.plots import MAX_WIDTH_PX, design_charts, roa_figure, time_panels
+from invpend_mj.io.plots import MAX_WIDTH_PX, design_charts, roa_figure, time_panels
+from invpend_mj.linear import analytic
 
 CODE_ID = re.compile(r"\b[a-z0-9]+_[a-z0-9_]+\b|" + "|".join(re.escape(name) for name in DESIGNS if "-" in name))
 """What a code identifier looks like (position_rate_limit, a law's name such as root-locus-pd); legends and

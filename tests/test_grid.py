@@ -1,4 +1,4 @@
-"""``invpend sweep grid`` (invpend_mj.grid, invpend_mj.variants): each point's summary equals ``invpend run``'s
+"""``invpend sweep grid`` (invpend_mj.analysis.grid, invpend_mj.model.variants): each point's summary equals ``invpend run``'s
 for the same settings, model edits give the parameters they name (checked on MuJoCo's compiled model and the
 extracted parameters against the formulas), the Parquet table opens in pandas with its definition, an
 interrupted sweep resumes to the same bytes, and bad input is one line."""
@@ -18,9 +18,9 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import in_process
 
-from invpend_mj import extract, variants
-from invpend_mj.batch import SUMMARY
-from invpend_mj.plant import load_plant
+from invpend_mj.model import extract, variants
+from invpend_mj.model.plant import load_plant
+from invpend_mj.sim.batch import SUMMARY
 
 AIRCRAFT = ["vectored_nozzle_aircraft", "--controller", "pd-aircraft"]
 
@@ -229,8 +229,8 @@ def test_the_table_carries_its_definition_and_failed_points_their_reason(tmp_pat
     # each point's gains: LQR's on doc 002's model with the point's theta weight (python-control, independently)
     import control
 
-    from invpend_mj import analytic
     from invpend_mj.documents.doc002 import PARAMS
+    from invpend_mj.linear import analytic
 
     lin = analytic.state_space(PARAMS)
     for row in (2, 3):
@@ -421,7 +421,7 @@ def test_no_output_at_the_checkpoint_and_a_file_there_is_not_called_one(tmp_path
 
 
 def test_resume_refuses_a_stranger_in_the_checkpoint_before_it_runs(tmp_path, monkeypatch):
-    from invpend_mj import grid
+    from invpend_mj.analysis import grid
 
     out = tmp_path / "g.parquet"
     monkeypatch.setattr(grid, "write_table", lambda *a: (_ for _ in ()).throw(KeyboardInterrupt))  # a late Ctrl-C

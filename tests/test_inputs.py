@@ -22,9 +22,9 @@ from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
 from invpend_mj import inputs
-from invpend_mj.arguments import build_parser
+from invpend_mj.analysis.roa import CASES
+from invpend_mj.app.arguments import build_parser
 from invpend_mj.controllers import DESIGNS
-from invpend_mj.roa import CASES
 
 ROOT = Path(__file__).resolve().parents[1]
 CART = "cartpole_katupitiya"
@@ -208,8 +208,8 @@ def test_the_issues_inputs_are_refused_in_one_line_before_anything_is_written(ar
 def test_lqr_weights_not_named_keep_their_defaults_in_run_and_grid(tmp_path):
     # one law: --q theta=10 is the default Q with theta's weight 10, as sweep grid --vary q_theta=10 is;
     # its gains against python-control's LQR on the document's linear model with Q = diag(1, 10, 0.1, 0.1)
-    from invpend_mj import analytic
     from invpend_mj.documents import plant_of
+    from invpend_mj.linear import analytic
 
     lin = analytic.state_space(plant_of(CART))
     K, _, _ = control.lqr(lin.A, lin.B[:, [0]], np.diag([1.0, 30.0, 0.1, 0.1]), [[0.01]])
@@ -292,7 +292,7 @@ def test_a_failed_grid_leaves_no_checkpoint_and_a_damaged_one_is_named(tmp_path)
 
 def test_resume_refuses_a_truncated_or_foreign_shard_and_finishes_from_a_sound_one(tmp_path, monkeypatch):
     # a Ctrl-C after the last shard, as the table is written, leaves the checkpoint: its definition and a shard
-    from invpend_mj import grid
+    from invpend_mj.analysis import grid
 
     out = tmp_path / "g.parquet"
 

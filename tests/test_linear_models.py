@@ -7,10 +7,12 @@ import pytest
 import scipy.linalg
 from numpy.testing import assert_allclose
 
-from invpend_mj import analytic, bundled, extract, linearize, units, validate
+from invpend_mj import units
 from invpend_mj.documents.doc000 import PARAMS as DOC000
 from invpend_mj.documents.doc001 import PARAMS as DOC001
 from invpend_mj.documents.doc002 import PARAMS as DOC002
+from invpend_mj.linear import analytic, linearize, validate
+from invpend_mj.model import bundled, extract
 from invpend_mj.params import PlantParams
 
 PENDULUMS = ["cartpole_katupitiya", "cartpole_hamidi1973", "vectored_nozzle_aircraft"]

@@ -20,9 +20,10 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 from mcap_ros1.decoder import DecoderFactory
 
-from invpend_mj import mcapread, scenario
+from invpend_mj.app import scenario
 from invpend_mj.errors import InputError
-from invpend_mj.simulate import RunConfig
+from invpend_mj.io import mcapread
+from invpend_mj.sim.simulate import RunConfig
 
 
 def test_a_run_log_reads_back_with_the_mcap_reader(tmp_path):
@@ -96,7 +97,7 @@ def test_a_killed_run_keeps_every_flushed_second(tmp_path):
         with pytest.raises(Exception):  # noqa: B017 (mcap raises a different error by where the file ends)
             list(make_reader(f).iter_messages())
     # its recovery, as docs/records.md says: render the .part itself, a video of every second it holds
-    from invpend_mj.cli import main
+    from invpend_mj.app.cli import main
 
     video = tmp_path / "v.mp4"
     assert main(["render", str(part), "--mp4", str(video), "--width", "32", "--height", "24", "--fps", "2",
@@ -110,7 +111,7 @@ def test_a_killed_run_keeps_every_flushed_second(tmp_path):
 def _interrupted_writer(path, blocks: list[np.ndarray], sig: signal.Signals):
     """Write ``blocks`` to an McapWriter at ``path``, then leave its block on an interruption by ``sig``."""
     from invpend_mj.interrupts import Interrupted
-    from invpend_mj.mcaplog import McapWriter
+    from invpend_mj.io.mcaplog import McapWriter
 
     with pytest.raises(Interrupted) as caught:
         with McapWriter(path, columns=("t_s", "x_m"), topics={"/state": ("t_s", "x_m")},
@@ -145,7 +146,7 @@ def test_a_log_interrupted_before_its_first_row_leaves_nothing_and_keeps_the_old
 
 
 def test_bad_input_gives_one_line_exit_2_and_no_file(tmp_path, capsys):
-    from invpend_mj.cli import main
+    from invpend_mj.app.cli import main
 
     out = tmp_path / "x.mcap"
     cases = [
@@ -225,7 +226,7 @@ def _with_model_edited(src, dst, old: str, new: str) -> None:
     ('<general name="force" joint="slider"', '<pid name="force" joint="slider" kp="1"', "has 2 controls"),
 ])
 def test_render_refuses_a_log_whose_model_the_policy_refuses(old, new, named, tmp_path):
-    from invpend_mj.cli import main
+    from invpend_mj.app.cli import main
 
     log, edited, video = tmp_path / "r.mcap", tmp_path / "edited.mcap", tmp_path / "v.mp4"
     assert main(["run", "cartpole_katupitiya", "--controller", "lqr", "--theta0-deg", "2", "--duration-s", "0.2",

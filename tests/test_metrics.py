@@ -9,9 +9,10 @@ import control
 import numpy as np
 import pytest
 
-from invpend_mj import metrics, scenario
-from invpend_mj.signals import Disturbance, Reference
-from invpend_mj.simulate import RunConfig
+from invpend_mj.app import scenario
+from invpend_mj.sim import metrics
+from invpend_mj.sim.signals import Disturbance, Reference
+from invpend_mj.sim.simulate import RunConfig
 
 STEP_INFO = {"rise_time_s": "RiseTime", "settling_time_s": "SettlingTime", "overshoot_pct": "Overshoot",
              "time_to_peak_s": "PeakTime"}
@@ -51,7 +52,7 @@ def test_times_between_the_samples_are_the_formulas_to_second_order(monkeypatch)
 
 
 def test_a_corner_peak_is_where_its_two_sides_meet():
-    from invpend_mj.convergence import corner_peak, sampled_peak
+    from invpend_mj.analysis.convergence import corner_peak, sampled_peak
 
     t = np.arange(0.0, 1.0, 0.01) + 0.0037
     y = -np.minimum(3 * t, 3 - 2 * t)  # a ramp meeting a falling line at t = 0.6: |y| = 1.8

@@ -11,12 +11,13 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from invpend_mj import mcapread
-from invpend_mj.batch import run_batch
-from invpend_mj.cli import main
-from invpend_mj.plant import load_plant
-from invpend_mj.scenario import Scenario, design_law, execute
-from invpend_mj.simulate import RunConfig
+from invpend_mj.app.cli import main
+from invpend_mj.app.scenario import Scenario, execute
+from invpend_mj.design.laws import design_law
+from invpend_mj.io import mcapread
+from invpend_mj.model.plant import load_plant
+from invpend_mj.sim.batch import run_batch
+from invpend_mj.sim.simulate import RunConfig
 
 MOTOR = '<motor name="force" joint="slider" gear="1" ctrlrange="-100 100"/>'
 HINGE = 'name="hinge" type="hinge"'

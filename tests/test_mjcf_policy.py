@@ -1,4 +1,4 @@
-"""Default-deny for MJCF (invpend_mj.mjcf_policy): the table covers MuJoCo's whole XML reference, every honoured
+"""Default-deny for MJCF (invpend_mj.model.mjcf_policy): the table covers MuJoCo's whole XML reference, every honoured
 entry is honoured (the analytic model within 1e-6 of MuJoCo's with it), and what the analytic model lacks is
 refused in one line naming it, before anything runs or is written.
 
@@ -18,11 +18,12 @@ import numpy as np
 import pytest
 from conftest import KATUPITIYA_XML, in_process, tree
 
-from invpend_mj import analytic, bundled, extract, linearize, mjcf_policy, validate
-from invpend_mj.crosscheck import max_rel_diff
 from invpend_mj.errors import ModelError
-from invpend_mj.mjcf_policy import HARMLESS, HONOURED, REFUSED, TABLE
-from invpend_mj.plant import load_plant
+from invpend_mj.linear import analytic, linearize, validate
+from invpend_mj.linear.crosscheck import max_rel_diff
+from invpend_mj.model import bundled, extract, mjcf_policy
+from invpend_mj.model.mjcf_policy import HARMLESS, HONOURED, REFUSED, TABLE
+from invpend_mj.model.plant import load_plant
 
 REFERENCE = Path(mujoco.__file__).parent / "doc" / "XMLreference.rst"
 TESTS = Path(__file__).parent
@@ -94,7 +95,7 @@ def test_every_element_and_attribute_of_mujocos_xml_reference_is_on_exactly_one_
             missing.append(element)
             continue
         missing += [f"{element} {a}" for a in sorted(attributes) if mjcf_policy.rule_of(key, a) is None]
-    assert not missing, f"on no list of invpend_mj.mjcf_policy: {missing}"
+    assert not missing, f"on no list of invpend_mj.model.mjcf_policy: {missing}"
     # and the table holds nothing the reference does not (no misspelt entry stands in for a real one)
     known = set().union(*ref.values())
     invented = [f"{key} {a}" for key, element in TABLE.items() for a in element.attributes if a not in known]

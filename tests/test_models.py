@@ -9,7 +9,7 @@ import mujoco
 import pytest
 
 import invpend_mj
-from invpend_mj import bundled
+from invpend_mj.model import bundled
 
 
 @pytest.mark.parametrize("name", list(bundled.MODELS))
@@ -41,4 +41,4 @@ def test_every_source_package_is_installed():
     assert found <= listed
     for name in found:  # and the installed package has them
         importlib.import_module(name)
-    assert Path(invpend_mj.__file__).parent.joinpath("reproduce", "claims.py").is_file()
+    assert Path(invpend_mj.__file__).parent.joinpath("app", "reproduce", "claims.py").is_file()

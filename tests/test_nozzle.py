@@ -8,14 +8,17 @@ import mujoco
 import numpy as np
 import pytest
 
-from invpend_mj import bundled, certify, mcapread, roa, scenario
-from invpend_mj.batch import run_batch
-from invpend_mj.cli import main
+from invpend_mj.analysis import certify, roa
+from invpend_mj.app.cli import main
+from invpend_mj.design import laws
 from invpend_mj.documents.doc000 import NOZZLE_LIMIT_RAD as DOC000_NOZZLE_LIMIT_RAD
 from invpend_mj.documents.doc000 import NOZZLE_RATE_RADPS as DOC000_NOZZLE_RATE_RADPS
 from invpend_mj.documents.doc000 import NOZZLE_TF as DOC000_NOZZLE_TF
 from invpend_mj.errors import ModelError
-from invpend_mj.plant import nozzle_setpoint
+from invpend_mj.io import mcapread
+from invpend_mj.model import bundled
+from invpend_mj.model.allocation import nozzle_setpoint
+from invpend_mj.sim.batch import run_batch
 
 
 def run_nozzle(command, *, steps, timestep=None, **switches):
@@ -139,7 +142,7 @@ def test_run_and_sweep_take_the_plugin_rate_limiter(tmp_path, capsys):
     assert "pid actuator named 'nozzle'" in capsys.readouterr().err
 
 
-AIRCRAFT_LAW = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+AIRCRAFT_LAW = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
 SERVO = {
     rl: roa.sweep_plants(limits="nozzle_dynamics", rate_limiter=rl)["nozzle_dynamics"] for rl in bundled.RATE_LIMITERS
 }

@@ -1,4 +1,4 @@
-"""The estimator in the loop (invpend_mj.observer): the separation principle, the Kalman gain against
+"""The estimator in the loop (invpend_mj.sim.observer): the separation principle, the Kalman gain against
 python-control's dlqe on matrices built here, the observer's poles, the estimation error decaying at their rate on
 MuJoCo, a noise-free run from the true state equal to the full-state run, seeds, the sensors read as MuJoCo's, the
 log's topics, and bad input."""
@@ -14,16 +14,18 @@ import numpy as np
 import pytest
 from conftest import in_process
 
-from invpend_mj import design, mcapread, observer, simulate
-from invpend_mj.plant import load_plant
-from invpend_mj.simulate import RunConfig
+from invpend_mj.design import laws
+from invpend_mj.io import mcapread
+from invpend_mj.model.plant import load_plant
+from invpend_mj.sim import observer, simulate
+from invpend_mj.sim.simulate import RunConfig
 
 MODEL, LAW = "cartpole_katupitiya", "pole-placement"
 
 
 @pytest.fixture(scope="module")
 def doc002():
-    rep = design.design(MODEL, LAW)
+    rep = laws.design(MODEL, LAW)
     return rep.law, rep.design_model, load_plant(MODEL)
 
 
@@ -93,7 +95,7 @@ def test_noise_free_from_the_true_state_the_run_is_the_full_state_run(doc002):
     """To 1e-9 rad where the law's linear model is the plant to that precision: on MuJoCo from 0.01 deg (the
     nonlinear terms are below 1e-11 rad), and in the linear twin from 2 deg (its plant, MuJoCo's linearisation,
     is the document's model to about 1e-10)."""
-    from invpend_mj import scenario
+    from invpend_mj.app import scenario
 
     law, lin, plant = doc002
     sens = observer.Sensors(("x", "theta"))
@@ -195,8 +197,8 @@ def test_a_model_without_the_sensor_says_which_to_add(write_xml):
 
 
 def test_a_batch_with_the_estimator_equals_the_one_by_one_runs_bit_for_bit(doc002):
-    from invpend_mj.batch import run_batch
-    from invpend_mj.signals import Noise
+    from invpend_mj.sim.batch import run_batch
+    from invpend_mj.sim.signals import Noise
 
     law, lin, plant = doc002
     sens = observer.Sensors(("x", "theta"), noise={"theta": 1e-3}, counts={"x": 1e4, "theta": 4096.0}, delay=0.003)
@@ -226,7 +228,7 @@ def test_an_actuation_delay_applies_each_command_that_many_steps_later(tmp_path,
     applied, command = control["u_applied_N"], control["u_cmd_N"]
     assert np.all(applied[:20] == 0) and np.array_equal(applied[20:], command[:-20])  # 20 steps of 1 ms, exactly
     # a batch with the delay is the one-by-one runs, bit for bit
-    from invpend_mj.batch import run_batch
+    from invpend_mj.sim.batch import run_batch
 
     law, _, plant = doc002
     X0 = np.zeros((2, 4))
@@ -251,7 +253,7 @@ def test_a_bad_actuation_delay_is_one_line(model, delay, message):
 
 
 def test_the_video_overlay_shows_the_measured_and_estimated_theta_beside_the_true_one(doc002):
-    from invpend_mj.video import overlay_text
+    from invpend_mj.io.video import overlay_text
 
     _, _, plant = doc002
     s = {"t_s": [0.5], "x_m": [0.01], "theta_rad": [math.radians(1.0)], "meas_theta_rad": [math.radians(1.05)],
@@ -267,7 +269,7 @@ def test_the_linear_twin_runs_the_observer_too(doc002):
     """From 0.5 deg with a rate the estimator does not know (it starts at 0), MuJoCo's loop is linear to about 1e-6
     rad: the twin with the observer follows the observed run that closely, while the observed run parts from the
     full-state one by far more (the estimate's transient)."""
-    from invpend_mj import scenario
+    from invpend_mj.app import scenario
 
     law, lin, plant = doc002
     sens = observer.Sensors(("x", "theta"))
@@ -290,12 +292,12 @@ def test_a_chain_runs_on_its_observer_and_a_batch_of_it_equals_its_single_runs(w
     update summed as written for any size: six states, three readings)."""
     from pathlib import Path
 
-    from invpend_mj.batch import run_batch
+    from invpend_mj.sim.batch import run_batch
 
     source = Path(__file__).parent / "data" / "dm_control_cartpole_two_poles.xml"
     sensors = "<sensor>" + "".join(f'<jointpos joint="{j}"/>' for j in ("slider", "hinge_1", "hinge_2")) + "</sensor>"
     path = str(write_xml(source.read_text().replace("</mujoco>", sensors + "\n</mujoco>")))
-    rep, plant = design.design(path, "lqr"), load_plant(path)
+    rep, plant = laws.design(path, "lqr"), load_plant(path)
     law, lin, h = rep.law, rep.design_model, plant.model.opt.timestep
     est = observer.from_options(plant, law, lin, measure="x,theta1,theta2", kind="luenberger", poles=None,
                                 counts=None, delay=0.0, noise={}, process_std=None, start="measured", tc=h)

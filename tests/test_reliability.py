@@ -17,8 +17,8 @@ import pytest
 from conftest import run_cli, tree
 from mcap.reader import make_reader
 
-from invpend_mj import mcapread
-from invpend_mj.cli import main
+from invpend_mj.app.cli import main
+from invpend_mj.io import mcapread
 
 CLI = [sys.executable, "-m", "invpend_mj"]
 RUN = ["run", "cartpole_katupitiya", "--controller", "pole-placement", "--theta0-deg", "2", "--quiet"]
@@ -156,7 +156,7 @@ def test_two_outputs_on_one_path_are_refused(tmp_path, capsys):
 
 
 def _model_copy(tmp_path: Path) -> Path:
-    from invpend_mj.bundled import model_path
+    from invpend_mj.model.bundled import model_path
 
     model = tmp_path / "mine.xml"
     model.write_bytes(model_path("cartpole_katupitiya").read_bytes())
@@ -199,7 +199,7 @@ def test_an_output_that_names_an_input_is_refused_by_path_link_or_inode(tmp_path
 
 
 def test_a_bundled_models_own_file_is_an_input_too(tmp_path, capsys):
-    from invpend_mj.bundled import model_path
+    from invpend_mj.model.bundled import model_path
 
     path = model_path("cartpole_katupitiya")
     before = path.read_bytes()

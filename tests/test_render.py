@@ -6,8 +6,8 @@ import os
 import re
 import struct
 import subprocess
-import tempfile
 import sys
+import tempfile
 import textwrap
 
 import imageio_ffmpeg
@@ -15,12 +15,14 @@ import numpy as np
 import pytest
 from conftest import run_cli, segmentation
 
-from invpend_mj import mcapread, record, scenario, video
-from invpend_mj.bundled import MODELS
-from invpend_mj.frames import FrameRenderer
-from invpend_mj.plant import load_plant
-from invpend_mj.signals import Reference
-from invpend_mj.simulate import RunConfig
+from invpend_mj.app import scenario
+from invpend_mj.io import mcapread, video
+from invpend_mj.io.frames import FrameRenderer
+from invpend_mj.model.bundled import MODELS
+from invpend_mj.model.plant import load_plant
+from invpend_mj.sim import record
+from invpend_mj.sim.signals import Reference
+from invpend_mj.sim.simulate import RunConfig
 
 
 def pose(r, plant, theta: float) -> None:
@@ -147,7 +149,7 @@ def test_an_unloadable_gl_library_still_simulates_and_refuses_only_videos(tmp_pa
         import sys
         from invpend_mj import gl_backend
         gl_backend.LIBRARIES["egl"] = "invpend-no-such-library"
-        from invpend_mj.cli import main
+        from invpend_mj.app.cli import main
         ok = main(["validate", "cartpole_katupitiya"])
         refused = main(["run", "cartpole_katupitiya", "--controller", "lqr", "--quiet",
                         "--mp4", {str(tmp_path / "x.mp4")!r}])
@@ -166,7 +168,7 @@ def _without_gl_choice() -> dict[str, str]:
 
 
 def test_importing_the_package_chooses_no_gl_backend():
-    script = "import os, invpend_mj, invpend_mj.cli, invpend_mj.frames, invpend_mj.video; " \
+    script = "import os, invpend_mj, invpend_mj.app.cli, invpend_mj.io.frames, invpend_mj.io.video; " \
              "assert 'MUJOCO_GL' not in os.environ and 'PYOPENGL_PLATFORM' not in os.environ, os.environ"
     r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=_without_gl_choice(),
                        cwd=tempfile.gettempdir())  # the installed package, as a user's shell imports it
@@ -181,8 +183,8 @@ def test_a_renderer_made_after_mujoco_was_imported_renders_on_egl():
         import hashlib, os
         import mujoco
         print(mujoco.GLContext.__module__)
-        from invpend_mj.frames import FrameRenderer
-        from invpend_mj.plant import load_plant
+        from invpend_mj.io.frames import FrameRenderer
+        from invpend_mj.model.plant import load_plant
         plant = load_plant("cartpole_katupitiya")
         with FrameRenderer(plant, width=64, height=48) as r:
             r.set_qpos(plant.upright_qpos)

@@ -20,7 +20,7 @@ from urllib.parse import unquote, urlparse
 
 import pytest
 
-from invpend_mj import mcapread
+from invpend_mj.io import mcapread
 
 REQUIRE = "INVPEND_REQUIRE_BROWSER"
 

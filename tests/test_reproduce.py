@@ -14,7 +14,7 @@ from conftest import run_cli
 from scipy.signal import place_poles
 
 from invpend_mj import units
-from invpend_mj.reproduce.claims import Claim, rounding
+from invpend_mj.app.reproduce.claims import Claim, rounding
 
 REQUIRED = """doc000.K doc000.omega0_sq doc000.P doc000.D doc000.u_max_N doc000.theta_ss_deg doc000.t_r_s
 doc000.settling_2pct_s doc000.force_limit_respected doc000.roa_deg.no_limits doc000.roa_deg.position_limit
@@ -156,16 +156,17 @@ def test_the_mujoco_numbers_cover_the_exact_solution_of_the_documents_equations(
     """Each MuJoCo number +- its estimate holds the converged value computed here, and the estimate is <= 0.2 %."""
     import math
 
-    from invpend_mj import analytic, scenario
     from invpend_mj.controllers.three_state import from_thesis_units, law_from_gains
+    from invpend_mj.design import laws
     from invpend_mj.documents import doc001, doc002
-    from invpend_mj.plant import load_plant
+    from invpend_mj.linear import analytic
+    from invpend_mj.model.plant import load_plant
 
     claims = json.loads((report / "results.json").read_text())["claims"]
     checked = {}
     lin = analytic.state_space(doc001.PARAMS)
     # Table 1's 'linear' column's claims carry MuJoCo with the exact gains, its 'nonlinear' column's with the printed
-    laws = {"table1.linear": scenario.design_law(doc001.MODEL, "three-state", {}),
+    laws = {"table1.linear": laws.design_law(doc001.MODEL, "three-state", {}),
             "table1.nonlinear": law_from_gains(lin, *from_thesis_units(doc001.PRINTED_GAINS))}
     limit = load_plant(doc001.MODEL).force_limit
     for prefix, law in laws.items():
@@ -175,11 +176,11 @@ def test_the_mujoco_numbers_cover_the_exact_solution_of_the_documents_equations(
             checked[f"doc001.{prefix}.{key}"] = exact[name]
     limit = load_plant(doc002.MODEL).force_limit
     x0 = [0.0, math.radians(2.0), 0.0, 0.0]
-    t, s = _continuous_loop(doc002.PARAMS, scenario.design_law(doc002.MODEL, "pole-placement", {}), x0, r=0.0,
+    t, s = _continuous_loop(doc002.PARAMS, laws.design_law(doc002.MODEL, "pole-placement", {}), x0, r=0.0,
                             duration=8.0, force_limit=limit)
     checked["doc002.task2.theta_settling_s"] = _regulation(t, s[1])["settling"]
     checked["doc002.task2.cart_peak_m"] = s[0][np.argmax(np.abs(s[0]))]
-    t, s = _continuous_loop(doc002.PARAMS, scenario.design_law(doc002.MODEL, "pole-placement-integral", {}), x0,
+    t, s = _continuous_loop(doc002.PARAMS, laws.design_law(doc002.MODEL, "pole-placement-integral", {}), x0,
                             r=1.0, duration=8.0, force_limit=limit)
     x, final = s[0], s[0][-1]
     checked["doc002.task3.cart_peak_m"] = x[np.argmax(np.abs(x))]
@@ -285,8 +286,8 @@ def test_each_simulated_claim_says_what_its_run_includes(report):
 
 
 def test_the_sentences_no_claim_checks_are_listed_with_their_reason(report):
+    from invpend_mj.app.reproduce.typeset import maths
     from invpend_mj.documents import DOCUMENTS
-    from invpend_mj.reproduce.typeset import maths
 
     md, html = (report / "report.md").read_text(), (report / "report.html").read_text()
     for doc in DOCUMENTS.values():
@@ -297,8 +298,9 @@ def test_the_sentences_no_claim_checks_are_listed_with_their_reason(report):
 
 
 def test_the_report_scrolls_its_tables_and_says_how_to_open_the_logs(report):
-    from invpend_mj import mcapread, record
-    from invpend_mj.reproduce.report import LOGS_HOWTO
+    from invpend_mj.app.reproduce.report import LOGS_HOWTO
+    from invpend_mj.io import mcapread
+    from invpend_mj.sim import record
 
     html, md = (report / "report.html").read_text(), (report / "report.md").read_text()
     assert "<meta name='viewport' content='width=device-width, initial-scale=1'>" in html
@@ -346,7 +348,7 @@ def test_the_report_has_its_title_summary_contents_and_claims_alike_in_both_form
         assert markup.escape(c["quote"]) in page and c["quote"] in md, cid
         for link in c.get("logs", []) + ([c["figure"]] if "figure" in c else []):
             assert (report / link).is_file(), (cid, link)
-    from invpend_mj.reproduce.report import LEGEND, READING
+    from invpend_mj.app.reproduce.report import LEGEND, READING
 
     for name, meaning in LEGEND:
         assert f"**{name}**: {meaning}" in md and f"<b>{markup.escape(name)}</b>: {markup.escape(meaning)}" in page
@@ -371,14 +373,14 @@ def test_the_report_has_its_title_summary_contents_and_claims_alike_in_both_form
      "ẋ(10 s), φ, ζ 0.7, ξ = 0.6; maximum, the three-state law"),
 ])
 def test_the_reports_prose_shows_its_maths_as_symbols(ascii_text, shown):
-    from invpend_mj.reproduce.typeset import maths, number
+    from invpend_mj.app.reproduce.typeset import maths, number
 
     assert maths(ascii_text) == shown
     assert number(-1.2815e-05) == "−1.2815×10⁻⁵" and number(-461049.13) == "−461049"
 
 
 def test_the_documents_sensor_cases_stay_up_as_their_linear_loops_say(report):
-    """Doc 002 section 2.3.1 from the encoders and doc 001's rig with its noisy sensors (invpend_mj.observer)."""
+    """Doc 002 section 2.3.1 from the encoders and doc 001's rig with its noisy sensors (invpend_mj.sim.observer)."""
     claims = json.loads((report / "results.json").read_text())["claims"]
     rig = claims["doc001.rig_sensors.theta_rms_deg"]
     # a 10 s run holds about 50 of the loop's correlation times: its rms within 30 % of the stationary one

@@ -13,17 +13,23 @@ import pytest
 from conftest import run_cli
 from scipy.integrate import solve_ivp
 
-from invpend_mj import analytic, batch, bundled, certify, mcapread, roa, scenario, simulate, twin
+from invpend_mj.analysis import certify, roa
+from invpend_mj.app import scenario
 from invpend_mj.controllers import StateFeedback, pd_aircraft
+from invpend_mj.design import laws
 from invpend_mj.documents.doc000 import PARAMS as DOC000
 from invpend_mj.documents.doc000 import THRUST_N as DOC000_THRUST_N
 from invpend_mj.documents.doc001 import PARAMS as DOC001
 from invpend_mj.documents.doc002 import PARAMS as DOC002
 from invpend_mj.errors import InputError
-from invpend_mj.plant import Plant, load_plant, plant_from_model
-from invpend_mj.signals import Disturbance, Noise, Reference
-from invpend_mj.simulate import RunConfig
-from invpend_mj.steps import law_force, law_gains
+from invpend_mj.io import mcapread
+from invpend_mj.linear import analytic
+from invpend_mj.model import bundled
+from invpend_mj.model.plant import Plant, load_plant, plant_from_model
+from invpend_mj.sim import batch, simulate, twin
+from invpend_mj.sim.signals import Disturbance, Noise, Reference
+from invpend_mj.sim.simulate import RunConfig
+from invpend_mj.sim.steps import law_force, law_gains
 
 
 def cart_pendulum_ode(p, law, reference, x0, *, duration, period, force_limit):
@@ -77,7 +83,7 @@ def test_mujoco_run_matches_an_independent_nonlinear_solution(case):
 @pytest.mark.parametrize("model, controller", [("vectored_nozzle_aircraft", "pd-aircraft"),
                                                ("cartpole_katupitiya", "pole-placement")])
 def test_batched_runs_equal_one_by_one_runs_bit_for_bit(model, controller):
-    law = scenario.design_law(model, controller, {})
+    law = laws.design_law(model, controller, {})
     plant = load_plant(model)
     theta0 = np.radians(np.linspace(-12, 12, 9))
     rates = np.radians(np.linspace(5, -5, 9))
@@ -90,7 +96,7 @@ def test_batched_runs_equal_one_by_one_runs_bit_for_bit(model, controller):
 
 
 def test_batch_of_model_variants_equals_each_variant_alone():
-    law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+    law = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
     plants = {c: p for c, p in roa.sweep_plants().items() if p.drive == "nozzle"}  # one actuator layout
     X0 = np.tile([0.0, math.radians(14), 0.0, 0.0], (len(plants), 1))
     mixed = batch.run_batch(list(plants.values()), law, X0, duration=2.0)
@@ -117,7 +123,7 @@ def _variant(model: str, edit) -> Plant:
 ])
 def test_a_batch_of_variants_with_their_own_thrust_or_gear_equals_each_run_alone(model, controller, edit, same):
     # each simulation allocates its force with its own plant's thrust (asin(Z / T)) or gear (u / gear)
-    law = scenario.design_law(model, controller, {})
+    law = laws.design_law(model, controller, {})
     plants = [load_plant(model), _variant(model, edit)]
     assert (plants[0].thrust, plants[0].force_per_ctrl) != (plants[1].thrust, plants[1].force_per_ctrl)
     X0 = np.tile([0.0, math.radians(10), 0.0, 0.0], (2, 1))
@@ -131,7 +137,7 @@ def test_a_batch_of_variants_with_their_own_thrust_or_gear_equals_each_run_alone
 
 
 def test_region_of_attraction_converges_below_the_static_bounds():
-    law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+    law = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
     plants = roa.sweep_plants()
     certificates = roa.certify_cases(plants, law)  # runs end at their certified decisions (tests/test_certificate.py)
     res = roa.roa_along_theta(plants, law, resolution=math.radians(0.1), certificates=certificates)
@@ -174,7 +180,7 @@ def test_region_of_attraction_converges_below_the_static_bounds():
 
 
 def test_roa_map_mirrors_only_what_odd_symmetry_gives():
-    law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+    law = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
     plant = load_plant("vectored_nozzle_aircraft", nozzle="ideal")
     th, w = np.radians(np.linspace(-18, 18, 5)), np.radians(np.linspace(-20, 20, 5))
     m = roa.roa_map(plant, law, th, w, duration=8.0)
@@ -259,7 +265,7 @@ def test_a_mujoco_instability_stops_the_run_and_says_so(write_xml):
 
 def test_a_batch_refuses_an_empty_grid_and_a_duration_that_is_not_positive():
     plant = load_plant("cartpole_katupitiya")
-    law = scenario.design_law("cartpole_katupitiya", "lqr", {})
+    law = laws.design_law("cartpole_katupitiya", "lqr", {})
     with pytest.raises(InputError, match="expected a positive finite time"):
         batch.run_batch(plant, law, np.zeros((3, 4)), duration=-1.0)
     with pytest.raises(InputError, match=r"expected \(nsim >= 1\) x 4"):
@@ -268,7 +274,7 @@ def test_a_batch_refuses_an_empty_grid_and_a_duration_that_is_not_positive():
 
 def test_a_run_refuses_less_than_a_step_and_a_record_no_memory_holds():
     plant = load_plant("cartpole_katupitiya")
-    law = scenario.design_law("cartpole_katupitiya", "lqr", {})
+    law = laws.design_law("cartpole_katupitiya", "lqr", {})
     with pytest.raises(InputError, match=r"at least one physics step \(0.001 s\)"):
         simulate.run(plant, law, RunConfig(duration=1e-4))
     with pytest.raises(InputError, match="GiB, more than half this machine's"):  # 1e12 steps: ~200 TB
@@ -278,7 +284,7 @@ def test_a_run_refuses_less_than_a_step_and_a_record_no_memory_holds():
 def test_a_batch_stops_as_a_single_run_does_and_a_reset_is_not_brought_back():
     # x_dot0 = 1e15 m/s: MuJoCo finds a huge qvel and resets the simulation to its initial state,
     # which then looks perfectly balanced; a single run stops on it, and so must a batch
-    law = scenario.design_law("cartpole_katupitiya", "pole-placement", {})
+    law = laws.design_law("cartpole_katupitiya", "pole-placement", {})
     plant = load_plant("cartpole_katupitiya")
     X0 = np.array([[0.0, 0.0, 1e15, 0.0], [0.0, 1.5, 0.0, 0.0], [0.0, 0.02, 0.0, 0.0]])
     got = batch.run_batch(plant, law, X0, duration=6.0)
@@ -327,7 +333,7 @@ def test_a_runs_error_estimate_is_its_error_against_the_exact_solution(tmp_path)
 def test_a_map_that_follows_the_boundary_equals_the_brute_force_point_by_point():
     # case (iii), the paper's setting: a 41 x 41 map refines from a stride of 4 (a 10-cell grid) to 1, its runs
     # ending at their certified decisions; benchmarks/roa.py compares the two on the 101 x 101 map
-    law = scenario.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
+    law = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
     plant = roa.sweep_plants()["position_rate_limit"]
     th, w = np.radians(np.linspace(-25, 25, 41)), np.radians(np.linspace(-40, 40, 41))
     # runs of 8 s, not 20 (the same for both: the criterion is the last second's)
@@ -340,7 +346,7 @@ def test_a_map_that_follows_the_boundary_equals_the_brute_force_point_by_point()
 def test_a_chains_map_with_its_certificate_equals_the_brute_force_point_by_point():
     # dm_control's two poles in the (theta1, theta2) plane, 20 s runs: runs end at the chain's certified decisions
     source = str(Path(__file__).parent / "data" / "dm_control_cartpole_two_poles.xml")
-    plant, law = load_plant(source), scenario.design_law(source, "lqr", {})
+    plant, law = load_plant(source), laws.design_law(source, "lqr", {})
     cert = certify.certify(plant, law)
     a = b = np.radians(np.linspace(-14, 14, 29))
     brute = roa.roa_map(plant, law, a, b, exhaustive=True)

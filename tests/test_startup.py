@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import re
 import subprocess
-import tempfile
 import sys
+import tempfile
 
 import pytest
 

@@ -1,6 +1,6 @@
 """The three documents, one package each: what the document says (its parameters, printed values and
-design specifications, and the bundled models that reproduce it) in the package itself, and the
-claims ``invpend reproduce`` checks against it (scenarios, verdicts, figures) in its ``claims``.
+design specifications, and the bundled models that reproduce it): data only. The claims ``invpend reproduce``
+checks against each (scenarios, verdicts, figures) live beside reproduce: ``invpend_mj.app.reproduce.docNNN``.
 
 * ``doc000``: Lazar & Pastor, the aircraft with a thrust-vectored nozzle as an inverted pendulum.
 * ``doc001``: Hamidi-Hashemi (1973), the cart-pendulum with theta, theta_dot and x_dot feedback.
@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from ..params import PlantParams
-from . import doc000, doc001, doc002
+from invpend_mj.documents import doc000, doc001, doc002
+from invpend_mj.params import PlantParams
 
 DOCUMENTS: dict[str, ModuleType] = {"000": doc000, "001": doc001, "002": doc002}
 """Document number -> its package."""

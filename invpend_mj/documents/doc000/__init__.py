@@ -1,14 +1,14 @@
 """Document 000 (000_d482e6076fd8546b.txt), Lazar & Pastor: an aircraft whose thrust-vectored nozzle
 holds it upright, treated as an inverted pendulum on a massless cart, with a PD regulator.
 
-What it says, in SI (units and signs: invpend_mj.conventions); its claims: ``claims``.
+What it says, in SI (units and signs: invpend_mj.conventions); its claims: ``invpend_mj.app.reproduce.doc000``.
 """
 
 from __future__ import annotations
 
 import math
 
-from ...params import PlantParams
+from invpend_mj.params import PlantParams
 
 DOC = "000"
 """Its number: claim ids start doc000., figures and scenarios 000_."""

@@ -1,13 +1,13 @@
 """Document 001 (001_2b71566d0b29e135.txt), Hamidi-Hashemi (1973): a cart-pendulum stabilised by feedback
 of theta, theta_dot and the cart's velocity, designed by pole placement, simulated and built.
 
-What it says, in SI (units and signs: invpend_mj.conventions); its claims: ``claims``.
+What it says, in SI (units and signs: invpend_mj.conventions); its claims: ``invpend_mj.app.reproduce.doc001``.
 """
 
 from __future__ import annotations
 
-from ... import units
-from ...params import PlantParams
+from invpend_mj import units
+from invpend_mj.params import PlantParams
 
 DOC = "001"
 """Its number: claim ids start doc001., figures and scenarios 001_."""

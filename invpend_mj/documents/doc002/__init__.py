@@ -1,12 +1,12 @@
 """Document 002 (002_48d7415e9a048277.txt), Katupitiya: a cart-pendulum by root locus (PD, PID on theta),
 pole placement, reference scaling and integral action.
 
-What it says, in SI (units and signs: invpend_mj.conventions); its claims: ``claims``.
+What it says, in SI (units and signs: invpend_mj.conventions); its claims: ``invpend_mj.app.reproduce.doc002``.
 """
 
 from __future__ import annotations
 
-from ...params import PlantParams
+from invpend_mj.params import PlantParams
 
 DOC = "002"
 """Its number: claim ids start doc002., figures and scenarios 002_."""

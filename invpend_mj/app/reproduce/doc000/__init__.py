@@ -1,0 +1,1 @@
+"""Document 000's reproduced claims and report figures (its data: ``invpend_mj.documents.doc000``)."""

@@ -1,0 +1,344 @@
+"""Designs on a model, set beside its document's printed gains: what ``invpend design`` reports.
+
+The design runs on the analytic model by default (``plant="analytic"``: the document's for a
+bundled document model, for a user's MJCF the one its extracted parameters give, as ``invpend
+validate`` shows it) or on the MJCF's linearisation (``plant="mujoco"``); either way the
+closed-loop poles are reported on both models.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+import control
+import numpy as np
+
+from invpend_mj.controllers import CHAIN_DESIGNS, DESIGNS, StateFeedback
+from invpend_mj.controllers.checks import DesignError
+from invpend_mj.controllers.three_state import STATES as THREE_STATES
+from invpend_mj.controllers.three_state import from_thesis_units, law_from_gains
+from invpend_mj.conventions import reorder
+from invpend_mj.documents import DESIGNED_ON, PLANTS, doc000, doc001, doc002
+from invpend_mj.errors import ChainError, InputError
+from invpend_mj.linear import analytic, lagrangian, linearize
+from invpend_mj.model import bundled, chain, upright
+from invpend_mj.model.extract import CartPole, find_cartpole
+from invpend_mj.model.plant import nozzle_actuator, plant_from_model
+from invpend_mj.model.upright import equilibrium_line
+
+
+def relative_difference(printed, computed):
+    """Return (printed - computed) / |computed| (floats or arrays); nan where computed is 0."""
+    printed, computed = np.asarray(printed, dtype=float), np.asarray(computed, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(computed != 0, (printed - computed) / np.abs(computed), np.nan)
+    return float(out) if out.ndim == 0 else out
+
+
+def printed_comparison(controller: str, law: StateFeedback, plant: analytic.LinearModel) -> dict:
+    """Return the document's printed gains beside the computed ones, and what the printed ones give."""
+    if controller == "pd-aircraft":
+        g = law.gains
+        return {
+            "P": {
+                "printed": doc000.PRINTED["P"],
+                "computed": g["P_N_per_rad"],
+                "unit": "N/rad",
+                "rel_diff": relative_difference(doc000.PRINTED["P"], g["P_N_per_rad"]),
+            },
+            "D": {
+                "printed": doc000.PRINTED["D"],
+                "computed": g["D_Ns_per_rad"],
+                "unit": "N s/rad",
+                "rel_diff": relative_difference(doc000.PRINTED["D"], g["D_Ns_per_rad"]),
+            },
+        }
+    if controller == "three-state":
+        mine = law.gains["thesis_units"]
+        out: dict[str, object] = {
+            k: {
+                "printed": v,
+                "computed": mine[k],
+                "rel_diff": relative_difference(v, mine[k]),
+                "unit": {"H1": "1/s^2", "H2": "1/s", "H3": "1/(ft s)", "C": "lbf s^2"}[k],
+            }
+            for k, v in doc001.PRINTED_GAINS.items()
+        }
+        H, C = from_thesis_units(doc001.PRINTED_GAINS)
+        printed_law = law_from_gains(plant, H, C)
+        sub = plant.subset(THREE_STATES)
+        Kp = np.array([printed_law.K[plant.states.index(s)] for s in THREE_STATES])
+        out["printed_closed_loop_polynomial"] = np.poly(sub.A - sub.B[:, [0]] @ Kp[None, :]).tolist()
+        out["printed_closed_loop_poles"] = np.sort_complex(
+            np.linalg.eigvals(sub.A - sub.B[:, [0]] @ Kp[None, :])
+        ).tolist()
+        out["inconsistent"] = [
+            k for k, v in doc001.PRINTED_GAINS.items() if abs(relative_difference(v, mine[k])) > 1e-3
+        ]
+        return out
+    if controller == "pole-placement":
+        mine = reorder(law.K, law.states, doc002.ORDER)
+        printed = np.array(doc002.PRINTED_K)
+        A, B = reorder(plant.A, plant.states, doc002.ORDER), reorder(plant.B, plant.states, doc002.ORDER)
+        return {
+            "K_doc_order": {
+                "printed": printed.tolist(),
+                "computed": mine.tolist(),
+                "rel_diff": relative_difference(printed, mine).tolist(),
+                "order": list(doc002.ORDER),
+                "unit": "N per SI state unit",
+            },
+            "printed_K_poles": np.sort_complex(np.linalg.eigvals(A - B @ printed[None, :])).tolist(),
+        }
+    return {}
+
+
+def force_limit(model: str, mj, cart: CartPole) -> float | None:
+    """Return the largest |force| the model's actuator can put on the cart both ways, N (None if unlimited
+    or there is no actuator): the plant's tightest limit (``plant.Plant.force_range``)."""
+    if cart.force_range is None and nozzle_actuator(mj) is None:
+        return None
+    limit = plant_from_model(mj, model, "", slider=cart.slider, hinge=cart.hinge).force_limit
+    return limit if math.isfinite(limit) else None
+
+
+def chain_models(model: str, mj, controller: str, options: dict):
+    """Return (analytic, MuJoCo) linear models and the force limit (N, or None) of a chain of links on a cart,
+    or raise InputError for a law that exists only for a single pendulum (or a default it cannot take)."""
+    links = chain.find_chain(mj, str(bundled.model_path(model)))
+    if controller not in CHAIN_DESIGNS:
+        raise InputError(
+            f"--controller {controller}: a law for a single pendulum; a chain of {len(links.links)} links "
+            f"takes {', '.join(CHAIN_DESIGNS)}"
+        )
+    if controller.startswith("pole-placement") and "poles" not in options:
+        extra = 1 if controller == "pole-placement-integral" else 0
+        raise InputError(
+            f"--controller {controller} on a chain of {len(links.links)} links: give its "
+            f"{len(links.states) + extra} closed-loop poles with --poles (the documents' poles are for one pendulum)"
+        )
+    lo, hi = links.force_range or (-math.inf, math.inf)
+    limit = min(-lo, hi)
+    return lagrangian.state_space(links), lagrangian.linearised(mj, links), limit if math.isfinite(limit) else None
+
+
+def peak_force(law: StateFeedback, plant: analytic.LinearModel, *, theta0: float, duration: float = 10.0) -> float:
+    """Return max |u| of the linear closed loop from theta(0) = theta0 (rad), r = 0, over ``duration`` s."""
+    sys = law.closed_loop(plant)
+    x0 = np.zeros(sys.nstates)
+    x0[1] = theta0  # the pendulum's theta, a chain's first link's (invpend_mj.conventions)
+    t = np.linspace(0.0, duration, 2001)
+    with np.errstate(over="ignore", invalid="ignore"):  # a loop that diverges asks for an infinite force
+        resp = control.initial_response(sys, T=t, X0=x0)
+    return float(np.abs(resp.outputs[-1]).max())
+
+
+@dataclass(frozen=True)
+class Design:
+    """A design on a model (``invpend design``): the law, the model it was designed on, its closed-loop
+    poles on the analytic and MuJoCo models, the document's printed gains beside the computed ones, and
+    the peak force of the linear loop from ``theta0_rad`` against the actuator's limit."""
+
+    model: str
+    controller: str
+    plant: str
+    """"analytic" or "mujoco": the model the design ran on."""
+    law: StateFeedback
+    design_model: analytic.LinearModel
+    poles_analytic: list[complex]
+    """Closed-loop poles on the analytic model: the document's, or for a user's MJCF the one its
+    extracted parameters give (``invpend validate``)."""
+    poles_mujoco: list[complex]
+    printed: dict
+    """The document's printed gains beside the computed ones, and what the printed ones give."""
+    peak_force_N: float
+    theta0_rad: float
+    force_limit_N: float | None
+    equilibrium_offset_deg: float | list[float]
+    """The upright equilibrium's hinge angle less the hinge's qpos0 (``extract.CartPole``); per hinge for a chain."""
+    integrator: str
+    timestep_s: float
+    """The model's integrator and physics step, as its runs use them."""
+
+    def to_json(self) -> dict:
+        """Return the design as ``--json`` writes it: the law flattened to its fields."""
+        law = self.law
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("law", "design_model")}
+        out.update(
+            {
+                "law": law.law,
+                "states": list(law.states),
+                "K": law.K,
+                "k_r": law.k_r,
+                "k_i": law.k_i,
+                "integral_of": law.integral_of,
+                "reference_unit": law.reference_unit,
+                "gains": law.gains,
+                "poles_design": list(law.poles),
+            }
+        )
+        return out
+
+
+def design(
+    model: str,
+    controller: str,
+    *,
+    plant: str = "analytic",
+    slider: str | None = None,
+    hinge: str | None = None,
+    theta0: float = math.radians(2.0),
+    **options,
+) -> Design:
+    """Design ``controller`` on ``model`` and return the :class:`Design` that ``invpend design`` prints."""
+    if controller not in DESIGNS:
+        raise InputError(f"--controller {controller}: unknown (known: {', '.join(DESIGNS)})")
+    if plant not in ("analytic", "mujoco"):
+        raise InputError(f"--plant {plant}: expected analytic or mujoco")
+    mj = bundled.load_model(model)
+    doc = PLANTS.get(model)
+    offset: float | list[float]
+    try:
+        cart = find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
+    except ChainError:
+        if slider is not None or hinge is not None:
+            raise
+        analytic_lin, mujoco_lin, limit = chain_models(model, mj, controller, options)
+        offset = [0.0] * (len(analytic_lin.states) // 2 - 1)  # a chain stands upright at qpos0 (invpend_mj.model.chain)
+    else:
+        mujoco_lin = linearize.cartpole(mj, cart, key=upright.equilibrium_key(mj))
+        analytic_lin = analytic.state_space(doc if doc is not None else cart.params)
+        limit, offset = force_limit(model, mj, cart), math.degrees(cart.equilibrium_offset)
+    design_model = analytic_lin if plant == "analytic" else mujoco_lin
+    try:
+        with np.errstate(all="ignore"):  # an overflow shows as a gain that is not finite, below
+            law = DESIGNS[controller](design_model, **options)
+    except (ArithmeticError, np.linalg.LinAlgError) as exc:
+        raise DesignError(f"the design cannot be computed ({type(exc).__name__}: {exc})") from None
+    gains = np.concatenate([np.ravel(law.K), [law.k_r, law.k_i]])
+    if not np.all(np.isfinite(gains)):
+        raise DesignError(
+            f"the design's gains are not finite (K = {np.array2string(np.asarray(law.K), precision=4)}, "
+            f"k_r = {law.k_r:g}, k_i = {law.k_i:g}); choose moderate design values"
+        )
+    return Design(
+        model=model,
+        controller=controller,
+        plant=plant,
+        law=law,
+        design_model=design_model,
+        poles_analytic=law.closed_loop_poles(analytic_lin).tolist(),
+        poles_mujoco=law.closed_loop_poles(mujoco_lin).tolist(),
+        printed=printed_comparison(controller, law, design_model) if doc is not None else {},
+        peak_force_N=peak_force(law, design_model, theta0=theta0),
+        theta0_rad=theta0,
+        force_limit_N=limit,
+        equilibrium_offset_deg=offset,
+        integrator=linearize.integrator_name(mj),
+        timestep_s=float(mj.opt.timestep),
+    )
+
+
+def _poles(poles) -> str:
+    return ", ".join(
+        f"{complex(p).real:.6g}{complex(p).imag:+.6g}j" if abs(complex(p).imag) > 1e-12 else f"{complex(p).real:.6g}"
+        for p in poles
+    )
+
+
+def format_design(report: Design) -> str:
+    """Return a design report as text for the terminal."""
+    law = report.law
+    lines = [
+        f"{report.controller} on {report.model} (designed on the {report.plant} model)",
+        f"law: {law.law}",
+        "gains:",
+    ]
+    for s, k in zip(law.states, law.K):
+        lines.append(f"  K[{s}] = {k:.6g}")
+    if law.k_r:
+        lines.append(f"  k_r = {law.k_r:.6g} N per {law.reference_unit}")
+    if law.k_i:
+        lines.append(f"  k_i = {law.k_i:.6g} (integral of {law.integral_of} error)")
+    for name, value in law.gains.items():
+        if isinstance(value, (int, float, np.floating)):
+            lines.append(f"  {name} = {float(value):.7g}")
+        elif isinstance(value, dict) and name == "thesis_units":
+            lines.append("  thesis units: " + ", ".join(f"{k} = {v:.6g}" for k, v in value.items()))
+    lines.append(equilibrium_line(report.equilibrium_offset_deg))
+    lines.append(f"closed-loop poles, analytic model: {_poles(report.poles_analytic)}")
+    lines.append(f"closed-loop poles, MuJoCo linearisation: {_poles(report.poles_mujoco)}")
+    for name, entry in report.printed.items():
+        if isinstance(entry, dict) and "printed" in entry:
+            pr, co = entry["printed"], entry["computed"]
+            if isinstance(pr, list):
+                lines.append(
+                    f"printed {name} ({', '.join(entry['order'])}): {pr} vs computed "
+                    f"{[round(v, 4) for v in co]}, rel diff {[f'{d:+.2e}' for d in entry['rel_diff']]}"
+                )
+            else:
+                lines.append(
+                    f"printed {name} = {pr:g} {entry['unit']} vs computed {co:.7g}: rel diff {entry['rel_diff']:+.2e}"
+                )
+    if "printed_K_poles" in report.printed:
+        lines.append(f"poles the printed K places: {_poles(report.printed['printed_K_poles'])}")
+    if "printed_closed_loop_polynomial" in report.printed:
+        c = report.printed["printed_closed_loop_polynomial"]
+        lines.append(
+            f"printed gains give s^3 + {c[1]:.6g} s^2 + {c[2]:.6g} s + {c[3]:.6g} "
+            f"(poles {_poles(report.printed['printed_closed_loop_poles'])}); "
+            f"inconsistent: {', '.join(report.printed['inconsistent']) or 'none'}"
+        )
+    lines.append(
+        f"peak |u| of the linear loop from theta0 = {report.theta0_rad:.4g} rad: "
+        f"{report.peak_force_N:.4g} N (actuator limit "
+        f"{'unknown' if report.force_limit_N is None else format(report.force_limit_N, '.5g') + ' N'})"
+    )
+    return "\n".join(lines)
+
+
+def warnings(report: Design) -> list[str]:
+    """Return what a user should hear of a design report: an unstable closed loop (its right-half-plane
+    poles), a peak force from theta0 beyond the actuator's limit."""
+    out = []
+    poles = np.asarray(report.law.poles, dtype=complex)
+    unstable = poles[poles.real > 1e-9 * max(1.0, np.abs(poles).max())]
+    if unstable.size:
+        out.append(
+            f"the closed loop is unstable: poles {np.array2string(unstable, precision=4)} in the right half-plane"
+        )
+    limit = report.force_limit_N
+    if limit is not None and report.peak_force_N > limit:
+        out.append(
+            f"from theta0 = {math.degrees(report.theta0_rad):g} deg the linear design asks for "
+            f"{report.peak_force_N:.4g} N, more than the actuator's {limit:.4g} N"
+        )
+    return out
+
+
+def draw_root_locus(report: Design, path) -> None:
+    """Write the root locus PNG of a root-locus design's model, with doc 002 Task 1's PD and PID poles marked."""
+    from invpend_mj.controllers import root_locus_pd, root_locus_pid
+    from invpend_mj.controllers.root_locus import root_locus_figure
+    from invpend_mj.io.files import write_atomic
+    from invpend_mj.io.plots import save
+
+    lin = report.design_model
+    laws = [root_locus_pd(lin), root_locus_pid(lin)]
+    write_atomic(path, lambda tmp: save(root_locus_figure(lin, laws), tmp))
+
+
+def design_law(
+    model: str, controller: str, options: dict, *, slider: str | None = None, hinge: str | None = None
+) -> StateFeedback:
+    """Design ``controller`` for ``model`` on its analytic model: its document's, or the one a user's
+    MJCF's extracted parameters give (the plant ``slider`` and ``hinge`` pick in it)."""
+    return design(DESIGNED_ON.get(model, model), controller, slider=slider, hinge=hinge, **options).law
+
+
+def design_model(
+    model: str, controller: str, options: dict, *, slider: str | None = None, hinge: str | None = None
+) -> analytic.LinearModel:
+    """Return the linear model :func:`design_law` designs on (an estimator is designed on it too)."""
+    return design(DESIGNED_ON.get(model, model), controller, slider=slider, hinge=hinge, **options).design_model
