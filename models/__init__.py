@@ -1,1 +1,1 @@
-"""Bundled MJCF models (package data); see invpend_mj.bundled."""
+"""Bundled MJCF models (package data); see invpend_mj.model.bundled."""
