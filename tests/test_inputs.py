@@ -1,4 +1,4 @@
-"""The table of inputs (invpend_mj/inputs.py): every option declared once, the parsers and docs/cli.md made from
+"""The table of inputs (invpend_mj/table.py): every option declared once, the parsers and docs/cli.md made from
 it, its verdicts drawn at random against its ranges, the issue's tracebacks refused in one line, every suggested
 option one the command has, one LQR law for run and sweep grid, and a model's plant picked by --slider on every
 command that takes a MODEL."""
@@ -21,10 +21,10 @@ from conftest import in_process
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
-from invpend_mj import inputs
 from invpend_mj.analysis.roa import CASES
 from invpend_mj.app.arguments import build_parser
 from invpend_mj.controllers import DESIGNS
+from invpend_mj.inputs import commands, table
 
 ROOT = Path(__file__).resolve().parents[1]
 CART = "cartpole_katupitiya"
@@ -50,14 +50,14 @@ def flags_of(command: str) -> set[str]:
 
 
 def test_the_tables_lists_are_the_codes():
-    assert inputs.CONTROLLERS == tuple(DESIGNS) and inputs.ROA_CASES == tuple(CASES)
-    for name in inputs.COMMANDS:  # every parser option comes from the table, and only from it
-        declared = {o.flag for o in inputs.options_of(name) if not o.positional}
+    assert table.CONTROLLERS == tuple(DESIGNS) and table.ROA_CASES == tuple(CASES)
+    for name in commands.COMMANDS:  # every parser option comes from the table, and only from it
+        declared = {o.flag for o in commands.options_of(name) if not o.positional}
         assert flags_of(name) - {"-h", "--help"} == declared, name
 
 
 def test_docs_cli_md_holds_the_generated_options():
-    assert inputs.markdown() in (ROOT / "docs" / "cli.md").read_text()
+    assert commands.markdown() in (ROOT / "docs" / "cli.md").read_text()
 
 
 def _one_line(r, flag: str) -> None:
@@ -76,8 +76,8 @@ NEEDS = {"--seed": "3", "--measure-delay-s": "0.002", "--counts": "x=1000", "--o
          "--fps": "30", "--observer-start": "true"}  # fmt: skip
 
 
-def _option(flag: str) -> inputs.Option:
-    return next(o for o in inputs.options_of("run") if o.flag == flag)
+def _option(flag: str) -> table.Option:
+    return next(o for o in commands.options_of("run") if o.flag == flag)
 
 
 @st.composite
@@ -337,7 +337,7 @@ def _error_messages() -> dict[str, set[str]]:
 
 def test_every_option_an_error_message_names_is_an_option_of_a_command():
     # a message may point only at a real option (the walk above checks, per command, the messages it gives)
-    flags = {o.flag for name in inputs.COMMANDS for o in inputs.options_of(name)} | {"--help"}
+    flags = {o.flag for name in commands.COMMANDS for o in commands.options_of(name)} | {"--help"}
     named = _error_messages()
     assert len(named) > 30  # the walk finds the messages (a broken walk finds none)
     assert {f: where for f, where in named.items() if f not in flags} == {}
@@ -354,14 +354,14 @@ _BASE = {
 }
 """Each command that takes a path, with what else it needs to start."""
 _OUTPUT_FLAGS = [
-    (command, o.flag) for command in inputs.COMMANDS for o in inputs.options_of(command)
+    (command, o.flag) for command in commands.COMMANDS for o in commands.options_of(command)
     if o.kind == "path" and not o.positional
 ]  # fmt: skip
 
 
 def _with(command: str, flag: str, value: str) -> list[str]:
     """``command`` with ``flag value`` and a file for each other required path option."""
-    others = [x for o in inputs.options_of(command) if o.required and o.kind == "path" and o.flag != flag
+    others = [x for o in commands.options_of(command) if o.required and o.kind == "path" and o.flag != flag
               for x in (o.flag, "o.bin")]  # fmt: skip
     return [*command.split(), *_BASE[command], *others, flag, value]
 

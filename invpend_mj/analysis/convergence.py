@@ -32,7 +32,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from invpend_mj.inputs import FINER
+from invpend_mj.inputs.table import FINER
 
 
 def order(model: mujoco.MjModel) -> int:

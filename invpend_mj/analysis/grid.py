@@ -32,11 +32,13 @@ from pathlib import Path
 
 import numpy as np
 
-from invpend_mj import inputs, interrupts
+from invpend_mj import interrupts
 from invpend_mj.analysis.backends import LOCAL, Dask, Local, shards
 from invpend_mj.controllers import StateFeedback
-from invpend_mj.design import laws, options
+from invpend_mj.design import options
+from invpend_mj.design.laws import design_law, design_model
 from invpend_mj.errors import InputError
+from invpend_mj.inputs import checks, table
 from invpend_mj.io import files
 from invpend_mj.model import variants
 from invpend_mj.model.plant import Plant, load_plant
@@ -87,7 +89,7 @@ def parse_vary(text: str, valid: tuple[str, ...], plant: Plant) -> Axis:
                 f"--vary {text!r}: expected pole sets separated by ';', like poles=-1,-2,-3,-4;-2,-3,-4,-5"
             )
         for poles in sets:
-            inputs.check_value(inputs.OPTIONS["poles"], poles, name=f"--vary {name}")
+            checks.check_value(table.OPTIONS["poles"], poles, name=f"--vary {name}")
         return Axis(name, sets)
     if spec.count(":") == 2:
         lo, hi, count = spec.split(":")
@@ -109,12 +111,12 @@ def parse_vary(text: str, valid: tuple[str, ...], plant: Plant) -> Axis:
         if any(v != int(v) for v in values):
             raise InputError(f"--vary {text!r}: seeds are whole numbers")
         values = tuple(int(v) for v in values)
-    option = inputs.OPTIONS.get("q" if name.startswith("q_") else name)
+    option = table.OPTIONS.get("q" if name.startswith("q_") else name)
     if option is not None:  # a model parameter's range is the model's (variants.check)
         as_number = replace(option, kind="number") if option.kind == "pairs" else option  # q_STATE: one weight
         for v in values:
-            inputs.check_value(as_number, v, name=f"--vary {name}")
-    inputs.check_initial(
+            checks.check_value(as_number, v, name=f"--vary {name}")
+    checks.check_initial(
         {name: values}, x_range=plant.x_range, fall_limit_deg=math.degrees(plant.fall_limit), flag=f"--vary {name}"
     )
     return Axis(name, values)
@@ -185,9 +187,9 @@ def check_fixed(axes: tuple[Axis, ...], given: Collection[str], q: str | None) -
     the varied values would silently replace the fixed one."""
     for axis in axes:
         if axis.name in given:
-            raise InputError(f"--vary {axis.name} and {inputs.OPTIONS[axis.name].flag}: give one of them")
+            raise InputError(f"--vary {axis.name} and {table.OPTIONS[axis.name].flag}: give one of them")
         weight = axis.name[2:]
-        if axis.name.startswith("q_") and q and weight in inputs.pairs("--q", q):
+        if axis.name.startswith("q_") and q and weight in checks.pairs("--q", q):
             raise InputError(f"--vary {axis.name} and --q {q}: give the weight of {weight} in one of them")
 
 
@@ -201,7 +203,7 @@ def _design(definition: Definition, point: dict) -> dict[str, object]:
             given[name] = value
     varied = {name[2:]: value for name, value in point.items() if name.startswith("q_")}
     if varied:
-        q = inputs.pairs("--q", str(given["q"])) if "q" in given else {}
+        q = checks.pairs("--q", str(given["q"])) if "q" in given else {}
         given["q"] = ",".join(f"{k}={v!r}" for k, v in (q | varied).items())
     return given
 
@@ -248,7 +250,7 @@ def prepare(definition: Definition) -> Prepared:
         if key not in made_laws:
             try:
                 with options.naming(given):
-                    made_laws[key] = laws.design_law(
+                    made_laws[key] = design_law(
                         definition.model,
                         definition.controller,
                         options.design_options(definition.controller, given),
@@ -279,7 +281,7 @@ def _estimator(definition: Definition, nominal: Plant, law: StateFeedback | str,
         return None
     try:
         with options.naming(given):
-            lin = laws.design_model(
+            lin = design_model(
                 definition.model,
                 definition.controller,
                 options.design_options(definition.controller, given),

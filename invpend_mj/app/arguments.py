@@ -12,9 +12,10 @@ import re
 from pathlib import Path
 from typing import NoReturn
 
-from invpend_mj import __version__, inputs
+from invpend_mj import __version__
 from invpend_mj.design import options
 from invpend_mj.errors import InputError
+from invpend_mj.inputs import commands, table
 from invpend_mj.io.files import STDOUT, check_distinct, check_not_inputs, check_writable
 
 
@@ -53,11 +54,11 @@ class _Once(argparse.Action):
         setattr(namespace, self.dest, True if self.nargs == 0 else values)
 
 
-def _add(p: argparse.ArgumentParser, o: inputs.Option) -> None:
+def _add(p: argparse.ArgumentParser, o: table.Option) -> None:
     """Add one option of the table to a command's parser: its value parsed, its default left for
-    ``inputs.check`` (an option not given is None here, so that a needed one is told from a default); an option
+    ``checks.check`` (an option not given is None here, so that a needed one is told from a default); an option
     that is not repeatable refused when given twice."""
-    kw: dict = {"help": inputs.help_text(o).replace("%", "%%")}
+    kw: dict = {"help": commands.help_text(o).replace("%", "%%")}
     if o.kind == "switch":
         kw.update(action=_Once, nargs=0)
     else:
@@ -77,12 +78,12 @@ def _add(p: argparse.ArgumentParser, o: inputs.Option) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of every ``invpend`` command, each option as the table declares it
-    (invpend_mj.inputs)."""
+    (invpend_mj.inputs.table)."""
     parser = Parser(prog="invpend", description="Inverted-pendulum documents as MuJoCo simulations.")
     parser.add_argument("--version", action="version", version=f"invpend-mj {__version__}")
     sub = parser.add_subparsers(dest="verb", required=True, parser_class=Parser)
     sweeps = None
-    for name, command in inputs.COMMANDS.items():
+    for name, command in commands.COMMANDS.items():
         if name.startswith("sweep "):
             if sweeps is None:
                 group = sub.add_parser("sweep", help="batched runs on mujoco.batch")
@@ -90,7 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
             p = sweeps.add_parser(name.split()[1], help=command.help, description=command.help)
         else:
             p = sub.add_parser(name, help=command.help, description=command.help)
-        for o in inputs.options_of(name):
+        for o in commands.options_of(name):
             _add(p, o)
         p.set_defaults(command=name)
     return parser
@@ -98,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 SWITCHES = ("nozzle", "limits", "rate_limiter")
 """The aircraft's switches (``bundled.load``), as ``run`` takes them."""
-PICK = inputs.PICK
+PICK = commands.PICK
 """The options that pick the plant inside a MODEL (``--slider``, ``--hinge``): every command that takes one."""
 
 

@@ -16,11 +16,12 @@ import warnings
 # print; python-control imports matplotlib, so this comes before the imports below
 logging.getLogger("matplotlib").setLevel(logging.ERROR)
 
-from invpend_mj import inputs, interrupts  # noqa: E402
+from invpend_mj import interrupts  # noqa: E402
 from invpend_mj.app.arguments import PICK, SWITCHES, build_parser, check_outputs, given, picked  # noqa: E402
 from invpend_mj.app.progress import end_line  # noqa: E402
 from invpend_mj.design import options  # noqa: E402
 from invpend_mj.errors import InputError  # noqa: E402
+from invpend_mj.inputs import checks  # noqa: E402
 from invpend_mj.io.files import STDOUT, write_json  # noqa: E402
 
 
@@ -130,7 +131,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     check_outputs(args, "mcap", "json", "mp4")
     plant = load_plant(args.model, **picked(args, SWITCHES), **picked(args, PICK))
     h = args.dt_s or plant.model.opt.timestep
-    inputs.check_on_plant(args, h=h, **_ranges(plant), duration=args.duration_s)
+    checks.check_on_plant(args, h=h, **_ranges(plant), duration=args.duration_s)
     if args.mp4:  # every video option checked before the run, so a bad one leaves no log behind
         from invpend_mj.io.video import check_options
 
@@ -185,7 +186,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _ranges(plant) -> dict:
-    """The plant's ranges ``inputs.check_on_plant`` checks an initial state against."""
+    """The plant's ranges ``checks.check_on_plant`` checks an initial state against."""
     return {"x_range": plant.x_range, "fall_limit_deg": math.degrees(plant.fall_limit)}
 
 
@@ -209,7 +210,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
     check_outputs(args, "mp4")
     plant, columns = recorded(args.log)
     times = columns["t_s"]
-    inputs.check_speed(args.speed, args.fps, h=plant.model.opt.timestep, duration=float(times[-1] - times[0]) or 0.0)
+    checks.check_speed(args.speed, args.fps, h=plant.model.opt.timestep, duration=float(times[-1] - times[0]) or 0.0)
     _render(plant, columns, args)
     return 0
 
@@ -226,7 +227,7 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     with options.naming(given(args)):
         law = laws.design_law(args.model, args.controller, options.design_options(args.controller, given(args)), **pick)
     plants = roa.sweep_plants(args.model, args.limits, args.rate_limiter, **pick)
-    inputs.check_steps(
+    checks.check_steps(
         next(iter(plants.values())).model.opt.timestep, args.duration_s, dt_given=False, finer=args.error_estimate
     )
     runner = backend(args.cluster, args.scheduler)
@@ -311,7 +312,7 @@ def _cmd_sweep_grid(args: argparse.Namespace) -> int:
     from invpend_mj.model.plant import load_plant
 
     plant = load_plant(args.model, nozzle=args.nozzle, limits=args.limits, **picked(args, PICK))
-    inputs.check_on_plant(args, h=plant.model.opt.timestep, **_ranges(plant), duration=args.duration_s)
+    checks.check_on_plant(args, h=plant.model.opt.timestep, **_ranges(plant), duration=args.duration_s)
     valid = grid.valid_names(plant, definition)
     axes = tuple(grid.parse_vary(v, valid, plant) for v in args.vary)
     if len({a.name for a in axes}) < len(axes):
@@ -394,7 +395,7 @@ def main(argv: list[str] | None = None) -> int:
             warnings.simplefilter("default")  # each distinct warning once, as one line (below), whatever the caller's
             warnings.showwarning = _warning_line
             args = build_parser().parse_args(argv)
-            inputs.check(args.command, args)
+            checks.check(args.command, args)
             try:
                 return COMMANDS[args.command](args)
             finally:

@@ -2,8 +2,8 @@
 
 ``design_options`` turns what a user gave (``--poles -1,-2,-3,-4``, ``--q x=1,theta=10``, ...) into
 the keyword arguments of the chosen design (``controllers.DESIGNS``), refusing an option that the
-design does not take (their values are checked by the table of inputs, invpend_mj.inputs). ``naming`` puts the options
-a user gave in front of a design's error, so that the message names what to change.
+design does not take (their values are checked by the table of inputs, invpend_mj.inputs.table). ``naming`` puts
+the options a user gave in front of a design's error, so that the message names what to change.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from collections.abc import Iterator
 
 from invpend_mj.controllers.checks import DesignError, parse_poles
 from invpend_mj.errors import InputError
-from invpend_mj.inputs import pairs
+from invpend_mj.inputs.checks import pairs
 
 TAKEN_BY = {
     "poles": ("pole-placement", "pole-placement-integral"),

@@ -17,7 +17,7 @@ import mujoco
 
 from invpend_mj.documents import MODELS
 from invpend_mj.errors import InputError, ModelError
-from invpend_mj.inputs import MIN_TIMESTEP
+from invpend_mj.inputs.table import MIN_TIMESTEP
 from invpend_mj.model import mjcf_policy
 
 NOZZLE_MODES = ("servo", "ideal")

@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from invpend_mj.errors import ModelError
-from invpend_mj.inputs import MIN_TIMESTEP
+from invpend_mj.inputs.table import MIN_TIMESTEP
 from invpend_mj.model.names import ACTUATOR, JOINT, quoted
 from invpend_mj.model.upright import KEY
 

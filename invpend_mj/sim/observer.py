@@ -40,7 +40,7 @@ import scipy.linalg
 
 from invpend_mj.controllers import StateFeedback
 from invpend_mj.errors import InputError
-from invpend_mj.inputs import pairs, poles_of, whole_steps
+from invpend_mj.inputs.checks import pairs, poles_of, whole_steps
 from invpend_mj.linear.analytic import LinearModel
 from invpend_mj.linear.pbh import pbh
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from invpend_mj.conventions import STATES
 from invpend_mj.errors import InputError
-from invpend_mj.inputs import pairs
+from invpend_mj.inputs.checks import pairs
 
 IMPULSE_WIDTH = 0.01
 """Duration over which an impulse's force is spread, s (a short push, as the 1973 rig's)."""
@@ -147,5 +147,5 @@ def parse_disturbance(text: str) -> Disturbance:
 
 def parse_noise(text: str) -> Noise:
     """Parse ``STATE=STD,...`` (e.g. "theta=0.001,x=0.0005"), std in the state's SI unit, each state once, in the
-    table's range (invpend_mj.inputs; the states are the plant's: :meth:`Noise.vector` names one that is not)."""
+    table's range (invpend_mj.inputs.table; the states are the plant's: :meth:`Noise.vector` names one that is not)."""
     return Noise(pairs("--noise", text))
