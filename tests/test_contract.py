@@ -29,8 +29,8 @@ from test_mjcf_policy import documented_values
 
 from invpend_mj.app.cli import main
 from invpend_mj.io import mcapread
-from invpend_mj.model import mjcf_policy
-from invpend_mj.model.mjcf_policy import HARMLESS, REFUSED
+from invpend_mj.model import mjcf_table
+from invpend_mj.model.mjcf_rules import HARMLESS, REFUSED
 
 GARBAGE = st.sampled_from(["", "nan", "inf", "-inf", "1e308", "-1e308", "1e-320", "-0", "abc", "1,2", "=", "0x10"])
 NUMBER = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), GARBAGE)
@@ -281,7 +281,7 @@ def _entries() -> tuple[list[tuple[str, str, str]], list[tuple[str, str, str]]]:
     """Return the (slot, attribute, value) the table takes as harmless, and those it refuses, that MuJoCo compiles."""
     values = documented_values()
     harmless, refused = [], []
-    for key, attribute, rule in mjcf_policy.entries():
+    for key, attribute, rule in mjcf_table.entries():
         if not attribute or key not in SLOTS or attribute in TAKEN.get(key, ()):
             continue
         doc = values.get((key, attribute)) or values.get((DOCUMENTED.get(key, key), attribute))

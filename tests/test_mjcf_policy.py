@@ -21,8 +21,9 @@ from conftest import KATUPITIYA_XML, in_process, tree
 from invpend_mj.errors import ModelError
 from invpend_mj.linear import analytic, linearize, validate
 from invpend_mj.linear.crosscheck import max_rel_diff
-from invpend_mj.model import bundled, extract, mjcf_policy
-from invpend_mj.model.mjcf_policy import HARMLESS, HONOURED, REFUSED, TABLE
+from invpend_mj.model import bundled, extract, mjcf_policy, mjcf_table
+from invpend_mj.model.mjcf_rules import HARMLESS, HONOURED, REFUSED
+from invpend_mj.model.mjcf_table import TABLE
 from invpend_mj.model.plant import load_plant
 
 REFERENCE = Path(mujoco.__file__).parent / "doc" / "XMLreference.rst"
@@ -90,18 +91,18 @@ def test_every_element_and_attribute_of_mujocos_xml_reference_is_on_exactly_one_
     missing = []
     for element, attributes in ref.items():
         kind, _, tag = element.partition("/")
-        key = mjcf_policy.DEFAULTS.get(tag, f"default/{tag}") if kind == "default" and tag else element
+        key = mjcf_table.DEFAULTS.get(tag, f"default/{tag}") if kind == "default" and tag else element
         if key not in TABLE:
             missing.append(element)
             continue
-        missing += [f"{element} {a}" for a in sorted(attributes) if mjcf_policy.rule_of(key, a) is None]
+        missing += [f"{element} {a}" for a in sorted(attributes) if mjcf_table.rule_of(key, a) is None]
     assert not missing, f"on no list of invpend_mj.model.mjcf_policy: {missing}"
     # and the table holds nothing the reference does not (no misspelt entry stands in for a real one)
     known = set().union(*ref.values())
     invented = [f"{key} {a}" for key, element in TABLE.items() for a in element.attributes if a not in known]
     invented += [key for key in TABLE if key not in ref]
     assert not invented, invented
-    for key, attribute, rule in mjcf_policy.entries():
+    for key, attribute, rule in mjcf_table.entries():
         assert rule.verdict in (HONOURED, HARMLESS, REFUSED) and rule.reason, (key, attribute)
         assert (rule.accept is None) == (not rule.otherwise), (key, attribute)
 
@@ -283,7 +284,7 @@ CASES: dict[str, tuple[tuple[str, str], ...] | str] = {
 def _honoured() -> set[str]:
     return {
         f"{'actuator/*' if key.startswith('actuator/') else key} {attribute}"
-        for key, attribute, rule in mjcf_policy.entries()
+        for key, attribute, rule in mjcf_table.entries()
         if attribute and rule.verdict == HONOURED
     }
 
@@ -483,7 +484,7 @@ def test_the_bundled_models_and_the_ecosystems_files_are_accepted_in_every_switc
 
 def test_the_policy_table_in_models_md_is_the_modules():
     text = (TESTS.parent / "docs" / "models.md").read_text()
-    assert mjcf_policy.markdown() in text
+    assert mjcf_table.markdown() in text
 
 
 # --- the input column is probed through the actuator the law drives --------------------------------------------
