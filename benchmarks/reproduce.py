@@ -20,7 +20,7 @@ from pathlib import Path
 
 from _timing import arguments
 
-from invpend_mj.analysis import roa
+from invpend_mj.analysis import roa, roa_sweep
 from invpend_mj.app.reproduce.doc000.claims import ROA_RESOLUTION
 from invpend_mj.app.reproduce.doc001 import sentences
 from invpend_mj.design.laws import design_law
@@ -55,11 +55,11 @@ def main(only: tuple[str, ...], roa_resolution: float, push_resolution: float) -
           f"with videos {full:.1f} s (need < 180 s: {full / 180:.2f} of it)")
 
     law = design_law(AIRCRAFT, "pd-aircraft", {})
-    cases = roa.sweep_plants(AIRCRAFT)
+    cases = roa_sweep.sweep_plants(AIRCRAFT)
     certificates = roa.certify_cases(cases, law)
     h = cases[roa.PAPER_CASE].model.opt.timestep
     converged = timed(lambda: roa.converged_largest(
-        lambda step: roa.sweep_plants(AIRCRAFT, timestep=step), law, roa.along_theta,
+        lambda step: roa_sweep.sweep_plants(AIRCRAFT, timestep=step), law, roa.along_theta,
         roa.theta_brackets(cases, certificates), (4 * h, 2 * h, h), resolution=roa_resolution))
     alone = timed(lambda: roa.roa_along_theta(cases, law, resolution=roa_resolution, certificates=certificates))
     print(f"regions of attraction to {math.degrees(roa_resolution):g} deg: converged (4, 2, 1 ms) {converged:.2f} s, "

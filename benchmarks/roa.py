@@ -21,7 +21,7 @@ import numpy as np
 from _timing import arguments
 from mujoco import rollout
 
-from invpend_mj.analysis import roa
+from invpend_mj.analysis import roa, roa_map, roa_sweep
 from invpend_mj.design import laws
 
 THREADS = os.cpu_count() or 1
@@ -54,7 +54,7 @@ def main(resolution: float, side: int, big: int | None, maps: bool, duration: fl
     """Time the searches along theta0 to ``resolution`` (rad), then (``maps``) the ``side`` x ``side`` map and, if
     ``big``, the ``big`` x ``big`` one; every run at most ``duration`` s."""
     law = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
-    plants = roa.sweep_plants()
+    plants = roa_sweep.sweep_plants()
     nstep = round(duration / plants[roa.PAPER_CASE].model.opt.timestep)
     t = time.perf_counter()
     certificates = roa.certify_cases(plants, law)
@@ -90,10 +90,10 @@ def main(resolution: float, side: int, big: int | None, maps: bool, duration: fl
     case = "position_rate_limit"
     plant, cert = plants[case], certificates[case]
     t = time.perf_counter()
-    full = roa.roa_map(plant, law, th, w, exhaustive=True, duration=duration)
+    full = roa_map.roa_map(plant, law, th, w, exhaustive=True, duration=duration)
     wall_brute = time.perf_counter() - t
     t = time.perf_counter()
-    grid = roa.roa_map(plant, law, th, w, certificate=cert, duration=duration)
+    grid = roa_map.roa_map(plant, law, th, w, certificate=cert, duration=duration)
     wall = time.perf_counter() - t
     runs = (side * side + 1) // 2  # the map is symmetric about the origin
     base = rollout_seconds(plants, runs, nstep)
@@ -106,7 +106,7 @@ def main(resolution: float, side: int, big: int | None, maps: bool, duration: fl
         return
     th, w = np.radians(np.linspace(-25, 25, big)), np.radians(np.linspace(-40, 40, big))
     t = time.perf_counter()
-    large = roa.roa_map(plant, law, th, w, certificate=cert, duration=duration)
+    large = roa_map.roa_map(plant, law, th, w, certificate=cert, duration=duration)
     wall = time.perf_counter() - t
     scale = (big / side) ** 2
     print(f"ROA map {big} x {big}: {wall:.1f} s (issue 15 asks under 300 s for 1001 x 1001), "

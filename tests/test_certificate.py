@@ -17,7 +17,7 @@ import scipy.optimize
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from invpend_mj.analysis import certify, roa
+from invpend_mj.analysis import certify, roa, roa_map, roa_sweep
 from invpend_mj.analysis.intervals import Interval, Jet, asin, cos, sin
 from invpend_mj.design import laws
 from invpend_mj.linear import analytic, lagrangian
@@ -34,16 +34,16 @@ CHAINS = [str(Path(__file__).parent / "data" / f"dm_control_cartpole_{n}_poles.x
 
 def _subjects():
     """(name, plant, law): doc 000's four limit cases and a cart-pendulum design."""
-    plants = roa.sweep_plants()
+    plants = roa_sweep.sweep_plants()
     out = [(c, plants[c], AIRCRAFT_LAW) for c in CASES]
     out.append(("cart", load_plant(CART[0]), laws.design_law(*CART, {})))
     return out
 
 
 SUBJECTS = _subjects()
-NO_LIMITS = [("no_limits", roa.sweep_plants()["no_limits"], AIRCRAFT_LAW)]  # case (i)'s other reading: |Z| <= T
+NO_LIMITS = [("no_limits", roa_sweep.sweep_plants()["no_limits"], AIRCRAFT_LAW)]  # case (i)'s other reading: |Z| <= T
 PLUGIN = [  # case (iv) with the mujoco.pid plugin for the native pid element (issue 36)
-    ("nozzle_dynamics_plugin", roa.sweep_plants(limits="nozzle_dynamics", rate_limiter="plugin")["nozzle_dynamics"],
+    ("nozzle_dynamics_plugin", roa_sweep.sweep_plants(limits="nozzle_dynamics", rate_limiter="plugin")["nozzle_dynamics"],
      AIRCRAFT_LAW)
 ]
 CHAIN_SUBJECTS = [(Path(c).stem, load_plant(c), laws.design_law(c, "lqr", {})) for c in CHAINS]
@@ -243,7 +243,7 @@ def test_the_braking_curve_solves_its_equation_and_a_run_above_it_is_lost():
     assert e[-1] == 0.0 and np.all(np.diff(e) < 0)
     assert np.gradient(e, th)[1:-1] == pytest.approx((a - b * e)[1:-1], rel=1e-4, abs=1e-7)
     # MuJoCo: 1 % above the curve at a third of theta_L the run falls; the decision says lost there at once
-    plant = roa.sweep_plants(limits="position_limit")["position_limit"]
+    plant = roa_sweep.sweep_plants(limits="position_limit")["position_limit"]
     i = len(th) // 3
     w = math.sqrt(2 * lost.energy[i]) * 1.01
     out = run_batch(plant, AIRCRAFT_LAW, np.array([[0.0, th[i], 0.0, w]]), duration=20.0)
@@ -262,7 +262,7 @@ def test_decisions_equal_full_runs_on_random_states(name, n, duration):
     # time bound counts to 5 s); `pytest -m long` (CI) the issue's 2000 per case at the full 20 s: 10000 full
     # runs, about 4.5 minutes on 2 cores
     plant, law = next((p, lw) for nm, p, lw in SUBJECTS + NO_LIMITS + PLUGIN + CHAIN_SUBJECTS if nm == name)
-    check = roa.check_decisions(plant, law, CERTIFICATES[name], n, duration, seed=2026 if n >= 2000 else 11)
+    check = roa_map.check_decisions(plant, law, CERTIFICATES[name], n, duration, seed=2026 if n >= 2000 else 11)
     assert check.mismatches == 0
     assert (check.stop == "back").mean() > 0.2 and 0.1 < check.full.mean() < 0.9
     near = slice(n - n // 4, n)  # both outcomes lie next to the boundary
@@ -295,9 +295,9 @@ def test_a_short_run_certifies_no_more_than_its_runs_bring_back():
     # whose time bound ends before its last second: the reach reported is that set's, the decided search is the
     # brute force's, and a full run from each case's certified reach is brought back
     duration = 2.0
-    plants = roa.sweep_plants()
-    decided = roa.sweep("vectored_nozzle_aircraft", plants, AIRCRAFT_LAW, resolution_deg=0.05, duration=duration)
-    full = roa.sweep(
+    plants = roa_sweep.sweep_plants()
+    decided = roa_sweep.sweep("vectored_nozzle_aircraft", plants, AIRCRAFT_LAW, resolution_deg=0.05, duration=duration)
+    full = roa_sweep.sweep(
         "vectored_nozzle_aircraft", plants, AIRCRAFT_LAW, resolution_deg=0.05, duration=duration, exhaustive=True
     )
     assert decided.roa_deg == full.roa_deg and decided.certificates == full.certificates

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from invpend_mj.analysis import certify, roa
+from invpend_mj.analysis import certify, roa, roa_map, roa_sweep
 from invpend_mj.app.cli import main
 from invpend_mj.design import laws
 from invpend_mj.documents.doc000 import NOZZLE_LIMIT_RAD as DOC000_NOZZLE_LIMIT_RAD
@@ -144,7 +144,7 @@ def test_run_and_sweep_take_the_plugin_rate_limiter(tmp_path, capsys):
 
 AIRCRAFT_LAW = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
 SERVO = {
-    rl: roa.sweep_plants(limits="nozzle_dynamics", rate_limiter=rl)["nozzle_dynamics"] for rl in bundled.RATE_LIMITERS
+    rl: roa_sweep.sweep_plants(limits="nozzle_dynamics", rate_limiter=rl)["nozzle_dynamics"] for rl in bundled.RATE_LIMITERS
 }
 """Doc 000's case (iv), the nozzle servo with +-20 deg and 60 deg/s, with either rate limiter."""
 
@@ -178,7 +178,7 @@ def test_the_plugin_and_native_rate_limiters_give_one_region_certificate_and_lin
     # certificate read its kp, kv as 0 (the plugin keeps them in its config): 16.714 deg and no certificate
     # against 13.547. Now both keyframes start a run at time > 0 and the certificate reads the plugin's config
     cases = {rl: {"nozzle_dynamics": p} for rl, p in SERVO.items()}
-    sweeps = {rl: roa.sweep("vectored_nozzle_aircraft", c, AIRCRAFT_LAW) for rl, c in cases.items()}
+    sweeps = {rl: roa_sweep.sweep("vectored_nozzle_aircraft", c, AIRCRAFT_LAW) for rl, c in cases.items()}
     native, plugin = (sweeps[rl].roa_deg["nozzle_dynamics"] for rl in bundled.RATE_LIMITERS)
     assert abs(plugin - native) <= 0.01
     assert abs(native - 13.54) <= 0.01  # doc 000 case (iv) solved independently of MuJoCo: 13.54 deg
@@ -203,8 +203,8 @@ def test_the_plugin_and_native_rate_limiters_agree_on_the_runs_about_the_boundar
     near = edge + rng.choice([-1, 1], 16) * np.radians(rng.uniform(0.01, 0.05, 16))
     x0 = np.zeros((40, 4))
     x0[:16, 1] = near
-    x0[16:, 1] = rng.uniform(-1, 1, 24) * roa.MAP_SPAN[0] * edge  # the span of a map (rad/s per rad)
-    x0[16:, 3] = rng.uniform(-1, 1, 24) * roa.MAP_SPAN[1] * edge
+    x0[16:, 1] = rng.uniform(-1, 1, 24) * roa_map.MAP_SPAN[0] * edge  # the span of a map (rad/s per rad)
+    x0[16:, 3] = rng.uniform(-1, 1, 24) * roa_map.MAP_SPAN[1] * edge
     back = {rl: roa.brought_back(run_batch(p, AIRCRAFT_LAW, x0, duration=roa.DURATION)) for rl, p in SERVO.items()}
     np.testing.assert_array_equal(back["plugin"], back["native"])
     np.testing.assert_array_equal(back["native"][:16], near < edge)

@@ -216,7 +216,7 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep_roa(args: argparse.Namespace) -> int:
-    from invpend_mj.analysis import roa
+    from invpend_mj.analysis import roa_sweep
     from invpend_mj.analysis.backends import backend
     from invpend_mj.app.progress import stages
     from invpend_mj.design import laws
@@ -226,13 +226,13 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     pick = picked(args, PICK)
     with options.naming(given(args)):
         law = laws.design_law(args.model, args.controller, options.design_options(args.controller, given(args)), **pick)
-    plants = roa.sweep_plants(args.model, args.limits, args.rate_limiter, **pick)
+    plants = roa_sweep.sweep_plants(args.model, args.limits, args.rate_limiter, **pick)
     checks.check_steps(
         next(iter(plants.values())).model.opt.timestep, args.duration_s, dt_given=False, finer=args.error_estimate
     )
     runner = backend(args.cluster, args.scheduler)
     try:
-        result = roa.sweep(
+        result = roa_sweep.sweep(
             args.model,
             plants,
             law,
@@ -241,7 +241,7 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
             map_points=args.map,
             map_case=args.map_case,
             exhaustive=args.exhaustive,
-            plants_at=(lambda step: roa.sweep_plants(args.model, args.limits, args.rate_limiter, step, **pick))
+            plants_at=(lambda step: roa_sweep.sweep_plants(args.model, args.limits, args.rate_limiter, step, **pick))
             if args.error_estimate
             else None,
             backend=runner,

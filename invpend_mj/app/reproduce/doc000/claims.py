@@ -9,7 +9,7 @@ import control
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from invpend_mj.analysis import roa
+from invpend_mj.analysis import roa, roa_sweep
 from invpend_mj.analysis.convergence import corner_peak
 from invpend_mj.app.reproduce.doc000 import figures
 from invpend_mj.app.scenario import Scenario, effects
@@ -102,7 +102,7 @@ def reproduce(ctx) -> None:
         analytic=g["D_Ns_per_rad"],
         mujoco=gm["D_Ns_per_rad"],
     )
-    cases = roa.sweep_plants(MODEL)
+    cases = roa_sweep.sweep_plants(MODEL)
     limit_plant = cases["position_rate_limit"]
     c(
         id="doc000.u_max_N",
@@ -343,7 +343,7 @@ def reproduce(ctx) -> None:
     h = cases[roa.PAPER_CASE].model.opt.timestep
     certificates = roa.certify_cases(cases, law)
     found, converged = roa.converged_largest(
-        lambda step: cases if step == h else roa.sweep_plants(MODEL, timestep=step),
+        lambda step: cases if step == h else roa_sweep.sweep_plants(MODEL, timestep=step),
         law,
         roa.along_theta,
         roa.theta_brackets(cases, certificates),
@@ -352,7 +352,7 @@ def reproduce(ctx) -> None:
         known=(h, certificates),
     )
     along = found[-1]
-    certified = {case: roa.certificate_json(cert, along.roa[case]) for case, cert in certificates.items()}
+    certified = {case: roa_sweep.certificate_json(cert, along.roa[case]) for case, cert in certificates.items()}
     mg = PARAMS.m * PARAMS.g
     bounds = {
         "force_unbounded": math.pi / 2,
@@ -456,7 +456,7 @@ def _band_after(o, t0: float) -> float:
 
 
 def _certified_words(cert: dict) -> str:
-    """Return a claim's note on its case's certificate (roa.certificate_json): the certified reach beside the
+    """Return a claim's note on its case's certificate (roa_sweep.certificate_json): the certified reach beside the
     sampled one, or why there is none."""
     if "none" in cert:
         return f"Certificate: none ({cert['none']})."
