@@ -17,7 +17,7 @@ from pathlib import Path
 
 from _timing import arguments
 
-from invpend_mj.analysis import grid
+from invpend_mj.analysis import grid, grid_points
 from invpend_mj.analysis.backends import LOCAL, Local, backend
 
 
@@ -38,20 +38,20 @@ class Recorder(Local):
         return super().map(work, tasks, progress)
 
 
-def shard_task(definition: grid.Definition, step: float, out: Path) -> tuple:
+def shard_task(definition: grid_points.Definition, step: float, out: Path) -> tuple:
     """Return the task ``grid.sweep`` makes of a run of one ``step`` of ``definition``'s first point: the shard
     function's arguments as the sweep builds them, so the probe calls ``grid.run_shard`` as a sweep does."""
     recorder = Recorder()
     axis = definition.axes[0]
-    grid.sweep(replace(definition, duration=step, axes=(grid.Axis(axis.name, axis.values[:1]),)), out,
+    grid.sweep(replace(definition, duration=step, axes=(grid_points.Axis(axis.name, axis.values[:1]),)), out,
                backend=recorder, quiet=True)
     return recorder.tasks[0]
 
 
 def main(points: int, duration: float, probes: int) -> None:
     workers = os.cpu_count() or 1
-    definition = grid.Definition(
-        "vectored_nozzle_aircraft", "pd-aircraft", duration=duration, axes=(grid.Axis("theta0_deg", tuple(
+    definition = grid_points.Definition(
+        "vectored_nozzle_aircraft", "pd-aircraft", duration=duration, axes=(grid_points.Axis("theta0_deg", tuple(
             20.0 * k / (points - 1) for k in range(points))),)
     )
     prepared = grid.prepare(definition)
@@ -64,8 +64,8 @@ def main(points: int, duration: float, probes: int) -> None:
         wall_local = time.perf_counter() - t
         dask = backend(f"local:{workers}", None)  # a LocalCluster on 127.0.0.1
         try:
-            warm = grid.Definition("vectored_nozzle_aircraft", "pd-aircraft", duration=0.01,
-                                   axes=(grid.Axis("theta0_deg", tuple(float(k) for k in range(workers))),))
+            warm = grid_points.Definition("vectored_nozzle_aircraft", "pd-aircraft", duration=0.01,
+                                   axes=(grid_points.Axis("theta0_deg", tuple(float(k) for k in range(workers))),))
             grid.sweep(warm, folder / "warm.parquet", backend=dask, quiet=True)  # the workers import and warm up
             t = time.perf_counter()
             grid.sweep(definition, folder / "dask.parquet", backend=dask, quiet=True)

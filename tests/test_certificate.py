@@ -17,7 +17,7 @@ import scipy.optimize
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from invpend_mj.analysis import certify, roa, roa_map, roa_sweep
+from invpend_mj.analysis import bounded_loop, certify, decisions, roa, roa_map, roa_sweep
 from invpend_mj.analysis.intervals import Interval, Jet, asin, cos, sin
 from invpend_mj.design import laws
 from invpend_mj.linear import analytic, lagrangian
@@ -87,7 +87,7 @@ def _points(cert: certify.Certificate, n: int, rng, on_edge: bool = False) -> np
     return math.sqrt(cert.levels[0]) * r[:, None] * np.linalg.solve(chol.T, d.T).T
 
 
-def _mujoco_rates(plant, loop: certify.Loop, z: np.ndarray) -> np.ndarray:
+def _mujoco_rates(plant, loop: bounded_loop.Loop, z: np.ndarray) -> np.ndarray:
     """Return z' of the loop's states at z from MuJoCo's own dynamics (mj_forward), the law's command applied
     through the plant's actuator as a run applies it."""
     m = plant.model
@@ -191,7 +191,7 @@ def test_the_certified_set_keeps_its_inequalities(name):
     z *= math.sqrt(rho / (z @ p @ z))  # onto the edge
     u_radius = math.sqrt(rho * k @ np.linalg.inv(p) @ k)
     assert k @ z == pytest.approx(u_radius, rel=1e-5)
-    assert certify.SATURATION * u_radius <= certify.MARGIN * loop.force_limit
+    assert bounded_loop.SATURATION * u_radius <= bounded_loop.MARGIN * loop.force_limit
     # the vertex inequalities, recomputed with scipy's generalised eigensolver at every vertex of the Jacobian's
     # interval matrix (a chain's 2^18: batched, in scipy's Cholesky factor's frame; past that, 20000 at random)
     radii = np.sqrt(rho * np.diag(np.linalg.inv(p)))
@@ -210,7 +210,7 @@ def test_the_certified_set_keeps_its_inequalities(name):
             v = np.repeat(lo[None], len(part), axis=0)
             v[:, free[0], free[1]] = np.where(part, hi[free], lo[free])
             worst = max(worst, float(np.linalg.eigvalsh(li @ (np.swapaxes(v, 1, 2) @ p + p @ v) @ li.T).max()))
-    assert worst <= -2 * cert.decay[0] / certify.MARGIN * (1 - 1e-9)
+    assert worst <= -2 * cert.decay[0] / bounded_loop.MARGIN * (1 - 1e-9)
     # MuJoCo's z' at points of the set: inside [lo, hi] z, V decaying at the certified rate, the setpoint's
     # rate within the slew limit
     rng = np.random.default_rng(5)
@@ -224,9 +224,9 @@ def test_the_certified_set_keeps_its_inequalities(name):
         if loop.kind != "force" and math.isfinite(loop.slewmax):
             u, u_dot = -(k @ z), -(k @ rate)
             setpoint_rate = u_dot / math.sqrt(loop.thrust**2 - u**2) if abs(u) < loop.force_limit else 0.0
-            assert abs(setpoint_rate) <= certify.MARGIN * loop.slewmax
+            assert abs(setpoint_rate) <= bounded_loop.MARGIN * loop.slewmax
     if "x" in loop.states:
-        assert radii[loop.states.index("x")] <= certify.MARGIN * loop.slide_reach
+        assert radii[loop.states.index("x")] <= bounded_loop.MARGIN * loop.slide_reach
 
 
 def test_the_braking_curve_solves_its_equation_and_a_run_above_it_is_lost():
@@ -276,16 +276,16 @@ def test_a_force_range_longer_one_way_saturates_the_certificate_at_its_shorter_e
     text = load_plant(CART[0]).xml
     path = tmp_path / "lopsided.xml"
     path.write_text(text.replace('ctrlrange="-100 100"', 'ctrlrange="-40 100"'))
-    loop = certify.loop_of(load_plant(str(path)), laws.design_law(str(path), "lqr", {}))
+    loop = bounded_loop.loop_of(load_plant(str(path)), laws.design_law(str(path), "lqr", {}))
     assert (loop.force_limit, loop.force_peak) == (40.0, 100.0)
-    lost = certify.lost_set(loop)
+    lost = decisions.lost_set(loop)
     pp = loop.params
     assert math.tan(lost.theta) == pytest.approx(1.001 * 100.0 / ((pp.M + pp.m) * pp.g), rel=1e-12)
 
 
 def test_no_certificate_says_why():
     law = laws.design_law("cartpole_katupitiya", "pole-placement-integral", {})
-    with pytest.raises(certify.NoCertificate, match="integral"):
+    with pytest.raises(bounded_loop.NoCertificate, match="integral"):
         certify.certify(load_plant("cartpole_katupitiya"), law)
 
 

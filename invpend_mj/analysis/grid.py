@@ -21,24 +21,23 @@ reason in ``error`` (stop "invalid") and no figures.
 from __future__ import annotations
 
 import functools
-import itertools
 import json
 import math
 import sys
 import time
-from collections.abc import Callable, Collection
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from invpend_mj import interrupts
 from invpend_mj.analysis.backends import LOCAL, Dask, Local, shards
+from invpend_mj.analysis.grid_checkpoint import Checkpoint, short
+from invpend_mj.analysis.grid_points import INITIAL, Definition, point_design
 from invpend_mj.controllers import StateFeedback
 from invpend_mj.design import options
 from invpend_mj.design.laws import design_law, design_model
 from invpend_mj.errors import InputError
-from invpend_mj.inputs import checks, table
 from invpend_mj.io import files
 from invpend_mj.model import variants
 from invpend_mj.model.plant import Plant, load_plant
@@ -48,164 +47,27 @@ from invpend_mj.sim.observer import Estimator
 
 SCHEMA = "invpend-mj/grid/1"
 """The table's metadata schema (key ``invpend-mj`` of the Parquet file's metadata, JSON)."""
-INITIAL = {"theta0_deg": ("theta", math.pi / 180), "theta_dot0_degps": ("theta_dot", math.pi / 180), "x0_m": ("x", 1.0)}
-"""Initial-state names -> (state, SI per unit)."""
-DESIGN = ("omega_z", "z", "omega_n", "xi", "r", "poles")
-"""Design options a grid varies (each where ``options.TAKEN_BY`` says the controller takes it), and ``q_STATE``."""
+
+
 SHARD_MOST = 256
 """Most points of a shard."""
+
+
 VARIANTS_KEPT = 1024
 """Compiled model variants a process keeps (about 30 kB each)."""
+
+
 FAILED = {"error": None, **dict.fromkeys(SUMMARY), "stop": "invalid"}
 """The row of a point that could not run (its ``error`` filled in)."""
+
+
 SHARD_BYTES = 64 * 2**20
 """Most memory of a shard's theta samples (it keeps theta at every step of its runs: 256 x 20 s at 1 ms: 41 MB)."""
-
-
-@dataclass(frozen=True)
-class Axis:
-    """One varied name and its values (floats; ``seed`` ints; ``poles`` text)."""
-
-    name: str
-    values: tuple
-
-
-def parse_vary(text: str, valid: tuple[str, ...], plant: Plant) -> Axis:
-    """Parse ``NAME=LO:HI:N`` (N evenly spaced values from LO to HI) or ``NAME=V1,V2,...`` (``poles``: pole sets
-    separated by ``;``), each value in the range of the option of its name (the table of inputs, as ``run``
-    checks it; an initial state inside ``plant``'s joints)."""
-    name, eq, spec = text.partition("=")
-    name = name.strip()
-    if not eq or not spec:
-        raise InputError(f"--vary {text!r}: expected NAME=LO:HI:N or NAME=V1,V2,...")
-    if name == "seed" and name not in valid:
-        raise InputError("--vary seed: a seed draws the measurement noise; give --noise STATE=STD,...")
-    if name not in valid:
-        raise InputError(f"--vary {name}: not a name this sweep varies; valid: {', '.join(valid)}")
-    if name == "poles":
-        sets = tuple(s.strip() for s in spec.split(";"))
-        if any(not s for s in sets):
-            raise InputError(
-                f"--vary {text!r}: expected pole sets separated by ';', like poles=-1,-2,-3,-4;-2,-3,-4,-5"
-            )
-        for poles in sets:
-            checks.check_value(table.OPTIONS["poles"], poles, name=f"--vary {name}")
-        return Axis(name, sets)
-    if spec.count(":") == 2:
-        lo, hi, count = spec.split(":")
-        try:
-            a, b, n = float(lo), float(hi), int(count)
-        except ValueError:
-            raise InputError(f"--vary {text!r}: expected LO:HI:N with numbers LO, HI and a whole N") from None
-        if not (math.isfinite(a) and math.isfinite(b)) or n < 1 or b < a or (n == 1 and b != a) or (n > 1 and b == a):
-            raise InputError(f"--vary {text!r}: expected LO <= HI, finite, and N >= 1 values (N = 1 only for LO = HI)")
-        values = tuple(float(v) for v in np.linspace(a, b, n))
-    else:
-        try:
-            values = tuple(float(v) for v in spec.split(","))
-        except ValueError:
-            raise InputError(f"--vary {text!r}: expected numbers separated by commas") from None
-        if not all(map(math.isfinite, values)) or len(set(values)) != len(values):
-            raise InputError(f"--vary {text!r}: expected distinct finite numbers")
-    if name == "seed":
-        if any(v != int(v) for v in values):
-            raise InputError(f"--vary {text!r}: seeds are whole numbers")
-        values = tuple(int(v) for v in values)
-    option = table.OPTIONS.get("q" if name.startswith("q_") else name)
-    if option is not None:  # a model parameter's range is the model's (variants.check)
-        as_number = replace(option, kind="number") if option.kind == "pairs" else option  # q_STATE: one weight
-        for v in values:
-            checks.check_value(as_number, v, name=f"--vary {name}")
-    checks.check_initial(
-        {name: values}, x_range=plant.x_range, fall_limit_deg=math.degrees(plant.fall_limit), flag=f"--vary {name}"
-    )
-    return Axis(name, values)
-
-
-@dataclass(frozen=True)
-class Definition:
-    """What a grid sweep runs: the model and its switches, the law and its fixed design options, the initial
-    state, run length and noise the points share, and the axes."""
-
-    model: str
-    controller: str
-    given: dict = field(default_factory=dict)
-    nozzle: str = "servo"
-    limits: str = "position_rate"
-    initial: dict = field(default_factory=dict)
-    duration: float = 10.0
-    noise: dict = field(default_factory=dict)
-    seed: int = 0
-    axes: tuple[Axis, ...] = ()
-    estimator: dict = field(default_factory=dict)  # observer.from_options' keywords ({}: the law reads the state)
-    slider: str | None = None  # the joints that pick the plant in the model (--slider, --hinge; None: the only one)
-    hinge: str | None = None
-
-    @property
-    def pick(self) -> dict:
-        return {"slider": self.slider, "hinge": self.hinge}
-
-    def to_json(self) -> dict:
-        return {
-            "model": self.model,
-            "controller": self.controller,
-            "design_options": dict(self.given),
-            "nozzle": self.nozzle,
-            "limits": self.limits,
-            "initial": dict(self.initial),
-            "duration_s": self.duration,
-            "noise_std": dict(self.noise),
-            "seed": self.seed,
-            "estimator": dict(self.estimator),
-            "vary": {a.name: list(a.values) for a in self.axes},
-            **{k: v for k, v in self.pick.items() if v is not None},
-        }
-
-    def points(self) -> list[dict]:
-        """Every point, name -> value, in order (the last axis fastest)."""
-        names = [a.name for a in self.axes]
-        return [dict(zip(names, combo)) for combo in itertools.product(*(a.values for a in self.axes))]
 
 
 def shard_most(duration: float, h: float) -> int:
     """Return the most points of a shard of runs of ``duration`` s at step ``h`` (SHARD_MOST, SHARD_BYTES)."""
     return max(1, min(SHARD_MOST, SHARD_BYTES // (8 * (round(duration / h) + 1))))
-
-
-def valid_names(plant: Plant, definition: Definition) -> tuple[str, ...]:
-    """Return the names a grid of ``definition`` may vary on ``plant``."""
-    design = tuple(n for n in DESIGN if definition.controller in options.TAKEN_BY[n])
-    if definition.controller in options.TAKEN_BY["q"]:
-        design += tuple(f"q_{s}" for s in plant.state_names)
-    seed = ("seed",) if definition.noise else ()
-    model = variants.names(plant, nozzle=definition.nozzle, limits=definition.limits)
-    return tuple(INITIAL) + model + design + seed
-
-
-def check_fixed(axes: tuple[Axis, ...], given: Collection[str], q: str | None) -> None:
-    """Refuse a varied name also given as a fixed option (``given``: the options given; ``q``: ``--q``'s weights):
-    the varied values would silently replace the fixed one."""
-    for axis in axes:
-        if axis.name in given:
-            raise InputError(f"--vary {axis.name} and {table.OPTIONS[axis.name].flag}: give one of them")
-        weight = axis.name[2:]
-        if axis.name.startswith("q_") and q and weight in checks.pairs("--q", q):
-            raise InputError(f"--vary {axis.name} and --q {q}: give the weight of {weight} in one of them")
-
-
-def _design(definition: Definition, point: dict) -> dict[str, object]:
-    """Return the design options (as a user gives them) of a point: the fixed ones with the point's (a varied LQR
-    weight joins ``--q``'s weights, :func:`check_fixed`; a weight named by neither keeps its default, as in
-    ``run``: controllers.lqr)."""
-    given = dict(definition.given)
-    for name, value in point.items():
-        if name in DESIGN:
-            given[name] = value
-    varied = {name[2:]: value for name, value in point.items() if name.startswith("q_")}
-    if varied:
-        q = checks.pairs("--q", str(given["q"])) if "q" in given else {}
-        given["q"] = ",".join(f"{k}={v!r}" for k, v in (q | varied).items())
-    return given
 
 
 @dataclass
@@ -245,7 +107,7 @@ def prepare(definition: Definition) -> Prepared:
                 checked[edits] = None
             except InputError as exc:
                 checked[edits] = str(exc)
-        given = _design(definition, point)
+        given = point_design(definition, point)
         key = tuple(sorted(given.items()))
         if key not in made_laws:
             try:
@@ -360,112 +222,6 @@ def run_shard(
     return rows
 
 
-class Checkpoint:
-    """The finished shards of a sweep, kept beside its output (``OUT.checkpoint``): the definition and one JSON
-    file per shard (floats exactly, nan as NaN), each written whole (files.write_atomic)."""
-
-    def __init__(self, out: Path, definition: dict, *, resume: bool, points: int):
-        self.folder = checkpoint_folder(out)
-        self.definition = definition
-        self.rows: dict[int, dict] = {}
-        self.created = False
-        exists = self.folder.exists() or self.folder.is_symlink()
-        if exists and (self.folder.is_symlink() or not self.folder.is_dir()):
-            raise InputError(f"--out {out}: {self.folder}, where its checkpoint goes, is not one; move it away")
-        if exists and not resume:
-            raise InputError(f"{self.folder}: an interrupted sweep's checkpoint; --resume finishes it (or remove it)")
-        if resume and not exists:
-            raise InputError(f"--resume: no checkpoint {self.folder} to resume")
-        if resume:
-            kept = _read_json(self.folder / "definition.json", self.folder)
-            if kept != definition:
-                raise InputError(f"--resume: {self.folder} holds another sweep ({_difference(kept, definition)})")
-            stranger = next((p for p in sorted(self.folder.iterdir()) if not _ours(p)), None)
-            if stranger is not None:
-                raise InputError(f"--resume: {stranger} is not the sweep's; move it out of {self.folder}")
-            for path in sorted(self.folder.glob("shard-*.json")):
-                shard = _read_json(path, self.folder)
-                ids, rows = shard.get("points"), shard.get("rows")
-                if not (
-                    isinstance(ids, list)
-                    and isinstance(rows, list)
-                    and len(ids) == len(rows)
-                    and all(isinstance(i, int) and 0 <= i < points for i in ids)
-                    and all(isinstance(r, dict) for r in rows)
-                ):
-                    raise InputError(f"--resume: {path} is not a shard of this sweep's {points} points; {_DAMAGED}")
-                self.rows.update(zip(ids, rows))
-        else:
-            self.folder.mkdir()
-            self.created = True
-            files.write_json(self.folder / "definition.json", definition)
-
-    def keep(self, points: list[int], rows: list[dict]) -> None:
-        with interrupts.deferred():
-            text = json.dumps({"points": points, "rows": rows})  # NaN kept as NaN: the rows read back are the same
-            files.write_atomic(self.folder / f"shard-{points[0]:09d}.json", lambda tmp: _write_text(tmp, text))
-            self.rows.update(zip(points, rows))
-
-    def remove(self) -> None:
-        """Remove the checkpoint's files (this sweep's own) and its folder."""
-        for path in self.folder.glob("shard-*.json"):
-            path.unlink()
-        (self.folder / "definition.json").unlink()
-        self.folder.rmdir()
-
-
-def checkpoint_folder(out: Path) -> Path:
-    """Return where the checkpoint of a sweep writing ``out`` goes (``OUT.checkpoint``)."""
-    return out.with_name(out.name + ".checkpoint")
-
-
-def check_clear(out: Path, outputs: dict[str, str | None]) -> None:
-    """Refuse an output (flag -> path) at or inside the checkpoint of ``out``, links followed."""
-    folder = files.real_target(checkpoint_folder(out))
-    for flag, path in outputs.items():
-        if path and folder in (real := files.real_target(path), *real.parents):
-            raise InputError(f"{flag} {path}: is where --out {out} keeps its checkpoint; give another file")
-
-
-def _ours(path: Path) -> bool:
-    """Whether a checkpoint's entry is one it writes: its definition or a shard, a regular file."""
-    name = path.name
-    shard = name.startswith("shard-") and name.endswith(".json") and name[6:-5].isdigit()
-    return (name == "definition.json" or shard) and path.is_file() and not path.is_symlink()
-
-
-_DAMAGED = "remove the checkpoint folder to run the sweep again from the start (without --resume)"
-
-
-def _read_json(path: Path, folder: Path) -> dict:
-    """Return a checkpoint file's JSON object, or refuse a file that is missing, truncated or not an object."""
-    try:
-        value = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        raise InputError(f"--resume: {path} cannot be read ({' '.join(str(exc).split())}); {_DAMAGED}") from None
-    if not isinstance(value, dict):
-        raise InputError(f"--resume: {path} is not a JSON object; {_DAMAGED}")
-    return value
-
-
-def _write_text(path: Path, text: str) -> None:
-    path.write_text(text)
-
-
-def _difference(kept: dict, now: dict) -> str:
-    """Name the first entry where two definitions differ (inside ``vary``: the varied name)."""
-    key = next(k for k in sorted(set(kept) | set(now)) if kept.get(k) != now.get(k))
-    there, here = kept.get(key), now.get(key)
-    if isinstance(there, dict) and isinstance(here, dict):
-        return f"{key} {_difference(there, here)}"
-    return f"{key}: {_short(there)} there, {_short(here)} now"
-
-
-def _short(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else f"{text[:57]}..."
-
-
 @dataclass
 class Grid:
     """A finished grid sweep: its definition, points and rows (the table's columns)."""
@@ -575,7 +331,7 @@ def _run(
         checkpoint.rows[i] if prepared.errors[i] is None else dict(FAILED, error=prepared.errors[i]) for i in range(n)
     ]
     if all(row["error"] is not None for row in table):  # refused here, where a variant MuJoCo cannot compile shows
-        point = ", ".join(f"{k}={_short(v)}" for k, v in prepared.points[0].items())
+        point = ", ".join(f"{k}={short(v)}" for k, v in prepared.points[0].items())
         raise InputError(f"every point of the sweep is invalid; the first: {table[0]['error']} (point {point})")
     grid = Grid(definition, prepared.points, table, prepared.laws, backend.name)
     write_table(grid, out)

@@ -36,9 +36,10 @@ from typing import Any
 
 import numpy as np
 
-from invpend_mj.analysis import certify
+from invpend_mj.analysis import certify, decisions
 from invpend_mj.analysis.backends import LOCAL, Dask, Local, shards
-from invpend_mj.analysis.certify import Certificate, NoCertificate
+from invpend_mj.analysis.bounded_loop import NoCertificate
+from invpend_mj.analysis.certify import Certificate
 from invpend_mj.analysis.convergence import extrapolate_search
 from invpend_mj.controllers import StateFeedback
 from invpend_mj.model.plant import Plant
@@ -325,7 +326,7 @@ def classify(
     ``plants``: one per row, or one for all; ``certificates``: one per row (None: no decisions for it), or None:
     every run to the end."""
     rows = plants if len(plants) == len(x0) else plants * len(x0)
-    decide = None if certificates is None else certify.decider(certificates, rows, duration)
+    decide = None if certificates is None else decisions.decider(certificates, rows, duration)
     one = plants if len(plants) > 1 else plants[0]
     return brought_back(run_batch(one, law, x0, duration=duration, decide=decide, nthread=nthread, progress=progress))
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from invpend_mj.analysis import certify
+from invpend_mj.analysis import decisions
 from invpend_mj.analysis.backends import LOCAL, Dask, Local
 from invpend_mj.analysis.certify import Certificate
 from invpend_mj.analysis.roa import DURATION, brought_back, classify_on, roa_along_theta
@@ -175,7 +175,7 @@ def check_decisions(
     x0[:wide, plant.state_names.index(f"{plant.angle}_dot")] = rng.uniform(-1.5, 1.5, wide) * edge
     x0[wide:, 1] = rng.choice([-1, 1], near) * (edge + rng.uniform(-1, 1, near) * math.radians(0.05))
     full = brought_back(run_batch(plant, law, x0, duration=duration))
-    decided = run_batch(plant, law, x0, duration=duration, decide=certify.Decider(certificate, plant, duration))
+    decided = run_batch(plant, law, x0, duration=duration, decide=decisions.Decider(certificate, plant, duration))
     length = float(np.where(np.isnan(decided.stop_time), duration, decided.stop_time).mean())
     return DecisionCheck(x0, full, brought_back(decided), decided.stop, length, edge)
 

@@ -285,7 +285,7 @@ def _cmd_sweep_roa(args: argparse.Namespace) -> int:
 def _cmd_sweep_grid(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from invpend_mj.analysis import grid
+    from invpend_mj.analysis import grid, grid_checkpoint, grid_points
     from invpend_mj.analysis.backends import backend
     from invpend_mj.sim.signals import parse_noise
 
@@ -296,7 +296,7 @@ def _cmd_sweep_grid(args: argparse.Namespace) -> int:
         raise InputError('sweep grid writes its table with pyarrow: pip install "invpend-mj[cluster]"') from None
     given_options = given(args)
     options.design_options(args.controller, given_options)  # a fixed option the design does not take: refused here
-    definition = grid.Definition(
+    definition = grid_points.Definition(
         model=args.model,
         controller=args.controller,
         given=given_options,
@@ -313,12 +313,12 @@ def _cmd_sweep_grid(args: argparse.Namespace) -> int:
 
     plant = load_plant(args.model, nozzle=args.nozzle, limits=args.limits, **picked(args, PICK))
     checks.check_on_plant(args, h=plant.model.opt.timestep, **_ranges(plant), duration=args.duration_s)
-    valid = grid.valid_names(plant, definition)
-    axes = tuple(grid.parse_vary(v, valid, plant) for v in args.vary)
+    valid = grid_points.valid_names(plant, definition)
+    axes = tuple(grid_points.parse_vary(v, valid, plant) for v in args.vary)
     if len({a.name for a in axes}) < len(axes):
         raise InputError("--vary: each name once")
-    grid.check_fixed(axes, args.given_options, args.q)
-    grid.check_clear(Path(args.out), {"--png": args.png})
+    grid_points.check_fixed(axes, args.given_options, args.q)
+    grid_checkpoint.check_clear(Path(args.out), {"--png": args.png})
     if args.png and len(axes) > 2:
         raise InputError(f"--png: the figure shows one or two varied names, not {len(axes)}")
     from dataclasses import replace
