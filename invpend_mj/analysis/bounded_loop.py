@@ -14,38 +14,30 @@ import numpy as np
 from invpend_mj.analysis.intervals import Interval, Jet, asin, cos, sin
 from invpend_mj.controllers import StateFeedback
 from invpend_mj.model.bundled import pid_parameters
-from invpend_mj.model.chain import Chain, find_chain
-from invpend_mj.model.extract import find_cartpole
+from invpend_mj.model.chain import Chain
 from invpend_mj.model.plant import Plant
 from invpend_mj.params import PlantParams
 
 MARGIN = 0.9
 """Fraction of each limit and of each decay rate the decisions use (room for the physics step)."""
 
-
 TOLERANCE_FRACTION = 0.99
 """The innermost level lies inside |theta| <= 0.99 of the criterion's 1 deg."""
-
 
 RATE_FLOOR = 0.05
 """The outermost level is where the certified decay rate falls to this fraction of the linear loop's."""
 
-
 LADDER = 0.8
 """Ratio of successive levels of the ladder."""
-
 
 SATURATION = 0.25
 """Inside the region the force may saturate, down to this fraction of the command (sat(u) / u)."""
 
-
 SHIFTS = (0.0, 0.3, 0.6, 0.85)
 """The decays beta tried for P, as fractions of the linearised loop's slowest."""
 
-
 LAG = 1e-12
 """|act - ctrl| below which a nozzle's rate limiter is taken as not lagging, rad."""
-
 
 VERTICES = 12
 """At most this many uncertain entries of the loop's Jacobian are taken at their ends, vertex by vertex (2^12
@@ -213,12 +205,14 @@ def loop_of(plant: Plant, law: StateFeedback) -> Loop:
         if not keep_x or reach <= 0:
             raise NoCertificate(f"{plant.slider} has a range and {law.name} does not hold x inside it: no certificate")
     ends = [abs(f) for f in plant.force_range]  # a range may reach farther one way than the other
-    if len(plant.hinges) > 1:
-        chain = find_chain(model, plant.source)
+    chain = plant.chain  # the cart and its links as the plant found them
+    if chain is None:
+        raise NoCertificate(f"{plant.source}: a free airframe: no certificate (its loop has no cart-pendulum model)")
+    if len(chain.links) > 1:
         if chain.g_along != 0:
             raise NoCertificate(f"gravity along the rail ({chain.g_along:g} m/s^2): no certificate for a chain")
         return Loop("chain", None, gains, chain.states, min(ends), max(ends), slide_reach=reach, chain=chain)
-    params = find_cartpole(model, plant.source, slider=plant.slider, hinge=plant.hinges[0]).params
+    params = chain.params
     keep_v = keep_x or gains.get("x_dot", 0.0) != 0 or params.b != 0
     states = tuple(s for s, kept in (("x", keep_x), ("theta", True), ("x_dot", keep_v), ("theta_dot", True)) if kept)
     if plant.drive == "force":

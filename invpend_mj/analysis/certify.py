@@ -60,7 +60,6 @@ from invpend_mj.model.plant import Plant
 LOST_GRID = 4001
 """Points of the braking curve's grid from 0 to theta_L."""
 
-
 LOST_MARGIN = 1.001
 """The braking curve is raised by this factor (room for its quadrature and for the physics step)."""
 

@@ -48,18 +48,14 @@ from invpend_mj.sim.observer import Estimator
 SCHEMA = "invpend-mj/grid/1"
 """The table's metadata schema (key ``invpend-mj`` of the Parquet file's metadata, JSON)."""
 
-
 SHARD_MOST = 256
 """Most points of a shard."""
-
 
 VARIANTS_KEPT = 1024
 """Compiled model variants a process keeps (about 30 kB each)."""
 
-
 FAILED = {"error": None, **dict.fromkeys(SUMMARY), "stop": "invalid"}
 """The row of a point that could not run (its ``error`` filled in)."""
-
 
 SHARD_BYTES = 64 * 2**20
 """Most memory of a shard's theta samples (it keeps theta at every step of its runs: 256 x 20 s at 1 ms: 41 MB)."""

@@ -20,7 +20,6 @@ from invpend_mj.model.plant import Plant
 INITIAL = {"theta0_deg": ("theta", math.pi / 180), "theta_dot0_degps": ("theta_dot", math.pi / 180), "x0_m": ("x", 1.0)}
 """Initial-state names -> (state, SI per unit)."""
 
-
 DESIGN = ("omega_z", "z", "omega_n", "xi", "r", "poles")
 """Design options a grid varies (each where ``options.TAKEN_BY`` says the controller takes it), and ``q_STATE``."""
 

@@ -56,7 +56,6 @@ CASES: dict[str, dict[str, str]] = {
 readings: the lateral force Z unbounded (the document's pendulum model takes Z as its input: any angle below
 90 deg can be held) and the nozzle angle unbounded (|Z| <= T: static bound atan(T / (m g)))."""
 
-
 CASE_LABELS = {
     "force_unbounded": "no limits: force Z unbounded",
     "no_limits": "no limits: nozzle angle unbounded",
@@ -66,14 +65,11 @@ CASE_LABELS = {
 }
 """The cases in words, for figures."""
 
-
 PLUGIN_CASE = "nozzle_dynamics"
 """The one case with a plugin form (``bundled.load``: the nozzle servo, the file's limits)."""
 
-
 PAPER_CASE = "position_rate_limit"
 """The paper's own simulation setting (+-20 deg, 60 deg/s): the aircraft's default map."""
-
 
 DURATION = 20.0
 

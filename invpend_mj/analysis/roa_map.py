@@ -183,11 +183,9 @@ def check_decisions(
 MAX_MAP = 1001
 """Largest map side: 1001 x 1001 is about 2 h of 20 s runs on 2 cores (101 x 101: 75 s)."""
 
-
 MIN_RESOLUTION_DEG, MAX_RESOLUTION_DEG = 1e-6, 10.0
 """Resolution along theta0: finer than 1e-6 deg is past the float resolution of the brackets' ends;
 coarser than 10 deg says nothing of a range of at most 89 deg."""
-
 
 MAP_SPAN = (1.6, 2.6)
 """A map spans +-1.6 x the largest theta0 brought back, and +-2.6 x that in deg/s of theta_dot0 (a chain's

@@ -16,7 +16,12 @@ import os
 
 from invpend_mj.errors import InputError
 from invpend_mj.inputs.commands import options_of, written
-from invpend_mj.inputs.table import CLUSTER_PER_CPU, FINER, LARGEST, MIN_TIMESTEP, MOST_STEPS, OPTIONS, Option
+from invpend_mj.inputs.table import CLUSTER_PER_CPU, FINER, LARGEST, MIN_TIMESTEP, OPTIONS, Option
+
+MOST_STEPS = 10**7
+"""Most physics steps in one run (``--duration-s`` over the step; with ``--error-estimate``, its rerun at a quarter
+of the step counted): a 1e-9 s step over 0.1 s is 1e8. Measured: 1e5 steps of doc 002's cart take 9.6 s
+(``invpend run cartpole_katupitiya --controller lqr --duration-s 100``, 2 cores), so 1e7 about 16 minutes."""
 
 
 def check_value(o: Option, value, *, name: str | None = None) -> None:

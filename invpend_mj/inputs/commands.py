@@ -11,22 +11,18 @@ from invpend_mj.inputs.table import MEASURE, OPTIONS, ROA_CASES, Option
 
 DESIGN = ("poles", "reference_scaling", "omega_z", "z", "omega_n", "xi", "q", "r")
 
-
 SWEPT_DESIGN = tuple(d for d in DESIGN if d != "reference_scaling")
 """The design options of the sweeps: no set point there for ``--reference-scaling`` to scale."""
-
 
 PICK = ("slider", "hinge")
 
 
 ESTIMATOR = ("measure", "observer", "observer_poles", "counts", "measure_delay_s", "process_std_N", "observer_start")
 
-
 VIDEO = ("camera", "width", "height", "fps", "speed", "quality")
 
 
 AIRCRAFT = ("nozzle", "limits")
-
 
 BACKEND = ("cluster", "scheduler")
 
@@ -45,7 +41,6 @@ def _own(name: str, **changes) -> Option:
 
 
 MODEL = ("model", *PICK)
-
 
 COMMANDS: dict[str, Command] = {
     "models": Command("list the bundled models, one line each", ()),

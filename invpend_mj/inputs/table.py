@@ -12,41 +12,28 @@ from dataclasses import dataclass
 CLUSTER_PER_CPU = 4
 """``--cluster local:N``: at most this many worker processes per CPU of this machine (os.cpu_count())."""
 
-
 LARGEST = 1e12
 """Largest size of a push, a step of the reference, a noise or process std, an LQR weight or a count resolution, in
 its SI unit: keeps every force and sample finite (1e308 over a 10 ms push is an infinite force; a count of 1e-308
 makes reading / count infinite); real rigs are many orders below."""
 
-
 SMALLEST = 1e-12
 """Smallest non-zero noise std or ``--process-std-N``, in its SI unit: its square stays a normal float (1e-300
 squares to 0, a perfect sensor or no process noise at all); real rigs are many orders above."""
-
-
-MOST_STEPS = 10**7
-"""Most physics steps in one run (``--duration-s`` over the step; with ``--error-estimate``, its rerun at a quarter
-of the step counted): a 1e-9 s step over 0.1 s is 1e8. Measured: 1e5 steps of doc 002's cart take 9.6 s
-(``invpend run cartpole_katupitiya --controller lqr --duration-s 100``, 2 cores), so 1e7 about 16 minutes."""
-
 
 MOST_FORCE_STD_N = 1e6
 """Largest ``--process-std-N``, N: a force disturbance no rig has; past it the Kalman filter's process to
 measurement noise ratio (1e12 N^2 over a 1 mm sensor's 1e-6 m^2) leaves its Riccati equation unsolvable."""
 
-
 LONGEST_S = 1e6
 """Longest run or delay, s (11.6 days): a delay or period beyond it is no rig's."""
-
 
 MIN_TIMESTEP = 1e-9
 """Smallest physics timestep, s, of ``--dt-s`` and of a model's file (model.mjcf_policy): a run of a second is
 then 1e9 steps, and a nanosecond resolves any of these plants a million times over."""
 
-
 FINER = 4
 """A run's error estimate (``--error-estimate``) reruns it at h / FINER (analysis.convergence)."""
-
 
 CONTROLLERS = (
     "pd-aircraft",
@@ -58,7 +45,6 @@ CONTROLLERS = (
     "lqr",
 )
 """The designs (controllers.DESIGNS, in its order; tests/test_inputs.py checks they are the same)."""
-
 
 ROA_CASES = ("force_unbounded", "no_limits", "position_limit", "position_rate_limit", "nozzle_dynamics")
 """``sweep roa --limits``'s cases (roa.CASES; tested equal)."""
@@ -129,7 +115,6 @@ def _o(flag: str, help: str, **kw) -> Option:
 
 
 MEASURE = ("measure",)
-
 
 TIME = dict(kind="number", unit="s")
 

@@ -97,12 +97,10 @@ def unless(accept: str | tuple[str, ...], reason: str, otherwise: str, verdict: 
 
 LABEL = harmless("a name, class, group or user data: labels, not physics")
 
-
 LOOK = harmless("appearance: drawn, never simulated")
 
 
 FILES = harmless("where files are looked for or written")
-
 
 COMPILED = honoured("read from the compiled model (masses, inertias, frames) by the extraction and run by MuJoCo")
 
@@ -110,7 +108,6 @@ COMPILED = honoured("read from the compiled model (masses, inertias, frames) by 
 CONTACT = harmless(
     "contact parameters: a contact on the cart-pendulum at its equilibrium is refused on the compiled model"
 )
-
 
 SOLVER = harmless("the constraint solver's or collision settings: no constraint acts on the linear model's plant")
 
@@ -120,7 +117,6 @@ LIMIT_SOFT = harmless(
     "a run stops before a hinge's limit acts and where a slide's acts (its end stop)"
 )
 
-
 NO_SPRING = harmless("acts only through a stiffness, which is refused")
 
 
@@ -129,23 +125,19 @@ SENSOR = harmless(
     "delay); MuJoCo's sensordata is not read"
 )
 
-
 ACTUATED = honoured(
     "the actuator as compiled, read by model.actuators: a force actuator driving the slide is the law's input; "
     "any other kind reaching the cart-pendulum is refused there; beside it (the aircraft's nozzle) MuJoCo runs it"
 )
-
 
 DELAY = unless("zero", "no delay", "an actuator delay: the laws and the analytic model apply the force at once")
 
 
 ZERO_DAMPING = "an actuator's own damping or armature: the analytic model has the joints' alone"
 
-
 TENDON_PATH = harmless(
     "a tendon's path: it exerts force only through stiffness, damping, limits or friction, each refused"
 )
-
 
 FLAG_BOTH = harmless("either value: it switches forces or computations the linear model does not have")
 
@@ -157,7 +149,6 @@ FLAG_ENABLED = {
     "actuation": "no actuator force would reach the cart: the law's force would not act",
 }
 
-
 _OPTION_FLAGS = _attrs(
     {
         "constraint equality frictionloss limit contact spring warmstart filterparent refsafe sensor midphase "
@@ -167,7 +158,6 @@ _OPTION_FLAGS = _attrs(
         "sleep": unless(("disable",), "bodies never sleep", "a sleeping body stops moving, which the dynamics do not"),
     }
 )
-
 
 _JOINT = _attrs(
     {
@@ -188,7 +178,6 @@ _JOINT = _attrs(
     }
 )
 
-
 _POSE = "pos quat axisangle xyaxes zaxis euler"
 
 
@@ -204,7 +193,6 @@ _GEOM = _attrs(
     }
 )
 
-
 _SITE = _attrs(
     {
         "name class group user": LABEL,
@@ -216,7 +204,6 @@ _SITE = _attrs(
     }
 )
 
-
 _VIEW = harmless("a camera or a light: rendering only")
 
 
@@ -225,12 +212,10 @@ _CAMERA = (
     "distortion ipd pos quat axisangle xyaxes zaxis euler user"
 )
 
-
 _LIGHT = (
     "name class mode target type directional castshadow active pos dir diffuse texture intensity ambient specular "
     "range bulbradius attenuation cutoff softness exponent"
 )
-
 
 _TENDON = _attrs(
     {
@@ -248,7 +233,6 @@ _TENDON = _attrs(
         "tensionref": unless(("mean",), "the default", "a tension reference other than the default"),
     }
 )
-
 
 _ACTUATOR_COMMON = _attrs(
     {
@@ -268,7 +252,6 @@ _ACTUATOR_COMMON = _attrs(
     }
 )
 
-
 _ACTUATOR = Element(ACTUATED, _ACTUATOR_COMMON)
 
 
@@ -286,12 +269,10 @@ _PLUGIN_ACTUATOR = Element(
     },
 )
 
-
 _TEXTURE = (
     "name class type colorspace content_type file gridsize gridlayout fileright fileleft fileup filedown filefront "
     "fileback builtin rgb1 rgb2 mark markrgb random width height hflip vflip nchannel embed"
 )
-
 
 _MATERIAL = "name class texture texrepeat texuniform emission specular shininess reflectance metallic roughness rgba"
 
@@ -309,6 +290,5 @@ _VISUAL = {
     "connect contactpoint contactforce contactfriction contacttorque contactgap rangefinder constraint slidercrank "
     "crankbroken frustum bv bvactive",
 }
-
 
 _NOT_MODELLED = "the analytic model has no such thing"

@@ -255,7 +255,6 @@ TABLE: dict[str, Element] = {
     ),
 }
 
-
 SENSORS = (
     "touch accelerometer velocimeter gyro force torque magnetometer rangefinder camprojection jointpos jointvel "
     "tendonpos tendonvel actuatorpos actuatorvel actuatorfrc jointactuatorfrc tendonactuatorfrc ballquat ballangvel "
@@ -264,13 +263,11 @@ SENSORS = (
     "subtreeangmom insidesite distance normal fromto contact tactile e_potential e_kinetic clock user"
 )
 
-
 SENSOR_ATTRIBUTES = (
     "name noise cutoff nsample interp interval delay user site joint tendon actuator body camera data objtype objname "
     "reftype refname enclosed geom1 geom2 body1 body2 site1 site2 subtree1 subtree2 num reduce geom mesh datatype "
     "needstage dim"
 )
-
 
 DEFAULTS = {
     "joint": "body/joint",
@@ -304,7 +301,6 @@ DEFAULTS = {
     },
 }
 """What a ``<default>`` child sets: the attributes of the element it is the dummy of."""
-
 
 _TREE = ("worldbody", "body", "frame")
 
