@@ -14,11 +14,11 @@ from _timing import arguments
 
 from invpend_mj.design import laws
 from invpend_mj.model.plant import load_plant
-from invpend_mj.sim import observer, simulate
+from invpend_mj.sim import measurement, observer, simulate
 from invpend_mj.sim.signals import Noise
 from invpend_mj.sim.simulate import RunConfig
 
-sensors = observer.Sensors(("x", "theta"), noise={"theta": 1e-3}, counts={"x": 1e4, "theta": 4096.0})
+sensors = measurement.Sensors(("x", "theta"), noise={"theta": 1e-3}, counts={"x": 1e4, "theta": 4096.0})
 
 
 def median_run(plant, law, config, trials: int) -> float:

@@ -17,7 +17,7 @@ from conftest import in_process
 from invpend_mj.design import laws
 from invpend_mj.io import mcapread
 from invpend_mj.model.plant import load_plant
-from invpend_mj.sim import observer, simulate
+from invpend_mj.sim import measurement, observer, simulate
 from invpend_mj.sim.simulate import RunConfig
 
 MODEL, LAW = "cartpole_katupitiya", "pole-placement"
@@ -45,7 +45,7 @@ def same_set(a, b, tol):
 @pytest.mark.parametrize("kind", ["luenberger", "kalman"])
 def test_the_loop_with_the_observer_has_the_law_s_and_the_observer_s_eigenvalues(doc002, kind):
     law, lin, _ = doc002
-    sens = observer.Sensors(("x", "theta"), noise={"x": 1e-4, "theta": 1e-3})
+    sens = measurement.Sensors(("x", "theta"), noise={"x": 1e-4, "theta": 1e-3})
     obs = observer.design(kind, lin, law, sens, 0.01)
     loop = np.linalg.eigvals(obs.closed_loop(law.K))
     Ad, Bd = zoh(lin, 0.01)
@@ -57,7 +57,7 @@ def test_the_loop_with_the_observer_has_the_law_s_and_the_observer_s_eigenvalues
 def test_the_kalman_gain_is_python_control_s_dlqe(doc002):
     law, lin, _ = doc002
     tc, std, counts = 0.002, {"theta": 2e-3, "x": 5e-4}, {"theta": 4096.0}
-    obs = observer.design("kalman", lin, law, observer.Sensors(("x", "theta"), noise=std, counts=counts), tc)
+    obs = observer.design("kalman", lin, law, measurement.Sensors(("x", "theta"), noise=std, counts=counts), tc)
     Ad, Bd = zoh(lin, tc)
     C = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
     R = np.diag([5e-4**2, 2e-3**2 + (2 * math.pi / 4096) ** 2 / 12])  # noise, and a count's width^2 / 12
@@ -68,10 +68,10 @@ def test_the_kalman_gain_is_python_control_s_dlqe(doc002):
 
 def test_the_luenberger_poles_are_where_they_were_placed(doc002):
     law, lin, _ = doc002
-    obs = observer.design("luenberger", lin, law, observer.Sensors(("x", "theta")), 0.001,
+    obs = observer.design("luenberger", lin, law, measurement.Sensors(("x", "theta")), 0.001,
                           poles="-10,-11,-12+3j,-12-3j")
     same_set(obs.poles_s, [-10, -11, -12 + 3j, -12 - 3j], 1e-8)
-    default = observer.design("luenberger", lin, law, observer.Sensors(("x", "theta")), 0.001)
+    default = observer.design("luenberger", lin, law, measurement.Sensors(("x", "theta")), 0.001)
     same_set(default.poles_s, observer.OBSERVER_SPEEDUP * np.asarray(law.closed_loop_poles(lin)), 1e-8)
 
 
@@ -79,10 +79,10 @@ def test_the_estimation_error_decays_at_the_observer_s_rate_on_mujoco(doc002):
     """From rest at theta0 with theta_dot0 unknown to the estimator (it starts at 0): e[k] = (Ad - L C)^k e[0] on
     the linear model; on MuJoCo, from 0.5 deg, within 1 % of e[0]'s size over the first second."""
     law, lin, plant = doc002
-    obs = observer.design("luenberger", lin, law, observer.Sensors(("x", "theta")), 0.001)
+    obs = observer.design("luenberger", lin, law, measurement.Sensors(("x", "theta")), 0.001)
     initial = {"theta": math.radians(0.5), "theta_dot": 0.05}
     run = simulate.run(plant, law, RunConfig(duration=1.0, initial=initial,
-                                             estimator=observer.Estimator(observer.Sensors(("x", "theta")), obs)))
+                                             estimator=observer.Estimator(measurement.Sensors(("x", "theta")), obs)))
     err = np.column_stack([run[f"err_{c}"] for c in ("x_m", "theta_rad", "x_dot_mps", "theta_dot_radps")])
     assert np.allclose(err[0], [0, 0, 0, -0.05])
     F = obs.Ad - obs.L @ obs.C
@@ -98,7 +98,7 @@ def test_noise_free_from_the_true_state_the_run_is_the_full_state_run(doc002):
     from invpend_mj.app import scenario
 
     law, lin, plant = doc002
-    sens = observer.Sensors(("x", "theta"))
+    sens = measurement.Sensors(("x", "theta"))
     est = observer.Estimator(sens, observer.design("luenberger", lin, law, sens, 0.001), start="true")
     initial = {"theta": math.radians(0.01)}
     full = simulate.run(plant, law, RunConfig(duration=5.0, initial=initial))
@@ -129,7 +129,7 @@ def test_the_readings_are_mujoco_s_sensors():
     """The measured states are the model's jointpos / jointvel sensors (in the package's signs and origin)."""
     for model in ("cartpole_katupitiya", "cartpole_hamidi1973", "vectored_nozzle_aircraft"):
         plant = load_plant(model)
-        names = observer.find_sensors(plant, plant.state_names)
+        names = measurement.find_sensors(plant, plant.state_names)
         data = simulate.initial_data(plant, plant.model, {"x": 0.3, "theta": 0.1, "x_dot": -0.2, "theta_dot": 0.4})
         mujoco.mj_forward(plant.model, data)
         read = plant.reader()(data.qpos.tolist(), data.qvel.tolist())
@@ -201,7 +201,7 @@ def test_a_batch_with_the_estimator_equals_the_one_by_one_runs_bit_for_bit(doc00
     from invpend_mj.sim.signals import Noise
 
     law, lin, plant = doc002
-    sens = observer.Sensors(("x", "theta"), noise={"theta": 1e-3}, counts={"x": 1e4, "theta": 4096.0}, delay=0.003)
+    sens = measurement.Sensors(("x", "theta"), noise={"theta": 1e-3}, counts={"x": 1e4, "theta": 4096.0}, delay=0.003)
     est = observer.Estimator(sens, observer.design("kalman", lin, law, sens, 0.002))
     noise, seeds = Noise({"theta": 1e-3}), [4, 5, 6]
     X0 = np.zeros((3, 4))
@@ -272,7 +272,7 @@ def test_the_linear_twin_runs_the_observer_too(doc002):
     from invpend_mj.app import scenario
 
     law, lin, plant = doc002
-    sens = observer.Sensors(("x", "theta"))
+    sens = measurement.Sensors(("x", "theta"))
     est = observer.Estimator(sens, observer.design("luenberger", lin, law, sens, 0.001, poles="-4,-5,-6,-7"))
     initial = {"theta": math.radians(0.5), "theta_dot": 0.02}
     runs = {

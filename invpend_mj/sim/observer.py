@@ -31,8 +31,7 @@ eig(Ad - Bd K) and eig(Ad - L C) (the separation principle; :meth:`Observer.clos
 from __future__ import annotations
 
 import math
-import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import control
 import numpy as np
@@ -40,66 +39,23 @@ import scipy.linalg
 
 from invpend_mj.controllers import StateFeedback
 from invpend_mj.errors import InputError
-from invpend_mj.inputs.checks import pairs, poles_of, whole_steps
+from invpend_mj.inputs.checks import poles_of
 from invpend_mj.linear.analytic import LinearModel
 from invpend_mj.linear.pbh import pbh
+from invpend_mj.sim.kalman import kalman_gain, noise_covariance, process_variance
+from invpend_mj.sim.measurement import Sensors, find_sensors, sensors
 
 OBSERVER_SPEEDUP = 3.0
 """Default observer poles: this many times the law's continuous closed-loop poles (faster, so that the estimate
 settles before the loop does)."""
-PROCESS_THETA = math.radians(0.1)
-"""Default Kalman process noise: the force the law commands for this much theta, N (a plant's own scale)."""
+
+
 KINDS = ("luenberger", "kalman", "none")
-NOISE_RATIO = (1e-3, 1e6)
-"""Kalman process std over the smallest measurement std (N per the state's SI unit), least and most: on the bundled
-carts (measuring x, or x and theta, at 0.1 to 10 ms) scipy's Riccati solver fails on some ratios below 1e-4 and
-above 3e8 (no finite solution, or estimator poles at |z| = 1) and on none from 1e-3 to 1e6."""
+
+
 DISTINCT_Z = 1e-9
 """Least distance between two discrete observer poles: python-control's ``place`` cannot place one pole twice
 on one measurement (two poles far left of 1/Tc both land on z = 0)."""
-
-
-@dataclass(frozen=True)
-class Sensors:
-    """The measured states and how they are read: noise std, counts, delay (module docstring)."""
-
-    measured: tuple[str, ...]
-    noise: dict[str, float] = field(default_factory=dict)
-    counts: dict[str, float] = field(default_factory=dict)
-    delay: float = 0.0
-
-    def quantum(self, name: str) -> float:
-        """Return the width of one count of a measured state (SI units; 0: not quantised)."""
-        n = self.counts.get(name)
-        if n is None:
-            return 0.0
-        return 2 * math.pi / n if name.startswith("theta") and not name.endswith("_dot") else 1.0 / n
-
-
-def parse_measure(text: str, states: tuple[str, ...]) -> tuple[str, ...]:
-    """Parse ``--measure x,theta``: known states, each once, in the given order."""
-    names = tuple(n.strip() for n in text.split(","))
-    for n in names:
-        if n not in states:
-            raise InputError(f"--measure {text}: unknown state {n!r} (states: {', '.join(states)})")
-    if len(set(names)) < len(names):
-        raise InputError(f"--measure {text}: a state is named twice")
-    return names
-
-
-def sensors(
-    measure: str, states: tuple[str, ...], *, noise: dict[str, float], counts: str | None, delay: float, h: float
-) -> Sensors:
-    """Return the sensors of ``--measure``, ``--noise`` (std per state), ``--counts`` and ``--measure-delay-s``."""
-    measured = parse_measure(measure, states)
-    for name in noise:
-        if name not in measured:
-            raise InputError(f"--noise: {name} is not measured (--measure {measure})")
-    per = pairs("--counts", counts) if counts else {}  # each > 0 and in range (the table of inputs)
-    for name in per:
-        if name not in measured:
-            raise InputError(f"--counts {counts}: {name} is not measured (--measure {measure})")
-    return Sensors(measured, dict(noise), per, whole_steps("--measure-delay-s", delay, h) * h)
 
 
 def discretise(lin: LinearModel, tc: float) -> tuple[np.ndarray, np.ndarray]:
@@ -222,92 +178,6 @@ def _observer_poles(text: str | None, law: StateFeedback, lin: LinearModel, tc: 
                     f"{DISTINCT_Z:g} (|Re s| below about {-math.log(DISTINCT_Z) / tc:.3g} 1/s)"
                 )
     return poles
-
-
-def noise_covariance(sensors: Sensors) -> np.ndarray:
-    """The Kalman filter's measurement noise covariance: std^2 + a count's width^2 / 12."""
-    var = [sensors.noise.get(n, 0.0) ** 2 + sensors.quantum(n) ** 2 / 12.0 for n in sensors.measured]
-    for name, v in zip(sensors.measured, var):
-        if v <= 0:
-            raise InputError(
-                f"--observer kalman: the sensor of {name} is perfect (its --noise std 0 or not given, no --counts "
-                f"for it); the Kalman filter weighs each sensor by its noise"
-            )
-    return np.diag(var)
-
-
-def process_variance(law: StateFeedback, lin: LinearModel, process_std: float | None) -> float:
-    """The variance of the force disturbance the Kalman filter assumes, N^2."""
-    if process_std is None:
-        process_std = (
-            abs(float(np.ravel(law.K)[lin.states.index("theta")])) * PROCESS_THETA if "theta" in lin.states else 1.0
-        )
-    if not (math.isfinite(process_std) and process_std > 0):
-        raise InputError(f"--process-std-N {process_std:g}: expected a finite std > 0")
-    return process_std**2
-
-
-def kalman_gain(Ad: np.ndarray, Bd: np.ndarray, C: np.ndarray, R: np.ndarray, q: float) -> np.ndarray:
-    """The steady-state discrete Kalman gain of python-control's ``dlqe`` with G = Bd, QN = q.
-
-    The gain depends only on the ratio of the process to the measurement noise. Refused (InputError naming
-    ``--process-std-N``) where the process std over the smallest measurement std is outside NOISE_RATIO: the single
-    noise input's Riccati equation then nears a singular limit (scipy fails on some such ratios and not others).
-    Both noises are divided by the largest entry of either, and Bd q Bd' made exactly symmetric (python-control's
-    symmetry check is absolute: 1e21 N^2 fails it on rounding); a LinAlgError or ill-conditioning warning from
-    scipy, or an estimator that is not stable, is refused too."""
-    ratio = math.sqrt(q / float(np.min(np.diag(R))))
-    least, most = NOISE_RATIO
-    why = f"{ratio:.3g} times the smallest measurement std; expected {least:g} to {most:g} times"
-    if least <= ratio <= most:
-        Q = q * np.outer(Bd, Bd)
-        Q = (Q + Q.T) / 2
-        scale = max(float(np.abs(Q).max()), float(np.abs(R).max()))
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
-            try:
-                L, _, E = control.dlqe(Ad, np.eye(len(Ad)), C, Q / scale, R / scale)
-                why = "" if np.max(np.abs(E)) < 1 else f"its estimator is unstable, |z| = {np.max(np.abs(E)):.3g}"
-            except (np.linalg.LinAlgError, scipy.linalg.LinAlgWarning, ValueError) as exc:
-                why = " ".join(str(exc).split())
-    if why:
-        raise InputError(
-            f"--process-std-N {math.sqrt(q):g}: the Kalman filter cannot be designed ({why}); change "
-            f"--process-std-N or the measurement noise (--noise, --counts)"
-        )
-    return np.asarray(L)
-
-
-def find_sensors(plant, measured: tuple[str, ...]) -> tuple[str, ...]:
-    """Return the name of the model's sensor of each measured state (a ``jointpos`` of the slide or a hinge for a
-    position or angle, a ``jointvel`` for a rate), or raise InputError naming the one to add."""
-    import mujoco
-
-    mj = plant.model
-    joints = {
-        "x": plant.qpos_x,
-        **{f"theta{k + 1}" if len(plant.hinges) > 1 else "theta": q for k, q in enumerate(plant.qpos_thetas)},
-    }
-    out = []
-    for name in measured:
-        base = name.removesuffix("_dot")
-        kind = mujoco.mjtSensor.mjSENS_JOINTVEL if name.endswith("_dot") else mujoco.mjtSensor.mjSENS_JOINTPOS
-        found = [
-            i
-            for i in range(mj.nsensor)
-            if mj.sensor_type[i] == kind
-            and mj.sensor_objtype[i] == mujoco.mjtObj.mjOBJ_JOINT
-            and mj.jnt_qposadr[mj.sensor_objid[i]] == joints[base]
-        ]
-        if not found:
-            joint = plant.slider if base == "x" else plant.hinges[list(joints).index(base) - 1]
-            tag = "jointvel" if name.endswith("_dot") else "jointpos"
-            raise InputError(
-                f"--measure {name}: {plant.source} has no {tag} sensor on joint {joint}; add "
-                f'<{tag} joint="{joint}"/> to its <sensor> section'
-            )
-        out.append(mj.sensor(found[0]).name or f"sensor #{found[0]}")
-    return tuple(out)
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ from invpend_mj.documents.doc001 import (
 from invpend_mj.linear import analytic, linearize
 from invpend_mj.model import bundled
 from invpend_mj.model.extract import find_cartpole
-from invpend_mj.sim import observer
+from invpend_mj.sim import measurement, observer
 from invpend_mj.sim.metrics import response_figures
 from invpend_mj.sim.signals import Disturbance, Noise, Reference
 from invpend_mj.sim.simulate import RunConfig
@@ -364,7 +364,7 @@ def _rig(ctx, c, law, lin):
     law at 1 kHz, from rest; the rms of theta against the stationary rms of the linear loop (a discrete Lyapunov
     equation)."""
     measured = ("theta", "theta_dot", "x_dot")
-    sensors = observer.Sensors(measured, noise=RIG_NOISE)
+    sensors = measurement.Sensors(measured, noise=RIG_NOISE)
     est = observer.Estimator(sensors, observer.design("none", lin, law, sensors, RIG_PERIOD))
     config = RunConfig(duration=RIG_DURATION, control_period=RIG_PERIOD, noise=Noise(RIG_NOISE), estimator=est)
     run = ctx.run(DOC, "001_rig_sensors", Scenario(MODEL, "three-state", config=config), control_period=RIG_PERIOD)

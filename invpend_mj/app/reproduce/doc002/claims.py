@@ -16,7 +16,7 @@ from invpend_mj.design import laws
 from invpend_mj.design.laws import design_law
 from invpend_mj.documents.doc002 import DOC, ENCODER_COUNTS, MODEL, ORDER, PARAMS, PRINTED_K, QUOTES, RIG_PERIOD, SOURCE
 from invpend_mj.linear import analytic
-from invpend_mj.sim import observer
+from invpend_mj.sim import measurement, observer
 from invpend_mj.sim.metrics import response_figures
 from invpend_mj.sim.signals import Reference
 from invpend_mj.sim.simulate import RunConfig
@@ -200,7 +200,7 @@ def reproduce(ctx) -> None:
         r=1.0,
         video="Doc 002 Task 3: integral action moves the cart to 1.0 m from theta0 = 2 deg",
     )
-    sensors = observer.Sensors(("x", "theta"), counts=ENCODER_COUNTS)
+    sensors = measurement.Sensors(("x", "theta"), counts=ENCODER_COUNTS)
     obs = observer.design("luenberger", lin, task2, sensors, RIG_PERIOD)
     encoders = ctx.run(
         DOC,
