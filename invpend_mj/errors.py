@@ -11,4 +11,4 @@ class ModelError(InputError):
 
 class ChainError(ModelError):
     """A cart that carries a chain of links where a single pendulum's joints are looked for (the chain is then
-    taken whole: ``chain.find_chain``)."""
+    taken whole: ``extract.find_chain``)."""

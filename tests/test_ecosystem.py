@@ -166,15 +166,19 @@ def test_a_batch_from_gymnasiums_tilted_pole_starts_at_its_equilibrium_as_a_sing
 
 
 SIBLING = """<mujoco><worldbody>
-  <body name="cart"><joint name="slider" type="slide" axis="1 0 0"/><geom type="box" size=".1 .1 .1" mass="1"/></body>
-  <body name="pole"><joint name="hinge" type="hinge" axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0 0 .5" size=".02"/></body>
+  <body name="cart"><joint name="slider" type="slide" axis="1 0 0"/><geom type="box" size=".1 .1 .1" mass="1"/>
+  </body>
+  <body name="pole"><joint name="hinge" type="hinge" axis="0 1 0"/>
+    <geom type="capsule" fromto="0 0 0 0 0 .5" size=".02"/></body>
 </worldbody><actuator><motor joint="slider" ctrlrange="-1 1"/></actuator></mujoco>"""
 
 
 @pytest.mark.parametrize("edit, expected", [
-    (lambda t: t.replace('<joint axis="0 1 0" name="hinge"', '<joint axis="0 0 1" name="hinge"'), "is not perpendicular"),
+    (lambda t: t.replace('<joint axis="0 1 0" name="hinge"', '<joint axis="0 0 1" name="hinge"'),
+     "is not perpendicular"),
     (lambda t: SIBLING, "joint 'hinge' is not under the slide joint 'slider'"),
-    (lambda t: t.replace('range="-1 1" type="slide"/>', 'range="-1 1" type="slide"/><joint name="s2" type="slide" axis="0 1 0" limited="false"/>'),
+    (lambda t: t.replace('range="-1 1" type="slide"/>',
+                         'range="-1 1" type="slide"/><joint name="s2" type="slide" axis="0 1 0" limited="false"/>'),
      "2 candidate slide joints"),
     (lambda t: t.replace('<motor ctrllimited="true" ctrlrange="-3 3" gear="100" joint="slider" name="slide"/>', ""),
      "no force actuator drives the slide"),
@@ -224,8 +228,10 @@ def test_a_cart_resting_on_a_floor_is_refused_naming_the_contact(tmp_path):
 
 SIDE_BY_SIDE = """<mujoco><worldbody>
   <body name="cart"><joint name="slider" type="slide" axis="1 0 0"/><geom type="box" size=".1 .1 .1" mass="1"/>
-    <body name="pole"><joint name="hinge" type="hinge" axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0 0 .5" size=".02"/></body>
-    <body name="pole2" pos="0 .3 0"><joint name="hinge2" type="hinge" axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0 0 .5" size=".02"/></body>
+    <body name="pole"><joint name="hinge" type="hinge" axis="0 1 0"/>
+      <geom type="capsule" fromto="0 0 0 0 0 .5" size=".02"/></body>
+    <body name="pole2" pos="0 .3 0"><joint name="hinge2" type="hinge" axis="0 1 0"/>
+      <geom type="capsule" fromto="0 0 0 0 0 .5" size=".02"/></body>
   </body></worldbody><actuator><motor joint="slider" ctrlrange="-10 10"/></actuator></mujoco>"""
 
 
@@ -447,10 +453,10 @@ def test_a_video_of_a_double_pendulum_draws_both_links(tmp_path):
 
 def test_a_single_pendulums_chain_model_is_the_documents_model():
     from invpend_mj.linear import analytic, lagrangian
-    from invpend_mj.model import chain
+    from invpend_mj.model import extract
 
     m = mujoco.MjModel.from_xml_path(str(DMC))
-    one = lagrangian.state_space(chain.find_chain(m, str(DMC)))
+    one = lagrangian.state_space(extract.find_chain(m, str(DMC)))
     single = analytic.state_space(find_cartpole(m, str(DMC)).params)
     np.testing.assert_allclose(one.A, single.A, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(one.B, single.B, rtol=1e-12, atol=1e-12)
@@ -461,8 +467,8 @@ def test_an_include_is_resolved_beside_the_model_and_a_missing_one_is_named(tmp_
     (tmp_path / "parts").mkdir()
     (tmp_path / "parts" / "options.xml").write_text('<mujoco><option timestep="0.002"/></mujoco>')
     main = tmp_path / "main.xml"
-    main.write_text(DMC.read_text().replace('<option timestep="0.01" integrator="RK4">', '<include file="parts/options.xml"/>'
-                                            '<option integrator="RK4">'))
+    main.write_text(DMC.read_text().replace('<option timestep="0.01" integrator="RK4">',
+                                            '<include file="parts/options.xml"/><option integrator="RK4">'))
     v = validated(main, tmp_path)  # run_cli works in another folder than the model's
     assert v["discrete"]["dt_s"] == 0.002
     (tmp_path / "parts" / "options.xml").unlink()
@@ -504,3 +510,17 @@ def test_validate_design_and_run_say_the_integrator_step_and_each_hinges_offset(
         out = json.loads(r.stdout)
         assert out["integrator"] == integrator and out["timestep_s"] == m.opt.timestep, args
         assert out["equilibrium_offset_deg"] == pytest.approx(offset, rel=1e-9, abs=1e-12), args
+
+
+@pytest.mark.parametrize("name", ["dm_control_cartpole.xml", "dm_control_cartpole_two_poles.xml"])
+def test_zero_gravity_is_refused_for_a_chain_as_for_a_pendulum_naming_it(tmp_path, name):
+    # nothing stands a pendulum up without gravity: up = -g / |g| has no direction (a chain's was 0/0, nan)
+    text = (DATA / name).read_text()
+    path = tmp_path / name
+    path.write_text(text.replace("<option ", '<option gravity="0 0 0" ', 1))
+    assert np.all(mujoco.MjModel.from_xml_path(str(path)).opt.gravity == 0)
+    for command in ("validate", "design"):
+        r = in_process(command, str(path), *(("--controller", "lqr") if command == "design" else ()))
+        err = r.stderr.strip().splitlines()
+        assert r.returncode == 2 and len(err) == 1 and "Traceback" not in r.stderr, r.stderr
+        assert str(path) in err[0] and "gravity is zero" in err[0], r.stderr

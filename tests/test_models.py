@@ -1,6 +1,7 @@
 """The bundled MJCF files: they compile, carry their header, name everything, and have cameras."""
 
 import importlib
+import json
 import re
 import tomllib
 from pathlib import Path
@@ -42,3 +43,50 @@ def test_every_source_package_is_installed():
     for name in found:  # and the installed package has them
         importlib.import_module(name)
     assert Path(invpend_mj.__file__).parent.joinpath("app", "reproduce", "claims.py").is_file()
+
+
+FREE = "vectored_nozzle_aircraft_free"
+
+
+def test_the_free_airframe_by_name_and_by_its_files_path_gives_the_same_answers(tmp_path):
+    from conftest import in_process
+
+    path = str(bundled.model_path(FREE))
+    out = {}
+    for how, model in (("name", FREE), ("path", path)):
+        v, d = tmp_path / f"v_{how}.json", tmp_path / f"d_{how}.json"
+        for args in (("validate", model, "--json", str(v)), ("design", model, "--controller", "pd-aircraft",
+                                                                  "--json", str(d))):
+            r = in_process(*args)
+            assert r.returncode == 0, r.stderr
+        out[how] = json.loads(v.read_text()), json.loads(d.read_text())
+    (v_name, d_name), (v_path, d_path) = out["name"], out["path"]
+    assert v_name.pop("model") == FREE and v_path.pop("model") == path
+    assert v_name == v_path and d_name == d_path
+    # the numbers are the airframe's: pitch/Z = -l / I about the CG (l = 5.4 m from the CG to the nozzle,
+    # I = 4.2138e5 kg m^2, the file's header), a double integrator; the law is doc 000's PD on its pendulum,
+    # whose P and D the document prints as -461049 N/rad and -312133 N s/rad
+    assert v_name["pitch_over_Z"]["num"][0] == pytest.approx(-5.4 / 4.2138e5, rel=1e-9)
+    assert v_name["hover_thrust_N"] == 148916.0
+    assert d_name["model"] == "vectored_nozzle_aircraft"
+    assert d_name["gains"]["P_N_per_rad"] == pytest.approx(-461049, rel=1e-5)
+    assert d_name["gains"]["D_Ns_per_rad"] == pytest.approx(-312133, rel=1e-5)
+
+
+def test_a_free_airframe_is_known_by_its_joints_not_its_name(tmp_path):
+    from conftest import in_process
+
+    text = bundled.model_path(FREE).read_text()
+    renamed = text.replace('name="x"', 'name="fore"').replace('joint="x"', 'joint="fore"')
+    renamed = renamed.replace('name="pitch"', 'name="nose"').replace('joint="pitch"', 'joint="nose"')
+    path = tmp_path / "mine.xml"
+    path.write_text(renamed)
+    r = in_process("validate", str(path), "--json", "-")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["pitch_over_Z"]["num"][0] == pytest.approx(-5.4 / 4.2138e5, rel=1e-9)
+    # another airframe (twice the mass and thrust) has no pendulum model of doc 000's to design on: refused
+    heavier = renamed.replace('mass="15180"', 'mass="30360"').replace("148916", "297832")
+    path.write_text(heavier)
+    r = in_process("design", str(path), "--controller", "pd-aircraft")
+    err = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(err) == 1 and str(path) in err[0] and "a free airframe" in err[0], r.stderr

@@ -17,12 +17,11 @@ import numpy as np
 from invpend_mj.analysis import convergence
 from invpend_mj.controllers import StateFeedback
 from invpend_mj.design import laws, options
-from invpend_mj.documents import doc000, plant_of
+from invpend_mj.documents import plant_of
 from invpend_mj.errors import InputError
 from invpend_mj.io import files, mcaplog
 from invpend_mj.linear import analytic, lagrangian, linearize
-from invpend_mj.model import chain, upright
-from invpend_mj.model.extract import find_cartpole
+from invpend_mj.model import upright
 from invpend_mj.model.plant import Plant, load_plant
 from invpend_mj.sim import metrics, observer, record, simulate, steps
 from invpend_mj.sim.signals import Reference
@@ -142,17 +141,13 @@ def for_run(
 def linear_plant(plant: Plant) -> tuple[analytic.LinearModel, dict[str, np.ndarray]] | None:
     """Return the MuJoCo linearisation of a cart-pendulum (or chain) plant and its push columns (None if
     free-flying)."""
-    if plant.source == doc000.FREE_MODEL:
+    found = plant.chain  # the cart and its links as the plant found them (None: a free airframe)
+    if found is None:
         return None
     mj, key = plant.model, upright.equilibrium_key(plant.model)
-    if len(plant.hinges) == 1:
-        cart = find_cartpole(mj, plant.source, slider=plant.slider, hinge=plant.hinges[0])
-        joints, signs = [cart.slider_id, cart.hinge_id], [1.0, cart.theta_sign]
-        lin = linearize.cartpole(mj, cart, key=key)
-    else:
-        links = chain.find_chain(mj, plant.source)
-        joints, signs, cart = links.joints, [1.0, *links.signs], None
-        lin = lagrangian.linearised(mj, links)
+    joints, signs = found.joints, [1.0, *found.signs]
+    cart = found if len(found.links) == 1 else None
+    lin = linearize.cartpole(mj, found, key=key) if cart is not None else lagrangian.linearised(mj, found)
     pushes = {
         target: linearize.push_column(mj, joints, signs, body, key=key, cart=cart)
         for target, body in (("cart", plant.cart_body), ("pendulum", plant.pendulum_body))

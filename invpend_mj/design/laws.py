@@ -20,11 +20,12 @@ from invpend_mj.controllers.three_state import STATES as THREE_STATES
 from invpend_mj.controllers.three_state import from_thesis_units, law_from_gains
 from invpend_mj.conventions import reorder
 from invpend_mj.documents import DESIGNED_ON, PLANTS, doc000, doc001, doc002
-from invpend_mj.errors import ChainError, InputError
+from invpend_mj.errors import InputError
 from invpend_mj.linear import analytic, lagrangian, linearize
-from invpend_mj.model import bundled, chain, upright
-from invpend_mj.model.extract import CartPole, find_cartpole
-from invpend_mj.model.plant import nozzle_actuator, plant_from_model
+from invpend_mj.model import bundled, upright
+from invpend_mj.model.chain import Chain
+from invpend_mj.model.extract import find_chain, free_airframe
+from invpend_mj.model.plant import nozzle_actuator, plant_from_model, same_model
 from invpend_mj.model.upright import equilibrium_line
 
 
@@ -94,19 +95,18 @@ def printed_comparison(controller: str, law: StateFeedback, plant: analytic.Line
     return {}
 
 
-def force_limit(model: str, mj, cart: CartPole) -> float | None:
+def force_limit(model: str, mj, cart: Chain) -> float | None:
     """Return the largest |force| the model's actuator can put on the cart both ways, N (None if unlimited
     or there is no actuator): the plant's tightest limit (``plant.Plant.force_range``)."""
     if cart.force_range is None and nozzle_actuator(mj) is None:
         return None
-    limit = plant_from_model(mj, model, "", slider=cart.slider, hinge=cart.hinge).force_limit
+    limit = plant_from_model(mj, model, "", chain=cart).force_limit
     return limit if math.isfinite(limit) else None
 
 
-def chain_models(model: str, mj, controller: str, options: dict):
+def chain_models(mj, links: Chain, controller: str, options: dict):
     """Return (analytic, MuJoCo) linear models and the force limit (N, or None) of a chain of links on a cart,
     or raise InputError for a law that exists only for a single pendulum (or a default it cannot take)."""
-    links = chain.find_chain(mj, str(bundled.model_path(model)))
     if controller not in CHAIN_DESIGNS:
         raise InputError(
             f"--controller {controller}: a law for a single pendulum; a chain of {len(links.links)} links "
@@ -156,7 +156,8 @@ class Design:
     theta0_rad: float
     force_limit_N: float | None
     equilibrium_offset_deg: float | list[float]
-    """The upright equilibrium's hinge angle less the hinge's qpos0 (``extract.CartPole``); per hinge for a chain."""
+    """The upright equilibrium's hinge angle less the hinge's qpos0 (``chain.Chain.equilibrium_offsets``); per hinge
+    for a chain."""
     integrator: str
     timestep_s: float
     """The model's integrator and physics step, as its runs use them."""
@@ -197,15 +198,14 @@ def design(
     if plant not in ("analytic", "mujoco"):
         raise InputError(f"--plant {plant}: expected analytic or mujoco")
     mj = bundled.load_model(model)
+    if slider is None and hinge is None and free_airframe(mj) is not None:
+        return design(flown_as(model, mj), controller, plant=plant, theta0=theta0, **options)
     doc = PLANTS.get(model)
     offset: float | list[float]
-    try:
-        cart = find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
-    except ChainError:
-        if slider is not None or hinge is not None:
-            raise
-        analytic_lin, mujoco_lin, limit = chain_models(model, mj, controller, options)
-        offset = [0.0] * (len(analytic_lin.states) // 2 - 1)  # a chain stands upright at qpos0 (invpend_mj.model.chain)
+    cart = find_chain(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
+    if len(cart.links) > 1:
+        analytic_lin, mujoco_lin, limit = chain_models(mj, cart, controller, options)
+        offset = [math.degrees(v) for v in cart.equilibrium_offsets]  # zeros: a chain stands upright at qpos0
     else:
         mujoco_lin = linearize.cartpole(mj, cart, key=upright.equilibrium_key(mj))
         analytic_lin = analytic.state_space(doc if doc is not None else cart.params)
@@ -329,16 +329,29 @@ def draw_root_locus(report: Design, path) -> None:
     write_atomic(path, lambda tmp: save(root_locus_figure(lin, laws), tmp))
 
 
+def flown_as(model: str, mj) -> str:
+    """Return the pendulum model a free airframe's law is designed on (``documents.DESIGNED_ON``: doc 000's airframe
+    flies its pendulum's design), the airframe recognised by its compiled model, whether named or given by its
+    file; refuse another free airframe, which has no pendulum model to design on."""
+    for free, pendulum in DESIGNED_ON.items():
+        if same_model(mj, bundled.load_model(free)):
+            return pendulum
+    raise InputError(
+        f"{bundled.model_path(model)}: a free airframe; its law is designed on the pendulum it flies as, which only "
+        f"doc 000's airframe ({', '.join(DESIGNED_ON)}) has: design on a cart-pendulum model"
+    )
+
+
 def design_law(
     model: str, controller: str, options: dict, *, slider: str | None = None, hinge: str | None = None
 ) -> StateFeedback:
     """Design ``controller`` for ``model`` on its analytic model: its document's, or the one a user's
     MJCF's extracted parameters give (the plant ``slider`` and ``hinge`` pick in it)."""
-    return design(DESIGNED_ON.get(model, model), controller, slider=slider, hinge=hinge, **options).law
+    return design(model, controller, slider=slider, hinge=hinge, **options).law
 
 
 def design_model(
     model: str, controller: str, options: dict, *, slider: str | None = None, hinge: str | None = None
 ) -> analytic.LinearModel:
     """Return the linear model :func:`design_law` designs on (an estimator is designed on it too)."""
-    return design(DESIGNED_ON.get(model, model), controller, slider=slider, hinge=hinge, **options).design_model
+    return design(model, controller, slider=slider, hinge=hinge, **options).design_model

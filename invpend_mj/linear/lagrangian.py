@@ -26,7 +26,7 @@ from invpend_mj.linear.analytic import LinearModel
 from invpend_mj.linear.crosscheck import Comparison, comparison, fmt_matrix, fmt_poles
 from invpend_mj.linear.pbh import pbh
 from invpend_mj.model import bundled
-from invpend_mj.model.chain import Chain, find_chain
+from invpend_mj.model.chain import Chain
 
 
 def state_space(chain: Chain) -> LinearModel:
@@ -85,11 +85,10 @@ class ChainValidation(Comparison):
     timestep_s: float
 
 
-def chain_report(model: str) -> ChainValidation:
-    """Return the analytic-vs-MuJoCo comparison of a chain of links on a cart (:class:`ChainValidation`)."""
+def chain_report(model: str, mj: mujoco.MjModel, c: Chain) -> ChainValidation:
+    """Return the analytic-vs-MuJoCo comparison of the chain ``c`` of links on a cart that ``extract.find_chain``
+    found in ``model`` (compiled: ``mj``) (:class:`ChainValidation`)."""
     path = bundled.model_path(model)
-    mj = bundled.load_model(model)
-    c = find_chain(mj, str(path))
     an = state_space(c)
     lin = linearised(mj, c)
     return ChainValidation(

@@ -1,7 +1,7 @@
 """Linearise a MuJoCo model at its upright equilibrium: continuous (A, B) and discrete (Ad, Bd).
 
 The equilibrium is the keyframe "hover" (the aircraft) or qpos0, with the pendulum's hinge at the
-upright angle ``extract.find_cartpole`` found (``CartPole.theta_ref``).
+upright angle ``extract.find_chain`` found (``Chain.theta_ref``).
 
 Continuous time: centred finite differences of MuJoCo's forward dynamics (``mj_forward``'s
 qacc). The step is 1e-6 in every position (m or rad) and velocity (m/s or rad/s): the
@@ -30,12 +30,12 @@ import numpy as np
 
 from invpend_mj.conventions import INPUT, STATES
 from invpend_mj.linear.analytic import LinearModel
-from invpend_mj.model.extract import CartPole
+from invpend_mj.model.chain import Chain
 from invpend_mj.model.names import label
 
 
 class Drive(Protocol):
-    """A cart's drive as the extraction found it (``extract.CartPole``, ``chain.Chain``): its actuator (None where
+    """A cart's drive as the extraction found it (``chain.Chain``): its actuator (None where
     the slide has none), the N of force per ctrl and the force range that reaches the cart."""
 
     @property
@@ -59,7 +59,7 @@ def integrator_name(model: mujoco.MjModel) -> str:
     return mujoco.mjtIntegrator(model.opt.integrator).name.removeprefix("mjINT_").lower()
 
 
-def _equilibrium(model: mujoco.MjModel, key: str | None, cart: CartPole | None = None) -> mujoco.MjData:
+def _equilibrium(model: mujoco.MjModel, key: str | None, cart: Chain | None = None) -> mujoco.MjData:
     """Return data at keyframe ``key`` (else qpos0), the cart-pendulum's pendulum upright (its ``theta_ref``)."""
     data = mujoco.MjData(model)
     if key is not None:
@@ -101,7 +101,7 @@ def continuous(
     input_kind: str = "force",
     drive: Drive | None = None,
     key: str | None = None,
-    cart: CartPole | None = None,
+    cart: Chain | None = None,
     names: tuple[str, ...] = STATES,
     input_name: str = INPUT,
 ) -> LinearModel:
@@ -114,13 +114,13 @@ def continuous(
     joints
         Ids of single-DOF joints (slide or hinge), in state order; positions then velocities.
     signs
-        +1 or -1 per joint: the state is ``sign * qpos`` (for theta: CartPole.theta_sign).
+        +1 or -1 per joint: the state is ``sign * qpos`` (for theta: Chain.theta_sign).
     input_joint, input_kind
         The input column: "force" is a generalised force on ``input_joint`` (N or N m);
         "position" is the angle or position of ``input_joint``, a joint that is not a state
         (the aircraft's nozzle angle phi, rad, taken as following its setpoint exactly).
     drive
-        For "force": the actuator that drives ``input_joint`` (a CartPole or Chain with one); the column is then
+        For "force": the actuator that drives ``input_joint`` (a Chain with one); the column is then
         probed through its ctrl, per N of force (None: a generalised force on ``input_joint``).
     key
         Keyframe to linearise at (its qpos, qvel, act and ctrl); None for qpos0 and zero ctrl.
@@ -183,7 +183,7 @@ def continuous(
     return LinearModel(T @ A @ T, T @ B, tuple(names), (input_name,))
 
 
-def cartpole(model: mujoco.MjModel, cart: CartPole, *, key: str | None = None) -> LinearModel:
+def cartpole(model: mujoco.MjModel, cart: Chain, *, key: str | None = None) -> LinearModel:
     """Return the MuJoCo linearisation of a cart-pendulum in the canonical states, input u in N (through its drive,
     if it has one)."""
     return continuous(
@@ -204,7 +204,7 @@ def push_column(
     body: int,
     *,
     key: str | None = None,
-    cart: CartPole | None = None,
+    cart: Chain | None = None,
 ) -> np.ndarray:
     """Return the (2n,) input column, in the states of ``joints`` and ``signs`` (as :func:`continuous`), of a
     horizontal force (N, +x) at ``body``'s centre of mass, about the equilibrium (``key``, ``cart``).
@@ -290,7 +290,7 @@ class DiscreteModel:
     integrator: str
 
 
-def discrete(model: mujoco.MjModel, cart: CartPole, dt: float, *, key: str | None = None) -> DiscreteModel:
+def discrete(model: mujoco.MjModel, cart: Chain, dt: float, *, key: str | None = None) -> DiscreteModel:
     """Return the one-step transition at the equilibrium for timestep ``dt`` (s), states named
     (``mjd_transitionFD``; for RK4, centred differences of ``mj_step``).
 

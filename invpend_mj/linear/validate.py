@@ -15,11 +15,13 @@ import numpy as np
 import scipy.linalg
 
 from invpend_mj.documents import doc000
-from invpend_mj.errors import ChainError, ModelError
+from invpend_mj.errors import ModelError
 from invpend_mj.linear import analytic, lagrangian, linearize
 from invpend_mj.linear.crosscheck import Comparison, Fields, comparison, fmt_matrix, fmt_poles, sorted_poles
 from invpend_mj.model import bundled, upright
-from invpend_mj.model.extract import find_cartpole
+from invpend_mj.model.chain import Chain
+from invpend_mj.model.extract import find_cartpole, find_chain, free_airframe
+from invpend_mj.model.plant import keyframe_thrust, nozzle_actuator
 from invpend_mj.model.upright import equilibrium_line
 
 
@@ -62,6 +64,7 @@ class FreeFlightValidation(Fields):
     model: str
     file: str
     states: list[str]
+    hover_thrust_N: float
     A_mujoco: np.ndarray
     B_per_rad_mujoco: np.ndarray
     B_per_N_mujoco: np.ndarray
@@ -77,9 +80,12 @@ def _tf_dict(tf) -> dict:
 
 def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None = None) -> CartPoleValidation:
     """Return the analytic-vs-MuJoCo comparison of a cart-pendulum model (:class:`CartPoleValidation`)."""
-    path = bundled.model_path(model)
     mj = bundled.load_model(model)
-    cart = find_cartpole(mj, str(path), slider=slider, hinge=hinge)
+    return _cartpole(model, mj, find_cartpole(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge))
+
+
+def _cartpole(model: str, mj, cart: Chain) -> CartPoleValidation:
+    path = bundled.model_path(model)
     key = upright.equilibrium_key(mj)
     an = analytic.state_space(cart.params)
     lin = linearize.cartpole(mj, cart, key=key)
@@ -116,32 +122,42 @@ def cartpole_report(model: str, *, slider: str | None = None, hinge: str | None 
 
 
 def free_flight_report(model: str = doc000.FREE_MODEL) -> FreeFlightValidation:
-    """Linearise the free-flying airframe about hover (thrust = weight) and compare with eq (14).
+    """Linearise a free-flying airframe (``extract.free_airframe``: its x, z and pitch joints, whatever their names)
+    about hover (thrust = weight) and compare with eq (14).
 
     Input: the nozzle angle phi (rad) with the ideal nozzle; the lateral force is Z = T phi
-    to first order. Returns A, B per rad and per N of Z, the open-loop poles, the pitch
-    transfer function theta/Z = K_free / s^2 (coefficients), and the pendulum's K and
-    omega0^2 of eq (14) for the same m, I, l.
+    to first order (T the hover keyframe's thrust). Returns A, B per rad and per N of Z, the open-loop poles, the
+    pitch transfer function theta/Z = K_free / s^2 (coefficients), and doc 000's pendulum's K and
+    omega0^2 of eq (14).
     """
     mj = bundled.load_model(model)
+    joints, nozzle = free_airframe(mj), nozzle_actuator(mj)
+    if joints is None or nozzle is None or upright.equilibrium_key(mj) is None:
+        raise ModelError(
+            f"{bundled.model_path(model)}: not a free airframe: expected a body on the world with a level slide, a "
+            f"slide along gravity and a hinge across both, a pid actuator named 'nozzle' and a keyframe 'hover'"
+        )
     names = ("x", "z", "pitch", "x_dot", "z_dot", "pitch_dot")
+    key = upright.equilibrium_key(mj)
+    thrust = keyframe_thrust(mj, mj.key(key).id, str(bundled.model_path(model)))
     lin = linearize.continuous(
         mj,
-        [mj.joint(j).id for j in ("x", "z", "pitch")],
+        list(joints),
         [1.0, 1.0, 1.0],
-        input_joint=mj.joint("nozzle").id,
+        input_joint=int(mj.actuator_trnid[nozzle, 0]),
         input_kind="position",
-        key="hover",
+        key=key,
         names=names,
         input_name="phi",
     )
-    B_Z = lin.B / doc000.THRUST_N
+    B_Z = lin.B / thrust
     K_pendulum, w0sq_pendulum = analytic.pendulum_gain_and_frequency(doc000.PARAMS)
     i = names.index("pitch_dot")
     return FreeFlightValidation(
         model=model,
         file=str(bundled.model_path(model)),
         states=list(names),
+        hover_thrust_N=thrust,
         A_mujoco=lin.A,
         B_per_rad_mujoco=lin.B,
         B_per_N_mujoco=B_Z,
@@ -160,21 +176,21 @@ accepts; the bundled models and the ecosystem's files differ by at most 3e-12.""
 def report(
     model: str, *, slider: str | None = None, hinge: str | None = None
 ) -> CartPoleValidation | FreeFlightValidation | lagrangian.ChainValidation:
-    """Return :func:`free_flight_report` for the bundled free-flight model, :func:`chain_report` for a
-    cart that carries a chain of links, else :func:`cartpole_report`.
+    """Return :func:`free_flight_report` for a free airframe (``extract.free_airframe``, neither joint named),
+    :func:`lagrangian.chain_report` for a cart that carries a chain of links, else :func:`cartpole_report`: the
+    model loaded once and its cart and links found once (``extract.find_chain``).
 
     Raises ModelError when the analytic model differs from MuJoCo's by more than ``AGREE``: the model then holds
     something that changes the answer and that neither the MJCF policy nor the extraction refused (a net under
     both, so that no disagreement is ever reported with exit 0).
     """
-    if model == doc000.FREE_MODEL:
+    mj = bundled.load_model(model)
+    if slider is None and hinge is None and free_airframe(mj) is not None:
         return free_flight_report(model)
-    try:
-        r: CartPoleValidation | lagrangian.ChainValidation = cartpole_report(model, slider=slider, hinge=hinge)
-    except ChainError:
-        if slider is not None or hinge is not None:
-            raise
-        r = lagrangian.chain_report(model)
+    found = find_chain(mj, str(bundled.model_path(model)), slider=slider, hinge=hinge)
+    r: CartPoleValidation | lagrangian.ChainValidation = (
+        _cartpole(model, mj, found) if len(found.links) == 1 else lagrangian.chain_report(model, mj, found)
+    )
     if not (r.max_rel_diff_A <= AGREE and r.max_rel_diff_B <= AGREE):
         raise ModelError(
             f"{r.file}: the analytic model differs from MuJoCo's linearisation: max relative difference A "
@@ -191,7 +207,7 @@ def format_report(r: CartPoleValidation | FreeFlightValidation | lagrangian.Chai
         return "\n".join([*lines, *lagrangian.report_lines(r)])
     if isinstance(r, FreeFlightValidation):
         lines += [
-            f"states {', '.join(r.states)}; input phi (rad), hover thrust {doc000.THRUST_N:g} N",
+            f"states {', '.join(r.states)}; input phi (rad), hover thrust {r.hover_thrust_N:g} N",
             "A (MuJoCo, about hover):",
             fmt_matrix(r.A_mujoco),
             "B per N of lateral force Z = T phi:",

@@ -4,8 +4,8 @@ little, a swing-up task's hangs it down), that nothing touches the cart-pendulum
 operating point runs start from (the keyframe ``hover``, else qpos0 at zero control) is that equilibrium
 at rest.
 
-``extract.find_cartpole`` and ``chain.find_chain`` call them; runs start, and linearisations are taken, at the
-angle found (``CartPole.theta_ref``), and every command says how far it is from qpos0 (:func:`equilibrium_line`).
+``extract.find_chain`` calls them; runs start, and linearisations are taken, at the
+angle found (``Chain.theta_refs``), and every command says how far it is from qpos0 (:func:`equilibrium_line`).
 """
 
 from __future__ import annotations
@@ -26,11 +26,14 @@ def equilibrium_line(offset_deg: float | list[float]) -> str:
     return f"upright equilibrium: hinge at {offset_deg:+.6g} deg from qpos0 (equilibrium_offset_deg)"
 
 
-def check_contacts(model: mujoco.MjModel, jh: int, theta_eq: float, bodies: list[int], source: str) -> None:
-    """Refuse a contact on the cart-pendulum at its upright equilibrium: the analytic model has none
-    (a cart resting on a floor would feel its friction)."""
+def check_contacts(
+    model: mujoco.MjModel, hinges: list[int], theta_eq: list[float], bodies: list[int], source: str
+) -> None:
+    """Refuse a contact on the cart-pendulum at its upright equilibrium (the ``hinges`` at ``theta_eq``): the analytic
+    model has none (a cart resting on a floor would feel its friction)."""
     data = mujoco.MjData(model)
-    data.qpos[model.jnt_qposadr[jh]] = theta_eq
+    for j, q in zip(hinges, theta_eq):
+        data.qpos[model.jnt_qposadr[j]] = q
     mujoco.mj_forward(model, data)
     for c in data.contact[: data.ncon]:
         if model.geom_bodyid[c.geom1] in bodies or model.geom_bodyid[c.geom2] in bodies:

@@ -2,7 +2,7 @@
 
 The names (``PARAMETERS``) and what each edit does, SI units:
 
-* ``M_kg``: the mass moving with the cart but not with the pendulum (``extract.CartPole``'s M): the cart body's own
+* ``M_kg``: the mass moving with the cart but not with the pendulum (``chain.Chain``'s M): the cart body's own
   mass is set so that M takes the value (what else rides on the cart, such as doc 000's nozzle, is kept).
 * ``m_kg``: the pendulum's mass: every body of the pendulum scaled in mass and inertia by m / m0 (its shape and
   centre of mass kept, as a denser or lighter pendulum).
@@ -30,7 +30,8 @@ import mujoco
 import numpy as np
 
 from invpend_mj.errors import InputError, ModelError
-from invpend_mj.model import bundled, extract
+from invpend_mj.model import bundled
+from invpend_mj.model.chain import subtree
 from invpend_mj.model.plant import Plant, nozzle_actuator, plant_from_model
 
 CART = ("M_kg", "m_kg", "l_m", "b_Nspm")
@@ -63,14 +64,18 @@ def check(plant: Plant, edits: dict[str, float]) -> None:
             raise InputError(f"{name} = {value:g}: expected {'>= 0' if name == 'b_Nspm' else '> 0'}")
     if "M_kg" in edits and edits["M_kg"] <= (riding := _riding(plant, _params(plant))):
         raise InputError(f"M_kg = {edits['M_kg']:g}: expected more than the {riding:g} kg riding on the cart")
-    if "l_m" in edits and len(extract.subtree(plant.model, plant.pendulum_body)) > 1:
+    if "l_m" in edits and len(subtree(plant.model, plant.pendulum_body)) > 1:
         raise InputError("l_m: the pendulum is more than one body; only a one-body pendulum can be stretched")
     if edits.get("nozzle_limit_deg", 0.0) > 90:
         raise InputError(f"nozzle_limit_deg = {edits['nozzle_limit_deg']:g}: expected at most 90")
 
 
 def _params(plant: Plant):
-    return extract.find_cartpole(plant.model, plant.source, slider=plant.slider, hinge=plant.hinges[0]).params
+    """Return the single pendulum's parameters as the plant found them (ModelError for a free airframe, ChainError
+    for a chain: neither has them)."""
+    if plant.chain is None:
+        raise ModelError(f"{plant.source}: a free airframe has no cart-pendulum parameters to vary")
+    return plant.chain.params
 
 
 def _riding(plant: Plant, params) -> float:
@@ -91,7 +96,7 @@ def variant(model: str, plant: Plant, edits: dict[str, float], *, nozzle: str, l
     bodies = spec.bodies
     if "m_kg" in edits:
         scale = edits["m_kg"] / params.m
-        for b in extract.subtree(mj, plant.pendulum_body):
+        for b in subtree(mj, plant.pendulum_body):
             bodies[b].mass *= scale
             bodies[b].inertia = np.asarray(bodies[b].inertia) * scale
     if "l_m" in edits:

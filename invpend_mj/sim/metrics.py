@@ -20,7 +20,7 @@ Definitions (JSON keys carry their units; ``<u>`` is rad for theta, m for x):
 * ``max_force_N`` = max |applied force|, ``force_limit_N``, ``max_force_ratio``,
   ``saturated_time_s`` / ``rate_limited_time_s`` (time with the flag set),
   ``fell``, ``stop``, ``stop_message``, ``duration_s`` (simulated time reached),
-  ``equilibrium_offset_deg`` (the upright equilibrium's hinge angle less qpos0's, ``extract.CartPole``; per
+  ``equilibrium_offset_deg`` (the upright equilibrium's hinge angle less qpos0's, ``chain.Chain``; per
   hinge for a chain), ``integrator`` and ``timestep_s`` (the model's, as the run used them),
   ``error_est_theta_rad`` when asked (``--error-estimate``: theta's discretisation error, analysis.convergence).
 

@@ -19,8 +19,6 @@ MODEL = "vectored_nozzle_aircraft"
 """The bundled model of its pendulum (eqs (1)-(2)): the aircraft on a massless carriage."""
 FREE_MODEL = "vectored_nozzle_aircraft_free"
 """The bundled model of its Figure 1: the airframe flying free in the x-z plane."""
-FREE_FLIGHT_JOINTS = ("x", "pitch")
-"""The free airframe's joints that play the cart's slide and the pendulum's hinge."""
 MODELS = {
     MODEL: "doc 000 aircraft on a massless carriage: +-20 deg, 60 deg/s nozzle, 400/(s^2+40s+400) servo",
     FREE_MODEL: "doc 000 airframe, nozzle and thrust flying free in the x-z plane (Figure 1)",
