@@ -13,18 +13,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from invpend_mj.conventions import STATES
-from invpend_mj.documents import doc000
-from invpend_mj.errors import ChainError, InputError, ModelError
+from invpend_mj.errors import InputError, ModelError
 from invpend_mj.model import bundled
 from invpend_mj.model.allocation import allocate, nozzle_setpoint
-from invpend_mj.model.chain import find_chain
-from invpend_mj.model.extract import find_cartpole
+from invpend_mj.model.chain import Chain
+from invpend_mj.model.extract import find_chain, free_airframe
+from invpend_mj.model.names import JOINT, label
 from invpend_mj.model.upright import equilibrium_key
 
 
@@ -67,7 +66,7 @@ class Plant:
     x_ref : float
         The slide's qpos0 (its MJCF ``ref``): x = qpos[slider] - x_ref, m.
     theta_refs : tuple of float
-        Each hinge's qpos at the upright equilibrium (``extract.CartPole.theta_ref``; qpos0 for a
+        Each hinge's qpos at the upright equilibrium (``chain.Chain.theta_refs``; qpos0 for a
         chain and for the free airframe), rad.
     qpos_x, dof_x : int
         qpos and dof addresses of the slide.
@@ -98,6 +97,9 @@ class Plant:
         nearest of any; pi if unlimited); a run stops as "fell" within 1 deg of it.
     xml : str
         MJCF text of the compiled model, switches applied (attached to every log).
+    chain : Chain or None
+        The cart and its links as ``extract.find_chain`` found them (found once, here, and handed on to whatever
+        needs the links' parameters); None for a free airframe (``extract.free_airframe``).
     """
 
     source: str
@@ -123,6 +125,7 @@ class Plant:
     slewmax: float
     theta_limit: float
     xml: str
+    chain: Chain | None
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -251,16 +254,34 @@ def load_plant(
 
 
 def plant_from_model(
-    mj: mujoco.MjModel, source: str, xml: str, *, slider: str | None = None, hinge: str | None = None
+    mj: mujoco.MjModel,
+    source: str,
+    xml: str,
+    *,
+    slider: str | None = None,
+    hinge: str | None = None,
+    chain: Chain | None = None,
 ) -> Plant:
-    """Return the Plant of a compiled model and its MJCF text (see :func:`load_plant`): a single pendulum
-    on a cart (``extract.find_cartpole``), or a chain of links on a cart (``chain.find_chain``)."""
+    """Return the Plant of a compiled model and its MJCF text (see :func:`load_plant`): a chain of links on a cart,
+    one link a single pendulum (``extract.find_chain``, or ``chain`` where the caller found it already), or a free
+    airframe (``extract.free_airframe``: its CG x and pitch, when neither joint is named)."""
     key_name = equilibrium_key(mj)
     key = None if key_name is None else mj.key(key_name).id
     nozzle = nozzle_actuator(mj)
-    c = _coordinates(mj, str(source), slider, hinge)
-    js, hinge_ids, theta_refs = c.slider_id, c.hinge_ids, c.theta_refs
-    slider_label, actuator, per_ctrl, force_range = c.slider, c.actuator_id, c.force_per_ctrl, c.force_range
+    airframe = free_airframe(mj) if chain is None and slider is None and hinge is None else None
+    if chain is None and airframe is None:
+        chain = find_chain(mj, str(source), slider=slider, hinge=hinge)
+    hinge_ids: tuple[int, ...]
+    signs: tuple[float, ...]
+    theta_refs: tuple[float, ...]
+    if chain is None:
+        js, _, jh = airframe  # type: ignore[misc]
+        hinge_ids, signs, theta_refs = (jh,), (1.0,), (float(mj.qpos0[mj.jnt_qposadr[jh]]),)
+        actuator, per_ctrl, force_range = None, None, None
+    else:
+        js, hinge_ids, signs, theta_refs = chain.slider_id, chain.hinge_ids, chain.signs, chain.theta_refs
+        actuator, per_ctrl, force_range = chain.actuator_id, chain.force_per_ctrl, chain.force_range
+    slider_label = label(mj, JOINT, js)
     limits = [
         float(min(ref - mj.jnt_range[j][0], mj.jnt_range[j][1] - ref) - mj.jnt_margin[j])
         if mj.jnt_limited[j]
@@ -271,9 +292,9 @@ def plant_from_model(
         source=str(source),
         model=mj,
         slider=slider_label,
-        hinges=tuple(c.hinges),
-        theta_signs=tuple(c.signs),
-        x_ref=c.x_ref,
+        hinges=tuple(label(mj, JOINT, j) for j in hinge_ids),
+        theta_signs=tuple(signs),
+        x_ref=float(mj.qpos0[mj.jnt_qposadr[js]]),
         theta_refs=tuple(theta_refs),
         qpos_x=int(mj.jnt_qposadr[js]),
         qpos_thetas=tuple(int(mj.jnt_qposadr[j]) for j in hinge_ids),
@@ -284,9 +305,10 @@ def plant_from_model(
         key=key,
         theta_limit=min(limits),
         xml=xml,
+        chain=chain,
     )
     if nozzle is not None:
-        thrust = _keyframe_thrust(mj, key, source)
+        thrust = keyframe_thrust(mj, key, source)
         lo, hi = mj.actuator_ctrlrange[nozzle]
         limit = thrust * math.sin(min(-lo, hi))
         return Plant(
@@ -316,43 +338,6 @@ def plant_from_model(
     )
 
 
-class _Coordinates(NamedTuple):
-    slider_id: int
-    hinge_ids: tuple[int, ...]
-    slider: str
-    hinges: tuple[str, ...]
-    signs: tuple[float, ...]
-    x_ref: float
-    theta_refs: tuple[float, ...]
-    actuator_id: int | None
-    force_per_ctrl: float | None
-    force_range: tuple[float, float] | None
-
-
-def _coordinates(mj: mujoco.MjModel, source: str, slider: str | None, hinge: str | None) -> _Coordinates:
-    """Return the joints of x and theta, their references and the cart's actuator: the free airframe's CG x
-    and pitch (doc 000), a single pendulum on a cart, or a chain of links on a cart."""
-    if source == doc000.FREE_MODEL and slider is None and hinge is None:
-        js, jh = (mj.joint(name).id for name in doc000.FREE_FLIGHT_JOINTS)
-        x_ref, theta_ref = (float(mj.qpos0[mj.jnt_qposadr[j]]) for j in (js, jh))
-        labels = doc000.FREE_FLIGHT_JOINTS
-        return _Coordinates(js, (jh,), labels[0], (labels[1],), (1.0,), x_ref, (theta_ref,), None, None, None)
-    try:
-        cart = find_cartpole(mj, source, slider=slider, hinge=hinge)
-    except ChainError:
-        if slider is not None or hinge is not None:
-            raise
-        c = find_chain(mj, source)
-        return _Coordinates(
-            c.slider_id, c.hinge_ids, c.slider, c.hinges, c.signs, c.x_ref, c.theta_refs,
-            c.actuator_id, c.force_per_ctrl, c.force_range,
-        )  # fmt: skip
-    return _Coordinates(
-        cart.slider_id, (cart.hinge_id,), cart.slider, (cart.hinge,), (cart.theta_sign,), cart.x_ref,
-        (cart.theta_ref,), cart.actuator_id, cart.force_per_ctrl, cart.force_range,
-    )  # fmt: skip
-
-
 def check_initial_angle(plant: Plant, theta0: float, k: int = 0) -> None:
     """Raise InputError if |theta0| (rad), link ``k``'s initial angle, is at or past the angle where a run
     counts as fallen."""
@@ -362,6 +347,17 @@ def check_initial_angle(plant: Plant, theta0: float, k: int = 0) -> None:
             f"{math.degrees(plant.fall_limit):g} deg ({plant.source}: hinge "
             f"'{plant.hinges[k]}' range +-{math.degrees(plant.theta_limit):g} deg less 1 deg)"
         )
+
+
+def same_model(a: mujoco.MjModel, b: mujoco.MjModel) -> bool:
+    """Whether two compiled models are the same model (MuJoCo's binary files of the two are equal byte for byte)."""
+    size = mujoco.mj_sizeModel(a)
+    if size != mujoco.mj_sizeModel(b):
+        return False
+    buffers = [np.empty(size, np.uint8) for _ in range(2)]
+    for model, buffer in zip((a, b), buffers):
+        mujoco.mj_saveModel(model, None, buffer)
+    return bool(np.array_equal(buffers[0], buffers[1]))
 
 
 def nozzle_actuator(mj: mujoco.MjModel) -> int | None:
@@ -374,7 +370,8 @@ def nozzle_actuator(mj: mujoco.MjModel) -> int | None:
     return None
 
 
-def _keyframe_thrust(mj: mujoco.MjModel, key: int | None, source: str) -> float:
+def keyframe_thrust(mj: mujoco.MjModel, key: int | None, source: str) -> float:
+    """Return the thrust T at keyframe ``key`` (doc 000's "hover": T = weight), N."""
     if key is None or mj.nu < 2:
         raise ModelError(f"{source}: a nozzle model needs a 'thrust' actuator and a 'hover' keyframe")
     return float(mj.key_ctrl[key, mj.actuator("thrust").id])
