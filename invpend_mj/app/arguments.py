@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import sys
 from pathlib import Path
 from typing import NoReturn
 
@@ -16,7 +17,7 @@ from invpend_mj import __version__
 from invpend_mj.design import options
 from invpend_mj.errors import InputError
 from invpend_mj.inputs import commands, table
-from invpend_mj.io.files import STDOUT, check_distinct, check_not_inputs, check_writable
+from invpend_mj.io.files import STDOUT, check_distinct, check_not_inputs, check_writable, write_json
 
 
 def number(text: str) -> float:
@@ -137,3 +138,47 @@ def check_outputs(args: argparse.Namespace, *names: str) -> None:
     for flag, path in paths.items():
         if not (flag == "--json" and path == STDOUT):
             check_writable(path, flag=flag)
+
+
+def text_stream(args: argparse.Namespace):
+    """Return where a command's text goes: stdout, or stderr when stdout carries ``--json -``."""
+    return sys.stderr if getattr(args, "json", None) == STDOUT else sys.stdout
+
+
+def write_json_output(args: argparse.Namespace, obj) -> None:
+    """Write ``obj`` to ``--json`` if given, and say where."""
+    if args.json:
+        where = write_json(args.json, obj)
+        print(f"wrote {where}", file=text_stream(args))
+
+
+def estimator_options(args: argparse.Namespace) -> dict:
+    """Return ``--measure`` and its options as ``observer.from_options`` takes them ({} without ``--measure``: the
+    table refuses an estimator's option without it)."""
+    if args.measure is None:
+        return {}
+    return {
+        "measure": args.measure,
+        "kind": args.observer or "luenberger",
+        "poles": args.observer_poles,
+        "counts": args.counts,
+        "delay": args.measure_delay_s,
+        "process_std": args.process_std_N,
+        "start": args.observer_start,
+    }
+
+
+def estimator_of(args: argparse.Namespace, plant, law, lin, tc: float):
+    """Return the estimator of ``--measure`` and its options (None without ``--measure``)."""
+    from invpend_mj.sim.observer import from_options
+    from invpend_mj.sim.signals import parse_noise
+
+    chosen = estimator_options(args)
+    if not chosen:
+        return None
+    return from_options(plant, law, lin, noise=parse_noise(args.noise).std if args.noise else {}, tc=tc, **chosen)
+
+
+def plant_ranges(plant) -> dict:
+    """The plant's ranges ``checks.check_on_plant`` checks an initial state against."""
+    return {"x_range": plant.x_range, "fall_limit_deg": math.degrees(plant.fall_limit)}

@@ -17,12 +17,23 @@ import warnings
 logging.getLogger("matplotlib").setLevel(logging.ERROR)
 
 from invpend_mj import interrupts  # noqa: E402
-from invpend_mj.app.arguments import PICK, SWITCHES, build_parser, check_outputs, given, picked  # noqa: E402
+from invpend_mj.app import sweeps  # noqa: E402
+from invpend_mj.app.arguments import (  # noqa: E402
+    PICK,
+    SWITCHES,
+    build_parser,
+    check_outputs,
+    estimator_of,
+    given,
+    picked,
+    plant_ranges,
+    text_stream,
+    write_json_output,
+)
 from invpend_mj.app.progress import end_line  # noqa: E402
 from invpend_mj.design import options  # noqa: E402
 from invpend_mj.errors import InputError  # noqa: E402
 from invpend_mj.inputs import checks  # noqa: E402
-from invpend_mj.io.files import STDOUT, write_json  # noqa: E402
 
 
 def _cmd_models(args: argparse.Namespace) -> int:
@@ -39,47 +50,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
     check_outputs(args, "json")
     report = validate.report(args.model, slider=args.slider, hinge=args.hinge)
-    print(validate.format_report(report), file=_text(args))
-    _write_json(args, report.to_json())
+    print(validate.format_report(report), file=text_stream(args))
+    write_json_output(args, report.to_json())
     return 0
-
-
-def _text(args: argparse.Namespace):
-    """Return where a command's text goes: stdout, or stderr when stdout carries ``--json -``."""
-    return sys.stderr if getattr(args, "json", None) == STDOUT else sys.stdout
-
-
-def _write_json(args: argparse.Namespace, obj) -> None:
-    if args.json:
-        where = write_json(args.json, obj)
-        print(f"wrote {where}", file=_text(args))
-
-
-def _estimator_options(args: argparse.Namespace) -> dict:
-    """Return ``--measure`` and its options as ``observer.from_options`` takes them ({} without ``--measure``: the
-    table refuses an estimator's option without it)."""
-    if args.measure is None:
-        return {}
-    return {
-        "measure": args.measure,
-        "kind": args.observer or "luenberger",
-        "poles": args.observer_poles,
-        "counts": args.counts,
-        "delay": args.measure_delay_s,
-        "process_std": args.process_std_N,
-        "start": args.observer_start,
-    }
-
-
-def _estimator(args: argparse.Namespace, plant, law, lin, tc: float):
-    """Return the estimator of ``--measure`` and its options (None without ``--measure``)."""
-    from invpend_mj.sim.observer import from_options
-    from invpend_mj.sim.signals import parse_noise
-
-    chosen = _estimator_options(args)
-    if not chosen:
-        return None
-    return from_options(plant, law, lin, noise=parse_noise(args.noise).std if args.noise else {}, tc=tc, **chosen)
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
@@ -108,16 +81,16 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
         control_steps(args.control_period_s, plant.model.opt.timestep)  # a period that is not whole steps: refused
     tc = (args.control_period_s or plant.model.opt.timestep) if plant is not None else 0.0
-    estimator = _estimator(args, plant, report.law, report.design_model, tc)
-    print(laws.format_design(report), file=_text(args))
+    estimator = estimator_of(args, plant, report.law, report.design_model, tc)
+    print(laws.format_design(report), file=text_stream(args))
     if estimator is not None:
-        print("\n".join(describe(estimator.observer)), file=_text(args))
+        print("\n".join(describe(estimator.observer)), file=text_stream(args))
     for warning in laws.warnings(report):
         print(f"invpend: warning: {warning}", file=sys.stderr)
-    _write_json(args, report.to_json() | ({"observer": observer_json(estimator.observer)} if estimator else {}))
+    write_json_output(args, report.to_json() | ({"observer": observer_json(estimator.observer)} if estimator else {}))
     if args.png:
         laws.draw_root_locus(report, args.png)
-        print(f"wrote {args.png}", file=_text(args))
+        print(f"wrote {args.png}", file=text_stream(args))
     return 0
 
 
@@ -131,7 +104,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     check_outputs(args, "mcap", "json", "mp4")
     plant = load_plant(args.model, **picked(args, SWITCHES), **picked(args, PICK))
     h = args.dt_s or plant.model.opt.timestep
-    checks.check_on_plant(args, h=h, **_ranges(plant), duration=args.duration_s)
+    checks.check_on_plant(args, h=h, **plant_ranges(plant), duration=args.duration_s)
     if args.mp4:  # every video option checked before the run, so a bad one leaves no log behind
         from invpend_mj.io.video import check_options
 
@@ -164,14 +137,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from invpend_mj.design import laws
 
         lin = laws.design_model(args.model, args.controller, sc.options, **picked(args, PICK))
-        estimator = _estimator(args, plant, sc.law, lin, config.control_period or h)
+        estimator = estimator_of(args, plant, sc.law, lin, config.control_period or h)
         sc = replace(sc, config=replace(sc.config, estimator=estimator))
     bar = Progress(f"run {args.model}", quiet=args.quiet)
     outcome = scenario.execute(
         sc, mcap_path=args.mcap, progress=bar, keep=bool(args.mp4), error_estimate=args.error_estimate
     )  # kept for the video, which reads it
     bar.close()
-    text = _text(args)
+    text = text_stream(args)
     print(f"{outcome.law.name} on {args.model}: {outcome.result.message}", file=text)
     summary = outcome.summary.to_json()
     for key, value in summary.items():
@@ -179,15 +152,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
             print(f"  {key}: {value:.6g}" if isinstance(value, float) else f"  {key}: {value}", file=text)
     if args.mcap:
         print(f"wrote {args.mcap}", file=text)
-    _write_json(args, summary)
+    write_json_output(args, summary)
     if args.mp4:
         _render(outcome.plant, {c: outcome.result[c] for c in outcome.result.columns}, args)
     return 0 if outcome.result.stop in ("finished", "fell", "end-stop") else 1
-
-
-def _ranges(plant) -> dict:
-    """The plant's ranges ``checks.check_on_plant`` checks an initial state against."""
-    return {"x_range": plant.x_range, "fall_limit_deg": math.degrees(plant.fall_limit)}
 
 
 def _render(plant, columns: dict, args: argparse.Namespace) -> None:
@@ -201,7 +169,7 @@ def _render(plant, columns: dict, args: argparse.Namespace) -> None:
     video_options = picked(args, ("fps", "speed", "camera", "quality"))
     write_mp4(plant, columns, args.mp4, width=width, height=height, **video_options, progress=bar)
     bar.close()
-    print(f"wrote {args.mp4}", file=_text(args))
+    print(f"wrote {args.mp4}", file=text_stream(args))
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
@@ -212,136 +180,6 @@ def _cmd_render(args: argparse.Namespace) -> int:
     times = columns["t_s"]
     checks.check_speed(args.speed, args.fps, h=plant.model.opt.timestep, duration=float(times[-1] - times[0]) or 0.0)
     _render(plant, columns, args)
-    return 0
-
-
-def _cmd_sweep_roa(args: argparse.Namespace) -> int:
-    from invpend_mj.analysis import roa_sweep
-    from invpend_mj.analysis.backends import backend
-    from invpend_mj.app.progress import stages
-    from invpend_mj.design import laws
-    from invpend_mj.model.upright import equilibrium_line
-
-    check_outputs(args, "json", "png")
-    pick = picked(args, PICK)
-    with options.naming(given(args)):
-        law = laws.design_law(args.model, args.controller, options.design_options(args.controller, given(args)), **pick)
-    plants = roa_sweep.sweep_plants(args.model, args.limits, args.rate_limiter, **pick)
-    checks.check_steps(
-        next(iter(plants.values())).model.opt.timestep, args.duration_s, dt_given=False, finer=args.error_estimate
-    )
-    runner = backend(args.cluster, args.scheduler)
-    try:
-        result = roa_sweep.sweep(
-            args.model,
-            plants,
-            law,
-            resolution_deg=args.resolution_deg,
-            duration=args.duration_s,
-            map_points=args.map,
-            map_case=args.map_case,
-            exhaustive=args.exhaustive,
-            plants_at=(lambda step: roa_sweep.sweep_plants(args.model, args.limits, args.rate_limiter, step, **pick))
-            if args.error_estimate
-            else None,
-            backend=runner,
-            progress=stages(args.model, quiet=args.quiet),
-        )
-    finally:
-        runner.close()
-    end_line()
-    text, report = _text(args), result.to_json()
-    print(equilibrium_line(result.equilibrium_offset_deg), file=text)
-    for c, v in result.roa_deg.items():
-        angle = "theta0" if result.links == 1 else "theta1(0), the other links straight,"
-        cert = report["certificate"][c]
-        proven = (
-            f"; certified up to {cert['theta0_deg']:.3f} deg ({100 * cert['fraction_of_sampled']:.2g} %)"
-            if "theta0_deg" in cert
-            else f"; {cert['none']}"
-        )
-        converged = (
-            f" (h -> 0: {result.converged_deg[c]:.4f}; error at the step {result.error_est_deg[c]:.2g} deg)"
-            if result.converged_deg and result.error_est_deg
-            else ""
-        )
-        print(f"{c}: brought back from {angle} up to {v:.3f} deg (at rest){converged}{proven}", file=text)
-    if result.map is not None:
-        print(
-            f"map of {result.map_case}: {args.map} x {args.map}, {100 * result.map.ok.mean():.1f} % brought back",
-            file=text,
-        )
-    _write_json(args, report)
-    if args.png:
-        from invpend_mj.analysis.roa import CASE_LABELS
-        from invpend_mj.io.files import write_atomic
-        from invpend_mj.io.plots import roa_figure, save
-
-        write_atomic(args.png, lambda tmp: save(roa_figure(report, CASE_LABELS), tmp))
-        print(f"wrote {args.png}", file=text)
-    return 0
-
-
-def _cmd_sweep_grid(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    from invpend_mj.analysis import grid, grid_checkpoint, grid_points
-    from invpend_mj.analysis.backends import backend
-    from invpend_mj.sim.signals import parse_noise
-
-    check_outputs(args, "out", "png")
-    try:
-        import pyarrow  # noqa: F401
-    except ImportError:
-        raise InputError('sweep grid writes its table with pyarrow: pip install "invpend-mj[cluster]"') from None
-    given_options = given(args)
-    options.design_options(args.controller, given_options)  # a fixed option the design does not take: refused here
-    definition = grid_points.Definition(
-        model=args.model,
-        controller=args.controller,
-        given=given_options,
-        nozzle=args.nozzle,
-        limits=args.limits,
-        initial={"theta0_deg": args.theta0_deg, "theta_dot0_degps": args.theta_dot0_degps, "x0_m": args.x0_m},
-        duration=args.duration_s,
-        noise=parse_noise(args.noise).std if args.noise else {},
-        seed=args.seed,
-        estimator=_estimator_options(args),
-        **picked(args, PICK),
-    )
-    from invpend_mj.model.plant import load_plant
-
-    plant = load_plant(args.model, nozzle=args.nozzle, limits=args.limits, **picked(args, PICK))
-    checks.check_on_plant(args, h=plant.model.opt.timestep, **_ranges(plant), duration=args.duration_s)
-    valid = grid_points.valid_names(plant, definition)
-    axes = tuple(grid_points.parse_vary(v, valid, plant) for v in args.vary)
-    if len({a.name for a in axes}) < len(axes):
-        raise InputError("--vary: each name once")
-    grid_points.check_fixed(axes, args.given_options, args.q)
-    grid_checkpoint.check_clear(Path(args.out), {"--png": args.png})
-    if args.png and len(axes) > 2:
-        raise InputError(f"--png: the figure shows one or two varied names, not {len(axes)}")
-    from dataclasses import replace
-
-    definition = replace(definition, axes=axes)
-    runner = backend(args.cluster, args.scheduler)
-    try:
-        result = grid.sweep(definition, Path(args.out), backend=runner, resume=args.resume, quiet=args.quiet)
-    finally:
-        runner.close()
-    columns = result.columns()
-    stops = columns["stop"]
-    counts = ", ".join(f"{stops.count(s)} {s}" for s in sorted(set(stops)))
-    print(f"{len(stops)} points on {result.backend}: {counts}")
-    print(f"wrote {args.out}")
-    if args.png:
-        from invpend_mj.io.files import write_atomic
-        from invpend_mj.io.plots import grid_figure, save
-
-        title = f"{args.controller} on {args.model}, {args.duration_s:g} s runs"
-        figure = grid_figure(columns, [a.name for a in axes], title)
-        write_atomic(args.png, lambda tmp: save(figure, tmp))
-        print(f"wrote {args.png}")
     return 0
 
 
@@ -366,8 +204,8 @@ COMMANDS = {
     "run": _cmd_run,
     "render": _cmd_render,
     "reproduce": _cmd_reproduce,
-    "sweep roa": _cmd_sweep_roa,
-    "sweep grid": _cmd_sweep_grid,
+    "sweep roa": sweeps.sweep_roa,
+    "sweep grid": sweeps.sweep_grid,
 }
 """Command (``arguments.build_parser``'s ``command``) -> the function that runs it."""
 

@@ -280,10 +280,10 @@ def reproduce(
     """
     from importlib import import_module
 
-    from invpend_mj.app.reproduce import report
+    from invpend_mj.app.reproduce import html, report
     from invpend_mj.documents import DOCUMENTS
 
-    modules = {n: import_module(".claims", doc.__name__) for n, doc in DOCUMENTS.items()}
+    modules = {n: import_module(f"{__name__}.doc{n}.claims") for n in DOCUMENTS}  # each document's claims, beside
     if only is not None and only not in modules:
         raise InputError(f"--only {only}: expected one of {', '.join(modules)}")
     given = Path(out)
@@ -312,7 +312,9 @@ def reproduce(
             modules[doc].reproduce(ctx)
             bar((i + 1) / len(chosen))
         bar.close()
-        report.write(ctx, work)
+        docs = [report.document(ctx, doc) for doc in sorted(ctx.claims)]
+        (work / "report.md").write_text(report.markdown(docs, ctx.logs))
+        (work / "report.html").write_text(html.html_report(docs, ctx.logs, work))
         if not ctx.videos:
             (work / "videos").rmdir()
         listed = {MANIFEST: manifest(work)}  # every file of the report but results.json itself

@@ -1,6 +1,6 @@
 """report.md and a self-contained report.html from a reproduction's claims, figures and videos.
 
-Both say the same, from the same pieces (:func:`_document`): a title block with the versions, a summary
+Both say the same, from the same pieces (:func:`document`): a title block with the versions, a summary
 box of the verdicts, the legend, a table of contents, then per document its claims (a short label, the
 document's own words, the values with their units, the verdict, and links to the figure, video and log
 behind each), its misprints and approximations, notes, the sentences no claim checks, its figures and its
@@ -12,8 +12,6 @@ numbers a reader needs are in the tables) and the videos' posters, and plays ``v
 
 from __future__ import annotations
 
-import base64
-import html
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,7 +25,9 @@ from invpend_mj.sim import record
 if TYPE_CHECKING:
     from invpend_mj.app.reproduce import Video
 
+
 TITLE = "invpend-mj: the documents reproduced on MuJoCo"
+
 
 LEGEND = (
     (
@@ -53,6 +53,7 @@ LEGEND = (
 )
 """The verdicts (docs/results.md), as both reports explain them."""
 
+
 READING = (
     "Printed: the document's digits exactly as printed. Equations: the exact design or the linear model. "
     "MuJoCo: measured on the bundled MJCF model; a number from a simulation is its limit as the step h → 0, "
@@ -62,6 +63,7 @@ READING = (
 )
 """How to read a claim's row (both reports)."""
 
+
 LOGS_HOWTO = (
     "One MCAP file per scenario run, a message per physics step (log time = simulation time), flat numeric "
     "fields by topic as the table below says.",
@@ -69,6 +71,7 @@ LOGS_HOWTO = (
     "From Python: invpend_mj.io.mcapread.read_log(PATH).topics['/state']['theta_rad'] is theta at every step, rad.",
 )
 """How to open the logs (report.md and report.html say the same)."""
+
 
 VERDICT = {"agrees": "agrees", "misprint": "misprint", "approximation": "approximation", "not-printed": "not printed"}
 
@@ -128,14 +131,7 @@ class Document:
         }
 
 
-def write(ctx, folder: Path) -> None:
-    """Write report.md and report.html into ``folder``."""
-    docs = [_document(ctx, doc) for doc in sorted(ctx.claims)]
-    (folder / "report.md").write_text(markdown(docs, ctx.logs))
-    (folder / "report.html").write_text(html_report(docs, ctx.logs, folder))
-
-
-def _document(ctx, doc: str) -> Document:
+def document(ctx, doc: str) -> Document:
     """Return a document's part of the report from the claims, figures and videos ``ctx`` gathered."""
     from invpend_mj.app.reproduce import DOCUMENTS, TITLES
     from invpend_mj.documents import DOCUMENTS as PACKAGES
@@ -232,13 +228,13 @@ def _value(v, digits: int = 6) -> str:
     return str(v)
 
 
-def _figure_title(caption: str) -> str:
+def figure_title(caption: str) -> str:
     """Return a figure's title for the contents: its caption up to the first colon or full stop."""
     head = re.split(r": |\. ", caption, maxsplit=1)[0]
     return head if len(head) <= 80 else head[:77].rstrip() + "…"
 
 
-def _versions() -> str:
+def versions_line() -> str:
     v = files.versions()
     return f"invpend-mj {v['invpend_mj']} · MuJoCo {v['mujoco']} · python-control {v['control']} · NumPy {v['numpy']}"
 
@@ -246,13 +242,10 @@ def _versions() -> str:
 SUMMARY_HEAD = ("document", "claims", "agree", "misprints", "approximations", "not printed")
 
 
-# --- Markdown ------------------------------------------------------------------------------------------------
-
-
 def markdown(docs: list[Document], logs: list[str]) -> str:
     """Return the report as Markdown (figures and videos linked)."""
     cell = lambda text: text.replace("|", "\\|")
-    out = [f"# {TITLE}", "", _versions(), "", "## Summary", ""]
+    out = [f"# {TITLE}", "", versions_line(), "", "## Summary", ""]
     out += ["| " + " | ".join(SUMMARY_HEAD) + " |", "|" + "---|" * len(SUMMARY_HEAD)]
     for d in docs:
         s = d.summary()
@@ -262,7 +255,7 @@ def markdown(docs: list[Document], logs: list[str]) -> str:
     for d in docs:
         out.append(f"- [{d.number}: {d.title}](#{d.anchor})")
         out.append(f"  - [claims](#{d.anchor}-claims)")
-        out += [f"  - [{_figure_title(caption)}](#{anchor})" for anchor, _, caption, _ in d.figures]
+        out += [f"  - [{figure_title(caption)}](#{anchor})" for anchor, _, caption, _ in d.figures]
         out += [f"  - [video: {maths(v.caption)}](#{anchor})" for anchor, v in d.videos]
     out += ["- [logs](#logs)", ""]
     for d in docs:
@@ -296,140 +289,3 @@ def markdown(docs: list[Document], logs: list[str]) -> str:
 
 def _md_list(title: str, lines: tuple[str, ...]) -> list[str]:
     return ["", f"### {title}", "", *(f"- {line}" for line in lines)] if lines else []
-
-
-# --- HTML ----------------------------------------------------------------------------------------------------
-
-STYLE = """
-:root{color-scheme:light dark;--fg:#1d1d1f;--bg:#fff;--muted:#555;--line:#d0d0d0;--head:#f2f2f2;
---agrees:#e3f6e3;--misprint:#fde2e2;--approximation:#fff4d6;--link:#0b57d0}
-@media (prefers-color-scheme:dark){:root{--fg:#e6e6e6;--bg:#17181a;--muted:#aaa;--line:#444;--head:#26282b;
---agrees:#1f3a24;--misprint:#4a2326;--approximation:#463a1c;--link:#8ab4f8}}
-body{font:16px/1.5 system-ui,-apple-system,"Segoe UI",Roboto,"DejaVu Sans",sans-serif;max-width:1100px;
-margin:0 auto;padding:1em;color:var(--fg);background:var(--bg);overflow-wrap:break-word}
-a{color:var(--link)}h1{font-size:1.7em;margin-bottom:.2em}h2{border-bottom:1px solid var(--line);margin-top:2em}
-.versions{color:var(--muted);margin-top:0}
-.box{border:1px solid var(--line);border-radius:6px;padding:.5em 1em;margin:1em 0;background:var(--head)}
-.scroll{overflow-x:auto;max-width:100%}
-table{border-collapse:collapse;font-size:14px;width:100%}
-td,th{border:1px solid var(--line);padding:4px 6px;vertical-align:top;text-align:left}th{background:var(--head)}
-td.num{font-variant-numeric:tabular-nums}.n{white-space:nowrap}
-tr.misprint td.verdict{background:var(--misprint)}tr.approximation td.verdict{background:var(--approximation)}
-tr.agrees td.verdict{background:var(--agrees)}td.verdict{min-width:6.5em}
-.label{font-weight:600}.quantity{font-size:13px}.quote{font-style:italic;font-size:13px;color:var(--muted)}
-.id,.includes{font-size:11px;color:var(--muted)}.id{font-family:ui-monospace,monospace;word-break:break-all}
-figure{margin:1.5em 0}figure img{max-width:100%;height:auto;background:#fff;border-radius:4px}
-figcaption{font-size:14px;color:var(--muted)}video{max-width:100%;height:auto;background:#000}
-@media (max-width:700px){table.claims,table.claims tbody,table.claims tr,table.claims td{display:block;width:auto}
-table.claims tr:first-child{display:none}table.claims tr{border:1px solid var(--line);margin:.6em 0}
-table.claims td{border:none;border-top:1px solid var(--line)}
-table.claims td[data-h]::before{content:attr(data-h) ": ";font-weight:600}}
-@media print{body{max-width:none;font-size:11pt}nav.toc,video{display:none}.scroll{overflow:visible}
-section.document{break-before:page}tr,figure{break-inside:avoid}a{color:inherit;text-decoration:none}}
-"""
-"""The page's one stylesheet: light and dark, tables that scroll in their box (cards on a phone), print."""
-
-
-def html_report(docs: list[Document], logs: list[str], folder: Path) -> str:
-    """Return the report as one HTML page with its figures and video posters embedded (videos played in place)."""
-    from invpend_mj.io.video import mp4_duration_s, poster_png
-
-    e = html.escape
-    parts = [
-        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
-        "<meta name='viewport' content='width=device-width, initial-scale=1'><link rel='icon' href='data:,'>"
-        f"<title>{e(TITLE)}</title><style>{STYLE}</style></head><body>",
-        f"<header><h1>{e(TITLE)}</h1><p class='versions'>{e(_versions())}</p></header>",
-        "<section class='box' id='summary'><h2 style='margin-top:0;border:0'>Summary</h2><div class='scroll'><table>"
-        + "<tr>"
-        + "".join(f"<th>{e(h)}</th>" for h in SUMMARY_HEAD)
-        + "</tr>",
-    ]
-    for d in docs:
-        s = d.summary()
-        parts.append(
-            f"<tr><td><a href='#{d.anchor}'>{e(d.short)}</a></td>"
-            + "".join(f"<td>{e(str(s[k]))}</td>" for k in SUMMARY_HEAD[1:])
-            + "</tr>"
-        )
-    parts.append("</table></div><p>Verdicts:</p><ul>")
-    parts += [f"<li><b>{e(name)}</b>: {e(meaning)}</li>" for name, meaning in LEGEND]
-    parts.append("</ul>" + "".join(f"<p>{e(p)}</p>" for p in READING) + "</section>")
-    parts.append("<nav class='toc' id='contents'><h2>Contents</h2><ul>")
-    for d in docs:
-        sub = [f"<li><a href='#{d.anchor}-claims'>claims</a></li>"]
-        sub += [f"<li><a href='#{a}'>{e(_figure_title(c))}</a></li>" for a, _, c, _ in d.figures]
-        sub += [f"<li><a href='#{a}'>video: {e(maths(v.caption))}</a></li>" for a, v in d.videos]
-        parts.append(f"<li><a href='#{d.anchor}'>{e(d.number)}: {e(d.title)}</a><ul>{''.join(sub)}</ul></li>")
-    parts.append("<li><a href='#logs'>logs</a></li></ul></nav>")
-    for d in docs:
-        parts.append(
-            f"<section class='document' id='{d.anchor}'><h2>{e(d.number)}: {e(d.title)}</h2>"
-            f"<p>Source: <code>{e(d.source)}</code></p><h3 id='{d.anchor}-claims'>Claims</h3>"
-            "<div class='scroll'><table class='claims'><tr><th>claim</th><th>printed</th><th>equations</th>"
-            "<th>MuJoCo</th><th>verdict</th><th>behind it</th></tr>"
-        )
-        for r in d.rows:
-            links = ", ".join(f"<a href='{e(href)}'>{e(text)}</a>" for text, href in r.links) or "—"
-            parts.append(
-                f"<tr class='{r.kind}' id='claim-{e(r.id)}'><td><div class='label'>{e(r.label)}</div>"
-                f"<div class='quantity'>{e(r.quantity)}</div>"
-                f"<div class='quote'>&ldquo;{e(r.quote)}&rdquo; ({e(r.where)})</div>"
-                f"<div class='id'>{e(r.id)}</div></td>"
-                f"<td class='num' data-h='printed'>{_numbers(r.printed)}</td>"
-                f"<td class='num' data-h='equations'>{_numbers(r.analytic)}</td>"
-                f"<td class='num' data-h='MuJoCo'>{_numbers(r.mujoco)}"
-                + (f"<div class='includes'>with {e(r.includes)}</div>" if r.includes else "")
-                + f"</td><td class='verdict' data-h='verdict'>{e(r.verdict)}</td>"
-                f"<td data-h='behind it'>{links}</td></tr>"
-            )
-        parts.append("</table></div>")
-        parts += _html_list("Misprints", d.misprints)
-        if d.approximations:
-            parts.append("<h3>Approximations</h3>")
-        for method, lines in d.approximations:
-            parts.append(f"<p>The document's own method: {e(method)}.</p>")
-            parts += _html_list(None, lines)
-        parts += _html_list("Notes", d.notes) + _html_list("Statements not checked", d.unchecked)
-        parts.append("<h3>Figures</h3>")
-        for anchor, _, caption, drawing in d.figures:
-            data = base64.b64encode(drawing).decode()
-            parts.append(
-                f"<figure id='{anchor}'><img alt='{e(_figure_title(caption))}' src='data:image/svg+xml;base64,{data}'>"
-                f"<figcaption>{e(caption)}</figcaption></figure>"
-            )
-        for anchor, v in d.videos:
-            mp4 = folder / v.path
-            poster = base64.b64encode(poster_png(mp4, v.poster_s)).decode()
-            seconds = mp4_duration_s(mp4)
-            parts.append(
-                f"<figure id='{anchor}'><video controls preload='metadata' width='640' height='480' "
-                f"poster='data:image/png;base64,{poster}' src='{e(v.path)}'></video>"
-                f"<figcaption>{e(maths(v.caption))} ({seconds:.1f} s; <a href='{e(v.path)}'>{e(v.path)}</a>)"
-                "</figcaption></figure>"
-            )
-        parts.append("</section>")
-    parts.append("<section id='logs'><h2>Logs</h2>" + "".join(f"<p>{e(line)}</p>" for line in LOGS_HOWTO))
-    parts.append(
-        "<div class='scroll'><table><tr><th>field</th><th>unit</th><th>topic</th><th>meaning</th></tr>"
-        + "".join(
-            f"<tr><td><code>{e(c.name)}</code></td><td>{e(c.unit)}</td><td>{e(c.topic)}</td><td>{e(c.meaning)}</td></tr>"
-            for c in record.TABLE
-        )
-        + "</table></div>"
-    )
-    parts.append("<ul>" + "".join(f"<li><a href='{e(p)}'>{e(p)}</a></li>" for p in logs) + "</ul></section>")
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
-
-
-def _numbers(text: str) -> str:
-    """Return a value cell's text as HTML: each number (with its sign, error and unit) kept on one line."""
-    return ", ".join(f"<span class='n'>{html.escape(part)}</span>" for part in text.split(", "))
-
-
-def _html_list(title: str | None, lines: tuple[str, ...]) -> list[str]:
-    if not lines:
-        return []
-    e = html.escape
-    return [(f"<h3>{e(title)}</h3>" if title else "") + "<ul>" + "".join(f"<li>{e(x)}</li>" for x in lines) + "</ul>"]
