@@ -90,3 +90,21 @@ def test_a_free_airframe_is_known_by_its_joints_not_its_name(tmp_path):
     r = in_process("design", str(path), "--controller", "pd-aircraft")
     err = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(err) == 1 and str(path) in err[0] and "a free airframe" in err[0], r.stderr
+
+
+def test_an_airframe_on_a_free_joint_is_refused_naming_the_joint_and_what_is_expected(tmp_path):
+    from conftest import in_process
+
+    text = bundled.model_path(FREE).read_text()
+    planar = '<joint name="x" type="slide" axis="1 0 0"/>\n      <joint name="z" type="slide" axis="0 0 1"/>\n' \
+             '      <joint name="pitch" type="hinge" axis="0 1 0"/>'
+    sensors = '<jointpos name="x" joint="x"/>\n    <jointpos name="z" joint="z"/>\n' \
+              '    <jointpos name="pitch" joint="pitch"/>'
+    assert planar in text and sensors in text
+    path = tmp_path / "free.xml"
+    path.write_text(text.replace(planar, '<freejoint name="body"/>').replace(sensors, ""))
+    for args in (("validate",), ("run", "--controller", "pd-aircraft", "--duration-s", "1", "--quiet")):
+        r = in_process(args[0], str(path), *args[1:])
+        err = r.stderr.strip().splitlines()
+        assert r.returncode == 2 and len(err) == 1 and str(path) in err[0], r.stderr
+        assert "joint 'body' is a free joint: a free airframe is modelled with a level slide" in err[0], r.stderr

@@ -101,13 +101,17 @@ class Chain:
         angles = tuple(f"theta{k + 1}" for k in range(n))
         return ("x", *angles, "x_dot", *(f"{a}_dot" for a in angles))
 
-    def _one(self) -> Link:
+    def single(self) -> Chain:
+        """Return this chain if it is a single pendulum (one link), else raise ChainError naming its links."""
         if len(self.links) != 1:
             raise ChainError(
                 f"{self.source}: the cart carries a chain of {len(self.links)} links ({', '.join(self.hinges)}) "
                 f"where a single pendulum is asked for"
             )
-        return self.links[0]
+        return self
+
+    def _one(self) -> Link:
+        return self.single().links[0]
 
     @property
     def params(self) -> PlantParams:

@@ -111,6 +111,8 @@ def find_chain(model: mujoco.MjModel, source: str, *, slider: str | None = None,
     mujoco.mj_kinematics(model, data)
     mujoco.mj_comPos(model, data)
     slides = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE]
+    if not slides:
+        _refuse_free_joint(model, source)
     js = _pick(model, "slide", slides, slider, "--slider", source)
     hinges = _links(model, data, js, hinge, source, named=slider is not None)
     up = check_gravity(model, source)
@@ -159,9 +161,7 @@ def find_chain(model: mujoco.MjModel, source: str, *, slider: str | None = None,
 
 def find_cartpole(model: mujoco.MjModel, source: str, *, slider: str | None = None, hinge: str | None = None) -> Chain:
     """Return :func:`find_chain`'s chain where a single pendulum is asked for (ChainError for several links)."""
-    found = find_chain(model, source, slider=slider, hinge=hinge)
-    found.params  # noqa: B018 (a chain of several links raises ChainError here)
-    return found
+    return find_chain(model, source, slider=slider, hinge=hinge).single()
 
 
 def free_airframe(model: mujoco.MjModel) -> tuple[int, int, int] | None:
@@ -240,6 +240,18 @@ def _refuse_several_pendulums(model: mujoco.MjModel, hinges: list[int], source: 
         raise ChainError(
             f"{source}: the cart carries a chain of {len(hinges)} hinges ({names}); a chain is modelled whole "
             f"(invpend_mj.model.chain): leave out --slider and --hinge"
+        )
+
+
+def _refuse_free_joint(model: mujoco.MjModel, source: str) -> None:
+    """Refuse a body on a free joint, naming it and what a free airframe is written with (its pitch would be a
+    quaternion's, which neither the runs' states nor the linearisation read)."""
+    free = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+    if free:
+        raise ModelError(
+            f"{source}: {quoted(model, JOINT, free[0])} is a free joint: a free airframe is modelled with a level "
+            f"slide, a slide along gravity and a hinge across both on its body (as vectored_nozzle_aircraft_free), "
+            f"a cart-pendulum with one slide joint and a hinge under it"
         )
 
 
