@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import io
 import os
 import subprocess
@@ -41,12 +42,19 @@ def in_process(*args: str) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope="session")
-def report(tmp_path_factory):
-    """The whole ``invpend reproduce`` (videos too) into a new folder, run once for every test that reads it."""
-    out = tmp_path_factory.mktemp("rep") / "report"
-    r = run_cli("reproduce", "--out", str(out), "--quiet")
-    assert r.returncode == 0, r.stderr
-    assert str(out) in r.stdout
+def report(request, tmp_path_factory):
+    """The whole ``invpend reproduce`` (videos too) into a new folder, run once for every test that reads it: once per
+    test session, whatever the number of pytest-xdist workers (the first to need it runs it, under a lock on a file
+    all of them share; the others wait for it and read the same folder)."""
+    base = tmp_path_factory.getbasetemp()
+    shared = base.parent if hasattr(request.config, "workerinput") else base  # a worker's basetemp is popen-gwN
+    out = shared / "reproduce" / "report"
+    with open(shared / "reproduce.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not (out / "results.json").is_file():
+            r = run_cli("reproduce", "--out", str(out), "--quiet")
+            assert r.returncode == 0, r.stderr
+            assert str(out) in r.stdout
     return out
 
 
