@@ -1,0 +1,163 @@
+"""Many copies of a plant's environment stepped together on ``mujoco.batch`` (:class:`PlantVectorEnv`).
+
+Every env step is one ``Batch.step`` call (``frame_skip`` substeps of each copy on MuJoCo's thread pool), plus one
+``Batch.reset`` of the copies that autoreset. Copy i is the single env (invpend_mj.envs.env.PlantEnv) of the same
+options reset with seed ``seed + i`` (or the i-th of a list of seeds): the same reset noise from the same generator,
+the same initial state (the equilibrium's qpos plus the noise, added as ``simulate.initial_data`` adds it), the same
+steps, rewards and ends, bit for bit (``mujoco.batch`` steps as ``mj_step`` does). Autoreset is Gymnasium's
+default, next-step: a copy that ended at one step is reset at the next, which ignores its action and returns its
+first observation with reward 0, terminated and truncated False.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import mujoco
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from mujoco import batch
+
+from invpend_mj.envs.env import PlantEnv
+from invpend_mj.errors import InputError
+
+
+class PlantVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`PlantEnv` (its options, its table of reward and ends) on one ``mujoco.batch``.
+
+    ``max_episode_steps`` truncates each copy's episode as Gymnasium's TimeLimit does a single env's (None: never);
+    ``nthread`` is the batch's threads (default: the CPUs of this machine). Measured channels (``measure=``) are a
+    single env's only.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int,
+        model: str,
+        *,
+        max_episode_steps: int | None = None,
+        nthread: int | None = None,
+        render_mode: str | None = None,
+        **options,
+    ):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
+            raise InputError(f"num_envs={num_envs!r}: expected a whole number >= 1")
+        if options.get("measure") is not None:
+            raise InputError("measure=: the measured channels are a single env's (gym.make); the vector env observes the state")
+        self.env = PlantEnv(model, render_mode=render_mode, **options)  # the template: plant, spaces, limits, frames
+        env, plant = self.env, self.env.plant
+        self.plant, self.num_envs, self.render_mode = plant, num_envs, render_mode
+        self.frame_skip, self.dt = env.frame_skip, env.dt
+        self.max_episode_steps = max_episode_steps
+        self.metadata = {**self.metadata, "render_fps": env.metadata["render_fps"]}
+        self.single_observation_space, self.single_action_space = env.observation_space, env.action_space
+        self.observation_space = batch_space(env.observation_space, num_envs)
+        self.action_space = batch_space(env.action_space, num_envs)
+        self.batch = batch.Batch(plant.model, nsim=num_envs, nthread=nthread or os.cpu_count() or 1)
+        self._qpos, self._qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
+        self._ctrl = self.batch.bind("ctrl")
+        self._read = plant.reader()
+        self._rngs: list[np.random.Generator | None] = [None] * num_envs
+        self._elapsed = np.zeros(num_envs, dtype=np.int64)
+        self._ended = np.zeros(num_envs, dtype=bool)
+        sgn, thr = np.array(plant.theta_signs), np.array(plant.theta_refs)
+        self._angles = lambda q: sgn * (q[:, list(plant.qpos_thetas)] - thr)
+
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
+        if isinstance(seed, (int, np.integer)):
+            seeds: list[int | None] = [int(seed) + i for i in range(self.num_envs)]
+        elif seed is None:
+            seeds = [None] * self.num_envs
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise InputError(f"reset(seed=...): {len(seeds)} seeds for {self.num_envs} copies")
+        for i, s in enumerate(seeds):
+            if s is not None or self._rngs[i] is None:
+                self._rngs[i], _ = seeding.np_random(s)
+        ids = np.arange(self.num_envs)
+        if options and "reset_mask" in options:
+            ids = np.flatnonzero(options["reset_mask"])
+        self._reset(ids)
+        return self._observe(), {}
+
+    def _reset(self, ids: np.ndarray) -> None:
+        """Reset copies ``ids`` as ``PlantEnv.reset`` does a single env (its noise from each copy's generator)."""
+        plant, env = self.plant, self.env
+        names, scale = plant.state_names, env.reset_noise_scale
+        key = -1 if plant.key is None else plant.key
+        self.batch.reset(ids, keyframe=key, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        n = len(plant.hinges)
+        qpos, qvel, upright = self._qpos, self._qvel, plant.upright_qpos
+        for i in map(int, ids):
+            rng = self._rngs[i]
+            assert rng is not None
+            drawn = rng.uniform(-scale, scale, len(names)).tolist()
+            qpos[i] = upright  # then the noise, added in simulate.initial_data's order
+            qpos[i, plant.qpos_x] += drawn[0]
+            qvel[i, plant.dof_x] += drawn[n + 1]
+            for k, (iq, iv, sgn) in enumerate(zip(plant.qpos_thetas, plant.dof_thetas, plant.theta_signs)):
+                qpos[i, iq] += sgn * drawn[1 + k]
+                qvel[i, iv] += sgn * drawn[n + 2 + k]
+        self._elapsed[ids] = 0
+        self._ended[ids] = False
+
+    def step(self, actions):
+        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
+        restart = self._ended.copy()
+        going = ~restart
+        self._ctrl[going, self.plant.actuator] = actions[going, 0]
+        if going.all():
+            self.batch.step(nstep=self.frame_skip)
+        elif going.any():
+            self.batch.step(np.flatnonzero(going), nstep=self.frame_skip)
+        if restart.any():
+            self._reset(np.flatnonzero(restart))
+        self._elapsed[going] += 1
+        terminated = self.terminated() & going
+        truncated = going & (
+            self._elapsed >= self.max_episode_steps if self.max_episode_steps is not None else np.zeros_like(going)
+        )
+        self._ended = terminated | truncated
+        reward = np.where(going & ~terminated, 1.0, 0.0)
+        return self._observe(), reward, terminated, truncated, {}
+
+    def terminated(self) -> np.ndarray:
+        """(num_envs,) bool: each copy's ``PlantEnv.ended`` at its present state."""
+        plant, env = self.plant, self.env
+        qpos, qvel = self._qpos, self._qvel
+        angles = self._angles(qpos)
+        theta = np.abs(angles[:, 0]) if angles.shape[1] == 1 else np.abs(angles).max(axis=1)  # max keeps a nan
+        x = qpos[:, plant.qpos_x]
+        finite = np.isfinite(theta) & np.isfinite(x) & np.isfinite(qvel).all(axis=1)
+        slide = plant.slide
+        out = ~(theta < env.theta_limit) | (np.abs(x - slide.ref) >= env.x_limit) | ~finite
+        if slide.limited:
+            out |= slide.reached(x)
+        return out
+
+    def _observe(self) -> np.ndarray:
+        return np.column_stack(self._read(self._qpos.T, self._qvel.T)).astype(np.float64, copy=True)
+
+    def reference_policy(self, name: str, *, reference: float = 0.0, **options):
+        """The single env's reference policy (``PlantEnv.reference_policy``); it takes a (num_envs, n) observation."""
+        return self.env.reference_policy(name, reference=reference, **options)
+
+    def render(self):
+        """Return a tuple with each copy's frame (render_mode "rgb_array"), or None."""
+        if self.render_mode is None:
+            return None
+        frames = []
+        for i in range(self.num_envs):
+            self.env.data.qpos[:] = self._qpos[i]
+            frames.append(self.env.render())
+        return tuple(frames)
+
+    def close_extras(self, **kwargs):
+        self.env.close()
+
