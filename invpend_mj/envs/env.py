@@ -19,8 +19,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from invpend_mj import observer
-from invpend_mj import simulate
+from invpend_mj import observer, simulate
 from invpend_mj.envs import policies
 from invpend_mj.errors import InputError
 from invpend_mj.plant import Plant, load_plant
@@ -60,7 +59,9 @@ class PlantEnv(gymnasium.Env):
     ========================  =========================================================================
     """
 
-    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 50}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 50}
+    """The class's: "human" is listed so that ``gym.make`` hands it to ``__init__``, which refuses it with the reason
+    (else Gymnasium would wrap the env in its pygame window); an env's own metadata lists "rgb_array" alone."""
 
     def __init__(
         self,
@@ -103,7 +104,7 @@ class PlantEnv(gymnasium.Env):
         lo, hi = action_range(self.plant)
         self.action_space = spaces.Box(lo, hi, (1,), np.float64)
         self.render_mode, self.width, self.height = render_mode, width, height
-        self.metadata = {**self.metadata, "render_fps": 1.0 / self.dt}
+        self.metadata = {"render_modes": ["rgb_array"], "render_fps": 1.0 / self.dt}
         self.data = mujoco.MjData(self.plant.model)
         self.plant.reset(self.data)
         self._read, self._angle = self.plant.reader(), self.plant.angles_after()
@@ -128,7 +129,9 @@ class PlantEnv(gymnasium.Env):
             initial = dict(zip(names, drawn.tolist()))
         self.data = simulate.initial_data(self.plant, self.plant.model, initial)
         if self.sensors is not None:
-            self._loop = self.estimator().loop(self.plant.state_names, self.plant.force_range, self.plant.model.opt.timestep)
+            self._loop = self.estimator().loop(
+                self.plant.state_names, self.plant.force_range, self.plant.model.opt.timestep
+            )
             self._loop.push(self.state())
         return self._observe(), {}
 
@@ -194,7 +197,8 @@ def frame_skip_of(plant: Plant, frame_skip: int | None, control_period_s: float 
         n = control_steps(control_period_s, h)
         if frame_skip is not None and frame_skip != n:
             raise InputError(
-                f"frame_skip={frame_skip} and control_period_s={control_period_s:g}: they disagree ({n} steps of {h:g} s)"
+                f"frame_skip={frame_skip} and control_period_s={control_period_s:g}: they disagree "
+                f"({n} steps of {h:g} s)"
             )
         return n
     if frame_skip is None:
@@ -246,4 +250,6 @@ def bare_estimator(plant: Plant, sensors: observer.Sensors, tc: float) -> observ
     n, m = len(states), len(sensors.measured)
     zero = np.zeros((n, n))
     C = observer.output_matrix(states, sensors.measured)
-    return observer.Estimator(sensors, observer.Observer("none", states, sensors.measured, tc, zero, zero[:, :1], C, np.zeros((n, m))))
+    return observer.Estimator(
+        sensors, observer.Observer("none", states, sensors.measured, tc, zero, zero[:, :1], C, np.zeros((n, m)))
+    )

@@ -66,6 +66,6 @@ class ReferencePolicy:
 def reference_policy(
     plant: Plant, model: str, observed: tuple[str, ...], name: str, reference: float, options: Mapping[str, object]
 ) -> ReferencePolicy:
-    """Design ``name`` for ``model`` with its design ``options`` and return it as a policy (:class:`ReferencePolicy`)."""
+    """Design ``name`` for ``model`` with its design ``options``; return it as a policy (:class:`ReferencePolicy`)."""
     law = scenario.design_law(model, name, dict(options))
     return ReferencePolicy(plant, law, observed, reference)

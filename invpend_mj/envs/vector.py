@@ -48,7 +48,9 @@ class PlantVectorEnv(VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise InputError(f"num_envs={num_envs!r}: expected a whole number >= 1")
         if options.get("measure") is not None:
-            raise InputError("measure=: the measured channels are a single env's (gym.make); the vector env observes the state")
+            raise InputError(
+                "measure=: the measured channels are a single env's (gym.make); the vector env observes the state"
+            )
         self.env = PlantEnv(model, render_mode=render_mode, **options)  # the template: plant, spaces, limits, frames
         env, plant = self.env, self.env.plant
         self.plant, self.num_envs, self.render_mode = plant, num_envs, render_mode
@@ -160,4 +162,3 @@ class PlantVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs):
         self.env.close()
-

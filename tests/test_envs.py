@@ -1,0 +1,206 @@
+"""The documents' plants as Gymnasium environments (invpend_mj.envs, docs/envs.md): Gymnasium's own checker on every id,
+the reference policies against the linear closed loop and doc 000's eq (21), the dynamics against ``invpend run``'s
+record bit for bit, the vector env against single envs bit for bit, autoreset included."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+
+import gymnasium as gym  # the [gym] extra; the test extra installs it
+import numpy as np
+import pytest
+import scipy.linalg
+from gymnasium.utils.env_checker import check_env
+
+import invpend_mj.envs
+from invpend_mj import analytic, scenario, simulate
+from invpend_mj.documents import doc000, doc002
+from invpend_mj.errors import InputError
+from invpend_mj.signals import Reference
+
+DATA = Path(__file__).parent / "data"
+USER_MODEL = {"model": str(DATA / "gymnasium_inverted_pendulum.xml")}
+STATES = ("x_m", "theta_rad", "x_dot_mps", "theta_dot_radps")
+BOX_ADVICE = ("recommend using a symmetric and normalized space", "is probably too low", "is probably too high")
+"""check_env's advice on Box spaces, which these envs take (the actuator's own units, unbounded velocities)."""
+
+
+def make(env_id: str, **kwargs):
+    return gym.make(env_id, **({**USER_MODEL, **kwargs} if env_id.endswith("CartPole-v0") else kwargs))
+
+
+@pytest.mark.parametrize("env_id", invpend_mj.envs.IDS)
+def test_check_env_passes_for_every_id_render_included(env_id):
+    env = make(env_id, render_mode="rgb_array")
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)  # raises on any failed check; renders rgb_array through the spec too
+    others = [str(w.message) for w in seen if not any(a in str(w.message) for a in BOX_ADVICE)]
+    assert others == []
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (360, 480, 3) and frame.dtype == np.uint8 and frame.std() > 0  # a picture, not a blank
+    env.close()
+
+
+def test_human_render_is_refused_with_the_reason():
+    with pytest.raises(InputError, match="off-screen only"):
+        gym.make("invpend_mj/CartpoleKatupitiya-v0", render_mode="human")
+
+
+def test_importing_the_package_does_not_import_gymnasium():
+    code = "import sys, invpend_mj, invpend_mj.cli; print('gymnasium' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tempfile.gettempdir())
+    assert out.returncode == 0 and out.stdout.strip() == "False", out.stderr
+
+
+def episode(env, policy, initial, steps):
+    """Run ``policy`` from ``initial`` (names -> SI); return the observations, the return, and how it ended."""
+    obs, _ = env.reset(options={"initial": initial})
+    rows, total = [obs], 0.0
+    for _ in range(steps):
+        obs, reward, terminated, truncated, _ = env.step(policy(obs))
+        rows.append(obs)
+        total += reward
+        if terminated or truncated:
+            break
+    return np.array(rows), total, terminated, truncated
+
+
+def test_doc002_pole_placement_keeps_the_pole_up_1000_steps_from_2_deg_as_the_linear_loop():
+    env = gym.make("invpend_mj/CartpoleKatupitiya-v0")
+    policy = env.unwrapped.reference_policy("pole-placement")
+    theta0 = math.radians(2.0)
+    rows, total, terminated, truncated = episode(env, policy, {"theta": theta0}, 1000)
+    assert total == 1000 and truncated and not terminated
+    # the independent value: the analytic linear loop x' = (A - B K) x of doc 002's parameters and its own poles
+    lin = analytic.state_space(doc002.PARAMS)
+    K = np.array([policy.law.K[policy.law.states.index(s)] for s in lin.states])
+    x0 = np.array([0.0 if s != "theta" else theta0 for s in lin.states])
+    expected = scipy.linalg.expm((lin.A - lin.B @ K[None, :]) * 1.0) @ x0
+    got = rows[-1][[env.unwrapped.observation_names.index(s) for s in lin.states]]
+    assert np.abs(got - expected).max() < 0.05 * theta0 * 10  # the pendulum's own small nonlinearity
+    assert np.abs(rows[:, 1]).max() <= theta0 * 1.0001
+
+
+def test_aircraft_pd_holds_doc000s_step_at_eq21s_angle():
+    env = gym.make("invpend_mj/VectoredNozzleAircraft-v0", max_episode_steps=10000)
+    U = float(doc000.PRINTED["u_max"])
+    policy = env.unwrapped.reference_policy("pd-aircraft", reference=U)
+    rows, total, terminated, _ = episode(env, policy, {}, 10000)
+    p = doc000.PARAMS
+    theta_inf = -p.l / (p.I * doc000.OMEGA_Z**2) * U  # eq (21) with eq (20)'s gains: -l U / (I omega_z^2)
+    assert not terminated and total == 10000
+    assert rows[-1][1] == pytest.approx(theta_inf, rel=0.01)
+    assert abs(rows[-1][3]) < 1e-3  # come to rest there
+
+
+@pytest.mark.parametrize("env_id", invpend_mj.envs.IDS)
+def test_a_zero_policy_falls(env_id):
+    env = make(env_id, max_episode_steps=6000)
+    zero = lambda obs: np.zeros(1)
+    rows, total, terminated, truncated = episode(env, zero, {"theta": math.radians(2.0)}, 6000)
+    assert terminated and not truncated and total < 6000
+    assert abs(rows[-1][1]) >= env.unwrapped.theta_limit  # it ended because |theta| reached the limit
+
+
+@pytest.mark.parametrize(
+    "model, law, control_period, reference, theta0_deg",
+    [
+        ("cartpole_katupitiya", "pole-placement", None, 0.0, 5.0),
+        ("cartpole_hamidi1973", "three-state", 0.005, 0.0, 3.0),
+        ("vectored_nozzle_aircraft", "pd-aircraft", 0.002, float(doc000.PRINTED["u_max"]), 0.0),  # rate limit acting
+    ],
+)
+def test_env_dynamics_equal_invpend_runs_bit_for_bit(model, law, control_period, reference, theta0_deg):
+    env_id = next(i for i, m in zip(invpend_mj.envs.IDS, invpend_mj.envs.BUNDLED.values()) if m == model)
+    env = gym.make(env_id, control_period_s=control_period, max_episode_steps=-1)
+    policy = env.unwrapped.reference_policy(law, reference=reference)
+    initial = {"theta": math.radians(theta0_deg)}
+    duration = 2.0
+    steps = round(duration / env.unwrapped.dt)
+    rows, _, terminated, _ = episode(env, policy, initial, steps)
+    plant = env.unwrapped.plant
+    config = simulate.RunConfig(
+        duration=duration, initial=initial, reference=Reference(reference), control_period=control_period
+    )
+    result = simulate.run(plant, scenario.design_law(model, law, {}), config)
+    record = np.column_stack([result[c] for c in STATES])[:: env.unwrapped.frame_skip]
+    assert not terminated and len(rows) == len(record) == steps + 1
+    assert np.array_equal(rows, record)  # bit for bit
+    if plant.drive == "nozzle":
+        assert result["rate_limited"].any()  # the nozzle's rate limit acted in this run
+        nozzle = result["qpos_nozzle"][-1]
+        assert env.unwrapped.data.qpos[plant.nozzle_qpos] == nozzle
+
+
+def singles_against_vector(env_id: str, n: int, steps: int, seed: int, action, **kwargs):
+    """Step ``n`` single envs (seeds seed..seed+n-1, reset after each end as next-step autoreset does) and one vector
+    env of n copies with the same actions; assert every observation, reward and end equal; return the ends seen."""
+    vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    singles = [gym.make(env_id, **kwargs) for _ in range(n)]
+    obs, _ = vec.reset(seed=seed)
+    assert np.array_equal(obs, np.array([e.reset(seed=seed + i)[0] for i, e in enumerate(singles)]))
+    ended, ends = np.zeros(n, dtype=bool), np.zeros(2, dtype=int)
+    for k in range(steps):
+        actions = action(k, obs)
+        obs, reward, terminated, truncated, _ = vec.step(actions)
+        for i, env in enumerate(singles):
+            if ended[i]:
+                o, r, t, tr = env.reset()[0], 0.0, False, False
+            else:
+                o, r, t, tr, _ = env.step(actions[i])
+            assert np.array_equal(o, obs[i]) and (r, t, tr) == (reward[i], terminated[i], truncated[i]), (k, i)
+            ended[i] = t or tr
+        ends += terminated.sum(), truncated.sum()
+    return ends
+
+
+def test_vector_env_copies_equal_single_envs_bit_for_bit_with_autoreset():
+    rng = np.random.default_rng(3)
+    full = np.array([[100.0], [0.0], [-100.0], [0.0], [100.0]])  # three copies pushed over, two nudged at random
+    push = lambda k, obs: np.where(full != 0, full, rng.uniform(-1.0, 1.0, full.shape))
+    ends = singles_against_vector(
+        "invpend_mj/CartpoleKatupitiya-v0", 5, 400, 11, push, theta_limit_deg=8.0, max_episode_steps=70
+    )
+    assert ends[0] > 0 and ends[1] > 0  # episodes that fell and episodes cut by the time limit, each reset after
+
+
+def test_vector_env_reference_policy_equals_the_single_envs():
+    vec = gym.make_vec("invpend_mj/VectoredNozzleAircraft-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    policy = vec.unwrapped.reference_policy("pd-aircraft", reference=float(doc000.PRINTED["u_max"]))
+    ends = singles_against_vector(
+        "invpend_mj/VectoredNozzleAircraft-v0", 3, 300, 5, lambda k, obs: policy(obs), frame_skip=3
+    )
+    assert ends.sum() == 0
+
+
+def test_measured_channels_are_quantised_counts_of_the_state():
+    env = gym.make("invpend_mj/CartpoleKatupitiya-v0", measure="x,theta", counts="theta=4096,x=10000")
+    obs, _ = env.reset(options={"initial": {"theta": math.radians(1.234), "x": 0.01237}})
+    assert env.observation_space.shape == (2,)
+    assert obs[1] * 4096 / (2 * math.pi) == round(math.radians(1.234) * 4096 / (2 * math.pi))
+    assert obs[0] * 10000 == pytest.approx(round(0.01237 * 10000), abs=1e-9)
+    with pytest.raises(InputError, match="theta_dot"):  # LQR feeds back the rates, which are not measured
+        env.unwrapped.reference_policy("lqr")
+
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"frame_skip": 0}, "frame_skip=0"),
+        ({"frame_skip": 2, "control_period_s": 0.005}, "disagree"),
+        ({"control_period_s": 0.0015}, "whole multiple"),
+        ({"theta_limit_deg": 95.0}, "theta_limit_deg=95"),
+        ({"noise": {"x": 0.01}}, "need measure"),
+        ({"measure": "x,phi"}, "unknown state 'phi'"),
+    ],
+)
+def test_bad_options_are_refused_by_name(kwargs, words):
+    with pytest.raises(InputError, match=words):
+        gym.make("invpend_mj/CartpoleKatupitiya-v0", **kwargs)
