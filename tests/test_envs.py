@@ -78,42 +78,48 @@ def test_doc002_pole_placement_keeps_the_pole_up_1000_steps_from_2_deg_as_the_li
     theta0 = math.radians(2.0)
     rows, total, terminated, truncated = episode(env, policy, {"theta": theta0}, 1000)
     assert total == 1000 and truncated and not terminated
-    # the independent value: the analytic linear loop x' = (A - B K) x of doc 002's parameters and its own poles
+    # the independent value: doc 002's analytic linear model sampled and held over each 10 ms step (zero-order hold:
+    # one matrix exponential), u = -K x; MuJoCo's nonlinear plant stays within 2 % of theta0 of it all the way
     lin = analytic.state_space(doc002.PARAMS)
+    assert lin.states == env.unwrapped.observation_names
     K = np.array([policy.law.K[policy.law.states.index(s)] for s in lin.states])
-    x0 = np.array([0.0 if s != "theta" else theta0 for s in lin.states])
-    expected = scipy.linalg.expm((lin.A - lin.B @ K[None, :]) * 1.0) @ x0
-    got = rows[-1][[env.unwrapped.observation_names.index(s) for s in lin.states]]
-    assert np.abs(got - expected).max() < 0.05 * theta0 * 10  # the pendulum's own small nonlinearity
+    block = np.zeros((5, 5))
+    block[:4, :4], block[:4, 4] = lin.A, lin.B[:, 0]
+    hold = scipy.linalg.expm(block * env.unwrapped.dt)
+    x, linear = np.array([0.0, theta0, 0.0, 0.0]), []
+    for _ in range(1000):
+        x = hold[:4, :4] @ x + hold[:4, 4] * -(K @ x)
+        linear.append(x)
+    assert np.abs(rows[1:] - np.array(linear)).max() < 0.02 * theta0
     assert np.abs(rows[:, 1]).max() <= theta0 * 1.0001
 
 
 def test_aircraft_pd_holds_doc000s_step_at_eq21s_angle():
-    env = gym.make("invpend_mj/VectoredNozzleAircraft-v0", max_episode_steps=10000)
+    env = gym.make("invpend_mj/VectoredNozzleAircraft-v0")  # 1000 steps of 10 ms
     U = float(doc000.PRINTED["u_max"])
     policy = env.unwrapped.reference_policy("pd-aircraft", reference=U)
-    rows, total, terminated, _ = episode(env, policy, {}, 10000)
+    rows, total, terminated, _ = episode(env, policy, {}, 1000)
     p = doc000.PARAMS
     theta_inf = -p.l / (p.I * doc000.OMEGA_Z**2) * U  # eq (21) with eq (20)'s gains: -l U / (I omega_z^2)
-    assert not terminated and total == 10000
+    assert not terminated and total == 1000
     assert rows[-1][1] == pytest.approx(theta_inf, rel=0.01)
     assert abs(rows[-1][3]) < 1e-3  # come to rest there
 
 
 @pytest.mark.parametrize("env_id", invpend_mj.envs.IDS)
 def test_a_zero_policy_falls(env_id):
-    env = make(env_id, max_episode_steps=6000)
+    env = make(env_id)
     zero = lambda obs: np.zeros(1)
-    rows, total, terminated, truncated = episode(env, zero, {"theta": math.radians(2.0)}, 6000)
-    assert terminated and not truncated and total < 6000
+    rows, total, terminated, truncated = episode(env, zero, {"theta": math.radians(2.0)}, 1000)
+    assert terminated and not truncated and total < 1000
     assert abs(rows[-1][1]) >= env.unwrapped.theta_limit  # it ended because |theta| reached the limit
 
 
 @pytest.mark.parametrize(
     "model, law, control_period, reference, theta0_deg",
     [
-        ("cartpole_katupitiya", "pole-placement", None, 0.0, 5.0),
-        ("cartpole_hamidi1973", "three-state", 0.005, 0.0, 3.0),
+        ("cartpole_katupitiya", "pole-placement", 0.001, 0.0, 5.0),
+        ("cartpole_hamidi1973", "three-state", 0.01, 0.0, 3.0),  # the env's default period
         ("vectored_nozzle_aircraft", "pd-aircraft", 0.002, float(doc000.PRINTED["u_max"]), 0.0),  # rate limit acting
     ],
 )

@@ -26,6 +26,8 @@ from invpend_mj.plant import Plant, load_plant
 from invpend_mj.signals import Noise
 from invpend_mj.steps import control_steps
 
+CONTROL_PERIOD = 0.01
+"""The default control period, s: an env step is the whole number of physics steps nearest it (10 of 1 ms)."""
 HUMAN_REFUSED = (
     'render_mode="human": this package renders off-screen only (EGL, invpend_mj.frames) and opens no window; '
     'use render_mode="rgb_array" and show or encode the frames yourself'
@@ -43,7 +45,8 @@ class PlantEnv(gymnasium.Env):
                               motor's ctrl (its gear gives N), the aircraft's nozzle setpoint (rad), which
                               MuJoCo's rate limit and servo then act on
     step                      the action held over ``frame_skip`` physics steps (``mj_step``); dt =
-                              ``frame_skip`` x the model's timestep
+                              ``frame_skip`` x the model's timestep, or ``control_period_s`` (a whole
+                              multiple of it); default the steps nearest 10 ms (10 on the bundled models)
     reward                    1 for each step after which the episode goes on (alive reward), else 0
     terminated                \\|theta\\| (a chain's largest link angle) not below ``theta_limit_deg``
                               (default: the run's fall limit, the hinge's range less its margin and 1 deg;
@@ -65,7 +68,7 @@ class PlantEnv(gymnasium.Env):
 
     def __init__(
         self,
-        model: str,
+        model: str | None = None,
         *,
         frame_skip: int | None = None,
         control_period_s: float | None = None,
@@ -86,6 +89,8 @@ class PlantEnv(gymnasium.Env):
             raise InputError(HUMAN_REFUSED)
         if render_mode not in (None, "rgb_array"):
             raise InputError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
+        if model is None:
+            raise InputError("model=PATH: the MJCF file (or bundled model name) of the plant; expected a model")
         self.plant: Plant = load_plant(model, nozzle=nozzle, limits=limits)
         self.model_name = model
         self.frame_skip = frame_skip_of(self.plant, frame_skip, control_period_s)
@@ -107,7 +112,7 @@ class PlantEnv(gymnasium.Env):
         self.metadata = {"render_modes": ["rgb_array"], "render_fps": 1.0 / self.dt}
         self.data = mujoco.MjData(self.plant.model)
         self.plant.reset(self.data)
-        self._read, self._angle = self.plant.reader(), self.plant.angles_after()
+        self._read, self._angle, self._slide = self.plant.reader(), self.plant.angles_after(), self.plant.slide
         self._loop: observer.EstimatorLoop | None = None
         self._renderer = None
 
@@ -153,7 +158,7 @@ class PlantEnv(gymnasium.Env):
         theta = self._angle(qpos)
         if not (math.isfinite(theta) and math.isfinite(x) and np.isfinite(self.data.qvel).all()):
             return True
-        slide = self.plant.slide
+        slide = self._slide
         return not abs(theta) < self.theta_limit or abs(x - slide.ref) >= self.x_limit or bool(slide.reached(x))
 
     def _observe(self) -> np.ndarray:
@@ -191,7 +196,8 @@ class PlantEnv(gymnasium.Env):
 
 
 def frame_skip_of(plant: Plant, frame_skip: int | None, control_period_s: float | None) -> int:
-    """Return the physics steps per env step from ``frame_skip`` or ``control_period_s`` (1 if neither)."""
+    """Return the physics steps per env step from ``frame_skip`` or ``control_period_s`` (neither: the whole number
+    of steps nearest CONTROL_PERIOD, at least 1)."""
     h = plant.model.opt.timestep
     if control_period_s is not None:
         n = control_steps(control_period_s, h)
@@ -202,7 +208,7 @@ def frame_skip_of(plant: Plant, frame_skip: int | None, control_period_s: float 
             )
         return n
     if frame_skip is None:
-        return 1
+        return max(1, round(CONTROL_PERIOD / h))
     if isinstance(frame_skip, bool) or not isinstance(frame_skip, int) or frame_skip < 1:
         raise InputError(f"frame_skip={frame_skip!r}: expected a whole number of physics steps >= 1")
     return frame_skip

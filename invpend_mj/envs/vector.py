@@ -67,6 +67,7 @@ class PlantVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
         self._elapsed = np.zeros(num_envs, dtype=np.int64)
         self._ended = np.zeros(num_envs, dtype=bool)
+        self._slide = plant.slide
         sgn, thr = np.array(plant.theta_signs), np.array(plant.theta_refs)
         self._angles = lambda q: sgn * (q[:, list(plant.qpos_thetas)] - thr)
 
@@ -137,7 +138,7 @@ class PlantVectorEnv(VectorEnv):
         theta = np.abs(angles[:, 0]) if angles.shape[1] == 1 else np.abs(angles).max(axis=1)  # max keeps a nan
         x = qpos[:, plant.qpos_x]
         finite = np.isfinite(theta) & np.isfinite(x) & np.isfinite(qvel).all(axis=1)
-        slide = plant.slide
+        slide = self._slide
         out = ~(theta < env.theta_limit) | (np.abs(x - slide.ref) >= env.x_limit) | ~finite
         if slide.limited:
             out |= slide.reached(x)
