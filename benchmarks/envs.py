@@ -5,7 +5,7 @@ stepped closed loop by the model's reference policy (doc 002's pole placement, d
 included in the time: copies x frame_skip physics steps per env step. The baseline: one Python loop of mujoco.mj_step
 on the same model (benchmarks/_timing.bare_steps). Prints each (median of 5 alternating trials after a warm-up)
 and their ratio (issue 33: >= 0.7).
-Run: python benchmarks/envs.py (--quick: 50 env steps, one trial)
+Run: python benchmarks/envs.py (200 env steps of 10 ms, 5 trials; --quick: 20 env steps, one trial)
 """
 
 import os
@@ -13,7 +13,6 @@ import statistics
 import time
 
 import gymnasium as gym
-import numpy as np
 from _timing import arguments, bare_steps
 
 import invpend_mj.envs  # noqa: F401  (registers the ids)
@@ -50,14 +49,16 @@ def main(steps: int, trials: int) -> None:
             bare.append(n_bare / bare_steps(model, n_bare))
         v, b = statistics.median(vec), statistics.median(bare)
         obs, _ = env.reset(seed=0)
+        fell = 0
         for _ in range(steps):
-            obs, _, terminated, truncated, _ = env.step(policy(obs))
+            obs, _, terminated, _, _ = env.step(policy(obs))
+            fell += int(terminated.sum())
         print(f"{env_id}: vector env {COPIES} copies {v:.3g} physics steps/s (policy included), bare mj_step loop "
               f"{b:.3g} steps/s, ratio {v / b:.2f} (need >= 0.7); {os.cpu_count()} threads, median of {trials}, "
-              f"{steps} env steps; copies up at the end: {int(np.sum(np.abs(obs[:, 1]) < 0.1))}/{COPIES}")
+              f"{steps} env steps; episodes that fell: {fell} of {COPIES}")
         env.close()
 
 
 if __name__ == "__main__":
     quick = parser().parse_args().quick
-    main(50 if quick else 2000, 1 if quick else 5)
+    main(20 if quick else 200, 1 if quick else 5)
