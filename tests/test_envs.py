@@ -106,6 +106,24 @@ def test_aircraft_pd_holds_doc000s_step_at_eq21s_angle():
     assert abs(rows[-1][3]) < 1e-3  # come to rest there
 
 
+def test_aircraft_pd_brings_the_steps_angle_back_once_the_step_is_released():
+    env = gym.make("invpend_mj/VectoredNozzleAircraft-v0")
+    p = doc000.PARAMS
+    theta_inf = -p.l / (p.I * doc000.OMEGA_Z**2) * float(doc000.PRINTED["u_max"])  # -9.35 deg, eq (21)
+    rows, total, terminated, _ = episode(env, env.unwrapped.reference_policy("pd-aircraft"), {"theta": theta_inf}, 1000)
+    assert not terminated and total == 1000
+    assert abs(rows[-1][1]) < 1e-4 * abs(theta_inf)  # back upright by 10 s (double pole at -omega_z = -2 1/s)
+
+
+def test_a_chain_is_an_env_with_its_states_and_lqr_keeps_it_up():
+    env = gym.make("invpend_mj/CartPole-v0", model=str(DATA / "gymnasium_inverted_double_pendulum.xml"))
+    assert env.unwrapped.observation_names == ("x", "theta1", "theta2", "x_dot", "theta1_dot", "theta2_dot")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (6,)
+    rows, total, terminated, _ = episode(env, env.unwrapped.reference_policy("lqr"), {"theta1": 0.02}, 1000)
+    assert total == 1000 and not terminated and np.abs(rows[-1][1:3]).max() < 1e-3
+
+
 @pytest.mark.parametrize("env_id", invpend_mj.envs.IDS)
 def test_a_zero_policy_falls(env_id):
     env = make(env_id)
@@ -178,8 +196,13 @@ def test_vector_env_copies_equal_single_envs_bit_for_bit_with_autoreset():
 
 
 def test_vector_env_reference_policy_equals_the_single_envs():
-    vec = gym.make_vec("invpend_mj/VectoredNozzleAircraft-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    aircraft = "invpend_mj/VectoredNozzleAircraft-v0"
+    vec = gym.make_vec(aircraft, num_envs=3, vectorization_mode="vector_entry_point", render_mode="rgb_array")
     policy = vec.unwrapped.reference_policy("pd-aircraft", reference=float(doc000.PRINTED["u_max"]))
+    vec.reset(seed=0)
+    frames = vec.render()
+    assert len(frames) == 3 and all(f.shape == (360, 480, 3) for f in frames)
+    vec.close()
     ends = singles_against_vector(
         "invpend_mj/VectoredNozzleAircraft-v0", 3, 300, 5, lambda k, obs: policy(obs), frame_skip=3
     )
