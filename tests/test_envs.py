@@ -48,6 +48,15 @@ def test_check_env_passes_for_every_id_render_included(env_id):
     env.close()
 
 
+def test_the_overlay_is_off_by_default_and_draws_text_at_the_top_left_when_asked():
+    aircraft = "invpend_mj/VectoredNozzleAircraft-v0"
+    plain, text = (gym.make(aircraft, render_mode="rgb_array", overlay=o) for o in (False, True))
+    for env in (plain, text):
+        env.reset(options={"initial": {"theta": 0.05}})
+    a, b = plain.render(), text.render()
+    assert (a[:90, :240] != b[:90, :240]).any() and np.array_equal(a[120:], b[120:])
+
+
 def test_human_render_is_refused_with_the_reason():
     with pytest.raises(InputError, match="off-screen only"):
         gym.make("invpend_mj/CartpoleKatupitiya-v0", render_mode="human")

@@ -55,6 +55,8 @@ class PlantEnv(gymnasium.Env):
                               ``x_limit_m`` (default none), or a state that is not finite
     truncated                 after ``max_episode_steps`` steps (registration: 1000), by Gymnasium's
                               TimeLimit wrapper
+    render                    ``render_mode="rgb_array"``: the package's off-screen frames (invpend_mj.frames),
+                              ``width`` x ``height``, the videos' text overlay with ``overlay=True``
     reset                     the plant's upright equilibrium (its keyframe) plus, on each state, noise
                               uniform in +-``reset_noise_scale`` (SI units) drawn from the generator that
                               ``reset(seed=)`` seeds; ``options={"initial": {name: value}}`` starts from
@@ -84,6 +86,7 @@ class PlantEnv(gymnasium.Env):
         render_mode: str | None = None,
         width: int = 480,
         height: int = 360,
+        overlay: bool = False,
     ):
         if render_mode == "human":
             raise InputError(HUMAN_REFUSED)
@@ -108,7 +111,7 @@ class PlantEnv(gymnasium.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, (len(names),), np.float64)
         lo, hi = action_range(self.plant)
         self.action_space = spaces.Box(lo, hi, (1,), np.float64)
-        self.render_mode, self.width, self.height = render_mode, width, height
+        self.render_mode, self.width, self.height, self.overlay = render_mode, width, height, bool(overlay)
         self.metadata = {"render_modes": ["rgb_array"], "render_fps": 1.0 / self.dt}
         self.data = mujoco.MjData(self.plant.model)
         self.plant.reset(self.data)
@@ -182,7 +185,25 @@ class PlantEnv(gymnasium.Env):
 
             self._renderer = FrameRenderer(self.plant, width=self.width, height=self.height)
         self._renderer.set_qpos(self.data.qpos)
-        return self._renderer.render()
+        return self._renderer.render(overlay=self._overlay_text() if self.overlay else ("", ""))
+
+    def _overlay_text(self) -> tuple[str, str]:
+        """The videos' text overlay (``video.overlay_text``) of the present state: time, angles, cart, force."""
+        from invpend_mj.video import overlay_text
+
+        p, d, state = self.plant, self.data, self.state()
+        n = len(p.hinges)
+        lo, hi = action_range(p)
+        c = d.ctrl.item(p.actuator)
+        track = {"t_s": d.time, **{f"{a}_rad": v for a, v in zip(p.state_names[1 : n + 1], state[1 : n + 1])}}
+        track |= {"x_m": state[0], "u_applied_N": d.qfrc_actuator.item(p.dof_x), "saturated": not lo <= c <= hi}
+        iact = p.model.actuator_actadr[p.actuator]
+        track["rate_limited"] = (
+            p.drive == "nozzle" and iact >= 0 and abs(d.act.item(iact) - min(max(c, lo), hi)) > 1e-12
+        )
+        if p.drive == "nozzle":
+            track["nozzle_angle_rad"] = d.qpos.item(p.nozzle_qpos)
+        return overlay_text(p, {k: np.array([v]) for k, v in track.items()}, 0, None)
 
     def close(self):
         if self._renderer is not None:
