@@ -204,6 +204,16 @@ def test_vector_env_copies_equal_single_envs_bit_for_bit_with_autoreset():
     assert ends[0] > 0 and ends[1] > 0  # episodes that fell and episodes cut by the time limit, each reset after
 
 
+def test_vector_env_measured_channels_equal_single_envs_noise_counts_and_delay_included():
+    rng = np.random.default_rng(4)
+    push = lambda k, obs: rng.uniform(-100.0, 100.0, (len(obs), 1))
+    channels = dict(measure="x,theta", noise={"theta": 2e-3}, counts="theta=4096", measure_delay_s=0.004)
+    ends = singles_against_vector(
+        "invpend_mj/CartpoleKatupitiya-v0", 4, 150, 2, push, theta_limit_deg=10.0, frame_skip=3, **channels
+    )
+    assert ends[0] > 0  # copies restarted: their readings start afresh, as a single env's
+
+
 def test_vector_env_reference_policy_equals_the_single_envs():
     aircraft = "invpend_mj/VectoredNozzleAircraft-v0"
     vec = gym.make_vec(aircraft, num_envs=3, vectorization_mode="vector_entry_point", render_mode="rgb_array")

@@ -21,6 +21,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from mujoco import batch
 
+from invpend_mj import observer
 from invpend_mj.envs.env import PlantEnv
 from invpend_mj.errors import InputError
 
@@ -29,8 +30,9 @@ class PlantVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`PlantEnv` (its options, its table of reward and ends) on one ``mujoco.batch``.
 
     ``max_episode_steps`` truncates each copy's episode as Gymnasium's TimeLimit does a single env's (None: never);
-    ``nthread`` is the batch's threads (default: the CPUs of this machine). Measured channels (``measure=``) are a
-    single env's only.
+    ``nthread`` is the batch's threads (default: the CPUs of this machine). With ``measure=`` each copy reads its
+    channels as a single env does (its noise from its own generator); a measurement delay then takes a
+    ``Batch.step`` per physics step (each step's reading is kept).
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -47,10 +49,6 @@ class PlantVectorEnv(VectorEnv):
     ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise InputError(f"num_envs={num_envs!r}: expected a whole number >= 1")
-        if options.get("measure") is not None:
-            raise InputError(
-                "measure=: the measured channels are a single env's (gym.make); the vector env observes the state"
-            )
         self.env = PlantEnv(model, render_mode=render_mode, **options)  # the template: plant, spaces, limits, frames
         env, plant = self.env, self.env.plant
         self.plant, self.num_envs, self.render_mode = plant, num_envs, render_mode
@@ -64,6 +62,7 @@ class PlantVectorEnv(VectorEnv):
         self._qpos, self._qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
         self._ctrl = self.batch.bind("ctrl")
         self._read = plant.reader()
+        self._loop: observer.EstimatorLoop | None = None  # with measure=: the channels of every copy at once
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
         self._elapsed = np.zeros(num_envs, dtype=np.int64)
         self._ended = np.zeros(num_envs, dtype=bool)
@@ -109,16 +108,38 @@ class PlantVectorEnv(VectorEnv):
                 qvel[i, iv] += sgn * drawn[n + 2 + k]
         self._elapsed[ids] = 0
         self._ended[ids] = False
+        if self.env.sensors is not None:
+            self._restart_channels(ids)
+
+    def _state(self) -> tuple[np.ndarray, ...]:
+        """Each state as an array over the copies (copies: the rows move as the batch steps)."""
+        return tuple(np.array(v) for v in self._read(self._qpos.T, self._qvel.T))
+
+    def _restart_channels(self, ids: np.ndarray) -> None:
+        """Start copies ``ids``' readings afresh from their state now, as a single env's reset starts its own."""
+        if self._loop is None:
+            h, lo, hi = self.plant.model.opt.timestep, *self.plant.force_range
+            force_range = (np.full(self.num_envs, lo), np.full(self.num_envs, hi))
+            self._loop = self.env.estimator().loop(self.plant.state_names, force_range, h)
+            self._loop.push(self._state())
+            return
+        now = self._state()
+        for reading in self._loop.history:
+            for past, present in zip(reading, now):
+                past[ids] = present[ids]
 
     def step(self, actions):
         actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
         restart = self._ended.copy()
         going = ~restart
         self._ctrl[going, self.plant.actuator] = actions[going, 0]
-        if going.all():
-            self.batch.step(nstep=self.frame_skip)
+        ids = None if going.all() else np.flatnonzero(going)
+        if self._loop is not None and not self._loop.direct and going.any():  # a delay: every step's reading
+            for _ in range(self.frame_skip):
+                self.batch.step(ids)
+                self._loop.push(self._state())
         elif going.any():
-            self.batch.step(np.flatnonzero(going), nstep=self.frame_skip)
+            self.batch.step(ids, nstep=self.frame_skip)
         if restart.any():
             self._reset(np.flatnonzero(restart))
         self._elapsed[going] += 1
@@ -145,7 +166,15 @@ class PlantVectorEnv(VectorEnv):
         return out
 
     def _observe(self) -> np.ndarray:
-        return np.column_stack(self._read(self._qpos.T, self._qvel.T)).astype(np.float64, copy=True)
+        if self._loop is None:
+            return np.column_stack(self._read(self._qpos.T, self._qvel.T)).astype(np.float64, copy=True)
+        noise = None
+        std = self.env.noise_std
+        if std.any():  # each copy's draw from its own generator, as its single env draws
+            rows = np.array([rng.normal(size=len(std)) * std for rng in self._rngs])  # type: ignore[union-attr]
+            noise = tuple(rows.T)
+        state = self._state() if self._loop.direct else None
+        return np.column_stack(self._loop.measure(noise, state)).astype(np.float64, copy=True)
 
     def reference_policy(self, name: str, *, reference: float = 0.0, **options):
         """The single env's reference policy (``PlantEnv.reference_policy``); it takes a (num_envs, n) observation."""
