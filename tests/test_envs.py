@@ -5,6 +5,7 @@ record bit for bit, the vector env against single envs bit for bit, autoreset in
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 import tempfile
@@ -252,3 +253,14 @@ def test_measured_channels_are_quantised_counts_of_the_state():
 def test_bad_options_are_refused_by_name(kwargs, words):
     with pytest.raises(InputError, match=words):
         gym.make("invpend_mj/CartpoleKatupitiya-v0", **kwargs)
+
+
+def test_unknown_reset_options_are_refused():
+    env = gym.make("invpend_mj/CartpoleKatupitiya-v0")
+    with pytest.raises(InputError, match="only 'initial'"):
+        env.reset(options={"inital": {"theta": 0.1}})
+    with pytest.raises(InputError, match=re.escape("expected |theta0| <")):
+        env.reset(options={"initial": {"theta": 2.0}})  # past the fall limit, as invpend run refuses it
+    vec = gym.make_vec("invpend_mj/CartpoleKatupitiya-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    with pytest.raises(InputError, match="only 'reset_mask'"):
+        vec.reset(options={"initial": {"theta": 0.1}})

@@ -130,6 +130,9 @@ class PlantEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        unknown = set(options or {}) - {"initial"}
+        if unknown:
+            raise InputError(f"reset(options={sorted(unknown)}): the env takes only 'initial' (state names -> SI)")
         initial = (options or {}).get("initial")
         if initial is None:
             names = self.plant.state_names

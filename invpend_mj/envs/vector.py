@@ -82,6 +82,9 @@ class PlantVectorEnv(VectorEnv):
         for i, s in enumerate(seeds):
             if s is not None or self._rngs[i] is None:
                 self._rngs[i], _ = seeding.np_random(s)
+        unknown = set(options or {}) - {"reset_mask"}
+        if unknown:  # a single env's "initial" would set every copy alike: not what a vector of seeds is for
+            raise InputError(f"reset(options={sorted(unknown)}): a vector env takes only 'reset_mask'")
         ids = np.arange(self.num_envs)
         if options and "reset_mask" in options:
             ids = np.flatnonzero(options["reset_mask"])
