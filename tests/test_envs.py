@@ -35,9 +35,12 @@ def make(env_id: str, **kwargs):
     return gym.make(env_id, **({**USER_MODEL, **kwargs} if env_id.endswith("CartPole-v0") else kwargs))
 
 
-@pytest.mark.parametrize("env_id", invpend_mj.envs.IDS)
-def test_check_env_passes_for_every_id_render_included(env_id):
-    env = make(env_id, render_mode="rgb_array")
+CHAIN = {"model": str(DATA / "gymnasium_inverted_double_pendulum.xml")}
+
+
+@pytest.mark.parametrize("env_id, kwargs", [*((i, {}) for i in invpend_mj.envs.IDS), ("invpend_mj/CartPole-v0", CHAIN)])
+def test_check_env_passes_for_every_id_render_included(env_id, kwargs):
+    env = make(env_id, render_mode="rgb_array", **kwargs)
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
         check_env(env.unwrapped)  # raises on any failed check; renders rgb_array through the spec too
@@ -126,7 +129,7 @@ def test_aircraft_pd_brings_the_steps_angle_back_once_the_step_is_released():
 
 
 def test_a_chain_is_an_env_with_its_states_and_lqr_keeps_it_up():
-    env = gym.make("invpend_mj/CartPole-v0", model=str(DATA / "gymnasium_inverted_double_pendulum.xml"))
+    env = gym.make("invpend_mj/CartPole-v0", **CHAIN)
     assert env.unwrapped.observation_names == ("x", "theta1", "theta2", "x_dot", "theta1_dot", "theta2_dot")
     obs, _ = env.reset(seed=0)
     assert obs.shape == (6,)
