@@ -19,7 +19,7 @@ import scipy.linalg
 from gymnasium.utils.env_checker import check_env
 
 import invpend_mj.envs
-from invpend_mj import analytic, scenario, simulate
+from invpend_mj import analytic, observer, scenario, simulate
 from invpend_mj.documents import doc000, doc002
 from invpend_mj.errors import InputError
 from invpend_mj.signals import Reference
@@ -174,6 +174,36 @@ def test_env_dynamics_equal_invpend_runs_bit_for_bit(model, law, control_period,
         assert result["rate_limited"].any()  # the nozzle's rate limit acted in this run
         nozzle = result["qpos_nozzle"][-1]
         assert env.unwrapped.data.qpos[plant.nozzle_qpos] == nozzle
+
+
+def test_measured_env_equals_invpend_run_measure_with_no_observer_bit_for_bit():
+    """Doc 001's rig reads theta, theta_dot and x_dot (its three-state law's states), theta from a 4096-count
+    encoder, 2 ms late; ``invpend run --measure ... --counts ... --measure-delay-s ... --observer none``."""
+    model, law, measure, counts = "cartpole_hamidi1973", "three-state", "theta,theta_dot,x_dot", "theta=4096"
+    delay, tc = 0.002, 0.005
+    env = gym.make(
+        "invpend_mj/CartpoleHamidi1973-v0", control_period_s=tc, max_episode_steps=-1, measure=measure, counts=counts,
+        measure_delay_s=delay,
+    )  # fmt: skip
+    policy = env.unwrapped.reference_policy(law)
+    initial = {"theta": math.radians(3.0)}
+    obs, _ = env.reset(options={"initial": initial})
+    states, readings = [env.unwrapped.state()], [obs]
+    for _ in range(400):
+        obs, *_ = env.step(policy(obs))
+        states.append(env.unwrapped.state())
+        readings.append(obs)
+    plant, designed = env.unwrapped.plant, scenario.design_law(model, law, {})
+    estimator = observer.from_options(
+        plant, designed, scenario.design_model(model, law, {}), measure=measure, kind="none", poles=None,
+        counts=counts, delay=delay, noise={}, process_std=None, start="measured", tc=tc,
+    )  # fmt: skip
+    config = simulate.RunConfig(duration=2.0, initial=initial, control_period=tc, estimator=estimator)
+    result = simulate.run(plant, designed, config)
+    every = env.unwrapped.frame_skip
+    assert np.array_equal(np.array(states), np.column_stack([result[c] for c in STATES])[::every])
+    measured = ["meas_theta_rad", "meas_theta_dot_radps", "meas_x_dot_mps"]
+    assert np.array_equal(np.array(readings), np.column_stack([result[c] for c in measured])[::every])
 
 
 def singles_against_vector(env_id: str, n: int, steps: int, seed: int, action, **kwargs):
