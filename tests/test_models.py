@@ -54,15 +54,16 @@ def test_the_free_airframe_by_name_and_by_its_files_path_gives_the_same_answers(
     path = str(bundled.model_path(FREE))
     out = {}
     for how, model in (("name", FREE), ("path", path)):
-        v, d = tmp_path / f"v_{how}.json", tmp_path / f"d_{how}.json"
-        for args in (("validate", model, "--json", str(v)), ("design", model, "--controller", "pd-aircraft",
-                                                                  "--json", str(d))):
-            r = in_process(*args)
-            assert r.returncode == 0, r.stderr
-        out[how] = json.loads(v.read_text()), json.loads(d.read_text())
-    (v_name, d_name), (v_path, d_path) = out["name"], out["path"]
+        v, d, r = (tmp_path / f"{what}_{how}.json" for what in "vdr")
+        for args in (("validate", model, "--json", str(v)),
+                     ("design", model, "--controller", "pd-aircraft", "--json", str(d)),
+                     ("run", model, "--controller", "pd-aircraft", "--duration-s", "1", "--quiet", "--json", str(r))):
+            done = in_process(*args)
+            assert done.returncode == 0, done.stderr
+        out[how] = json.loads(v.read_text()), json.loads(d.read_text()), json.loads(r.read_text())
+    (v_name, d_name, r_name), (v_path, d_path, r_path) = out["name"], out["path"]
     assert v_name.pop("model") == FREE and v_path.pop("model") == path
-    assert v_name == v_path and d_name == d_path
+    assert v_name == v_path and d_name == d_path and r_name == r_path and r_name["stop"] == "finished"
     # the numbers are the airframe's: pitch/Z = -l / I about the CG (l = 5.4 m from the CG to the nozzle,
     # I = 4.2138e5 kg m^2, the file's header), a double integrator; the law is doc 000's PD on its pendulum,
     # whose P and D the document prints as -461049 N/rad and -312133 N s/rad
