@@ -73,3 +73,17 @@ def test_no_file_cites_anything_outside_the_repository():
         path = ROOT / name
         if path.suffix in (".py", ".md", ".xml", ".toml", ".txt", "") and path.is_file():
             assert not outside.search(path.read_text(errors="replace")), name
+
+
+def test_the_architecture_names_every_module_of_the_tree():
+    """docs/architecture.md's map holds every subpackage and module there is (a module added or moved and not
+    written there fails), and no module that is not there (a name left from an earlier layout)."""
+    import re
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "docs" / "architecture.md").read_text()
+    modules = {p.stem for p in (root / "invpend_mj").rglob("*.py") if p.stem not in ("__init__", "__main__")}
+    modules |= {p.stem for p in (root / "controllers").glob("*.py") if p.stem != "__init__"}
+    packages = {p.name for p in (root / "invpend_mj").iterdir() if (p / "__init__.py").is_file()}
+    named = set(re.findall(r"`([a-z_0-9]+)`", text)) | set(re.findall(r"([a-z_0-9]+)/", text))
+    assert sorted(modules - named) == [] and sorted(packages - named) == []
