@@ -3,6 +3,7 @@
 import math
 
 import control
+import mujoco
 import numpy as np
 import pytest
 import scipy.linalg
@@ -21,6 +22,7 @@ from invpend_mj.controllers import (
 )
 from invpend_mj.controllers.checks import DesignError
 from invpend_mj.controllers.root_locus import pi_closed_loop_polynomial
+from invpend_mj.conventions import STATES
 from invpend_mj.design import laws
 from invpend_mj.documents.doc000 import PARAMS as DOC000
 from invpend_mj.documents.doc001 import PARAMS as DOC001
@@ -207,10 +209,26 @@ def test_every_design_runs_on_a_user_mjcf_linearisation(write_xml):
       <joint name="s" type="slide" axis="1 0 0"/><geom type="box" size="0.2 0.1 0.05" mass="1"/>
       <body name="p"><joint name="h" type="hinge" axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0 0 0.6" size="0.02" mass="0.2"/>
       </body></body></worldbody><actuator><motor joint="s" ctrlrange="-30 30"/></actuator></mujoco>""")
+    model = mujoco.MjModel.from_xml_path(str(path))
+    h = model.opt.timestep
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    Ad, Bd = np.zeros((4, 4)), np.zeros((4, 1))  # MuJoCo's own discrete linearisation, not the design's model
+    mujoco.mjd_transitionFD(model, data, 1e-6, True, Ad, Bd, None, None)
+    # MuJoCo's state (qpos s, h; qvel s, h) is (x, theta, x_dot, theta_dot): a hinge about +y tips the pole to +x
     for name in DESIGNS:
         r = laws.design(str(path), name, plant="mujoco")
-        stable = np.real(r.poles_mujoco)
-        assert np.all(stable <= 1e-9), (name, r.poles_mujoco)
+        law = r.law
+        K = np.array([[law.K[law.states.index(n)] if n in law.states else 0.0 for n in STATES]])
+        if law.integral_of:  # u = -K x + k_i xi, xi' = r - (the state it integrates), r = 0
+            row = -h * np.eye(1, 4, STATES.index(law.integral_of))
+            loop = np.block([[Ad - Bd @ K, Bd * law.k_i], [row, np.ones((1, 1))]])
+        else:
+            loop = Ad - Bd @ K
+        radius = np.abs(np.linalg.eigvals(loop))
+        assert np.all(radius <= 1 + 1e-7), (name, radius)  # inside the unit circle (PD on theta: the cart's at 1)
+        if name == "pole-placement":  # and where the design placed them: |z| = exp(Re(p) h), to the sampling's O(h)
+            assert_allclose(np.sort(radius), np.sort(np.exp(np.real(r.poles_mujoco) * h)), rtol=1e-3)
 
 
 def test_design_cli_warns_when_the_force_exceeds_the_actuator(capsys, tmp_path):
