@@ -116,3 +116,26 @@ def segmentation(r) -> np.ndarray:
         if g.objtype == mujoco.mjtObj.mjOBJ_GEOM:
             geoms[g.segid] = g.objid
     return np.where(segid >= 0, geoms[np.clip(segid, 0, len(geoms) - 1)], -1)
+
+
+def nonlinear_loop(p, law, x0, *, r: float, duration: float, force_limit: float, dt: float = 1e-5):
+    """(t, states) of the documents' nonlinear cart-pendulum (doc 002 eqs (2.6)-(2.7), doc 001's eqs (3)-(4) in SI)
+    under the continuous law u = k_r r + k_i xi - K x (xi' = r - x), clipped to the force limit; solve_ivp, rtol
+    1e-10, sampled every ``dt`` s (default 10 us). Returns (t, states): an independent reference for MuJoCo's runs."""
+    import math
+
+    from scipy.integrate import solve_ivp
+
+    K = np.array([law.K[law.states.index(s)] if s in law.states else 0.0 for s in ("x", "theta", "x_dot", "theta_dot")])
+
+    def f(t, s):
+        x, th, xd, thd, xi = s
+        u = min(max(law.k_r * r + law.k_i * xi - K @ s[:4], -force_limit), force_limit)
+        c = math.cos(th)
+        mass = np.array([[p.M + p.m, p.m * p.l * c], [p.m * p.l * c, p.m * p.l ** 2 + p.I]])
+        rhs = np.array([u - p.b * xd + p.m * p.l * thd ** 2 * math.sin(th), p.m * p.g * p.l * math.sin(th) - p.c * thd])
+        return [xd, thd, *np.linalg.solve(mass, rhs), r - x]
+
+    t = np.linspace(0.0, duration, round(duration / dt) + 1)
+    sol = solve_ivp(f, (0.0, duration), [*x0, 0.0], t_eval=t, rtol=1e-10, atol=1e-13, method="DOP853")
+    return t, sol.y

@@ -239,7 +239,7 @@ def test_doc002_a_pi_cannot_stabilise_theta_and_the_cart_drifts(claims):
 def test_doc002_small_angles_stop_holding_on_the_1m_moves(claims):
     """The 1 m moves swing to 17 and 30 deg; eqs (2.6)-(2.7) solved here under the same laws against the linear loop
     give the small-angle model's miss, against which the MuJoCo claims are set."""
-    from test_reproduce import _continuous_loop
+    from conftest import nonlinear_loop
 
     from invpend_mj.design import laws
     from invpend_mj.documents import doc002
@@ -252,7 +252,7 @@ def test_doc002_small_angles_stop_holding_on_the_1m_moves(claims):
     for name, design, options in (("scaling_1m", "pole-placement", {"setpoint_state": "x"}),
                                   ("task3_1m", "pole-placement-integral", {})):
         law = laws.design_law(doc002.MODEL, design, options)
-        t, s = _continuous_loop(doc002.PARAMS, law, x0, r=1.0, duration=8.0, force_limit=limit)
+        t, s = nonlinear_loop(doc002.PARAMS, law, x0, r=1.0, duration=8.0, force_limit=limit)
         sys = law.closed_loop(lin)
         start = np.zeros(sys.nstates)
         start[lin.states.index("theta")] = x0[1]

@@ -12,17 +12,21 @@ import sys
 import tempfile
 import time
 
+import control
 import imageio_ffmpeg
 import numpy as np
 import pytest
-from conftest import in_process, run_cli
+from conftest import in_process, nonlinear_loop, run_cli
 from mcap.reader import make_reader
 from mcap.writer import Writer
 from mcap_ros1.decoder import DecoderFactory
 
 from invpend_mj.app import scenario
+from invpend_mj.design import laws
+from invpend_mj.documents.doc002 import PARAMS as DOC002
 from invpend_mj.errors import InputError
 from invpend_mj.io import mcapread
+from invpend_mj.linear import analytic
 from invpend_mj.sim.simulate import RunConfig
 
 
@@ -188,13 +192,29 @@ def test_run_and_sweep_commands_write_their_json(tmp_path):
                 "--quiet", "--json", str(tmp_path / "g.json"))
     g = json.loads((tmp_path / "g.json").read_text())  # a regulation: figures of theta, not of x
     assert g["output"] == "theta" and g["peak_rad"] == pytest.approx(math.radians(2), rel=1e-12)  # theta0
-    assert 0 < g["settling_time_s"] < 10 and abs(g["steady_state_rad"]) < 1e-3 * math.radians(2)
+    # the linear closed loop (doc 002's eqs (2.8)-(2.9), the law's K) from 2 deg, by python-control: its 2 % band's
+    # last exit 3.713 s; the run's, on MuJoCo with a 1 ms sample-and-hold at 2 deg, within 1 % (measured 0.17 %)
+    lin = analytic.state_space(DOC002)
+    law = laws.design_law("cartpole_katupitiya", "pole-placement", {})
+    K = np.array([[law.K[law.states.index(n)] for n in lin.states]])
+    t = np.linspace(0.0, 10.0, 1_000_001)
+    theta = control.initial_response(control.ss(lin.A - lin.B @ K, lin.B, np.eye(4), 0), t,
+                                     X0=[0, math.radians(2), 0, 0]).outputs[1]
+    k = np.nonzero(np.abs(theta) > 0.02 * np.abs(theta).max())[0][-1]
+    assert g["settling_time_s"] == pytest.approx(t[k], rel=0.01) and abs(g["steady_state_rad"]) < 1e-3 * math.radians(2)
     r = run_cli("sweep", "roa", "cartpole_katupitiya", "--controller", "pole-placement", "--resolution-deg", "1",
                 "--duration-s", "10", "--quiet", "--json", str(tmp_path / "roa.json"),
                 "--png", str(tmp_path / "roa.png"))
     assert r.returncode == 0, r.stderr
     roa = json.loads((tmp_path / "roa.json").read_text())
-    assert 0 < roa["roa_deg"]["force_limit"] < 89
+    # the documents' nonlinear equations (scipy, the law continuous, the force clipped at 100 N) bracket it: brought
+    # back from 1 deg under it (|theta| <= 1 deg over the last second), fallen from 2 deg over it
+    reach = roa["roa_deg"]["force_limit"]
+    for theta0, back in ((reach - 1.0, True), (reach + 2.0, False)):
+        t, states = nonlinear_loop(DOC002, law, [0, math.radians(theta0), 0, 0], r=0.0, duration=10.0,
+                                   force_limit=100.0, dt=1e-3)
+        tail = np.abs(states[1][t >= 9.0])
+        assert bool(np.all(np.abs(states[1]) < math.pi / 2) and tail.max() <= math.radians(1)) == back, theta0
     assert (tmp_path / "roa.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

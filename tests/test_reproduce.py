@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import nonlinear_loop, run_cli
 from scipy.signal import place_poles
 
 from invpend_mj import units
@@ -115,29 +115,6 @@ def test_verdicts_follow_the_rounding_of_the_printed_digits():
     assert Claim("x", "a label", "q", "u", "s", "a quote", analytic=1.0).verdict == "not-printed"
 
 
-def _continuous_loop(p, law, x0, *, r: float, duration: float, force_limit: float) -> tuple[np.ndarray, np.ndarray]:
-    """(t, states) of the documents' nonlinear cart-pendulum (doc 002 eqs (2.6)-(2.7), doc 001's eqs (3)-(4) in SI)
-    under the continuous law u = k_r r + k_i xi - K x (xi' = r - x), clipped to the force limit; solve_ivp, rtol
-    1e-10, sampled every 10 us."""
-    import math
-
-    from scipy.integrate import solve_ivp
-
-    K = np.array([law.K[law.states.index(s)] if s in law.states else 0.0 for s in ("x", "theta", "x_dot", "theta_dot")])
-
-    def f(t, s):
-        x, th, xd, thd, xi = s
-        u = min(max(law.k_r * r + law.k_i * xi - K @ s[:4], -force_limit), force_limit)
-        c = math.cos(th)
-        mass = np.array([[p.M + p.m, p.m * p.l * c], [p.m * p.l * c, p.m * p.l ** 2 + p.I]])
-        rhs = np.array([u - p.b * xd + p.m * p.l * thd ** 2 * math.sin(th), p.m * p.g * p.l * math.sin(th) - p.c * thd])
-        return [xd, thd, *np.linalg.solve(mass, rhs), r - x]
-
-    t = np.linspace(0.0, duration, round(duration / 1e-5) + 1)
-    sol = solve_ivp(f, (0.0, duration), [*x0, 0.0], t_eval=t, rtol=1e-10, atol=1e-13, method="DOP853")
-    return t, sol.y
-
-
 def _last_exit(t, g) -> float:
     """The time the samples g (> 0 outside a band) last leave it, on the line between the two samples around it."""
     k = np.nonzero(g > 0)[0][-1]
@@ -170,17 +147,17 @@ def test_the_mujoco_numbers_cover_the_exact_solution_of_the_documents_equations(
             "table1.nonlinear": law_from_gains(lin, *from_thesis_units(doc001.PRINTED_GAINS))}
     limit = load_plant(doc001.MODEL).force_limit
     for prefix, law in laws.items():
-        t, s = _continuous_loop(doc001.PARAMS, law, [0, 0, 0, 0], r=1.0, duration=3.0, force_limit=limit)
+        t, s = nonlinear_loop(doc001.PARAMS, law, [0, 0, 0, 0], r=1.0, duration=3.0, force_limit=limit)
         exact = _regulation(t, s[1])
         for key, name in (("peak_rad", "peak"), ("settling_s", "settling"), ("rise_s", "time_to_peak")):
             checked[f"doc001.{prefix}.{key}"] = exact[name]
     limit = load_plant(doc002.MODEL).force_limit
     x0 = [0.0, math.radians(2.0), 0.0, 0.0]
-    t, s = _continuous_loop(doc002.PARAMS, laws.design_law(doc002.MODEL, "pole-placement", {}), x0, r=0.0,
+    t, s = nonlinear_loop(doc002.PARAMS, laws.design_law(doc002.MODEL, "pole-placement", {}), x0, r=0.0,
                             duration=8.0, force_limit=limit)
     checked["doc002.task2.theta_settling_s"] = _regulation(t, s[1])["settling"]
     checked["doc002.task2.cart_peak_m"] = s[0][np.argmax(np.abs(s[0]))]
-    t, s = _continuous_loop(doc002.PARAMS, laws.design_law(doc002.MODEL, "pole-placement-integral", {}), x0,
+    t, s = nonlinear_loop(doc002.PARAMS, laws.design_law(doc002.MODEL, "pole-placement-integral", {}), x0,
                             r=1.0, duration=8.0, force_limit=limit)
     x, final = s[0], s[0][-1]
     checked["doc002.task3.cart_peak_m"] = x[np.argmax(np.abs(x))]
