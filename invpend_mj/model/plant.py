@@ -223,6 +223,21 @@ class Plant:
             mujoco.mj_resetDataKeyframe(self.model, data, self.key)
         data.qpos[:] = self.upright_qpos
 
+    def set_state(self, qpos: np.ndarray, qvel: np.ndarray, state) -> None:
+        """Write ``state`` (``state_names`` order, SI units, from the start equilibrium) into qpos and qvel: one
+        MjData's (a state vector) or a batch's (rows nsim x nq and nsim x nv, a state per row), the one state
+        writer of single and batched runs. The rows become the start equilibrium (``upright_qpos``; the
+        keyframe's qvel, else 0) plus x and x_dot on the slide and each angle and rate times its hinge's sign."""
+        state = np.asarray(state, dtype=float)
+        nh = len(self.hinges)
+        qpos[...] = self.upright_qpos
+        qvel[...] = 0.0 if self.key is None else self.model.key_qvel[self.key]
+        qpos[..., self.qpos_x] += state[..., 0]
+        qvel[..., self.dof_x] += state[..., nh + 1]
+        for k, (iq, iv, sgn) in enumerate(zip(self.qpos_thetas, self.dof_thetas, self.theta_signs)):
+            qpos[..., iq] += sgn * state[..., 1 + k]
+            qvel[..., iv] += sgn * state[..., nh + 2 + k]
+
     @property
     def upright_qpos(self) -> np.ndarray:
         """Return the qpos every run starts from: the keyframe's (else qpos0), the hinges at ``theta_refs``."""
