@@ -97,11 +97,7 @@ def _mujoco_rates(plant, loop: bounded_loop.Loop, z: np.ndarray) -> np.ndarray:
     names = plant.state_names  # x, the angles, x_dot, their rates
     values = [s.get(name, 0.0) for name in names]
     nh = len(plant.hinges)
-    d.qpos[plant.qpos_x] += values[0]
-    d.qvel[plant.dof_x] += values[nh + 1]
-    for k, (iq, iv, sgn) in enumerate(zip(plant.qpos_thetas, plant.dof_thetas, plant.theta_signs)):
-        d.qpos[iq] += sgn * values[1 + k]
-        d.qvel[iv] += sgn * values[nh + 2 + k]
+    plant.set_state(d.qpos, d.qvel, values)  # the one state writer of runs and batches
     u = -sum(loop.gains.get(name, 0.0) * val for name, val in zip(names, values))
     iphi = None
     if plant.drive == "force":

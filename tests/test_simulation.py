@@ -13,7 +13,7 @@ import pytest
 from conftest import run_cli
 from scipy.integrate import solve_ivp
 
-from invpend_mj.analysis import certify, roa
+from invpend_mj.analysis import certify, roa, roa_map, roa_sweep
 from invpend_mj.app import scenario
 from invpend_mj.controllers import StateFeedback, pd_aircraft
 from invpend_mj.design import laws
@@ -97,7 +97,7 @@ def test_batched_runs_equal_one_by_one_runs_bit_for_bit(model, controller):
 
 def test_batch_of_model_variants_equals_each_variant_alone():
     law = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
-    plants = {c: p for c, p in roa.sweep_plants().items() if p.drive == "nozzle"}  # one actuator layout
+    plants = {c: p for c, p in roa_sweep.sweep_plants().items() if p.drive == "nozzle"}  # one actuator layout
     X0 = np.tile([0.0, math.radians(14), 0.0, 0.0], (len(plants), 1))
     mixed = batch.run_batch(list(plants.values()), law, X0, duration=2.0)
     for i, p in enumerate(plants.values()):
@@ -138,7 +138,7 @@ def test_a_batch_of_variants_with_their_own_thrust_or_gear_equals_each_run_alone
 
 def test_region_of_attraction_converges_below_the_static_bounds():
     law = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
-    plants = roa.sweep_plants()
+    plants = roa_sweep.sweep_plants()
     certificates = roa.certify_cases(plants, law)  # runs end at their certified decisions (tests/test_certificate.py)
     res = roa.roa_along_theta(plants, law, resolution=math.radians(0.1), certificates=certificates)
     mg = DOC000.m * DOC000.g
@@ -183,7 +183,7 @@ def test_roa_map_mirrors_only_what_odd_symmetry_gives():
     law = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
     plant = load_plant("vectored_nozzle_aircraft", nozzle="ideal")
     th, w = np.radians(np.linspace(-18, 18, 5)), np.radians(np.linspace(-20, 20, 5))
-    m = roa.roa_map(plant, law, th, w, duration=8.0)
+    m = roa_map.roa_map(plant, law, th, w, duration=8.0)
     T, W = np.meshgrid(th, w)
     direct = roa.brought_back(batch.run_batch(plant, law, np.column_stack(
         [np.zeros(T.size), T.ravel(), np.zeros(T.size), W.ravel()]), duration=8.0)).reshape(T.shape)
@@ -334,11 +334,11 @@ def test_a_map_that_follows_the_boundary_equals_the_brute_force_point_by_point()
     # case (iii), the paper's setting: a 41 x 41 map refines from a stride of 4 (a 10-cell grid) to 1, its runs
     # ending at their certified decisions; benchmarks/roa.py compares the two on the 101 x 101 map
     law = laws.design_law("vectored_nozzle_aircraft", "pd-aircraft", {})
-    plant = roa.sweep_plants()["position_rate_limit"]
+    plant = roa_sweep.sweep_plants()["position_rate_limit"]
     th, w = np.radians(np.linspace(-25, 25, 41)), np.radians(np.linspace(-40, 40, 41))
     # runs of 8 s, not 20 (the same for both: the criterion is the last second's)
-    brute = roa.roa_map(plant, law, th, w, duration=8.0, exhaustive=True)  # every point run (odd symmetry: above)
-    fast = roa.roa_map(plant, law, th, w, duration=8.0, certificate=certify.certify(plant, law))
+    brute = roa_map.roa_map(plant, law, th, w, duration=8.0, exhaustive=True)  # every point run (odd symmetry: above)
+    fast = roa_map.roa_map(plant, law, th, w, duration=8.0, certificate=certify.certify(plant, law))
     assert np.array_equal(fast.ok, brute.ok)
     assert 0.2 < fast.ok.mean() < 0.8  # a boundary to follow
 
@@ -349,8 +349,8 @@ def test_a_chains_map_with_its_certificate_equals_the_brute_force_point_by_point
     plant, law = load_plant(source), laws.design_law(source, "lqr", {})
     cert = certify.certify(plant, law)
     a = b = np.radians(np.linspace(-14, 14, 29))
-    brute = roa.roa_map(plant, law, a, b, exhaustive=True)
-    fast = roa.roa_map(plant, law, a, b, certificate=cert)
+    brute = roa_map.roa_map(plant, law, a, b, exhaustive=True)
+    fast = roa_map.roa_map(plant, law, a, b, certificate=cert)
     assert fast.axes == ("theta1", "theta2")
     assert np.array_equal(fast.ok, brute.ok)
     assert 0.2 < fast.ok.mean() < 0.8
@@ -387,9 +387,8 @@ def test_a_run_that_reaches_the_end_of_its_slide_stops_there_as_batches_do(katup
     for summarise in (True, False):
         got = batch.run_batch(plant, out.law, [[0.0, math.radians(3), 0.0, 0.0]], duration=10, summarise=summarise)
         assert got.stop[0] == "end-stop" and got.stop_time[0] == pytest.approx(t_stop, abs=1e-12)
-        q = plant.upright_qpos.copy()
-        q[plant.qpos_x] += got.final[0, 0]
-        q[plant.qpos_thetas[0]] += plant.theta_signs[0] * got.final[0, 1]
+        q, v = np.empty(plant.model.nq), np.empty(plant.model.nv)
+        plant.set_state(q, v, got.final[0])
         assert _limit_acts(plant.model, q) and abs(got.final[0, 0]) >= 0.05 - 1e-12
         assert not roa.brought_back(got)[0]
         if summarise:
@@ -409,3 +408,39 @@ def test_the_cli_reports_an_end_stop_like_a_fall(katupitiya, tmp_path):
     assert ": end-stop at t = " in r.stdout and "the slide's range -0.05 .. 0.05 m" in r.stdout
     summary = json.loads((tmp_path / "run.json").read_text())
     assert summary["stop"] == "end-stop" and summary["fell"] is False
+
+
+TWO_POLES = str(Path(__file__).parent / "data" / "dm_control_cartpole_two_poles.xml")
+
+
+@pytest.mark.parametrize("source", ["cartpole_katupitiya", TWO_POLES])
+def test_the_state_writer_puts_each_state_where_mujoco_sees_it_for_one_run_and_for_a_batch(source):
+    # Plant.set_state, the one writer of single runs, batches and the certificate's test: against MuJoCo's own
+    # kinematics (mj_forward): the cart's body moved by x and moving at x_dot, each link's body turned about +y
+    # (toward +x) by the sum of the angles up to it and turning at the sum of the rates; a batch's rows bit for bit
+    plant = load_plant(source)
+    m, nh = plant.model, len(plant.hinges)
+    angles, rates = np.array([0.1, -0.2, 0.15])[:nh], np.array([0.7, -0.4, 0.3])[:nh]
+    states = np.array([[0.3, *angles, 0.5, *rates], [-0.2, *-angles, -0.1, *(2 * rates)]])
+    up = mujoco.MjData(m)
+    plant.reset(up)
+    mujoco.mj_forward(m, up)
+    links = [int(m.jnt_bodyid[m.joint(h).id]) for h in plant.hinges]
+    rows_q, rows_v = np.zeros((len(states), m.nq)), np.zeros((len(states), m.nv))
+    plant.set_state(rows_q, rows_v, states)  # a batch's rows
+    for s, q, v in zip(states, rows_q, rows_v):
+        d = mujoco.MjData(m)
+        plant.reset(d)
+        plant.set_state(d.qpos, d.qvel, s)
+        assert np.array_equal(d.qpos, q) and np.array_equal(d.qvel, v)
+        mujoco.mj_forward(m, d)
+        assert d.xpos[plant.cart_body, 0] - up.xpos[plant.cart_body, 0] == pytest.approx(s[0], abs=1e-12)
+        cart_v = np.zeros(6)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, plant.cart_body, cart_v, 0)
+        assert cart_v[3] == pytest.approx(s[nh + 1], abs=1e-12)
+        for k, body in enumerate(links):
+            turn = d.xmat[body].reshape(3, 3) @ up.xmat[body].reshape(3, 3).T
+            assert math.atan2(turn[0, 2], turn[2, 2]) == pytest.approx(sum(s[1 : 2 + k]), abs=1e-12)
+            w = np.zeros(6)
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, body, w, 0)
+            assert w[1] == pytest.approx(sum(s[nh + 2 : nh + 3 + k]), abs=1e-12)

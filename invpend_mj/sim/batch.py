@@ -1,12 +1,11 @@
 """Many closed-loop runs at once on ``mujoco.batch`` (MuJoCo's thread pool), the law in numpy.
 
-Each simulation starts from its own initial state (and may run its own model variant, through
-``Batch.set_models``); every control period the law is evaluated for all simulations at once
-with the same operations, in the same order, as :func:`invpend_mj.sim.simulate.run`
-(``steps.law_force``, ``Plant.ctrl``), so a batched run equals the one-by-one runs bit for
-bit. Every ``FALL_CHECK`` s (and every step of the final window, and every step at which a cart is
-where MuJoCo's limit on its slide acts) the stop rules of single runs (``steps.stop_reason``) are
-applied to each simulation: one that falls (|theta| within 1 deg of the hinge's range), reaches the
+Each simulation starts from its own initial state (``Plant.set_state``; it may run its own model variant,
+through ``Batch.set_models``); the law, the actuation delay and the stop rules are the stepping core of single runs
+(invpend_mj.sim.core) holding one state per simulation, the same operations in the same order, so a batched run
+equals the one-by-one runs bit for bit. Every ``FALL_CHECK`` s (and every step of the final window, and every step
+at which a cart is where MuJoCo's limit on its slide acts) the stop rules (``core.Stops``) are applied to each
+simulation: one that falls (|theta| within 1 deg of the hinge's range), reaches the
 slide's end ("end-stop", at the step it does, as a single run), turns non-finite, or that MuJoCo
 reset as unstable stops stepping and says so; a caller's ``decide`` may end a run earlier still with
 a proven answer (invpend_mj.analysis.certify: "back", "lost"); MuJoCo's warning counters, which are not among
@@ -23,7 +22,6 @@ from __future__ import annotations
 
 import math
 import os
-from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -34,10 +32,11 @@ from mujoco import batch
 from invpend_mj.controllers import StateFeedback
 from invpend_mj.errors import InputError
 from invpend_mj.model.plant import Plant, allocate
-from invpend_mj.sim import metrics
+from invpend_mj.sim.core import Actuation, Stops, law_of
 from invpend_mj.sim.observer import Estimator
 from invpend_mj.sim.signals import Reference
-from invpend_mj.sim.steps import control_steps, delay_steps, law_force, law_gains, physics_steps, stop_reason
+from invpend_mj.sim.steps import control_steps, delay_steps, physics_steps
+from invpend_mj.sim.trace import Trace
 
 FALL_CHECK = 0.01
 """How often a batch applies the stop rules, s (a stop is timed to within this; every step with ``summarise``)."""
@@ -166,17 +165,9 @@ def run_batch(
     if len(plants) > 1:
         b.set_models([p.model for p in plants])
     b.reset(keyframe=p0.key) if p0.key is not None else b.reset()
-    qpos, qvel, ctrl = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl")
-    read, qT, vT = p0.reader(), qpos.T, qvel.T  # the states, as arrays over the simulations
+    qpos, qvel, ctrl, sim_time = b.bind("qpos"), b.bind("qvel"), b.bind("ctrl"), b.bind("time")
     act = b.bind("act") if model.na else None
-    nh = len(p0.hinges)
-    ith, sgn, thr = list(p0.qpos_thetas), np.array(p0.theta_signs), np.array(p0.theta_refs)
-    qpos[:] = p0.upright_qpos  # as Plant.reset: the pendulum upright, wherever qpos0 puts it
-    qpos[:, p0.qpos_x] += initial[:, 0]
-    qvel[:, p0.dof_x] += initial[:, nh + 1]
-    for k, (iq, iv) in enumerate(zip(p0.qpos_thetas, p0.dof_thetas)):
-        qpos[:, iq] += sgn[k] * initial[:, 1 + k]
-        qvel[:, iv] += sgn[k] * initial[:, nh + 2 + k]
+    p0.set_state(qpos, qvel, initial)
     if len({p.drive for p in plants}) > 1 or len({(p.actuator, p.qpos_x, p.qpos_thetas) for p in plants}) > 1:
         raise InputError("a batch's model variants must share their drive and addresses")
     # each simulation allocates its force with its own plant's numbers (thrust, gear, nozzle limit)
@@ -184,68 +175,58 @@ def run_batch(
         np.array([getattr(p, f) for p in plants]) if len(plants) > 1 else getattr(p0, f)
         for f in ("force_per_ctrl", "thrust", "nozzle_limit")
     )
-    laws = list(law) if isinstance(law, Sequence) else [law]
-    gains: tuple[float, ...] | tuple[np.ndarray, ...]
-    k_r: float | np.ndarray
-    k_i: float | np.ndarray
-    if len(laws) > 1:  # per-simulation gains: the same expression, elementwise
-        gains = tuple(np.array(k) for k in zip(*(law_gains(lw, states) for lw in laws)))
-        k_r, k_i = np.array([lw.k_r for lw in laws], dtype=float), np.array([lw.k_i for lw in laws], dtype=float)
-    else:
-        gains, k_r, k_i = law_gains(laws[0], states), float(laws[0].k_r), float(laws[0].k_i)
-    force = law_force(gains, k_r, k_i)
-    integral = {lw.integral_of for lw in laws}
-    if len(integral) > 1:
-        raise ValueError(f"laws integrate different states {sorted(map(str, integral))}; one batch needs one")
-    integral_of = integral.pop()
-    i_int = states.index(integral_of) if integral_of else 0
-    integrates = integral_of is not None or bool(np.any(k_i))
-    tc = nc * h
-    r_control = reference(np.arange(n // nc + 1) * tc)
+    force, i_int = law_of(list(law) if isinstance(law, Sequence) else [law], states)
+    r_control = reference(np.arange(n // nc + 1) * nc * h)
     if noise is not None and (seeds is None or len(seeds) != nsim):
         raise ValueError("noise needs one seed per simulation")
-    loop = None
+    est = None
     if estimator is not None:
-        loop = estimator.loop(states, tuple(np.array(r) for r in zip(*(p.force_range for p in plants))), h)
+        est = estimator.loop(states, tuple(np.array(r) for r in zip(*(p.force_range for p in plants))), h)
         if len(plants) == 1:
-            loop.lo, loop.hi = p0.force_range
-    delayed = loop is not None and not loop.direct
-    lag = delay_steps(actuation_delay, h, p0.drive)
-    pending = deque([np.zeros(nsim)] * lag, maxlen=lag + 1)  # the controls on their way to the actuator
-    measured = Measured(noise, seeds, loop)
+            est.lo, est.hi = p0.force_range
+    law_at = Actuation(
+        force,
+        lambda u: allocate(u, p0.drive, per_ctrl, thrust, limit),
+        ctrl=ctrl,
+        actuator=p0.actuator,
+        nc=nc,
+        h=h,
+        integral=i_int,
+        estimator=est,
+        lag=delay_steps(actuation_delay, h, p0.drive),
+        zero=np.zeros(nsim),
+    )
+    read, qT, vT = p0.reader(), qpos.T, qvel.T  # the states, as arrays over the simulations
+    noises = Noises(noise, seeds)
+    i0, sgn0, thr0 = p0.qpos_thetas[0], p0.theta_signs[0], p0.theta_refs[0]
     trace = Trace(plants, nsim, n, force_range=[p.force_range for p in plants]) if summarise else None
     qfrc = b.bind("qfrc_actuator") if summarise else None
-    xi = np.zeros(nsim)
+    stops = Stops(p0, h)
+    ix, at_end = p0.qpos_x, stops.at_end
     active = np.ones(nsim, dtype=bool)
     stop = np.full(nsim, "finished", dtype=object)
     stop_time = np.full(nsim, math.nan)
-    sim_time = b.bind("time")
     tail_max = np.zeros(nsim)
     tail_start = n - round(tail / h)
-    fall, slide, ix = p0.fall_limit, p0.slide, p0.qpos_x
-    limited = slide.limited
     check_every = 1 if summarise else max(1, round(FALL_CHECK / h))
     decide_every = DECIDE_EVERY * max(1, round(FALL_CHECK / h))
     all_active = True
-    j = 0
+
+    def command(k: int) -> None:  # the law's part of step k, through the one core, as in a single run
+        if law_at.delayed or k % nc == 0:
+            state = read(qT, vT)
+            if est is not None:  # copies: the rows move as it steps, and the estimator keeps its readings
+                state = tuple(map(np.array, state))
+                if law_at.delayed:
+                    est.push(state)
+            if k % nc == 0:
+                law_at.control(state, r_control[k // nc], noises(k // nc))
+        law_at.actuate()
+
     for k in range(n):
-        if loop is not None and (delayed or k % nc == 0):
-            loop.push(tuple(np.array(v) for v in read(qT, vT)))  # a copy: the rows move as it steps
-        if k % nc == 0:
-            state = measured(read(qT, vT), j)
-            r = r_control[j]
-            u = force(state, r, xi)
-            measured.update(u)
-            if integrates:  # else xi is never read
-                xi += tc * (r - state[i_int])
-            c = allocate(u, p0.drive, per_ctrl, thrust, limit)
-            ctrl[:, p0.actuator] = c
-            j += 1
-        if lag:
-            pending.append(c)
-            ctrl[:, p0.actuator] = pending[0]
+        command(k)
         if trace is not None:
-            trace.before(k, sgn[0] * (qpos[:, ith[0]] - thr[0]), u, active)
+            trace.before(k, sgn0 * (qpos[:, i0] - thr0), law_at.u, active)
             if k == 0:
                 trace.before_first(b)
         if all_active:
@@ -255,19 +236,13 @@ def run_batch(
         if trace is not None:
             trace.after(qfrc, ctrl, act)
         in_tail = k + 1 >= tail_start
-        at_end = slide.reached(qpos[:, ix]) & active if limited else None  # every step: a touch is brief
-        if in_tail or (k + 1) % check_every == 0 or (at_end is not None and at_end.any()):
-            angles = sgn * (qpos[:, ith] - thr)  # (nsim x links)
-            th_abs = np.abs(angles[:, 0]) if nh == 1 else np.abs(angles).max(axis=1)  # max keeps a nan
-            reset = sim_time < (k + 0.5) * h
-            newly = active & (~(th_abs < fall) | reset)
-            if at_end is not None:
-                newly |= at_end
+        touch = at_end(qpos[:, ix]) & active if at_end is not None else None  # every step: a touch is brief
+        if in_tail or (k + 1) % check_every == 0 or (touch is not None and touch.any()):
+            th_abs = stops.theta(qpos)
+            newly = active & stops.tripped(th_abs, qpos[:, ix], sim_time, k)
             if newly.any():
                 for i in np.flatnonzero(newly):
-                    worst = angles[i, int(np.argmax(np.where(np.isnan(angles[i]), np.inf, np.abs(angles[i]))))]
-                    q = float(qpos[i, ix])
-                    stop[i] = stop_reason(worst, (k + 1) * h, fall, reset=bool(reset[i]), q=q, slide=slide)[0]
+                    stop[i] = stops.reason(qpos[i], sim_time[i], k)[0]
                 stop_time[newly] = (k + 1) * h
                 if trace is not None:
                     trace.count[newly] = k + 1
@@ -294,133 +269,26 @@ def run_batch(
             stop[i], stop_time[i] = "warning", n * h
     summaries = None
     if trace is not None:  # the last sample, as a single run records it: the law at t = n h, then mj_forward
-        if loop is not None:
-            loop.push(tuple(np.array(v) for v in read(qT, vT)))
-        if n % nc == 0:
-            u = force(measured(read(qT, vT), j), r_control[j], xi)
-            c = allocate(u, p0.drive, per_ctrl, thrust, limit)
-            ctrl[:, p0.actuator] = c
-        if lag:
-            pending.append(c)
-            ctrl[:, p0.actuator] = pending[0]
-        summaries = trace.finish(b, sgn[0] * (qpos[:, ith[0]] - thr[0]), u, ctrl, act, stop, h)
+        command(n)
+        summaries = trace.finish(b, sgn0 * (qpos[:, i0] - thr0), law_at.u, ctrl, act, stop, h)
     tail_max[stop != "finished"] = math.inf
     final = np.column_stack(read(qT, vT))
     return BatchResult(final, stop.astype(str), stop_time, tail_max, n, summaries)
 
 
-class Measured:
-    """What the law reads at control instant j: the states plus each simulation's noise (drawn NOISE_BLOCK
-    instants at a time from its seed's generator: the numbers a single run of that seed draws), or, with an
-    estimator (invpend_mj.sim.observer), its estimate from the noisy measurements, updated by :meth:`update`."""
+class Noises:
+    """Each simulation's measurement noise at control instant j: its std per state times normal draws from its
+    seed's generator, NOISE_BLOCK instants at a time (the numbers a single run of that seed draws)."""
 
-    def __init__(self, std: np.ndarray | None, seeds: Sequence[int] | None, estimator=None):
+    def __init__(self, std: np.ndarray | None, seeds: Sequence[int] | None):
         self.std = None if std is None else np.asarray(std, dtype=float)
         self.streams = [np.random.default_rng(int(seed)) for seed in seeds or ()]
         self.draws = np.empty((0, 0, 0))
-        self.estimator, self.y = estimator, ()
 
-    def noise(self, j: int) -> tuple | None:
+    def __call__(self, j: int) -> tuple | None:
         """Return each state's noise at control instant j (arrays over the simulations), or None."""
         if self.std is None:
             return None
         if j % NOISE_BLOCK == 0:
             self.draws = np.stack([s.normal(size=(NOISE_BLOCK, len(self.std))) * self.std for s in self.streams])
         return tuple(self.draws[:, j % NOISE_BLOCK, m] for m in range(len(self.std)))
-
-    def __call__(self, state: tuple, j: int) -> tuple:
-        noise = self.noise(j)
-        if self.estimator is None:
-            return state if noise is None else tuple(v + w for v, w in zip(state, noise))
-        self.y = self.estimator.measure(noise)
-        return self.estimator.estimate(self.y, state)
-
-    def update(self, u: np.ndarray) -> None:
-        """Advance the estimate with the force the law put out (nothing without an estimator)."""
-        if self.estimator is not None:
-            self.estimator.update(u, self.y)
-
-
-class Trace:
-    """What a batch keeps of each run for its summary (``run_batch(summarise=True)``): theta at every sample
-    (the first link's for a chain), the largest applied force, the samples saturated and rate-limited; the same
-    samples a single run records (``record.Recorder``): the state before each step with the force of that step,
-    up to the step after which a stop rule holds, and at the end the state after the last step."""
-
-    def __init__(self, plants: list[Plant], nsim: int, n: int, *, force_range):
-        self.plants = plants if len(plants) > 1 else plants * nsim
-        self.theta = np.empty((n + 1, nsim))
-        self.count = np.full(nsim, n + 1)
-        self.max_force, self.saturated, self.rate_limited = np.zeros(nsim), np.zeros(nsim, int), np.zeros(nsim, int)
-        lo, hi = np.array(force_range).T
-        self.lo, self.hi = (lo, hi) if len(plants) > 1 else (lo[0], hi[0])
-        p0 = plants[0]
-        self.dof_x, self.ia = p0.dof_x, p0.actuator
-        self.nozzle = p0.drive == "nozzle" and p0.model.actuator_actnum[p0.actuator] > 0
-        self.iact = int(p0.model.actuator_actadr[p0.actuator]) if self.nozzle else -1
-        self.slewing = np.array([p.slewmax > 0 for p in self.plants])
-        self.k, self.was_active = 0, np.ones(nsim, dtype=bool)
-        self.first = np.zeros(nsim)
-        self.data: mujoco.MjData | None = None
-
-    def before(self, k: int, theta: np.ndarray, u, active: np.ndarray) -> None:
-        """Sample k: theta before the step, the law's force u held over it."""
-        self.k, self.was_active = k, active.copy()
-        self.theta[k] = theta
-        self.saturated += self.was_active & ((u < self.lo) | (u > self.hi))
-
-    def before_first(self, b) -> None:
-        """The first step's applied force, from each simulation's state and ctrl (``mujoco.batch`` leaves
-        ``qfrc_actuator`` at 0 after the first step of a reset batch, measured with mujoco 4.1.0 on every
-        integrator; from the second step on it holds the step's force, as ``mj_step`` leaves it)."""
-        self.first = np.array([abs(self._forward(b, i)) for i in range(len(self.plants))])
-
-    def _forward(self, b, i: int) -> float:
-        """Return simulation ``i``'s actuator force on the slide at its present state and ctrl (``mj_forward``)."""
-        model = self.plants[i].model
-        if self.data is None or self.data.model is not model:
-            self.data = mujoco.MjData(model)
-        b.get_data(int(i), self.data)
-        mujoco.mj_forward(model, self.data)
-        return float(self.data.qfrc_actuator[self.dof_x])
-
-    def after(self, qfrc, ctrl: np.ndarray, act) -> None:
-        """The step's applied force, and whether the rate limit held the nozzle's setpoint back over it."""
-        applied = self.first if self.k == 0 else np.abs(qfrc[:, self.dof_x])
-        np.maximum(self.max_force, applied, out=self.max_force, where=self.was_active)
-        if self.nozzle:
-            held = (np.abs(act[:, self.iact] - ctrl[:, self.ia]) > 1e-12) & self.slewing
-            self.rate_limited += self.was_active & held
-
-    def finish(self, b, theta: np.ndarray, u, ctrl: np.ndarray, act, stop: np.ndarray, h: float) -> list[dict]:
-        """Add the last sample of each run that went to the end and return every run's summary."""
-        n = len(self.theta) - 1
-        ended = self.count == n + 1
-        self.theta[n] = theta
-        self.saturated += ended & ((u < self.lo) | (u > self.hi))
-        for i in map(int, np.flatnonzero(ended)):
-            self.max_force[i] = np.maximum(self.max_force[i], abs(self._forward(b, i)))
-            if self.nozzle and self.slewing[i] and abs(act[i, self.iact] - ctrl[i, self.ia]) > 1e-12:
-                self.rate_limited[i] += 1
-        out = []
-        for i, plant in enumerate(self.plants):
-            m = int(self.count[i])
-            fig = metrics.response_figures(np.arange(m) * h, self.theta[:m, i], step=False)
-            limit = plant.force_limit
-            out.append(
-                {
-                    "stop": str(stop[i]),
-                    "fell": bool(stop[i] == "fell"),
-                    "peak_rad": fig["peak"],
-                    "time_to_peak_s": fig["time_to_peak_s"],
-                    "settling_time_s": fig["settling_time_s"],
-                    "steady_state_rad": fig["steady_state"],
-                    "max_force_N": float(self.max_force[i]),
-                    "force_limit_N": limit,
-                    "max_force_ratio": float(self.max_force[i]) / limit if math.isfinite(limit) else 0.0,
-                    "saturated_time_s": float(self.saturated[i] * h),
-                    "rate_limited_time_s": float(self.rate_limited[i] * h),
-                    "duration_s": float((m - 1) * h),
-                }
-            )
-        return out

@@ -21,10 +21,8 @@ log keeps all of it.
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from operator import add
 
 import mujoco
 import numpy as np
@@ -34,18 +32,10 @@ from invpend_mj.controllers import StateFeedback
 from invpend_mj.errors import InputError
 from invpend_mj.model.plant import Plant, check_initial_angle
 from invpend_mj.sim import record
+from invpend_mj.sim.core import Actuation, Stops, law_of
 from invpend_mj.sim.observer import Estimator
 from invpend_mj.sim.signals import Disturbance, Inputs, Noise, Reference
-from invpend_mj.sim.steps import (
-    WARNING_CHECK,
-    control_steps,
-    delay_steps,
-    law_force,
-    law_gains,
-    physics_steps,
-    stop_reason,
-    warnings,
-)
+from invpend_mj.sim.steps import WARNING_CHECK, control_steps, delay_steps, physics_steps, warnings
 
 BLOCK_ROWS = 4096
 """Most rows in a block (unless one control period is longer): the loop gathers a block's rows as Python
@@ -152,7 +142,8 @@ class RunResult:
 
 
 def initial_data(plant: Plant, model: mujoco.MjModel, initial: Mapping[str, float]) -> mujoco.MjData:
-    """Return MjData at the plant's keyframe with the named initial state (``plant.state_names``) set."""
+    """Return MjData at the plant's keyframe with the named initial state (``plant.state_names``) set
+    (``Plant.set_state``, as a batch sets its rows)."""
     names = plant.state_names
     unknown = set(initial) - set(names)
     if unknown:
@@ -160,16 +151,11 @@ def initial_data(plant: Plant, model: mujoco.MjModel, initial: Mapping[str, floa
     for name, value in initial.items():
         if not math.isfinite(value):
             raise InputError(f"initial {name} = {value}: expected a finite number")
-    n = len(plant.hinges)
-    for k, angle in enumerate(names[1 : n + 1]):
+    for k, angle in enumerate(names[1 : len(plant.hinges) + 1]):
         check_initial_angle(plant, initial.get(angle, 0.0), k)
     data = mujoco.MjData(model)
     plant.reset(data)
-    data.qpos[plant.qpos_x] += initial.get("x", 0.0)
-    data.qvel[plant.dof_x] += initial.get("x_dot", 0.0)
-    for k, (iq, iv, sgn) in enumerate(zip(plant.qpos_thetas, plant.dof_thetas, plant.theta_signs)):
-        data.qpos[iq] += sgn * initial.get(names[1 + k], 0.0)
-        data.qvel[iv] += sgn * initial.get(names[n + 2 + k], 0.0)
+    plant.set_state(data.qpos, data.qvel, [initial.get(name, 0.0) for name in names])
     return data
 
 
@@ -217,30 +203,26 @@ def run(
         record.check_memory(n + 1, len(names), config.duration)
     states = plant.state_names
     inputs = Inputs(config.reference, config.disturbances, config.noise, config.seed, h, nc, states)
-    force = law_force(law_gains(law, states), float(law.k_r), float(law.k_i))
-    i_int = states.index(law.integral_of) if law.integral_of else 0
-    tc = nc * h
-
-    qpos, qvel, ctrl, qfrc = data.qpos, data.qvel, data.ctrl, data.qfrc_actuator
-    xfrc, act = data.xfrc_applied, data.act
-    read, angle_after, vx = plant.reader(), plant.angles_after(), plant.dof_x
-    cart_body, pend_body, ia = plant.cart_body, plant.pendulum_body, plant.actuator
+    force, i_int = law_of([law], states)
+    qpos, qvel, qfrc, xfrc, act = data.qpos, data.qvel, data.qfrc_actuator, data.xfrc_applied, data.act
+    est = config.estimator.loop(states, plant.force_range, h) if config.estimator is not None else None
+    lag = delay_steps(config.actuation_delay, h, plant.drive)
+    ia = plant.actuator
+    law_at = Actuation(force, plant.allocation(), ctrl=data.ctrl, actuator=ia, nc=nc, h=h, integral=i_int,
+                       estimator=est, lag=lag)  # fmt: skip
+    control, actuate, delayed = law_at.control, law_at.actuate, law_at.delayed
+    stops = Stops(plant, h)
+    theta, tripped = stops.theta, stops.tripped
+    read, vx, ix = plant.reader(), plant.dof_x, plant.qpos_x
+    cart_body, pend_body = plant.cart_body, plant.pendulum_body
     nozzle = plant.drive == "nozzle"
     iact = int(model.actuator_actadr[ia]) if nozzle and model.actuator_actnum[ia] else -1
     inoz = plant.nozzle_qpos if nozzle else 0
-    allocate = plant.allocation()
-    fall, slide, ix = plant.fall_limit, plant.slide, plant.qpos_x
-    at_end = slide.reached if slide.limited else None
     step, forward = mujoco.mj_step, mujoco.mj_forward
     warned = data.warning.number  # live counters of MuJoCo's warnings
     recorder = record.Recorder(plant, names, h, nc, n + 1 if keep else min(block, n + 1), sinks, keep)
     stop, message = "finished", f"finished at t = {n * h:g} s"
     rows: list[tuple] = []
-    u = c = xi = 0.0
-    est = config.estimator.loop(states, plant.force_range, h) if config.estimator is not None else None
-    delayed = est is not None and not est.direct  # else the reading is the state at the instant
-    lag = delay_steps(config.actuation_delay, h, plant.drive)
-    pending = deque([0.0] * lag, maxlen=lag + 1)  # the controls on their way to the actuator
     seen: list[tuple] = []  # with an estimator: the measurement and the estimate fed to the law, per control instant
     try:
         for k0 in range(0, n + 1, block):
@@ -256,24 +238,13 @@ def run(
                 if est is not None and delayed:
                     est.push(state)
                 if k % nc == 0:
-                    r = r_block.item(j)
-                    if est is None:
-                        meas = state if noise is None else tuple(map(add, state, noise[j].tolist()))
-                    else:
-                        y = est.measure(None if noise is None else noise[j].tolist(), state)
-                        meas = est.estimate(y, state)
-                        seen.append(y + meas)
-                    u = force(meas, r, xi)
+                    control(state, r_block.item(j), None if noise is None else noise[j].tolist())
+                    u, xi_now, c = law_at.u, law_at.xi_used, law_at.c
                     if est is not None:
-                        est.update(u, y)
-                    xi_now = xi
-                    xi += tc * (r - meas[i_int])
-                    c = allocate(u)
-                    ctrl[ia] = c
+                        seen.append(law_at.seen)
                     j += 1
                 if lag:
-                    pending.append(c)
-                    ctrl[ia] = pending[0]
+                    actuate()
                 if push is not None:
                     xfrc[cart_body, 0] = push["cart"].item(k - k0)
                     xfrc[pend_body, 0] = push["pendulum"].item(k - k0)
@@ -290,19 +261,9 @@ def run(
                     + tuple(q)
                 )
                 if k < n:
-                    th_next, x_next = angle_after(qpos), qpos.item(ix)
-                    reset = data.time < (k + 0.5) * h
                     warn = k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any()
-                    if reset or warn or not abs(th_next) < fall or (at_end is not None and at_end(x_next)):
-                        stop, message = stop_reason(
-                            th_next,
-                            (k + 1) * h,
-                            fall,
-                            reset=reset,
-                            warnings=warnings(data) if reset or warn else "",
-                            q=x_next,
-                            slide=slide,
-                        )
+                    if warn or tripped(theta(qpos), qpos.item(ix), data.time, k):
+                        stop, message = stops.reason(qpos, data.time, k, warnings(data))
                 if stop != "finished" or k == k1 - 1:
                     with interrupts.deferred():  # a signal lands between blocks, never inside one
                         block_rows, rows = rows, []
