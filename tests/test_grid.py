@@ -168,6 +168,21 @@ def test_model_edits_give_the_parameters_they_name():
     assert np.degrees(mj.jnt_range[mj.joint("nozzle").id]) == pytest.approx([-15, 15])
 
 
+def test_a_changed_file_at_the_same_path_is_compiled_anew(katupitiya):
+    """The variants a process keeps are keyed on the compiled model's content, not its path: a worker that served a
+    file serves its edited version once it changed (the cart's mass, read back from the variant)."""
+    from invpend_mj.analysis.grid import model_variants
+
+    path = katupitiya()
+    model = (str(path), "servo", "position_rate", None, None)
+    first = model_variants(model, [(("m_kg", 0.2),)])[0]
+    cart = '<inertial pos="0 0 0" mass="2" diaginertia="0.01 0.01 0.01"/>'
+    path.write_text(path.read_text().replace(cart, cart.replace('mass="2"', 'mass="3"'), 1))
+    second = model_variants(model, [(("m_kg", 0.2),)])[0]
+    M = [extract.find_cartpole(p.model, str(path)).params.M for p in (first, second)]
+    assert M == pytest.approx([2.0, 3.0], rel=1e-12), M  # doc 002's 2 kg cart, then the file's 3 kg
+
+
 def test_an_edit_that_changes_nothing_gives_the_same_runs(tmp_path):
     """Writing every body's inertia into the spec (so an edit changes only what it names) changes no bit."""
     mass = extract.find_cartpole(load_plant("cartpole_katupitiya").model, "m").params.m

@@ -11,7 +11,8 @@ fastest.
 
 The runs go in shards (``run_shard``, a ``mujoco.batch`` call each) to a backend (invpend_mj.analysis.backends); the
 client checks each model edit (``variants.check``) and designs each law once, and the process that runs a shard
-compiles each model variant it meets once (``model_variant``: a user's MJCF must be at the same path there). Each
+compiles each model variant it meets once (``model_variants``, keyed on the compiled model's content; a user's MJCF
+must be at the same path there). Each
 finished shard is kept in a checkpoint folder beside the output (``OUT.checkpoint``); an interrupted sweep
 (Ctrl-C, SIGTERM) leaves it, ``--resume`` runs only the points it lacks and writes the same table, and the
 folder goes once the table is written. A point whose model variant or design cannot be made is a row with its
@@ -20,7 +21,8 @@ reason in ``error`` (stop "invalid") and no figures.
 
 from __future__ import annotations
 
-import functools
+import collections
+import hashlib
 import json
 import math
 import sys
@@ -29,6 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from invpend_mj.analysis.backends import LOCAL, Dask, Local, shards
@@ -87,8 +90,8 @@ def prepare(definition: Definition) -> Prepared:
     nominal = load_plant(definition.model, nozzle=definition.nozzle, limits=definition.limits, **definition.pick)
     points = definition.points()
     checked: dict[tuple, str | None] = {}
-    made_laws: dict[tuple, StateFeedback | str] = {}
-    made_estimators: dict[tuple, Estimator | str | None] = {}
+    made_laws: dict[tuple, StateFeedback | InputError] = {}
+    made_estimators: dict[tuple, Estimator | InputError | None] = {}
     states = nominal.state_names
     x0 = np.zeros((len(points), len(states)))
     column = {n: states.index(s.replace("theta", nominal.angle)) for n, (s, _) in INITIAL.items()}  # a chain: link 1
@@ -115,15 +118,20 @@ def prepare(definition: Definition) -> Prepared:
                         **definition.pick,
                     )
             except InputError as exc:
-                made_laws[key] = str(exc)
+                made_laws[key] = exc
         law = made_laws[key]
         if key not in made_estimators:
-            made_estimators[key] = _estimator(definition, nominal, law, given)
+            try:
+                made_estimators[key] = (
+                    None if isinstance(law, InputError) else _estimator(definition, nominal, law, given)
+                )
+            except InputError as exc:
+                made_estimators[key] = exc
         est = made_estimators[key]
         for name, value in point.items():
             if name in INITIAL:
                 x0[i, column[name]] = value * INITIAL[name][1]
-        error = checked[edits] or next((e for e in (law, est) if isinstance(e, str)), None)
+        error = checked[edits] or next((str(e) for e in (law, est) if isinstance(e, InputError)), None)
         all_edits.append(edits)
         laws.append(law if isinstance(law, StateFeedback) and error is None else None)
         estimators.append(est if isinstance(est, Estimator) and error is None else None)
@@ -132,44 +140,59 @@ def prepare(definition: Definition) -> Prepared:
     return Prepared(points, all_edits, laws, estimators, x0, seeds, errors, nominal)
 
 
-def _estimator(definition: Definition, nominal: Plant, law: StateFeedback | str, given: dict) -> Estimator | str | None:
+def _estimator(definition: Definition, nominal: Plant, law: StateFeedback, given: dict) -> Estimator | None:
     """Return the estimator that feeds ``law`` (designed on the law's own model, at the model's step: a grid's law
-    runs every step), None if the definition has none, or why it cannot be made."""
-    if not definition.estimator or isinstance(law, str):
+    runs every step), None if the definition has none; raise InputError if it cannot be made."""
+    if not definition.estimator:
         return None
-    try:
-        with options.naming(given):
-            lin = design_model(
-                definition.model,
-                definition.controller,
-                options.design_options(definition.controller, given),
-                **definition.pick,
-            )
-        return observer.from_options(
-            nominal, law, lin, noise=definition.noise, tc=nominal.model.opt.timestep, **definition.estimator
+    with options.naming(given):
+        lin = design_model(
+            definition.model,
+            definition.controller,
+            options.design_options(definition.controller, given),
+            **definition.pick,
         )
-    except InputError as exc:
-        return str(exc)
+    return observer.from_options(
+        nominal, law, lin, noise=definition.noise, tc=nominal.model.opt.timestep, **definition.estimator
+    )
 
 
-@functools.lru_cache(maxsize=VARIANTS_KEPT)
-def model_variant(
-    model: str, nozzle: str, limits: str, slider: str | None, hinge: str | None, edits: tuple
-) -> Plant | str:
-    """Return ``model`` with the switches, its plant picked by ``slider`` and ``hinge``, and ``edits`` ((name,
-    value), ...) compiled (``variants.variant``), or why it cannot be: each variant compiled once in each process
-    that runs it (a worker, or this one)."""
-    if edits:
-        nominal = model_variant(model, nozzle, limits, slider, hinge, ())
-    else:
-        nominal = load_plant(model, nozzle=nozzle, limits=limits, slider=slider, hinge=hinge)
-    if not edits:
-        return nominal
-    assert isinstance(nominal, Plant)
-    try:
-        return variants.variant(model, nominal, dict(edits), nozzle=nozzle, limits=limits)
-    except InputError as exc:
-        return str(exc)
+_VARIANTS: collections.OrderedDict[tuple, Plant] = collections.OrderedDict()
+"""Model variants compiled in this process, keyed on the compiled nominal model's content (:func:`digest`), the
+switches and the edits; the VARIANTS_KEPT most recent kept. A long-lived worker given a changed file at the same path
+compiles it anew."""
+
+
+def digest(model: mujoco.MjModel) -> str:
+    """Return the SHA-256 of the compiled model (``mj_saveModel``'s bytes): equal for equal models, whatever path."""
+    buffer = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
+    mujoco.mj_saveModel(model, None, buffer)
+    return hashlib.sha256(buffer.tobytes()).hexdigest()
+
+
+def model_variants(model: tuple[str, str, str, str | None, str | None], edits: list[tuple]) -> list[Plant | InputError]:
+    """Return ``model`` ((name or path, nozzle, limits, slider, hinge)) with each entry of ``edits`` ((name, value),
+    ...) compiled (``variants.variant``), or the InputError that says why it cannot be: the nominal model loaded
+    once, each variant compiled once in each process that runs it (a worker, or this one)."""
+    name, nozzle, limits, slider, hinge = model
+    nominal = load_plant(name, nozzle=nozzle, limits=limits, slider=slider, hinge=hinge)
+    key = (digest(nominal.model), model[1:])
+    out: list[Plant | InputError] = []
+    for e in edits:
+        if not e:
+            out.append(nominal)
+            continue
+        if (key, e) not in _VARIANTS:
+            try:
+                _VARIANTS[key, e] = variants.variant(name, nominal, dict(e), nozzle=nozzle, limits=limits)
+            except InputError as exc:
+                out.append(exc)
+                continue
+            if len(_VARIANTS) > VARIANTS_KEPT:
+                _VARIANTS.popitem(last=False)
+        _VARIANTS.move_to_end((key, e))
+        out.append(_VARIANTS[key, e])
+    return out
 
 
 def run_shard(
@@ -186,22 +209,22 @@ def run_shard(
 ) -> list[dict]:
     """Return the rows of the runs from the rows of ``x0``, each on ``model`` ((name or path, nozzle, limits, slider,
     hinge))
-    with its edits (:func:`model_variant`), its law and its estimator: the summary, ``error`` None; or, where the
+    with its edits (:func:`model_variants`), its law and its estimator: the summary, ``error`` None; or, where the
     variant does not compile, the reason and no figures. The runs that share an estimator (or have none) run as
     one batch. The unit of work of a backend."""
-    plants = [model_variant(*model, e) for e in edits]
-    rows: list[dict] = [dict(FAILED, error=p) if isinstance(p, str) else {} for p in plants]
+    plants = model_variants(model, edits)
+    rows: list[dict] = [dict(FAILED, error=str(p)) if isinstance(p, InputError) else {} for p in plants]
+    compiled = {i: p for i, p in enumerate(plants) if isinstance(p, Plant)}
     groups: dict[int, list[int]] = {}
-    for i, p in enumerate(plants):
-        if isinstance(p, Plant):
-            groups.setdefault(id(estimators[i]), []).append(i)
+    for i in compiled:
+        groups.setdefault(id(estimators[i]), []).append(i)
     for ok in groups.values():
-        runs = [plants[i] for i in ok]
-        one_plant = runs if len({id(p) for p in runs}) > 1 else runs[0]
+        runs = [compiled[i] for i in ok]
+        one_plant: Plant | list[Plant] = runs if len({id(p) for p in runs}) > 1 else runs[0]
         chosen = [laws[i] for i in ok]
         one_law = chosen if len({id(lw) for lw in chosen}) > 1 else chosen[0]
         result = run_batch(
-            one_plant,  # type: ignore[arg-type]
+            one_plant,
             one_law,
             x0[ok],
             duration=duration,
