@@ -30,15 +30,21 @@ def check_gravity(model: mujoco.MjModel, source: str) -> np.ndarray:
     return -gravity / np.linalg.norm(gravity)
 
 
-def check_axes(model: mujoco.MjModel, data: mujoco.MjData, js: int, hinges: list[int], up, source: str) -> None:
-    """Refuse a single pendulum's slide that is not level (a chain's may lean: ``Chain.g_along``) and a hinge whose
-    axis is not perpendicular to the slide and to gravity (the links swing in the vertical plane of the track)."""
+def check_rail(model: mujoco.MjModel, data: mujoco.MjData, js: int, hinges: list[int], up, source: str) -> None:
+    """Refuse a single pendulum's slide that is not level (its parameters have no gravity along the rail; a chain's
+    may lean: ``Chain.g_along``, its holding force)."""
     a_s = axis_of(data, js)
     if len(hinges) == 1 and abs(a_s @ up) > TOL:
         raise ModelError(
             f"{source}: slide {quoted(model, JOINT, js)} axis {np.round(a_s, 6).tolist()} is not "
             f"horizontal (gravity along {np.round(-up, 6).tolist()})"
         )
+
+
+def check_axes(model: mujoco.MjModel, data: mujoco.MjData, js: int, hinges: list[int], up, source: str) -> None:
+    """Refuse a hinge whose axis is not perpendicular to the slide and to gravity (the links swing in the vertical
+    plane of the track)."""
+    a_s = axis_of(data, js)
     for k, j in enumerate(hinges):
         a_h = axis_of(data, j)
         if abs(a_h @ a_s) > TOL or abs(a_h @ up) > TOL:

@@ -46,6 +46,7 @@ from invpend_mj.model.checks import (
     check_gravity,
     check_joint,
     check_moving_joints,
+    check_rail,
     check_straight,
 )
 from invpend_mj.model.names import ACTUATOR, JOINT, label, quoted
@@ -117,6 +118,7 @@ def find_chain(model: mujoco.MjModel, source: str, *, slider: str | None = None,
     hinges = _links(model, data, js, hinge, source, named=slider is not None)
     up = check_gravity(model, source)
     a_s = axis_of(data, js)
+    check_rail(model, data, js, hinges, up, source)
     check_axes(model, data, js, hinges, up, source)
     check_moving_joints(model, data, js, hinges, source)
     if len(hinges) == 1:
