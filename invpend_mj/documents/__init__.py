@@ -21,7 +21,8 @@ MODELS: dict[str, str] = {**doc002.MODELS, **doc001.MODELS, **doc000.MODELS}
 """Every bundled model -> its one-line description."""
 
 DESIGNED_ON: dict[str, str] = {doc000.FREE_MODEL: doc000.MODEL}
-"""Models whose law is designed on another (the free airframe flies doc 000's pendulum design)."""
+"""Free airframes whose law is designed on a pendulum model (doc 000's airframe flies its pendulum's design); a file
+is matched to one by its compiled model, whether named or given by its path (``invpend_mj.design.laws.flown_as``)."""
 
 PLANTS: dict[str, PlantParams] = {doc.MODEL: doc.PARAMS for doc in DOCUMENTS.values()}
 """Bundled model -> the parameters of the document whose analytic model it is."""
