@@ -66,7 +66,7 @@ def test_task3_places_the_double_pole(plant):
 
 def test_printed_task2_K_places_other_poles():
     r = laws.design("cartpole_katupitiya", "pole-placement")
-    printed_poles = np.array(r.printed["printed_K_poles"])
+    printed_poles = np.array(r.printed.K_poles)
     # Independent: the printed K in the document's order on eq (2.22)'s printed matrices.
     A = np.array([[0, 1, 0, 0], [20.601, 0, 0, 0], [0, 0, 0, 1], [-0.4905, 0, 0, 0]])
     B = np.array([[0], [-1], [0], [0.5]])
@@ -136,17 +136,17 @@ def test_doc001_three_state_places_eq35(plant):
 def test_doc001_printed_gains_h2_is_the_misprint():
     r = laws.design("cartpole_hamidi1973", "three-state")
     p = r.printed
-    assert p["inconsistent"] == ["H2"]
+    assert p.inconsistent == ["H2"]
     # Independent: eq (36a)-(36c) solved by hand in US units (slug, ft): H2 = 17 + 500 l/g.
     g, l = 32.174, 8 / 12
-    assert p["H2"]["computed"] == pytest.approx(17 + 500 * l / g, rel=1e-5)
-    assert p["H1"]["computed"] == pytest.approx(160 + (g / l) * (1 + 0.25 / 2), rel=1e-5)
+    assert p.gains["H2"].computed == pytest.approx(17 + 500 * l / g, rel=1e-5)
+    assert p.gains["H1"].computed == pytest.approx(160 + (g / l) * (1 + 0.25 / 2), rel=1e-5)
     # The printed gains' polynomial, from eq (29)'s coefficient formulas in US units.
     m1, m2, Kf, C = 2 / g, 0.25 / g, 0.013, -0.0414
     H1, H2, H3 = 214.2935, 27.7789, 15.8549
     expected = [1, Kf / m1 - C * H2 / (m1 * l) + C * H3 / m1, -g / l - m2 * g / (m1 * l) - C * H1 / (m1 * l),
                 -Kf * g / (m1 * l) - C * g * H3 / (m1 * l)]
-    assert_allclose(p["printed_closed_loop_polynomial"], expected, rtol=1e-4)
+    assert_allclose(p.closed_loop_polynomial, expected, rtol=1e-4)
 
 
 def test_root_locus_pd_and_pid_poles_and_the_pi_that_cannot():

@@ -9,7 +9,7 @@ closed-loop poles are reported on both models.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import control
 import numpy as np
@@ -37,62 +37,91 @@ def relative_difference(printed, computed):
     return float(out) if out.ndim == 0 else out
 
 
-def printed_comparison(controller: str, law: StateFeedback, plant: analytic.LinearModel) -> dict:
+@dataclass(frozen=True)
+class PrintedGain:
+    """A gain the document prints (a number, or a vector in the document's ``order`` of states) beside the computed
+    one, in ``unit``, and their relative difference (printed - computed) / |computed|."""
+
+    printed: float | list[float]
+    computed: float | list[float]
+    unit: str
+    rel_diff: float | list[float]
+    order: tuple[str, ...] = ()
+
+    def to_json(self) -> dict:
+        out = {"printed": self.printed, "computed": self.computed, "unit": self.unit, "rel_diff": self.rel_diff}
+        return {**out, "order": list(self.order)} if self.order else out
+
+
+@dataclass(frozen=True)
+class Printed:
+    """The document's printed gains beside the computed ones, and what the printed ones give: the poles doc 002's
+    printed K places, the closed loop doc 001's printed gains give and which of them disagree (past 1e-3)."""
+
+    gains: dict[str, PrintedGain] = field(default_factory=dict)
+    K_poles: list[complex] | None = None
+    closed_loop_polynomial: list[float] | None = None
+    closed_loop_poles: list[complex] | None = None
+    inconsistent: list[str] | None = None
+
+    def to_json(self) -> dict:
+        out: dict[str, object] = {name: g.to_json() for name, g in self.gains.items()}
+        for key, value in (
+            ("printed_K_poles", self.K_poles),
+            ("printed_closed_loop_polynomial", self.closed_loop_polynomial),
+            ("printed_closed_loop_poles", self.closed_loop_poles),
+            ("inconsistent", self.inconsistent),
+        ):
+            if value is not None:
+                out[key] = value
+        return out
+
+
+def printed_comparison(controller: str, law: StateFeedback, plant: analytic.LinearModel) -> Printed:
     """Return the document's printed gains beside the computed ones, and what the printed ones give."""
     if controller == "pd-aircraft":
         g = law.gains
-        return {
-            "P": {
-                "printed": doc000.PRINTED["P"],
-                "computed": g["P_N_per_rad"],
-                "unit": "N/rad",
-                "rel_diff": relative_difference(doc000.PRINTED["P"], g["P_N_per_rad"]),
-            },
-            "D": {
-                "printed": doc000.PRINTED["D"],
-                "computed": g["D_Ns_per_rad"],
-                "unit": "N s/rad",
-                "rel_diff": relative_difference(doc000.PRINTED["D"], g["D_Ns_per_rad"]),
-            },
-        }
+        return Printed(
+            {
+                name: PrintedGain(
+                    doc000.PRINTED[name], g[key], unit, float(relative_difference(doc000.PRINTED[name], g[key]))
+                )
+                for name, key, unit in (("P", "P_N_per_rad", "N/rad"), ("D", "D_Ns_per_rad", "N s/rad"))
+            }
+        )
     if controller == "three-state":
         mine = law.gains["thesis_units"]
-        out: dict[str, object] = {
-            k: {
-                "printed": v,
-                "computed": mine[k],
-                "rel_diff": relative_difference(v, mine[k]),
-                "unit": {"H1": "1/s^2", "H2": "1/s", "H3": "1/(ft s)", "C": "lbf s^2"}[k],
-            }
+        units = {"H1": "1/s^2", "H2": "1/s", "H3": "1/(ft s)", "C": "lbf s^2"}
+        gains = {
+            k: PrintedGain(v, mine[k], units[k], float(relative_difference(v, mine[k])))
             for k, v in doc001.PRINTED_GAINS.items()
         }
         H, C = from_thesis_units(doc001.PRINTED_GAINS)
         printed_law = law_from_gains(plant, H, C)
         sub = plant.subset(THREE_STATES)
         Kp = np.array([printed_law.K[plant.states.index(s)] for s in THREE_STATES])
-        out["printed_closed_loop_polynomial"] = np.poly(sub.A - sub.B[:, [0]] @ Kp[None, :]).tolist()
-        out["printed_closed_loop_poles"] = np.sort_complex(
-            np.linalg.eigvals(sub.A - sub.B[:, [0]] @ Kp[None, :])
-        ).tolist()
-        out["inconsistent"] = [
-            k for k, v in doc001.PRINTED_GAINS.items() if abs(relative_difference(v, mine[k])) > 1e-3
-        ]
-        return out
+        closed = sub.A - sub.B[:, [0]] @ Kp[None, :]
+        return Printed(
+            gains,
+            closed_loop_polynomial=np.poly(closed).tolist(),
+            closed_loop_poles=np.sort_complex(np.linalg.eigvals(closed)).tolist(),
+            inconsistent=[k for k, g in gains.items() if np.max(np.abs(g.rel_diff)) > 1e-3],
+        )
     if controller == "pole-placement":
         mine = reorder(law.K, law.states, doc002.ORDER)
         printed = np.array(doc002.PRINTED_K)
         A, B = reorder(plant.A, plant.states, doc002.ORDER), reorder(plant.B, plant.states, doc002.ORDER)
-        return {
-            "K_doc_order": {
-                "printed": printed.tolist(),
-                "computed": mine.tolist(),
-                "rel_diff": relative_difference(printed, mine).tolist(),
-                "order": list(doc002.ORDER),
-                "unit": "N per SI state unit",
-            },
-            "printed_K_poles": np.sort_complex(np.linalg.eigvals(A - B @ printed[None, :])).tolist(),
-        }
-    return {}
+        K = PrintedGain(
+            printed.tolist(),
+            mine.tolist(),
+            "N per SI state unit",
+            relative_difference(printed, mine).tolist(),
+            tuple(doc002.ORDER),
+        )
+        return Printed(
+            {"K_doc_order": K}, K_poles=np.sort_complex(np.linalg.eigvals(A - B @ printed[None, :])).tolist()
+        )
+    return Printed()
 
 
 def force_limit(model: str, mj, cart: Chain) -> float | None:
@@ -150,7 +179,7 @@ class Design:
     """Closed-loop poles on the analytic model: the document's, or for a user's MJCF the one its
     extracted parameters give (``invpend validate``)."""
     poles_mujoco: list[complex]
-    printed: dict
+    printed: Printed
     """The document's printed gains beside the computed ones, and what the printed ones give."""
     peak_force_N: float
     theta0_rad: float
@@ -166,6 +195,7 @@ class Design:
         """Return the design as ``--json`` writes it: the law flattened to its fields."""
         law = self.law
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("law", "design_model")}
+        out["printed"] = self.printed.to_json()
         out.update(
             {
                 "law": law.law,
@@ -230,7 +260,7 @@ def design(
         design_model=design_model,
         poles_analytic=law.closed_loop_poles(analytic_lin).tolist(),
         poles_mujoco=law.closed_loop_poles(mujoco_lin).tolist(),
-        printed=printed_comparison(controller, law, design_model) if doc is not None else {},
+        printed=printed_comparison(controller, law, design_model) if doc is not None else Printed(),
         peak_force_N=peak_force(law, design_model, theta0=theta0),
         theta0_rad=theta0,
         force_limit_N=limit,
@@ -269,26 +299,24 @@ def format_design(report: Design) -> str:
     lines.append(equilibrium_line(report.equilibrium_offset_deg))
     lines.append(f"closed-loop poles, analytic model: {_poles(report.poles_analytic)}")
     lines.append(f"closed-loop poles, MuJoCo linearisation: {_poles(report.poles_mujoco)}")
-    for name, entry in report.printed.items():
-        if isinstance(entry, dict) and "printed" in entry:
-            pr, co = entry["printed"], entry["computed"]
-            if isinstance(pr, list):
-                lines.append(
-                    f"printed {name} ({', '.join(entry['order'])}): {pr} vs computed "
-                    f"{[round(v, 4) for v in co]}, rel diff {[f'{d:+.2e}' for d in entry['rel_diff']]}"
-                )
-            else:
-                lines.append(
-                    f"printed {name} = {pr:g} {entry['unit']} vs computed {co:.7g}: rel diff {entry['rel_diff']:+.2e}"
-                )
-    if "printed_K_poles" in report.printed:
-        lines.append(f"poles the printed K places: {_poles(report.printed['printed_K_poles'])}")
-    if "printed_closed_loop_polynomial" in report.printed:
-        c = report.printed["printed_closed_loop_polynomial"]
+    for name, g in report.printed.gains.items():
+        if g.order:
+            computed = [round(float(v), 4) for v in np.ravel(g.computed)]
+            diffs = [f"{d:+.2e}" for d in np.ravel(g.rel_diff)]
+            lines.append(f"printed {name} ({', '.join(g.order)}): {g.printed} vs computed {computed}, rel diff {diffs}")
+        else:
+            lines.append(
+                f"printed {name} = {g.printed:g} {g.unit} vs computed {g.computed:.7g}: rel diff {g.rel_diff:+.2e}"
+            )
+    printed = report.printed
+    if printed.K_poles is not None:
+        lines.append(f"poles the printed K places: {_poles(printed.K_poles)}")
+    if printed.closed_loop_polynomial is not None and printed.closed_loop_poles is not None:
+        c = printed.closed_loop_polynomial
         lines.append(
             f"printed gains give s^3 + {c[1]:.6g} s^2 + {c[2]:.6g} s + {c[3]:.6g} "
-            f"(poles {_poles(report.printed['printed_closed_loop_poles'])}); "
-            f"inconsistent: {', '.join(report.printed['inconsistent']) or 'none'}"
+            f"(poles {_poles(printed.closed_loop_poles)}); "
+            f"inconsistent: {', '.join(printed.inconsistent or []) or 'none'}"
         )
     lines.append(
         f"peak |u| of the linear loop from theta0 = {report.theta0_rad:.4g} rad: "
