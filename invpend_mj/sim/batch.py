@@ -32,7 +32,7 @@ from mujoco import batch
 from invpend_mj.controllers import StateFeedback
 from invpend_mj.errors import InputError
 from invpend_mj.model.plant import Plant, allocate
-from invpend_mj.sim.core import Actuation, Stops, law_of
+from invpend_mj.sim.core import Stops, actuation, law_of
 from invpend_mj.sim.observer import Estimator
 from invpend_mj.sim.signals import Reference
 from invpend_mj.sim.steps import control_steps, delay_steps, physics_steps
@@ -184,7 +184,7 @@ def run_batch(
         est = estimator.loop(states, tuple(np.array(r) for r in zip(*(p.force_range for p in plants))), h)
         if len(plants) == 1:
             est.lo, est.hi = p0.force_range
-    law_at = Actuation(
+    law_at = actuation(
         force,
         lambda u: allocate(u, p0.drive, per_ctrl, thrust, limit),
         ctrl=ctrl,
@@ -212,7 +212,10 @@ def run_batch(
     decide_every = DECIDE_EVERY * max(1, round(FALL_CHECK / h))
     all_active = True
 
+    u = np.zeros(nsim)  # the law's force, held over each control period
+
     def command(k: int) -> None:  # the law's part of step k, through the one core, as in a single run
+        nonlocal u
         if law_at.delayed or k % nc == 0:
             state = read(qT, vT)
             if est is not None:  # copies: the rows move as it steps, and the estimator keeps its readings
@@ -220,13 +223,13 @@ def run_batch(
                 if law_at.delayed:
                     est.push(state)
             if k % nc == 0:
-                law_at.control(state, r_control[k // nc], noises(k // nc))
+                u = law_at.control(state, r_control[k // nc], noises(k // nc))[0]
         law_at.actuate()
 
     for k in range(n):
         command(k)
         if trace is not None:
-            trace.before(k, sgn0 * (qpos[:, i0] - thr0), law_at.u, active)
+            trace.before(k, sgn0 * (qpos[:, i0] - thr0), u, active)
             if k == 0:
                 trace.before_first(b)
         if all_active:
@@ -270,7 +273,7 @@ def run_batch(
     summaries = None
     if trace is not None:  # the last sample, as a single run records it: the law at t = n h, then mj_forward
         command(n)
-        summaries = trace.finish(b, sgn0 * (qpos[:, i0] - thr0), law_at.u, ctrl, act, stop, h)
+        summaries = trace.finish(b, sgn0 * (qpos[:, i0] - thr0), u, ctrl, act, stop, h)
     tail_max[stop != "finished"] = math.inf
     final = np.column_stack(read(qT, vT))
     return BatchResult(final, stop.astype(str), stop_time, tail_max, n, summaries)

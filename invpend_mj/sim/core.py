@@ -7,7 +7,7 @@ one-by-one runs bit for bit:
 * the state written into qpos and qvel: ``Plant.set_state``;
 * the law at a control instant (the measurement, an estimator's estimate, the force, the integral, the
   allocation) and the control the actuator gets at every step, through the one actuation delay buffer
-  (:class:`Actuation`, :class:`Delay`);
+  (:func:`actuation`, :class:`Delay`);
 * the stop rules after each step (:class:`Stops`, the rules of ``steps.stop_reason``).
 
 What each loop adds is its own: a single run records every row and takes pushes (invpend_mj.sim.record); a
@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable, Sequence
 from operator import add
+from typing import NamedTuple
 
 import numpy as np
 
@@ -58,48 +59,64 @@ def law_of(laws: Sequence[StateFeedback], states: tuple[str, ...]) -> tuple[Call
     return law_force(gains, k_r, k_i), states.index(integral_of) if integral_of else 0
 
 
-class Actuation:
-    """The law at work: at each control instant (:meth:`control`) the measurement (the state plus its noise, or an
-    estimator's estimate from its readings), the force u, the integral xi and the actuator's control c; at every
-    step (:meth:`actuate`) the control written to the actuator, through the delay buffer. ``ctrl`` is the data's
-    ctrl row(s) (1-D or a batch's 2-D), ``zero`` a float 0 or a batch's zeros.
+class Actuation(NamedTuple):
+    """The law at work (:func:`actuation`): ``control(state, r, noise) -> (u, c, xi)`` at each control
+    instant, ``actuate()`` at every step, ``delayed``: whether the estimator reads the states of earlier steps."""
 
-    After :meth:`control`: ``u``, ``c``, ``xi_used`` (the integral the law read) and, with an estimator, ``seen``
-    (the measurement and the estimate)."""
+    control: Callable
+    actuate: Callable[[], None]
+    delayed: bool
 
-    def __init__(self, force: Callable, allocate: Callable, *, ctrl: np.ndarray, actuator: int, nc: int, h: float,
-                 integral: int, estimator=None, lag: int = 0, zero=0.0) -> None:  # fmt: skip
-        self.force, self.allocate, self.ctrl, self.ia = force, allocate, ctrl, actuator
-        self.nc, self.tc, self.i_int = nc, nc * h, integral
-        self.est = estimator
-        self.delayed = estimator is not None and not estimator.direct  # else the reading is the state at the instant
-        self.delay = Delay(lag, zero) if lag else None
-        self.u = self.c = self.xi = self.xi_used = zero
-        self.seen: tuple = ()
 
-    def control(self, state: tuple, r, noise) -> None:
-        """The law at a control instant on the state read now, the reference ``r`` and this instant's noise
-        (a state-vector row, or None)."""
-        est = self.est
+def actuation(
+    force: Callable,
+    allocate: Callable,
+    *,
+    ctrl: np.ndarray,
+    actuator: int,
+    nc: int,
+    h: float,
+    integral: int,
+    estimator=None,
+    lag: int = 0,
+    zero=0.0,
+    seen: list | None = None,
+) -> Actuation:
+    """Return the law at work on the data's ``ctrl`` (1-D, or a batch's rows; ``zero``: a float 0 or a batch's
+    zeros). ``control(state, r, noise)``, at a control instant, on the state read now, the reference ``r`` and this
+    instant's noise (a state-vector row, or None): the measurement (the state plus its noise, or an estimator's
+    estimate from its readings, appended with the estimate to ``seen`` if given), the force u, the integral xi
+    advanced, the actuator's control c, written unless delayed; it returns (u, c, the xi the law read).
+    ``actuate()``, at every step with a delay of ``lag`` steps: the control the delay buffer (:class:`Delay`)
+    hands the actuator. Closures over locals: a single run's loop calls them every step."""
+    est, tc, at = estimator, nc * h, actuator if ctrl.ndim == 1 else (slice(None), actuator)
+    delay = Delay(lag, zero) if lag else None
+    xi = c = zero
+
+    def control(state: tuple, r, noise) -> tuple:
+        nonlocal xi, c
         if est is None:
             meas = state if noise is None else tuple(map(add, state, noise))
+            u = force(meas, r, xi)
         else:
             y = est.measure(noise, state)
             meas = est.estimate(y, state)
-            self.seen = y + meas
-        u = self.u = self.force(meas, r, self.xi)
-        if est is not None:
+            if seen is not None:
+                seen.append(y + meas)
+            u = force(meas, r, xi)
             est.update(u, y)
-        xi = self.xi_used = self.xi
-        self.xi = xi + self.tc * (r - meas[self.i_int])
-        c = self.c = self.allocate(u)
-        if self.delay is None:
-            self.ctrl[..., self.ia] = c
+        used = xi
+        xi = xi + tc * (r - meas[integral])
+        c = allocate(u)
+        if delay is None:
+            ctrl[at] = c
+        return u, c, used
 
-    def actuate(self) -> None:
-        """Write this step's control (the delay buffer's; nothing to do without a delay: :meth:`control` wrote it)."""
-        if self.delay is not None:
-            self.ctrl[..., self.ia] = self.delay(self.c)
+    def actuate() -> None:
+        if delay is not None:
+            ctrl[at] = delay(c)
+
+    return Actuation(control, actuate, est is not None and not est.direct)
 
 
 class Stops:
@@ -109,11 +126,21 @@ class Stops:
     the caller's to read (a batch's are not among ``mujoco.batch``'s bound fields)."""
 
     def __init__(self, plant: Plant, h: float) -> None:
-        self.fall, self.slide, self.ix, self.h = plant.fall_limit, plant.slide, plant.qpos_x, h
-        self.at_end = self.slide.reached if self.slide.limited else None
+        fall, self.slide, self.ix, self.h = plant.fall_limit, plant.slide, plant.qpos_x, h
+        self.fall = fall
+        at_end = self.at_end = self.slide.reached if self.slide.limited else None
         self.angle = plant.angles_after()  # one row's tested angle: the pendulum's, a chain's largest (nan kept)
         self.hinges = list(plant.qpos_thetas)
         self.signs, self.refs = np.array(plant.theta_signs), np.array(plant.theta_refs)
+
+        def tripped(theta, q, time, k: int):
+            hit = ((abs(theta) < fall) ^ True) | (time < (k + 0.5) * h)
+            return hit | at_end(q) if at_end is not None else hit
+
+        self.tripped = tripped
+        """tripped(theta, q, time, k): whether a rule holds after step ``k`` with the tested angle ``theta``
+        (:meth:`theta`), the slide at qpos ``q`` and the data's ``time``: floats (a bool) or a batch's arrays
+        (elementwise). A closure: a single run's loop calls it every step."""
 
     def theta(self, qpos: np.ndarray):
         """Return the angle the rules test: a row's (``Plant.angles_after``), or for a batch's rows each row's
@@ -122,12 +149,6 @@ class Stops:
             return self.angle(qpos)
         angles = self.signs * (qpos[:, self.hinges] - self.refs)
         return np.abs(angles[:, 0]) if len(self.hinges) == 1 else np.abs(angles).max(axis=1)
-
-    def tripped(self, theta, q, time, k: int):
-        """Whether a rule holds after step ``k`` with the tested angle ``theta`` (:meth:`theta`), the slide at
-        qpos ``q`` and the data's ``time``: floats (a bool) or a batch's arrays (elementwise)."""
-        hit = ((abs(theta) < self.fall) ^ True) | (time < (k + 0.5) * self.h)
-        return hit | self.at_end(q) if self.at_end is not None else hit
 
     def reason(self, qpos: np.ndarray, time: float, k: int, warnings: str = "") -> tuple[str, str]:
         """Return (stop, message) of one row (a run's qpos, or a batch's row) after step ``k`` at the data's

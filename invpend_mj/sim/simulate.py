@@ -32,7 +32,7 @@ from invpend_mj.controllers import StateFeedback
 from invpend_mj.errors import InputError
 from invpend_mj.model.plant import Plant, check_initial_angle
 from invpend_mj.sim import record
-from invpend_mj.sim.core import Actuation, Stops, law_of
+from invpend_mj.sim.core import Stops, actuation, law_of
 from invpend_mj.sim.observer import Estimator
 from invpend_mj.sim.signals import Disturbance, Inputs, Noise, Reference
 from invpend_mj.sim.steps import WARNING_CHECK, control_steps, delay_steps, physics_steps, warnings
@@ -208,11 +208,11 @@ def run(
     est = config.estimator.loop(states, plant.force_range, h) if config.estimator is not None else None
     lag = delay_steps(config.actuation_delay, h, plant.drive)
     ia = plant.actuator
-    law_at = Actuation(force, plant.allocation(), ctrl=data.ctrl, actuator=ia, nc=nc, h=h, integral=i_int,
-                       estimator=est, lag=lag)  # fmt: skip
-    control, actuate, delayed = law_at.control, law_at.actuate, law_at.delayed
+    seen: list[tuple] = []  # with an estimator: the measurement and the estimate fed to the law, per control instant
+    control, actuate, delayed = actuation(force, plant.allocation(), ctrl=data.ctrl, actuator=ia, nc=nc, h=h,
+                                          integral=i_int, estimator=est, lag=lag, seen=seen)  # fmt: skip
     stops = Stops(plant, h)
-    theta, tripped = stops.theta, stops.tripped
+    tested, tripped = stops.angle, stops.tripped
     read, vx, ix = plant.reader(), plant.dof_x, plant.qpos_x
     cart_body, pend_body = plant.cart_body, plant.pendulum_body
     nozzle = plant.drive == "nozzle"
@@ -220,17 +220,17 @@ def run(
     inoz = plant.nozzle_qpos if nozzle else 0
     step, forward = mujoco.mj_step, mujoco.mj_forward
     warned = data.warning.number  # live counters of MuJoCo's warnings
+    check, last = WARNING_CHECK, WARNING_CHECK - 1
     recorder = record.Recorder(plant, names, h, nc, n + 1 if keep else min(block, n + 1), sinks, keep)
     stop, message = "finished", f"finished at t = {n * h:g} s"
     rows: list[tuple] = []
-    seen: list[tuple] = []  # with an estimator: the measurement and the estimate fed to the law, per control instant
     try:
         for k0 in range(0, n + 1, block):
             k1 = min(k0 + block, n + 1)
             given = inputs.block(k0, k1)
-            seen = []
             recorder.begin(k0, given)
             r_block, noise, push = given.r, given.noise, given.push
+            end = k1 - 1
             j = 0
             for k in range(k0, k1):
                 q, v = qpos.tolist(), qvel.tolist()
@@ -238,10 +238,7 @@ def run(
                 if est is not None and delayed:
                     est.push(state)
                 if k % nc == 0:
-                    control(state, r_block.item(j), None if noise is None else noise[j].tolist())
-                    u, xi_now, c = law_at.u, law_at.xi_used, law_at.c
-                    if est is not None:
-                        seen.append(law_at.seen)
+                    u, c, xi_now = control(state, r_block.item(j), None if noise is None else noise[j].tolist())
                     j += 1
                 if lag:
                     actuate()
@@ -256,19 +253,20 @@ def run(
                 else:
                     forward(model, data)
                 rows.append(
-                    state
-                    + ((u, qfrc.item(vx), xi_now, setpoint, angle) if nozzle else (u, qfrc.item(vx), xi_now))
-                    + tuple(q)
+                    (*state, u, qfrc.item(vx), xi_now, setpoint, angle, *q)
+                    if nozzle
+                    else (*state, u, qfrc.item(vx), xi_now, *q)
                 )
                 if k < n:
-                    warn = k % WARNING_CHECK == WARNING_CHECK - 1 and warned.any()
-                    if warn or tripped(theta(qpos), qpos.item(ix), data.time, k):
+                    warn = k % check == last and warned.any()
+                    if warn or tripped(tested(qpos), qpos.item(ix), data.time, k):
                         stop, message = stops.reason(qpos, data.time, k, warnings(data))
-                if stop != "finished" or k == k1 - 1:
+                if k == end or stop != "finished":
                     with interrupts.deferred():  # a signal lands between blocks, never inside one
                         block_rows, rows = rows, []
                         recorder.add(block_rows, act.item(iact) if iact >= 0 else 0.0, seen)
                         recorder.flush()
+                        seen.clear()
                     if stop != "finished":
                         break
             if progress is not None:
