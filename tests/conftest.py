@@ -49,6 +49,7 @@ def report(request, tmp_path_factory):
     base = tmp_path_factory.getbasetemp()
     shared = base.parent if hasattr(request.config, "workerinput") else base  # a worker's basetemp is popen-gwN
     out = shared / "reproduce" / "report"
+    out.parent.mkdir(exist_ok=True)
     with open(shared / "reproduce.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not (out / "results.json").is_file():

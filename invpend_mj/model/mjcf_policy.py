@@ -30,28 +30,10 @@ import numpy as np
 
 from invpend_mj.errors import ModelError
 from invpend_mj.inputs.table import MIN_TIMESTEP
-from invpend_mj.model.mjcf_rules import (
-    _OPTION_FLAGS,
-    _VISUAL,
-    FLAG_ENABLED,
-    LOOK,
-    REFUSED,
-    SENSOR,
-    Element,
-    _attrs,
-    unless,
-)
-from invpend_mj.model.mjcf_table import DEFAULTS, SENSOR_ATTRIBUTES, SENSORS, TABLE, element_key, rule_of
+from invpend_mj.model.mjcf_rules import FLAG_ENABLED, REFUSED
+from invpend_mj.model.mjcf_table import DEFAULTS, TABLE, element_key, rule_of
 from invpend_mj.model.names import ACTUATOR, JOINT, quoted
 from invpend_mj.model.upright import KEY
-
-_OPTION_FLAGS.update({name: unless(("enable",), "the default", reason) for name, reason in FLAG_ENABLED.items()})
-
-
-TABLE.update({f"sensor/{kind}": Element(SENSOR, _attrs({SENSOR_ATTRIBUTES: SENSOR})) for kind in SENSORS.split()})
-
-
-TABLE.update({f"visual/{part}": Element(LOOK, _attrs({names: LOOK})) for part, names in _VISUAL.items()})
 
 
 def check_file(path: Path) -> None:

@@ -40,7 +40,7 @@ class Rule:
             return True
         if isinstance(self.accept, tuple):
             return value.strip() in self.accept
-        numbers = _numbers(value)
+        numbers = parse_numbers(value)
         if numbers is None:
             return False
         if self.accept in ("zero", "one"):
@@ -66,14 +66,14 @@ class Element:
     attributes: Mapping[str, Rule] = field(default_factory=dict)
 
 
-def _numbers(value: str) -> list[float] | None:
+def parse_numbers(value: str) -> list[float] | None:
     try:
         return [float(t) for t in value.split()]
     except ValueError:
         return None
 
 
-def _attrs(groups: Mapping[str, Rule]) -> dict[str, Rule]:
+def attrs(groups: Mapping[str, Rule]) -> dict[str, Rule]:
     """Expand {"a b c": rule} into {"a": rule, "b": rule, "c": rule}."""
     return {name: rule for names, rule in groups.items() for name in names.split()}
 
@@ -149,7 +149,7 @@ FLAG_ENABLED = {
     "actuation": "no actuator force would reach the cart: the law's force would not act",
 }
 
-_OPTION_FLAGS = _attrs(
+OPTION_FLAGS = attrs(
     {
         "constraint equality frictionloss limit contact spring warmstart filterparent refsafe sensor midphase "
         "nativeccd island autoreset override energy fwdinv invdiscrete multiccd diagexact ipc speculative "
@@ -159,7 +159,9 @@ _OPTION_FLAGS = _attrs(
     }
 )
 
-_JOINT = _attrs(
+OPTION_FLAGS.update({name: unless(("enable",), "the default", reason) for name, reason in FLAG_ENABLED.items()})
+
+JOINT_RULES = attrs(
     {
         "name class group user": LABEL,
         "type pos axis range limited ref armature damping actuatorfrcrange actuatorfrclimited": COMPILED,
@@ -178,14 +180,14 @@ _JOINT = _attrs(
     }
 )
 
-_POSE = "pos quat axisangle xyaxes zaxis euler"
+POSE = "pos quat axisangle xyaxes zaxis euler"
 
 
-_GEOM = _attrs(
+GEOM = attrs(
     {
         "name class group user": LABEL,
         "material rgba castshadow": LOOK,
-        f"type size fromto mass density shellinertia mesh fitscale {_POSE}": COMPILED,
+        f"type size fromto mass density shellinertia mesh fitscale {POSE}": COMPILED,
         "hfield contype conaffinity condim priority friction solmix solref solimp margin gap surfacevel "
         "adhesion": CONTACT,
         "fluidshape": unless(("none",), "no fluid forces", "fluid forces: the medium is refused"),
@@ -193,31 +195,31 @@ _GEOM = _attrs(
     }
 )
 
-_SITE = _attrs(
+SITE = attrs(
     {
         "name class group user": LABEL,
         "material rgba": LOOK,
-        f"type mesh size fromto {_POSE}": harmless(
+        f"type mesh size fromto {POSE}": harmless(
             "a frame: it moves nothing; a site actuator's force acts at it (the aircraft's thrust, tested as a whole), "
             "and a site actuator no law drives stays at ctrl 0"
         ),
     }
 )
 
-_VIEW = harmless("a camera or a light: rendering only")
+VIEW = harmless("a camera or a light: rendering only")
 
 
-_CAMERA = (
+CAMERA = (
     "name class mode target projection fovy resolution output sensorsize focal focalpixel principal principalpixel "
     "distortion ipd pos quat axisangle xyaxes zaxis euler user"
 )
 
-_LIGHT = (
+LIGHT = (
     "name class mode target type directional castshadow active pos dir diffuse texture intensity ambient specular "
     "range bulbradius attenuation cutoff softness exponent"
 )
 
-_TENDON = _attrs(
+TENDON = attrs(
     {
         "name class group user": LABEL,
         "width material rgba": LOOK,
@@ -234,7 +236,7 @@ _TENDON = _attrs(
     }
 )
 
-_ACTUATOR_COMMON = _attrs(
+ACTUATOR_COMMON = attrs(
     {
         "name class group user": LABEL,
         "lengthrange": harmless("used only by muscles, which are refused"),
@@ -252,13 +254,13 @@ _ACTUATOR_COMMON = _attrs(
     }
 )
 
-_ACTUATOR = Element(ACTUATED, _ACTUATOR_COMMON)
+ACTUATOR_RULES = Element(ACTUATED, ACTUATOR_COMMON)
 
 
-_PLUGIN_ACTUATOR = Element(
+PLUGIN_ACTUATOR = Element(
     ACTUATED,
     {
-        **_ACTUATOR_COMMON,
+        **ACTUATOR_COMMON,
         "plugin": unless(
             ("mujoco.pid",),
             "MuJoCo's first-party pid plugin (the aircraft's rate limiter), run by MuJoCo",
@@ -269,15 +271,15 @@ _PLUGIN_ACTUATOR = Element(
     },
 )
 
-_TEXTURE = (
+TEXTURE = (
     "name class type colorspace content_type file gridsize gridlayout fileright fileleft fileup filedown filefront "
     "fileback builtin rgb1 rgb2 mark markrgb random width height hflip vflip nchannel embed"
 )
 
-_MATERIAL = "name class texture texrepeat texuniform emission specular shininess reflectance metallic roughness rgba"
+MATERIAL = "name class texture texrepeat texuniform emission specular shininess reflectance metallic roughness rgba"
 
 
-_VISUAL = {
+VISUAL = {
     "global": "cameraid orthographic fovy ipd azimuth elevation linewidth glow realtime offwidth offheight "
     "ellipsoidinertia bvactive",
     "quality": "shadowsize offsamples numslices numstacks numquads",
@@ -291,4 +293,4 @@ _VISUAL = {
     "crankbroken frustum bv bvactive",
 }
 
-_NOT_MODELLED = "the analytic model has no such thing"
+NOT_MODELLED = "the analytic model has no such thing"

@@ -9,33 +9,34 @@ from collections.abc import Iterator
 
 from invpend_mj.inputs.table import MIN_TIMESTEP
 from invpend_mj.model.mjcf_rules import (
-    _ACTUATOR,
-    _CAMERA,
-    _GEOM,
-    _JOINT,
-    _LIGHT,
-    _MATERIAL,
-    _NOT_MODELLED,
-    _OPTION_FLAGS,
-    _PLUGIN_ACTUATOR,
-    _POSE,
-    _SITE,
-    _TENDON,
-    _TEXTURE,
-    _VIEW,
+    ACTUATOR_RULES,
+    CAMERA,
     COMPILED,
     CONTACT,
     FILES,
+    GEOM,
     HONOURED,
+    JOINT_RULES,
     LABEL,
+    LIGHT,
     LOOK,
+    MATERIAL,
+    NOT_MODELLED,
+    OPTION_FLAGS,
+    PLUGIN_ACTUATOR,
+    POSE,
     REFUSED,
     SENSOR,
+    SITE,
     SOLVER,
+    TENDON,
     TENDON_PATH,
+    TEXTURE,
+    VIEW,
+    VISUAL,
     Element,
     Rule,
-    _attrs,
+    attrs,
     harmless,
     honoured,
     refused,
@@ -43,12 +44,12 @@ from invpend_mj.model.mjcf_rules import (
 )
 
 TABLE: dict[str, Element] = {
-    "mujoco": Element(harmless("the model"), _attrs({"model": LABEL})),
-    "include": Element(harmless("its file's elements are checked as if written in its place"), _attrs({"file": FILES})),
+    "mujoco": Element(harmless("the model"), attrs({"model": LABEL})),
+    "include": Element(harmless("its file's elements are checked as if written in its place"), attrs({"file": FILES})),
     "replicate": Element(refused("replicated trees: one cart-pendulum is modelled")),
     "compiler": Element(
         harmless("compiler settings"),
-        _attrs(
+        attrs(
             {
                 "boundmass boundinertia balanceinertia angle fitaabb eulerseq inertiafromgeom "
                 "inertiagrouprange": COMPILED,
@@ -64,7 +65,7 @@ TABLE: dict[str, Element] = {
     ),
     "compiler/lengthrange": Element(
         harmless("actuator length ranges"),
-        _attrs(
+        attrs(
             {
                 "mode useexisting uselimit accel maxforce timeconst timestep inttotal interval tolrange": harmless(
                     "used only by muscles"
@@ -74,7 +75,7 @@ TABLE: dict[str, Element] = {
     ),
     "option": Element(
         harmless("simulation options"),
-        _attrs(
+        attrs(
             {
                 "timestep": unless(
                     "step",
@@ -96,10 +97,10 @@ TABLE: dict[str, Element] = {
             }
         ),
     ),
-    "option/flag": Element(harmless("simulation switches"), _OPTION_FLAGS),
+    "option/flag": Element(harmless("simulation switches"), OPTION_FLAGS),
     "size": Element(
         harmless("memory sizes"),
-        _attrs(
+        attrs(
             {
                 "memory njmax nconmax nstack nuserdata nkey nuser_body nuser_jnt nuser_geom nuser_site nuser_cam "
                 "nuser_tendon nuser_actuator nuser_sensor": harmless("memory and user-data sizes")
@@ -108,28 +109,28 @@ TABLE: dict[str, Element] = {
     ),
     "statistic": Element(
         harmless("scales"),
-        _attrs({"meanmass meaninertia meansize extent center": harmless("the viewer's and the solver's scales")}),
+        attrs({"meanmass meaninertia meansize extent center": harmless("the viewer's and the solver's scales")}),
     ),
     "visual": Element(LOOK),
     "default": Element(
-        harmless("a defaults class: its values are checked as they are written"), _attrs({"class": LABEL})
+        harmless("a defaults class: its values are checked as they are written"), attrs({"class": LABEL})
     ),
     "custom": Element(harmless("user data: MuJoCo's physics does not read it")),
-    "custom/numeric": Element(harmless("user data"), _attrs({"name size data": LABEL})),
-    "custom/text": Element(harmless("user data"), _attrs({"name data": LABEL})),
-    "custom/tuple": Element(harmless("user data"), _attrs({"name": LABEL})),
-    "tuple/element": Element(harmless("user data"), _attrs({"objtype objname prm": LABEL})),
+    "custom/numeric": Element(harmless("user data"), attrs({"name size data": LABEL})),
+    "custom/text": Element(harmless("user data"), attrs({"name data": LABEL})),
+    "custom/tuple": Element(harmless("user data"), attrs({"name": LABEL})),
+    "tuple/element": Element(harmless("user data"), attrs({"objtype objname prm": LABEL})),
     "extension": Element(harmless("declares plugins: only an element that uses one acts")),
-    "extension/plugin": Element(harmless("declares a plugin"), _attrs({"plugin": LABEL})),
-    "plugin/instance": Element(harmless("a plugin's configuration"), _attrs({"name": LABEL})),
+    "extension/plugin": Element(harmless("declares a plugin"), attrs({"plugin": LABEL})),
+    "plugin/instance": Element(harmless("a plugin's configuration"), attrs({"name": LABEL})),
     "instance/config": Element(
         honoured("the configuration of the plugin that uses it"),
-        _attrs({"key value": honoured("the plugin's parameters (the pid's kp, kd, slewmax), run by MuJoCo")}),
+        attrs({"key value": honoured("the plugin's parameters (the pid's kp, kd, slewmax), run by MuJoCo")}),
     ),
     "asset": Element(harmless("assets: only an element that uses one acts")),
     "asset/mesh": Element(
         COMPILED,
-        _attrs(
+        attrs(
             {
                 "name class content_type": LABEL,
                 "material": LOOK,
@@ -140,44 +141,44 @@ TABLE: dict[str, Element] = {
         ),
     ),
     "mesh/plugin": Element(refused("a mesh plugin: its geometry is unknown to the analytic model")),
-    "asset/hfield": Element(CONTACT, _attrs({"name content_type file nrow ncol elevation size": CONTACT})),
-    "asset/skin": Element(LOOK, _attrs({"name file vertex texcoord face inflate material rgba group": LOOK})),
-    "asset/texture": Element(LOOK, _attrs({_TEXTURE: LOOK})),
-    "asset/material": Element(LOOK, _attrs({_MATERIAL: LOOK})),
-    "material/layer": Element(LOOK, _attrs({"texture role": LOOK})),
+    "asset/hfield": Element(CONTACT, attrs({"name content_type file nrow ncol elevation size": CONTACT})),
+    "asset/skin": Element(LOOK, attrs({"name file vertex texcoord face inflate material rgba group": LOOK})),
+    "asset/texture": Element(LOOK, attrs({TEXTURE: LOOK})),
+    "asset/material": Element(LOOK, attrs({MATERIAL: LOOK})),
+    "material/layer": Element(LOOK, attrs({"texture role": LOOK})),
     "asset/model": Element(refused("a model to attach: one cart-pendulum is modelled")),
     "body": Element(
         COMPILED,
-        _attrs(
+        attrs(
             {
                 "name childclass user": LABEL,
-                _POSE: COMPILED,
+                POSE: COMPILED,
                 "mocap": harmless("a mocap body is fixed, or moved by mocap_pos, which no run sets"),
                 "gravcomp": unless("zero", "none", "gravity compensation: the analytic model has full gravity"),
                 "sleep simple fuse": harmless("hints to the engine: sleeping is refused (flag sleep)"),
             }
         ),
     ),
-    "body/inertial": Element(COMPILED, _attrs({f"{_POSE} mass diaginertia fullinertia": COMPILED})),
-    "body/joint": Element(COMPILED, _JOINT),
+    "body/inertial": Element(COMPILED, attrs({f"{POSE} mass diaginertia fullinertia": COMPILED})),
+    "body/joint": Element(COMPILED, JOINT_RULES),
     "body/freejoint": Element(
         harmless("a free body beside the cart-pendulum (one on its path is refused by invpend_mj.model.extract)"),
-        _attrs({"name group": LABEL, "align": harmless("the free joint's frame")}),
+        attrs({"name group": LABEL, "align": harmless("the free joint's frame")}),
     ),
-    "body/geom": Element(COMPILED, _GEOM),
+    "body/geom": Element(COMPILED, GEOM),
     "geom/plugin": Element(refused("a geom plugin: its geometry or forces are unknown to the analytic model")),
-    "body/site": Element(harmless("a frame"), _SITE),
-    "body/camera": Element(_VIEW, _attrs({_CAMERA: _VIEW})),
-    "body/light": Element(_VIEW, _attrs({_LIGHT: _VIEW})),
-    "body/flexcomp": Element(refused("deformable bodies: " + _NOT_MODELLED)),
-    "body/plugin": Element(refused("a body plugin (passive forces): " + _NOT_MODELLED)),
+    "body/site": Element(harmless("a frame"), SITE),
+    "body/camera": Element(VIEW, attrs({CAMERA: VIEW})),
+    "body/light": Element(VIEW, attrs({LIGHT: VIEW})),
+    "body/flexcomp": Element(refused("deformable bodies: " + NOT_MODELLED)),
+    "body/plugin": Element(refused("a body plugin (passive forces): " + NOT_MODELLED)),
     "body/attach": Element(refused("an attached model: one cart-pendulum is modelled")),
     "body/frame": Element(
         COMPILED,
-        _attrs(
+        attrs(
             {
                 "name childclass": LABEL,
-                _POSE: COMPILED,
+                POSE: COMPILED,
                 "scale massscale": unless(
                     "one",
                     "unscaled",
@@ -190,13 +191,11 @@ TABLE: dict[str, Element] = {
     "contact": Element(CONTACT),
     "contact/pair": Element(
         CONTACT,
-        _attrs({"name class geom1 geom2 condim friction solref solimp solreffriction margin gap adhesion": CONTACT}),
+        attrs({"name class geom1 geom2 condim friction solref solimp solreffriction margin gap adhesion": CONTACT}),
     ),
-    "contact/exclude": Element(
-        harmless("removes contacts"), _attrs({"name body1 body2": harmless("removes contacts")})
-    ),
+    "contact/exclude": Element(harmless("removes contacts"), attrs({"name body1 body2": harmless("removes contacts")})),
     **{
-        key: Element(refused("deformable bodies: " + _NOT_MODELLED))
+        key: Element(refused("deformable bodies: " + NOT_MODELLED))
         for key in (
             "deformable deformable/flex deformable/skin flex/contact flex/edge flex/elasticity skin/bone "
             "flexcomp/contact flexcomp/edge flexcomp/elasticity flexcomp/pin flexcomp/plugin"
@@ -204,15 +203,15 @@ TABLE: dict[str, Element] = {
     },
     "equality": Element(harmless("a section: its constraints are refused")),
     **{
-        f"equality/{kind}": Element(refused("an equality constraint: " + _NOT_MODELLED))
+        f"equality/{kind}": Element(refused("an equality constraint: " + NOT_MODELLED))
         for kind in ("connect", "weld", "joint", "tendon", "flex", "flexstrain")
     },
     "tendon": Element(harmless("a section")),
-    "tendon/spatial": Element(TENDON_PATH, _TENDON),
-    "tendon/fixed": Element(TENDON_PATH, _TENDON),
+    "tendon/spatial": Element(TENDON_PATH, TENDON),
+    "tendon/fixed": Element(TENDON_PATH, TENDON),
     "spatial/site": Element(
         TENDON_PATH,
-        _attrs(
+        attrs(
             {
                 "site": TENDON_PATH,
                 "capstan": unless("zero", "none", "capstan friction on a tendon: the analytic model has none"),
@@ -221,21 +220,21 @@ TABLE: dict[str, Element] = {
     ),
     "spatial/geom": Element(
         TENDON_PATH,
-        _attrs(
+        attrs(
             {
                 "wrapchain geom sidesite turns": TENDON_PATH,
                 "capstan": unless("zero", "none", "capstan friction on a tendon: the analytic model has none"),
             }
         ),
     ),
-    "spatial/pulley": Element(TENDON_PATH, _attrs({"divisor": TENDON_PATH})),
-    "fixed/joint": Element(TENDON_PATH, _attrs({"joint coef": TENDON_PATH})),
+    "spatial/pulley": Element(TENDON_PATH, attrs({"divisor": TENDON_PATH})),
+    "fixed/joint": Element(TENDON_PATH, attrs({"joint coef": TENDON_PATH})),
     "actuator": Element(harmless("a section")),
     **{
-        f"actuator/{kind}": _ACTUATOR
+        f"actuator/{kind}": ACTUATOR_RULES
         for kind in ("general", "motor", "position", "velocity", "intvelocity", "damper", "pid")
     },
-    "actuator/plugin": _PLUGIN_ACTUATOR,
+    "actuator/plugin": PLUGIN_ACTUATOR,
     **{
         f"actuator/{kind}": Element(refused(f"a {kind} actuator: its dynamics are unknown to the analytic model"))
         for kind in ("orientation", "cylinder", "muscle", "adhesion", "dcmotor")
@@ -245,7 +244,7 @@ TABLE: dict[str, Element] = {
     "keyframe": Element(harmless("stored states")),
     "keyframe/key": Element(
         honoured("a stored state: runs start at the equilibrium; the key 'hover' is the aircraft's operating point"),
-        _attrs(
+        attrs(
             {
                 "name time qpos qvel act ctrl mpos mquat plastic": honoured(
                     "the key 'hover' is linearised about and run from (its thrust); no other key is read"
@@ -268,6 +267,8 @@ SENSOR_ATTRIBUTES = (
     "reftype refname enclosed geom1 geom2 body1 body2 site1 site2 subtree1 subtree2 num reduce geom mesh datatype "
     "needstage dim"
 )
+TABLE.update({f"sensor/{kind}": Element(SENSOR, attrs({SENSOR_ATTRIBUTES: SENSOR})) for kind in SENSORS.split()})
+TABLE.update({f"visual/{part}": Element(LOOK, attrs({names: LOOK})) for part, names in VISUAL.items()})
 
 DEFAULTS = {
     "joint": "body/joint",
