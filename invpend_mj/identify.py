@@ -1,0 +1,281 @@
+"""Grey-box identification of a cart-pendulum's physical parameters from a record (``invpend identify``).
+
+The model is MuJoCo itself: each parameter set is the start model with the edits of ``sweep grid --vary``
+(invpend_mj.variants), simulated with ``mujoco.rollout`` from the recorded force on the cart. An inverted pendulum
+driven open loop diverges from any error, so the record is cut into segments of SEGMENT_S, each simulated from its
+own initial state (x, theta, x_dot, theta_dot), fitted with the parameters (simulation error per segment, a form of
+multiple shooting). scipy's ``least_squares`` minimises the residuals, each output weighted by its noise;
+its Jacobian comes from finite differences of the rollouts. Parameter standard deviations and correlations come
+from the Jacobian and the residual at the optimum. The record's last quarter is held out: its segments' initial
+states are fitted with the parameters fixed, and the rms of what remains is the validation error.
+
+Before the fit, the sensitivity of the outputs to the parameters (with what the initial states can explain removed)
+says whether the record can determine them: a direction in which the parameters could move by more than
+MAX_RELATIVE_STD with the fit worse by no more than the noise is refused, naming the parameters along it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+from scipy.optimize import least_squares
+
+from invpend_mj import variants
+from invpend_mj.errors import InputError
+from invpend_mj.extract import find_cartpole
+from invpend_mj.identify_data import Record
+from invpend_mj.plant import Plant
+
+NAMES = variants.CART
+"""The parameters identify fits (``--fit``; default all): sweep grid's names of a cart-pendulum."""
+UNITS = {"M_kg": "kg", "m_kg": "kg", "l_m": "m", "b_Nspm": "N s/m"}
+SEGMENT_S = 0.5
+"""Length of each simulated segment, s: short enough that a starting model 30 % off stays near the record."""
+MAX_RELATIVE_STD = 0.1
+"""A record determines a parameter if the noise leaves it (or any combination of the parameters) less uncertain
+than this fraction of its value."""
+STATE_STEP = 1e-7
+"""Finite-difference step of the initial states (m, rad, m/s, rad/s) and of the parameters (relative)."""
+VALIDATION = 0.25
+"""Fraction of the record held out (its end)."""
+HEAD_S = 0.1
+"""Validation: each held-out segment's initial state is fitted to its first HEAD_S only; the rest is predicted."""
+
+
+@dataclass
+class Result:
+    """What a fit found (``to_json`` is the JSON of ``invpend identify --json``)."""
+
+    names: tuple[str, ...]
+    start: np.ndarray
+    value: np.ndarray
+    std: np.ndarray
+    correlation: np.ndarray
+    outputs: tuple[str, ...]
+    fit_rms: np.ndarray
+    validation_rms: np.ndarray
+    start_validation_rms: np.ndarray
+    identifiable: dict
+    curves: dict
+
+    def to_json(self) -> dict:
+        per = lambda rms: {o: float(v) for o, v in zip(self.outputs, rms)}  # noqa: E731
+        return {
+            "parameters": {
+                n: {"value": float(v), "std": float(s), "start": float(s0), "unit": UNITS[n]}
+                for n, v, s, s0 in zip(self.names, self.value, self.std, self.start)
+            },
+            "correlation": {
+                a: {b: float(c) for b, c in zip(self.names, row)} for a, row in zip(self.names, self.correlation)
+            },
+            "fit": {"rms": per(self.fit_rms)},
+            "validation": {"rms": per(self.validation_rms), "start_rms": per(self.start_validation_rms)},
+            "identifiable": self.identifiable,
+        }
+
+
+class _Simulator:
+    """The record's segments simulated on the start model edited to parameter values."""
+
+    def __init__(self, model: str, plant: Plant, record: Record, names: tuple[str, ...], rows: slice):
+        self.model, self.plant, self.names = model, plant, names
+        self.h = record.h
+        n = max(2, round(SEGMENT_S / self.h))
+        first, last = rows.start, rows.stop - 1  # segments start at rows first, first + n, ...; fit rows after each
+        self.count = max(1, (last - first) // n)
+        self.n = (last - first) // self.count
+        self.starts = first + self.n * np.arange(self.count)
+        index = self.starts[:, None] + 1 + np.arange(self.n)[None, :]
+        self.outputs = tuple(record.outputs)
+        self.y = np.stack([record.outputs[o][index] for o in self.outputs], axis=-1)  # (segments, steps, outputs)
+        self.t = record.t[index]
+        data = mujoco.MjData(plant.model)
+        plant.reset(data)
+        self.ctrl0 = data.ctrl.copy()
+        self.template = np.empty(mujoco.mj_stateSize(plant.model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+        mujoco.mj_getState(plant.model, data, self.template, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        self.force = record.force[self.starts[:, None] + np.arange(self.n)[None, :]]
+        self.data = [mujoco.MjData(plant.model) for _ in range(2)]
+        self._models: dict[tuple, mujoco.MjModel] = {}
+
+    def compiled(self, values: np.ndarray) -> mujoco.MjModel:
+        key = tuple(values.tolist())
+        if key not in self._models:
+            if len(self._models) > 64:
+                self._models.clear()
+            edits = dict(zip(self.names, map(float, values)))
+            mj = variants.variant(self.model, self.plant, edits, nozzle="servo", limits="position_rate").model
+            mj.opt.timestep = self.h
+            self._models[key] = mj
+        return self._models[key]
+
+    def initial_guess(self, record: Record) -> np.ndarray:
+        """(segments, 4) initial states from the record: each output at the segment's start and its slope over
+        the next 20 ms (0 for an output not recorded)."""
+        k = max(3, round(0.02 / self.h))
+        guess = np.zeros((self.count, 4))
+        tt = np.arange(k) * self.h
+        for j, name in enumerate(("x_m", "theta_rad")):
+            if name in record.outputs:
+                y = record.outputs[name][self.starts[:, None] + np.arange(k)[None, :]]
+                slope, offset = np.polyfit(tt, y.T, 1)
+                guess[:, j], guess[:, 2 + j] = offset, slope
+        return guess
+
+    def simulate(self, values: np.ndarray, states: np.ndarray) -> np.ndarray:
+        """Return the outputs (segments, steps, outputs) of every segment from ``states`` (segments, 4)."""
+        return self.simulate_many([(values, states)])[0]
+
+    def simulate_many(self, jobs: list[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
+        """:meth:`simulate` of each (values, states), all in one rollout (both cores)."""
+        p = self.plant
+        (ith,), (vth,), (sgn,), (thr,) = p.qpos_thetas, p.dof_thetas, p.theta_signs, p.theta_refs
+        models = [self.compiled(values) for values, states in jobs for _ in range(len(states))]
+        states = np.concatenate([s for _, s in jobs])
+        nq = p.model.nq
+        init = np.tile(self.template, (len(states), 1))
+        init[:, 1 + p.qpos_x] = states[:, 0] + p.x_ref
+        init[:, 1 + ith] = thr + sgn * states[:, 1]
+        init[:, 1 + nq + p.dof_x] = states[:, 2]
+        init[:, 1 + nq + vth] = sgn * states[:, 3]
+        ctrl = np.tile(self.ctrl0, (len(states), self.n, 1))
+        ctrl[:, :, p.actuator] = np.tile(p.ctrl(self.force), (len(states) // self.count, 1))
+        out, _ = rollout.rollout(models, self.data, init, ctrl)
+        by_name = {"x_m": out[:, :, 1 + p.qpos_x] - p.x_ref, "theta_rad": sgn * (out[:, :, 1 + ith] - thr)}
+        y = np.stack([by_name[o] for o in self.outputs], axis=-1)
+        return np.split(y, np.cumsum([len(s) for _, s in jobs])[:-1])
+
+    def residual(self, values, states, weights) -> np.ndarray:
+        return ((self.simulate(values, states) - self.y) * weights).ravel()
+
+    def jacobian(self, values, states, weights, *, parameters: bool = True) -> np.ndarray:
+        """d residual / d (parameters in units of ``values``' scale, then every segment's 4 states), dense."""
+        jobs = [(values, states)]
+        steps = [STATE_STEP * max(abs(v), 1e-3) for v in values] if parameters else []
+        for i, step in enumerate(steps):
+            v = values.copy()
+            v[i] += step
+            jobs.append((v, states))
+        jobs.append((values, np.concatenate([states + STATE_STEP * np.eye(4)[c] for c in range(4)])))
+        base, *moved, shifted = self.simulate_many(jobs)
+        cols = [((y - base) * weights).ravel() / step for y, step in zip(moved, steps)]
+        diff = (shifted - np.tile(base, (4, 1, 1))) * weights / STATE_STEP
+        diff = diff.reshape(4, self.count, -1)  # (state, segment, rows of that segment)
+        block = np.zeros((base.size, 4 * self.count))
+        rows = diff.shape[2]
+        for s in range(self.count):
+            block[s * rows : (s + 1) * rows, 4 * s : 4 * s + 4] = diff[:, s, :].T
+        return np.column_stack([*cols, block]) if cols else block
+
+
+def noise_estimate(y: np.ndarray) -> np.ndarray:
+    """Per output (last axis), the white noise std that the record's second differences show (var = 6 sigma^2
+    where the signal's own curvature is small at the record's rate), at least 1e-12 of the output's unit."""
+    second = np.diff(y, n=2, axis=1).reshape(-1, y.shape[-1])
+    return np.maximum(second.std(axis=0) / np.sqrt(6.0), 1e-12)
+
+
+def _fit_states(sim: _Simulator, values, guess, weights) -> np.ndarray:
+    """The segments' initial states that fit best with the parameters fixed at ``values``."""
+    r = least_squares(
+        lambda s: sim.residual(values, s.reshape(-1, 4), weights),
+        guess.ravel(),
+        jac=lambda s: sim.jacobian(values, s.reshape(-1, 4), weights, parameters=False),
+        method="lm",
+    )
+    return r.x.reshape(-1, 4)
+
+
+def _determinable(sim: _Simulator, start, states, weights, names) -> dict:
+    """The sensitivity check: the rank and condition of the parameters' sensitivity (per relative change, in
+    units of the noise, what the initial states explain removed); raise InputError naming what cannot be told."""
+    jac = sim.jacobian(start, states, weights)
+    p = len(names)
+    scale = np.maximum(np.abs(start), 1e-3)
+    jp, js = jac[:, :p] * scale, jac[:, p:]
+    q, _ = np.linalg.qr(js)
+    jp = jp - q @ (q.T @ jp)
+    _, sv, vt = np.linalg.svd(jp, full_matrices=False)
+    weak = sv * MAX_RELATIVE_STD < 1.0  # a relative change of MAX_RELATIVE_STD along it moves the fit < 1 noise
+    info = {
+        "rank": int(np.sum(~weak)),
+        "of": p,
+        "condition": float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf"),
+        "singular_values": [float(v) for v in sv],
+        "max_relative_std": MAX_RELATIVE_STD,
+    }
+    if weak.any():
+        involved = [names[i] for i in range(p) if np.any(np.abs(vt[weak, i]) > 0.3)]
+        alone = [n for i, n in enumerate(names) if np.linalg.norm(jp[:, i]) * MAX_RELATIVE_STD < 1.0]
+        why = (
+            f"{', '.join(alone)} change the outputs by less than their noise"
+            if alone
+            else f"{', '.join(involved)} move the outputs only together"
+        )
+        raise InputError(
+            f"{sim.outputs and 'the record'}: cannot determine {', '.join(involved or alone)} to "
+            f"{100 * MAX_RELATIVE_STD:g} % ({why}: too little excitation, or fit fewer with --fit)"
+        )
+    return info
+
+
+def identify(record: Record, model: str, plant: Plant, names: tuple[str, ...] = NAMES) -> Result:
+    """Fit ``names`` of ``plant`` (loaded from ``model``: its values are the start) to ``record``."""
+    cart = find_cartpole(plant.model, plant.source, slider=plant.slider, hinge=plant.hinges[0]).params
+    start = np.array([cart.as_dict()[n] for n in names])
+    variants.check(plant, dict(zip(names, start)))
+    split = int(len(record.t) * (1 - VALIDATION))
+    sim = _Simulator(model, plant, record, names, slice(0, split))
+    held = _Simulator(model, plant, record, names, slice(split, len(record.t)))
+    weights = 1.0 / noise_estimate(sim.y)
+    start_states = _fit_states(sim, start, sim.initial_guess(record), weights)
+    try:
+        identifiable = _determinable(sim, start, start_states, weights, names)
+    except InputError as exc:
+        raise InputError(f"{record.source}: {str(exc).removeprefix('the record: ')}") from None
+    scale = np.maximum(np.abs(start), 1e-3)
+    p = len(names)
+    lower = np.array([0.0 if n == "b_Nspm" else 1e-6 for n in names])
+    per = np.concatenate([scale, np.ones(start_states.size)])
+    fit = least_squares(
+        lambda z: sim.residual(z[:p] * scale, z[p:].reshape(-1, 4), weights),
+        np.concatenate([start / scale, start_states.ravel()]),
+        jac=lambda z: sim.jacobian(z[:p] * scale, z[p:].reshape(-1, 4), weights) * per,
+        bounds=(np.concatenate([lower / scale, np.full(start_states.size, -np.inf)]), np.inf),
+        method="trf",
+        x_scale="jac",
+    )
+    values, states = fit.x[:p] * scale, fit.x[p:].reshape(-1, 4)
+    jac = sim.jacobian(values, states, weights)
+    resid = sim.residual(values, states, weights)
+    cov = np.linalg.pinv(jac.T @ jac)[:p, :p] * float(resid @ resid) / max(1, resid.size - jac.shape[1])
+    std = np.sqrt(np.diag(cov))
+    head = max(3, round(HEAD_S / record.h))
+    held_weights = weights * (np.arange(held.n) < head)[None, :, None]
+    predicted = {}
+    for label, v, fitted_states in (("fitted", values, states), ("start", start, start_states)):
+        on_held = held.simulate(v, _fit_states(held, v, held.initial_guess(record), held_weights))
+        predicted[label] = (sim.simulate(v, fitted_states), on_held)
+    rms = lambda r: np.sqrt(np.mean(r**2, axis=(0, 1)))  # noqa: E731
+    flat = lambda a, b: np.concatenate([a.reshape(-1, a.shape[-1]), b.reshape(-1, b.shape[-1])])  # noqa: E731
+    return Result(
+        names=tuple(names),
+        start=start,
+        value=values,
+        std=std,
+        correlation=cov / np.outer(std, std),
+        outputs=sim.outputs,
+        fit_rms=rms(predicted["fitted"][0] - sim.y),
+        validation_rms=rms((predicted["fitted"][1] - held.y)[:, head:]),
+        start_validation_rms=rms((predicted["start"][1] - held.y)[:, head:]),
+        identifiable=identifiable,
+        curves={
+            "t": flat(sim.t[..., None], held.t[..., None])[:, 0],
+            "recorded": flat(sim.y, held.y),
+            **{label: flat(*pair) for label, pair in predicted.items()},
+            "split_s": float(record.t[split]),
+        },
+    )
