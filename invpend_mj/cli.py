@@ -211,6 +211,25 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from . import identify, identify_data
+    from .plant import load_plant
+
+    check_outputs(args, "json", "png")
+    record = identify_data.read(args.log)
+    result = identify.identify(record, args.model, load_plant(args.model), tuple(args.fit.split(",")))
+    print(identify.format_result(result), file=_text(args))
+    _write_json(args, result.to_json())
+    if args.png:
+        from .files import write_atomic
+        from .plots import save
+
+        figure = identify.figure(result, f"{args.model} fitted to {args.log}")
+        write_atomic(args.png, lambda tmp: save(figure, tmp))
+        print(f"wrote {args.png}", file=_text(args))
+    return 0
+
+
 def _cmd_sweep_roa(args: argparse.Namespace) -> int:
     from . import roa, scenario
     from .backends import backend
@@ -362,6 +381,7 @@ COMMANDS = {
     "design": _cmd_design,
     "run": _cmd_run,
     "render": _cmd_render,
+    "identify": _cmd_identify,
     "reproduce": _cmd_reproduce,
     "sweep roa": _cmd_sweep_roa,
     "sweep grid": _cmd_sweep_grid,

@@ -224,6 +224,8 @@ def _determinable(sim: _Simulator, start, states, weights, names) -> dict:
 
 def identify(record: Record, model: str, plant: Plant, names: tuple[str, ...] = NAMES) -> Result:
     """Fit ``names`` of ``plant`` (loaded from ``model``: its values are the start) to ``record``."""
+    if len(plant.hinges) > 1 or plant.drive != "force":
+        raise InputError(f"--model {model}: identify fits a single pendulum on a cart driven by a force")
     cart = find_cartpole(plant.model, plant.source, slider=plant.slider, hinge=plant.hinges[0]).params
     start = np.array([cart.as_dict()[n] for n in names])
     variants.check(plant, dict(zip(names, start)))
@@ -279,3 +281,74 @@ def identify(record: Record, model: str, plant: Plant, names: tuple[str, ...] = 
             "split_s": float(record.t[split]),
         },
     )
+
+
+def format_result(result: Result) -> str:
+    """The fit as text: each parameter's value, std and start; the rms of the fit and of the validation."""
+    lines = [
+        f"{n}: {v:.6g} +- {s:.2g} {UNITS[n]} (start {s0:.6g}, {100 * (v / s0 - 1):+.2f} %)"
+        for n, v, s, s0 in zip(result.names, result.value, result.std, result.start)
+    ]
+    ident = result.identifiable
+    lines.append(f"sensitivity rank {ident['rank']} of {ident['of']}, condition {ident['condition']:.3g}")
+    for label, rms in (("fit", result.fit_rms), ("validation (last quarter)", result.validation_rms)):
+        lines.append(f"{label} rms: " + ", ".join(f"{o} {v:.3g}" for o, v in zip(result.outputs, rms)))
+    lines.append(
+        "starting model's validation rms: "
+        + ", ".join(f"{o} {v:.3g}" for o, v in zip(result.outputs, result.start_validation_rms))
+    )
+    return "\n".join(lines)
+
+
+def figure(result: Result, title: str):
+    """The figure of a fit: each output recorded, fitted and as the starting model gives it over time (the held-out
+    quarter marked), the fit's residuals, and each parameter's change from its start with its 3 sigma band."""
+    from matplotlib.figure import Figure
+
+    from invpend_mj.plots import STYLE
+
+    c, n = result.curves, len(result.outputs)
+    fig = Figure(figsize=(9, 2.3 * (2 * n + 1) + 0.7), dpi=110)
+    axes = fig.subplots(2 * n + 1, 1, squeeze=False)[:, 0]
+    shown = {"x_m": ("x", "mm", 1e3), "theta_rad": ("theta", "mrad", 1e3)}
+    for j, name in enumerate(result.outputs):
+        label, unit, k = shown[name]
+        ax, res = axes[j], axes[n + j]
+        ax.plot(c["t"], k * c["recorded"][:, j], ".", color="0.55", ms=1.5, label="recorded")
+        ax.plot(c["t"], k * c["start"][:, j], label="starting model", **STYLE["linear"])
+        ax.plot(c["t"], k * c["fitted"][:, j], label="fitted model", **STYLE["mujoco"])
+        res.plot(
+            c["t"],
+            k * (c["fitted"][:, j] - c["recorded"][:, j]),
+            ".",
+            ms=1.5,
+            color="tab:blue",
+            label="fitted model less recorded",
+        )
+        for a, ylabel in ((ax, f"{label} ({unit})"), (res, f"{label} residual ({unit})")):
+            a.axvline(c["split_s"], color="0.35", ls=(0, (4, 3)), lw=1.0, label="validation starts (held out)")
+            a.set_ylabel(ylabel)
+            a.set_xlabel("time (s)")
+            a.grid(alpha=0.3)
+            a.legend(fontsize=8, loc="upper right")
+    ax = axes[-1]
+    change = 100 * (result.value / result.start - 1)
+    band = 300 * result.std / result.start
+    ax.errorbar(
+        range(len(result.names)),
+        change,
+        yerr=band,
+        fmt="o",
+        capsize=6,
+        color="tab:blue",
+        label="fitted value, with its 3 sigma band",
+    )
+    ax.axhline(0, color="tab:orange", ls="--", label="starting model")
+    ax.set_xticks(range(len(result.names)), [f"{nm} ({UNITS[nm]})" for nm in result.names])
+    ax.set_ylabel("change from start (%)")
+    ax.set_xlabel("parameter")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return fig

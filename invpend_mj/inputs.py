@@ -53,6 +53,8 @@ CONTROLLERS = (
     "lqr",
 )
 """The designs (controllers.DESIGNS, in its order; tests/test_inputs.py checks they are the same)."""
+IDENTIFIED = ("M_kg", "m_kg", "l_m", "b_Nspm")
+"""``identify --fit``'s names (identify.NAMES, sweep grid's cart-pendulum names; tested equal)."""
 ROA_CASES = ("force_unbounded", "no_limits", "position_limit", "position_rate_limit", "nozzle_dynamics")
 """``sweep roa --limits``'s cases (roa.CASES; tested equal)."""
 
@@ -382,6 +384,13 @@ OPTIONS: dict[str, Option] = {
             required=True,
             metavar="NAME=LO:HI:N",
         ),
+        _o(
+            "--fit",
+            "parameters to identify, comma-separated, each once (the others kept at the model's values)",
+            kind="list",
+            choices=IDENTIFIED,
+            metavar="NAMES",
+        ),
         _o("--resume", "finish an interrupted sweep from its checkpoint (OUT.checkpoint)", kind="switch"),
         # outputs and the rest
         _o(
@@ -481,6 +490,26 @@ COMMANDS: dict[str, Command] = {
     "render": Command(
         "MP4 video of a recorded run (an MCAP log)",
         ("log", _own("mp4", help="output video", required=True), *VIDEO, "quiet"),
+    ),
+    "identify": Command(
+        "a cart-pendulum's physical parameters fitted to a record, with their uncertainty",
+        (
+            _own(
+                "log",
+                help="the record: an MCAP log of invpend run --mcap, or a CSV with columns t_s, x_m, "
+                "theta_rad, force_N (SI units)",
+            ),
+            _own(
+                "model",
+                flag="--model",
+                required=True,
+                metavar="MODEL",
+                help="the structure and starting values: a bundled model name (invpend models) or an MJCF path",
+            ),
+            _own("fit", default=",".join(IDENTIFIED)),
+            "json",
+            _own("png", help="write the figure (recorded, fitted, starting model; residuals; parameters) as PNG"),
+        ),
     ),
     "reproduce": Command(
         "every document's numbers, tables and figures, checked on MuJoCo", ("out", "no_video", "only", "quiet")
