@@ -100,6 +100,7 @@ class _Simulator:
         self.force = record.force[self.starts[:, None] + np.arange(self.n)[None, :]]
         self.data = [mujoco.MjData(plant.model) for _ in range(2)]
         self._models: dict[tuple, mujoco.MjModel] = {}
+        self._last: tuple | None = None
 
     def compiled(self, values: np.ndarray) -> mujoco.MjModel:
         key = tuple(values.tolist())
@@ -152,7 +153,14 @@ class _Simulator:
         return ((self.simulate(values, states) - self.y) * weights).ravel()
 
     def jacobian(self, values, states, weights, *, parameters: bool = True) -> np.ndarray:
-        """d residual / d (parameters in units of ``values``' scale, then every segment's 4 states), dense."""
+        """d residual / d (parameters in units of ``values``' scale, then every segment's 4 states), dense (the
+        last one kept: least_squares asks again where the check or its own last step already had it)."""
+        key = (values.tobytes(), states.tobytes(), np.asarray(weights).tobytes(), parameters)
+        if self._last is None or self._last[0] != key:
+            self._last = (key, self._jacobian(values, states, weights, parameters))
+        return self._last[1]
+
+    def _jacobian(self, values, states, weights, parameters: bool) -> np.ndarray:
         jobs = [(values, states)]
         steps = [STATE_STEP * max(abs(v), 1e-3) for v in values] if parameters else []
         for i, step in enumerate(steps):
