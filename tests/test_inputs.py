@@ -348,6 +348,7 @@ _BASE = {
     "design": [CART, "--controller", "lqr"],
     "run": [CART, "--controller", "lqr", "--duration-s", "0.05"],
     "render": ["x.mcap"],
+    "identify": ["x.csv"],
     "reproduce": [],
     "sweep roa": [CART, "--controller", "lqr"],
     "sweep grid": [CART, "--controller", "lqr", "--vary", "m_kg=0.1"],
