@@ -1,0 +1,78 @@
+"""What identification costs (issue 32 asks 8 s of a 1 kHz record, four parameters, in at most 30 s on 2 cores):
+``identify.identify`` of doc 001's rig fitted to a closed-loop record of the rig with its masses, length and
+friction changed by 20-30 % (pole placement to a 1 m set point from 15 deg, x and theta measured with 0.1 mm and
+0.2 mrad noise), against one forward simulation of the same record (``mujoco.rollout`` of its steps with the
+recorded force, from its first state). The record is made first and not timed; the fit's wall time includes
+reading it. Run: python benchmarks/identify.py (--quick: a 2 s record)
+"""
+
+import contextlib
+import io
+import tempfile
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from _timing import arguments
+from mujoco import rollout
+
+from invpend_mj import extract, identify, identify_data, variants
+from invpend_mj.cli import main as invpend
+from invpend_mj.plant import load_plant
+
+START = "cartpole_hamidi1973"
+CHANGE = {"M_kg": 0.8, "m_kg": 1.3, "l_m": 1.2, "b_Nspm": 1.3}
+
+
+def parser():
+    return arguments(__doc__)
+
+
+def record(folder: Path, duration: float) -> Path:
+    """Write the changed rig and its closed-loop MCAP record into ``folder``; return the log."""
+    plant = load_plant(START)
+    start = extract.find_cartpole(plant.model, plant.source).params.as_dict()
+    xml = folder / "true.xml"
+    truth = {n: start[n] * k for n, k in CHANGE.items()}
+    xml.write_text(variants.variant(START, plant, truth, nozzle="servo", limits="position_rate").xml)
+    log = folder / "run.mcap"
+    with contextlib.redirect_stdout(io.StringIO()):  # the run's summary: not this benchmark's
+        code = invpend(["run", str(xml), "--controller", "pole-placement", "--setpoint-m", "1.0", "--theta0-deg", "15",
+                        "--duration-s", str(duration), "--measure", "x,theta", "--noise",
+                        "x=0.0001,theta=0.0002", "--seed", "3", "--mcap", str(log), "--quiet"])
+    assert code == 0
+    return log
+
+
+def forward(plant, rec) -> float:
+    """Return the wall time of one rollout of the whole record on ``plant`` with its force, s."""
+    data = mujoco.MjData(plant.model)
+    plant.reset(data)
+    state = np.empty(mujoco.mj_stateSize(plant.model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    mujoco.mj_getState(plant.model, data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    ctrl = np.tile(data.ctrl, (1, len(rec.force), 1))
+    ctrl[0, :, plant.actuator] = plant.ctrl(rec.force)
+    t = time.perf_counter()
+    rollout.rollout(plant.model, data, state[None], ctrl)
+    return time.perf_counter() - t
+
+
+def main(duration: float) -> None:
+    with tempfile.TemporaryDirectory() as folder:
+        log = record(Path(folder), duration)
+        plant = load_plant(START)
+        t = time.perf_counter()
+        rec = identify_data.read(log)
+        result = identify.identify(rec, START, plant)
+        fit = time.perf_counter() - t
+        base = forward(plant, rec)
+    print(f"{duration:g} s record at 1 kHz ({len(rec.t)} rows), {len(result.names)} parameters "
+          f"({', '.join(result.names)}):")
+    print(f"  one forward simulation of the record: {base * 1e3:.0f} ms")
+    print(f"  identify (reading the log included): {fit:.1f} s, {fit / base:.0f} x the forward simulation "
+          f"(issue 32 asks <= 30 s for 8 s)")
+
+
+if __name__ == "__main__":
+    main(2.0 if parser().parse_args().quick else 8.0)
