@@ -51,6 +51,7 @@ class Result:
 
     names: tuple[str, ...]
     start: np.ndarray
+    scale: np.ndarray
     value: np.ndarray
     std: np.ndarray
     correlation: np.ndarray
@@ -80,8 +81,8 @@ class Result:
 class _Simulator:
     """The record's segments simulated on the start model edited to parameter values."""
 
-    def __init__(self, model: str, plant: Plant, record: Record, names: tuple[str, ...], rows: slice):
-        self.model, self.plant, self.names = model, plant, names
+    def __init__(self, model: str, plant: Plant, record: Record, names: tuple[str, ...], scale, rows: slice):
+        self.model, self.plant, self.names, self.scale = model, plant, names, scale
         self.h = record.h
         n = max(2, round(SEGMENT_S / self.h))
         first, last = rows.start, rows.stop - 1  # segments start at rows first, first + n, ...; fit rows after each
@@ -162,7 +163,7 @@ class _Simulator:
 
     def _jacobian(self, values, states, weights, parameters: bool) -> np.ndarray:
         jobs = [(values, states)]
-        steps = [STATE_STEP * max(abs(v), 1e-3) for v in values] if parameters else []
+        steps = list(STATE_STEP * self.scale) if parameters else []
         for i, step in enumerate(steps):
             v = values.copy()
             v[i] += step
@@ -197,12 +198,18 @@ def _fit_states(sim: _Simulator, values, guess, weights) -> np.ndarray:
     return r.x.reshape(-1, 4)
 
 
-def _determinable(sim: _Simulator, start, states, weights, names) -> dict:
+def scales(names: tuple[str, ...], start: np.ndarray, cart) -> np.ndarray:
+    """Each parameter's scale, what "relative" means for it: its start, and for a cart friction that starts at
+    0 (or below it) 0.1 (M + m) N s/m (the friction that slows the whole plant by 10 % of its speed per second)."""
+    floor = {"b_Nspm": 0.1 * (cart.M + cart.m)}
+    return np.array([max(abs(v), floor.get(n, 0.0)) for n, v in zip(names, start)])
+
+
+def _determinable(sim: _Simulator, start, scale, states, weights, names) -> dict:
     """The sensitivity check: the rank and condition of the parameters' sensitivity (per relative change, in
     units of the noise, what the initial states explain removed); raise InputError naming what cannot be told."""
     jac = sim.jacobian(start, states, weights)
     p = len(names)
-    scale = np.maximum(np.abs(start), 1e-3)
     jp, js = jac[:, :p] * scale, jac[:, p:]
     q, _ = np.linalg.qr(js)
     jp = jp - q @ (q.T @ jp)
@@ -238,15 +245,15 @@ def identify(record: Record, model: str, plant: Plant, names: tuple[str, ...] = 
     start = np.array([cart.as_dict()[n] for n in names])
     variants.check(plant, dict(zip(names, start)))
     split = int(len(record.t) * (1 - VALIDATION))
-    sim = _Simulator(model, plant, record, names, slice(0, split))
-    held = _Simulator(model, plant, record, names, slice(split, len(record.t)))
+    scale = scales(names, start, cart)
+    sim = _Simulator(model, plant, record, names, scale, slice(0, split))
+    held = _Simulator(model, plant, record, names, scale, slice(split, len(record.t)))
     weights = 1.0 / noise_estimate(sim.y)
     start_states = _fit_states(sim, start, sim.initial_guess(record), weights)
     try:
-        identifiable = _determinable(sim, start, start_states, weights, names)
+        identifiable = _determinable(sim, start, scale, start_states, weights, names)
     except InputError as exc:
         raise InputError(f"{record.source}: {str(exc).removeprefix('the record: ')}") from None
-    scale = np.maximum(np.abs(start), 1e-3)
     p = len(names)
     lower = np.array([0.0 if n == "b_Nspm" else 1e-6 for n in names])
     per = np.concatenate([scale, np.ones(start_states.size)])
@@ -259,6 +266,11 @@ def identify(record: Record, model: str, plant: Plant, names: tuple[str, ...] = 
         x_scale="jac",
     )
     values, states = fit.x[:p] * scale, fit.x[p:].reshape(-1, 4)
+    identifiable = identifiable | {"converged": bool(fit.success), "iterations": int(fit.njev or 0)}
+    if not fit.success:
+        raise InputError(
+            f"{record.source}: the fit did not converge ({fit.message}); the record may not fit this model's structure"
+        )
     jac = sim.jacobian(values, states, weights)
     resid = sim.residual(values, states, weights)
     cov = np.linalg.pinv(jac.T @ jac)[:p, :p] * float(resid @ resid) / max(1, resid.size - jac.shape[1])
@@ -274,6 +286,7 @@ def identify(record: Record, model: str, plant: Plant, names: tuple[str, ...] = 
     return Result(
         names=tuple(names),
         start=start,
+        scale=scale,
         value=values,
         std=std,
         correlation=cov / np.outer(std, std),
@@ -294,7 +307,7 @@ def identify(record: Record, model: str, plant: Plant, names: tuple[str, ...] = 
 def format_result(result: Result) -> str:
     """The fit as text: each parameter's value, std and start; the rms of the fit and of the validation."""
     lines = [
-        f"{n}: {v:.6g} +- {s:.2g} {UNITS[n]} (start {s0:.6g}, {100 * (v / s0 - 1):+.2f} %)"
+        f"{n}: {v:.6g} +- {s:.2g} {UNITS[n]} (start {s0:.6g}" + (f", {100 * (v / s0 - 1):+.2f} %)" if s0 else ")")
         for n, v, s, s0 in zip(result.names, result.value, result.std, result.start)
     ]
     ident = result.identifiable
@@ -340,8 +353,8 @@ def figure(result: Result, title: str):
             a.grid(alpha=0.3)
             a.legend(fontsize=8, loc="upper right")
     ax = axes[-1]
-    change = 100 * (result.value / result.start - 1)
-    band = 300 * result.std / result.start
+    change = 100 * (result.value - result.start) / result.scale
+    band = 300 * result.std / result.scale
     ax.errorbar(
         range(len(result.names)),
         change,
@@ -353,7 +366,8 @@ def figure(result: Result, title: str):
     )
     ax.axhline(0, color="tab:orange", ls="--", label="starting model")
     ax.set_xticks(range(len(result.names)), [f"{nm} ({UNITS[nm]})" for nm in result.names])
-    ax.set_ylabel("change from start (%)")
+    zero = [n for n, s0 in zip(result.names, result.start) if s0 == 0]
+    ax.set_ylabel("change from start (%)" + (f"\n({', '.join(zero)} from 0: % of 0.1 (M + m))" if zero else ""))
     ax.set_xlabel("parameter")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)

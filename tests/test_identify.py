@@ -141,3 +141,20 @@ def test_a_foreign_csv_is_refused_naming_the_column(tmp_path):
 
 def test_fit_names_are_the_cart_pendulums_vary_names():
     assert inputs.IDENTIFIED == identify.NAMES == variants.CART
+
+
+@pytest.mark.long
+def test_a_friction_the_model_starts_without_is_found(tmp_path):
+    """Doc 002's cart has no friction: b_Nspm starts at 0 (its scale then 0.1 (M + m)), the true cart has 0.5 N s/m."""
+    plant = load_plant("cartpole_katupitiya")
+    start = extract.find_cartpole(plant.model, plant.source).params.as_dict()
+    truth = {"M_kg": start["M_kg"] * 0.8, "m_kg": start["m_kg"] * 1.3, "l_m": start["l_m"] * 1.2, "b_Nspm": 0.5}
+    xml, log = tmp_path / "true.xml", tmp_path / "run.mcap"
+    xml.write_text(variants.variant("cartpole_katupitiya", plant, truth, nozzle="servo", limits="position_rate").xml)
+    assert in_process("run", str(xml), *RUN, "--seed", "5", "--mcap", str(log)).returncode == 0
+    done = in_process("identify", str(log), "--model", "cartpole_katupitiya", "--json", "-")
+    assert done.returncode == 0, done.stderr
+    fitted = json.loads(done.stdout)["parameters"]
+    assert fitted["b_Nspm"]["start"] == 0
+    for name, true in truth.items():
+        assert abs(fitted[name]["value"] - true) < min(0.02 * true, 3 * fitted[name]["std"]), (name, fitted[name])
