@@ -11,6 +11,7 @@ since a number in degrees or millimetres read as SI would be silently wrong.
 from __future__ import annotations
 
 import csv
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -69,12 +70,30 @@ def _read_mcap(path: Path) -> Record:
         )
     measured = log.topics.get("/measurement", {})
     if measured:
+        _check_sensors(path, log.metadata.get("run", {}))
         outputs = {name: measured[field] for name, field in MEASURED.items() if field in measured}
     else:
         outputs = {name: state[name] for name in OUTPUTS}
     if not outputs:
         raise InputError(f"{path}: its /measurement holds neither x nor theta; identify fits those")
     return Record(state["t_s"], outputs, control["u_applied_N"], str(path))
+
+
+def _check_sensors(path: Path, run: dict[str, str]) -> None:
+    """Refuse a log whose measurements are delayed or held over several rows: the fit takes each row's
+    measurement as the outputs at that row's time, with noise of its own."""
+    try:
+        estimator, step = json.loads(run["estimator"]), float(run["timestep_s"])
+        period, delay = float(estimator["period_s"]), float(estimator["measure_delay_s"])
+    except (KeyError, TypeError, ValueError):
+        raise InputError(f"{path}: its run metadata does not say how its measurements were taken") from None
+    if delay > 0:
+        raise InputError(f"{path}: its measurements are delayed by {delay:g} s; identify takes each at its row's time")
+    if period > step * (1 + 1e-9):
+        raise InputError(
+            f"{path}: its measurements are held over the {period:g} s control period, several {step:g} s rows with "
+            "the same noise, which would make the reported std too small; record with the control period one step"
+        )
 
 
 def _read_csv(path: Path) -> Record:

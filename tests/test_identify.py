@@ -158,3 +158,17 @@ def test_a_friction_the_model_starts_without_is_found(tmp_path):
     assert fitted["b_Nspm"]["start"] == 0
     for name, true in truth.items():
         assert abs(fitted[name]["value"] - true) < min(0.02 * true, 3 * fitted[name]["std"]), (name, fitted[name])
+
+
+@pytest.mark.parametrize("option, expected", [
+    (("--control-period-s", "0.005"), "held over the 0.005 s control period"),
+    (("--measure-delay-s", "0.002"), "delayed by 0.002 s"),
+])  # fmt: skip
+def test_measurements_held_or_delayed_are_refused(tmp_path, option, expected):
+    """Held, the same noise sits on several rows (the std would come out too small); delayed, a row's measurement
+    is not the outputs at its time."""
+    log = tmp_path / "run.mcap"
+    run = ("--controller", "pole-placement", "--duration-s", "0.3", "--measure", "x,theta", "--noise", "theta=0.001")
+    assert in_process("run", START, *run, *option, "--mcap", str(log)).returncode == 0
+    done = in_process("identify", str(log), "--model", START)
+    assert done.returncode == 2 and expected in done.stderr and done.stderr.count("\n") == 1, done.stderr
