@@ -212,12 +212,12 @@ def _cmd_render(args: argparse.Namespace) -> int:
 
 
 def _cmd_identify(args: argparse.Namespace) -> int:
-    from . import identify, identify_data
+    from . import identify
     from .plant import load_plant
 
     check_outputs(args, "json", "png")
-    record = identify_data.read(args.log)
-    result = identify.identify(record, args.model, load_plant(args.model), tuple(args.fit.split(",")))
+    plant = load_plant(args.model)
+    result = identify.from_options(args.log, args.model, plant, args.fit)
     print(identify.format_result(result), file=_text(args))
     _write_json(args, result.to_json())
     if args.png:

@@ -31,7 +31,7 @@ from invpend_mj.plant import Plant
 
 NAMES = variants.CART
 """The parameters identify fits (``--fit``; default all): sweep grid's names of a cart-pendulum."""
-UNITS = {"M_kg": "kg", "m_kg": "kg", "l_m": "m", "b_Nspm": "N s/m"}
+UNITS = {"M_kg": "kg", "m_kg": "kg", "l_m": "m", "b_Nspm": "N s/m", "servo_omega_radps": "rad/s"}
 SEGMENT_S = 0.5
 """Length of each simulated segment, s: short enough that a starting model 30 % off stays near the record."""
 MAX_RELATIVE_STD = 0.1
@@ -304,6 +304,25 @@ def identify(record: Record, model: str, plant: Plant, names: tuple[str, ...] = 
     )
 
 
+def from_options(log: str, model: str, plant: Plant, fit: str | None) -> Result:
+    """``invpend identify``: read ``log`` and fit ``fit`` (comma-separated names; None: the model's default) of
+    ``plant`` (loaded from ``model``): a cart-pendulum's (this module) or the aircraft's nozzle servo
+    (invpend_mj.identify_servo)."""
+    from invpend_mj import identify_data, identify_servo
+
+    nozzle = plant.drive == "nozzle"
+    names = tuple(fit.split(",")) if fit else ((identify_servo.NAME,) if nozzle else NAMES)
+    takes = (identify_servo.NAME,) if nozzle else NAMES
+    if not set(names) <= set(takes):
+        wrong = next(n for n in names if n not in takes)
+        raise InputError(
+            f"--fit {fit}: {wrong} is not a parameter identify fits on {model} (it fits {', '.join(takes)})"
+        )
+    if nozzle:
+        return identify_servo.identify_servo(identify_servo.read(log), model, plant)
+    return identify(identify_data.read(log), model, plant, names)
+
+
 def format_result(result: Result) -> str:
     """The fit as text: each parameter's value, std and start; the rms of the fit and of the validation."""
     lines = [
@@ -331,7 +350,7 @@ def figure(result: Result, title: str):
     c, n = result.curves, len(result.outputs)
     fig = Figure(figsize=(9, 2.3 * (2 * n + 1) + 0.7), dpi=110)
     axes = fig.subplots(2 * n + 1, 1, squeeze=False)[:, 0]
-    shown = {"x_m": ("x", "mm", 1e3), "theta_rad": ("theta", "mrad", 1e3)}
+    shown = {"x_m": ("x", "mm", 1e3), "theta_rad": ("theta", "mrad", 1e3), "nozzle_angle_rad": ("nozzle", "mrad", 1e3)}
     for j, name in enumerate(result.outputs):
         label, unit, k = shown[name]
         ax, res = axes[j], axes[n + j]

@@ -53,8 +53,9 @@ CONTROLLERS = (
     "lqr",
 )
 """The designs (controllers.DESIGNS, in its order; tests/test_inputs.py checks they are the same)."""
-IDENTIFIED = ("M_kg", "m_kg", "l_m", "b_Nspm")
-"""``identify --fit``'s names (identify.NAMES, sweep grid's cart-pendulum names; tested equal)."""
+IDENTIFIED = ("M_kg", "m_kg", "l_m", "b_Nspm", "servo_omega_radps")
+"""``identify --fit``'s names (identify.NAMES, sweep grid's cart-pendulum names, and the aircraft's nozzle servo,
+identify_servo.NAME; tested equal)."""
 ROA_CASES = ("force_unbounded", "no_limits", "position_limit", "position_rate_limit", "nozzle_dynamics")
 """``sweep roa --limits``'s cases (roa.CASES; tested equal)."""
 
@@ -386,7 +387,8 @@ OPTIONS: dict[str, Option] = {
         ),
         _o(
             "--fit",
-            "parameters to identify, comma-separated, each once (the others kept at the model's values)",
+            "parameters to identify, comma-separated, each once (the others kept at the model's values; default "
+            "M_kg,m_kg,l_m,b_Nspm for a cart, servo_omega_radps for the aircraft)",
             kind="list",
             choices=IDENTIFIED,
             metavar="NAMES",
@@ -506,7 +508,7 @@ COMMANDS: dict[str, Command] = {
                 metavar="MODEL",
                 help="the structure and starting values: a bundled model name (invpend models) or an MJCF path",
             ),
-            _own("fit", default=",".join(IDENTIFIED)),
+            "fit",
             "json",
             _own("png", help="write the figure (recorded, fitted, starting model; residuals; parameters) as PNG"),
         ),

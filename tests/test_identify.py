@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from conftest import in_process, run_cli
 
-from invpend_mj import extract, identify, identify_data, inputs, variants
+from invpend_mj import extract, identify, identify_data, identify_servo, inputs, variants
 from invpend_mj.plant import load_plant
 
 START = "cartpole_hamidi1973"
@@ -139,8 +139,32 @@ def test_a_foreign_csv_is_refused_naming_the_column(tmp_path):
     assert not out.exists()
 
 
-def test_fit_names_are_the_cart_pendulums_vary_names():
-    assert inputs.IDENTIFIED == identify.NAMES == variants.CART
+def test_fit_names_are_the_cart_pendulums_vary_names_and_the_servos():
+    assert inputs.IDENTIFIED == (*identify.NAMES, identify_servo.NAME)
+    assert identify.NAMES == variants.CART and identify_servo.NAME in variants.NOZZLE
+
+
+AIRCRAFT = "vectored_nozzle_aircraft"
+
+
+@pytest.mark.parametrize("step_N, identified", [("20000", True), ("0", False)])
+def test_the_aircrafts_servo_frequency_from_a_nozzle_step_within_1_percent(tmp_path, step_N, identified):
+    """Doc 000's servo is 400/(s^2 + 40 s + 400): omega = 20 rad/s; the true aircraft's is 25. A step of the
+    lateral force U steps the nozzle's command; with none the nozzle stays put and omega cannot be told."""
+    plant = load_plant(AIRCRAFT)
+    xml, log, out = tmp_path / "true.xml", tmp_path / "run.mcap", tmp_path / "fit.json"
+    xml.write_text(variants.variant(AIRCRAFT, plant, {"servo_omega_radps": 25.0}, nozzle="servo",
+                                    limits="position_rate").xml)  # fmt: skip
+    run = ("--controller", "pd-aircraft", "--step-N", step_N, "--duration-s", "2", "--mcap", str(log))
+    assert in_process("run", str(xml), *run).returncode == 0
+    done = in_process("identify", str(log), "--model", AIRCRAFT, "--json", str(out))
+    if not identified:
+        assert done.returncode == 2 and "cannot determine servo_omega_radps" in done.stderr and not out.exists()
+        return
+    assert done.returncode == 0, done.stderr
+    p = json.loads(out.read_text())["parameters"]["servo_omega_radps"]
+    assert p["start"] == pytest.approx(20.0, rel=1e-12)
+    assert abs(p["value"] - 25.0) < 0.01 * 25.0 and p["std"] > 0, p  # the record has no noise: no 3 sigma to test
 
 
 @pytest.mark.long
