@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 from invpend_mj.analysis.roa import CASES
 from invpend_mj.app.arguments import build_parser
 from invpend_mj.controllers import DESIGNS
-from invpend_mj.inputs import commands, table
+from invpend_mj.inputs import commands, option, table
 
 ROOT = Path(__file__).resolve().parents[1]
 CART = "cartpole_katupitiya"
@@ -76,7 +76,7 @@ NEEDS = {"--seed": "3", "--measure-delay-s": "0.002", "--counts": "x=1000", "--o
          "--fps": "30", "--observer-start": "true"}  # fmt: skip
 
 
-def _option(flag: str) -> table.Option:
+def _option(flag: str) -> option.Option:
     return next(o for o in commands.options_of("run") if o.flag == flag)
 
 
@@ -348,6 +348,7 @@ _BASE = {
     "design": [CART, "--controller", "lqr"],
     "run": [CART, "--controller", "lqr", "--duration-s", "0.05"],
     "render": ["x.mcap"],
+    "identify": ["x.csv"],
     "reproduce": [],
     "sweep roa": [CART, "--controller", "lqr"],
     "sweep grid": [CART, "--controller", "lqr", "--vary", "m_kg=0.1"],

@@ -16,7 +16,7 @@ from typing import NoReturn
 from invpend_mj import __version__
 from invpend_mj.design import options
 from invpend_mj.errors import InputError
-from invpend_mj.inputs import commands, table
+from invpend_mj.inputs import commands, option
 from invpend_mj.io.files import STDOUT, check_distinct, check_not_inputs, check_writable, write_json
 
 
@@ -55,7 +55,7 @@ class _Once(argparse.Action):
         setattr(namespace, self.dest, True if self.nargs == 0 else values)
 
 
-def _add(p: argparse.ArgumentParser, o: table.Option) -> None:
+def _add(p: argparse.ArgumentParser, o: option.Option) -> None:
     """Add one option of the table to a command's parser: its value parsed, its default left for
     ``checks.check`` (an option not given is None here, so that a needed one is told from a default); an option
     that is not repeatable refused when given twice."""

@@ -183,6 +183,24 @@ def _cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from invpend_mj.analysis import identify
+    from invpend_mj.io.files import write_atomic
+    from invpend_mj.io.plots import save
+    from invpend_mj.model.plant import load_plant
+
+    check_outputs(args, "json", "png")
+    plant = load_plant(args.model)
+    result = identify.from_options(args.log, args.model, plant, args.fit)
+    print(identify.format_result(result), file=text_stream(args))
+    write_json_output(args, result.to_json())
+    if args.png:
+        figure = identify.figure(result, f"{args.model} fitted to {args.log}")
+        write_atomic(args.png, lambda tmp: save(figure, tmp))
+        print(f"wrote {args.png}", file=text_stream(args))
+    return 0
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     import time
 
@@ -203,6 +221,7 @@ COMMANDS = {
     "design": _cmd_design,
     "run": _cmd_run,
     "render": _cmd_render,
+    "identify": _cmd_identify,
     "reproduce": _cmd_reproduce,
     "sweep roa": sweeps.sweep_roa,
     "sweep grid": sweeps.sweep_grid,

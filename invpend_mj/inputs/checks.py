@@ -16,7 +16,8 @@ import os
 
 from invpend_mj.errors import InputError
 from invpend_mj.inputs.commands import options_of, written
-from invpend_mj.inputs.table import CLUSTER_PER_CPU, FINER, LARGEST, MIN_TIMESTEP, OPTIONS, Option
+from invpend_mj.inputs.option import Option
+from invpend_mj.inputs.table import CLUSTER_PER_CPU, FINER, LARGEST, MIN_TIMESTEP, OPTIONS
 
 MOST_STEPS = 10**7
 """Most physics steps in one run (``--duration-s`` over the step; with ``--error-estimate``, its rerun at a quarter

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from invpend_mj.inputs.table import MEASURE, OPTIONS, ROA_CASES, Option
+from invpend_mj.inputs.option import Option
+from invpend_mj.inputs.table import MEASURE, OPTIONS, ROA_CASES
 
 DESIGN = ("poles", "reference_scaling", "omega_z", "z", "omega_n", "xi", "q", "r")
 
@@ -96,6 +97,26 @@ COMMANDS: dict[str, Command] = {
     "render": Command(
         "MP4 video of a recorded run (an MCAP log)",
         ("log", _own("mp4", help="output video", required=True), *VIDEO, "quiet"),
+    ),
+    "identify": Command(
+        "a cart-pendulum's physical parameters fitted to a record, with their uncertainty",
+        (
+            _own(
+                "log",
+                help="the record: an MCAP log of invpend run --mcap, or a CSV with columns t_s, x_m, "
+                "theta_rad, force_N (SI units)",
+            ),
+            _own(
+                "model",
+                flag="--model",
+                required=True,
+                metavar="MODEL",
+                help="the structure and starting values: a bundled model name (invpend models) or an MJCF path",
+            ),
+            "fit",
+            "json",
+            _own("png", help="write the figure (recorded, fitted, starting model; residuals; parameters) as PNG"),
+        ),
     ),
     "reproduce": Command(
         "every document's numbers, tables and figures, checked on MuJoCo", ("out", "no_video", "only", "quiet")

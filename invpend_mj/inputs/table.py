@@ -7,33 +7,40 @@ docs/cli.md's options section are generated from them. Imports only the standard
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from invpend_mj.inputs.option import Option
 
 CLUSTER_PER_CPU = 4
 """``--cluster local:N``: at most this many worker processes per CPU of this machine (os.cpu_count())."""
+
 
 LARGEST = 1e12
 """Largest size of a push, a step of the reference, a noise or process std, an LQR weight or a count resolution, in
 its SI unit: keeps every force and sample finite (1e308 over a 10 ms push is an infinite force; a count of 1e-308
 makes reading / count infinite); real rigs are many orders below."""
 
+
 SMALLEST = 1e-12
 """Smallest non-zero noise std or ``--process-std-N``, in its SI unit: its square stays a normal float (1e-300
 squares to 0, a perfect sensor or no process noise at all); real rigs are many orders above."""
+
 
 MOST_FORCE_STD_N = 1e6
 """Largest ``--process-std-N``, N: a force disturbance no rig has; past it the Kalman filter's process to
 measurement noise ratio (1e12 N^2 over a 1 mm sensor's 1e-6 m^2) leaves its Riccati equation unsolvable."""
 
+
 LONGEST_S = 1e6
 """Longest run or delay, s (11.6 days): a delay or period beyond it is no rig's."""
+
 
 MIN_TIMESTEP = 1e-9
 """Smallest physics timestep, s, of ``--dt-s`` and of a model's file (model.mjcf_policy): a run of a second is
 then 1e9 steps, and a nanosecond resolves any of these plants a million times over."""
 
+
 FINER = 4
 """A run's error estimate (``--error-estimate``) reruns it at h / FINER (analysis.convergence)."""
+
 
 CONTROLLERS = (
     "pd-aircraft",
@@ -46,68 +53,12 @@ CONTROLLERS = (
 )
 """The designs (controllers.DESIGNS, in its order; tests/test_inputs.py checks they are the same)."""
 
+
+IDENTIFIED = ("M_kg", "m_kg", "l_m", "b_Nspm", "servo_omega_radps")
+"""``identify --fit``'s names (analysis.identify.NAMES, sweep grid's cart-pendulum names, and the aircraft's nozzle
+servo, analysis.identify_servo.NAME; tested equal)."""
 ROA_CASES = ("force_unbounded", "no_limits", "position_limit", "position_rate_limit", "nozzle_dynamics")
 """``sweep roa --limits``'s cases (roa.CASES; tested equal)."""
-
-
-@dataclass(frozen=True)
-class Option:
-    """One option: its flag (``--measure-delay-s``; a positional's name, ``model``), what its value is, and its
-    limits.
-
-    ``kind``: "number" (a finite float), "int", "text", "pairs" (``NAME=NUMBER,...``, each number in the range),
-    "list" (comma-separated, each from ``choices`` once), "poles" (comma-separated complex numbers), "choice",
-    "switch" (no value), "path" (a file the command writes or reads). ``low`` / ``high``: the range, inclusive
-    unless ``open_low`` / ``open_high``. ``below``: another option's value this one must stay under (a delay under
-    the run's length). ``least``: a "pairs" value other than 0 must be at least this. ``needs``: options that
-    must be given with it (else it would do nothing); ``excludes``: options it cannot be given with."""
-
-    flag: str
-    help: str
-    kind: str = "text"
-    unit: str = ""
-    default: object = None
-    low: float | None = None
-    high: float | None = None
-    open_low: bool = False
-    open_high: bool = False
-    least: float | None = None
-    below: str | None = None
-    choices: tuple[str, ...] = ()
-    metavar: str | None = None
-    needs: tuple[str, ...] = ()
-    excludes: tuple[str, ...] = ()
-    repeat: bool = False
-    required: bool = False
-
-    @property
-    def dest(self) -> str:
-        """The parsed option's name: ``--measure-delay-s`` -> ``measure_delay_s``."""
-        return self.flag.lstrip("-").replace("-", "_")
-
-    @property
-    def positional(self) -> bool:
-        return not self.flag.startswith("--")
-
-    def range_text(self) -> str:
-        """The range in words: ``> 0``, ``0 to 1e+12``, ``>= 0, < --duration-s``."""
-        parts = []
-        if self.least is not None:
-            parts.append(f"0, or {self.least:g} to {self.high:g}")
-        elif self.low is not None and self.high is not None:
-            parts.append(
-                f"{self.low:g} to {self.high:g}"
-                if not (self.open_low or self.open_high)
-                else f"{'>' if self.open_low else '>='} {self.low:g} and {'<' if self.open_high else '<='} "
-                f"{self.high:g}"
-            )
-        elif self.low is not None:
-            parts.append(f"{'>' if self.open_low else '>='} {self.low:g}")
-        elif self.high is not None:
-            parts.append(f"{'<' if self.open_high else '<='} {self.high:g}")
-        if self.below:
-            parts.append(f"< --{self.below.replace('_', '-')}")
-        return ", ".join(parts)
 
 
 def _o(flag: str, help: str, **kw) -> Option:
@@ -115,6 +66,7 @@ def _o(flag: str, help: str, **kw) -> Option:
 
 
 MEASURE = ("measure",)
+
 
 TIME = dict(kind="number", unit="s")
 
@@ -377,6 +329,14 @@ OPTIONS: dict[str, Option] = {
             repeat=True,
             required=True,
             metavar="NAME=LO:HI:N",
+        ),
+        _o(
+            "--fit",
+            "parameters to identify, comma-separated, each once (the others kept at the model's values; default "
+            "M_kg,m_kg,l_m,b_Nspm for a cart, servo_omega_radps for the aircraft)",
+            kind="list",
+            choices=IDENTIFIED,
+            metavar="NAMES",
         ),
         _o("--resume", "finish an interrupted sweep from its checkpoint (OUT.checkpoint)", kind="switch"),
         # outputs and the rest
