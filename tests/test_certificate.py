@@ -281,8 +281,13 @@ def test_a_force_range_longer_one_way_saturates_the_certificate_at_its_shorter_e
 
 def test_no_certificate_says_why():
     law = laws.design_law("cartpole_katupitiya", "pole-placement-integral", {})
+    plant = load_plant("cartpole_katupitiya")
     with pytest.raises(bounded_loop.NoCertificate, match="integral"):
-        certify.certify(load_plant("cartpole_katupitiya"), law)
+        certify.certify(plant, law)
+    # a sweep keeps the reason as the exception, and its JSON says it
+    reason = roa.certify_cases({"force_limit": plant}, law)["force_limit"]
+    assert isinstance(reason, bounded_loop.NoCertificate)
+    assert roa_sweep.certificate_json(reason, 0.1) == {"none": f"{law.name} integrates x: no certificate for integral action"}
 
 
 def test_a_short_run_certifies_no_more_than_its_runs_bring_back():

@@ -107,7 +107,7 @@ def roa_along_theta(
     law: StateFeedback,
     *,
     resolution: float = math.radians(0.01),
-    certificates: dict[str, Certificate | str] | None = None,
+    certificates: dict[str, Certificate | NoCertificate] | None = None,
     **options: Any,
 ) -> Largest:
     """Find the largest theta0 (rad) each case brings back, to ``resolution`` rad (all cases in one batch).
@@ -140,7 +140,7 @@ def along_theta(plants: dict[str, Plant]) -> Callable[[str, np.ndarray], np.ndar
 
 
 def theta_brackets(
-    plants: dict[str, Plant], certificates: dict[str, Certificate | str] | None
+    plants: dict[str, Plant], certificates: dict[str, Certificate | NoCertificate] | None
 ) -> dict[str, tuple[float, float]]:
     """Return each case's bracket along theta0, rad: [0, its lost bound] where a certificate has one, else
     [0, the fall limit]."""
@@ -157,7 +157,7 @@ def largest_brought_back(
     resolution: float,
     points: int = 10,
     duration: float = DURATION,
-    certificates: dict[str, Certificate | str] | None = None,
+    certificates: dict[str, Certificate | NoCertificate] | None = None,
     exhaustive: bool = False,
     backend: Local | Dask = LOCAL,
     progress: Callable[[float], None] | None = None,
@@ -210,7 +210,7 @@ def classify_values(
     initial: Callable[[str, np.ndarray], np.ndarray],
     values: dict[str, np.ndarray],
     duration: float,
-    certificates: dict[str, Certificate | str] | None,
+    certificates: dict[str, Certificate | NoCertificate] | None,
     backend: Local | Dask = LOCAL,
 ) -> dict[str, np.ndarray]:
     """Return which of each case's values (:func:`largest_brought_back`) are brought back, the cases of one drive
@@ -224,16 +224,16 @@ def classify_values(
     return out
 
 
-def certify_cases(plants: dict[str, Plant], law: StateFeedback) -> dict[str, Certificate | str]:
-    """Return each case's certificate (invpend_mj.analysis.certify), or the reason it has none (one per plant: cases may
-    share one)."""
-    out: dict[int, Certificate | str] = {}
+def certify_cases(plants: dict[str, Plant], law: StateFeedback) -> dict[str, Certificate | NoCertificate]:
+    """Return each case's certificate (invpend_mj.analysis.certify), or the NoCertificate that says why it has none
+    (one per plant: cases may share one)."""
+    out: dict[int, Certificate | NoCertificate] = {}
     for plant in plants.values():
         if id(plant) not in out:
             try:
                 out[id(plant)] = certify.certify(plant, law)
             except NoCertificate as e:
-                out[id(plant)] = str(e)
+                out[id(plant)] = e
     return {case: out[id(plant)] for case, plant in plants.items()}
 
 
@@ -250,7 +250,7 @@ def converged_largest(
     timesteps: tuple[float, float, float],
     *,
     resolution: float,
-    known: tuple[float, dict[str, Certificate | str]] | None = None,
+    known: tuple[float, dict[str, Certificate | NoCertificate]] | None = None,
     **options: Any,
 ) -> tuple[list[Largest], dict[str, tuple[float, float]]]:
     """Return :func:`largest_brought_back` at each of three timesteps, each half the one before (s; 4h, 2h, h), and
@@ -296,12 +296,12 @@ def converged_largest(
     return found, {c: extrapolate_search(fine[c], middle[c], coarse[c], resolution) for c in fine}
 
 
-def _lost_bound(cert: Certificate | str | None) -> float:
+def _lost_bound(cert: Certificate | NoCertificate | None) -> float:
     """Return a certificate's lost bound theta_L (at rest past it a run is lost), rad; inf if none."""
     return cert.lost.theta if isinstance(cert, Certificate) else math.inf
 
 
-def _row_certificates(cases: list[str], certificates: dict[str, Certificate | str] | None) -> list | None:
+def _row_certificates(cases: list[str], certificates: dict[str, Certificate | NoCertificate] | None) -> list | None:
     """Return the certificate of each row's case (None where it has none; None for all: the brute force)."""
     if certificates is None:
         return None

@@ -13,6 +13,7 @@ import numpy as np
 
 from invpend_mj.analysis import decisions
 from invpend_mj.analysis.backends import LOCAL, Dask, Local
+from invpend_mj.analysis.bounded_loop import NoCertificate
 from invpend_mj.analysis.certify import Certificate
 from invpend_mj.analysis.roa import DURATION, brought_back, classify_on, roa_along_theta
 from invpend_mj.controllers import StateFeedback
@@ -51,7 +52,7 @@ def roa_map(
     *,
     duration: float = DURATION,
     exhaustive: bool = False,
-    certificate: Certificate | str | None = None,
+    certificate: Certificate | NoCertificate | None = None,
     backend: Local | Dask = LOCAL,
     progress: Callable[[float], None] | None = None,
 ) -> RoaMap:

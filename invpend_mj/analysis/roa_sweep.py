@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from invpend_mj.analysis.backends import LOCAL, Dask, Local
+from invpend_mj.analysis.bounded_loop import NoCertificate
 from invpend_mj.analysis.certify import Certificate
 from invpend_mj.analysis.roa import (
     CASES,
@@ -101,7 +102,10 @@ class Sweep:
 
 
 def certificate_json(
-    cert: Certificate | str, sampled: float, axes: tuple[str, str] = ("theta", "theta_dot"), duration: float = DURATION
+    cert: Certificate | NoCertificate,
+    sampled: float,
+    axes: tuple[str, str] = ("theta", "theta_dot"),
+    duration: float = DURATION,
 ) -> dict:
     """Return a case's certificate as the JSON reports it (degrees): its reach along theta0 (a chain's first link;
     the other states 0: the nozzle at its command, at rest) beside the sampled one ``sampled`` (rad), its states,
@@ -111,8 +115,8 @@ def certificate_json(
     The reach and the boundary are those of the set a run of ``duration`` s is decided brought back from at its
     start: the level whose time bound to the innermost one fits before the criterion's last second
     (``Certificate.level_within``), the whole region only where its own bound (``time_from_edge_s``) fits."""
-    if isinstance(cert, str):
-        return {"none": cert}
+    if isinstance(cert, NoCertificate):
+        return {"none": str(cert)}
     level = cert.level_within(duration - 1.0)  # the criterion's last second (certify.Decider's tail)
     extent = cert.extent(cert.loop.angles[0], level)
     angles = np.linspace(0, 2 * np.pi, 73)
