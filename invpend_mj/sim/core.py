@@ -126,8 +126,8 @@ class Stops:
     the caller's to read (a batch's are not among ``mujoco.batch``'s bound fields)."""
 
     def __init__(self, plant: Plant, h: float) -> None:
-        fall, self.slide, self.ix, self.h = plant.fall_limit, plant.slide, plant.qpos_x, h
-        self.fall = fall
+        fall = self.fall = plant.fall_limit
+        self.slide, self.ix, self.h = plant.slide, plant.qpos_x, h
         at_end = self.at_end = self.slide.reached if self.slide.limited else None
         self.angle = plant.angles_after()  # one row's tested angle: the pendulum's, a chain's largest (nan kept)
         self.hinges = list(plant.qpos_thetas)
