@@ -13,6 +13,7 @@ import warnings
 from pathlib import Path
 
 import gymnasium as gym  # the [gym] extra; the test extra installs it
+import mujoco
 import numpy as np
 import pytest
 import scipy.linalg
@@ -279,7 +280,7 @@ def test_measured_channels_are_quantised_counts_of_the_state():
     [
         ({"frame_skip": 0}, "frame_skip=0"),
         ({"frame_skip": 2, "control_period_s": 0.005}, "disagree"),
-        ({"control_period_s": 0.0015}, "whole multiple"),
+        ({"control_period_s": 0.0015}, "whole number of 0.001 s steps"),
         ({"theta_limit_deg": 95.0}, "theta_limit_deg=95"),
         ({"noise": {"x": 0.01}}, "need measure"),
         ({"measure": "x,phi"}, "unknown state 'phi'"),
@@ -299,3 +300,185 @@ def test_unknown_reset_options_are_refused():
     vec = gym.make_vec("invpend_mj/CartpoleKatupitiya-v0", num_envs=2, vectorization_mode="vector_entry_point")
     with pytest.raises(InputError, match="only 'reset_mask'"):
         vec.reset(options={"initial": {"theta": 0.1}})
+
+
+KATUPITIYA = "invpend_mj/CartpoleKatupitiya-v0"
+
+
+def vector(env_id: str = KATUPITIYA, n: int = 3, **kwargs):
+    return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+
+
+def test_a_simulation_mujoco_resets_terminates_with_the_reason_single_and_vector(tmp_path):
+    """A user's cart motor of ctrlrange 1e12 pushed with 1e9 (1e11 N through gear 100): the cart's speed passes
+    MuJoCo's 1e10 bound and MuJoCo resets the data (its BADQACC counter rises, the state back at qpos0: alive to a
+    look at the state alone), which a run stops as "warning"; the env ends the episode there, the vector env that
+    copy alone."""
+    xml = (DATA / "gymnasium_inverted_pendulum.xml").read_text().replace('ctrlrange="-3 3"', 'ctrlrange="-1e12 1e12"')
+    path = tmp_path / "strong.xml"
+    path.write_text(xml)
+    env = gym.make("invpend_mj/CartPole-v0", model=str(path))
+    env.reset(seed=0)
+    k, terminated = 0, False
+    while not terminated and k < 50:
+        obs, reward, terminated, truncated, info = env.step(np.array([1e9]))
+        k += 1
+    assert terminated and reward == 0.0 and info["stop"] == "warning" and "mjWARN_BADQACC" in info["message"]
+    assert env.unwrapped.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+    vec = vector("invpend_mj/CartPole-v0", 2, model=str(path))
+    vec.reset(seed=0)
+    for _ in range(k):
+        obs, reward, terminated, truncated, info = vec.step(np.array([[1e9], [0.0]]))
+    assert terminated.tolist() == [True, False] and reward.tolist() == [0.0, 1.0]
+    assert info["stop"][0] == "warning" and info["_stop"].tolist() == [True, False]
+    assert "mjWARN_BADQACC" in info["message"][0]
+    obs, reward, terminated, truncated, info = vec.step(np.zeros((2, 1)))  # copy 0 autoreset: its counters afresh
+    assert reward.tolist() == [0.0, 1.0] and not terminated.any() and info == {}
+
+
+def test_a_fall_says_so_in_info():
+    env = gym.make(KATUPITIYA)
+    env.reset(options={"initial": {"theta": 0.5}})
+    for _ in range(200):
+        *_, terminated, _, info = env.step(np.zeros(1))
+        if terminated:
+            break
+    assert terminated and info["stop"] == "fell" and "fell at t" in info["message"]
+
+
+@pytest.mark.parametrize(
+    "initial, words",
+    [
+        ({"theta_dot": 1e200}, "theta_dot"),  # MuJoCo would reset it at the first step: the tester's case
+        ({"theta_dot": 700.0}, "theta_dot"),  # past invpend run's --theta-dot0-degps range, 36000 deg/s
+        ({"x_dot": 1e9}, "x_dot"),
+        ({"x": 2e6}, "x"),
+        ({"theta": "0.1"}, "theta"),
+        ({"theta": True}, "theta"),
+        ({"theta": None}, "theta"),
+    ],
+)
+def test_absurd_initial_states_are_refused(initial, words):
+    env = gym.make(KATUPITIYA)
+    with pytest.raises(InputError, match=re.escape(words)):
+        env.reset(options={"initial": initial})
+
+
+def test_an_initial_state_already_past_the_envs_own_limits_is_refused():
+    with pytest.raises(InputError, match="theta_limit_deg"):
+        gym.make(KATUPITIYA, theta_limit_deg=10.0).reset(options={"initial": {"theta": 0.2}})  # 11.5 deg
+    with pytest.raises(InputError, match="x_limit_m"):
+        gym.make(KATUPITIYA, x_limit_m=0.5).reset(options={"initial": {"x": -0.5}})
+    with pytest.raises(InputError, match="initial"):
+        gym.make(KATUPITIYA).reset(options={"initial": [0.1]})
+
+
+@pytest.mark.parametrize("action", [np.array([np.nan]), np.array([np.inf]), None, "1"])
+def test_a_non_finite_or_missing_action_is_refused(action):
+    env = gym.make(KATUPITIYA)
+    env.reset(seed=0)
+    with pytest.raises(InputError, match=re.escape("shape (1,)")):
+        env.step(action)
+    vec = vector()
+    vec.reset(seed=0)
+    with pytest.raises(InputError, match=re.escape("shape (3, 1)")):
+        vec.step(np.array([[0.0], [np.nan if action is not None else 0.0], [None if action is None else 0.0]]))
+
+
+@pytest.mark.parametrize("action", [np.array([1.0, 2.0]), np.array([[1.0]]), 1.0, np.array([]), [[0.5]]])
+def test_an_action_of_the_wrong_shape_is_refused(action):
+    env = gym.make(KATUPITIYA)
+    env.reset(seed=0)
+    with pytest.raises(InputError, match=re.escape("expected shape (1,)")):
+        env.step(action)
+    assert gym.spaces.Box(-1.0, 1.0, (1,), np.float64).contains(np.array([0.5]))  # what it takes instead
+
+
+@pytest.mark.parametrize("actions", [np.zeros((3, 2)), np.zeros(3), np.zeros((2, 1)), np.zeros((3, 1, 1))])
+def test_a_vector_action_of_the_wrong_shape_is_refused(actions):
+    vec = vector()
+    vec.reset(seed=0)
+    with pytest.raises(InputError, match=re.escape("expected shape (3, 1)")):
+        vec.step(actions)
+
+
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"measure": "x,theta", "noise": {"theta": -1.0}}, "noise"),
+        ({"measure": "x,theta", "noise": {"theta": math.nan}}, "noise"),
+        ({"measure": "x,theta", "noise": {"theta": math.inf}}, "noise"),
+        ({"measure": "x,theta", "noise": {"theta": "big"}}, "noise"),
+        ({"measure": "x,theta", "noise": [0.1]}, "noise"),
+        ({"measure": "theta", "noise": {"x": 1e-3}}, "noise"),  # x not measured
+        ({"measure": "x,theta", "measure_delay_s": -0.001}, "measure_delay_s"),
+        ({"measure": "x,theta", "measure_delay_s": math.nan}, "measure_delay_s"),
+        ({"measure": "x,theta", "measure_delay_s": math.inf}, "measure_delay_s"),
+        ({"measure": "x,theta", "measure_delay_s": 0.0015}, "measure_delay_s"),
+        ({"measure": "x,theta", "counts": "theta=0"}, "counts"),
+        ({"measure": ["x", "theta"]}, "measure"),
+        ({"measure": "x,phi"}, "measure"),
+        ({"control_period_s": 0.0015}, "control_period_s"),
+        ({"control_period_s": -0.01}, "control_period_s"),
+        ({"control_period_s": "0.01"}, "control_period_s"),
+        ({"frame_skip": 2.0}, "frame_skip"),
+        ({"theta_limit_deg": "10"}, "theta_limit_deg"),
+        ({"theta_limit_deg": math.nan}, "theta_limit_deg"),
+        ({"x_limit_m": "1"}, "x_limit_m"),
+        ({"x_limit_m": math.nan}, "x_limit_m"),
+        ({"reset_noise_scale": "0.1"}, "reset_noise_scale"),
+        ({"reset_noise_scale": 5.0}, "reset_noise_scale"),  # past the 89 deg fall limit: a reset could start fallen
+        ({"reset_noise_scale": 0.2, "theta_limit_deg": 10.0}, "reset_noise_scale"),
+        ({"reset_noise_scale": 0.5, "x_limit_m": 0.4}, "reset_noise_scale"),
+        ({"overlay": "yes"}, "overlay"),
+        ({"width": 0}, "width"),
+        ({"width": -5}, "width"),
+        ({"width": 100.5}, "width"),
+        ({"height": 10**6}, "height"),
+        ({"height": "360"}, "height"),
+        ({"nozzle": "magic"}, "nozzle"),
+        ({"limits": 3}, "limits"),
+        ({"model": "cartpole_hamidi1973"}, "model"),  # a fixed id's plant is its own
+    ],
+)
+def test_bad_options_are_refused_naming_the_envs_keyword(kwargs, words):
+    with pytest.raises(InputError, match=re.escape(words)) as refused:
+        gym.make(KATUPITIYA, **kwargs)
+    message = str(refused.value)
+    assert "\n" not in message and "--" not in message, message  # one line, no CLI flag
+
+
+@pytest.mark.parametrize("kwargs, words", [({"model": 123}, "model"), ({"model": ["a.xml"]}, "model"), ({}, "model")])
+def test_cartpole_v0s_model_must_be_a_path(kwargs, words):
+    with pytest.raises(InputError, match=words):
+        gym.make("invpend_mj/CartPole-v0", **kwargs)
+
+
+@pytest.mark.parametrize("nthread", [0, -1, 10**6, 2.0, "2"])
+def test_a_vector_envs_threads_are_checked(nthread):
+    with pytest.raises(InputError, match="nthread"):
+        vector(nthread=nthread)
+
+
+@pytest.mark.parametrize(
+    "name, options, words",
+    [
+        ("bogus", {}, "reference_policy('bogus')"),
+        ("lqr", {"omega_z": 2.0}, "omega_z"),
+        ("pd-aircraft", {"omega_z": -2.0}, "omega_z"),
+        ("lqr", {"r": "0.01"}, "r"),
+        (3, {}, "reference_policy(3)"),
+    ],
+)
+def test_reference_policy_options_are_refused_by_the_envs_names(name, options, words):
+    env = gym.make(KATUPITIYA if name != "pd-aircraft" else "invpend_mj/VectoredNozzleAircraft-v0")
+    with pytest.raises(InputError, match=re.escape(words)) as refused:
+        env.unwrapped.reference_policy(name, **options)
+    assert "--" not in str(refused.value)
+
+
+@pytest.mark.parametrize("obs", [np.zeros(3), np.zeros(5), np.zeros((2, 3)), np.array([np.nan, 0, 0, 0]), "x"])
+def test_a_policy_refuses_an_observation_of_the_wrong_shape(obs):
+    policy = gym.make(KATUPITIYA).unwrapped.reference_policy("pole-placement")
+    with pytest.raises(InputError, match=re.escape("(4,)")):
+        policy(obs)

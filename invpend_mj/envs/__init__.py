@@ -27,8 +27,9 @@ IDS = tuple(f"invpend_mj/{name}-v0" for name in (*BUNDLED, "CartPole"))
 
 
 def register_envs() -> None:
-    """Register every id (again harmlessly: an id already registered is left as it is)."""
-    kinds = [(f"invpend_mj/{name}-v0", {"model": model}) for name, model in BUNDLED.items()]
+    """Register every id (again harmlessly: an id already registered is left as it is); a fixed id's plant is its
+    ``bundled=`` keyword, so that a ``model=`` given to it is refused, not swapped in."""
+    kinds = [(f"invpend_mj/{name}-v0", {"bundled": model}) for name, model in BUNDLED.items()]
     for env_id, kwargs in [*kinds, ("invpend_mj/CartPole-v0", {})]:
         if env_id in registry:
             continue

@@ -11,7 +11,12 @@ units of invpend_mj.conventions), or, with ``measure``, the measured channels as
 
 from __future__ import annotations
 
+import inspect
 import math
+import os
+import re
+from collections.abc import Mapping
+from contextlib import contextmanager
 from typing import Any
 
 import gymnasium
@@ -19,15 +24,23 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from invpend_mj.controllers import DESIGNS
 from invpend_mj.envs import policies
 from invpend_mj.errors import InputError
+from invpend_mj.inputs.checks import check_value, whole_steps
+from invpend_mj.inputs.table import OPTIONS
 from invpend_mj.model.plant import Plant, load_plant
 from invpend_mj.sim import measurement, observer, simulate
 from invpend_mj.sim.signals import Noise
-from invpend_mj.sim.steps import control_steps
+from invpend_mj.sim.steps import stop_reason, warnings
 
 CONTROL_PERIOD = 0.01
 """The default control period, s: an env step is the whole number of physics steps nearest it (10 of 1 ms)."""
+FASTEST_CART = 1e6
+"""Largest |x_dot| of an initial state, m/s: the number of ``--x0-m``'s range, 1e6 (``invpend run`` starts no cart
+moving). An angle's rate has ``--theta-dot0-degps``'s range; MuJoCo itself resets a simulation past 1e10."""
+FLAG = re.compile(r"--([a-z][a-z0-9-]*)")
+"""A flag of ``invpend`` in the package's messages (``--measure-delay-s``): the env's keyword is its name with _."""
 HUMAN_REFUSED = (
     'render_mode="human": this package renders off-screen only (EGL, invpend_mj.io.frames) and opens no window; '
     'use render_mode="rgb_array" and show or encode the frames yourself'
@@ -72,6 +85,7 @@ class PlantEnv(gymnasium.Env):
         self,
         model: str | None = None,
         *,
+        bundled: str | None = None,
         frame_skip: int | None = None,
         control_period_s: float | None = None,
         reset_noise_scale: float = 0.01,
@@ -92,20 +106,26 @@ class PlantEnv(gymnasium.Env):
             raise InputError(HUMAN_REFUSED)
         if render_mode not in (None, "rgb_array"):
             raise InputError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
-        if model is None:
-            raise InputError("model=PATH: the MJCF file (or bundled model name) of the plant; expected a model")
-        self.plant: Plant = load_plant(model, nozzle=nozzle, limits=limits)
-        self.model_name = model
-        self.frame_skip = frame_skip_of(self.plant, frame_skip, control_period_s)
-        self.dt = self.frame_skip * self.plant.model.opt.timestep
-        if not (math.isfinite(reset_noise_scale) and reset_noise_scale >= 0):
-            raise InputError(f"reset_noise_scale={reset_noise_scale!r}: expected a finite number >= 0")
-        self.reset_noise_scale = float(reset_noise_scale)
-        self.theta_limit = termination_angle(self.plant, theta_limit_deg)
-        if x_limit_m is not None and not x_limit_m > 0:
-            raise InputError(f"x_limit_m={x_limit_m!r}: expected a distance > 0, m")
-        self.x_limit = math.inf if x_limit_m is None else float(x_limit_m)
-        self.sensors = channels(self.plant, measure, noise, counts, measure_delay_s, self.dt)
+        model = model_of(model, bundled)
+        for name, value in (("nozzle", nozzle), ("limits", limits)):
+            if value not in OPTIONS[name].choices:
+                raise InputError(f"{name}={value!r}: expected one of {', '.join(OPTIONS[name].choices)}")
+        for name, size in (("width", width), ("height", height)):
+            pixels = whole(name, size, f"a whole number of pixels, {OPTIONS[name].range_text()}")
+            check_value(OPTIONS[name], pixels, name=name)
+        if not isinstance(overlay, (bool, np.bool_)):
+            raise InputError(f"overlay={overlay!r}: expected True or False")
+        with env_keywords():
+            self.plant: Plant = load_plant(model, nozzle=nozzle, limits=limits)
+            self.model_name = model
+            self.frame_skip = frame_skip_of(self.plant, frame_skip, control_period_s)
+            self.dt = self.frame_skip * self.plant.model.opt.timestep
+            self.theta_limit = termination_angle(self.plant, theta_limit_deg)
+            if x_limit_m is not None and not real("x_limit_m", x_limit_m, "a distance > 0, m") > 0:
+                raise InputError(f"x_limit_m={x_limit_m!r}: expected a distance > 0, m")
+            self.x_limit = math.inf if x_limit_m is None else float(x_limit_m)
+            self.reset_noise_scale = noise_scale(self.plant, reset_noise_scale, self.theta_limit, self.x_limit)
+            self.sensors = channels(self.plant, measure, noise, counts, measure_delay_s, self.dt)
         self.noise_std = Noise(dict(noise or {})).vector(self.plant.state_names)
         names = self.plant.state_names if self.sensors is None else self.sensors.measured
         self.observation_space = spaces.Box(-np.inf, np.inf, (len(names),), np.float64)
@@ -130,6 +150,8 @@ class PlantEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        if options is not None and not isinstance(options, Mapping):
+            raise InputError(f"reset(options={options!r}): expected a dict, {{'initial': {{state name: value}}}}")
         unknown = set(options or {}) - {"initial"}
         if unknown:
             raise InputError(f"reset(options={sorted(unknown)}): the env takes only 'initial' (state names -> SI)")
@@ -138,6 +160,8 @@ class PlantEnv(gymnasium.Env):
             names = self.plant.state_names
             drawn = self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, len(names))
             initial = dict(zip(names, drawn.tolist()))
+        else:
+            self.check_initial(initial)
         self.data = simulate.initial_data(self.plant, self.plant.model, initial)
         if self.sensors is not None:
             self._loop = self.estimator().loop(
@@ -146,26 +170,68 @@ class PlantEnv(gymnasium.Env):
             self._loop.push(self.state())
         return self._observe(), {}
 
+    def check_initial(self, initial) -> None:
+        """Refuse an initial state (``reset(options={"initial": ...})``) that is not numbers, or that a run refuses
+        (an angle at the fall limit, the cart outside its slide: ``simulate.initial_data``), or already past this
+        env's ends (``theta_limit_deg``, ``x_limit_m``), or absurd (a rate past ``--theta-dot0-degps``'s range,
+        |x_dot| > FASTEST_CART, |x| > ``--x0-m``'s range)."""
+        if not isinstance(initial, Mapping):
+            raise InputError(f"reset(options={{'initial': {initial!r}}}): expected a dict of state name -> value (SI)")
+        p, n = self.plant, len(self.plant.hinges)
+        spin_deg, far = OPTIONS["theta_dot0_degps"].high, OPTIONS["x0_m"].high
+        assert spin_deg is not None and far is not None
+        spin = math.radians(spin_deg)
+        bounds = {p.state_names[0]: far, p.state_names[n + 1]: FASTEST_CART}
+        bounds |= {name: spin for name in p.state_names[n + 2 :]}
+        for name, value in initial.items():
+            v = real(f"initial {name}", value, "a finite number, SI units")
+            if name in bounds and not abs(v) <= bounds[name]:
+                raise InputError(f"initial {name}={v:g}: expected |{name}| <= {bounds[name]:g} (SI), as invpend run")
+            angle = name in p.state_names[1 : n + 1]
+            if angle and self.theta_limit < p.fall_limit and not abs(v) < self.theta_limit:
+                raise InputError(
+                    f"initial {name}={v:g} rad: at or past theta_limit_deg={math.degrees(self.theta_limit):g}, where "
+                    f"the episode ends; expected |{name}| < {self.theta_limit:g} rad"
+                )
+            if name == p.state_names[0] and not (
+                abs(v) < self.x_limit and not self._slide.reached(self._slide.ref + v)
+            ):
+                raise InputError(
+                    f"initial x={v:g} m: at or past x_limit_m={self.x_limit:g} or the end of the slide, where the "
+                    f"episode ends"
+                )
+
     def step(self, action):
-        self.data.ctrl[self.plant.actuator] = float(np.asarray(action, dtype=np.float64).reshape(-1)[0])
+        self.data.ctrl[self.plant.actuator] = checked_action(action, (1,), action_range(self.plant))[0]
+        t0 = self.data.time
         if self._loop is None:
             mujoco.mj_step(self.plant.model, self.data, nstep=self.frame_skip)
         else:  # the delayed reading needs every step's state
             for _ in range(self.frame_skip):
                 mujoco.mj_step(self.plant.model, self.data)
                 self._loop.push(self.state())
-        terminated = self.ended()
-        return self._observe(), 0.0 if terminated else 1.0, terminated, False, {}
+        stop, message = self.stop(t0)
+        terminated = stop != "finished"
+        info = {"stop": stop, "message": message} if terminated else {}
+        return self._observe(), 0.0 if terminated else 1.0, terminated, False, info
 
-    def ended(self) -> bool:
-        """Whether the episode ends here (the table's ``terminated``)."""
-        qpos = self.data.qpos
-        x = qpos.item(self.plant.qpos_x)
-        theta = self._angle(qpos)
-        if not (math.isfinite(theta) and math.isfinite(x) and np.isfinite(self.data.qvel).all()):
-            return True
-        slide = self._slide
-        return not abs(theta) < self.theta_limit or abs(x - slide.ref) >= self.x_limit or bool(slide.reached(x))
+    def stop(self, t0: float) -> tuple[str, str]:
+        """Return (stop, message) after a step from time ``t0``, or ("finished", ""): the table's ``terminated``."""
+        d, h = self.data, self.plant.model.opt.timestep
+        reset = d.time < t0 + (self.frame_skip - 0.5) * h  # MuJoCo's reset of an unstable simulation: time went back
+        text = warnings(d) if d.warning.number.any() else ""
+        theta = self._angle(d.qpos) if np.isfinite(d.qvel).all() else math.nan
+        return self.stop_rules(theta, d.qpos.item(self.plant.qpos_x), t0 + self.frame_skip * h, reset, text)
+
+    def stop_rules(self, theta: float, q: float, t: float, reset: bool, text: str) -> tuple[str, str]:
+        """``invpend run``'s stop rules (``steps.stop_reason``: non-finite, fell at this env's limit, the slide's
+        end, MuJoCo's reset, its warnings ``text``) on the tested angle ``theta``, the slide's qpos ``q`` at time
+        ``t``, then ``x_limit_m`` ("x-limit")."""
+        stop, message = stop_reason(theta, t, self.theta_limit, reset=reset, warnings=text, q=q, slide=self._slide)
+        x = q - self._slide.ref
+        if stop == "finished" and not abs(x) < self.x_limit:
+            return "x-limit", f"x-limit at t = {t:g} s: |x| = {abs(x):.4g} m, at or past x_limit_m = {self.x_limit:g} m"
+        return stop, message
 
     def _observe(self) -> np.ndarray:
         state = self.state()
@@ -216,7 +282,97 @@ class PlantEnv(gymnasium.Env):
     def reference_policy(self, name: str, *, reference: float = 0.0, **options) -> policies.ReferencePolicy:
         """Return the package's analytic law ``name`` (``controllers.DESIGNS``, its design options as keywords)
         as a policy obs -> action on this env's observations, ``reference`` its constant r (the law's unit)."""
-        return policies.reference_policy(self.plant, self.model_name, self.observation_names, name, reference, options)
+        if not isinstance(name, str) or name not in DESIGNS:
+            raise InputError(f"reference_policy({name!r}): unknown law; expected one of {', '.join(DESIGNS)}")
+        taken = [k for k in inspect.signature(DESIGNS[name]).parameters if k not in ("plant", "name")]
+        for key, value in options.items():
+            if key not in taken:
+                raise InputError(f"reference_policy({name!r}, {key}=...): {name} takes {', '.join(taken) or 'none'}")
+            if key in OPTIONS and OPTIONS[key].kind == "number":
+                check_value(OPTIONS[key], real(key, value, f"a number, {OPTIONS[key].range_text()}"), name=key)
+        with env_keywords():
+            ref = real("reference", reference, "a finite number, the law's r")
+            return policies.reference_policy(self.plant, self.model_name, self.observation_names, name, ref, options)
+
+
+@contextmanager
+def env_keywords():
+    """Re-raise the package's InputError naming this env's keywords where it names ``invpend``'s flags (the same
+    checks serve both): ``--measure-delay-s`` -> ``measure_delay_s``, ``--controller NAME`` ->
+    ``reference_policy('NAME')``."""
+    try:
+        yield
+    except InputError as exc:
+        text = re.sub(r"--controller (\S+?):", lambda m: f"reference_policy({m[1]!r}):", str(exc))
+        raise InputError(FLAG.sub(lambda m: m[1].replace("-", "_"), text)) from None
+
+
+def real(name: str, value, expected: str) -> float:
+    """Return ``value`` as a float, or refuse one that is not a finite real number (text, a bool, None, nan)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"{name}={value!r}: expected {expected}")
+    if not math.isfinite(value):
+        raise InputError(f"{name}={value!r}: expected {expected}")
+    return float(value)
+
+
+def whole(name: str, value, expected: str) -> int:
+    """Return ``value`` as an int, or refuse one that is not a whole number (a float, text, a bool)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise InputError(f"{name}={value!r}: expected {expected}")
+    return int(value)
+
+
+def model_of(model, bundled: str | None) -> str:
+    """Return the model an env runs: a fixed id's ``bundled`` model, or ``model=PATH`` (CartPole-v0's only)."""
+    if bundled is not None:
+        if model is not None:
+            raise InputError(
+                f"model={model!r}: this id runs the bundled {bundled}; only invpend_mj/CartPole-v0 takes model="
+            )
+        return bundled
+    if not isinstance(model, (str, os.PathLike)) or not os.fspath(model):
+        raise InputError(f"model={model!r}: expected the path of an MJCF file (or a bundled model's name) as text")
+    return os.fspath(model)
+
+
+def checked_action(action, shape: tuple[int, ...], ctrl_range: tuple[float, float]) -> np.ndarray:
+    """Return ``action`` as float64 of ``shape`` (what Gymnasium's ``Box.contains`` takes in shape), or refuse one
+    of another shape or with an entry that is not a finite number (None, nan, inf, text)."""
+    expected = (
+        f"expected shape {shape} of finite numbers: the actuator's ctrl in {ctrl_range[0]:g} .. {ctrl_range[1]:g} "
+        f"(MuJoCo clamps one outside it)"
+    )
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        a = None
+    if action is None or a is None:
+        raise InputError(f"action {type(action).__name__}: {expected}")
+    if a.shape != shape:
+        raise InputError(f"action of shape {a.shape}: {expected}")
+    bad = np.flatnonzero(~np.isfinite(a))
+    if bad.size:
+        raise InputError(f"action {a.flat[bad[0]]} (entry {bad[0]}): {expected}")
+    return a
+
+
+def noise_scale(plant: Plant, scale, theta_limit: float, x_limit: float) -> float:
+    """Return ``reset_noise_scale``, or refuse one whose largest reset (+-scale on every state) could start an
+    episode already ended: an angle at ``theta_limit`` (rad), the cart at ``x_limit`` or its slide's end."""
+    s = real("reset_noise_scale", scale, "a finite number >= 0 (SI units)")
+    slide = plant.slide
+    if not 0 <= s < theta_limit:
+        raise InputError(
+            f"reset_noise_scale={s:g}: a reset angle can reach {s:g} rad, at or past the end at |theta| = "
+            f"{theta_limit:g} rad ({math.degrees(theta_limit):g} deg); expected 0 <= scale < {theta_limit:g}"
+        )
+    if not s < x_limit or bool(slide.reached(slide.ref - s) | slide.reached(slide.ref + s)):
+        raise InputError(
+            f"reset_noise_scale={s:g}: a reset cart position can reach +-{s:g} m, at or past x_limit_m or the end "
+            f"of the slide, where the episode ends"
+        )
+    return s
 
 
 def frame_skip_of(plant: Plant, frame_skip: int | None, control_period_s: float | None) -> int:
@@ -224,7 +380,11 @@ def frame_skip_of(plant: Plant, frame_skip: int | None, control_period_s: float 
     of steps nearest CONTROL_PERIOD, at least 1)."""
     h = plant.model.opt.timestep
     if control_period_s is not None:
-        n = control_steps(control_period_s, h)
+        o = OPTIONS["control_period_s"]
+        check_value(
+            o, real("control_period_s", control_period_s, f"a time, s, {o.range_text()}"), name="control_period_s"
+        )
+        n = whole_steps("control_period_s", control_period_s, h)
         if frame_skip is not None and frame_skip != n:
             raise InputError(
                 f"frame_skip={frame_skip} and control_period_s={control_period_s:g}: they disagree "
@@ -242,7 +402,7 @@ def termination_angle(plant: Plant, theta_limit_deg: float | None) -> float:
     """Return the |theta| at which an episode ends, rad: ``theta_limit_deg``, at most the run's fall limit."""
     if theta_limit_deg is None:
         return plant.fall_limit
-    limit = math.radians(theta_limit_deg)
+    limit = math.radians(real("theta_limit_deg", theta_limit_deg, "a number of degrees"))
     if not 0 < limit <= plant.fall_limit:
         raise InputError(
             f"theta_limit_deg={theta_limit_deg!r}: expected 0 < limit <= {math.degrees(plant.fall_limit):g} deg "
@@ -263,7 +423,23 @@ def action_range(plant: Plant) -> tuple[float, float]:
 def channels(
     plant: Plant, measure: str | None, noise: dict[str, float] | None, counts: str | None, delay: float, dt: float
 ) -> measurement.Sensors | None:
-    """Return the sensors of ``measure`` as ``run --measure`` reads them (None: the env observes the state)."""
+    """Return the sensors of ``measure`` as ``run --measure`` reads them (None: the env observes the state), the
+    values checked as the table of inputs checks ``--noise``, ``--counts``, ``--measure-delay-s``."""
+    for name, value in (("measure", measure), ("counts", counts)):
+        if value is not None and not isinstance(value, str):
+            raise InputError(
+                f"{name}={value!r}: expected text, like 'x,theta'" + (" or 'theta=4096'" * (name == "counts"))
+            )
+    if noise is not None and not isinstance(noise, Mapping):
+        raise InputError(
+            f"noise={noise!r}: expected a dict of measured state -> std (SI units), like {{'theta': 1e-3}}"
+        )
+    for name, std in (noise or {}).items():
+        check_value(
+            OPTIONS["noise"], f"{name}={real(f'noise {name}', std, 'a std, a number (SI units)')!r}", name="noise"
+        )
+    o = OPTIONS["measure_delay_s"]
+    check_value(o, real("measure_delay_s", delay, f"a time, s, {o.range_text()}"), name="measure_delay_s")
     if measure is None:
         if noise or counts or delay:
             raise InputError("noise, counts and measure_delay_s need measure= (the measured states, e.g. 'x,theta')")

@@ -42,7 +42,7 @@ class ReferencePolicy:
                 f"reference policy {law.name}: it feeds back {', '.join(blind)}, which the env does not observe "
                 f"(observations: {', '.join(observed)}); measure every state it reads"
             )
-        self.law, self.plant, self.reference = law, plant, float(reference)
+        self.law, self.plant, self.reference, self.observed = law, plant, float(reference), observed
         self.force = law_force(gains, float(law.k_r), float(law.k_i))
         self.columns = tuple(observed.index(s) if s in observed else None for s in names)
         self.one = plant.allocation()
@@ -51,7 +51,7 @@ class ReferencePolicy:
         self.lo, self.hi = (float(lo), float(hi)) if limited else (-np.inf, np.inf)
 
     def __call__(self, obs) -> np.ndarray:
-        obs = np.asarray(obs, dtype=np.float64)
+        obs = self.checked(obs)
         if obs.ndim == 1:
             row = obs.tolist()
             state = tuple(0.0 if i is None else row[i] for i in self.columns)
@@ -61,6 +61,21 @@ class ReferencePolicy:
         states = tuple(zero if i is None else obs[:, i] for i in self.columns)
         c = self.plant.ctrl(self.force(states, self.reference, 0.0))
         return np.minimum(np.maximum(c, self.lo), self.hi)[:, None]
+
+    def checked(self, obs) -> np.ndarray:
+        """Return ``obs`` as float64, or refuse one not of shape (n,) or (num_envs, n) (n: the env's observations)
+        or with an entry that is not a finite number."""
+        n = len(self.observed)
+        try:
+            a = np.asarray(obs, dtype=np.float64)
+        except (TypeError, ValueError):
+            a = np.full(0, np.nan)
+        if not (a.ndim in (1, 2) and a.shape[-1] == n and np.isfinite(a).all()) or a.size == 0:
+            raise InputError(
+                f"reference policy {self.law.name}: observation of shape {a.shape}: expected finite numbers of shape "
+                f"({n},) or (num_envs, {n}), the env's {', '.join(self.observed)}"
+            )
+        return a
 
 
 def reference_policy(

@@ -21,9 +21,11 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from mujoco import batch
 
-from invpend_mj.envs.env import PlantEnv
+from invpend_mj.envs.env import PlantEnv, action_range, checked_action, whole
 from invpend_mj.errors import InputError
+from invpend_mj.inputs.table import CLUSTER_PER_CPU
 from invpend_mj.sim import observer
+from invpend_mj.sim.steps import warnings
 
 
 class PlantVectorEnv(VectorEnv):
@@ -40,7 +42,7 @@ class PlantVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int,
-        model: str,
+        model: str | None = None,
         *,
         max_episode_steps: int | None = None,
         nthread: int | None = None,
@@ -49,6 +51,11 @@ class PlantVectorEnv(VectorEnv):
     ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise InputError(f"num_envs={num_envs!r}: expected a whole number >= 1")
+        most = CLUSTER_PER_CPU * (os.cpu_count() or 1)
+        if nthread is not None and not 1 <= whole("nthread", nthread, f"a whole number 1 .. {most}") <= most:
+            raise InputError(
+                f"nthread={nthread}: expected 1 .. {most} threads ({CLUSTER_PER_CPU} per CPU of this machine)"
+            )
         self.env = PlantEnv(model, render_mode=render_mode, **options)  # the template: plant, spaces, limits, frames
         env, plant = self.env, self.env.plant
         self.plant, self.num_envs, self.render_mode = plant, num_envs, render_mode
@@ -60,7 +67,8 @@ class PlantVectorEnv(VectorEnv):
         self.action_space = batch_space(env.action_space, num_envs)
         self.batch = batch.Batch(plant.model, nsim=num_envs, nthread=nthread or os.cpu_count() or 1)
         self._qpos, self._qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
-        self._ctrl = self.batch.bind("ctrl")
+        self._ctrl, self._time = self.batch.bind("ctrl"), self.batch.bind("time")
+        self._scratch = mujoco.MjData(plant.model)  # a copy's data, read for MuJoCo's warning counters
         self._read = plant.reader()
         self._loop: observer.EstimatorLoop | None = None  # with measure=: the channels of every copy at once
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
@@ -132,41 +140,62 @@ class PlantVectorEnv(VectorEnv):
                 past[ids] = present[ids]
 
     def step(self, actions):
-        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
+        actions = checked_action(actions, (self.num_envs, 1), action_range(self.plant))
         restart = self._ended.copy()
         going = ~restart
         self._ctrl[going, self.plant.actuator] = actions[going, 0]
         ids = None if going.all() else np.flatnonzero(going)
+        t0 = self._time.copy()
         if self._loop is not None and not self._loop.direct and going.any():  # a delay: every step's reading
             for _ in range(self.frame_skip):
                 self.batch.step(ids)
                 self._loop.push(self._state())
         elif going.any():
             self.batch.step(ids, nstep=self.frame_skip)
+        terminated, info = self.ends(t0, going)
         if restart.any():
             self._reset(np.flatnonzero(restart))
         self._elapsed[going] += 1
-        terminated = self.terminated() & going
         truncated = going & (
             self._elapsed >= self.max_episode_steps if self.max_episode_steps is not None else np.zeros_like(going)
         )
         self._ended = terminated | truncated
         reward = np.where(going & ~terminated, 1.0, 0.0)
-        return self._observe(), reward, terminated, truncated, {}
+        return self._observe(), reward, terminated, truncated, info
 
-    def terminated(self) -> np.ndarray:
-        """(num_envs,) bool: each copy's ``PlantEnv.ended`` at its present state."""
+    def ends(self, t0: np.ndarray, going: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Return (terminated, info) of the copies ``going`` after a step from their times ``t0``: each copy's
+        ``PlantEnv.stop`` (info: "stop" and "message" with their masks "_stop", "_message", Gymnasium's vector
+        info). The rules on every copy's arrays find the copies that ended; each one's reason is then its single
+        env's (``PlantEnv.stop_rules``)."""
         plant, env = self.plant, self.env
         qpos, qvel = self._qpos, self._qvel
+        h = plant.model.opt.timestep
         angles = self._angles(qpos)
         theta = np.abs(angles[:, 0]) if angles.shape[1] == 1 else np.abs(angles).max(axis=1)  # max keeps a nan
+        theta[~np.isfinite(qvel).all(axis=1)] = np.nan
         x = qpos[:, plant.qpos_x]
-        finite = np.isfinite(theta) & np.isfinite(x) & np.isfinite(qvel).all(axis=1)
+        reset = self._time < t0 + (self.frame_skip - 0.5) * h
+        warned = np.zeros(self.num_envs, dtype=bool)
+        for j in np.flatnonzero(going):  # MuJoCo's warning counters are not among the batch's bound fields
+            self.batch.get_data(int(j), self._scratch)
+            warned[j] = self._scratch.warning.number.any()
         slide = self._slide
-        out = ~(theta < env.theta_limit) | (np.abs(x - slide.ref) >= env.x_limit) | ~finite
+        out = ~(theta < env.theta_limit) | ~np.isfinite(x) | ~(np.abs(x - slide.ref) < env.x_limit) | reset | warned
         if slide.limited:
             out |= slide.reached(x)
-        return out
+        out &= going
+        if not out.any():
+            return out, {}
+        stops, messages = np.full(self.num_envs, "", dtype=object), np.full(self.num_envs, "", dtype=object)
+        for i in map(int, np.flatnonzero(out)):
+            text = ""
+            if warned[i]:
+                self.batch.get_data(i, self._scratch)
+                text = warnings(self._scratch)
+            stops[i], messages[i] = env.stop_rules(float(theta[i]), float(x[i]), float(t0[i]) + self.frame_skip * h,
+                                                   bool(reset[i]), text)  # fmt: skip
+        return out, {"stop": stops, "_stop": out.copy(), "message": messages, "_message": out.copy()}
 
     def _observe(self) -> np.ndarray:
         if self._loop is None:
