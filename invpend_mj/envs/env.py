@@ -11,6 +11,7 @@ units of invpend_mj.conventions), or, with ``measure``, the measured channels as
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import math
 import os
@@ -28,7 +29,7 @@ from invpend_mj.controllers import DESIGNS
 from invpend_mj.envs import policies
 from invpend_mj.errors import InputError
 from invpend_mj.inputs.checks import check_value, whole_steps
-from invpend_mj.inputs.table import OPTIONS
+from invpend_mj.inputs.table import OPTIONS, Option
 from invpend_mj.model.plant import Plant, load_plant
 from invpend_mj.sim import measurement, observer, simulate
 from invpend_mj.sim.signals import Noise
@@ -54,18 +55,21 @@ class PlantEnv(gymnasium.Env):
     observation               the plant's states in ``state_names`` order (x, theta, x_dot, theta_dot: m,
                               rad, m/s, rad/s; a chain's theta1..thetaN), float64; with ``measure`` the
                               measured channels in the order named (noise, counts, delay as ``--measure``)
-    action                    (1,) the actuator's ctrl in its own units within its ``ctrlrange``: the cart
-                              motor's ctrl (its gear gives N), the aircraft's nozzle setpoint (rad), which
-                              MuJoCo's rate limit and servo then act on
+    action                    (1,) exactly, finite: the actuator's ctrl in its own units within its
+                              ``ctrlrange``: the cart motor's ctrl (its gear gives N), the aircraft's nozzle
+                              setpoint (rad), which MuJoCo's rate limit and servo then act on
     step                      the action held over ``frame_skip`` physics steps (``mj_step``); dt =
                               ``frame_skip`` x the model's timestep, or ``control_period_s`` (a whole
                               multiple of it); default the steps nearest 10 ms (10 on the bundled models)
-    reward                    1 for each step after which the episode goes on (alive reward), else 0
-    terminated                \\|theta\\| (a chain's largest link angle) not below ``theta_limit_deg``
+    reward                    1 for each step after which the episode goes on (alive reward) or that
+                              truncation ends; 0 for the step that terminates it
+    terminated                ``invpend run``'s stop rules (``steps.stop_reason``): a state that is not
+                              finite, \\|theta\\| (a chain's largest link angle) not below ``theta_limit_deg``
                               (default: the run's fall limit, the hinge's range less its margin and 1 deg;
                               89 deg on the bundled models), the cart where MuJoCo's limit on its slide acts
-                              (the slide's range, none on the bundled models) or past \\|x\\| >=
-                              ``x_limit_m`` (default none), or a state that is not finite
+                              (the slide's range, none on the bundled models), MuJoCo's reset of an unstable
+                              simulation (its time went back) or a MuJoCo warning; then \\|x\\| >=
+                              ``x_limit_m`` (default none); ``info["stop"]``, ``info["message"]`` say which
     truncated                 after ``max_episode_steps`` steps (registration: 1000), by Gymnasium's
                               TimeLimit wrapper
     render                    ``render_mode="rgb_array"``: the package's off-screen frames (invpend_mj.io.frames),
@@ -73,7 +77,7 @@ class PlantEnv(gymnasium.Env):
     reset                     the plant's upright equilibrium (its keyframe) plus, on each state, noise
                               uniform in +-``reset_noise_scale`` (SI units) drawn from the generator that
                               ``reset(seed=)`` seeds; ``options={"initial": {name: value}}`` starts from
-                              that state exactly (no noise)
+                              that state exactly (no noise; checked as ``invpend run`` checks it)
     ========================  =========================================================================
     """
 
@@ -181,12 +185,18 @@ class PlantEnv(gymnasium.Env):
         spin_deg, far = OPTIONS["theta_dot0_degps"].high, OPTIONS["x0_m"].high
         assert spin_deg is not None and far is not None
         spin = math.radians(spin_deg)
-        bounds = {p.state_names[0]: far, p.state_names[n + 1]: FASTEST_CART}
-        bounds |= {name: spin for name in p.state_names[n + 2 :]}
+        bounds = {
+            p.state_names[0]: (far, "m (invpend run's initial cart position's range)"),
+            p.state_names[n + 1]: (FASTEST_CART, "m/s"),
+            **{
+                r: (spin, f"rad/s ({spin_deg:g} deg/s, invpend run's initial rate's range)")
+                for r in p.state_names[n + 2 :]
+            },
+        }
         for name, value in initial.items():
             v = real(f"initial {name}", value, "a finite number, SI units")
-            if name in bounds and not abs(v) <= bounds[name]:
-                raise InputError(f"initial {name}={v:g}: expected |{name}| <= {bounds[name]:g} (SI), as invpend run")
+            if name in bounds and not abs(v) <= bounds[name][0]:
+                raise InputError(f"initial {name}={v:g}: expected |{name}| <= {bounds[name][0]:g} {bounds[name][1]}")
             angle = name in p.state_names[1 : n + 1]
             if angle and self.theta_limit < p.fall_limit and not abs(v) < self.theta_limit:
                 raise InputError(
@@ -307,6 +317,12 @@ def env_keywords():
         raise InputError(FLAG.sub(lambda m: m[1].replace("-", "_"), text)) from None
 
 
+def option(name: str) -> Option:
+    """The table of inputs' option ``name`` as the env takes it: without a bound by the run's length (an episode
+    has none)."""
+    return dataclasses.replace(OPTIONS[name], below=None)
+
+
 def real(name: str, value, expected: str) -> float:
     """Return ``value`` as a float, or refuse one that is not a finite real number (text, a bool, None, nan)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
@@ -380,7 +396,7 @@ def frame_skip_of(plant: Plant, frame_skip: int | None, control_period_s: float 
     of steps nearest CONTROL_PERIOD, at least 1)."""
     h = plant.model.opt.timestep
     if control_period_s is not None:
-        o = OPTIONS["control_period_s"]
+        o = option("control_period_s")
         check_value(
             o, real("control_period_s", control_period_s, f"a time, s, {o.range_text()}"), name="control_period_s"
         )
@@ -438,7 +454,7 @@ def channels(
         check_value(
             OPTIONS["noise"], f"{name}={real(f'noise {name}', std, 'a std, a number (SI units)')!r}", name="noise"
         )
-    o = OPTIONS["measure_delay_s"]
+    o = option("measure_delay_s")
     check_value(o, real("measure_delay_s", delay, f"a time, s, {o.range_text()}"), name="measure_delay_s")
     if measure is None:
         if noise or counts or delay:
