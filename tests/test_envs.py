@@ -323,6 +323,7 @@ def test_a_simulation_mujoco_resets_terminates_with_the_reason_single_and_vector
     while not terminated and k < 50:
         obs, reward, terminated, truncated, info = env.step(np.array([1e9]))
         k += 1
+    last = obs
     assert terminated and reward == 0.0 and info["stop"] == "warning" and "mjWARN_BADQACC" in info["message"]
     assert env.unwrapped.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
     vec = vector("invpend_mj/CartPole-v0", 2, model=str(path))
@@ -331,7 +332,7 @@ def test_a_simulation_mujoco_resets_terminates_with_the_reason_single_and_vector
         obs, reward, terminated, truncated, info = vec.step(np.array([[1e9], [0.0]]))
     assert terminated.tolist() == [True, False] and reward.tolist() == [0.0, 1.0]
     assert info["stop"][0] == "warning" and info["_stop"].tolist() == [True, False]
-    assert "mjWARN_BADQACC" in info["message"][0]
+    assert "mjWARN_BADQACC" in info["message"][0] and np.array_equal(obs[0], last)  # as the single env, bit for bit
     obs, reward, terminated, truncated, info = vec.step(np.zeros((2, 1)))  # copy 0 autoreset: its counters afresh
     assert reward.tolist() == [0.0, 1.0] and not terminated.any() and info == {}
 

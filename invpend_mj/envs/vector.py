@@ -68,7 +68,8 @@ class PlantVectorEnv(VectorEnv):
         self.batch = batch.Batch(plant.model, nsim=num_envs, nthread=nthread or os.cpu_count() or 1)
         self._qpos, self._qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
         self._ctrl, self._time = self.batch.bind("ctrl"), self.batch.bind("time")
-        self._scratch = mujoco.MjData(plant.model)  # a copy's data, read for MuJoCo's warning counters
+        self._warned = self.batch.warning[:, :, 1]  # each copy's MuJoCo warning counters (a live view)
+        self._scratch = mujoco.MjData(plant.model)  # a copy's data, for its warnings as text
         self._read = plant.reader()
         self._loop: observer.EstimatorLoop | None = None  # with measure=: the channels of every copy at once
         self._rngs: list[np.random.Generator | None] = [None] * num_envs
@@ -176,10 +177,7 @@ class PlantVectorEnv(VectorEnv):
         theta[~np.isfinite(qvel).all(axis=1)] = np.nan
         x = qpos[:, plant.qpos_x]
         reset = self._time < t0 + (self.frame_skip - 0.5) * h
-        warned = np.zeros(self.num_envs, dtype=bool)
-        for j in np.flatnonzero(going):  # MuJoCo's warning counters are not among the batch's bound fields
-            self.batch.get_data(int(j), self._scratch)
-            warned[j] = self._scratch.warning.number.any()
+        warned = self._warned.any(axis=1)
         slide = self._slide
         out = ~(theta < env.theta_limit) | ~np.isfinite(x) | ~(np.abs(x - slide.ref) < env.x_limit) | reset | warned
         if slide.limited:
