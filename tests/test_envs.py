@@ -455,6 +455,11 @@ def test_cartpole_v0s_model_must_be_a_path(kwargs, words):
         gym.make("invpend_mj/CartPole-v0", **kwargs)
 
 
+def test_a_fixed_vector_id_refuses_model_too():
+    with pytest.raises(InputError, match="only invpend_mj/CartPole-v0 takes model="):
+        vector(model="cartpole_hamidi1973")
+
+
 @pytest.mark.parametrize("nthread", [0, -1, 10**6, 2.0, "2"])
 def test_a_vector_envs_threads_are_checked(nthread):
     with pytest.raises(InputError, match="nthread"):

@@ -138,6 +138,7 @@ class PlantEnv(gymnasium.Env):
         self.render_mode, self.width, self.height, self.overlay = render_mode, width, height, bool(overlay)
         self.metadata = {"render_modes": ["rgb_array"], "render_fps": 1.0 / self.dt}
         self.data = mujoco.MjData(self.plant.model)
+        self._warned = self.data.warning.number  # MuJoCo's warning counters, a live view (read after every step)
         self.plant.reset(self.data)
         self._read, self._angle, self._slide = self.plant.reader(), self.plant.angles_after(), self.plant.slide
         self._loop: observer.EstimatorLoop | None = None
@@ -167,6 +168,7 @@ class PlantEnv(gymnasium.Env):
         else:
             self.check_initial(initial)
         self.data = simulate.initial_data(self.plant, self.plant.model, initial)
+        self._warned = self.data.warning.number
         if self.sensors is not None:
             self._loop = self.estimator().loop(
                 self.plant.state_names, self.plant.force_range, self.plant.model.opt.timestep
@@ -229,7 +231,7 @@ class PlantEnv(gymnasium.Env):
         """Return (stop, message) after a step from time ``t0``, or ("finished", ""): the table's ``terminated``."""
         d, h = self.data, self.plant.model.opt.timestep
         reset = d.time < t0 + (self.frame_skip - 0.5) * h  # MuJoCo's reset of an unstable simulation: time went back
-        text = warnings(d) if d.warning.number.any() else ""
+        text = warnings(d) if self._warned.any() else ""
         theta = self._angle(d.qpos) if np.isfinite(d.qvel).all() else math.nan
         return self.stop_rules(theta, d.qpos.item(self.plant.qpos_x), t0 + self.frame_skip * h, reset, text)
 
