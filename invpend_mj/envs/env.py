@@ -302,21 +302,22 @@ class PlantEnv(gymnasium.Env):
                 raise InputError(f"reference_policy({name!r}, {key}=...): {name} takes {', '.join(taken) or 'none'}")
             if key in OPTIONS and OPTIONS[key].kind == "number":
                 check_value(OPTIONS[key], real(key, value, f"a number, {OPTIONS[key].range_text()}"), name=key)
-        with env_keywords():
-            ref = real("reference", reference, "a finite number, the law's r")
+        ref = real("reference", reference, "a finite number, the law's r")
+        given = ", ".join(f"{k}={v!r}" for k, v in options.items())
+        with env_keywords(f"reference_policy({name!r}{', ' * bool(given)}{given}): "):
             return policies.reference_policy(self.plant, self.model_name, self.observation_names, name, ref, options)
 
 
 @contextmanager
-def env_keywords():
+def env_keywords(call: str = ""):
     """Re-raise the package's InputError naming this env's keywords where it names ``invpend``'s flags (the same
     checks serve both): ``--measure-delay-s`` -> ``measure_delay_s``, ``--controller NAME`` ->
-    ``reference_policy('NAME')``."""
+    ``reference_policy('NAME')``; ``call``: the env's call to name first (a design's own message names none)."""
     try:
         yield
     except InputError as exc:
         text = re.sub(r"--controller (\S+?):", lambda m: f"reference_policy({m[1]!r}):", str(exc))
-        raise InputError(FLAG.sub(lambda m: m[1].replace("-", "_"), text)) from None
+        raise InputError(call + FLAG.sub(lambda m: m[1].replace("-", "_"), text)) from None
 
 
 def option(name: str) -> Option:
