@@ -51,6 +51,9 @@ HUMAN_REFUSED = (
 class PlantEnv(gymnasium.Env):
     """A plant of the package as an environment; the action is the actuator's own command.
 
+    ``model``: the MJCF (``invpend_mj/CartPole-v0``); ``bundled``: a fixed id's model, from its registration (a
+    ``model=`` given with it is refused). Every option is checked when the env is made (InputError naming it).
+
     ========================  =========================================================================
     observation               the plant's states in ``state_names`` order (x, theta, x_dot, theta_dot: m,
                               rad, m/s, rad/s; a chain's theta1..thetaN), float64; with ``measure`` the
