@@ -25,8 +25,8 @@ def test_step_figures_read_back_in_chunks_are_python_controls_step_info(monkeypa
     y = control.step_response(control.tf([gain * 4], [1, 1.1, 4]), T=t).outputs
     info = control.step_info(y, t, SettlingTimeThreshold=0.02, RiseTimeLimits=(0.1, 0.9))
     f = metrics.response_figures(t, y, step=True)
-    assert {k: f[k] for k in STEP_INFO} == {k: info[v] for k, v in STEP_INFO.items()}
-    assert abs(f["peak"]) == info["Peak"] and f["steady_state"] == y[-1]
+    assert {k: getattr(f, k) for k in STEP_INFO} == {k: info[v] for k, v in STEP_INFO.items()}
+    assert abs(f.peak) == info["Peak"] and f.steady_state == y[-1]
 
 
 def test_times_between_the_samples_are_the_formulas_to_second_order(monkeypatch):
@@ -46,9 +46,9 @@ def test_times_between_the_samples_are_the_formulas_to_second_order(monkeypatch)
     assert t[np.nonzero(outside)[0][-1]] < last < t[np.nonzero(outside)[0][-1] + 1]  # the crossing bracketed
     final = y_of(t[-1])
     rise = brentq(lambda s: y_of(s) - 0.9 * final, 0.1, 0.8) - brentq(lambda s: y_of(s) - 0.1 * final, 0.0, 0.3)
-    assert f["settling_time_s"] == pytest.approx(last, abs=1e-4)
-    assert f["rise_time_s"] == pytest.approx(rise, abs=1e-4)
-    assert f["time_to_peak_s"] == pytest.approx(math.pi / wd, abs=1e-4)
+    assert f.settling_time_s == pytest.approx(last, abs=1e-4)
+    assert f.rise_time_s == pytest.approx(rise, abs=1e-4)
+    assert f.time_to_peak_s == pytest.approx(math.pi / wd, abs=1e-4)
 
 
 def test_a_corner_peak_is_where_its_two_sides_meet():
@@ -66,8 +66,8 @@ def test_regulation_figures_read_back_in_chunks_are_the_last_sample_outside_two_
     y = -0.3 * np.exp(-1.5 * t) * np.cos(9 * t)
     f = metrics.response_figures(t, y, step=False)
     outside = np.nonzero(np.abs(y) > 0.02 * np.abs(y).max())[0]
-    assert f["settling_time_s"] == t[outside[-1] + 1] and f["peak"] == y[np.argmax(np.abs(y))] == -0.3
-    assert f["time_to_peak_s"] == 0.0 and "rise_time_s" not in f
+    assert f.settling_time_s == t[outside[-1] + 1] and f.peak == y[np.argmax(np.abs(y))] == -0.3
+    assert f.time_to_peak_s == 0.0 and f.rise_time_s is None and f.overshoot_pct is None
 
 
 def summaries(sc):

@@ -47,6 +47,24 @@ CHUNK = 1 << 16
 
 
 @dataclass(frozen=True)
+class Figures:
+    """One output's step or regulation figures (module docstring), in the output's SI unit and s; a step's overshoot
+    and rise time, None for a regulation."""
+
+    peak: float
+    time_to_peak_s: float
+    settling_time_s: float
+    steady_state: float
+    overshoot_pct: float | None = None
+    rise_time_s: float | None = None
+
+
+def force_ratio(max_force: float, limit: float) -> float:
+    """Return the largest applied force over the actuator's limit (0 for an unlimited actuator)."""
+    return max_force / limit if math.isfinite(limit) else 0.0
+
+
+@dataclass(frozen=True)
 class RunSummary:
     """The summary of one run (module docstring); ``to_json`` gives its JSON object."""
 
@@ -162,7 +180,7 @@ class Signal:
         j = self.first(lambda y: s * (y - level) >= 0)
         return self._between(j - 1, lambda y: s * (y - level)) if between and j > 0 else self.t(j)
 
-    def figures(self, *, step: bool, between: bool = False) -> dict[str, float]:
+    def figures(self, *, step: bool, between: bool = False) -> Figures:
         """Return the step or regulation figures (module docstring) of the whole signal; ``between``: the times
         between the samples (module docstring)."""
         yf = self.last
@@ -173,11 +191,12 @@ class Signal:
             band = lambda y: abs(y / yf - 1) - 0.02
             y_os = self.y_max if s > 0 else -self.y_min
             dy = abs(y_os) - abs(yf)
-            extra = {"overshoot_pct": float(abs(100.0 * dy / yf)) if dy > 0 else 0.0, "rise_time_s": float(rise)}
+            overshoot: float | None = float(abs(100.0 * dy / yf)) if dy > 0 else 0.0
+            rise_time: float | None = float(rise)
         else:
             outside = self.last_index(lambda y: np.abs(y) > 0.02 * self.peak_abs)
             band = lambda y: abs(y) - 0.02 * self.peak_abs
-            extra = {}
+            overshoot = rise_time = None
         settled = 0 if outside is None else outside + 1
         if settled >= self.n:
             settling = math.nan
@@ -192,16 +211,17 @@ class Signal:
             curve = a - 2 * b + c
             if curve != 0:
                 peak_time += (self.t(i + 1) - self.t(i)) * (a - c) / (2 * curve)
-        return {
-            "peak": self.peak_value,
-            "time_to_peak_s": peak_time,
-            "settling_time_s": settling,
-            "steady_state": yf,
-            **extra,
-        }
+        return Figures(
+            peak=self.peak_value,
+            time_to_peak_s=peak_time,
+            settling_time_s=settling,
+            steady_state=yf,
+            overshoot_pct=overshoot,
+            rise_time_s=rise_time,
+        )
 
 
-def response_figures(t: np.ndarray, y: np.ndarray, *, step: bool, between: bool = False) -> dict[str, float]:
+def response_figures(t: np.ndarray, y: np.ndarray, *, step: bool, between: bool = False) -> Figures:
     """Return the step or regulation figures (module docstring) of samples ``y`` at times ``t`` (s); ``between``:
     the times between the samples."""
     signal = Signal(lambda i: float(t[i]))
@@ -265,10 +285,15 @@ class Summary:
         return RunSummary(
             output=output,
             unit="m" if output == "x" else "rad",
-            **figures,  # type: ignore[arg-type]
+            peak=figures.peak,
+            time_to_peak_s=figures.time_to_peak_s,
+            settling_time_s=figures.settling_time_s,
+            steady_state=figures.steady_state,
+            overshoot_pct=figures.overshoot_pct,
+            rise_time_s=figures.rise_time_s,
             max_force_N=self.max_force,
             force_limit_N=limit,
-            max_force_ratio=self.max_force / limit if math.isfinite(limit) else 0.0,
+            max_force_ratio=force_ratio(self.max_force, limit),
             saturated_time_s=float(self.saturated * self.h),
             rate_limited_time_s=float(self.rate_limited * self.h),
             stop=result.stop,

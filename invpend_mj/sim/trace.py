@@ -3,8 +3,6 @@ records, so that a batch's summaries are the ``metrics.RunSummary`` figures ``in
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 
@@ -82,13 +80,13 @@ class Trace:
                 {
                     "stop": str(stop[i]),
                     "fell": bool(stop[i] == "fell"),
-                    "peak_rad": fig["peak"],
-                    "time_to_peak_s": fig["time_to_peak_s"],
-                    "settling_time_s": fig["settling_time_s"],
-                    "steady_state_rad": fig["steady_state"],
+                    "peak_rad": fig.peak,
+                    "time_to_peak_s": fig.time_to_peak_s,
+                    "settling_time_s": fig.settling_time_s,
+                    "steady_state_rad": fig.steady_state,
                     "max_force_N": float(self.max_force[i]),
                     "force_limit_N": limit,
-                    "max_force_ratio": float(self.max_force[i]) / limit if math.isfinite(limit) else 0.0,
+                    "max_force_ratio": metrics.force_ratio(float(self.max_force[i]), limit),
                     "saturated_time_s": float(self.saturated[i] * h),
                     "rate_limited_time_s": float(self.rate_limited[i] * h),
                     "duration_s": float((m - 1) * h),

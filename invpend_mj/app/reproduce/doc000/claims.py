@@ -45,7 +45,7 @@ is within 1e-4 of it (its brackets add 5.5 times this)."""
 
 def _settling(o) -> float:
     """Return the 2 % settling time of theta's step in a run, between the samples (invpend_mj.sim.metrics)."""
-    return response_figures(o.result["t_s"], o.result["theta_rad"], step=True, between=True)["settling_time_s"]
+    return response_figures(o.result["t_s"], o.result["theta_rad"], step=True, between=True).settling_time_s
 
 
 def _theta_dot_row(lin: analytic.LinearModel) -> tuple[float, float]:
@@ -176,7 +176,7 @@ def reproduce(ctx) -> None:
         unit="s",
         where="formula after eq (21), section 4",
         printed=repr(PRINTED["t_r"]),
-        analytic=lin_fig["settling_time_s"],
+        analytic=lin_fig.settling_time_s,
         **ctx.mujoco(paper, lambda o: _settling(o)),
         atol=1e-3,
         excuse="the document's t_r = 7/omega_z is its own approximate formula ('for approximate calculation of "
@@ -204,7 +204,7 @@ def reproduce(ctx) -> None:
         quantity="2 % settling time of theta for the step: last time |theta - theta_inf| > 0.02 |theta_inf|",
         unit="s",
         where="Figure 4",
-        analytic=lin_fig["settling_time_s"],
+        analytic=lin_fig.settling_time_s,
         **ctx.mujoco(paper, lambda o: _settling(o)),
     )
     c(

@@ -51,9 +51,9 @@ def table_figures(t: np.ndarray, theta: np.ndarray) -> dict:
     rising = np.abs(theta[: i_peak + 1]) / abs(theta[i_peak])
     rise = float(np.interp(0.9, rising, t[: i_peak + 1]) - np.interp(0.1, rising, t[: i_peak + 1]))
     return {
-        "peak_rad": f["peak"],
-        "settling_s": f["settling_time_s"],
-        "time_to_peak_s": f["time_to_peak_s"],
+        "peak_rad": f.peak,
+        "settling_s": f.settling_time_s,
+        "time_to_peak_s": f.time_to_peak_s,
         "rise_10_90_s": rise,
     }
 
@@ -152,7 +152,7 @@ def reproduce(ctx) -> None:
     tz = zero.result["t_s"]
     z_lin = control.initial_response(law.closed_loop(lin), T=tz, X0=[0.0, 0.2, 0.0, 0.0])
     zl = {s: z_lin.outputs[lin.states.index(s)] for s in ("x", "theta", "x_dot")}
-    settling = lambda t, th: response_figures(t, th, step=False, between=True)["settling_time_s"]
+    settling = lambda t, th: response_figures(t, th, step=False, between=True).settling_time_s
     settle = c(
         id="doc001.zero_input.settling_s",
         label="Zero-input response: settling time",

@@ -23,15 +23,11 @@ def _charts() -> tuple[dict, dict]:
             side_by_side = control.append(*(control.tf2ss(_design_tf(z, xi, wn)) for wn in w))
             ys = control.forced_response(side_by_side, T=t, U=np.ones((len(w), len(t)))).outputs
             each = [response_figures(t, y, step=False) for y in ys]
-            charts[z][xi] = (
-                w,
-                np.array([abs(x["peak"]) for x in each]),
-                np.array([x["settling_time_s"] for x in each]),
-            )
+            charts[z][xi] = (w, np.array([abs(x.peak) for x in each]), np.array([x.settling_time_s for x in each]))
     t = np.linspace(0, 12, 4001)
     tf = _design_tf(SPEC["z"], SPEC["xi"], SPEC["omega_n"])
     f = response_figures(t, control.step_response(tf, T=t).outputs, step=False)
-    return charts, dict(SPEC, peak=abs(f["peak"]), settling=f["settling_time_s"])
+    return charts, dict(SPEC, peak=abs(f.peak), settling=f.settling_time_s)
 
 
 def _design_tf(z: float, xi: float, wn: float):

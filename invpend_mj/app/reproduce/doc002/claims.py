@@ -41,12 +41,12 @@ def _linear(law, lin, t, *, r: float = 0.0):
 def _settling(t: np.ndarray, theta: np.ndarray) -> float:
     """Return the 2 % settling time of a regulation of theta (s): the last |theta| > 0.02 max |theta|, between the
     samples (invpend_mj.sim.metrics)."""
-    return response_figures(t, theta, step=False, between=True)["settling_time_s"]
+    return response_figures(t, theta, step=False, between=True).settling_time_s
 
 
 def _cart_settling(o) -> float:
     """Return the 2 % settling time of the cart's step to its set point in a run (s), between the samples."""
-    return response_figures(o.result["t_s"], o.result["x_m"], step=True, between=True)["settling_time_s"]
+    return response_figures(o.result["t_s"], o.result["x_m"], step=True, between=True).settling_time_s
 
 
 RESIDUAL_S = 4.0
@@ -227,7 +227,7 @@ def reproduce(ctx) -> None:
         quantity="Task 2 (c): 2 % settling time of theta from theta0 = 2 deg (last |theta| > 0.02 x 2 deg)",
         unit="s",
         where="Task 2 (c)",
-        analytic=reg(lin2["theta"])["settling_time_s"],
+        analytic=reg(lin2["theta"]).settling_time_s,
         **ctx.mujoco(t2, lambda o: _settling(o.result["t_s"], o.result["theta_rad"])),
     )
     c(
@@ -248,7 +248,7 @@ def reproduce(ctx) -> None:
         quantity="Task 3 (c): peak cart position for the 1.0 m set point from theta0 = 2 deg",
         unit="m",
         where="Task 3 (c)",
-        analytic=step(lin3["x"])["peak"],
+        analytic=step(lin3["x"]).peak,
         **ctx.mujoco(t3, lambda o: sampled_peak(o.result["x_m"])),  # the step's peak, as the summary's
     )
     c(
@@ -258,7 +258,7 @@ def reproduce(ctx) -> None:
         quantity="Task 3 (c): 2 % settling time of the cart to 1.0 m (last |x - x_final| > 0.02 |x_final|)",
         unit="s",
         where="Task 3 (c)",
-        analytic=step(lin3["x"])["settling_time_s"],
+        analytic=step(lin3["x"]).settling_time_s,
         **ctx.mujoco(t3, _cart_settling),
     )
     c(
@@ -269,7 +269,7 @@ def reproduce(ctx) -> None:
         "theta0 = 2 deg: 2 % settling time of the cart",
         unit="s",
         where="section 2.3.2",
-        analytic=step(lin_sc["x"])["settling_time_s"],
+        analytic=step(lin_sc["x"]).settling_time_s,
         **ctx.mujoco(sc, _cart_settling),
     )
     c(
@@ -280,7 +280,7 @@ def reproduce(ctx) -> None:
         "theta0 = 2 deg: 2 % settling time of theta",
         unit="s",
         where="Task 1 (c)-(d)",
-        analytic=reg(lin_rl["pd"]["theta"])["settling_time_s"],
+        analytic=reg(lin_rl["pd"]["theta"]).settling_time_s,
         **ctx.mujoco(pd, lambda o: _settling(o.result["t_s"], o.result["theta_rad"])),
     )
     residual = lambda o: _residual_deg(o.result["t_s"], o.result["theta_rad"])
