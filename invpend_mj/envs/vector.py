@@ -106,18 +106,11 @@ class PlantVectorEnv(VectorEnv):
         names, scale = plant.state_names, env.reset_noise_scale
         key = -1 if plant.key is None else plant.key
         self.batch.reset(ids, keyframe=key, stage=mujoco.mjtStage.mjSTAGE_NONE)
-        n = len(plant.hinges)
-        qpos, qvel, upright = self._qpos, self._qvel, plant.upright_qpos
         for i in map(int, ids):
             rng = self._rngs[i]
             assert rng is not None
-            drawn = rng.uniform(-scale, scale, len(names)).tolist()
-            qpos[i] = upright  # then the noise, added in simulate.initial_data's order
-            qpos[i, plant.qpos_x] += drawn[0]
-            qvel[i, plant.dof_x] += drawn[n + 1]
-            for k, (iq, iv, sgn) in enumerate(zip(plant.qpos_thetas, plant.dof_thetas, plant.theta_signs)):
-                qpos[i, iq] += sgn * drawn[1 + k]
-                qvel[i, iv] += sgn * drawn[n + 2 + k]
+            drawn = rng.uniform(-scale, scale, len(names))
+            plant.set_state(self._qpos[i], self._qvel[i], drawn)  # the one state writer, as a single env's reset
         self._elapsed[ids] = 0
         self._ended[ids] = False
         if self.env.sensors is not None:
