@@ -274,7 +274,7 @@ def test_a_force_range_longer_one_way_saturates_the_certificate_at_its_shorter_e
     path.write_text(text.replace('ctrlrange="-100 100"', 'ctrlrange="-40 100"'))
     loop = bounded_loop.loop_of(load_plant(str(path)), laws.design_law(str(path), "lqr", {}))
     assert (loop.force_limit, loop.force_peak) == (40.0, 100.0)
-    lost = decisions.lost_set(loop)
+    lost = certify.lost_set(loop)
     pp = loop.params
     assert math.tan(lost.theta) == pytest.approx(1.001 * 100.0 / ((pp.M + pp.m) * pp.g), rel=1e-12)
 

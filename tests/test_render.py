@@ -147,7 +147,7 @@ def test_an_unloadable_gl_library_still_simulates_and_refuses_only_videos(tmp_pa
     # commands work, and rendering is one line naming the backend, exit 2
     script = textwrap.dedent(f"""
         import sys
-        from invpend_mj import gl_backend
+        from invpend_mj.io import gl_backend
         gl_backend.LIBRARIES["egl"] = "invpend-no-such-library"
         from invpend_mj.app.cli import main
         ok = main(["validate", "cartpole_katupitiya"])

@@ -143,10 +143,10 @@ def test_the_mujoco_numbers_cover_the_exact_solution_of_the_documents_equations(
     checked = {}
     lin = analytic.state_space(doc001.PARAMS)
     # Table 1's 'linear' column's claims carry MuJoCo with the exact gains, its 'nonlinear' column's with the printed
-    laws = {"table1.linear": laws.design_law(doc001.MODEL, "three-state", {}),
+    table1 = {"table1.linear": laws.design_law(doc001.MODEL, "three-state", {}),
             "table1.nonlinear": law_from_gains(lin, *from_thesis_units(doc001.PRINTED_GAINS))}
     limit = load_plant(doc001.MODEL).force_limit
-    for prefix, law in laws.items():
+    for prefix, law in table1.items():
         t, s = nonlinear_loop(doc001.PARAMS, law, [0, 0, 0, 0], r=1.0, duration=3.0, force_limit=limit)
         exact = _regulation(t, s[1])
         for key, name in (("peak_rad", "peak"), ("settling_s", "settling"), ("rise_s", "time_to_peak")):

@@ -324,13 +324,21 @@ class _Encoder:
         return self
 
     def __exit__(self, kind, *exc) -> None:
-        self._queue.put(None)
-        self._thread.join()
         try:
-            self._stdin.close()
-        except OSError:
-            pass
-        code = self._proc.wait()
+            if kind is not None:  # an error or a signal: the video is not wanted, so ffmpeg ends now
+                self._proc.kill()
+            self._queue.put(None)
+            self._thread.join()
+            try:
+                self._stdin.close()
+            except OSError:
+                pass
+            code = self._proc.wait()
+        except BaseException:  # a signal while ffmpeg finishes the file: end it before the file is removed, or
+            self._proc.kill()  # its +faststart pass would write the file again after it was removed
+            self._proc.wait()
+            self._stderr_pipe.close()
+            raise
         try:
             if kind is None and (code != 0 or self._error is not None):
                 raise self._failure(code)
