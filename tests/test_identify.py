@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 
+import mujoco
 import numpy as np
 import pytest
 from conftest import in_process, run_cli
 
-from invpend_mj.analysis import identify, identify_data, identify_servo
+from invpend_mj.analysis import identify, identify_data, identify_servo, identify_sim
+from invpend_mj.errors import InputError
 from invpend_mj.inputs import table
 from invpend_mj.model import extract, variants
 from invpend_mj.model.plant import load_plant
@@ -56,13 +59,16 @@ def record(tmp_path_factory):
     return _truth(tmp_path_factory.mktemp("identify"))
 
 
-def _csv_copy(log, path) -> None:
-    """Write the MCAP record as the CSV identify reads: the sensors' x and theta, the force applied, in SI."""
+def _csv_copy(log, path, outputs=identify_data.OUTPUTS, rows=slice(None), every: int = 1) -> None:
+    """Write the MCAP record as the CSV identify reads: the sensors' ``outputs``, the force applied, in SI; its
+    ``rows``, each ``every``-th of them labelled with the record's own step (every > 1: a slower log misread)."""
     rec = identify_data.read(log)
+    columns = [rec.outputs[o][rows][::every] for o in outputs]
+    force = rec.force[rows][::every]
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(identify_data.CSV_COLUMNS)
-        for row in zip(rec.t, rec.outputs["x_m"], rec.outputs["theta_rad"], rec.force):
+        w.writerow(("t_s", *outputs, "force_N"))
+        for row in zip(rec.t[: force.size], *columns, force):
             w.writerow([repr(float(v)) for v in row])
 
 
@@ -109,27 +115,118 @@ def test_a_csv_copy_gives_the_same_answer(record, tmp_path):
     assert answers[0] == answers[1]
 
 
-def test_a_zero_input_record_is_refused_naming_the_parameters(tmp_path):
-    """At rest with no force, the outputs are the sensors' noise whatever the masses, length and friction."""
-    t = np.arange(4001) * 1e-3
+def _at_rest(path, rows: int = 4001, header: str = "t_s,x_m,theta_rad,force_N", step: float = 1e-3) -> None:
+    """Write a CSV of a record at rest with no force: the outputs are seeded sensor noise (0.1 mm, 0.2 mrad)."""
+    t = np.arange(rows) * step
     noise = np.random.default_rng(0).normal(size=(2, t.size)) * np.array([[1e-4], [2e-4]])
+    np.savetxt(path, np.column_stack([t, noise[0], noise[1], 0 * t]), delimiter=",", fmt="%.17g", header=header,
+               comments="", encoding="utf-8")  # fmt: skip
+
+
+@pytest.mark.parametrize("fit, named, why", [
+    (None, "M_kg, m_kg, l_m, b_Nspm", "change the outputs by less than their noise"),
+    (" m_kg", "m_kg", "changes the outputs by less than their noise"),  # a name with a space: stripped
+])  # fmt: skip
+def test_a_zero_input_record_is_refused_naming_the_parameters(tmp_path, fit, named, why):
+    """At rest with no force, the outputs are the sensors' noise whatever the masses, length and friction. Both
+    halves of the line name the same parameters, in words that read right for one."""
     path, out = tmp_path / "rest.csv", tmp_path / "fit.json"
-    np.savetxt(
-        path,
-        np.column_stack([t, noise[0], noise[1], 0 * t]),
-        delimiter=",",
-        fmt="%.17g",
-        header="t_s,x_m,theta_rad,force_N",
-        comments="",
-    )
-    done = in_process("identify", str(path), "--model", START, "--json", str(out))
+    _at_rest(path)
+    done = in_process("identify", str(path), "--model", START, "--json", str(out), *(("--fit", fit) if fit else ()))
     assert done.returncode == 2
     line = done.stderr.strip()
     assert "\n" not in line and "Traceback" not in line
-    assert str(path) in line and "cannot determine" in line
-    for name in identify.NAMES:
-        assert name in line
+    assert str(path) in line and f"cannot determine {named} to 10 % ({named} {why}" in line, line
     assert not out.exists()
+
+
+@pytest.mark.long
+def test_a_record_of_one_output_is_refused_after_the_fit(record, tmp_path):
+    """x alone (the test's record without its encoder, its first 1.5 s): the check before the fit passes, but the
+    fit leaves l_m far more uncertain than 10 % (std 107 %); refused naming it, not reported (18 s)."""
+    _, log = record
+    path, out = tmp_path / "x.csv", tmp_path / "fit.json"
+    _csv_copy(log, path, outputs=("x_m",), rows=slice(0, 1500))
+    done = in_process("identify", str(path), "--model", START, "--json", str(out))
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "cannot determine" in done.stderr and "l_m (std" in done.stderr and not out.exists(), done.stderr
+
+
+@pytest.mark.parametrize("std, rms, refused", [
+    ((0.09, 0.0), (1.0, 1.5), ""),
+    ((0.11, 0.0), (1.0, 1.0), "cannot determine M_kg (std 11 %) to 10 %"),
+    ((0.0, 0.0), (1.0, 1.51), "the fit leaves theta_rad an rms 1.51 times the noise"),
+])  # fmt: skip
+def test_a_fit_is_accepted_only_if_it_determines_each_parameter_and_leaves_the_noise(std, rms, refused):
+    """The acceptance after the fit: each std at most 10 % of its parameter's scale, each output's rms at most 1.5
+    times its noise (docs/identify.md)."""
+    one, two = np.ones(1), np.ones(2)
+    result = identify.Result(names=("M_kg", "b_Nspm"), start=2 * two, scale=2 * two, value=2 * two,
+                             std=2 * np.array(std), correlation=np.eye(2), outputs=("x_m", "theta_rad"),
+                             noise=1e-4 * two, fit_rms=1e-4 * np.array(rms), validation_rms=two,
+                             start_validation_rms=two, identifiable={}, curves={"one": one})  # fmt: skip
+    if not refused:
+        assert identify.accept(result, "r.csv") is result
+        return
+    with pytest.raises(InputError, match=re.escape(f"r.csv: {refused}")):
+        identify.accept(result, "r.csv")
+
+
+def test_a_record_the_model_does_not_explain_is_refused_naming_the_output(record, tmp_path):
+    """A log of one row per 2 ms read as one per ms: the fit's rms is far above the noise the record shows."""
+    _, log = record
+    path, out = tmp_path / "slow.csv", tmp_path / "fit.json"
+    _csv_copy(log, path, rows=slice(0, 6000), every=2)
+    done = in_process("identify", str(path), "--model", START, "--json", str(out))
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "the fit leaves" in done.stderr and "times the noise" in done.stderr and not out.exists(), done.stderr
+
+
+def test_a_simulation_that_diverges_raises_with_mujocos_warnings_silenced(capfd):
+    plant = load_plant(START)
+    data = [mujoco.MjData(plant.model) for _ in range(2)]
+    state = np.zeros((2, mujoco.mj_stateSize(plant.model, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    ctrl = np.zeros((2, 50, plant.model.nu))
+    state[1, 1 + plant.model.nq + plant.dof_x] = 1e11  # a cart speed past MuJoCo's huge value (1e10)
+    with pytest.raises(identify_sim.Diverged, match="Nan, Inf or huge value"):
+        identify_sim.rollout_checked([plant.model] * 2, data, state, ctrl)
+    captured = capfd.readouterr()
+    assert "Nan" not in captured.out + captured.err
+    assert identify_sim.rollout_checked([plant.model], data, state[:1], ctrl[:1]).shape[:2] == (1, 50)
+
+
+def _rest_lines(n: int = 200) -> list[str]:
+    return ["t_s,x_m,theta_rad,force_N", *(f"{k * 1e-3!r},0,0,0" for k in range(n))]
+
+
+@pytest.mark.parametrize("lines, expected", [
+    (["t_s,x_m,theta_rad,force_N"], "a header and no rows"),
+    (["t_s,x_m,theta_rad,force_N", "0,0,0,0", "0.001,0,0"], "row 3 has 3 values; the header has 4 columns"),
+    (["t_s,x_m,theta_rad,force_N", "0,abc,0,0"], "row 2, column x_m: 'abc' is not a number"),
+    ([*_rest_lines()[:50], "0.049,1e308,0,0", *_rest_lines()[51:]], "x_m holds 1e+308; expected |x_m| <= 1e+06"),
+    ([*_rest_lines()[:50], "0.049,0,4,0", *_rest_lines()[51:]], "theta_rad holds 4; expected |theta_rad| <= 3.14159"),
+    ([*_rest_lines()[:50], "0.049,0,0,1e13", *_rest_lines()[51:]], "force_N holds 1e+13; expected |force_N| <= 1e+12"),
+    ([_rest_lines()[0], *(f"{k},0,0,0" for k in range(200))], f"rows are 1 s apart, {START}'s timestep is 0.001 s"),
+])  # fmt: skip
+def test_a_bad_csv_value_is_refused_in_one_line(tmp_path, lines, expected):
+    path, out = tmp_path / "bad.csv", tmp_path / "fit.json"
+    path.write_text("\n".join(lines) + "\n")
+    done = in_process("identify", str(path), "--model", START, "--json", str(out))
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert expected in done.stderr and str(path) in done.stderr and not out.exists(), done.stderr
+
+
+def test_a_record_is_read_by_its_content_a_bom_and_a_folder(record, tmp_path):
+    _, log = record
+    named_csv = tmp_path / "run.csv"
+    named_csv.write_bytes(log.read_bytes())  # an MCAP log under a .csv name: read by its magic bytes
+    a, b = identify_data.read(log), identify_data.read(named_csv)
+    assert np.array_equal(a.t, b.t) and all(np.array_equal(a.outputs[k], b.outputs[k]) for k in a.outputs)
+    bom = tmp_path / "bom.csv"
+    _at_rest(bom, rows=300, header="\ufefft_s,x_m,theta_rad,force_N")
+    assert bom.read_bytes()[:3] == b"\xef\xbb\xbf" and identify_data.read(bom).t.size == 300
+    done = in_process("identify", str(tmp_path), "--model", START)
+    assert done.returncode == 2 and "a folder; expected an MCAP log" in done.stderr, done.stderr
 
 
 def test_a_foreign_csv_is_refused_naming_the_column(tmp_path):
@@ -147,6 +244,30 @@ def test_fit_names_are_the_cart_pendulums_vary_names_and_the_servos():
 
 
 AIRCRAFT = "vectored_nozzle_aircraft"
+
+
+def test_the_free_airframe_is_refused_saying_which_models_are_taken(tmp_path):
+    done = in_process("identify", str(tmp_path / "none.mcap"), "--model", f"{AIRCRAFT}_free")
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "a free airframe; identify takes a single pendulum on a cart" in done.stderr and AIRCRAFT in done.stderr
+
+
+def test_a_log_of_another_structure_is_refused_naming_both(tmp_path):
+    """The rig with its track's joint renamed: a log of it does not say where --model's slider is."""
+    plant = load_plant(START)
+    xml, log = tmp_path / "rail.xml", tmp_path / "run.mcap"
+    text = variants.variant(START, plant, {}, nozzle="servo", limits="position_rate").xml
+    assert text.count('"slider"') >= 1
+    xml.write_text(text.replace('"slider"', '"rail"'))
+    assert (
+        in_process(
+            "run", str(xml), "--controller", "pole-placement", "--duration-s", "0.3", "--mcap", str(log)
+        ).returncode
+        == 0
+    )
+    done = in_process("identify", str(log), "--model", START)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "rail.xml (joints rail, hinge)" in done.stderr and f"--model {START}" in done.stderr, done.stderr
 
 
 @pytest.mark.parametrize("step_N, identified", [("20000", True), ("0", False)])

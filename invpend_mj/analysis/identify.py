@@ -16,14 +16,15 @@ MAX_RELATIVE_STD with the fit worse by no more than the noise is refused, naming
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
-from mujoco import rollout
 from scipy.optimize import least_squares
 
 from invpend_mj.analysis.identify_data import Record
+from invpend_mj.analysis.identify_sim import Diverged, Simulator, noise_estimate
 from invpend_mj.errors import InputError
 from invpend_mj.model import variants
 from invpend_mj.model.extract import find_cartpole
@@ -32,13 +33,14 @@ from invpend_mj.model.plant import Plant
 NAMES = variants.CART
 """The parameters identify fits (``--fit``; default all): sweep grid's names of a cart-pendulum."""
 UNITS = {"M_kg": "kg", "m_kg": "kg", "l_m": "m", "b_Nspm": "N s/m", "servo_omega_radps": "rad/s"}
-SEGMENT_S = 0.5
-"""Length of each simulated segment, s: short enough that a starting model 30 % off stays near the record."""
 MAX_RELATIVE_STD = 0.1
 """A record determines a parameter if the noise leaves it (or any combination of the parameters) less uncertain
 than this fraction of its value."""
-STATE_STEP = 1e-7
-"""Finite-difference step of the initial states (m, rad, m/s, rad/s) and of the parameters (relative)."""
+MAX_RMS_OVER_NOISE = 1.5
+"""The fit's acceptance: each output's rms at the optimum over the noise std the record shows (its second
+differences) at most this. A model that explains the record leaves its noise, a ratio of 1 within
+1/sqrt(2 rows) (1 % for 6000 rows); 1.5 means an error of the model as large as the noise itself
+(sqrt(1.5^2 - 1) = 1.1 noise std), which the parameters would absorb and their std would not include."""
 VALIDATION = 0.25
 """Fraction of the record held out (its end)."""
 HEAD_S = 0.1
@@ -56,11 +58,14 @@ class Result:
     std: np.ndarray
     correlation: np.ndarray
     outputs: tuple[str, ...]
+    noise: np.ndarray
     fit_rms: np.ndarray
     validation_rms: np.ndarray
     start_validation_rms: np.ndarray
     identifiable: dict
     curves: dict
+    recorded_on: str = ""
+    """The model an MCAP log's run metadata names (text output only; empty for a CSV)."""
 
     def to_json(self) -> dict:
         per = lambda rms: {o: float(v) for o, v in zip(self.outputs, rms)}  # noqa: E731
@@ -72,122 +77,13 @@ class Result:
             "correlation": {
                 a: {b: float(c) for b, c in zip(self.names, row)} for a, row in zip(self.names, self.correlation)
             },
-            "fit": {"rms": per(self.fit_rms)},
+            "fit": {"rms": per(self.fit_rms), "noise": per(self.noise)},
             "validation": {"rms": per(self.validation_rms), "start_rms": per(self.start_validation_rms)},
             "identifiable": self.identifiable,
         }
 
 
-class _Simulator:
-    """The record's segments simulated on the start model edited to parameter values."""
-
-    def __init__(self, model: str, plant: Plant, record: Record, names: tuple[str, ...], scale, rows: slice):
-        self.model, self.plant, self.names, self.scale = model, plant, names, scale
-        self.h = record.h
-        n = max(2, round(SEGMENT_S / self.h))
-        first, last = rows.start, rows.stop - 1  # segments start at rows first, first + n, ...; fit rows after each
-        self.count = max(1, (last - first) // n)
-        self.n = (last - first) // self.count
-        self.starts = first + self.n * np.arange(self.count)
-        index = self.starts[:, None] + 1 + np.arange(self.n)[None, :]
-        self.outputs = tuple(record.outputs)
-        self.y = np.stack([record.outputs[o][index] for o in self.outputs], axis=-1)  # (segments, steps, outputs)
-        self.t = record.t[index]
-        data = mujoco.MjData(plant.model)
-        plant.reset(data)
-        self.ctrl0 = data.ctrl.copy()
-        self.template = np.empty(mujoco.mj_stateSize(plant.model, mujoco.mjtState.mjSTATE_FULLPHYSICS))
-        mujoco.mj_getState(plant.model, data, self.template, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        self.force = record.force[self.starts[:, None] + np.arange(self.n)[None, :]]
-        self.data = [mujoco.MjData(plant.model) for _ in range(2)]
-        self._models: dict[tuple, mujoco.MjModel] = {}
-        self._last: tuple | None = None
-
-    def compiled(self, values: np.ndarray) -> mujoco.MjModel:
-        key = tuple(values.tolist())
-        if key not in self._models:
-            if len(self._models) > 64:
-                self._models.clear()
-            edits = dict(zip(self.names, map(float, values)))
-            mj = variants.variant(self.model, self.plant, edits, nozzle="servo", limits="position_rate").model
-            mj.opt.timestep = self.h
-            self._models[key] = mj
-        return self._models[key]
-
-    def initial_guess(self, record: Record) -> np.ndarray:
-        """(segments, 4) initial states from the record: each output at the segment's start and its slope over
-        the next 20 ms (0 for an output not recorded)."""
-        k = max(3, round(0.02 / self.h))
-        guess = np.zeros((self.count, 4))
-        tt = np.arange(k) * self.h
-        for j, name in enumerate(("x_m", "theta_rad")):
-            if name in record.outputs:
-                y = record.outputs[name][self.starts[:, None] + np.arange(k)[None, :]]
-                slope, offset = np.polyfit(tt, y.T, 1)
-                guess[:, j], guess[:, 2 + j] = offset, slope
-        return guess
-
-    def simulate(self, values: np.ndarray, states: np.ndarray) -> np.ndarray:
-        """Return the outputs (segments, steps, outputs) of every segment from ``states`` (segments, 4)."""
-        return self.simulate_many([(values, states)])[0]
-
-    def simulate_many(self, jobs: list[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
-        """:meth:`simulate` of each (values, states), all in one rollout (both cores)."""
-        p = self.plant
-        (ith,), (vth,), (sgn,), (thr,) = p.qpos_thetas, p.dof_thetas, p.theta_signs, p.theta_refs
-        models = [self.compiled(values) for values, states in jobs for _ in range(len(states))]
-        states = np.concatenate([s for _, s in jobs])
-        nq = p.model.nq
-        init = np.tile(self.template, (len(states), 1))
-        init[:, 1 + p.qpos_x] = states[:, 0] + p.x_ref
-        init[:, 1 + ith] = thr + sgn * states[:, 1]
-        init[:, 1 + nq + p.dof_x] = states[:, 2]
-        init[:, 1 + nq + vth] = sgn * states[:, 3]
-        ctrl = np.tile(self.ctrl0, (len(states), self.n, 1))
-        ctrl[:, :, p.actuator] = np.tile(p.ctrl(self.force), (len(states) // self.count, 1))
-        out, _ = rollout.rollout(models, self.data, init, ctrl)
-        by_name = {"x_m": out[:, :, 1 + p.qpos_x] - p.x_ref, "theta_rad": sgn * (out[:, :, 1 + ith] - thr)}
-        y = np.stack([by_name[o] for o in self.outputs], axis=-1)
-        return np.split(y, np.cumsum([len(s) for _, s in jobs])[:-1])
-
-    def residual(self, values, states, weights) -> np.ndarray:
-        return ((self.simulate(values, states) - self.y) * weights).ravel()
-
-    def jacobian(self, values, states, weights, *, parameters: bool = True) -> np.ndarray:
-        """d residual / d (parameters in units of ``values``' scale, then every segment's 4 states), dense (the
-        last one kept: least_squares asks again where the check or its own last step already had it)."""
-        key = (values.tobytes(), states.tobytes(), np.asarray(weights).tobytes(), parameters)
-        if self._last is None or self._last[0] != key:
-            self._last = (key, self._jacobian(values, states, weights, parameters))
-        return self._last[1]
-
-    def _jacobian(self, values, states, weights, parameters: bool) -> np.ndarray:
-        jobs = [(values, states)]
-        steps = list(STATE_STEP * self.scale) if parameters else []
-        for i, step in enumerate(steps):
-            v = values.copy()
-            v[i] += step
-            jobs.append((v, states))
-        jobs.append((values, np.concatenate([states + STATE_STEP * np.eye(4)[c] for c in range(4)])))
-        base, *moved, shifted = self.simulate_many(jobs)
-        cols = [((y - base) * weights).ravel() / step for y, step in zip(moved, steps)]
-        diff = (shifted - np.tile(base, (4, 1, 1))) * weights / STATE_STEP
-        diff = diff.reshape(4, self.count, -1)  # (state, segment, rows of that segment)
-        block = np.zeros((base.size, 4 * self.count))
-        rows = diff.shape[2]
-        for s in range(self.count):
-            block[s * rows : (s + 1) * rows, 4 * s : 4 * s + 4] = diff[:, s, :].T
-        return np.column_stack([*cols, block]) if cols else block
-
-
-def noise_estimate(y: np.ndarray) -> np.ndarray:
-    """Per output (last axis), the white noise std that the record's second differences show (var = 6 sigma^2
-    where the signal's own curvature is small at the record's rate), at least 1e-12 of the output's unit."""
-    second = np.diff(y, n=2, axis=1).reshape(-1, y.shape[-1])
-    return np.maximum(second.std(axis=0) / np.sqrt(6.0), 1e-12)
-
-
-def _fit_states(sim: _Simulator, values, guess, weights) -> np.ndarray:
+def _fit_states(sim: Simulator, values, guess, weights) -> np.ndarray:
     """The segments' initial states that fit best with the parameters fixed at ``values``."""
     r = least_squares(
         lambda s: sim.residual(values, s.reshape(-1, 4), weights),
@@ -205,7 +101,7 @@ def scales(names: tuple[str, ...], start: np.ndarray, cart) -> np.ndarray:
     return np.array([max(abs(v), floor.get(n, 0.0)) for n, v in zip(names, start)])
 
 
-def _determinable(sim: _Simulator, start, scale, states, weights, names) -> dict:
+def _determinable(sim: Simulator, start, scale, states, weights, names) -> dict:
     """The sensitivity check: the rank and condition of the parameters' sensitivity (per relative change, in
     units of the noise, what the initial states explain removed); raise InputError naming what cannot be told."""
     jac = sim.jacobian(start, states, weights)
@@ -223,16 +119,17 @@ def _determinable(sim: _Simulator, start, scale, states, weights, names) -> dict
         "max_relative_std": MAX_RELATIVE_STD,
     }
     if weak.any():
-        involved = [names[i] for i in range(p) if np.any(np.abs(vt[weak, i]) > 0.3)]
         alone = [n for i, n in enumerate(names) if np.linalg.norm(jp[:, i]) * MAX_RELATIVE_STD < 1.0]
-        why = (
-            f"{', '.join(alone)} change the outputs by less than their noise"
-            if alone
-            else f"{', '.join(involved)} move the outputs only together"
-        )
+        together = [names[i] for i in range(p) if np.any(np.abs(vt[weak, i]) > 0.3)]
+        if alone:
+            named, why = alone, ("changes" if len(alone) == 1 else "change") + " the outputs by less than their noise"
+        elif len(together) > 1:
+            named, why = together, "move the outputs only together"
+        else:
+            named, why = together, "moves the outputs only as the other parameters and initial states can"
         raise InputError(
-            f"{sim.outputs and 'the record'}: cannot determine {', '.join(involved or alone)} to "
-            f"{100 * MAX_RELATIVE_STD:g} % ({why}: too little excitation, or fit fewer with --fit)"
+            f"the record: cannot determine {', '.join(named)} to {100 * MAX_RELATIVE_STD:g} % ({', '.join(named)} "
+            f"{why}: too little excitation, or fit fewer with --fit)"
         )
     return info
 
@@ -246,8 +143,8 @@ def identify(record: Record, model: str, plant: Plant, names: tuple[str, ...] = 
     variants.check(plant, dict(zip(names, start)))
     split = int(len(record.t) * (1 - VALIDATION))
     scale = scales(names, start, cart)
-    sim = _Simulator(model, plant, record, names, scale, slice(0, split))
-    held = _Simulator(model, plant, record, names, scale, slice(split, len(record.t)))
+    sim = Simulator(model, plant, record, names, scale, slice(0, split))
+    held = Simulator(model, plant, record, names, scale, slice(split, len(record.t)))
     weights = 1.0 / noise_estimate(sim.y)
     start_states = _fit_states(sim, start, sim.initial_guess(record), weights)
     try:
@@ -291,6 +188,7 @@ def identify(record: Record, model: str, plant: Plant, names: tuple[str, ...] = 
         std=std,
         correlation=cov / np.outer(std, std),
         outputs=sim.outputs,
+        noise=1.0 / weights,
         fit_rms=rms(predicted["fitted"][0] - sim.y),
         validation_rms=rms((predicted["fitted"][1] - held.y)[:, head:]),
         start_validation_rms=rms((predicted["start"][1] - held.y)[:, head:]),
@@ -304,6 +202,26 @@ def identify(record: Record, model: str, plant: Plant, names: tuple[str, ...] = 
     )
 
 
+def accept(result: Result, source: str) -> Result:
+    """Return ``result`` if the fit explains the record (each output's rms within MAX_RMS_OVER_NOISE of its noise)
+    and determines each parameter (its std at most MAX_RELATIVE_STD of its scale), else refuse it naming them."""
+    for name, rms, noise in zip(result.outputs, result.fit_rms, result.noise):
+        if not rms <= MAX_RMS_OVER_NOISE * noise:
+            raise InputError(
+                f"{source}: the fit leaves {name} an rms {rms / noise:.3g} times the noise the record shows ({rms:.3g} "
+                f"over {noise:.3g}; accepted: at most {MAX_RMS_OVER_NOISE:g}): the model does not explain the record "
+                "(another model's record, a time column not the rows' times, a force the record does not hold)"
+            )
+    relative = result.std / result.scale
+    loose = [f"{n} (std {100 * r:.3g} %)" for n, r in zip(result.names, relative) if not r <= MAX_RELATIVE_STD]
+    if loose:
+        raise InputError(
+            f"{source}: cannot determine {', '.join(loose)} to {100 * MAX_RELATIVE_STD:g} % (the fit leaves "
+            f"{'them' if len(loose) > 1 else 'it'} that uncertain: more excitation or outputs, or fit fewer with --fit)"
+        )
+    return result
+
+
 def from_options(log: str, model: str, plant: Plant, fit: str | None) -> Result:
     """``invpend identify``: read ``log`` and fit ``fit`` (comma-separated names; None: the model's default) of
     ``plant`` (loaded from ``model``): a cart-pendulum's (this module) or the aircraft's nozzle servo
@@ -311,16 +229,40 @@ def from_options(log: str, model: str, plant: Plant, fit: str | None) -> Result:
     from invpend_mj.analysis import identify_data, identify_servo
 
     nozzle = plant.drive == "nozzle"
-    names = tuple(fit.split(",")) if fit else ((identify_servo.NAME,) if nozzle else NAMES)
+    if nozzle and plant.chain is None:
+        raise InputError(
+            f"--model {model}: a free airframe; identify takes a single pendulum on a cart driven by a force, or an "
+            "aircraft with doc 000's nozzle on the slide and hinge of vectored_nozzle_aircraft"
+        )
+    names = tuple(n.strip() for n in fit.split(",")) if fit else ((identify_servo.NAME,) if nozzle else NAMES)
     takes = (identify_servo.NAME,) if nozzle else NAMES
     if not set(names) <= set(takes):
         wrong = next(n for n in names if n not in takes)
         raise InputError(
             f"--fit {fit}: {wrong} is not a parameter identify fits on {model} (it fits {', '.join(takes)})"
         )
-    if nozzle:
-        return identify_servo.identify_servo(identify_servo.read(log), model, plant)
-    return identify(identify_data.read(log), model, plant, names)
+    record = identify_servo.read(log) if nozzle else identify_data.read(log)
+    if not math.isclose(record.t[1] - record.t[0], plant.model.opt.timestep, rel_tol=1e-6):
+        raise InputError(
+            f"{log}: its rows are {record.t[1] - record.t[0]:g} s apart, {model}'s timestep is "
+            f"{plant.model.opt.timestep:g} s; expected a record of one row per model step"
+        )
+    joints = {mujoco.mj_id2name(plant.model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(plant.model.njnt)}
+    if record.joints and set(record.joints) != joints:
+        raise InputError(
+            f"{log}: recorded on {record.model} (joints {', '.join(record.joints)}), not a model of --model {model}'s "
+            f"structure (joints {', '.join(sorted(joints))})"
+        )
+    try:
+        if isinstance(record, identify_servo.NozzleRecord):
+            result = identify_servo.identify_servo(record, model, plant)
+        else:
+            result = identify(record, model, plant, names)
+    except Diverged as exc:
+        raise InputError(
+            f"{log}: a simulation of the fit diverged ({exc}): the record does not fit {model}'s structure"
+        ) from None
+    return replace(accept(result, log), recorded_on=record.model)
 
 
 def format_result(result: Result) -> str:
@@ -329,6 +271,8 @@ def format_result(result: Result) -> str:
         f"{n}: {v:.6g} +- {s:.2g} {UNITS[n]} (start {s0:.6g}" + (f", {100 * (v / s0 - 1):+.2f} %)" if s0 else ")")
         for n, v, s, s0 in zip(result.names, result.value, result.std, result.start)
     ]
+    if result.recorded_on:
+        lines.insert(0, f"record: a run on {result.recorded_on}")
     ident = result.identifiable
     lines.append(f"sensitivity rank {ident['rank']} of {ident['of']}, condition {ident['condition']:.3g}")
     for label, rms in (("fit", result.fit_rms), ("validation (last quarter)", result.validation_rms)):

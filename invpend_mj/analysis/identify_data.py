@@ -24,6 +24,11 @@ OUTPUTS = ("x_m", "theta_rad")
 """The outputs a record may hold, in this order: cart position, m; pendulum angle from upright, rad."""
 CSV_COLUMNS = ("t_s", *OUTPUTS, "force_N")
 """The CSV's columns: time, s; the outputs; force on the cart along +x, N."""
+LIMITS = {"t_s": 1e6, "x_m": 1e6, "theta_rad": math.pi, "force_N": 1e12}
+"""Largest magnitude of each column, in its unit: the run's longest duration; a track no rig has; an angle from
+upright (a half turn: an angle past it is a wound angle, or not radians); the table of inputs' largest force."""
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+"""The first bytes of an MCAP file: a record is read as MCAP by its content, else as a CSV, whatever its name."""
 MEASURED = {"x_m": "meas_x_m", "theta_rad": "meas_theta_rad"}
 """An output's field in an MCAP log's ``/measurement``."""
 
@@ -31,12 +36,15 @@ MEASURED = {"x_m": "meas_x_m", "theta_rad": "meas_theta_rad"}
 @dataclass(frozen=True)
 class Record:
     """A record: ``t`` (n,) s, uniformly spaced by ``h``; ``outputs`` name -> (n,) array (names of OUTPUTS);
-    ``force`` (n,) N, the force over [t_k, t_k + h); ``source`` what it was read from (messages)."""
+    ``force`` (n,) N, the force over [t_k, t_k + h); ``source`` what it was read from (messages); an MCAP log's
+    ``model`` (as its run metadata names it) and ``joints`` (its /qpos's joint names; empty for a CSV)."""
 
     t: np.ndarray
     outputs: dict[str, np.ndarray]
     force: np.ndarray
     source: str
+    model: str = ""
+    joints: tuple[str, ...] = ()
 
     @property
     def h(self) -> float:
@@ -44,11 +52,17 @@ class Record:
 
 
 def read(path: str | Path) -> Record:
-    """Read an MCAP log of ``invpend run --mcap`` or a CSV (by its ``.csv`` suffix) into a checked Record."""
+    """Read an MCAP log of ``invpend run --mcap`` (by its first bytes, MCAP_MAGIC) or else a CSV into a checked
+    Record."""
     path = Path(path)
-    if path.suffix.lower() == ".csv":
-        return _checked(_read_csv(path))
-    return _checked(_read_mcap(path))
+    if path.is_dir():
+        raise InputError(f"{path}: a folder; expected an MCAP log of invpend run --mcap or a CSV")
+    try:
+        with open(path, "rb") as f:
+            magic = f.read(len(MCAP_MAGIC))
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read it: {exc.strerror}") from None
+    return _checked(_read_mcap(path) if magic == MCAP_MAGIC else _read_csv(path))
 
 
 def _read_mcap(path: Path) -> Record:
@@ -76,7 +90,9 @@ def _read_mcap(path: Path) -> Record:
         outputs = {name: state[name] for name in OUTPUTS}
     if not outputs:
         raise InputError(f"{path}: its /measurement holds neither x nor theta; identify fits those")
-    return Record(state["t_s"], outputs, control["u_applied_N"], str(path))
+    joints = tuple(k.removeprefix("qpos_") for k in log.topics.get("/qpos", {}))
+    model = str(log.metadata.get("run", {}).get("model", ""))
+    return Record(state["t_s"], outputs, control["u_applied_N"], str(path), model, joints)
 
 
 def _check_sensors(path: Path, run: dict[str, str]) -> None:
@@ -98,10 +114,13 @@ def _check_sensors(path: Path, run: dict[str, str]) -> None:
 
 def _read_csv(path: Path) -> Record:
     try:
-        with open(path, newline="") as f:
+        with open(path, newline="", encoding="utf-8-sig") as f:
             rows = list(csv.reader(f))
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read it as a CSV: {getattr(exc, 'strerror', None) or exc}") from None
+        raise InputError(
+            f"{path}: neither an MCAP log nor a CSV it can read ({getattr(exc, 'strerror', None) or exc}); "
+            "expected an MCAP log of invpend run --mcap or a CSV with a header"
+        ) from None
     if not rows:
         raise InputError(f"{path}: empty; expected a header {', '.join(CSV_COLUMNS)}")
     header = [c.strip() for c in rows[0]]
@@ -118,12 +137,18 @@ def _read_csv(path: Path) -> Record:
         raise InputError(
             f"{path}: no column {missing[0] if missing else 'x_m or theta_rad'}; expected {', '.join(CSV_COLUMNS)}"
         )
-    try:
-        values = np.array([[float(v) for v in row] for row in rows[1:] if row], dtype=float)
-    except ValueError as exc:
-        raise InputError(f"{path}: a value is not a number ({exc})") from None
-    if values.ndim != 2 or values.shape[1] != len(header):
-        raise InputError(f"{path}: rows of other lengths than the header's {len(header)} columns")
+    body = [(k, row) for k, row in enumerate(rows[1:], start=2) if row]
+    if not body:
+        raise InputError(f"{path}: a header and no rows; expected at least 100 rows of values")
+    for k, row in body:
+        if len(row) != len(header):
+            raise InputError(f"{path}: row {k} has {len(row)} values; the header has {len(header)} columns")
+        for name, v in zip(header, row):
+            try:
+                float(v)
+            except ValueError:
+                raise InputError(f"{path}: row {k}, column {name}: {v!r} is not a number") from None
+    values = np.array([[float(v) for v in row] for _, row in body], dtype=float)
     column = {name: values[:, i] for i, name in enumerate(header)}
     return Record(column["t_s"], {n: column[n] for n in OUTPUTS if n in column}, column["force_N"], str(path))
 
@@ -134,6 +159,10 @@ def _checked(record: Record) -> Record:
     for name, values in {"t_s": t, **record.outputs, "force_N": record.force}.items():
         if not np.all(np.isfinite(values)):
             raise InputError(f"{src}: {name} holds a value that is not finite")
+        if np.max(np.abs(values)) > LIMITS[name]:
+            raise InputError(
+                f"{src}: {name} holds {values[np.argmax(np.abs(values))]:g}; expected |{name}| <= {LIMITS[name]:g}"
+            )
     if t.size < 100:
         raise InputError(f"{src}: {t.size} samples; expected at least 100 to fit and validate")
     steps = np.diff(t)

@@ -17,10 +17,10 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from mujoco import rollout
 from scipy.optimize import least_squares
 
-from invpend_mj.analysis.identify import MAX_RELATIVE_STD, STATE_STEP, VALIDATION, Result, noise_estimate
+from invpend_mj.analysis.identify import MAX_RELATIVE_STD, VALIDATION, Result
+from invpend_mj.analysis.identify_sim import STATE_STEP, noise_estimate, rollout_checked
 from invpend_mj.errors import InputError
 from invpend_mj.model import variants
 from invpend_mj.model.plant import Plant
@@ -41,6 +41,11 @@ class NozzleRecord:
     rates: tuple[float, float]
     setpoint: float
     source: str
+    model: str
+
+    @property
+    def joints(self) -> tuple[str, ...]:
+        return tuple(self.qpos)
 
 
 def read(path: str | Path) -> NozzleRecord:
@@ -62,6 +67,7 @@ def read(path: str | Path) -> NozzleRecord:
         (float(state["x_dot_mps"][0]), float(state["theta_dot_radps"][0])),
         float(control["nozzle_setpoint_rad"][0]),
         str(path),
+        str(log.metadata.get("run", {}).get("model", "")),
     )
 
 
@@ -87,7 +93,7 @@ def _simulate(model: str, plant: Plant, rec: NozzleRecord, omegas: list[float]) 
         m = variants.variant(model, plant, {NAME: omega}, nozzle="servo", limits="position_rate").model
         m.opt.timestep = float(rec.t[1] - rec.t[0])
         models.append(m)
-    out, _ = rollout.rollout(models, [mujoco.MjData(mj) for _ in range(2)], np.tile(init, (len(omegas), 1)), ctrl)
+    out = rollout_checked(models, [mujoco.MjData(mj) for _ in range(2)], np.tile(init, (len(omegas), 1)), ctrl)
     first = np.full((len(omegas), 1), rec.angle[0])
     return np.hstack([first, out[:, :, 1 + plant.nozzle_qpos]])
 
@@ -133,6 +139,7 @@ def identify_servo(rec: NozzleRecord, model: str, plant: Plant) -> Result:
         std=np.array([std]),
         correlation=np.ones((1, 1)),
         outputs=(OUTPUT,),
+        noise=np.array([sigma]),
         fit_rms=rms(fitted, fit_rows),
         validation_rms=rms(fitted, held),
         start_validation_rms=rms(first, held),
