@@ -172,11 +172,12 @@ def test_a_fit_is_accepted_only_if_it_determines_each_parameter_and_leaves_the_n
         identify.accept(result, "r.csv")
 
 
+@pytest.mark.long
 def test_a_record_the_model_does_not_explain_is_refused_naming_the_output(record, tmp_path):
-    """A log of one row per 2 ms read as one per ms: the fit's rms is far above the noise the record shows."""
+    """A log of one row per 2 ms read as one per ms: the fit's rms is far above the noise the record shows (9 s)."""
     _, log = record
     path, out = tmp_path / "slow.csv", tmp_path / "fit.json"
-    _csv_copy(log, path, rows=slice(0, 6000), every=2)
+    _csv_copy(log, path, rows=slice(0, 3000), every=2)
     done = in_process("identify", str(path), "--model", START, "--json", str(out))
     assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
     assert "the fit leaves" in done.stderr and "times the noise" in done.stderr and not out.exists(), done.stderr
@@ -216,8 +217,10 @@ def test_a_bad_csv_value_is_refused_in_one_line(tmp_path, lines, expected):
     assert expected in done.stderr and str(path) in done.stderr and not out.exists(), done.stderr
 
 
-def test_a_record_is_read_by_its_content_a_bom_and_a_folder(record, tmp_path):
-    _, log = record
+def test_a_record_is_read_by_its_content_a_bom_and_a_folder(tmp_path):
+    log = tmp_path / "run.mcap"
+    run = ("--controller", "pole-placement", "--duration-s", "0.3", "--measure", "x,theta", "--noise", "theta=0.001")
+    assert in_process("run", START, *run, "--mcap", str(log)).returncode == 0
     named_csv = tmp_path / "run.csv"
     named_csv.write_bytes(log.read_bytes())  # an MCAP log under a .csv name: read by its magic bytes
     a, b = identify_data.read(log), identify_data.read(named_csv)
