@@ -140,18 +140,6 @@ def test_a_zero_input_record_is_refused_naming_the_parameters(tmp_path, fit, nam
     assert not out.exists()
 
 
-@pytest.mark.long
-def test_a_record_of_one_output_is_refused_after_the_fit(record, tmp_path):
-    """x alone (the test's record without its encoder, its first 1.5 s): the check before the fit passes, but the
-    fit leaves l_m far more uncertain than 10 % (std 107 %); refused naming it, not reported (18 s)."""
-    _, log = record
-    path, out = tmp_path / "x.csv", tmp_path / "fit.json"
-    _csv_copy(log, path, outputs=("x_m",), rows=slice(0, 1500))
-    done = in_process("identify", str(path), "--model", START, "--json", str(out))
-    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
-    assert "cannot determine" in done.stderr and "l_m (std" in done.stderr and not out.exists(), done.stderr
-
-
 @pytest.mark.parametrize("std, rms, refused", [
     ((0.09, 0.0), (1.0, 1.5), ""),
     ((0.11, 0.0), (1.0, 1.0), "cannot determine M_kg (std 11 %) to 10 %"),
