@@ -21,7 +21,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from mujoco import batch
 
-from invpend_mj.envs.env import PlantEnv, action_range, checked_action, whole
+from invpend_mj.envs.env import PlantEnv
+from invpend_mj.envs.options import action_range, checked_action, whole
 from invpend_mj.errors import InputError
 from invpend_mj.inputs.table import CLUSTER_PER_CPU
 from invpend_mj.sim import observer
