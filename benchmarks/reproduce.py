@@ -21,7 +21,7 @@ from pathlib import Path
 from _timing import arguments
 
 from invpend_mj.analysis import roa, roa_sweep
-from invpend_mj.app.reproduce.doc000.claims import ROA_RESOLUTION
+from invpend_mj.app.reproduce.doc000.regions import ROA_RESOLUTION
 from invpend_mj.app.reproduce.doc001 import sentences
 from invpend_mj.design.laws import design_law
 from invpend_mj.documents.doc000 import MODEL as AIRCRAFT

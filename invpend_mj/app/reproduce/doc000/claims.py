@@ -7,15 +7,13 @@ from dataclasses import replace
 
 import control
 import numpy as np
-from scipy.integrate import solve_ivp
 
-from invpend_mj.analysis import roa, roa_sweep
+from invpend_mj.analysis import roa_sweep
 from invpend_mj.analysis.convergence import corner_peak
-from invpend_mj.app.reproduce.doc000 import figures
-from invpend_mj.app.scenario import Scenario, effects
+from invpend_mj.app.reproduce.doc000 import figures, regions, slips
+from invpend_mj.app.scenario import Scenario
 from invpend_mj.controllers.pd_aircraft import pd_aircraft
 from invpend_mj.design import laws
-from invpend_mj.design.laws import design_law
 from invpend_mj.documents.doc000 import (
     DOC,
     FREE_MODEL,
@@ -38,7 +36,6 @@ SCALE = 1e-3
 """The scale of m, I and the force of the smaller model with the same ratios (section 2)."""
 U_STEP = float(PRINTED["u_max"])  # section 4: the largest lateral force, N, applied as the step
 DURATION = 10.0
-ROA_RESOLUTION = math.radians(1e-4)
 """The resolution of the regions of attraction along theta0, rad: fine enough that the converged value's estimate
 is within 1e-4 of it (its brackets add 5.5 times this)."""
 
@@ -59,7 +56,7 @@ def reproduce(ctx) -> None:
     K_a, w0_a = analytic.pendulum_gain_and_frequency(PARAMS)
     mj = laws.design(MODEL, "pd-aircraft", plant="mujoco")
     K_m, w0_m = _theta_dot_row(mj.design_model)
-    law = design_law(MODEL, "pd-aircraft", {})
+    law = laws.design_law(MODEL, "pd-aircraft", {})
     g, gm = law.gains, mj.law.gains
     c = ctx.claimer(DOC, SOURCE, QUOTES)
     c(
@@ -333,73 +330,13 @@ def reproduce(ctx) -> None:
         "(massless cart, b = 0, no limits; scipy, rtol 1e-10)",
         unit="deg",
         where="eq (5)",
-        analytic=_eq5_slip_deg(P, D, t),
+        analytic=slips.eq5_slip_deg(P, D, t, U_STEP),
         note="eq (7) drops the term (theta_dot^2 = 0) so the design is unchanged; the slip would change the "
         "nonlinear model of Figure 6 by this much. Eq (5) also drops eq (1)'s b dx/dt, which eq (7) restores: "
         "b = 0 for the aircraft, so that one changes nothing here",
     )
     ctx.progress(0.35)
-    # the search at four, two and one times the model's step: the boundaries' h -> 0 limits (analysis.convergence)
-    h = cases[roa.PAPER_CASE].model.opt.timestep
-    certificates = roa.certify_cases(cases, law)
-    found, converged = roa.converged_largest(
-        lambda step: cases if step == h else roa_sweep.sweep_plants(MODEL, timestep=step),
-        law,
-        roa.along_theta,
-        roa.theta_brackets(cases, certificates),
-        (4 * h, 2 * h, h),
-        resolution=ROA_RESOLUTION,
-        known=(h, certificates),
-    )
-    along = found[-1]
-    certified = {case: roa_sweep.certificate_json(cert, along.roa[case]) for case, cert in certificates.items()}
-    mg = PARAMS.m * PARAMS.g
-    bounds = {
-        "force_unbounded": math.pi / 2,
-        "no_limits": math.atan(THRUST_N / mg),
-        "position_limit": math.atan(THRUST_N * math.sin(NOZZLE_LIMIT_RAD) / mg),
-    }
-    names = {
-        "force_unbounded": "no limits, read as the lateral force Z unbounded (the pendulum model's input, eqs (5)-(6))",
-        "no_limits": "no limits, read as the nozzle angle unbounded (ideal nozzle, |Z| <= T)",
-        "position_limit": "the +-20 deg limit (ideal nozzle)",
-        "position_rate_limit": "+-20 deg and 60 deg/s (the paper's simulation)",
-        "nozzle_dynamics": "+-20 deg, 60 deg/s and the 400/(s^2+40s+400) servo",
-    }
-    for case, (value, est) in converged.items():
-        c(
-            id=f"doc000.roa_deg.{case}",
-            label=f"Region of attraction: {roa.CASE_LABELS[case]}",
-            figure="000_roa",
-            quantity=f"largest theta0 (theta_dot0 = 0) brought back to |theta| <= 1 deg "
-            f"over the last second of 20 s, {names[case]}; converged in the step (h -> 0)",
-            unit="deg",
-            where="section 5 (range of regulated angles)",
-            analytic=math.degrees(bounds[case]) if case in bounds else None,
-            mujoco=math.degrees(value),
-            mujoco_error_est=math.degrees(est),
-            mujoco_includes=effects(
-                Scenario(MODEL, "pd-aircraft", nozzle=roa.CASES[case]["nozzle"], limits=roa.CASES[case]["limits"]),
-                cases[case],
-            ),
-            note=(
-                "analytic: the static bound atan(Z_max/(m g)), the largest angle at which the largest "
-                "lateral force can hold the pendulum (90 deg for an unbounded Z)"
-                + (
-                    f"; the hinge's range stops the search at {math.degrees(cases[case].fall_limit):g} deg"
-                    if case == "force_unbounded"
-                    else ""
-                )
-                + ". "
-                if case in bounds
-                else ""
-            )
-            + _certified_words(certified[case])
-            + f" Found at four, two and one times the model's step to {math.degrees(ROA_RESOLUTION):g} deg "
-            f"({', '.join(f'{math.degrees(f.middle[case]):.4f}' for f in found)} deg) and "
-            "extrapolated to h -> 0; the +- is the extrapolation's estimate plus what the brackets leave "
-            "(invpend_mj.analysis.convergence).",
-        )
+    along, bounds, certified = regions.reproduce(c, cases, law)
     ctx.progress(0.8)
     figures.draw(
         ctx,
@@ -418,27 +355,6 @@ def reproduce(ctx) -> None:
     )
 
 
-def _eq5_slip_deg(P: float, D: float, t: np.ndarray) -> float:
-    """Return the largest |theta| difference, deg, between eqs (5)-(6) with their theta_dot^2 term as printed
-    (m l theta_dot^2) and as eqs (3)-(4) give it (m l theta_dot^2 sin theta), for the step U under the PD u = U - P
-    theta - D theta_dot: M = 0 and b = 0 (section 3), so m x'' = u - m l (theta'' cos - theta_dot^2 s) and
-    (I + m l^2 sin^2) theta'' = m g l sin - l cos (u + m l theta_dot^2 s), s = 1 or sin theta."""
-    m, l, I, gravity = PARAMS.m, PARAMS.l, PARAMS.I, PARAMS.g
-
-    def f(_, y, printed: bool):
-        th, thd = y
-        sn, cs = math.sin(th), math.cos(th)
-        u = U_STEP - P * th - D * thd
-        s = 1.0 if printed else sn
-        return [thd, (m * gravity * l * sn - l * cs * (u + m * l * thd**2 * s)) / (I + m * l * l * sn * sn)]
-
-    theta = [
-        solve_ivp(f, (0.0, t[-1]), [0.0, 0.0], t_eval=t, args=(p,), rtol=1e-10, atol=1e-13, method="DOP853").y[0]
-        for p in (True, False)
-    ]
-    return float(np.degrees(np.abs(theta[0] - theta[1])).max())
-
-
 def _servo_theta(law, t: np.ndarray) -> np.ndarray:
     """Return theta of the linear loop (eq (22), the PD) with the nozzle servo 400/(s^2+40s+400) between the PD's
     command Z = U - (P theta + D theta_dot) and the lateral force, for the step U, at the instants t."""
@@ -453,18 +369,6 @@ def _band_after(o, t0: float) -> float:
     """Return max |theta / theta_final - 1| over t >= t0 of a run's step (theta_final: its last sample)."""
     t, theta = o.result["t_s"], o.result["theta_rad"]
     return float(np.abs(theta[t >= t0] / theta[-1] - 1).max())
-
-
-def _certified_words(cert: dict) -> str:
-    """Return a claim's note on its case's certificate (roa_sweep.certificate_json): the certified reach beside the
-    sampled one, or why there is none."""
-    if "none" in cert:
-        return f"Certificate: none ({cert['none']})."
-    return (
-        f"Certified inner bound (a Lyapunov level set on which the limits hold and V decays, docs/certificate.md): "
-        f"theta0 up to {cert['theta0_deg']:.3f} deg with the nozzle at its command, "
-        f"{100 * cert['fraction_of_sampled']:.0f} % of the sampled reach; the runs stop at their certified decisions."
-    )
 
 
 def _linear_theta(run) -> np.ndarray:
